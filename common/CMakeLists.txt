@@ -1,0 +1,10 @@
+add_library(ariadne_common
+  src/cell.cpp
+  src/collision.cpp
+  src/mesh_io.cpp
+  src/scene.cpp
+)
+target_include_directories(ariadne_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ariadne_common
+  PUBLIC Eigen3::Eigen
+  PRIVATE fcl tinyxml2::tinyxml2 ariadne_warnings)

@@ -1,0 +1,58 @@
+#pragma once
+// The one collision interface: the robot translated to configuration q against every obstacle,
+// through FCL (primitives as FCL shapes, meshes as OBBRSS BVH models, obstacles in a dynamic AABB
+// tree). The planner, the guidance code and the experiment runner all use it.
+//
+// Not thread-safe: a query moves the robot's FCL objects. Give each thread its own checker.
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <memory>
+
+#include "ariadne/common/scene.h"
+
+namespace ariadne {
+
+class CollisionChecker {
+ public:
+  explicit CollisionChecker(const Scene& scene);
+  ~CollisionChecker();
+  CollisionChecker(const CollisionChecker&) = delete;
+  CollisionChecker& operator=(const CollisionChecker&) = delete;
+
+  // True when the robot at q touches or overlaps an obstacle. In 2-D q.z() is ignored (the
+  // scene's height is used).
+  bool inCollision(const Eigen::Vector3d& q);
+  // Euclidean distance from the robot at q to the nearest obstacle; 0 when in collision,
+  // +infinity when the scene has no obstacle. Any translation shorter than this is free.
+  double clearance(const Eigen::Vector3d& q);
+  // Deepest penetration of the robot at q into an obstacle (0 when free), from FCL contacts.
+  double penetration(const Eigen::Vector3d& q);
+  // A lower bound on the translation needed to free the robot at q: the largest penetration depth
+  // of a sphere inscribed in a robot part into a box or sphere obstacle, which FCL computes
+  // exactly. Cylinder and mesh obstacles count as 0 (FCL's EPA depth is unreliable for them, and a
+  // mesh is a surface to FCL). Any translation shorter than this stays in collision.
+  double penetrationBound(const Eigen::Vector3d& q);
+
+  // World bounding box of obstacle i at its current pose, and of the robot at q = 0.
+  Eigen::AlignedBox3d obstacleBox(size_t i) const;
+  Eigen::AlignedBox3d robotBox() const;
+  // Box of configurations at which the robot's box can meet obstacle i's box: a superset of that
+  // obstacle's C-obstacle.
+  Eigen::AlignedBox3d cObstacleBox(size_t i) const;
+
+  // Moves obstacle i (index into scene().obstacles) to a new body pose.
+  void setObstaclePose(size_t i, const Eigen::Isometry3d& pose);
+
+  const Scene& scene() const { return scene_; }
+  std::uint64_t collisionQueries() const { return collision_queries_; }
+  std::uint64_t distanceQueries() const { return distance_queries_; }
+
+ private:
+  struct Impl;
+  Scene scene_;
+  std::unique_ptr<Impl> impl_;
+  std::uint64_t collision_queries_ = 0;
+  std::uint64_t distance_queries_ = 0;
+};
+
+}  // namespace ariadne

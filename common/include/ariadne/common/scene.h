@@ -1,0 +1,72 @@
+#pragma once
+// A scene: C-space bounds of a translating robot, its shapes, the obstacles, the query and the
+// planner parameters. Loaded from the Kautham-like XML of docs/scenes.md.
+#include <Eigen/Geometry>
+#include <array>
+#include <string>
+#include <vector>
+
+namespace ariadne {
+
+struct Mesh {
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<std::array<int, 3>> triangles;
+};
+
+struct Shape {
+  enum class Kind { Box, Sphere, Cylinder, Mesh };
+  Kind kind = Kind::Box;
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();  // box edge lengths
+  double radius = 0.0;                             // sphere, cylinder
+  double length = 0.0;                             // cylinder, along its z axis
+  Mesh mesh;                                       // mesh, already scaled
+  std::string source;                              // mesh file as resolved, for messages
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // relative to the body
+};
+
+struct Body {
+  std::string name;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // obstacles only; the robot's is q
+  std::vector<Shape> shapes;
+};
+
+// Every planner parameter, with the defaults documented in docs/planner.md.
+struct PlannerParams {
+  int max_depth = 8;             // deepest level of the 2^d-tree
+  int min_depth = 2;             // cells shallower than this are always split
+  int samples_per_cell = 0;      // samples checked per cell before calling it homogeneous; 0 = 2^d
+  double delta_obstacle = 1.0;   // cells with transparency below this are C_O
+  double delta_acceptance = 1.0; // channel cells with transparency at least this are C_H1
+  std::string hf_method = "ldlt-xfloat";  // see HarmonicMethod
+  long max_cells = 4'000'000;    // refuse to grow the tree past this many cells
+};
+
+struct Scene {
+  std::string name;
+  std::string file;  // where it was loaded from ("" when built in code)
+  int dim = 2;       // 2: x,y at height z; 3: x,y,z
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero();  // C-space bounds (z = height in 2-D)
+  Eigen::Vector3d hi = Eigen::Vector3d::Ones();
+  Body robot;
+  std::vector<Body> obstacles;
+  Eigen::Vector3d init = Eigen::Vector3d::Zero();
+  Eigen::Vector3d goal = Eigen::Vector3d::Zero();
+  PlannerParams planner;
+  int query_line = 0;  // line of <query> in the file, for messages about init and goal
+
+  // True when q lies inside the C-space bounds (closed box, axes < dim only).
+  bool inBounds(const Eigen::Vector3d& q) const;
+};
+
+// Parses a scene file. Throws InputError naming the file, the line and the problem.
+Scene loadScene(const std::string& path);
+// Parses scene XML held in memory; `origin` names it in messages and resolves mesh paths.
+Scene parseScene(const std::string& xml, const std::string& origin);
+
+// Loads an STL (ASCII or binary) or OBJ triangle mesh. Throws InputError.
+Mesh loadMesh(const std::string& path, double scale);
+
+// Largest max-depth accepted for a dimension: a full tree at that depth must fit in memory.
+int maxSupportedDepth(int dim);
+
+}  // namespace ariadne

@@ -1,0 +1,286 @@
+// Scene XML loader (tinyxml2). Strict: unknown elements and attributes are errors, so a typo
+// never silently becomes a default.
+#include "ariadne/common/scene.h"
+
+#include <tinyxml2.h>
+
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "ariadne/common/error.h"
+
+namespace ariadne {
+namespace {
+
+using tinyxml2::XMLElement;
+
+class Reader {
+ public:
+  explicit Reader(std::string origin) : origin_(std::move(origin)) {}
+
+  [[noreturn]] void fail(const XMLElement* e, const std::string& what) const {
+    throw InputError(origin_, e ? e->GetLineNum() : 0, what);
+  }
+
+  void allowOnly(const XMLElement* e, std::initializer_list<const char*> names) const {
+    std::set<std::string> ok(names.begin(), names.end());
+    for (const auto* a = e->FirstAttribute(); a; a = a->Next())
+      if (!ok.count(a->Name()))
+        fail(e, std::string("<") + e->Name() + ">: unknown attribute '" + a->Name() + "'");
+  }
+
+  const char* required(const XMLElement* e, const char* attr) const {
+    const char* v = e->Attribute(attr);
+    if (!v) fail(e, std::string("<") + e->Name() + ">: missing attribute '" + attr + "'");
+    return v;
+  }
+
+  std::vector<double> numbers(const XMLElement* e, const char* attr, const char* text) const {
+    std::vector<double> out;
+    std::string_view s(text);
+    size_t i = 0;
+    while (i < s.size()) {
+      while (i < s.size() && std::isspace(static_cast<unsigned char>(s[i]))) ++i;
+      if (i >= s.size()) break;
+      size_t j = i;
+      while (j < s.size() && !std::isspace(static_cast<unsigned char>(s[j]))) ++j;
+      double v = 0;
+      auto token = s.substr(i, j - i);
+      const char* first = token.data();
+      if (!token.empty() && token[0] == '+') ++first;  // from_chars rejects a leading '+'
+      auto [p, ec] = std::from_chars(first, token.data() + token.size(), v);
+      if (ec != std::errc() || p != token.data() + token.size() || !std::isfinite(v))
+        fail(e, std::string("<") + e->Name() + "> attribute '" + attr + "': '" +
+                    std::string(token) + "' is not a finite number");
+      out.push_back(v);
+      i = j;
+    }
+    return out;
+  }
+
+  std::vector<double> vec(const XMLElement* e, const char* attr, size_t n) const {
+    auto v = numbers(e, attr, required(e, attr));
+    if (v.size() != n)
+      fail(e, std::string("<") + e->Name() + "> attribute '" + attr + "': expected " +
+                  std::to_string(n) + " numbers, got " + std::to_string(v.size()));
+    return v;
+  }
+
+  double number(const XMLElement* e, const char* attr) const { return vec(e, attr, 1)[0]; }
+
+  double optNumber(const XMLElement* e, const char* attr, double def) const {
+    return e->Attribute(attr) ? number(e, attr) : def;
+  }
+
+  int optInt(const XMLElement* e, const char* attr, int def, int lo, int hi) const {
+    if (!e->Attribute(attr)) return def;
+    double v = number(e, attr);
+    if (v != std::floor(v) || v < lo || v > hi)
+      fail(e, std::string("<") + e->Name() + "> attribute '" + attr + "': expected a whole number in [" +
+                  std::to_string(lo) + ", " + std::to_string(hi) + "], got " + e->Attribute(attr));
+    return static_cast<int>(v);
+  }
+
+  Eigen::Isometry3d pose(const XMLElement* e) const {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    if (e->Attribute("xyz")) {
+      auto p = vec(e, "xyz", 3);
+      T.translation() = Eigen::Vector3d(p[0], p[1], p[2]);
+    }
+    if (e->Attribute("rpy")) {
+      auto r = vec(e, "rpy", 3);
+      T.linear() = (Eigen::AngleAxisd(r[2], Eigen::Vector3d::UnitZ()) *
+                    Eigen::AngleAxisd(r[1], Eigen::Vector3d::UnitY()) *
+                    Eigen::AngleAxisd(r[0], Eigen::Vector3d::UnitX()))
+                       .toRotationMatrix();
+    }
+    return T;
+  }
+
+  double positive(const XMLElement* e, const char* attr) const {
+    double v = number(e, attr);
+    if (!(v > 0)) fail(e, std::string("<") + e->Name() + "> attribute '" + attr + "' must be > 0");
+    return v;
+  }
+
+  Shape shape(const XMLElement* e, const std::filesystem::path& dir) const {
+    Shape s;
+    std::string tag = e->Name();
+    if (tag == "box") {
+      allowOnly(e, {"size", "xyz", "rpy"});
+      auto v = vec(e, "size", 3);
+      s.kind = Shape::Kind::Box;
+      s.size = Eigen::Vector3d(v[0], v[1], v[2]);
+      if ((s.size.array() <= 0).any()) fail(e, "<box> attribute 'size': every edge must be > 0");
+    } else if (tag == "sphere") {
+      allowOnly(e, {"radius", "xyz", "rpy"});
+      s.kind = Shape::Kind::Sphere;
+      s.radius = positive(e, "radius");
+    } else if (tag == "cylinder") {
+      allowOnly(e, {"radius", "length", "xyz", "rpy"});
+      s.kind = Shape::Kind::Cylinder;
+      s.radius = positive(e, "radius");
+      s.length = positive(e, "length");
+    } else if (tag == "mesh") {
+      allowOnly(e, {"file", "scale", "xyz", "rpy"});
+      s.kind = Shape::Kind::Mesh;
+      double scale = e->Attribute("scale") ? positive(e, "scale") : 1.0;
+      std::filesystem::path file = required(e, "file");
+      if (file.is_relative()) file = dir / file;
+      s.source = file.string();
+      try {
+        s.mesh = loadMesh(s.source, scale);
+      } catch (const InputError& err) {
+        // Say which scene line asked for the mesh, then what is wrong with it.
+        fail(e, "<mesh file=\"" + std::string(e->Attribute("file")) + "\">: " + err.what());
+      }
+    } else {
+      fail(e, "unknown shape <" + tag + "> (expected box, sphere, cylinder or mesh)");
+    }
+    s.pose = pose(e);
+    return s;
+  }
+
+  Body body(const XMLElement* e, const std::filesystem::path& dir, bool isRobot) const {
+    if (isRobot) allowOnly(e, {"name"});
+    else allowOnly(e, {"name", "xyz", "rpy"});
+    Body b;
+    b.name = e->Attribute("name") ? e->Attribute("name") : "";
+    if (!isRobot) b.pose = pose(e);
+    for (const auto* c = e->FirstChildElement(); c; c = c->NextSiblingElement()) b.shapes.push_back(shape(c, dir));
+    if (b.shapes.empty()) fail(e, std::string("<") + e->Name() + ">: needs at least one shape");
+    return b;
+  }
+
+ private:
+  std::string origin_;
+};
+
+}  // namespace
+
+bool Scene::inBounds(const Eigen::Vector3d& q) const {
+  for (int a = 0; a < dim; ++a)
+    if (!(q[a] >= lo[a] && q[a] <= hi[a])) return false;
+  return true;
+}
+
+int maxSupportedDepth(int dim) { return dim == 2 ? 12 : 8; }  // 2^(d*depth) <= 2^24 leaves
+
+Scene parseScene(const std::string& xml, const std::string& origin) {
+  tinyxml2::XMLDocument doc;
+  if (doc.Parse(xml.data(), xml.size()) != tinyxml2::XML_SUCCESS)
+    throw InputError(origin, doc.ErrorLineNum(), std::string("malformed XML: ") + doc.ErrorStr());
+  Reader r(origin);
+  const XMLElement* root = doc.RootElement();
+  if (!root || std::string(root->Name()) != "scene")
+    r.fail(root, "the root element must be <scene>");
+  r.allowOnly(root, {"name", "dim"});
+  std::filesystem::path dir = std::filesystem::path(origin).parent_path();
+
+  Scene s;
+  s.file = origin;
+  s.name = r.required(root, "name");
+  if (s.name.empty()) r.fail(root, "<scene> attribute 'name' must not be empty");
+  std::string dim = r.required(root, "dim");
+  if (dim == "2") s.dim = 2;
+  else if (dim == "3") s.dim = 3;
+  else r.fail(root, "<scene> attribute 'dim': unknown dim '" + dim + "' (expected 2 or 3)");
+
+  const XMLElement *bounds = nullptr, *robot = nullptr, *query = nullptr, *planner = nullptr;
+  for (const auto* c = root->FirstChildElement(); c; c = c->NextSiblingElement()) {
+    std::string tag = c->Name();
+    auto once = [&](const XMLElement*& slot) {
+      if (slot) r.fail(c, "<" + tag + "> given twice (first at line " + std::to_string(slot->GetLineNum()) + ")");
+      slot = c;
+    };
+    if (tag == "bounds") once(bounds);
+    else if (tag == "robot") once(robot);
+    else if (tag == "query") once(query);
+    else if (tag == "planner") once(planner);
+    else if (tag == "obstacle") s.obstacles.push_back(r.body(c, dir, false));
+    else r.fail(c, "unknown element <" + tag + "> in <scene>");
+  }
+  if (!bounds) r.fail(root, "<scene> has no <bounds>");
+  if (!robot) r.fail(root, "<scene> has no <robot>");
+  if (!query) r.fail(root, "<scene> has no <query>");
+
+  const size_t n = static_cast<size_t>(s.dim);
+  r.allowOnly(bounds, s.dim == 2 ? std::initializer_list<const char*>{"min", "max", "z"}
+                                 : std::initializer_list<const char*>{"min", "max"});
+  auto lo = r.vec(bounds, "min", n), hi = r.vec(bounds, "max", n);
+  double z = s.dim == 2 ? r.optNumber(bounds, "z", 0.0) : 0.0;
+  for (size_t a = 0; a < n; ++a) {
+    s.lo[a] = lo[a];
+    s.hi[a] = hi[a];
+    if (!(hi[a] > lo[a])) r.fail(bounds, "<bounds>: max must exceed min on every axis");
+  }
+  if (s.dim == 2) s.lo.z() = s.hi.z() = z;
+
+  s.robot = r.body(robot, dir, true);
+
+  r.allowOnly(query, {"init", "goal"});
+  s.query_line = query->GetLineNum();
+  auto qi = r.vec(query, "init", n), qg = r.vec(query, "goal", n);
+  for (size_t a = 0; a < n; ++a) {
+    s.init[a] = qi[a];
+    s.goal[a] = qg[a];
+  }
+  if (s.dim == 2) s.init.z() = s.goal.z() = z;
+  if (!s.inBounds(s.init)) r.fail(query, "<query> attribute 'init' lies outside <bounds>");
+  if (!s.inBounds(s.goal)) r.fail(query, "<query> attribute 'goal' lies outside <bounds>");
+
+  if (planner) {
+    r.allowOnly(planner, {"max-depth", "min-depth", "samples-per-cell", "delta-obstacle", "delta-acceptance",
+                          "hf-method", "max-cells"});
+    auto& p = s.planner;
+    const int deepest = maxSupportedDepth(s.dim);
+    if (planner->Attribute("max-depth")) {
+      double v = r.number(planner, "max-depth");
+      if (v != std::floor(v) || v < 1)
+        r.fail(planner, "<planner> attribute 'max-depth': expected a whole number >= 1");
+      if (v > deepest)
+        r.fail(planner, "<planner> attribute 'max-depth' = " + std::string(planner->Attribute("max-depth")) +
+                            ": a " + dim + "-D tree that deep would not fit in memory (at most " +
+                            std::to_string(deepest) + ")");
+      p.max_depth = static_cast<int>(v);
+    }
+    p.min_depth = r.optInt(planner, "min-depth", std::min(p.min_depth, p.max_depth), 0, p.max_depth);
+    p.samples_per_cell = r.optInt(planner, "samples-per-cell", 0, 0, 4096);
+    p.delta_obstacle = r.optNumber(planner, "delta-obstacle", p.delta_obstacle);
+    p.delta_acceptance = r.optNumber(planner, "delta-acceptance", p.delta_acceptance);
+    if (p.delta_obstacle < 0 || p.delta_obstacle > 1)
+      r.fail(planner, "<planner> attribute 'delta-obstacle' must lie in [0, 1]");
+    if (p.delta_acceptance < p.delta_obstacle || p.delta_acceptance > 1)
+      r.fail(planner, "<planner> attribute 'delta-acceptance' must lie in [delta-obstacle, 1]");
+    if (const char* m = planner->Attribute("hf-method")) {
+      static const std::set<std::string> methods{"ldlt-xfloat", "ldlt-longdouble", "ldlt-double",
+                                                 "gauss-seidel", "sor", "log-gauss-seidel"};
+      if (!methods.count(m))
+        r.fail(planner, std::string("<planner> attribute 'hf-method': unknown method '") + m +
+                            "' (expected ldlt-xfloat, ldlt-longdouble, ldlt-double, gauss-seidel, sor or "
+                            "log-gauss-seidel)");
+      p.hf_method = m;
+    }
+    if (planner->Attribute("max-cells")) {
+      double v = r.number(planner, "max-cells");
+      if (v != std::floor(v) || v < 1 || v > 1e9)
+        r.fail(planner, "<planner> attribute 'max-cells': expected a whole number in [1, 1e9]");
+      p.max_cells = static_cast<long>(v);
+    }
+  }
+  return s;
+}
+
+Scene loadScene(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, 0, "cannot open scene file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parseScene(ss.str(), path);
+}
+
+}  // namespace ariadne

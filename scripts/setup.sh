@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages Ariadne builds and tests with. Idempotent; silent when all is there.
+# Run as root (or with sudo available). See docs/operations.md for why each package is used.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake pkg-config ninja-build
+  libeigen3-dev            # fixed-size linear algebra on the hot path
+  libfcl-dev libccd-dev    # collision and distance queries (FCL 0.7)
+  libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev  # PRM / RRTConnect peers
+  libtinyxml2-dev          # scene XML with line numbers for errors
+  libcli11-dev             # command lines
+  nlohmann-json3-dev       # JSON reports
+  libspdlog-dev libfmt-dev # logging
+  libgtest-dev libgmock-dev libbenchmark-dev  # tests and benchmarks
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "setup.sh: need root to install: ${missing[*]}" >&2; exit 1; }
+  SUDO=sudo
+fi
+echo "setup.sh: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+# A fresh machine has no package lists; an old list may lack the candidates.
+if ! $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/tmp/ariadne-apt.log 2>&1; then
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/tmp/ariadne-apt.log 2>&1 \
+    || { echo "setup.sh: apt-get install failed, see /tmp/ariadne-apt.log" >&2; tail -20 /tmp/ariadne-apt.log >&2; exit 1; }
+fi

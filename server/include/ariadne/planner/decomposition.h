@@ -1,0 +1,108 @@
+#pragma once
+// Hierarchical 2^d-tree decomposition of the C-space (Kautham planner, section II).
+// Cells group the samples of the deterministic sequence. A cell is a free leaf as soon as the
+// FCL clearance at its centre covers its circumscribed ball, and an obstacle leaf as soon as the
+// penetration depth there does (certificates, as in Rosell, Vázquez and Pérez, IROS 2007, not
+// guesses from a few samples); otherwise it is split, down to max-depth, where its transparency
+// is the share of free probes (the centre and the cell's samples) among those checked. Checks are
+// lazy: a sample is checked only while its answer can still change the cell's class.
+#include <Eigen/Geometry>
+#include <array>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "ariadne/common/cell.h"
+#include "ariadne/common/collision.h"
+#include "ariadne/common/scene.h"
+#include "ariadne/planner/sdk.h"
+#include "ariadne/planner/termination.h"
+
+namespace ariadne::planner {
+
+struct DecompositionStats {
+  std::uint64_t distance_queries = 0;   // clearance at cell centres
+  std::uint64_t collision_queries = 0;  // samples checked
+  std::uint64_t samples_checked = 0;    // samples whose state is known (checked or inherited)
+  std::uint64_t cells_reused = 0;       // cells copied unchanged by a warm rebuild
+};
+
+class Decomposition {
+ public:
+  static constexpr std::int32_t kNone = -1;
+
+  struct Node {
+    std::array<std::uint32_t, 3> idx{};  // per-axis index at this level
+    std::int32_t first_child = kNone;    // children are contiguous, 2^d of them
+    std::int32_t leaf = kNone;           // dense leaf id, for leaves
+    std::uint64_t probed = 0;            // bit j: sample j of this cell is known
+    std::uint64_t free = 0;              // bit j: sample j is free
+    float clearance = -1.f;              // at the centre; -1 when not queried
+    std::uint8_t level = 0;
+    bool certified = false;              // whole cell proven free by clearance
+    bool blocked = false;                // whole cell proven forbidden by penetration depth
+  };
+
+  explicit Decomposition(const Scene& scene);
+
+  // Builds the tree from scratch.
+  PlanStatus build(CollisionChecker& checker, const Termination& stop);
+  // Rebuilds after a change confined to `changed` (a C-space box): cells whose circumscribed
+  // ball misses it are copied from the current tree without a query.
+  PlanStatus rebuild(CollisionChecker& checker, const Eigen::AlignedBox3d& changed, const Termination& stop);
+
+  int dim() const noexcept { return dim_; }
+  int maxDepth() const noexcept { return max_depth_; }
+  int samplesPerCell() const noexcept { return samples_per_cell_; }
+  std::size_t nodeCount() const noexcept { return nodes_.size(); }
+  std::size_t leafCount() const noexcept { return leaf_node_.size(); }
+  const Node& node(std::int32_t n) const { return nodes_[static_cast<std::size_t>(n)]; }
+  const Node& leafNode(std::int32_t leaf) const { return nodes_[static_cast<std::size_t>(leaf_node_[leaf])]; }
+
+  // Geometry of a leaf (potential and class are filled in by the planner).
+  Eigen::Vector3d centre(std::int32_t leaf) const;
+  Eigen::Vector3d size(std::int32_t leaf) const;
+  double transparency(std::int32_t leaf) const;
+  Cell cell(std::int32_t leaf) const;
+
+  // The leaf containing q (closed boxes; ties go to the higher index), kNone outside the bounds.
+  std::int32_t locate(const Eigen::Vector3d& q) const noexcept;
+  // Leaves sharing part of a face with `leaf`, whatever their size, and the conductance of each
+  // shared face (area / distance between centres along the face normal).
+  std::span<const std::int32_t> neighbours(std::int32_t leaf) const noexcept;
+  std::span<const double> conductances(std::int32_t leaf) const noexcept;
+  // Conductance of the part of the leaf's boundary on the C-space border.
+  double borderConductance(std::int32_t leaf) const noexcept { return border_[leaf]; }
+
+  const DecompositionStats& stats() const noexcept { return stats_; }
+  std::size_t memoryBytes() const noexcept;
+
+ private:
+  enum class Fate { Split, Leaf };
+  Fate classify(Node& n, CollisionChecker& checker);
+  bool sampleFree(Node& n, int j, CollisionChecker& checker);
+  void inherit(const Node& parent, unsigned child, Node& c) const;
+  Eigen::Vector3d nodeCentre(const Node& n) const;
+  Eigen::Vector3d nodeSize(int level) const;
+  double halfDiagonal(int level) const;
+  PlanStatus grow(CollisionChecker& checker, const Termination& stop, const Decomposition* previous,
+                  const Eigen::AlignedBox3d* changed);
+  std::int32_t findNode(int level, const std::array<std::uint32_t, 3>& idx) const noexcept;
+  void gatherFace(std::int32_t n, int axis, unsigned side, std::vector<std::int32_t>& out) const;
+  void buildGraph();
+
+  int dim_;
+  Eigen::Vector3d lo_, hi_;
+  int max_depth_, min_depth_, samples_per_cell_, lattice_level_;
+  long max_cells_;
+  double delta_obstacle_;
+  SdkSequence sdk_;
+
+  std::vector<Node> nodes_;
+  std::vector<std::int32_t> leaf_node_;
+  std::vector<std::int32_t> adj_offset_, adj_;
+  std::vector<double> cond_, border_;
+  DecompositionStats stats_;
+};
+
+}  // namespace ariadne::planner

@@ -1,0 +1,76 @@
+#pragma once
+// The harmonic function on the cell graph (Kautham planner, section II).
+//
+// Free cells (transparency >= Δ_obstacle) are the unknowns; C_O cells and the C-space border are
+// held at 0 and the goal is the source: the solution is G(·, goal), the goal's column of the
+// inverse of the cell-graph Laplacian, which equals the hitting-probability form (goal 1,
+// obstacles and border 0) up to one factor. Neighbour weights are face area over centre distance,
+// so cells of any size meet consistently. The potential is U = ln φ(goal) − ln φ: U_L = 0 at the
+// goal, rising away from it, +inf where the goal cannot be reached.
+//
+// Default method: sparse LDL^T with a fill-reducing (AMD) order in XFloat, a double mantissa with
+// an unbounded exponent, because along long corridors φ leaves double's range and every
+// iterative method then stalls (docs/planner.md). The factor depends on the cells only, so a goal
+// move costs one forward and back substitution.
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "ariadne/planner/decomposition.h"
+
+namespace ariadne::planner {
+
+enum class HarmonicMethod {
+  LdltXFloat,      // default: sound at any depth of underflow, and fast
+  LdltLongDouble,  // same factorisation in 80-bit long double (range to about 1e-4951)
+  LdltDouble,      // same in double: underflows on long mazes
+  GaussSeidel,     // φ form, ω = 1
+  Sor,             // φ form, over-relaxed as in the paper
+  LogGaussSeidel,  // Gauss–Seidel on ln φ with log-sum-exp updates
+};
+HarmonicMethod parseHarmonicMethod(const std::string& name);  // throws std::invalid_argument
+const char* toString(HarmonicMethod m) noexcept;
+
+struct HarmonicOptions {
+  HarmonicMethod method = HarmonicMethod::LdltXFloat;
+  double omega = 1.5;        // SOR relaxation
+  int max_sweeps = 20000;    // iterative methods
+  double tolerance = 1e-10;  // iterative methods: largest relative change in a sweep
+};
+
+struct HarmonicStats {
+  std::size_t unknowns = 0;          // cells solved for
+  int iterations = 0;                // sweeps (iterative) or 1 (direct)
+  bool converged = true;
+  std::size_t factor_nonzeros = 0;   // direct methods
+  double setup_ms = 0, solve_ms = 0;
+};
+
+class HarmonicFunction {
+ public:
+  explicit HarmonicFunction(HarmonicOptions options = {});
+  ~HarmonicFunction();
+  HarmonicFunction(HarmonicFunction&&) noexcept;
+  HarmonicFunction& operator=(HarmonicFunction&&) noexcept;
+
+  // Builds the system over the passable leaves and, for direct methods, factorises it.
+  void setup(const Decomposition& dec, const std::vector<std::uint8_t>& passable);
+  // Fills potential[leaf] for a goal leaf (which must be passable).
+  void solve(std::int32_t goal, std::vector<double>& potential);
+  const HarmonicStats& stats() const noexcept { return stats_; }
+  const HarmonicOptions& options() const noexcept { return options_; }
+
+  // Passable cells connected to the goal that have no neighbour of strictly lower potential, or an
+  // infinite one: each is a place where steepest descent would stall. Must be zero.
+  static std::size_t stalledCells(const Decomposition& dec, const std::vector<std::uint8_t>& passable,
+                                  const std::vector<double>& potential, std::int32_t goal);
+
+ private:
+  struct Impl;
+  HarmonicOptions options_;
+  HarmonicStats stats_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace ariadne::planner

@@ -1,0 +1,93 @@
+#pragma once
+// The Kautham planner (section II of the first paper): deterministic sampling, 2^d-tree cells with
+// transparency, lazy collision checks, the harmonic function and the solution channel, with warm
+// replanning when the goal or an obstacle moves. OMPL-style: construct with a problem (the scene),
+// then solve(termination) -> status. Setup errors throw; solve() reports through its status.
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "ariadne/common/cell.h"
+#include "ariadne/common/collision.h"
+#include "ariadne/common/scene.h"
+#include "ariadne/planner/decomposition.h"
+#include "ariadne/planner/harmonic.h"
+#include "ariadne/planner/termination.h"
+
+namespace ariadne::planner {
+
+struct PlanStats {
+  std::size_t cells = 0, cells_free = 0, cells_mixed = 0, cells_obstacle = 0;  // leaves by transparency 1, (0,1), 0
+  std::uint64_t samples = 0;           // SDK samples checked
+  std::uint64_t collision_checks = 0;  // FCL queries: samples plus centre clearances
+  std::uint64_t cells_reused = 0;      // warm rebuilds: cells copied without a query
+  int hf_iterations = 0;
+  std::size_t hf_unknowns = 0;
+  std::size_t stalled_cells = 0;       // must be 0 (see HarmonicFunction::stalledCells)
+  double decompose_ms = 0, hf_ms = 0, channel_ms = 0, plan_ms = 0;
+  std::size_t memory_bytes = 0;
+};
+
+class KauthamPlanner {
+ public:
+  // Builds the collision model. Throws InputError for a scene FCL cannot model.
+  explicit KauthamPlanner(const Scene& scene);
+
+  // Cold plan: decomposition, harmonic function, channel.
+  PlanStatus solve(const Termination& stop = Termination::never());
+  // Warm replans. The cells stay (goal) or are rebuilt only near the change (obstacle); the
+  // factorisation is reused when the set of free cells is unchanged.
+  PlanStatus setGoal(const Eigen::Vector3d& goal, const Termination& stop = Termination::never());
+  PlanStatus setInit(const Eigen::Vector3d& init);
+  PlanStatus moveObstacle(std::size_t index, const Eigen::Isometry3d& pose,
+                          const Termination& stop = Termination::never());
+
+  const Scene& scene() const noexcept { return checker_.scene(); }
+  // The query as it stands after setInit/setGoal (the scene keeps the one it was loaded with).
+  const Eigen::Vector3d& init() const noexcept { return init_; }
+  const Eigen::Vector3d& goal() const noexcept { return goal_; }
+  CollisionChecker& checker() noexcept { return checker_; }
+  const Decomposition& decomposition() const noexcept { return dec_; }
+  const std::vector<double>& potentials() const noexcept { return potential_; }
+  bool passable(std::int32_t leaf) const noexcept { return passable_[leaf] != 0; }
+  CellClass cellClass(std::int32_t leaf) const noexcept { return cls_[leaf]; }
+  // Leaf with potential and class filled in.
+  Cell cell(std::int32_t leaf) const;
+
+  // The solution channel C_H1 in order, init cell first, goal cell last (empty without one).
+  const std::vector<std::int32_t>& channel() const noexcept { return channel_; }
+  std::int32_t initCell() const noexcept { return init_cell_; }
+  std::int32_t goalCell() const noexcept { return goal_cell_; }
+  // Eq. 6: the neighbour with the lowest potential, only among C_H1 neighbours when `leaf` is in
+  // C_H1; ties go to the lower leaf id. kNone at the goal or where no neighbour is lower.
+  std::int32_t nextCell(std::int32_t leaf) const noexcept;
+  // Steepest descent from any leaf: the local channel S_G to the goal (empty if unreachable).
+  std::vector<std::int32_t> localChannel(std::int32_t from) const;
+
+  const PlanStats& stats() const noexcept { return stats_; }
+  PlanStatus status() const noexcept { return status_; }
+  // Why the last status is not Solved, in words for a person.
+  const std::string& message() const noexcept { return message_; }
+
+ private:
+  PlanStatus finish(const Termination& stop, bool refactor, double decompose_ms);
+  bool checkQuery(const Eigen::Vector3d& q, const char* what);
+  std::vector<std::uint8_t> passableSet() const;
+
+  CollisionChecker checker_;
+  Decomposition dec_;
+  HarmonicFunction hf_;
+  Eigen::Vector3d init_, goal_;
+  std::vector<std::uint8_t> passable_;
+  std::vector<double> potential_;
+  std::vector<CellClass> cls_;
+  std::vector<std::int32_t> channel_;
+  std::int32_t init_cell_ = Decomposition::kNone, goal_cell_ = Decomposition::kNone;
+  PlanStats stats_;
+  PlanStatus status_ = PlanStatus::Timeout;
+  std::string message_ = "not solved yet";
+  bool built_ = false;
+};
+
+}  // namespace ariadne::planner

@@ -1,0 +1,316 @@
+#include "ariadne/planner/decomposition.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+
+namespace ariadne::planner {
+
+const char* toString(PlanStatus s) noexcept {
+  switch (s) {
+    case PlanStatus::Solved: return "solved";
+    case PlanStatus::NoChannel: return "no-channel";
+    case PlanStatus::InvalidQuery: return "invalid-query";
+    case PlanStatus::TooManyCells: return "too-many-cells";
+    case PlanStatus::Timeout: return "timeout";
+  }
+  return "?";
+}
+
+Decomposition::Decomposition(const Scene& scene)
+    : dim_(scene.dim),
+      lo_(scene.lo),
+      hi_(scene.hi),
+      max_depth_(scene.planner.max_depth),
+      min_depth_(std::min(scene.planner.min_depth, scene.planner.max_depth)),
+      samples_per_cell_(scene.planner.samples_per_cell > 0 ? scene.planner.samples_per_cell : (1 << scene.dim)),
+      lattice_level_(scene.planner.max_depth + 3),
+      max_cells_(scene.planner.max_cells),
+      delta_obstacle_(scene.planner.delta_obstacle),
+      sdk_(scene.dim) {
+  // Samples live on the lattice three levels below max-depth: up to 2^(3d) of them per deepest cell.
+  samples_per_cell_ = std::min({samples_per_cell_, 63, 1 << std::min(3 * dim_, 30)});
+}
+
+Eigen::Vector3d Decomposition::nodeSize(int level) const {
+  Eigen::Vector3d s = Eigen::Vector3d::Zero();
+  for (int a = 0; a < dim_; ++a) s[a] = (hi_[a] - lo_[a]) / static_cast<double>(std::uint64_t{1} << level);
+  return s;
+}
+
+double Decomposition::halfDiagonal(int level) const { return 0.5 * nodeSize(level).norm(); }
+
+Eigen::Vector3d Decomposition::nodeCentre(const Node& n) const {
+  Eigen::Vector3d c = lo_;
+  const Eigen::Vector3d s = nodeSize(n.level);
+  for (int a = 0; a < dim_; ++a) c[a] = lo_[a] + (n.idx[a] + 0.5) * s[a];
+  return c;
+}
+
+bool Decomposition::sampleFree(Node& n, int j, CollisionChecker& checker) {
+  const std::uint64_t bit = std::uint64_t{1} << j;
+  if (n.probed & bit) return (n.free & bit) != 0;
+  CellIndex idx{};
+  for (int a = 0; a < dim_; ++a) idx[a] = n.idx[a];
+  const std::uint64_t k = sdk_.firstSample(idx, n.level) + (static_cast<std::uint64_t>(j) << (dim_ * n.level));
+  const CellIndex cell = sdk_.cellIndex(k, lattice_level_);
+  Eigen::Vector3d q = lo_;
+  const double cells = static_cast<double>(std::uint64_t{1} << lattice_level_);
+  for (int a = 0; a < dim_; ++a) q[a] = lo_[a] + (cell[a] + 0.5) / cells * (hi_[a] - lo_[a]);
+  ++stats_.collision_queries;
+  ++stats_.samples_checked;
+  const bool isFree = !checker.inCollision(q);
+  n.probed |= bit;
+  if (isFree) n.free |= bit;
+  return isFree;
+}
+
+void Decomposition::inherit(const Node& parent, unsigned child, Node& c) const {
+  const unsigned mask = (1u << dim_) - 1u;
+  for (std::uint64_t rest = parent.probed; rest; rest &= rest - 1) {
+    const int jp = std::countr_zero(rest);
+    if (sdk_.childOfDigit(static_cast<unsigned>(jp) & mask) != child) continue;
+    const int j = jp >> dim_;
+    c.probed |= std::uint64_t{1} << j;
+    if (parent.free & (std::uint64_t{1} << jp)) c.free |= std::uint64_t{1} << j;
+  }
+}
+
+// The centre counts as one more probe (known after the clearance query), the samples as the rest.
+Decomposition::Fate Decomposition::classify(Node& n, CollisionChecker& checker) {
+  if (n.level < min_depth_) return Fate::Split;
+  const double c = checker.clearance(nodeCentre(n));
+  ++stats_.distance_queries;
+  n.clearance = static_cast<float>(std::min(c, 1e30));
+  if (c >= halfDiagonal(n.level)) {
+    n.certified = true;
+    return Fate::Leaf;
+  }
+  const int m = samples_per_cell_;
+  if (n.level >= max_depth_) {
+    // Check only while the class (passable or C_O) is still open.
+    const std::uint64_t mask = (std::uint64_t{1} << m) - 1;
+    int known = std::popcount(n.probed & mask) + 1;
+    int freeCount = std::popcount(n.free & mask) + (c > 0 ? 1 : 0);
+    const double total = m + 1;
+    for (int j = 0; j < m; ++j) {
+      if (n.probed & (std::uint64_t{1} << j)) continue;
+      if ((freeCount + (total - known)) / total < delta_obstacle_) break;  // surely C_O
+      if (freeCount / total >= delta_obstacle_) break;                    // surely passable
+      freeCount += sampleFree(n, j, checker) ? 1 : 0;
+      ++known;
+    }
+    return Fate::Leaf;
+  }
+  if (c > 0) return Fate::Split;  // free centre, boundary within the cell's ball
+  ++stats_.distance_queries;
+  if (checker.penetrationBound(nodeCentre(n)) >= halfDiagonal(n.level)) {
+    n.blocked = true;
+    return Fate::Leaf;
+  }
+  return Fate::Split;  // a few colliding samples prove nothing about the rest of the cell
+}
+
+double Decomposition::transparency(std::int32_t leaf) const {
+  const Node& n = leafNode(leaf);
+  if (n.certified) return 1.0;
+  if (n.blocked) return 0.0;
+  const std::uint64_t mask = (std::uint64_t{1} << samples_per_cell_) - 1;
+  const int known = std::popcount(n.probed & mask) + (n.clearance >= 0 ? 1 : 0);
+  const int freeCount = std::popcount(n.free & mask) + (n.clearance > 0 ? 1 : 0);
+  return known > 0 ? static_cast<double>(freeCount) / known : 0.0;
+}
+
+PlanStatus Decomposition::build(CollisionChecker& checker, const Termination& stop) {
+  stats_ = {};
+  return grow(checker, stop, nullptr, nullptr);
+}
+
+PlanStatus Decomposition::rebuild(CollisionChecker& checker, const Eigen::AlignedBox3d& changed,
+                                  const Termination& stop) {
+  Decomposition previous = *this;
+  stats_ = {};
+  return grow(checker, stop, &previous, &changed);
+}
+
+PlanStatus Decomposition::grow(CollisionChecker& checker, const Termination& stop, const Decomposition* previous,
+                               const Eigen::AlignedBox3d* changed) {
+  nodes_.clear();
+  nodes_.push_back(Node{});
+  const int children = 1 << dim_;
+  // (new node, matching node of the previous tree or kNone)
+  std::vector<std::pair<std::int32_t, std::int32_t>> queue{{0, previous ? 0 : kNone}};
+  auto touches = [&](const Node& n) {
+    const Eigen::Vector3d c = nodeCentre(n);
+    double d2 = 0;
+    for (int a = 0; a < dim_; ++a) {
+      const double e = std::max({changed->min()[a] - c[a], 0.0, c[a] - changed->max()[a]});
+      d2 += e * e;
+    }
+    const double r = halfDiagonal(n.level);
+    return d2 <= r * r * (1 + 1e-12);
+  };
+  for (std::size_t qi = 0; qi < queue.size(); ++qi) {
+    if ((qi & 255u) == 0 && stop()) return PlanStatus::Timeout;
+    const auto [ni, oi] = queue[qi];
+    std::int32_t oldFirst = kNone;
+    bool split;
+    if (oi != kNone && !touches(nodes_[ni])) {
+      const Node& old = previous->nodes_[oi];
+      Node& n = nodes_[ni];
+      n.probed = old.probed;
+      n.free = old.free;
+      n.clearance = old.clearance;
+      n.certified = old.certified;
+      n.blocked = old.blocked;
+      oldFirst = old.first_child;
+      split = oldFirst != kNone;
+      ++stats_.cells_reused;
+    } else {
+      // Fresh node: what it knows came from its (fresh or copied) parent just now.
+      if (oi != kNone) oldFirst = previous->nodes_[oi].first_child;
+      split = classify(nodes_[ni], checker) == Fate::Split;
+    }
+    if (!split) continue;
+    if (static_cast<long>(nodes_.size()) + children > max_cells_) return PlanStatus::TooManyCells;
+    const auto first = static_cast<std::int32_t>(nodes_.size());
+    for (int c = 0; c < children; ++c) {
+      Node child;
+      const Node& parent = nodes_[ni];
+      child.level = static_cast<std::uint8_t>(parent.level + 1);
+      for (int a = 0; a < dim_; ++a) child.idx[a] = 2 * parent.idx[a] + ((static_cast<unsigned>(c) >> a) & 1u);
+      inherit(parent, static_cast<unsigned>(c), child);
+      nodes_.push_back(child);
+      queue.emplace_back(first + c, oldFirst == kNone ? kNone : oldFirst + c);
+    }
+    nodes_[ni].first_child = first;
+  }
+  buildGraph();
+  return PlanStatus::Solved;
+}
+
+std::int32_t Decomposition::findNode(int level, const std::array<std::uint32_t, 3>& idx) const noexcept {
+  std::int32_t n = 0;
+  for (int k = 0; k < level; ++k) {
+    const Node& node = nodes_[n];
+    if (node.first_child == kNone) return n;
+    unsigned c = 0;
+    for (int a = 0; a < dim_; ++a) c |= ((idx[a] >> (level - 1 - k)) & 1u) << a;
+    n = node.first_child + static_cast<std::int32_t>(c);
+  }
+  return n;
+}
+
+void Decomposition::gatherFace(std::int32_t n, int axis, unsigned side, std::vector<std::int32_t>& out) const {
+  const Node& node = nodes_[n];
+  if (node.first_child == kNone) {
+    out.push_back(node.leaf);
+    return;
+  }
+  for (int c = 0; c < (1 << dim_); ++c)
+    if (((static_cast<unsigned>(c) >> axis) & 1u) == side) gatherFace(node.first_child + c, axis, side, out);
+}
+
+void Decomposition::buildGraph() {
+  // Dense leaf ids in depth-first order, so neighbours in space are near in memory.
+  leaf_node_.clear();
+  std::vector<std::int32_t> stack{0};
+  while (!stack.empty()) {
+    const std::int32_t n = stack.back();
+    stack.pop_back();
+    Node& node = nodes_[n];
+    if (node.first_child == kNone) {
+      node.leaf = static_cast<std::int32_t>(leaf_node_.size());
+      leaf_node_.push_back(n);
+    } else {
+      for (int c = (1 << dim_) - 1; c >= 0; --c) stack.push_back(node.first_child + c);
+    }
+  }
+  const std::size_t L = leaf_node_.size();
+  adj_offset_.assign(L + 1, 0);
+  adj_.clear();
+  cond_.clear();
+  border_.assign(L, 0.0);
+  std::vector<std::int32_t> face;
+  for (std::size_t leaf = 0; leaf < L; ++leaf) {
+    const Node& n = nodes_[leaf_node_[leaf]];
+    const Eigen::Vector3d s = nodeSize(n.level);
+    const std::uint32_t cells = 1u << n.level;
+    for (int a = 0; a < dim_; ++a) {
+      double area = 1;
+      for (int b = 0; b < dim_; ++b)
+        if (b != a) area *= s[b];
+      for (int dir = -1; dir <= 1; dir += 2) {
+        if ((dir < 0 && n.idx[a] == 0) || (dir > 0 && n.idx[a] + 1 == cells)) {
+          border_[leaf] += area / (0.5 * s[a]);
+          continue;
+        }
+        auto idx = n.idx;
+        idx[a] = static_cast<std::uint32_t>(static_cast<std::int64_t>(idx[a]) + dir);
+        const std::int32_t m = findNode(n.level, idx);
+        face.clear();
+        if (nodes_[m].first_child == kNone) face.push_back(nodes_[m].leaf);
+        else gatherFace(m, a, dir > 0 ? 0u : 1u, face);
+        for (std::int32_t other : face) {
+          const Node& o = nodes_[leaf_node_[other]];
+          const int deeper = std::max<int>(o.level, n.level);
+          const Eigen::Vector3d fs = nodeSize(deeper);
+          double shared = 1;
+          for (int b = 0; b < dim_; ++b)
+            if (b != a) shared *= fs[b];
+          const double dist = 0.5 * (s[a] + nodeSize(o.level)[a]);
+          adj_.push_back(other);
+          cond_.push_back(shared / dist);
+        }
+      }
+    }
+    adj_offset_[leaf + 1] = static_cast<std::int32_t>(adj_.size());
+  }
+}
+
+std::int32_t Decomposition::locate(const Eigen::Vector3d& q) const noexcept {
+  if (nodes_.empty()) return kNone;
+  std::array<std::uint32_t, 3> fine{};
+  const std::uint32_t cells = 1u << max_depth_;
+  for (int a = 0; a < dim_; ++a) {
+    if (!(q[a] >= lo_[a] && q[a] <= hi_[a])) return kNone;
+    const double u = (q[a] - lo_[a]) / (hi_[a] - lo_[a]) * cells;
+    fine[a] = static_cast<std::uint32_t>(std::min<double>(std::floor(u), cells - 1));
+  }
+  std::int32_t n = 0;
+  while (nodes_[n].first_child != kNone) {
+    const int level = nodes_[n].level;
+    unsigned c = 0;
+    for (int a = 0; a < dim_; ++a) c |= ((fine[a] >> (max_depth_ - 1 - level)) & 1u) << a;
+    n = nodes_[n].first_child + static_cast<std::int32_t>(c);
+  }
+  return nodes_[n].leaf;
+}
+
+std::span<const std::int32_t> Decomposition::neighbours(std::int32_t leaf) const noexcept {
+  return {adj_.data() + adj_offset_[leaf], adj_.data() + adj_offset_[leaf + 1]};
+}
+
+std::span<const double> Decomposition::conductances(std::int32_t leaf) const noexcept {
+  return {cond_.data() + adj_offset_[leaf], cond_.data() + adj_offset_[leaf + 1]};
+}
+
+Eigen::Vector3d Decomposition::centre(std::int32_t leaf) const { return nodeCentre(leafNode(leaf)); }
+Eigen::Vector3d Decomposition::size(std::int32_t leaf) const { return nodeSize(leafNode(leaf).level); }
+
+Cell Decomposition::cell(std::int32_t leaf) const {
+  Cell c;
+  c.centre = centre(leaf);
+  c.size = size(leaf);
+  c.transparency = transparency(leaf);
+  c.level = leafNode(leaf).level;
+  c.cls = c.transparency >= delta_obstacle_ ? CellClass::Free : CellClass::Obstacle;
+  return c;
+}
+
+std::size_t Decomposition::memoryBytes() const noexcept {
+  return nodes_.capacity() * sizeof(Node) + leaf_node_.capacity() * 4 + adj_offset_.capacity() * 4 +
+         adj_.capacity() * 4 + cond_.capacity() * 8 + border_.capacity() * 8;
+}
+
+}  // namespace ariadne::planner

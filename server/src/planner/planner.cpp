@@ -1,0 +1,206 @@
+#include "ariadne/planner/planner.h"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+namespace ariadne::planner {
+namespace {
+
+double msSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+std::string str(const Eigen::Vector3d& q, int dim) {
+  std::ostringstream o;
+  o << "(";
+  for (int a = 0; a < dim; ++a) o << (a ? ", " : "") << q[a];
+  o << ")";
+  return o.str();
+}
+
+HarmonicOptions optionsFor(const Scene& scene) {
+  HarmonicOptions o;
+  o.method = parseHarmonicMethod(scene.planner.hf_method);
+  return o;
+}
+
+}  // namespace
+
+KauthamPlanner::KauthamPlanner(const Scene& scene)
+    : checker_(scene), dec_(scene), hf_(optionsFor(scene)), init_(scene.init), goal_(scene.goal) {}
+
+bool KauthamPlanner::checkQuery(const Eigen::Vector3d& q, const char* what) {
+  if (!scene().inBounds(q)) {
+    status_ = PlanStatus::InvalidQuery;
+    message_ = std::string(what) + " " + str(q, scene().dim) + " lies outside the bounds";
+    return false;
+  }
+  if (checker_.inCollision(q)) {
+    status_ = PlanStatus::InvalidQuery;
+    message_ = std::string(what) + " " + str(q, scene().dim) + " is in collision";
+    return false;
+  }
+  return true;
+}
+
+std::vector<std::uint8_t> KauthamPlanner::passableSet() const {
+  const double delta = scene().planner.delta_obstacle;
+  std::vector<std::uint8_t> p(dec_.leafCount());
+  for (std::size_t i = 0; i < p.size(); ++i) p[i] = dec_.transparency(static_cast<std::int32_t>(i)) >= delta;
+  // The cells holding init and goal hold a configuration known to be free.
+  if (init_cell_ >= 0) p[init_cell_] = 1;
+  if (goal_cell_ >= 0) p[goal_cell_] = 1;
+  return p;
+}
+
+PlanStatus KauthamPlanner::solve(const Termination& stop) {
+  const auto t0 = std::chrono::steady_clock::now();
+  built_ = false;
+  if (!checkQuery(init_, "init") || !checkQuery(goal_, "goal")) return status_;
+  status_ = dec_.build(checker_, stop);
+  if (status_ != PlanStatus::Solved) {
+    message_ = status_ == PlanStatus::TooManyCells
+                   ? "the cell tree would exceed max-cells = " + std::to_string(scene().planner.max_cells) +
+                         "; lower max-depth or raise max-cells"
+                   : "the termination condition fired during decomposition";
+    return status_;
+  }
+  built_ = true;
+  return finish(stop, true, msSince(t0));
+}
+
+PlanStatus KauthamPlanner::finish(const Termination& stop, bool refactor, double decompose_ms) {
+  const auto t1 = std::chrono::steady_clock::now();
+  init_cell_ = dec_.locate(init_);
+  goal_cell_ = dec_.locate(goal_);
+  auto passable = passableSet();
+  if (refactor || passable != passable_) {
+    passable_ = std::move(passable);
+    hf_.setup(dec_, passable_);
+  }
+  if (stop()) {
+    status_ = PlanStatus::Timeout;
+    message_ = "the termination condition fired before the harmonic function";
+    return status_;
+  }
+  hf_.solve(goal_cell_, potential_);
+  const double hf_ms = msSince(t1);
+
+  const auto t2 = std::chrono::steady_clock::now();
+  const std::size_t L = dec_.leafCount();
+  cls_.assign(L, CellClass::Free);
+  stats_.cells = L;
+  stats_.cells_free = stats_.cells_mixed = stats_.cells_obstacle = 0;
+  for (std::size_t i = 0; i < L; ++i) {
+    const double t = dec_.transparency(static_cast<std::int32_t>(i));
+    if (!passable_[i]) cls_[i] = CellClass::Obstacle;
+    (t >= 1.0 ? stats_.cells_free : t <= 0.0 ? stats_.cells_obstacle : stats_.cells_mixed)++;
+  }
+  stats_.stalled_cells = HarmonicFunction::stalledCells(dec_, passable_, potential_, goal_cell_);
+  channel_ = localChannel(init_cell_);
+  const double accept = scene().planner.delta_acceptance;
+  for (std::int32_t c : channel_)
+    if (dec_.transparency(c) >= accept || c == init_cell_ || c == goal_cell_) cls_[c] = CellClass::Channel;
+  const auto& ds = dec_.stats();
+  stats_.samples = ds.collision_queries;
+  stats_.collision_checks = ds.collision_queries + ds.distance_queries;
+  stats_.cells_reused = ds.cells_reused;
+  stats_.hf_iterations = hf_.stats().iterations;
+  stats_.hf_unknowns = hf_.stats().unknowns;
+  stats_.decompose_ms = decompose_ms;
+  stats_.hf_ms = hf_ms;
+  stats_.channel_ms = msSince(t2);
+  stats_.plan_ms = decompose_ms + hf_ms + stats_.channel_ms;
+  stats_.memory_bytes = dec_.memoryBytes();
+  if (channel_.empty()) {
+    status_ = PlanStatus::NoChannel;
+    message_ = "init " + str(init_, scene().dim) + " and goal " + str(goal_, scene().dim) +
+               " are not connected through free cells at max-depth " + std::to_string(dec_.maxDepth());
+  } else {
+    status_ = PlanStatus::Solved;
+    message_.clear();
+  }
+  return status_;
+}
+
+PlanStatus KauthamPlanner::setGoal(const Eigen::Vector3d& goal, const Termination& stop) {
+  if (!built_) {
+    goal_ = goal;
+    return solve(stop);
+  }
+  if (!checkQuery(goal, "goal")) return status_;
+  goal_ = goal;
+  return finish(stop, false, 0.0);
+}
+
+PlanStatus KauthamPlanner::setInit(const Eigen::Vector3d& init) {
+  if (!checkQuery(init, "init")) return status_;
+  init_ = init;
+  if (!built_) return solve();
+  return finish(Termination::never(), false, 0.0);
+}
+
+PlanStatus KauthamPlanner::moveObstacle(std::size_t index, const Eigen::Isometry3d& pose, const Termination& stop) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Eigen::AlignedBox3d changed = checker_.cObstacleBox(index);  // throws for a bad index
+  checker_.setObstaclePose(index, pose);
+  changed.extend(checker_.cObstacleBox(index));
+  if (!built_) return solve(stop);
+  if (checker_.inCollision(init_) || checker_.inCollision(goal_)) {
+    // Still rebuild: the model must match the world even when the query became invalid.
+    dec_.rebuild(checker_, changed, stop);
+    status_ = PlanStatus::InvalidQuery;
+    message_ = "after the obstacle moved, init or goal is in collision";
+    return status_;
+  }
+  status_ = dec_.rebuild(checker_, changed, stop);
+  if (status_ != PlanStatus::Solved) {
+    built_ = false;
+    message_ = "the decomposition could not be rebuilt: " + std::string(toString(status_));
+    return status_;
+  }
+  return finish(stop, true, msSince(t0));
+}
+
+Cell KauthamPlanner::cell(std::int32_t leaf) const {
+  Cell c = dec_.cell(leaf);
+  c.potential = potential_.empty() ? INFINITY : potential_[leaf];
+  c.cls = cls_.empty() ? c.cls : cls_[leaf];
+  return c;
+}
+
+std::int32_t KauthamPlanner::nextCell(std::int32_t leaf) const noexcept {
+  if (leaf < 0 || leaf == goal_cell_ || potential_.empty()) return Decomposition::kNone;
+  const bool inChannel = cls_[leaf] == CellClass::Channel;
+  for (int pass = 0; pass < 2; ++pass) {
+    std::int32_t best = Decomposition::kNone;
+    double bestU = potential_[leaf];
+    for (std::int32_t j : dec_.neighbours(leaf)) {
+      if (!passable_[j]) continue;
+      if (pass == 0 && inChannel && cls_[j] != CellClass::Channel) continue;
+      const double u = potential_[j];
+      if (u < bestU || (u == bestU && best != Decomposition::kNone && j < best)) {
+        best = j;
+        bestU = u;
+      }
+    }
+    if (best != Decomposition::kNone || !inChannel) return best;
+  }
+  return Decomposition::kNone;
+}
+
+std::vector<std::int32_t> KauthamPlanner::localChannel(std::int32_t from) const {
+  std::vector<std::int32_t> out;
+  if (from < 0 || goal_cell_ < 0 || !passable_[from] || !std::isfinite(potential_[from])) return out;
+  out.push_back(from);
+  // Potentials strictly decrease along the way, so it ends within leafCount() steps.
+  while (out.back() != goal_cell_ && out.size() <= dec_.leafCount()) {
+    const std::int32_t next = nextCell(out.back());
+    if (next == Decomposition::kNone) return {};
+    out.push_back(next);
+  }
+  return out;
+}
+
+}  // namespace ariadne::planner

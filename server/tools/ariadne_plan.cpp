@@ -1,0 +1,91 @@
+// ariadne-plan SCENE.xml [--goal x y [z]] [--json FILE|-] [--svg FILE]
+// Exit codes: 0 channel found, 3 no free channel, 2 bad input (with file, line and problem).
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+
+#include "ariadne/common/error.h"
+#include "ariadne/common/scene.h"
+#include "ariadne/planner/planner.h"
+#include "ariadne/planner/report.h"
+
+namespace {
+
+constexpr int kExitNoChannel = 3;
+constexpr int kExitBadInput = 2;
+
+bool writeFile(const std::string& path, const std::string& text) {
+  if (path == "-") {
+    std::cout << text << std::flush;
+    return true;
+  }
+  std::ofstream out(path, std::ios::binary);
+  out << text;
+  return static_cast<bool>(out);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Plan a scene with the Kautham planner: cells, harmonic function, solution channel."};
+  std::string scenePath, jsonPath, svgPath;
+  std::vector<double> goal;
+  app.add_option("scene", scenePath, "scene XML file")->required();
+  app.add_option("--goal", goal, "goal configuration (2 numbers in 2-D, 3 in 3-D)")->expected(2, 3);
+  app.add_option("--json", jsonPath, "write the JSON summary to FILE, or - for standard output");
+  app.add_option("--svg", svgPath, "write a picture of the cells and the channel");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "ariadne-plan: " << e.what() << "\n" << app.help();
+    return kExitBadInput;
+  }
+
+  // With --json -, stdout is the JSON document; the human summary goes to stderr.
+  std::ostream& human = jsonPath == "-" ? std::cerr : std::cout;
+  try {
+    ariadne::Scene scene = ariadne::loadScene(scenePath);
+    if (!goal.empty()) {
+      if (static_cast<int>(goal.size()) != scene.dim)
+        throw ariadne::InputError("--goal", 0, "expected " + std::to_string(scene.dim) + " numbers for a " +
+                                                   std::to_string(scene.dim) + "-D scene, got " +
+                                                   std::to_string(goal.size()));
+      for (int a = 0; a < scene.dim; ++a) scene.goal[a] = goal[a];
+    }
+    ariadne::planner::KauthamPlanner planner(scene);
+    const auto status = planner.solve();
+    if (status == ariadne::planner::PlanStatus::InvalidQuery || status == ariadne::planner::PlanStatus::TooManyCells) {
+      std::cerr << ariadne::InputError(scene.file, scene.query_line, planner.message()).what() << "\n";
+      return kExitBadInput;
+    }
+    const auto& st = planner.stats();
+    human << scene.name << " (" << scene.dim << "-D, max-depth " << scene.planner.max_depth << "): " << st.cells
+          << " cells (" << st.cells_free << " free, " << st.cells_mixed << " mixed, " << st.cells_obstacle
+          << " obstacle), " << st.collision_checks << " collision checks, harmonic function "
+          << scene.planner.hf_method << " over " << st.hf_unknowns << " cells, planned in " << st.plan_ms << " ms\n";
+    if (status == ariadne::planner::PlanStatus::Solved)
+      human << "channel: " << planner.channel().size() << " cells from init to goal\n";
+    else
+      human << "no channel: " << planner.message() << "\n";
+    if (st.stalled_cells > 0)
+      human << "warning: " << st.stalled_cells << " cells connected to the goal have no lower neighbour\n";
+    if (!jsonPath.empty() && !writeFile(jsonPath, ariadne::planner::planJson(planner).dump(2) + "\n")) {
+      std::cerr << "ariadne-plan: cannot write " << jsonPath << "\n";
+      return kExitBadInput;
+    }
+    if (!svgPath.empty() && !writeFile(svgPath, ariadne::planner::planSvg(planner))) {
+      std::cerr << "ariadne-plan: cannot write " << svgPath << "\n";
+      return kExitBadInput;
+    }
+    return status == ariadne::planner::PlanStatus::Solved ? 0 : kExitNoChannel;
+  } catch (const ariadne::InputError& e) {
+    std::cerr << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << scenePath << ": " << e.what() << "\n";
+    return kExitBadInput;
+  }
+}

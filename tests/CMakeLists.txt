@@ -1,0 +1,21 @@
+include(GoogleTest)
+
+set(ARIADNE_TEST_DEFS
+  ARIADNE_BIN_DIR="${CMAKE_BINARY_DIR}/bin"
+  ARIADNE_SCENE_DIR="${PROJECT_SOURCE_DIR}/configs/scenes")
+
+function(ariadne_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE ariadne_planner GTest::gtest_main ariadne_warnings)
+  target_compile_definitions(${name} PRIVATE ${ARIADNE_TEST_DEFS})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endfunction()
+
+ariadne_test(test_sdk test_sdk.cpp)
+ariadne_test(test_scene test_scene.cpp)
+ariadne_test(test_collision test_collision.cpp)
+ariadne_test(test_decomposition test_decomposition.cpp)
+ariadne_test(test_harmonic test_harmonic.cpp)
+ariadne_test(test_planner test_planner.cpp)
+ariadne_test(test_plan_cli test_plan_cli.cpp)
+add_dependencies(test_plan_cli ariadne-plan)

@@ -1,0 +1,81 @@
+#include <gtest/gtest.h>
+
+#include "ariadne/common/collision.h"
+#include "ariadne/common/scene.h"
+
+using ariadne::CollisionChecker;
+
+namespace {
+
+// A 0.1-wide box obstacle centred at (0.5, 0.5); a sphere robot of radius 0.05.
+ariadne::Scene boxScene(int dim = 2) {
+  return ariadne::parseScene(
+      std::string("<scene name='c' dim='") + (dim == 2 ? "2'><bounds min='0 0' max='1 1' z='0'/>"
+                                                       : "3'><bounds min='0 0 0' max='1 1 1'/>") +
+          "<robot name='r'><sphere radius='0.05'/></robot>"
+          "<obstacle name='b'><box size='0.1 0.1 0.1' xyz='0.5 0.5 0'/></obstacle>" +
+          (dim == 2 ? "<query init='0.1 0.1' goal='0.9 0.9'/>" : "<query init='0.1 0.1 0' goal='0.9 0.9 0'/>") +
+          "</scene>",
+      "c.xml");
+}
+
+}  // namespace
+
+TEST(Collision, ClearanceIsTheDistanceBetweenSurfaces) {
+  CollisionChecker c(boxScene());
+  // Robot centre 0.2 right of the box face at x = 0.55: surfaces 0.15 apart.
+  EXPECT_NEAR(c.clearance({0.75, 0.5, 0}), 0.15, 1e-6);
+  EXPECT_FALSE(c.inCollision({0.75, 0.5, 0}));
+  EXPECT_TRUE(c.inCollision({0.58, 0.5, 0}));
+  EXPECT_EQ(c.clearance({0.58, 0.5, 0}), 0.0);
+  EXPECT_GT(c.distanceQueries(), 0u);
+}
+
+TEST(Collision, TwoDimensionalScenesIgnoreZ) {
+  CollisionChecker c(boxScene());
+  EXPECT_TRUE(c.inCollision({0.5, 0.5, 7.0}));
+}
+
+TEST(Collision, PenetrationDepthOfSphereInBox) {
+  CollisionChecker c(boxScene(3));
+  // Sphere centre 0.01 inside the face x = 0.55: it must move 0.06 to be free.
+  EXPECT_NEAR(c.penetrationBound({0.54, 0.5, 0}), 0.06, 1e-3);
+  EXPECT_NEAR(c.penetration({0.54, 0.5, 0}), 0.06, 1e-3);
+  EXPECT_EQ(c.penetrationBound({0.8, 0.5, 0}), 0.0);
+}
+
+TEST(Collision, MovingAnObstacleMovesItsCObstacle) {
+  CollisionChecker c(boxScene());
+  EXPECT_TRUE(c.inCollision({0.5, 0.5, 0}));
+  auto box = c.cObstacleBox(0);
+  EXPECT_NEAR(box.min().x(), 0.4, 1e-9);
+  EXPECT_NEAR(box.max().x(), 0.6, 1e-9);
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = Eigen::Vector3d(0.3, 0, 0);
+  c.setObstaclePose(0, pose);
+  EXPECT_FALSE(c.inCollision({0.5, 0.5, 0}));
+  EXPECT_TRUE(c.inCollision({0.8, 0.5, 0}));
+  EXPECT_NEAR(c.cObstacleBox(0).min().x(), 0.7, 1e-9);
+}
+
+TEST(Collision, MeshObstacleIsChecked) {
+  ariadne::Scene s = boxScene(3);
+  // Replace the box by one triangle in the plane z = 0 covering x, y in [0.4, 0.9].
+  s.obstacles[0].shapes[0].kind = ariadne::Shape::Kind::Mesh;
+  s.obstacles[0].shapes[0].pose = Eigen::Isometry3d::Identity();
+  s.obstacles[0].shapes[0].mesh.vertices = {{0.4, 0.4, 0}, {0.9, 0.4, 0}, {0.4, 0.9, 0}};
+  s.obstacles[0].shapes[0].mesh.triangles = {{0, 1, 2}};
+  CollisionChecker c(s);
+  EXPECT_TRUE(c.inCollision({0.5, 0.5, 0.03}));
+  EXPECT_FALSE(c.inCollision({0.5, 0.5, 0.2}));
+  EXPECT_NEAR(c.clearance({0.5, 0.5, 0.2}), 0.15, 1e-6);
+  EXPECT_EQ(c.penetrationBound({0.5, 0.5, 0.03}), 0.0);  // meshes are surfaces: no certificate
+}
+
+TEST(Collision, NoObstacles) {
+  ariadne::Scene s = boxScene();
+  s.obstacles.clear();
+  CollisionChecker c(s);
+  EXPECT_FALSE(c.inCollision({0.5, 0.5, 0}));
+  EXPECT_TRUE(std::isinf(c.clearance({0.5, 0.5, 0})));
+}

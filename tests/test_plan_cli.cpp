@@ -1,0 +1,121 @@
+// ariadne-plan as a user runs it: a real process, real files, exit codes and messages.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+
+#include "test_support.h"
+
+using ariadne::test::run;
+using ariadne::test::writeFile;
+
+namespace {
+
+const std::string kPlan = std::string(ARIADNE_BIN_DIR) + "/ariadne-plan";
+const std::string kScenes = ARIADNE_SCENE_DIR;
+
+std::string sceneText(const std::string& body) {
+  return "<scene name='cli' dim='2'>\n <bounds min='0 0' max='1 1' z='0'/>\n" + body + "</scene>\n";
+}
+const std::string kRobot = " <robot name='r'><sphere radius='0.04'/></robot>\n";
+const std::string kWall = " <obstacle name='w'><box size='0.2 0.2 0.2' xyz='0.5 0.5 0'/></obstacle>\n";
+
+}  // namespace
+
+class ShippedScene : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(ShippedScene, PlansWithAChannelAndWritesJsonAndSvg) {
+  const std::string scene = kScenes + "/" + GetParam();
+  const std::string json = (ariadne::test::tempDir() / (std::string(GetParam()) + ".json")).string();
+  const std::string svg = (ariadne::test::tempDir() / (std::string(GetParam()) + ".svg")).string();
+  auto r = run(kPlan + " " + scene + " --json " + json + " --svg " + svg);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("channel:"), std::string::npos) << r.out;
+  nlohmann::json j = nlohmann::json::parse(std::ifstream(json));
+  for (const char* key : {"scene", "dim", "cells", "cells_free", "cells_mixed", "cells_obstacle", "samples",
+                          "collision_checks", "hf_iterations", "plan_ms", "channel_found", "channel"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_TRUE(j["channel_found"].get<bool>());
+  ASSERT_GE(j["channel"].size(), 2u);
+  double last = 1e300;
+  for (const auto& c : j["channel"]) {
+    EXPECT_EQ(c["center"].size(), j["dim"].get<std::size_t>());
+    for (const char* key : {"size", "potential", "transparency"}) EXPECT_TRUE(c.contains(key)) << key;
+    EXPECT_LT(c["potential"].get<double>(), last);
+    last = c["potential"].get<double>();
+  }
+  EXPECT_EQ(j["stalled_cells"].get<int>(), 0);
+  std::ifstream in(svg);
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_NE(text.find("<svg"), std::string::npos);
+  EXPECT_NE(text.find("polyline"), std::string::npos);
+}
+
+INSTANTIATE_TEST_SUITE_P(Cli, ShippedScene,
+                         ::testing::Values("corridor2d.xml", "maze2d.xml", "serpentine2d.xml", "hole3d.xml"),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           return n.substr(0, n.find('.'));
+                         });
+
+TEST(PlanCli, JsonToStdoutIsParseable) {
+  auto r = run(kPlan + " " + kScenes + "/corridor2d.xml --json - 2>/dev/null");
+  ASSERT_EQ(r.exit_code, 0);
+  auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["scene"], "corridor2d");
+}
+
+TEST(PlanCli, GoalOverride) {
+  const std::string s = writeFile("cli/goal.xml", sceneText(kRobot + kWall + " <query init='0.1 0.1' goal='0.9 0.9'/>\n"));
+  auto r = run(kPlan + " " + s + " --goal 0.9 0.1 --json -");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  auto j = nlohmann::json::parse(r.out.substr(r.out.find('{')));
+  EXPECT_DOUBLE_EQ(j["goal"][1].get<double>(), 0.1);
+  auto wrong = run(kPlan + " " + s + " --goal 0.9 0.1 0.5");
+  EXPECT_EQ(wrong.exit_code, 2);
+  EXPECT_NE(wrong.out.find("expected 2 numbers"), std::string::npos) << wrong.out;
+  auto inWall = run(kPlan + " " + s + " --goal 0.5 0.5");
+  EXPECT_EQ(inWall.exit_code, 2);
+  EXPECT_NE(inWall.out.find("goal (0.5, 0.5) is in collision"), std::string::npos) << inWall.out;
+  EXPECT_NE(inWall.out.find("goal.xml:5:"), std::string::npos) << inWall.out;
+}
+
+TEST(PlanCli, NoFreeChannelExitsThree) {
+  auto r = run(kPlan + " " + kScenes + "/blocked2d.xml");
+  EXPECT_EQ(r.exit_code, 3) << r.out;
+  EXPECT_NE(r.out.find("no channel"), std::string::npos) << r.out;
+}
+
+struct BadInput {
+  const char* name;
+  std::string xml;
+  const char* expected;  // in the message, after "file:line:"
+};
+
+TEST(PlanCli, EveryBadInputIsAClearErrorWithExitTwo) {
+  const std::string q = " <query init='0.1 0.1' goal='0.9 0.9'/>\n";
+  const std::vector<BadInput> cases = {
+      {"malformed", "<scene name='x' dim='2'>\n<bounds min='0 0' max='1 1'\n</scene>", "malformed XML"},
+      {"norobot", sceneText(kWall + q), "no <robot>"},
+      {"shape", sceneText(" <robot name='r'><torus radius='1'/></robot>\n" + q), "unknown shape <torus>"},
+      {"number", sceneText(" <robot name='r'><sphere radius='0.0x4'/></robot>\n" + q), "'0.0x4' is not a finite number"},
+      {"mesh", sceneText(kRobot + " <obstacle name='m'><mesh file='missing.stl'/></obstacle>\n" + q), "cannot open mesh file"},
+      {"outside", sceneText(kRobot + " <query init='0.1 1.1' goal='0.9 0.9'/>\n"), "'init' lies outside"},
+      {"collision", sceneText(kRobot + kWall + " <query init='0.5 0.5' goal='0.9 0.9'/>\n"), "init (0.5, 0.5) is in collision"},
+      {"dim", "<scene name='x' dim='7'>\n</scene>", "unknown dim '7'"},
+      {"depth", sceneText(kRobot + q + " <planner max-depth='30'/>\n"), "would not fit in memory"},
+  };
+  for (const auto& c : cases) {
+    const std::string path = writeFile(std::string("cli/bad-") + c.name + ".xml", c.xml);
+    auto r = run(kPlan + " " + path);
+    EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.out;
+    EXPECT_NE(r.out.find(path + ":"), std::string::npos) << c.name << " should name the file: " << r.out;
+    EXPECT_NE(r.out.find(c.expected), std::string::npos) << c.name << ": " << r.out;
+    EXPECT_EQ(r.out.find("terminate called"), std::string::npos) << c.name << " crashed: " << r.out;
+  }
+  auto missing = run(kPlan + " /nonexistent/scene.xml");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.out.find("cannot open scene file"), std::string::npos) << missing.out;
+  auto usage = run(kPlan);
+  EXPECT_EQ(usage.exit_code, 2) << usage.out;
+}

@@ -1,0 +1,68 @@
+#pragma once
+// Helpers shared by the tests: temporary files, scene text, running a binary.
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+
+namespace ariadne::test {
+
+inline std::filesystem::path tempDir() {
+  static std::filesystem::path dir = [] {
+    std::random_device rd;
+    auto p = std::filesystem::temp_directory_path() / ("ariadne-test-" + std::to_string(rd()));
+    std::filesystem::create_directories(p);
+    return p;
+  }();
+  return dir;
+}
+
+inline std::string writeFile(const std::string& name, const std::string& text) {
+  auto p = tempDir() / name;
+  std::filesystem::create_directories(p.parent_path());
+  std::ofstream(p, std::ios::binary) << text;
+  return p.string();
+}
+
+struct RunResult {
+  int exit_code = -1;
+  std::string out;  // stdout, with stderr unless the command redirected it
+};
+
+inline RunResult run(const std::string& command) {
+  RunResult r;
+  // stderr joins stdout unless the command redirects it itself.
+  const bool ownStderr = command.find("2>") != std::string::npos;
+  FILE* pipe = popen((ownStderr ? command : command + " 2>&1").c_str(), "r");
+  if (!pipe) return r;
+  std::array<char, 4096> buf{};
+  size_t n;
+  while ((n = fread(buf.data(), 1, buf.size(), pipe)) > 0) r.out.append(buf.data(), n);
+  const int status = pclose(pipe);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+// A 2-D serpentine maze: `walls` walls across the unit square with gaps at alternating ends.
+inline std::string serpentineScene(int walls, int maxDepth, double robotRadius = 0.008) {
+  std::ostringstream o;
+  const double pitch = 1.0 / (walls + 1), thick = 0.01, gap = 0.06;
+  o << "<scene name='serpentine" << walls << "' dim='2'>\n <bounds min='0 0' max='1 1' z='0'/>\n"
+    << " <robot name='puck'><cylinder radius='" << robotRadius << "' length='0.05'/></robot>\n";
+  for (int w = 0; w < walls; ++w) {
+    const double y = pitch * (w + 1);
+    const double len = 1.0 - gap;
+    const double cx = (w % 2 == 0) ? len / 2 : 1.0 - len / 2;  // gap right, then left
+    o << " <obstacle name='w" << w << "'><box size='" << len << " " << thick << " 0.2' xyz='" << cx << " " << y
+      << " 0'/></obstacle>\n";
+  }
+  const double x0 = (walls % 2 == 0) ? 0.05 : 0.95;  // far end of the last lane from its gap
+  o << " <query init='0.05 " << pitch / 2 << "' goal='" << x0 << " " << 1.0 - pitch / 2 << "'/>\n"
+    << " <planner max-depth='" << maxDepth << "'/>\n</scene>\n";
+  return o.str();
+}
+
+}  // namespace ariadne::test
