@@ -1,1 +1,2 @@
-
+add_executable(bench_planner bench_planner.cpp)
+target_link_libraries(bench_planner PRIVATE ariadne_planner CLI11::CLI11 ariadne_warnings)

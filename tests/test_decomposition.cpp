@@ -124,7 +124,7 @@ TEST(Decomposition, SamplesAreCheckedLazily) {
     const auto& n = b.dec.leafNode(i);
     if (n.certified || n.blocked) continue;
     eager += m;
-    if (n.clearance == 0.f) {
+    if (n.centre == 0) {
       EXPECT_EQ(n.probed, 0u) << "samples checked in a cell whose centre already decided it";
       continue;
     }

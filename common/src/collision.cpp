@@ -1,7 +1,5 @@
 #include "ariadne/common/collision.h"
 
-#include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
-#include <fcl/broadphase/default_broadphase_callbacks.h>
 #include <fcl/geometry/bvh/BVH_model.h>
 #include <fcl/geometry/shape/box.h>
 #include <fcl/geometry/shape/cylinder.h>
@@ -52,162 +50,231 @@ Geometry makeGeometry(const Shape& s) {
 struct CollisionChecker::Impl {
   struct Part {
     std::unique_ptr<fcl::CollisionObjectd> object;
-    Eigen::Isometry3d local;  // shape pose in its body
+    Eigen::Isometry3d local;   // shape pose in its body
+    Eigen::AlignedBox3d box;   // robot parts: box at q = 0; obstacles: world box
   };
   std::vector<Part> robot;
   // Spheres inscribed in the robot's primitive parts: separating the robot needs separating
   // them, so their penetration depth bounds the robot's from below, and FCL computes it exactly
   // against boxes and spheres (its EPA depths for cylinders against thin boxes are far off).
   std::vector<Part> inner;
-  std::vector<std::vector<Part>> obstacles;  // per body
-  fcl::DynamicAABBTreeCollisionManagerd manager;
-  size_t obstacle_objects = 0;
+  // Obstacle parts in one flat list; a scan of their boxes is the broadphase. For the scenes this
+  // serves (tens to hundreds of parts) it is cheaper than FCL's tree, whose distance queries visit
+  // many nodes, and it lets a threshold query stop at the first pair that decides it.
+  std::vector<Part> obstacles;
+  std::vector<std::pair<size_t, size_t>> bodyParts;  // per body: [first, last) in obstacles
+  std::vector<Shape> robotShapes;
+  int dim = 3;
+  // Per radius asked for: each robot part grown to contain its sweep over every translation
+  // shorter than the radius (null where no primitive does, e.g. meshes). A collision test of the
+  // grown part is far cheaper than a distance query and answers the same question.
+  std::vector<std::pair<double, std::vector<Part>>> grown;
 
-  void placeRobot(const Eigen::Vector3d& q) {
-    for (auto& p : robot) {
+  static Eigen::AlignedBox3d boxOf(const fcl::CollisionObjectd& o) {
+    const fcl::AABBd& b = o.getAABB();
+    return Eigen::AlignedBox3d(b.min_, b.max_);
+  }
+  static void place(std::vector<Part>& parts, const Eigen::Vector3d& q) {
+    for (auto& p : parts) {
+      if (!p.object) continue;
       Eigen::Isometry3d T = p.local;
       T.translation() += q;
       p.object->setTransform(T);
       p.object->computeAABB();
     }
   }
-  void placeInner(const Eigen::Vector3d& q) {
-    for (auto& p : inner) {
-      Eigen::Isometry3d T = p.local;
-      T.translation() += q;
-      p.object->setTransform(T);
-      p.object->computeAABB();
+
+  std::vector<Part>& grownParts(double radius) {
+    for (auto& [r, parts] : grown)
+      if (r == radius) return parts;
+    std::vector<Part> parts;
+    for (const Shape& s : robotShapes) {
+      // In 2-D translations stay in the x,y plane: an upright part grows sideways only.
+      const bool upright = s.pose.linear().col(2).isApprox(Eigen::Vector3d::UnitZ());
+      const double grow_z = (dim == 2 && upright) ? 0.0 : radius;
+      std::shared_ptr<fcl::CollisionGeometryd> g;
+      if (s.kind == Shape::Kind::Sphere) g = std::make_shared<fcl::Sphered>(s.radius + radius);
+      if (s.kind == Shape::Kind::Box)
+        g = std::make_shared<fcl::Boxd>(s.size.x() + 2 * radius, s.size.y() + 2 * radius, s.size.z() + 2 * grow_z);
+      if (s.kind == Shape::Kind::Cylinder) g = std::make_shared<fcl::Cylinderd>(s.radius + radius, s.length + 2 * grow_z);
+      Part p{g ? std::make_unique<fcl::CollisionObjectd>(g) : nullptr, s.pose, {}};
+      parts.push_back(std::move(p));
     }
+    grown.emplace_back(radius, std::move(parts));
+    return grown.back().second;
   }
 };
-
-CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(std::make_unique<Impl>()) {
-  for (const auto& s : scene_.robot.shapes) {
-    impl_->robot.push_back({std::make_unique<fcl::CollisionObjectd>(makeGeometry(s)), s.pose});
-    double r = 0;
-    if (s.kind == Shape::Kind::Sphere) r = s.radius;
-    if (s.kind == Shape::Kind::Box) r = 0.5 * s.size.minCoeff();
-    if (s.kind == Shape::Kind::Cylinder) r = std::min(s.radius, 0.5 * s.length);
-    if (r > 0) impl_->inner.push_back({std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Sphered>(r)), s.pose});
-  }
-  std::vector<fcl::CollisionObjectd*> objs;
-  for (const auto& body : scene_.obstacles) {
-    auto& parts = impl_->obstacles.emplace_back();
-    for (const auto& s : body.shapes) {
-      auto o = std::make_unique<fcl::CollisionObjectd>(makeGeometry(s));
-      o->setTransform(body.pose * s.pose);
-      o->computeAABB();
-      objs.push_back(o.get());
-      parts.push_back({std::move(o), s.pose});
-    }
-  }
-  impl_->obstacle_objects = objs.size();
-  if (!objs.empty()) impl_->manager.registerObjects(objs);
-  impl_->manager.setup();
-}
-
-CollisionChecker::~CollisionChecker() = default;
-
-bool CollisionChecker::inCollision(const Eigen::Vector3d& qIn) {
-  ++collision_queries_;
-  if (impl_->obstacle_objects == 0) return false;
-  Eigen::Vector3d q = qIn;
-  if (scene_.dim == 2) q.z() = scene_.lo.z();
-  impl_->placeRobot(q);
-  for (auto& p : impl_->robot) {
-    fcl::DefaultCollisionData<double> data;
-    impl_->manager.collide(p.object.get(), &data, fcl::DefaultCollisionFunction);
-    if (data.result.isCollision()) return true;
-  }
-  return false;
-}
-
-double CollisionChecker::clearance(const Eigen::Vector3d& qIn) {
-  ++distance_queries_;
-  if (impl_->obstacle_objects == 0) return std::numeric_limits<double>::infinity();
-  Eigen::Vector3d q = qIn;
-  if (scene_.dim == 2) q.z() = scene_.lo.z();
-  impl_->placeRobot(q);
-  double best = std::numeric_limits<double>::infinity();
-  for (auto& p : impl_->robot) {
-    fcl::DefaultDistanceData<double> data;
-    impl_->manager.distance(p.object.get(), &data, fcl::DefaultDistanceFunction);
-    best = std::min(best, data.result.min_distance);
-  }
-  // FCL reports overlap as 0 or a negative value depending on the pair; both mean "no clearance".
-  return best > 0 ? best : 0.0;
-}
 
 namespace {
 
-struct DepthSearch {
-  double deepest = 0;
-  bool primitivesOnly = false;
-};
+// Distance between two boxes (0 when they overlap).
+double boxDistance(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b) {
+  return (a.min() - b.max()).cwiseMax(b.min() - a.max()).cwiseMax(0.0).norm();
+}
+
+double pairDistance(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b) {
+  fcl::DistanceRequestd req;
+  fcl::DistanceResultd res;
+  fcl::distance(a, b, req, res);
+  return res.min_distance;  // 0 or negative when they overlap, depending on the pair
+}
+
+bool pairCollides(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b) {
+  fcl::CollisionRequestd req;
+  fcl::CollisionResultd res;
+  return fcl::collide(a, b, req, res) > 0;
+}
 
 bool exactWithSphere(const fcl::CollisionObjectd* o) {
   const auto t = o->getNodeType();
   return t == fcl::GEOM_BOX || t == fcl::GEOM_SPHERE;
 }
 
-bool keepDeepest(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, void* data) {
-  auto* d = static_cast<DepthSearch*>(data);
-  if (d->primitivesOnly && (!exactWithSphere(a) || !exactWithSphere(b))) return false;
-  fcl::CollisionRequestd req(d->primitivesOnly ? 1 : 16, true);
+double deepestContact(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, size_t contacts) {
+  fcl::CollisionRequestd req(contacts, true);
   fcl::CollisionResultd res;
   fcl::collide(a, b, req, res);
-  for (size_t i = 0; i < res.numContacts(); ++i) d->deepest = std::max(d->deepest, res.getContact(i).penetration_depth);
-  return false;  // visit every overlapping pair
+  double deepest = 0;
+  for (size_t i = 0; i < res.numContacts(); ++i) deepest = std::max(deepest, res.getContact(i).penetration_depth);
+  return std::isfinite(deepest) ? deepest : 0.0;
 }
 
 }  // namespace
 
+CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(std::make_unique<Impl>()) {
+  auto robotPart = [](std::shared_ptr<fcl::CollisionGeometryd> g, const Eigen::Isometry3d& local) {
+    Impl::Part p{std::make_unique<fcl::CollisionObjectd>(std::move(g)), local, {}};
+    p.object->setTransform(local);
+    p.object->computeAABB();
+    p.box = Impl::boxOf(*p.object);
+    return p;
+  };
+  impl_->robotShapes = scene_.robot.shapes;
+  impl_->dim = scene_.dim;
+  for (const auto& s : scene_.robot.shapes) {
+    impl_->robot.push_back(robotPart(makeGeometry(s), s.pose));
+    double r = 0;
+    if (s.kind == Shape::Kind::Sphere) r = s.radius;
+    if (s.kind == Shape::Kind::Box) r = 0.5 * s.size.minCoeff();
+    if (s.kind == Shape::Kind::Cylinder) r = std::min(s.radius, 0.5 * s.length);
+    if (r > 0) impl_->inner.push_back(robotPart(std::make_shared<fcl::Sphered>(r), s.pose));
+  }
+  for (const auto& body : scene_.obstacles) {
+    const size_t first = impl_->obstacles.size();
+    for (const auto& s : body.shapes) {
+      Impl::Part p{std::make_unique<fcl::CollisionObjectd>(makeGeometry(s)), s.pose, {}};
+      p.object->setTransform(body.pose * s.pose);
+      p.object->computeAABB();
+      p.box = Impl::boxOf(*p.object);
+      impl_->obstacles.push_back(std::move(p));
+    }
+    impl_->bodyParts.emplace_back(first, impl_->obstacles.size());
+  }
+}
+
+CollisionChecker::~CollisionChecker() = default;
+
+Eigen::Vector3d CollisionChecker::placed(const Eigen::Vector3d& q) const {
+  Eigen::Vector3d p = q;
+  if (scene_.dim == 2) p.z() = scene_.lo.z();
+  return p;
+}
+
+bool CollisionChecker::inCollision(const Eigen::Vector3d& qIn) {
+  ++collision_queries_;
+  const Eigen::Vector3d q = placed(qIn);
+  bool placedYet = false;
+  for (auto& r : impl_->robot) {
+    const Eigen::AlignedBox3d rb(r.box.min() + q, r.box.max() + q);
+    for (auto& o : impl_->obstacles) {
+      if (!rb.intersects(o.box)) continue;
+      if (!placedYet) {
+        Impl::place(impl_->robot, q);
+        placedYet = true;
+      }
+      if (pairCollides(r.object.get(), o.object.get())) return true;
+    }
+  }
+  return false;
+}
+
+double CollisionChecker::clearance(const Eigen::Vector3d& qIn) {
+  ++distance_queries_;
+  const Eigen::Vector3d q = placed(qIn);
+  Impl::place(impl_->robot, q);
+  double best = std::numeric_limits<double>::infinity();
+  for (auto& r : impl_->robot) {
+    const Eigen::AlignedBox3d rb(r.box.min() + q, r.box.max() + q);
+    for (auto& o : impl_->obstacles) {
+      if (boxDistance(rb, o.box) >= best) continue;  // cannot be nearer than the best so far
+      best = std::min(best, pairDistance(r.object.get(), o.object.get()));
+      if (best <= 0) return 0.0;
+    }
+  }
+  return best;
+}
+
+CollisionChecker::Proximity CollisionChecker::proximity(const Eigen::Vector3d& qIn, double radius) {
+  ++distance_queries_;
+  const Eigen::Vector3d q = placed(qIn);
+  auto& grown = impl_->grownParts(radius);
+  bool placedYet = false, near = false;
+  for (size_t i = 0; i < impl_->robot.size(); ++i) {
+    auto& r = impl_->robot[i];
+    auto& g = grown[i];
+    const Eigen::AlignedBox3d rb(r.box.min() + q, r.box.max() + q);
+    for (auto& o : impl_->obstacles) {
+      const double gap = boxDistance(rb, o.box);
+      if (gap >= radius) continue;  // this pair cannot spoil the certificate
+      if (!placedYet) {
+        Impl::place(impl_->robot, q);
+        Impl::place(grown, q);
+        placedYet = true;
+      }
+      if (gap == 0.0 && pairCollides(r.object.get(), o.object.get())) return Proximity::Colliding;
+      // Once one pair is nearer than radius, only a collision can still change the answer.
+      if (!near)
+        near = g.object ? pairCollides(g.object.get(), o.object.get())
+                        : pairDistance(r.object.get(), o.object.get()) < radius;
+    }
+  }
+  return near ? Proximity::Near : Proximity::Clear;
+}
+
 double CollisionChecker::penetration(const Eigen::Vector3d& qIn) {
   ++collision_queries_;
-  if (impl_->obstacle_objects == 0) return 0.0;
-  Eigen::Vector3d q = qIn;
-  if (scene_.dim == 2) q.z() = scene_.lo.z();
-  impl_->placeRobot(q);
-  DepthSearch search;
-  for (auto& p : impl_->robot) impl_->manager.collide(p.object.get(), &search, keepDeepest);
-  return search.deepest;
+  const Eigen::Vector3d q = placed(qIn);
+  Impl::place(impl_->robot, q);
+  double deepest = 0;
+  for (auto& r : impl_->robot)
+    for (auto& o : impl_->obstacles)
+      if (r.object->getAABB().overlap(o.object->getAABB()))
+        deepest = std::max(deepest, deepestContact(r.object.get(), o.object.get(), 16));
+  return deepest;
 }
 
 double CollisionChecker::penetrationBound(const Eigen::Vector3d& qIn) {
   ++collision_queries_;
-  if (impl_->obstacle_objects == 0) return 0.0;
-  Eigen::Vector3d q = qIn;
-  if (scene_.dim == 2) q.z() = scene_.lo.z();
-  impl_->placeRobot(q);
-  impl_->placeInner(q);
-  DepthSearch search;
-  search.primitivesOnly = true;
-  for (auto& p : impl_->inner) impl_->manager.collide(p.object.get(), &search, keepDeepest);
-  return std::isfinite(search.deepest) ? search.deepest : 0.0;
+  const Eigen::Vector3d q = placed(qIn);
+  Impl::place(impl_->inner, q);
+  double deepest = 0;
+  for (auto& r : impl_->inner)
+    for (auto& o : impl_->obstacles)
+      if (exactWithSphere(o.object.get()) && r.object->getAABB().overlap(o.object->getAABB()))
+        deepest = std::max(deepest, deepestContact(r.object.get(), o.object.get(), 1));
+  return deepest;
 }
-
-namespace {
-Eigen::AlignedBox3d toBox(const fcl::AABBd& b) { return Eigen::AlignedBox3d(b.min_, b.max_); }
-}  // namespace
 
 Eigen::AlignedBox3d CollisionChecker::obstacleBox(size_t i) const {
   Eigen::AlignedBox3d box;
-  for (const auto& p : impl_->obstacles.at(i)) box.extend(toBox(p.object->getAABB()));
+  const auto [first, last] = impl_->bodyParts.at(i);
+  for (size_t k = first; k < last; ++k) box.extend(impl_->obstacles[k].box);
   return box;
 }
 
 Eigen::AlignedBox3d CollisionChecker::robotBox() const {
   Eigen::AlignedBox3d box;
-  for (const auto& p : impl_->robot) {
-    // The geometry's local box, moved by the shape pose: 8 corners bound the rotated box.
-    const auto& g = p.object->collisionGeometry();
-    const fcl::AABBd& local = g->aabb_local;
-    for (int c = 0; c < 8; ++c) {
-      const Eigen::Vector3d corner((c & 1) ? local.max_.x() : local.min_.x(), (c & 2) ? local.max_.y() : local.min_.y(),
-                                   (c & 4) ? local.max_.z() : local.min_.z());
-      box.extend(p.local * corner);
-    }
-  }
+  for (const auto& p : impl_->robot) box.extend(p.box);
   return box;
 }
 
@@ -217,13 +284,15 @@ Eigen::AlignedBox3d CollisionChecker::cObstacleBox(size_t i) const {
 }
 
 void CollisionChecker::setObstaclePose(size_t i, const Eigen::Isometry3d& pose) {
-  if (i >= impl_->obstacles.size()) throw InputError(scene_.file, 0, "no obstacle with index " + std::to_string(i));
+  if (i >= impl_->bodyParts.size()) throw InputError(scene_.file, 0, "no obstacle with index " + std::to_string(i));
   scene_.obstacles[i].pose = pose;
-  for (auto& p : impl_->obstacles[i]) {
+  const auto [first, last] = impl_->bodyParts[i];
+  for (size_t k = first; k < last; ++k) {
+    auto& p = impl_->obstacles[k];
     p.object->setTransform(pose * p.local);
     p.object->computeAABB();
+    p.box = Impl::boxOf(*p.object);
   }
-  impl_->manager.update();
 }
 
 }  // namespace ariadne

@@ -79,10 +79,11 @@ void Decomposition::inherit(const Node& parent, unsigned child, Node& c) const {
 // The centre counts as one more probe (known after the clearance query), the samples as the rest.
 Decomposition::Fate Decomposition::classify(Node& n, CollisionChecker& checker) {
   if (n.level < min_depth_) return Fate::Split;
-  const double c = checker.clearance(nodeCentre(n));
+  const double r = halfDiagonal(n.level);
+  const auto near = checker.proximity(nodeCentre(n), r);
   ++stats_.distance_queries;
-  n.clearance = static_cast<float>(std::min(c, 1e30));
-  if (c >= halfDiagonal(n.level)) {
+  n.centre = near == CollisionChecker::Proximity::Colliding ? 0 : 1;
+  if (near == CollisionChecker::Proximity::Clear) {
     n.certified = true;
     return Fate::Leaf;
   }
@@ -91,7 +92,7 @@ Decomposition::Fate Decomposition::classify(Node& n, CollisionChecker& checker) 
     // Check only while the class (passable or C_O) is still open.
     const std::uint64_t mask = (std::uint64_t{1} << m) - 1;
     int known = std::popcount(n.probed & mask) + 1;
-    int freeCount = std::popcount(n.free & mask) + (c > 0 ? 1 : 0);
+    int freeCount = std::popcount(n.free & mask) + n.centre;
     const double total = m + 1;
     for (int j = 0; j < m; ++j) {
       if (n.probed & (std::uint64_t{1} << j)) continue;
@@ -102,9 +103,9 @@ Decomposition::Fate Decomposition::classify(Node& n, CollisionChecker& checker) 
     }
     return Fate::Leaf;
   }
-  if (c > 0) return Fate::Split;  // free centre, boundary within the cell's ball
+  if (n.centre == 1) return Fate::Split;  // free centre, boundary within the cell's ball
   ++stats_.distance_queries;
-  if (checker.penetrationBound(nodeCentre(n)) >= halfDiagonal(n.level)) {
+  if (checker.penetrationBound(nodeCentre(n)) >= r) {
     n.blocked = true;
     return Fate::Leaf;
   }
@@ -116,8 +117,8 @@ double Decomposition::transparency(std::int32_t leaf) const {
   if (n.certified) return 1.0;
   if (n.blocked) return 0.0;
   const std::uint64_t mask = (std::uint64_t{1} << samples_per_cell_) - 1;
-  const int known = std::popcount(n.probed & mask) + (n.clearance >= 0 ? 1 : 0);
-  const int freeCount = std::popcount(n.free & mask) + (n.clearance > 0 ? 1 : 0);
+  const int known = std::popcount(n.probed & mask) + (n.centre >= 0 ? 1 : 0);
+  const int freeCount = std::popcount(n.free & mask) + (n.centre == 1 ? 1 : 0);
   return known > 0 ? static_cast<double>(freeCount) / known : 0.0;
 }
 
@@ -160,7 +161,7 @@ PlanStatus Decomposition::grow(CollisionChecker& checker, const Termination& sto
       Node& n = nodes_[ni];
       n.probed = old.probed;
       n.free = old.free;
-      n.clearance = old.clearance;
+      n.centre = old.centre;
       n.certified = old.certified;
       n.blocked = old.blocked;
       oldFirst = old.first_child;
@@ -178,6 +179,7 @@ PlanStatus Decomposition::grow(CollisionChecker& checker, const Termination& sto
       Node child;
       const Node& parent = nodes_[ni];
       child.level = static_cast<std::uint8_t>(parent.level + 1);
+      child.parent = ni;
       for (int a = 0; a < dim_; ++a) child.idx[a] = 2 * parent.idx[a] + ((static_cast<unsigned>(c) >> a) & 1u);
       inherit(parent, static_cast<unsigned>(c), child);
       nodes_.push_back(child);
@@ -189,9 +191,14 @@ PlanStatus Decomposition::grow(CollisionChecker& checker, const Termination& sto
   return PlanStatus::Solved;
 }
 
-std::int32_t Decomposition::findNode(int level, const std::array<std::uint32_t, 3>& idx) const noexcept {
-  std::int32_t n = 0;
-  for (int k = 0; k < level; ++k) {
+std::int32_t Decomposition::findNode(std::int32_t from, int level, const std::array<std::uint32_t, 3>& idx) const noexcept {
+  // Climb to the first ancestor whose cell contains idx, then descend towards it.
+  const Node& start = nodes_[from];
+  unsigned differing = 0;
+  for (int a = 0; a < dim_; ++a) differing = std::max(differing, static_cast<unsigned>(std::bit_width(start.idx[a] ^ idx[a])));
+  std::int32_t n = from;
+  for (unsigned k = 0; k < differing; ++k) n = nodes_[n].parent;
+  for (int k = level - static_cast<int>(differing); k < level; ++k) {
     const Node& node = nodes_[n];
     if (node.first_child == kNone) return n;
     unsigned c = 0;
@@ -247,7 +254,7 @@ void Decomposition::buildGraph() {
         }
         auto idx = n.idx;
         idx[a] = static_cast<std::uint32_t>(static_cast<std::int64_t>(idx[a]) + dir);
-        const std::int32_t m = findNode(n.level, idx);
+        const std::int32_t m = findNode(leaf_node_[leaf], n.level, idx);
         face.clear();
         if (nodes_[m].first_child == kNone) face.push_back(nodes_[m].leaf);
         else gatherFace(m, a, dir > 0 ? 0u : 1u, face);

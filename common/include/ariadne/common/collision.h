@@ -1,7 +1,7 @@
 #pragma once
 // The one collision interface: the robot translated to configuration q against every obstacle,
-// through FCL (primitives as FCL shapes, meshes as OBBRSS BVH models, obstacles in a dynamic AABB
-// tree). The planner, the guidance code and the experiment runner all use it.
+// through FCL (primitives as FCL shapes, meshes as OBBRSS BVH models; a scan of bounding boxes
+// picks the pairs FCL has to look at). The planner, the guidance code and the experiment runner all use it.
 //
 // Not thread-safe: a query moves the robot's FCL objects. Give each thread its own checker.
 #include <Eigen/Geometry>
@@ -25,6 +25,11 @@ class CollisionChecker {
   // Euclidean distance from the robot at q to the nearest obstacle; 0 when in collision,
   // +infinity when the scene has no obstacle. Any translation shorter than this is free.
   double clearance(const Eigen::Vector3d& q);
+  // Whether every translation of q shorter than `radius` is free (Clear), q is free but an obstacle
+  // is nearer than that (Near), or q itself collides (Colliding). Cheaper than clearance(): it
+  // stops as soon as the answer is known and skips obstacles whose boxes are out of reach.
+  enum class Proximity { Colliding, Near, Clear };
+  Proximity proximity(const Eigen::Vector3d& q, double radius);
   // Deepest penetration of the robot at q into an obstacle (0 when free), from FCL contacts.
   double penetration(const Eigen::Vector3d& q);
   // A lower bound on the translation needed to free the robot at q: the largest penetration depth
@@ -48,6 +53,8 @@ class CollisionChecker {
   std::uint64_t distanceQueries() const { return distance_queries_; }
 
  private:
+  Eigen::Vector3d placed(const Eigen::Vector3d& q) const;  // fixes z in 2-D
+
   struct Impl;
   Scene scene_;
   std::unique_ptr<Impl> impl_;

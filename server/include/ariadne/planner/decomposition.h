@@ -21,7 +21,7 @@
 namespace ariadne::planner {
 
 struct DecompositionStats {
-  std::uint64_t distance_queries = 0;   // clearance at cell centres
+  std::uint64_t distance_queries = 0;   // clearance and penetration queries at cell centres
   std::uint64_t collision_queries = 0;  // samples checked
   std::uint64_t samples_checked = 0;    // samples whose state is known (checked or inherited)
   std::uint64_t cells_reused = 0;       // cells copied unchanged by a warm rebuild
@@ -34,10 +34,11 @@ class Decomposition {
   struct Node {
     std::array<std::uint32_t, 3> idx{};  // per-axis index at this level
     std::int32_t first_child = kNone;    // children are contiguous, 2^d of them
+    std::int32_t parent = kNone;
     std::int32_t leaf = kNone;           // dense leaf id, for leaves
     std::uint64_t probed = 0;            // bit j: sample j of this cell is known
     std::uint64_t free = 0;              // bit j: sample j is free
-    float clearance = -1.f;              // at the centre; -1 when not queried
+    std::int8_t centre = -1;             // the centre probe: -1 not checked, 0 collides, 1 free
     std::uint8_t level = 0;
     bool certified = false;              // whole cell proven free by clearance
     bool blocked = false;                // whole cell proven forbidden by penetration depth
@@ -87,7 +88,9 @@ class Decomposition {
   double halfDiagonal(int level) const;
   PlanStatus grow(CollisionChecker& checker, const Termination& stop, const Decomposition* previous,
                   const Eigen::AlignedBox3d* changed);
-  std::int32_t findNode(int level, const std::array<std::uint32_t, 3>& idx) const noexcept;
+  // The deepest node that holds cell (level, idx), searched from `from`'s lowest ancestor that
+  // also holds it: neighbours are found in the tree, not by scanning a grid.
+  std::int32_t findNode(std::int32_t from, int level, const std::array<std::uint32_t, 3>& idx) const noexcept;
   void gatherFace(std::int32_t n, int axis, unsigned side, std::vector<std::int32_t>& out) const;
   void buildGraph();
 

@@ -1,0 +1,43 @@
+#pragma once
+// Sampling-based peers from OMPL (PRM, RRTConnect) on the same FCL checker: the PRM solution path
+// of guidance method 1, and the baseline the benchmark compares the Kautham planner against.
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "ariadne/common/collision.h"
+#include "ariadne/common/scene.h"
+
+namespace ariadne::planner {
+
+enum class RoadmapKind { Prm, RrtConnect };
+
+struct RoadmapResult {
+  bool solved = false;
+  std::vector<Eigen::Vector3d> path;  // init .. goal, straight segments between waypoints
+  double ms = 0;
+  std::uint64_t checks = 0;  // state validity checks
+};
+
+class RoadmapPlanner {
+ public:
+  // resolution: motion checks every `resolution` metres along an edge (default: half the finest
+  // cell width of the scene's planner settings, so edges cannot jump a wall the cells would see).
+  RoadmapPlanner(const Scene& scene, RoadmapKind kind, double resolution = 0);
+  ~RoadmapPlanner();
+  RoadmapPlanner(const RoadmapPlanner&) = delete;
+  RoadmapPlanner& operator=(const RoadmapPlanner&) = delete;
+
+  // Plans with a time limit (OMPL's timedPlannerTerminationCondition); clears earlier results.
+  RoadmapResult solve(const Eigen::Vector3d& init, const Eigen::Vector3d& goal, double seconds);
+  // Shortens a path with OMPL's simplifier (same checker).
+  std::vector<Eigen::Vector3d> simplify(const std::vector<Eigen::Vector3d>& path, double seconds);
+
+  static void seed(unsigned long s);  // OMPL's global seed; call before the first planner exists
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace ariadne::planner
