@@ -495,7 +495,7 @@ Plan view (north up, S start room, G goal):
 %s
 """ % (MAZE_SEED, path_cells, dead_ends, art),
         (0, 0), (1, 1), Robot("cylinder", radius=0.02, length=0.05), (0.5, 0.5), goal,
-        {"max-depth": 8}, robot_name="puck")
+        {"max-depth": 7}, robot_name="puck")
     h = MAZE_WALL / 2
     outer = [Box.from_xy(-h, 1 + h, -h, h), Box.from_xy(-h, 1 + h, 1 - h, 1 + h),
              Box.from_xy(-h, h, -h, 1 + h), Box.from_xy(1 - h, 1 + h, -h, 1 + h)]
@@ -538,7 +538,7 @@ the gaps (0.04 m) alternate between the right end (odd walls, counting from the 
 the left end. A cylinder robot (radius 0.008, length 0.05, C-free lane width 0.024 m) goes
 from the left end of the bottom lane to the left end of the top lane through every lane.
 """, (0, 0), (1, 1), Robot("cylinder", radius=SERP_R, length=0.05), (0.05, 0.025), (0.05, 0.975),
-        {"max-depth": 9}, robot_name="puck")
+        {"max-depth": 8}, robot_name="puck")
     h = SERP_T / 2
     s.add_box("outer-south", Box.from_xy(-h, 1 + h, -h, h))
     s.add_box("outer-north", Box.from_xy(-h, 1 + h, 1 - h, 1 + h))

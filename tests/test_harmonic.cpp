@@ -67,6 +67,7 @@ TEST(Harmonic, NoStallOnALongSerpentineCorridor) {
   KauthamPlanner p(scene);
   ASSERT_EQ(p.solve(), PlanStatus::Solved) << p.message();
   EXPECT_EQ(p.stats().stalled_cells, 0u);
+  EXPECT_STREQ(p.harmonicStats().precision, "xfloat");
   const double Uinit = p.potentials()[p.initCell()];
   EXPECT_GT(Uinit, 745.0) << "the corridor should be long enough that exp(-U) underflows double";
   // Independent check of the property on the whole component.

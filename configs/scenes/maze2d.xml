@@ -198,5 +198,5 @@
     <box size="0.22 0.02 0.2" xyz="0.8 0.9 0"/>
   </obstacle>
   <query init="0.5 0.5" goal="0.95 0.05"/>
-  <planner max-depth="8"/>
+  <planner max-depth="7"/>
 </scene>

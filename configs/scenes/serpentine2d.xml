@@ -81,5 +81,5 @@
     <box size="0.955 0.01 0.2" xyz="0.4775 0.95 0"/>
   </obstacle>
   <query init="0.05 0.025" goal="0.05 0.975"/>
-  <planner max-depth="9"/>
+  <planner max-depth="8"/>
 </scene>

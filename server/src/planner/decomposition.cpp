@@ -1,6 +1,8 @@
 #include "ariadne/planner/decomposition.h"
 
 #include <algorithm>
+#include <atomic>
+#include <thread>
 #include <bit>
 #include <cmath>
 
@@ -47,7 +49,7 @@ Eigen::Vector3d Decomposition::nodeCentre(const Node& n) const {
   return c;
 }
 
-bool Decomposition::sampleFree(Node& n, int j, CollisionChecker& checker) {
+bool Decomposition::sampleFree(Node& n, int j, CollisionChecker& checker, DecompositionStats& stats) const {
   const std::uint64_t bit = std::uint64_t{1} << j;
   if (n.probed & bit) return (n.free & bit) != 0;
   CellIndex idx{};
@@ -57,8 +59,8 @@ bool Decomposition::sampleFree(Node& n, int j, CollisionChecker& checker) {
   Eigen::Vector3d q = lo_;
   const double cells = static_cast<double>(std::uint64_t{1} << lattice_level_);
   for (int a = 0; a < dim_; ++a) q[a] = lo_[a] + (cell[a] + 0.5) / cells * (hi_[a] - lo_[a]);
-  ++stats_.collision_queries;
-  ++stats_.samples_checked;
+  ++stats.collision_queries;
+  ++stats.samples_checked;
   const bool isFree = !checker.inCollision(q);
   n.probed |= bit;
   if (isFree) n.free |= bit;
@@ -77,11 +79,11 @@ void Decomposition::inherit(const Node& parent, unsigned child, Node& c) const {
 }
 
 // The centre counts as one more probe (known after the clearance query), the samples as the rest.
-Decomposition::Fate Decomposition::classify(Node& n, CollisionChecker& checker) {
+Decomposition::Fate Decomposition::classify(Node& n, CollisionChecker& checker, DecompositionStats& stats) const {
   if (n.level < min_depth_) return Fate::Split;
   const double r = halfDiagonal(n.level);
   const auto near = checker.proximity(nodeCentre(n), r);
-  ++stats_.distance_queries;
+  ++stats.distance_queries;
   n.centre = near == CollisionChecker::Proximity::Colliding ? 0 : 1;
   if (near == CollisionChecker::Proximity::Clear) {
     n.certified = true;
@@ -98,13 +100,13 @@ Decomposition::Fate Decomposition::classify(Node& n, CollisionChecker& checker) 
       if (n.probed & (std::uint64_t{1} << j)) continue;
       if ((freeCount + (total - known)) / total < delta_obstacle_) break;  // surely C_O
       if (freeCount / total >= delta_obstacle_) break;                    // surely passable
-      freeCount += sampleFree(n, j, checker) ? 1 : 0;
+      freeCount += sampleFree(n, j, checker, stats) ? 1 : 0;
       ++known;
     }
     return Fate::Leaf;
   }
   if (n.centre == 1) return Fate::Split;  // free centre, boundary within the cell's ball
-  ++stats_.distance_queries;
+  ++stats.distance_queries;
   if (checker.penetrationBound(nodeCentre(n)) >= r) {
     n.blocked = true;
     return Fate::Leaf;
@@ -122,25 +124,23 @@ double Decomposition::transparency(std::int32_t leaf) const {
   return known > 0 ? static_cast<double>(freeCount) / known : 0.0;
 }
 
-PlanStatus Decomposition::build(CollisionChecker& checker, const Termination& stop) {
+PlanStatus Decomposition::build(std::span<CollisionChecker* const> checkers, const Termination& stop) {
   stats_ = {};
-  return grow(checker, stop, nullptr, nullptr);
+  return grow(checkers, stop, nullptr, nullptr);
 }
 
-PlanStatus Decomposition::rebuild(CollisionChecker& checker, const Eigen::AlignedBox3d& changed,
+PlanStatus Decomposition::rebuild(std::span<CollisionChecker* const> checkers, const Eigen::AlignedBox3d& changed,
                                   const Termination& stop) {
   Decomposition previous = *this;
   stats_ = {};
-  return grow(checker, stop, &previous, &changed);
+  return grow(checkers, stop, &previous, &changed);
 }
 
-PlanStatus Decomposition::grow(CollisionChecker& checker, const Termination& stop, const Decomposition* previous,
-                               const Eigen::AlignedBox3d* changed) {
+PlanStatus Decomposition::grow(std::span<CollisionChecker* const> checkers, const Termination& stop,
+                               const Decomposition* previous, const Eigen::AlignedBox3d* changed) {
   nodes_.clear();
   nodes_.push_back(Node{});
   const int children = 1 << dim_;
-  // (new node, matching node of the previous tree or kNone)
-  std::vector<std::pair<std::int32_t, std::int32_t>> queue{{0, previous ? 0 : kNone}};
   auto touches = [&](const Node& n) {
     const Eigen::Vector3d c = nodeCentre(n);
     double d2 = 0;
@@ -151,41 +151,80 @@ PlanStatus Decomposition::grow(CollisionChecker& checker, const Termination& sto
     const double r = halfDiagonal(n.level);
     return d2 <= r * r * (1 + 1e-12);
   };
-  for (std::size_t qi = 0; qi < queue.size(); ++qi) {
-    if ((qi & 255u) == 0 && stop()) return PlanStatus::Timeout;
-    const auto [ni, oi] = queue[qi];
-    std::int32_t oldFirst = kNone;
-    bool split;
-    if (oi != kNone && !touches(nodes_[ni])) {
-      const Node& old = previous->nodes_[oi];
-      Node& n = nodes_[ni];
-      n.probed = old.probed;
-      n.free = old.free;
-      n.centre = old.centre;
-      n.certified = old.certified;
-      n.blocked = old.blocked;
-      oldFirst = old.first_child;
-      split = oldFirst != kNone;
-      ++stats_.cells_reused;
+  // One level at a time: (new node, matching node of the previous tree or kNone). Nodes of a
+  // level are classified independently, so they are shared among the checkers' threads; children
+  // are then created in order, so the tree does not depend on the thread count.
+  std::vector<std::pair<std::int32_t, std::int32_t>> frontier{{0, previous ? 0 : kNone}}, next;
+  std::vector<std::uint8_t> split;
+  std::vector<std::int32_t> oldFirst, work;
+  std::vector<DecompositionStats> local(checkers.size());
+  std::atomic<bool> timedOut{false};
+  while (!frontier.empty()) {
+    if (stop()) return PlanStatus::Timeout;
+    split.assign(frontier.size(), 0);
+    oldFirst.assign(frontier.size(), kNone);
+    work.clear();
+    for (std::size_t k = 0; k < frontier.size(); ++k) {
+      const auto [ni, oi] = frontier[k];
+      if (oi != kNone) oldFirst[k] = previous->nodes_[oi].first_child;
+      if (oi != kNone && !touches(nodes_[ni])) {
+        const Node& old = previous->nodes_[oi];
+        Node& n = nodes_[ni];
+        n.probed = old.probed;
+        n.free = old.free;
+        n.centre = old.centre;
+        n.certified = old.certified;
+        n.blocked = old.blocked;
+        split[k] = old.first_child != kNone;
+        ++stats_.cells_reused;
+      } else {
+        work.push_back(static_cast<std::int32_t>(k));  // fresh: it knows only what its parent passed on
+      }
+    }
+    const std::size_t threads = std::min<std::size_t>(checkers.size(), 1 + work.size() / 256);
+    auto runShare = [&](std::size_t t) {
+      for (std::size_t w = t, count = 0; w < work.size(); w += threads, ++count) {
+        if ((count & 255u) == 255u && (timedOut.load(std::memory_order_relaxed) || stop())) {
+          timedOut = true;
+          return;
+        }
+        const auto k = static_cast<std::size_t>(work[w]);
+        split[k] = classify(nodes_[frontier[k].first], *checkers[t], local[t]) == Fate::Split;
+      }
+    };
+    if (threads <= 1) {
+      runShare(0);
     } else {
-      // Fresh node: what it knows came from its (fresh or copied) parent just now.
-      if (oi != kNone) oldFirst = previous->nodes_[oi].first_child;
-      split = classify(nodes_[ni], checker) == Fate::Split;
+      std::vector<std::thread> pool;
+      for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(runShare, t);
+      runShare(0);
+      for (auto& th : pool) th.join();
     }
-    if (!split) continue;
-    if (static_cast<long>(nodes_.size()) + children > max_cells_) return PlanStatus::TooManyCells;
-    const auto first = static_cast<std::int32_t>(nodes_.size());
-    for (int c = 0; c < children; ++c) {
-      Node child;
-      const Node& parent = nodes_[ni];
-      child.level = static_cast<std::uint8_t>(parent.level + 1);
-      child.parent = ni;
-      for (int a = 0; a < dim_; ++a) child.idx[a] = 2 * parent.idx[a] + ((static_cast<unsigned>(c) >> a) & 1u);
-      inherit(parent, static_cast<unsigned>(c), child);
-      nodes_.push_back(child);
-      queue.emplace_back(first + c, oldFirst == kNone ? kNone : oldFirst + c);
+    if (timedOut) return PlanStatus::Timeout;
+    next.clear();
+    for (std::size_t k = 0; k < frontier.size(); ++k) {
+      if (!split[k]) continue;
+      const std::int32_t ni = frontier[k].first;
+      if (static_cast<long>(nodes_.size()) + children > max_cells_) return PlanStatus::TooManyCells;
+      const auto first = static_cast<std::int32_t>(nodes_.size());
+      for (int c = 0; c < children; ++c) {
+        Node child;
+        const Node& parent = nodes_[ni];
+        child.level = static_cast<std::uint8_t>(parent.level + 1);
+        child.parent = ni;
+        for (int a = 0; a < dim_; ++a) child.idx[a] = 2 * parent.idx[a] + ((static_cast<unsigned>(c) >> a) & 1u);
+        inherit(parent, static_cast<unsigned>(c), child);
+        nodes_.push_back(child);
+        next.emplace_back(first + c, oldFirst[k] == kNone ? kNone : oldFirst[k] + c);
+      }
+      nodes_[ni].first_child = first;
     }
-    nodes_[ni].first_child = first;
+    frontier.swap(next);
+  }
+  for (const auto& l : local) {
+    stats_.distance_queries += l.distance_queries;
+    stats_.collision_queries += l.collision_queries;
+    stats_.samples_checked += l.samples_checked;
   }
   buildGraph();
   return PlanStatus::Solved;

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 #include <variant>
 
 #include "sparse_ldl.h"
@@ -101,6 +102,7 @@ struct HarmonicFunction::Impl {
     auto& f = ldl.template emplace<SparseLdl<S>>();
     if (!f.factor(A)) throw std::runtime_error("harmonic function: singular cell-graph Laplacian");
     stats.factor_nonzeros = f.nonZeros();
+    stats.precision = std::is_same_v<S, XFloat> ? "xfloat" : std::is_same_v<S, double> ? "double" : "long double";
     stats.unknowns = static_cast<std::size_t>(n);
   }
 

@@ -1,6 +1,8 @@
 #include "ariadne/planner/planner.h"
 
+#include <algorithm>
 #include <chrono>
+#include <thread>
 #include <cmath>
 #include <sstream>
 
@@ -27,8 +29,15 @@ HarmonicOptions optionsFor(const Scene& scene) {
 
 }  // namespace
 
-KauthamPlanner::KauthamPlanner(const Scene& scene)
-    : checker_(scene), dec_(scene), hf_(optionsFor(scene)), init_(scene.init), goal_(scene.goal) {}
+KauthamPlanner::KauthamPlanner(const Scene& scene, unsigned threads)
+    : checker_(scene), dec_(scene), hf_(optionsFor(scene)), init_(scene.init), goal_(scene.goal) {
+  if (threads == 0) threads = std::clamp(std::thread::hardware_concurrency(), 1u, 8u);
+  checkers_.push_back(&checker_);
+  for (unsigned t = 1; t < threads; ++t) {
+    workers_.push_back(std::make_unique<CollisionChecker>(scene));
+    checkers_.push_back(workers_.back().get());
+  }
+}
 
 bool KauthamPlanner::checkQuery(const Eigen::Vector3d& q, const char* what) {
   if (!scene().inBounds(q)) {
@@ -58,7 +67,7 @@ PlanStatus KauthamPlanner::solve(const Termination& stop) {
   const auto t0 = std::chrono::steady_clock::now();
   built_ = false;
   if (!checkQuery(init_, "init") || !checkQuery(goal_, "goal")) return status_;
-  status_ = dec_.build(checker_, stop);
+  status_ = dec_.build(checkers_, stop);
   if (status_ != PlanStatus::Solved) {
     message_ = status_ == PlanStatus::TooManyCells
                    ? "the cell tree would exceed max-cells = " + std::to_string(scene().planner.max_cells) +
@@ -144,17 +153,17 @@ PlanStatus KauthamPlanner::setInit(const Eigen::Vector3d& init) {
 PlanStatus KauthamPlanner::moveObstacle(std::size_t index, const Eigen::Isometry3d& pose, const Termination& stop) {
   const auto t0 = std::chrono::steady_clock::now();
   Eigen::AlignedBox3d changed = checker_.cObstacleBox(index);  // throws for a bad index
-  checker_.setObstaclePose(index, pose);
+  for (auto* c : checkers_) c->setObstaclePose(index, pose);
   changed.extend(checker_.cObstacleBox(index));
   if (!built_) return solve(stop);
   if (checker_.inCollision(init_) || checker_.inCollision(goal_)) {
     // Still rebuild: the model must match the world even when the query became invalid.
-    dec_.rebuild(checker_, changed, stop);
+    dec_.rebuild(checkers_, changed, stop);
     status_ = PlanStatus::InvalidQuery;
     message_ = "after the obstacle moved, init or goal is in collision";
     return status_;
   }
-  status_ = dec_.rebuild(checker_, changed, stop);
+  status_ = dec_.rebuild(checkers_, changed, stop);
   if (status_ != PlanStatus::Solved) {
     built_ = false;
     message_ = "the decomposition could not be rebuilt: " + std::string(toString(status_));

@@ -100,6 +100,7 @@ nlohmann::json planJson(const KauthamPlanner& P) {
   j["collision_checks"] = st.collision_checks;
   j["hf_method"] = s.planner.hf_method;
   j["hf_iterations"] = st.hf_iterations;
+  j["hf_precision"] = P.harmonicStats().precision;
   j["hf_unknowns"] = st.hf_unknowns;
   j["stalled_cells"] = st.stalled_cells;
   j["decompose_ms"] = st.decompose_ms;

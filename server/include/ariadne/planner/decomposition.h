@@ -46,11 +46,17 @@ class Decomposition {
 
   explicit Decomposition(const Scene& scene);
 
-  // Builds the tree from scratch.
-  PlanStatus build(CollisionChecker& checker, const Termination& stop);
+  // Builds the tree from scratch. One thread per checker (each thread needs its own: a checker
+  // is not thread-safe); the tree is the same whatever their number.
+  PlanStatus build(std::span<CollisionChecker* const> checkers, const Termination& stop);
+  PlanStatus build(CollisionChecker& checker, const Termination& stop) {
+    CollisionChecker* one[] = {&checker};
+    return build(one, stop);
+  }
   // Rebuilds after a change confined to `changed` (a C-space box): cells whose circumscribed
   // ball misses it are copied from the current tree without a query.
-  PlanStatus rebuild(CollisionChecker& checker, const Eigen::AlignedBox3d& changed, const Termination& stop);
+  PlanStatus rebuild(std::span<CollisionChecker* const> checkers, const Eigen::AlignedBox3d& changed,
+                     const Termination& stop);
 
   int dim() const noexcept { return dim_; }
   int maxDepth() const noexcept { return max_depth_; }
@@ -80,14 +86,14 @@ class Decomposition {
 
  private:
   enum class Fate { Split, Leaf };
-  Fate classify(Node& n, CollisionChecker& checker);
-  bool sampleFree(Node& n, int j, CollisionChecker& checker);
+  Fate classify(Node& n, CollisionChecker& checker, DecompositionStats& stats) const;
+  bool sampleFree(Node& n, int j, CollisionChecker& checker, DecompositionStats& stats) const;
   void inherit(const Node& parent, unsigned child, Node& c) const;
   Eigen::Vector3d nodeCentre(const Node& n) const;
   Eigen::Vector3d nodeSize(int level) const;
   double halfDiagonal(int level) const;
-  PlanStatus grow(CollisionChecker& checker, const Termination& stop, const Decomposition* previous,
-                  const Eigen::AlignedBox3d* changed);
+  PlanStatus grow(std::span<CollisionChecker* const> checkers, const Termination& stop,
+                  const Decomposition* previous, const Eigen::AlignedBox3d* changed);
   // The deepest node that holds cell (level, idx), searched from `from`'s lowest ancestor that
   // also holds it: neighbours are found in the tree, not by scanning a grid.
   std::int32_t findNode(std::int32_t from, int level, const std::array<std::uint32_t, 3>& idx) const noexcept;

@@ -9,9 +9,10 @@
 // goal, rising away from it, +inf where the goal cannot be reached.
 //
 // Default method: sparse LDL^T with a fill-reducing (AMD) order in XFloat, a double mantissa with
-// an unbounded exponent, because along long corridors φ leaves double's range and every
-// iterative method then stalls (docs/planner.md). The factor depends on the cells only, so a goal
-// move costs one forward and back substitution.
+// an unbounded exponent: along long corridors φ leaves double's range (and long double's, for
+// long enough ones), where iterative methods and double factorisations stall (docs/planner.md).
+// XFloat costs about 1.3 times double here. The factor depends on the cells only, so a goal move
+// costs one forward and back substitution.
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -44,6 +45,7 @@ struct HarmonicStats {
   int iterations = 0;                // sweeps (iterative) or 1 (direct)
   bool converged = true;
   std::size_t factor_nonzeros = 0;   // direct methods
+  const char* precision = "";        // direct methods: the scalar of the factor in use
   double setup_ms = 0, solve_ms = 0;
 };
 

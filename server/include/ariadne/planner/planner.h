@@ -5,6 +5,7 @@
 // then solve(termination) -> status. Setup errors throw; solve() reports through its status.
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -31,8 +32,9 @@ struct PlanStats {
 
 class KauthamPlanner {
  public:
-  // Builds the collision model. Throws InputError for a scene FCL cannot model.
-  explicit KauthamPlanner(const Scene& scene);
+  // Builds the collision model, one per decomposition thread (threads = 0: one per core, at most
+  // 8). Throws InputError for a scene FCL cannot model.
+  explicit KauthamPlanner(const Scene& scene, unsigned threads = 0);
 
   // Cold plan: decomposition, harmonic function, channel.
   PlanStatus solve(const Termination& stop = Termination::never());
@@ -66,6 +68,7 @@ class KauthamPlanner {
   std::vector<std::int32_t> localChannel(std::int32_t from) const;
 
   const PlanStats& stats() const noexcept { return stats_; }
+  const HarmonicStats& harmonicStats() const noexcept { return hf_.stats(); }
   PlanStatus status() const noexcept { return status_; }
   // Why the last status is not Solved, in words for a person.
   const std::string& message() const noexcept { return message_; }
@@ -76,6 +79,8 @@ class KauthamPlanner {
   std::vector<std::uint8_t> passableSet() const;
 
   CollisionChecker checker_;
+  std::vector<std::unique_ptr<CollisionChecker>> workers_;  // more decomposition threads
+  std::vector<CollisionChecker*> checkers_;                 // checker_ first, then the workers
   Decomposition dec_;
   HarmonicFunction hf_;
   Eigen::Vector3d init_, goal_;
