@@ -8,6 +8,7 @@
 #include <fcl/narrowphase/distance.h>
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include "ariadne/common/error.h"
@@ -62,7 +63,44 @@ struct CollisionChecker::Impl {
   // serves (tens to hundreds of parts) it is cheaper than FCL's tree, whose distance queries visit
   // many nodes, and it lets a threshold query stop at the first pair that decides it.
   std::vector<Part> obstacles;
+  struct Box {
+    double lo[3], hi[3];
+  };
+  std::vector<Box> boxes;                    // obstacles' world boxes, packed for the scan
+  std::vector<std::uint8_t> sphereExact;     // obstacle is a box or sphere: exact depth with a sphere
   std::vector<std::pair<size_t, size_t>> bodyParts;  // per body: [first, last) in obstacles
+
+  void packBox(size_t k) {
+    const auto& b = obstacles[k].box;
+    for (int a = 0; a < 3; ++a) {
+      boxes[k].lo[a] = b.min()[a];
+      boxes[k].hi[a] = b.max()[a];
+    }
+  }
+  // Calls f(k, overlapping) for each obstacle whose box lies nearer than `reach` to [lo, hi]
+  // (reach 0: boxes that touch or overlap). The scan avoids square roots and temporaries.
+  template <class F>
+  bool forNear(const Eigen::AlignedBox3d& b, double reach, F&& f) const {
+    const double r2 = reach * reach;
+    const double* lo = b.min().data();
+    const double* hi = b.max().data();
+    for (size_t k = 0; k < boxes.size(); ++k) {
+      const Box& o = boxes[k];
+      double d2 = 0;
+      bool out = false;
+      for (int a = 0; a < 3; ++a) {
+        const double g = std::max(o.lo[a] - hi[a], lo[a] - o.hi[a]);
+        if (g > reach) {
+          out = true;
+          break;
+        }
+        if (g > 0) d2 += g * g;
+      }
+      if (out || (reach > 0 ? d2 >= r2 : d2 > 0)) continue;
+      if (f(k, d2 == 0)) return true;  // f asks to stop
+    }
+    return false;
+  }
   std::vector<Shape> robotShapes;
   int dim = 3;
   // Per radius asked for: each robot part grown to contain its sweep over every translation
@@ -166,7 +204,10 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
       p.object->setTransform(body.pose * s.pose);
       p.object->computeAABB();
       p.box = Impl::boxOf(*p.object);
+      impl_->sphereExact.push_back(s.kind == Shape::Kind::Box || s.kind == Shape::Kind::Sphere);
       impl_->obstacles.push_back(std::move(p));
+      impl_->boxes.emplace_back();
+      impl_->packBox(impl_->obstacles.size() - 1);
     }
     impl_->bodyParts.emplace_back(first, impl_->obstacles.size());
   }
@@ -186,14 +227,14 @@ bool CollisionChecker::inCollision(const Eigen::Vector3d& qIn) {
   bool placedYet = false;
   for (auto& r : impl_->robot) {
     const Eigen::AlignedBox3d rb(r.box.min() + q, r.box.max() + q);
-    for (auto& o : impl_->obstacles) {
-      if (!rb.intersects(o.box)) continue;
-      if (!placedYet) {
-        Impl::place(impl_->robot, q);
-        placedYet = true;
-      }
-      if (pairCollides(r.object.get(), o.object.get())) return true;
-    }
+    if (impl_->forNear(rb, 0.0, [&](size_t k, bool) {
+          if (!placedYet) {
+            Impl::place(impl_->robot, q);
+            placedYet = true;
+          }
+          return pairCollides(r.object.get(), impl_->obstacles[k].object.get());
+        }))
+      return true;
   }
   return false;
 }
@@ -218,27 +259,26 @@ CollisionChecker::Proximity CollisionChecker::proximity(const Eigen::Vector3d& q
   ++distance_queries_;
   const Eigen::Vector3d q = placed(qIn);
   auto& grown = impl_->grownParts(radius);
-  bool placedYet = false, near = false;
-  for (size_t i = 0; i < impl_->robot.size(); ++i) {
+  bool placedYet = false, near = false, colliding = false;
+  for (size_t i = 0; i < impl_->robot.size() && !colliding; ++i) {
     auto& r = impl_->robot[i];
     auto& g = grown[i];
     const Eigen::AlignedBox3d rb(r.box.min() + q, r.box.max() + q);
-    for (auto& o : impl_->obstacles) {
-      const double gap = boxDistance(rb, o.box);
-      if (gap >= radius) continue;  // this pair cannot spoil the certificate
+    // Pairs whose boxes are `radius` apart or more cannot spoil the certificate.
+    impl_->forNear(rb, radius, [&](size_t k, bool overlapping) {
       if (!placedYet) {
         Impl::place(impl_->robot, q);
         Impl::place(grown, q);
         placedYet = true;
       }
-      if (gap == 0.0 && pairCollides(r.object.get(), o.object.get())) return Proximity::Colliding;
+      auto* o = impl_->obstacles[k].object.get();
+      if (overlapping && pairCollides(r.object.get(), o)) return colliding = true;
       // Once one pair is nearer than radius, only a collision can still change the answer.
-      if (!near)
-        near = g.object ? pairCollides(g.object.get(), o.object.get())
-                        : pairDistance(r.object.get(), o.object.get()) < radius;
-    }
+      if (!near) near = g.object ? pairCollides(g.object.get(), o) : pairDistance(r.object.get(), o) < radius;
+      return false;
+    });
   }
-  return near ? Proximity::Near : Proximity::Clear;
+  return colliding ? Proximity::Colliding : near ? Proximity::Near : Proximity::Clear;
 }
 
 double CollisionChecker::penetration(const Eigen::Vector3d& qIn) {
@@ -256,12 +296,20 @@ double CollisionChecker::penetration(const Eigen::Vector3d& qIn) {
 double CollisionChecker::penetrationBound(const Eigen::Vector3d& qIn) {
   ++collision_queries_;
   const Eigen::Vector3d q = placed(qIn);
-  Impl::place(impl_->inner, q);
+  bool placedYet = false;
   double deepest = 0;
-  for (auto& r : impl_->inner)
-    for (auto& o : impl_->obstacles)
-      if (exactWithSphere(o.object.get()) && r.object->getAABB().overlap(o.object->getAABB()))
-        deepest = std::max(deepest, deepestContact(r.object.get(), o.object.get(), 1));
+  for (auto& r : impl_->inner) {
+    const Eigen::AlignedBox3d rb(r.box.min() + q, r.box.max() + q);
+    impl_->forNear(rb, 0.0, [&](size_t k, bool) {
+      if (!impl_->sphereExact[k]) return false;
+      if (!placedYet) {
+        Impl::place(impl_->inner, q);
+        placedYet = true;
+      }
+      deepest = std::max(deepest, deepestContact(r.object.get(), impl_->obstacles[k].object.get(), 1));
+      return false;
+    });
+  }
   return deepest;
 }
 
@@ -292,6 +340,7 @@ void CollisionChecker::setObstaclePose(size_t i, const Eigen::Isometry3d& pose) 
     p.object->setTransform(pose * p.local);
     p.object->computeAABB();
     p.box = Impl::boxOf(*p.object);
+    impl_->packBox(k);
   }
 }
 

@@ -234,7 +234,7 @@ Scene parseScene(const std::string& xml, const std::string& origin) {
   if (!s.inBounds(s.goal)) r.fail(query, "<query> attribute 'goal' lies outside <bounds>");
 
   if (planner) {
-    r.allowOnly(planner, {"max-depth", "min-depth", "samples-per-cell", "delta-obstacle", "delta-acceptance",
+    r.allowOnly(planner, {"max-depth", "min-depth", "obstacle-depth", "samples-per-cell", "delta-obstacle", "delta-acceptance",
                           "hf-method", "max-cells"});
     auto& p = s.planner;
     const int deepest = maxSupportedDepth(s.dim);
@@ -249,6 +249,7 @@ Scene parseScene(const std::string& xml, const std::string& origin) {
       p.max_depth = static_cast<int>(v);
     }
     p.min_depth = r.optInt(planner, "min-depth", std::min(p.min_depth, p.max_depth), 0, p.max_depth);
+    p.obstacle_depth = r.optInt(planner, "obstacle-depth", -1, 1, p.max_depth);
     p.samples_per_cell = r.optInt(planner, "samples-per-cell", 0, 0, 4096);
     p.delta_obstacle = r.optNumber(planner, "delta-obstacle", p.delta_obstacle);
     p.delta_acceptance = r.optNumber(planner, "delta-acceptance", p.delta_acceptance);

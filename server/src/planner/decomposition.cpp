@@ -25,6 +25,8 @@ Decomposition::Decomposition(const Scene& scene)
       hi_(scene.hi),
       max_depth_(scene.planner.max_depth),
       min_depth_(std::min(scene.planner.min_depth, scene.planner.max_depth)),
+      obstacle_depth_(scene.planner.obstacle_depth < 0 ? std::max(scene.planner.max_depth - 1, 1)
+                                                       : std::min(scene.planner.obstacle_depth, scene.planner.max_depth)),
       samples_per_cell_(scene.planner.samples_per_cell > 0 ? scene.planner.samples_per_cell : (1 << scene.dim)),
       lattice_level_(scene.planner.max_depth + 3),
       max_cells_(scene.planner.max_cells),
@@ -90,7 +92,9 @@ Decomposition::Fate Decomposition::classify(Node& n, CollisionChecker& checker, 
     return Fate::Leaf;
   }
   const int m = samples_per_cell_;
-  if (n.level >= max_depth_) {
+  // A cell with a forbidden centre stops at obstacle-depth: what free sliver it may hold is left
+  // out, a margin of at most its half-diagonal that costs the guidance nothing.
+  if (n.level >= max_depth_ || (n.centre == 0 && n.level >= obstacle_depth_)) {
     // Check only while the class (passable or C_O) is still open.
     const std::uint64_t mask = (std::uint64_t{1} << m) - 1;
     int known = std::popcount(n.probed & mask) + 1;

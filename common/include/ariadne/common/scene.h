@@ -34,6 +34,7 @@ struct Body {
 struct PlannerParams {
   int max_depth = 8;             // deepest level of the 2^d-tree
   int min_depth = 2;             // cells shallower than this are always split
+  int obstacle_depth = -1;       // cells with a forbidden centre are not split below this; -1 = max-depth - 1
   int samples_per_cell = 0;      // samples checked per cell before calling it homogeneous; 0 = 2^d
   double delta_obstacle = 1.0;   // cells with transparency below this are C_O
   double delta_acceptance = 1.0; // channel cells with transparency at least this are C_H1

@@ -3,7 +3,8 @@
 // Cells group the samples of the deterministic sequence. A cell is a free leaf as soon as the
 // FCL clearance at its centre covers its circumscribed ball, and an obstacle leaf as soon as the
 // penetration depth there does (certificates, as in Rosell, Vázquez and Pérez, IROS 2007, not
-// guesses from a few samples); otherwise it is split, down to max-depth, where its transparency
+// guesses from a few samples); otherwise it is split, down to max-depth (obstacle-depth, one level
+// less by default, when its centre is forbidden), where its transparency
 // is the share of free probes (the centre and the cell's samples) among those checked. Checks are
 // lazy: a sample is checked only while its answer can still change the cell's class.
 #include <Eigen/Geometry>
@@ -102,7 +103,7 @@ class Decomposition {
 
   int dim_;
   Eigen::Vector3d lo_, hi_;
-  int max_depth_, min_depth_, samples_per_cell_, lattice_level_;
+  int max_depth_, min_depth_, obstacle_depth_, samples_per_cell_, lattice_level_;
   long max_cells_;
   double delta_obstacle_;
   SdkSequence sdk_;
