@@ -86,10 +86,17 @@ int main(int argc, char** argv) {
     row["scene"] = scene.name;
     row["max_depth"] = scene.planner.max_depth;
 
-    Sample cold, goalMove, obstacleMove;
+    Sample cold, goalMove, obstacleMove, rrt, prm;
     PlanStats stats;
     std::size_t factorNnz = 0;
+    // The peers run in turn with the Kautham planner, so a noisy spell hits all of them alike.
+    RoadmapPlanner rrtPeer(scene, RoadmapKind::RrtConnect), prmPeer(scene, RoadmapKind::Prm);
     for (int r = 0; r < runs; ++r) {
+      for (auto* peer : {&rrtPeer, &prmPeer}) {
+        auto res = peer->solve(scene.init, scene.goal, omplSeconds);
+        Sample& s = peer == &prmPeer ? prm : rrt;
+        (res.solved ? s.ms.push_back(res.ms) : void(++s.failures));
+      }
       KauthamPlanner p(scene);
       const auto t0 = std::chrono::steady_clock::now();
       const auto st = p.solve();
@@ -134,7 +141,7 @@ int main(int argc, char** argv) {
       std::vector<std::uint8_t> passable(p.decomposition().leafCount());
       for (std::size_t i = 0; i < passable.size(); ++i) passable[i] = p.passable(static_cast<std::int32_t>(i));
       nlohmann::json methods = nlohmann::json::object();
-      for (auto m : {HarmonicMethod::LdltXFloat, HarmonicMethod::LdltLongDouble, HarmonicMethod::LdltDouble,
+      for (auto m : {HarmonicMethod::Ldlt, HarmonicMethod::LdltXFloat, HarmonicMethod::LdltLongDouble, HarmonicMethod::LdltDouble,
                      HarmonicMethod::GaussSeidel, HarmonicMethod::Sor, HarmonicMethod::LogGaussSeidel}) {
         HarmonicOptions o;
         o.method = m;
@@ -158,16 +165,6 @@ int main(int argc, char** argv) {
       row["hf_factor_nonzeros"] = factorNnz;
     }
 
-    // OMPL peers on the same checker.
-    Sample rrt, prm;
-    for (auto kind : {RoadmapKind::RrtConnect, RoadmapKind::Prm}) {
-      RoadmapPlanner peer(scene, kind);
-      Sample& s = kind == RoadmapKind::Prm ? prm : rrt;
-      for (int r = 0; r < runs; ++r) {
-        auto res = peer.solve(scene.init, scene.goal, omplSeconds);
-        (res.solved ? s.ms.push_back(res.ms) : void(++s.failures));
-      }
-    }
     row["rrtconnect"] = rrt.json();
     row["prm"] = prm.json();
     const double best = std::min(std::isnan(rrt.median()) ? 1e300 : rrt.median(), std::isnan(prm.median()) ? 1e300 : prm.median());

@@ -26,7 +26,7 @@ ariadne::Scene smallScene(const std::string& method) {
 TEST(Harmonic, EveryMethodAgreesOnASmallScene) {
   KauthamPlanner ref(smallScene("ldlt-xfloat"));
   ASSERT_EQ(ref.solve(), PlanStatus::Solved);
-  for (const char* m : {"ldlt-longdouble", "ldlt-double", "gauss-seidel", "sor", "log-gauss-seidel"}) {
+  for (const char* m : {"ldlt", "ldlt-longdouble", "ldlt-double", "gauss-seidel", "sor", "log-gauss-seidel"}) {
     KauthamPlanner p(smallScene(m));
     ASSERT_EQ(p.solve(), PlanStatus::Solved) << m;
     ASSERT_EQ(p.potentials().size(), ref.potentials().size());
@@ -67,7 +67,7 @@ TEST(Harmonic, NoStallOnALongSerpentineCorridor) {
   KauthamPlanner p(scene);
   ASSERT_EQ(p.solve(), PlanStatus::Solved) << p.message();
   EXPECT_EQ(p.stats().stalled_cells, 0u);
-  EXPECT_STREQ(p.harmonicStats().precision, "xfloat");
+  EXPECT_STREQ(p.harmonicStats().precision, "double factor, xfloat solve");
   const double Uinit = p.potentials()[p.initCell()];
   EXPECT_GT(Uinit, 745.0) << "the corridor should be long enough that exp(-U) underflows double";
   // Independent check of the property on the whole component.

@@ -56,7 +56,7 @@ TEST(Scene, ParsesEveryShapeAndPose) {
 TEST(Scene, DefaultsWhenPlannerIsAbsent) {
   auto s = parseScene(scene(kBounds + kRobot + kQuery), "t.xml");
   EXPECT_EQ(s.planner.max_depth, 8);
-  EXPECT_EQ(s.planner.hf_method, "ldlt-xfloat");
+  EXPECT_EQ(s.planner.hf_method, "ldlt");
   EXPECT_TRUE(s.obstacles.empty());
 }
 

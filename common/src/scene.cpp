@@ -258,11 +258,11 @@ Scene parseScene(const std::string& xml, const std::string& origin) {
     if (p.delta_acceptance < p.delta_obstacle || p.delta_acceptance > 1)
       r.fail(planner, "<planner> attribute 'delta-acceptance' must lie in [delta-obstacle, 1]");
     if (const char* m = planner->Attribute("hf-method")) {
-      static const std::set<std::string> methods{"ldlt-xfloat", "ldlt-longdouble", "ldlt-double",
+      static const std::set<std::string> methods{"ldlt", "ldlt-xfloat", "ldlt-longdouble", "ldlt-double",
                                                  "gauss-seidel", "sor", "log-gauss-seidel"};
       if (!methods.count(m))
         r.fail(planner, std::string("<planner> attribute 'hf-method': unknown method '") + m +
-                            "' (expected ldlt-xfloat, ldlt-longdouble, ldlt-double, gauss-seidel, sor or "
+                            "' (expected ldlt, ldlt-xfloat, ldlt-longdouble, ldlt-double, gauss-seidel, sor or "
                             "log-gauss-seidel)");
       p.hf_method = m;
     }

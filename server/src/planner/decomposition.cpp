@@ -161,7 +161,10 @@ PlanStatus Decomposition::grow(std::span<CollisionChecker* const> checkers, cons
   std::vector<std::pair<std::int32_t, std::int32_t>> frontier{{0, previous ? 0 : kNone}}, next;
   std::vector<std::uint8_t> split;
   std::vector<std::int32_t> oldFirst, work;
-  std::vector<DecompositionStats> local(checkers.size());
+  struct alignas(64) Counters {  // one cache line per thread
+    DecompositionStats s;
+  };
+  std::vector<Counters> local(checkers.size());
   std::atomic<bool> timedOut{false};
   while (!frontier.empty()) {
     if (stop()) return PlanStatus::Timeout;
@@ -185,15 +188,18 @@ PlanStatus Decomposition::grow(std::span<CollisionChecker* const> checkers, cons
         work.push_back(static_cast<std::int32_t>(k));  // fresh: it knows only what its parent passed on
       }
     }
-    const std::size_t threads = std::min<std::size_t>(checkers.size(), 1 + work.size() / 256);
+    const std::size_t threads = std::min<std::size_t>(checkers.size(), 1 + work.size() / 512);
+    // Contiguous shares: neighbouring nodes share cache lines, so interleaving them would make
+    // the threads fight over every line they write.
     auto runShare = [&](std::size_t t) {
-      for (std::size_t w = t, count = 0; w < work.size(); w += threads, ++count) {
+      const std::size_t begin = work.size() * t / threads, end = work.size() * (t + 1) / threads;
+      for (std::size_t w = begin, count = 0; w < end; ++w, ++count) {
         if ((count & 255u) == 255u && (timedOut.load(std::memory_order_relaxed) || stop())) {
           timedOut = true;
           return;
         }
         const auto k = static_cast<std::size_t>(work[w]);
-        split[k] = classify(nodes_[frontier[k].first], *checkers[t], local[t]) == Fate::Split;
+        split[k] = classify(nodes_[frontier[k].first], *checkers[t], local[t].s) == Fate::Split;
       }
     };
     if (threads <= 1) {
@@ -226,9 +232,9 @@ PlanStatus Decomposition::grow(std::span<CollisionChecker* const> checkers, cons
     frontier.swap(next);
   }
   for (const auto& l : local) {
-    stats_.distance_queries += l.distance_queries;
-    stats_.collision_queries += l.collision_queries;
-    stats_.samples_checked += l.samples_checked;
+    stats_.distance_queries += l.s.distance_queries;
+    stats_.collision_queries += l.s.collision_queries;
+    stats_.samples_checked += l.s.samples_checked;
   }
   buildGraph();
   return PlanStatus::Solved;

@@ -24,6 +24,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 }  // namespace
 
 HarmonicMethod parseHarmonicMethod(const std::string& name) {
+  if (name == "ldlt") return HarmonicMethod::Ldlt;
   if (name == "ldlt-xfloat") return HarmonicMethod::LdltXFloat;
   if (name == "ldlt-longdouble") return HarmonicMethod::LdltLongDouble;
   if (name == "ldlt-double") return HarmonicMethod::LdltDouble;
@@ -35,6 +36,7 @@ HarmonicMethod parseHarmonicMethod(const std::string& name) {
 
 const char* toString(HarmonicMethod m) noexcept {
   switch (m) {
+    case HarmonicMethod::Ldlt: return "ldlt";
     case HarmonicMethod::LdltXFloat: return "ldlt-xfloat";
     case HarmonicMethod::LdltLongDouble: return "ldlt-longdouble";
     case HarmonicMethod::LdltDouble: return "ldlt-double";
@@ -106,9 +108,11 @@ struct HarmonicFunction::Impl {
     stats.unknowns = static_cast<std::size_t>(n);
   }
 
-  template <class S>
+  // Solves with the factor held in scalar F, the right-hand side carried in V.
+  template <class F, class V = F>
   void solveAs(std::int32_t goal, std::vector<double>& potential) const {
-    const auto& f = std::get<SparseLdl<S>>(ldl);
+    using S = V;
+    const auto& f = std::get<SparseLdl<F>>(ldl);
     const std::size_t L = dec->leafCount();
     std::vector<S> x(stats_n(), S(0.0));
     x[unknownOf[goal]] = S(1.0);
@@ -162,6 +166,7 @@ void HarmonicFunction::setup(const Decomposition& dec, const std::vector<std::ui
     impl_->diag[i] = s;
   }
   switch (options_.method) {
+    case HarmonicMethod::Ldlt: impl_->factorAs<double>(stats_); break;
     case HarmonicMethod::LdltXFloat: impl_->factorAs<XFloat>(stats_); break;
     case HarmonicMethod::LdltLongDouble: impl_->factorAs<long double>(stats_); break;
     case HarmonicMethod::LdltDouble: impl_->factorAs<double>(stats_); break;
@@ -178,6 +183,18 @@ void HarmonicFunction::solve(std::int32_t goal, std::vector<double>& potential) 
   stats_.iterations = 1;
   stats_.converged = true;
   switch (options_.method) {
+    case HarmonicMethod::Ldlt:
+      // The factor's entries are conductance-sized; it is φ that spans hundreds of decades, so the
+      // substitutions run in XFloat. Should a fill entry have underflowed in double, the check
+      // finds the stall and the factorisation is redone in XFloat.
+      if (std::holds_alternative<SparseLdl<double>>(impl_->ldl)) {
+        impl_->solveAs<double, XFloat>(goal, potential);
+        stats_.precision = "double factor, xfloat solve";
+        if (stalledCells(dec, passable, potential, goal) == 0) break;
+        impl_->factorAs<XFloat>(stats_);
+      }
+      impl_->solveAs<XFloat>(goal, potential);
+      break;
     case HarmonicMethod::LdltXFloat: impl_->solveAs<XFloat>(goal, potential); break;
     case HarmonicMethod::LdltLongDouble: impl_->solveAs<long double>(goal, potential); break;
     case HarmonicMethod::LdltDouble: impl_->solveAs<double>(goal, potential); break;

@@ -25,13 +25,14 @@ class SparseLdl {
     symbolic(A);
     return numeric(A);
   }
-  // x := A^-1 x, in place.
-  void solve(std::vector<S>& x) const {
+  // x := A^-1 x, in place; the right-hand side may use a wider scalar than the factor.
+  template <class V>
+  void solve(std::vector<V>& x) const {
     for (int j = 0; j < n_; ++j)
-      for (std::int32_t p = Lp_[j]; p < Lp_[j + 1]; ++p) x[Li_[p]] -= Lx_[p] * x[j];
-    for (int j = 0; j < n_; ++j) x[j] = x[j] / D_[j];
+      for (std::int32_t p = Lp_[j]; p < Lp_[j + 1]; ++p) x[Li_[p]] -= V(Lx_[p]) * x[j];
+    for (int j = 0; j < n_; ++j) x[j] = x[j] / V(D_[j]);
     for (int j = n_ - 1; j >= 0; --j)
-      for (std::int32_t p = Lp_[j]; p < Lp_[j + 1]; ++p) x[j] -= Lx_[p] * x[Li_[p]];
+      for (std::int32_t p = Lp_[j]; p < Lp_[j + 1]; ++p) x[j] -= V(Lx_[p]) * x[Li_[p]];
   }
   std::size_t nonZeros() const { return Li_.size(); }
 

@@ -38,7 +38,7 @@ struct PlannerParams {
   int samples_per_cell = 0;      // samples checked per cell before calling it homogeneous; 0 = 2^d
   double delta_obstacle = 1.0;   // cells with transparency below this are C_O
   double delta_acceptance = 1.0; // channel cells with transparency at least this are C_H1
-  std::string hf_method = "ldlt-xfloat";  // see HarmonicMethod
+  std::string hf_method = "ldlt";  // see HarmonicMethod
   long max_cells = 4'000'000;    // refuse to grow the tree past this many cells
 };
 

@@ -8,11 +8,13 @@
 // so cells of any size meet consistently. The potential is U = ln φ(goal) − ln φ: U_L = 0 at the
 // goal, rising away from it, +inf where the goal cannot be reached.
 //
-// Default method: sparse LDL^T with a fill-reducing (AMD) order in XFloat, a double mantissa with
-// an unbounded exponent: along long corridors φ leaves double's range (and long double's, for
-// long enough ones), where iterative methods and double factorisations stall (docs/planner.md).
-// XFloat costs about 1.3 times double here. The factor depends on the cells only, so a goal move
-// costs one forward and back substitution.
+// Default method ("ldlt"): sparse LDL^T with a fill-reducing (AMD) order. Along long corridors φ
+// leaves double's range (and long double's, for long enough ones), where iterative methods and
+// double solves stall (docs/planner.md). The factor's entries stay conductance-sized, so it is
+// computed in double, and the substitutions run in XFloat, a double mantissa with an unbounded
+// exponent. The no-stall property is checked after the solve; should it fail (a fill entry lost to
+// underflow), the factorisation is redone in XFloat. The factor depends on the cells only, so a
+// goal move costs one forward and back substitution.
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -23,7 +25,8 @@
 namespace ariadne::planner {
 
 enum class HarmonicMethod {
-  LdltXFloat,      // default: sound at any depth of underflow, and fast
+  Ldlt,            // default: double factor, XFloat substitutions, checked
+  LdltXFloat,      // XFloat throughout
   LdltLongDouble,  // same factorisation in 80-bit long double (range to about 1e-4951)
   LdltDouble,      // same in double: underflows on long mazes
   GaussSeidel,     // φ form, ω = 1
@@ -34,7 +37,7 @@ HarmonicMethod parseHarmonicMethod(const std::string& name);  // throws std::inv
 const char* toString(HarmonicMethod m) noexcept;
 
 struct HarmonicOptions {
-  HarmonicMethod method = HarmonicMethod::LdltXFloat;
+  HarmonicMethod method = HarmonicMethod::Ldlt;
   double omega = 1.5;        // SOR relaxation
   int max_sweeps = 20000;    // iterative methods
   double tolerance = 1e-10;  // iterative methods: largest relative change in a sweep
