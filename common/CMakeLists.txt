@@ -1,6 +1,11 @@
 add_library(ariadne_common
   src/cell.cpp
   src/collision.cpp
+  src/guidance/cell_model.cpp
+  src/guidance/channel_guidance.cpp
+  src/guidance/local_path.cpp
+  src/guidance/path_ball.cpp
+  src/guidance/safety.cpp
   src/mesh_io.cpp
   src/scene.cpp
 )

@@ -1,6 +1,7 @@
 add_library(ariadne_planner
   src/planner/decomposition.cpp
   src/planner/harmonic.cpp
+  src/planner/model.cpp
   src/planner/planner.cpp
   src/planner/report.cpp
   src/planner/roadmap.cpp

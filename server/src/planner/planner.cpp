@@ -181,22 +181,9 @@ Cell KauthamPlanner::cell(std::int32_t leaf) const {
 
 std::int32_t KauthamPlanner::nextCell(std::int32_t leaf) const noexcept {
   if (leaf < 0 || leaf == goal_cell_ || potential_.empty()) return Decomposition::kNone;
-  const bool inChannel = cls_[leaf] == CellClass::Channel;
-  for (int pass = 0; pass < 2; ++pass) {
-    std::int32_t best = Decomposition::kNone;
-    double bestU = potential_[leaf];
-    for (std::int32_t j : dec_.neighbours(leaf)) {
-      if (!passable_[j]) continue;
-      if (pass == 0 && inChannel && cls_[j] != CellClass::Channel) continue;
-      const double u = potential_[j];
-      if (u < bestU || (u == bestU && best != Decomposition::kNone && j < best)) {
-        best = j;
-        bestU = u;
-      }
-    }
-    if (best != Decomposition::kNone || !inChannel) return best;
-  }
-  return Decomposition::kNone;
+  return lowestNeighbour(
+      leaf, dec_.neighbours(leaf), [&](std::int32_t i) { return potential_[i]; }, [&](std::int32_t i) { return cls_[i]; },
+      [&](std::int32_t i) { return passable_[i] != 0; });
 }
 
 std::vector<std::int32_t> KauthamPlanner::localChannel(std::int32_t from) const {

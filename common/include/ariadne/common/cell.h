@@ -2,6 +2,7 @@
 // Cells of the C-space model as both server and client see them.
 #include <Eigen/Core>
 #include <cstdint>
+#include <span>
 
 namespace ariadne {
 
@@ -36,5 +37,29 @@ struct Cell {
     return true;
   }
 };
+
+// Eq. 6 of the Kautham paper over any cell graph: the neighbour with the lowest potential, only
+// among C_H1 neighbours when the cell is in C_H1 (all of them if none of those is lower); ties go
+// to the lower id. -1 when no neighbour is lower. No allocation; safe on the 1 kHz path.
+template <class Potential, class ClassOf, class Passable>
+std::int32_t lowestNeighbour(std::int32_t cell, std::span<const std::int32_t> neighbours, Potential&& potential,
+                             ClassOf&& classOf, Passable&& passable) noexcept {
+  const bool inChannel = classOf(cell) == CellClass::Channel;
+  for (int pass = 0; pass < 2; ++pass) {
+    std::int32_t best = -1;
+    double bestU = potential(cell);
+    for (std::int32_t j : neighbours) {
+      if (!passable(j)) continue;
+      if (pass == 0 && inChannel && classOf(j) != CellClass::Channel) continue;
+      const double u = potential(j);
+      if (u < bestU || (u == bestU && best >= 0 && j < best)) {
+        best = j;
+        bestU = u;
+      }
+    }
+    if (best >= 0 || !inChannel) return best;
+  }
+  return -1;
+}
 
 }  // namespace ariadne

@@ -1,0 +1,42 @@
+#pragma once
+// A guidance method turns the user's configuration and velocity into a force, once per haptic
+// tick. Install (setup) allocates and may throw; tick() allocates nothing, takes no lock and
+// never throws. Forces are in scene units (N, with positions in scene metres); the ForceFilter
+// and the device mapping come after.
+#include <Eigen/Core>
+#include <Eigen/Geometry>  // cross products
+#include <cstdint>
+
+namespace ariadne::guidance {
+
+using Vec3 = Eigen::Vector3d;
+
+// Where the tracker believes the user is (docs/guidance.md draws the machine).
+enum class GuidanceState : std::uint8_t {
+  Idle,         // nothing installed
+  Tracking,     // in the current cell (or on the local path through the previous one)
+  Straying,     // in a free neighbour that is not the next cell: linear penalty back
+  InObstacle,   // in a C_O cell: cubic penalty back
+  OutOfBounds,  // behind the start of the local path: pushed forward
+  OutOfModel,   // outside the C-space bounds or the cached cells: pushed back in
+  AtGoal,       // in the goal cell: snapped to the goal vertex
+};
+const char* toString(GuidanceState s) noexcept;
+
+struct GuidanceTick {
+  Vec3 force = Vec3::Zero();
+  GuidanceState state = GuidanceState::Idle;
+  std::int32_t cell = -1;  // current cell, or current segment/ball index for methods 1 and 2
+  std::int32_t next = -1;
+};
+
+class GuidanceMethod {
+ public:
+  virtual ~GuidanceMethod() = default;
+  virtual const char* name() const noexcept = 0;
+  // Forget the tracking state; the next tick re-acquires from wherever the user is.
+  virtual void reset() noexcept = 0;
+  virtual GuidanceTick tick(const Vec3& q, const Vec3& v) noexcept = 0;
+};
+
+}  // namespace ariadne::guidance

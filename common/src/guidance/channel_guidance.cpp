@@ -1,0 +1,123 @@
+// Real-time: tick() and everything it calls allocate nothing, take no lock and never throw.
+#include "ariadne/guidance/channel_guidance.h"
+
+#include <cmath>
+
+#include "ariadne/guidance/primitives.h"
+
+namespace ariadne::guidance {
+namespace {
+
+// From q to the nearest point of the cell's box, and how far that is.
+Vec3 backInto(const Cell& c, const Vec3& q, int dim) noexcept {
+  Vec3 e = Vec3::Zero();
+  for (int a = 0; a < dim; ++a) {
+    const double lo = c.centre[a] - 0.5 * c.size[a], hi = c.centre[a] + 0.5 * c.size[a];
+    e[a] = std::clamp(q[a], lo, hi) - q[a];
+  }
+  return e;
+}
+
+}  // namespace
+
+void ChannelGuidance::install(const CellModel* model, const GuidanceGains& gains) noexcept {
+  model_ = model;
+  g_ = gains;
+  reset();
+}
+
+void ChannelGuidance::reset() noexcept {
+  prev_ = cur_ = next_ = -1;
+  path_ = LocalPath{};
+}
+
+void ChannelGuidance::enter(std::int32_t cell, bool fromPrevious) noexcept {
+  const CellModel& m = *model_;
+  const LocalSegment previous = seg_;
+  const bool join = fromPrevious && cur_ >= 0 && next_ == cell;
+  prev_ = join ? cur_ : -1;
+  cur_ = cell;
+  next_ = m.nextCell(cell);
+  ++transitions_;
+  if (next_ < 0) {  // the goal cell (or a local minimum, which the planner rules out)
+    path_ = LocalPath{};
+    return;
+  }
+  seg_ = localSegment(m.cells[cur_], m.cells[next_], m.dim);
+  path_ = join ? joinPath(previous, seg_, m.cells[cur_]) : firstPath(seg_);
+}
+
+// Real-time safe.
+GuidanceTick ChannelGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
+  GuidanceTick t;
+  if (!model_ || model_->cells.empty()) return t;
+  const CellModel& m = *model_;
+  const Vec3 Fd = damping(v, g_.k_d);
+
+  // Out of the model: pushed back towards the bounds.
+  const std::int32_t at = m.locate(q, hint_ >= 0 ? hint_ : cur_);
+  if (at < 0) {
+    Vec3 inside = q;
+    for (int a = 0; a < m.dim; ++a) inside[a] = std::clamp(q[a], m.lo[a], m.hi[a]);
+    t.state = GuidanceState::OutOfModel;
+    t.force = g_.k_r * (inside - q) + Fd;
+    t.cell = cur_;
+    t.next = next_;
+    return t;
+  }
+  hint_ = at;
+
+  // Transitions of the FSM.
+  if (cur_ < 0) {
+    if (m.passable(at)) enter(at, false);  // acquire
+  } else if (at == next_) {
+    enter(at, true);  // entering the next cell: c_o <- c_c, c_c <- c_n
+  } else if (at != cur_ && at != prev_ && m.passable(at) && !m.adjacent(cur_, at)) {
+    enter(at, false);  // somewhere else entirely (a jump, a reconnection): re-acquire there
+  }
+  t.cell = cur_;
+  t.next = next_;
+  if (cur_ < 0) {  // started inside C_O: nothing to follow yet, only damping
+    t.state = GuidanceState::InObstacle;
+    t.force = Fd;
+    return t;
+  }
+
+  // At the goal: snap to the goal vertex.
+  if (cur_ == m.goal_cell || next_ < 0) {
+    t.state = GuidanceState::AtGoal;
+    t.force = pointAttraction(q, m.goal, g_.k_t, INFINITY) + Fd;
+    return t;
+  }
+
+  // F_g and F_c from the local path.
+  const PathProjection pr = project(path_, q);
+  const Vec3 Fg = g_.k_g * pr.direction;
+  const Vec3 Fc = g_.k_c * (pr.closest - q);
+  Vec3 Fr = Vec3::Zero();
+  const Cell& cc = m.cells[cur_];
+  const double w = cc.width(m.dim);
+  if (at == cur_ || (at == prev_ && pr.L_first >= 0)) {
+    t.state = GuidanceState::Tracking;  // on the local path through c_o into c_c
+  } else if (pr.L_first < 0 && pr.piece == 0) {
+    // Behind the start of the local path (eq. 26): pushed forward along it.
+    t.state = GuidanceState::OutOfBounds;
+    const double behind = -pr.L_first * (path_.points[1] - path_.points[0]).norm();
+    Fr = g_.k_r * behind * pr.direction;
+  } else {
+    const Vec3 e = backInto(cc, q, m.dim);
+    const double d = e.norm();
+    const Vec3 u = d > 0 ? Vec3(e / d) : Vec3::Zero();
+    if (m.passable(at)) {
+      t.state = GuidanceState::Straying;  // eq. 24, linear penalty
+      Fr = g_.k_r * d * u;
+    } else {
+      t.state = GuidanceState::InObstacle;  // eq. 25, cubic penalty (cubed in units of the cell)
+      Fr = g_.k_r * (d + d * d * d / (w * w)) * u;
+    }
+  }
+  t.force = Fg + Fc + Fr + Fd;
+  return t;
+}
+
+}  // namespace ariadne::guidance

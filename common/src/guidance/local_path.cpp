@@ -1,0 +1,125 @@
+// Real-time safe: every function here is noexcept and allocation-free.
+#include "ariadne/guidance/local_path.h"
+
+#include <cmath>
+
+#include "ariadne/guidance/primitives.h"
+
+namespace ariadne::guidance {
+namespace {
+
+int dominantAxis(const Vec3& v, int dim) noexcept {
+  int a = 0;
+  for (int k = 1; k < dim; ++k)
+    if (std::fabs(v[k]) > std::fabs(v[a])) a = k;
+  return a;
+}
+
+constexpr double kEps = 1e-12;
+
+}  // namespace
+
+const char* toString(JoinKind k) noexcept {
+  switch (k) {
+    case JoinKind::First: return "first";
+    case JoinKind::CollinearParallel: return "collinear-parallel";
+    case JoinKind::CoplanarParallel: return "coplanar-parallel";
+    case JoinKind::NonCoincidentParallel: return "non-coincident-parallel";
+    case JoinKind::CoplanarPerpendicular: return "coplanar-perpendicular";
+    case JoinKind::NonCoplanarPerpendicular: return "non-coplanar-perpendicular";
+  }
+  return "?";
+}
+
+LocalSegment localSegment(const Cell& cc, const Cell& cn, int dim) noexcept {
+  LocalSegment s;
+  const Vec3 v_d = cn.centre - cc.centre;                      // eq. 8
+  const int a = dominantAxis(v_d, dim);                        // eq. 9 (its |v_dy|/|v_dy| typo read as v_dy/|v_dy|)
+  s.v_m = Vec3::Zero();
+  s.v_m[a] = v_d[a] >= 0 ? 1.0 : -1.0;
+  s.w_c = cc.size[a];
+  s.w_n = cn.size[a];
+  const bool currentIsSmaller = !(s.w_n < s.w_c);              // eq. 7
+  s.p_s = currentIsSmaller ? cc.centre : cn.centre;
+  if (currentIsSmaller) {                                      // eqs 10, 11, first cases
+    s.P_l = cc.centre - 0.5 * s.w_c * s.v_m;
+    s.P_h = cc.centre + 0.5 * (s.w_c + s.w_n) * s.v_m;
+  } else {                                                     // second cases
+    s.P_l = s.p_s - (s.w_c + 0.5 * s.w_n) * s.v_m;
+    s.P_h = s.p_s;
+  }
+  return s;
+}
+
+LocalPath firstPath(const LocalSegment& cur) noexcept {
+  LocalPath p;
+  p.points[0] = cur.P_l;
+  p.points[1] = cur.P_h;
+  p.count = 2;
+  p.kind = JoinKind::First;
+  return p;
+}
+
+LocalPath joinPath(const LocalSegment& prev, const LocalSegment& cur, const Cell& cc) noexcept {
+  LocalPath p;
+  p.points[0] = prev.P_l;
+  const Vec3 u = prev.v_m, w = cur.v_m;
+  const Vec3 d = cur.p_s - prev.p_s;                          // eq. 14: v_au
+  int n = 1;
+  if (std::fabs(std::fabs(u.dot(w)) - 1.0) < kEps) {          // eq. 13: parallel
+    const Vec3 off = d - d.dot(w) * w;                        // what separates the two lines
+    // τ_lo is enlarged to the point level with c_c's centre, inside c_c.
+    const Vec3 t1 = prev.p_s + (cc.centre - prev.p_s).dot(u) * u;
+    int axes = 0;
+    for (int a = 0; a < 3; ++a) axes += std::fabs(off[a]) > kEps;
+    if (axes == 0) {
+      p.kind = JoinKind::CollinearParallel;                   // eq. 16
+    } else {
+      p.points[n++] = t1;
+      Vec3 at = t1;
+      for (int a = 0; a < 3; ++a) {                           // one auxiliary segment per offset axis
+        if (std::fabs(off[a]) <= kEps) continue;
+        at[a] += off[a];
+        p.points[n++] = at;
+      }
+      p.kind = axes == 1 ? JoinKind::CoplanarParallel : JoinKind::NonCoincidentParallel;
+    }
+  } else {                                                    // eq. 12: perpendicular
+    const Vec3 corner = prev.p_s + d.dot(u) * u;              // on τ_lo, level with τ_lc
+    const Vec3 third = u.cross(w);
+    const double skew = d.dot(third);
+    p.points[n++] = corner;
+    if (std::fabs(skew) <= kEps) {
+      p.kind = JoinKind::CoplanarPerpendicular;
+    } else {
+      p.points[n++] = corner + skew * third;                  // the auxiliary segment
+      p.kind = JoinKind::NonCoplanarPerpendicular;
+    }
+  }
+  p.points[n++] = cur.P_h;
+  p.count = n;
+  return p;
+}
+
+PathProjection project(const LocalPath& path, const Vec3& q) noexcept {
+  PathProjection best;
+  double bestD2 = INFINITY;
+  for (int k = 0; k + 1 < path.count; ++k) {
+    const Vec3& a = path.points[k];
+    const Vec3& b = path.points[k + 1];
+    if ((b - a).squaredNorm() <= kEps * kEps) continue;
+    const auto pr = projectOnSegment(q, a, b);
+    if (k == 0) best.L_first = pr.L;
+    const double d2 = (pr.closest - q).squaredNorm();
+    if (d2 < bestD2) {
+      bestD2 = d2;
+      best.closest = pr.closest;
+      best.direction = (b - a).normalized();
+      best.piece = k;
+    }
+  }
+  if (!std::isfinite(bestD2) && path.count > 0) best.closest = path.points[0];
+  return best;
+}
+
+}  // namespace ariadne::guidance

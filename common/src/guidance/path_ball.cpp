@@ -1,0 +1,120 @@
+// Methods 1 and 2. Real-time: tick() allocates nothing, takes no lock, never throws.
+#include <cmath>
+#include <stdexcept>
+
+#include "ariadne/guidance/ball_guidance.h"
+#include "ariadne/guidance/path_guidance.h"
+#include "ariadne/guidance/primitives.h"
+
+namespace ariadne::guidance {
+
+const char* toString(GuidanceState s) noexcept {
+  switch (s) {
+    case GuidanceState::Idle: return "idle";
+    case GuidanceState::Tracking: return "tracking";
+    case GuidanceState::Straying: return "straying";
+    case GuidanceState::InObstacle: return "in-obstacle";
+    case GuidanceState::OutOfBounds: return "out-of-bounds";
+    case GuidanceState::OutOfModel: return "out-of-model";
+    case GuidanceState::AtGoal: return "at-goal";
+  }
+  return "?";
+}
+
+void PathGuidance::install(std::vector<Vec3> path, const GuidanceGains& gains) {
+  if (path.size() < 2) throw std::invalid_argument("path guidance needs at least two points");
+  for (const auto& p : path)
+    if (!p.allFinite()) throw std::invalid_argument("path guidance: a path point is not finite");
+  path_ = std::move(path);
+  g_ = gains;
+  segment_ = 0;
+}
+
+// Real-time safe.
+GuidanceTick PathGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
+  GuidanceTick t;
+  if (path_.size() < 2) return t;
+  const std::size_t last = path_.size() - 2;  // index of the last segment
+  // Hand-over: move on while the user is past sa and inside R_sb; step back while behind sa.
+  for (int guard = 0; guard < 4; ++guard) {
+    const double La = projectOnSegment(q, path_[segment_], path_[segment_ + 1]).L;
+    if (La > 1 && segment_ < last && projectOnSegment(q, path_[segment_ + 1], path_[segment_ + 2]).L >= 0) ++segment_;
+    else if (La < 0 && segment_ > 0 && projectOnSegment(q, path_[segment_ - 1], path_[segment_]).L <= 1) --segment_;
+    else break;
+  }
+  const Vec3& a = path_[segment_];
+  const Vec3& b = path_[segment_ + 1];
+  const auto pa = projectOnSegment(q, a, b);
+  t.cell = static_cast<std::int32_t>(segment_);
+  t.next = static_cast<std::int32_t>(std::min(segment_ + 1, last));
+  t.state = GuidanceState::Tracking;
+  Vec3 f = Vec3::Zero();
+  if (pa.L >= 0 && pa.L <= 1) {  // R_sa: segment attraction plus the directed force (eq. 8)
+    const Vec3 v_f = pa.closest - q;
+    if (v_f.norm() <= g_.r_f) f = g_.k_f * v_f + g_.k_dir * (b - a).normalized();
+    else t.state = GuidanceState::OutOfBounds;
+  } else if (pa.L > 1) {
+    // Past the end of sa and not in R_sb: R_p, the vertex; at the last vertex, the goal snap.
+    if (segment_ == last) t.state = GuidanceState::AtGoal;
+    f = pointAttraction(q, b, g_.k_t, g_.r_t);
+    if (f.isZero() && t.state != GuidanceState::AtGoal) t.state = GuidanceState::OutOfBounds;
+  } else {  // before the start of the path
+    f = pointAttraction(q, a, g_.k_t, g_.r_t);
+    t.state = GuidanceState::OutOfBounds;
+  }
+  t.force = f + damping(v, g_.k_d);
+  return t;
+}
+
+void BallGuidance::install(std::vector<Cell> channel, const Vec3& goal, int dim, const GuidanceGains& gains) {
+  if (channel.empty()) throw std::invalid_argument("ball guidance needs a channel of at least one cell");
+  centre_.clear();
+  width_.clear();
+  for (const auto& c : channel) {
+    centre_.push_back(c.centre);
+    width_.push_back(c.width(dim));
+  }
+  goal_ = goal;
+  g_ = gains;
+  current_ = 0;
+}
+
+// Real-time safe.
+GuidanceTick BallGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
+  GuidanceTick t;
+  if (centre_.empty()) return t;
+  const std::size_t last = centre_.size() - 1;
+  // Step 3: entering B_home of a later cell makes it current (a look-ahead of a few cells lets a
+  // fast hand skip a small cell without losing the thread).
+  for (std::size_t j = std::min(last, current_ + 3); j > current_; --j)
+    if ((centre_[j] - q).norm() <= 0.5 * width_[j]) {
+      current_ = j;
+      break;
+    }
+  t.cell = static_cast<std::int32_t>(current_);
+  if (current_ == last) {  // the goal cell: snap to the goal vertex
+    t.state = GuidanceState::AtGoal;
+    t.next = t.cell;
+    t.force = pointAttraction(q, goal_, g_.k_t, std::max(g_.r_t, width_[last])) + damping(v, g_.k_d);
+    return t;
+  }
+  const std::size_t i = current_;
+  t.next = static_cast<std::int32_t>(i + 1);
+  t.state = GuidanceState::Tracking;
+  const Vec3 v_b = centre_[i + 1] - q;
+  const double d = v_b.norm();
+  const double r_home = 0.5 * width_[i + 1];
+  const double r_next = width_[i] + 0.5 * width_[i + 1];
+  Vec3 f = Vec3::Zero();
+  // Eq. 9, with k_c·v_c read as damping that opposes the velocity.
+  if (d > r_next) {
+    f = (g_.k_b + g_.k_o * (d - r_next)) * (v_b / d);
+    t.state = GuidanceState::Straying;
+  } else if (d > r_home) {
+    f = g_.k_b * (v_b / d);
+  }
+  t.force = f + damping(v, g_.k_d);
+  return t;
+}
+
+}  // namespace ariadne::guidance

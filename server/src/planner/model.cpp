@@ -1,0 +1,30 @@
+#include "ariadne/planner/model.h"
+
+namespace ariadne::planner {
+
+guidance::CellModel makeCellModel(const KauthamPlanner& P) {
+  guidance::CellModel m;
+  const auto& s = P.scene();
+  const auto& dec = P.decomposition();
+  m.dim = s.dim;
+  m.lo = s.lo;
+  m.hi = s.hi;
+  m.cells.reserve(dec.leafCount());
+  m.adj_offset.assign(1, 0);
+  for (std::int32_t i = 0; i < static_cast<std::int32_t>(dec.leafCount()); ++i) {
+    m.cells.push_back(P.cell(i));
+    for (std::int32_t j : dec.neighbours(i)) m.adj.push_back(j);
+    m.adj_offset.push_back(static_cast<std::int32_t>(m.adj.size()));
+  }
+  m.goal_cell = P.goalCell();
+  m.goal = P.goal();
+  return m;
+}
+
+std::vector<Cell> channelCells(const KauthamPlanner& P) {
+  std::vector<Cell> out;
+  for (std::int32_t c : P.channel()) out.push_back(P.cell(c));
+  return out;
+}
+
+}  // namespace ariadne::planner
