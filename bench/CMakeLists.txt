@@ -1,2 +1,7 @@
 add_executable(bench_planner bench_planner.cpp)
 target_link_libraries(bench_planner PRIVATE ariadne_planner CLI11::CLI11 ariadne_warnings)
+
+add_executable(bench_guidance bench_guidance.cpp)
+target_include_directories(bench_guidance PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_compile_definitions(bench_guidance PRIVATE ARIADNE_SCENE_DIR="${PROJECT_SOURCE_DIR}/configs/scenes")
+target_link_libraries(bench_guidance PRIVATE ariadne_planner ariadne_warnings)

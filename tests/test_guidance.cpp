@@ -187,6 +187,17 @@ TEST(LocalPath, EveryJoinCase) {
   }
 }
 
+TEST(LocalPath, PastACornerTheNextPieceLeads) {
+  LocalPath p;
+  p.points = {Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(1, 1, 0)};
+  p.count = 3;
+  const auto pr = project(p, Vec3(1.002, 0, 0));  // just beyond the corner
+  expectVec(pr.closest, Vec3(1, 0, 0));
+  expectVec(pr.direction, Vec3(0, 1, 0));
+  EXPECT_EQ(pr.piece, 1);
+  EXPECT_LT(project(p, Vec3(0.5, -0.1, 0)).L_first, 1.0);
+}
+
 TEST(PathGuidance, SegmentPointAndHandOverEqs5To8) {
   GuidanceGains g;
   g.k_d = 0;

@@ -111,7 +111,9 @@ PathProjection project(const LocalPath& path, const Vec3& q) noexcept {
     const auto pr = projectOnSegment(q, a, b);
     if (k == 0) best.L_first = pr.L;
     const double d2 = (pr.closest - q).squaredNorm();
-    if (d2 < bestD2) {
+    // Ties go to the later piece: past a corner both pieces are nearest at the corner, and only
+    // the next piece's direction leads on (the earlier one would hold the user just beyond it).
+    if (d2 <= bestD2 * (1 + 1e-12)) {
       bestD2 = d2;
       best.closest = pr.closest;
       best.direction = (b - a).normalized();

@@ -23,9 +23,13 @@ const char* toString(GuidanceState s) noexcept {
 
 void PathGuidance::install(std::vector<Vec3> path, const GuidanceGains& gains) {
   if (path.size() < 2) throw std::invalid_argument("path guidance needs at least two points");
-  for (const auto& p : path)
+  path_.clear();
+  for (const auto& p : path) {
     if (!p.allFinite()) throw std::invalid_argument("path guidance: a path point is not finite");
-  path_ = std::move(path);
+    // A zero-length segment has no direction and no R_s: drop repeated points.
+    if (path_.empty() || (p - path_.back()).norm() > 1e-9) path_.push_back(p);
+  }
+  if (path_.size() < 2) throw std::invalid_argument("path guidance needs two distinct points");
   g_ = gains;
   segment_ = 0;
 }
@@ -35,12 +39,29 @@ GuidanceTick PathGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
   GuidanceTick t;
   if (path_.size() < 2) return t;
   const std::size_t last = path_.size() - 2;  // index of the last segment
-  // Hand-over: move on while the user is past sa and inside R_sb; step back while behind sa.
+  // Hand-over (eqs 5–7): move on to sb when the user is past sa and inside R_sb. At a turn sharper
+  // than a right angle, walking along sb makes L_sa shrink again, so sb is also taken when it is
+  // the nearer segment; back to the previous one only when behind sa and nearer to it.
+  auto distTo = [&](std::size_t k, double& L) {
+    const auto p = projectOnSegment(q, path_[k], path_[k + 1]);
+    L = p.L;
+    return (p.closest - q).norm();
+  };
   for (int guard = 0; guard < 4; ++guard) {
-    const double La = projectOnSegment(q, path_[segment_], path_[segment_ + 1]).L;
-    if (La > 1 && segment_ < last && projectOnSegment(q, path_[segment_ + 1], path_[segment_ + 2]).L >= 0) ++segment_;
-    else if (La < 0 && segment_ > 0 && projectOnSegment(q, path_[segment_ - 1], path_[segment_]).L <= 1) --segment_;
-    else break;
+    double La, Lb, Lp;
+    const double da = distTo(segment_, La);
+    if (segment_ < last) {
+      const double db = distTo(segment_ + 1, Lb);
+      if ((La > 1 && Lb >= 0) || (db < da && Lb >= 0 && Lb <= 1)) {
+        ++segment_;
+        continue;
+      }
+    }
+    if (segment_ > 0 && La < 0 && distTo(segment_ - 1, Lp) < da && Lp <= 1) {
+      --segment_;
+      continue;
+    }
+    break;
   }
   const Vec3& a = path_[segment_];
   const Vec3& b = path_[segment_ + 1];
@@ -49,7 +70,10 @@ GuidanceTick PathGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
   t.next = static_cast<std::int32_t>(std::min(segment_ + 1, last));
   t.state = GuidanceState::Tracking;
   Vec3 f = Vec3::Zero();
-  if (pa.L >= 0 && pa.L <= 1) {  // R_sa: segment attraction plus the directed force (eq. 8)
+  if (segment_ == last && (q - b).norm() <= g_.r_snap) {  // the goal vertex: snap
+    t.state = GuidanceState::AtGoal;
+    f = pointAttraction(q, b, g_.k_t, g_.r_snap);
+  } else if (pa.L >= 0 && pa.L <= 1) {  // R_sa: segment attraction plus the directed force (eq. 8)
     const Vec3 v_f = pa.closest - q;
     if (v_f.norm() <= g_.r_f) f = g_.k_f * v_f + g_.k_dir * (b - a).normalized();
     else t.state = GuidanceState::OutOfBounds;
@@ -92,7 +116,7 @@ GuidanceTick BallGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
       break;
     }
   t.cell = static_cast<std::int32_t>(current_);
-  if (current_ == last) {  // the goal cell: snap to the goal vertex
+  if (current_ == last || (goal_ - q).norm() <= g_.r_snap) {  // the goal cell: snap to the goal vertex
     t.state = GuidanceState::AtGoal;
     t.next = t.cell;
     t.force = pointAttraction(q, goal_, g_.k_t, std::max(g_.r_t, width_[last])) + damping(v, g_.k_d);

@@ -30,6 +30,7 @@ struct GuidanceGains {
   double k_dir = 0.6;  // N, directed force along the segment (the paper's k_d of eq. 8)
   double k_t = 300.0;  // N/m, point attraction (vertices, goal snap)
   double r_t = 0.08;   // m
+  double r_snap = 0.01;  // m: within this of the goal vertex every method snaps to it
   // Method 2 (attracting balls), eq. 9.
   double k_b = 0.8;    // N, constant pull towards the next ball's centre
   double k_o = 300.0;  // N/m, spring outside B_next

@@ -1,0 +1,149 @@
+// The real-time promises of the guidance library on planned scenes: no heap allocation over many
+// thousands of ticks of each method, and a probe moved along the way feels forces that point
+// along it and stay within the device's limits.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "ariadne/guidance/primitives.h"
+#include "ariadne/guidance/safety.h"
+#include "guidance_fixture.h"
+
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+// Counting replacements of the global allocation functions (this test binary only).
+void* operator new(std::size_t n) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) { return operator new(n); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+using namespace ariadne;
+using namespace ariadne::guidance;
+
+namespace {
+
+const std::string kScenes = ARIADNE_SCENE_DIR;
+
+struct Probe {
+  std::vector<Eigen::Vector3d> way;
+};
+
+}  // namespace
+
+class GuidedShippedScene : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(GuidedShippedScene, NoHeapAllocationInTicks) {
+  test::GuidedScene s(kScenes + "/" + GetParam());
+  DeviceCapabilities caps;
+  ForceFilter filter;
+  filter.configure(caps, 0.2);
+  const auto way = test::resample(s.centres, 0.0005);
+  GuidanceMethod* methods[] = {&s.path, &s.balls, &s.channels};
+  for (GuidanceMethod* m : methods) {
+    m->reset();
+    filter.engage();
+    g_allocations = 0;
+    g_counting = true;
+    Eigen::Vector3d prev = way.front();
+    double sum = 0;
+    for (int pass = 0; pass < 3; ++pass)
+      for (const auto& q : way) {
+        const auto t = m->tick(q, (q - prev) * 1000.0);
+        sum += filter.apply(t.force, 1e-3).x();
+        prev = q;
+      }
+    g_counting = false;
+    EXPECT_EQ(g_allocations.load(), 0) << m->name() << " allocated on " << GetParam();
+    EXPECT_GT(way.size() * 3, 5000u);
+    EXPECT_TRUE(std::isfinite(sum));
+  }
+}
+
+// The probe follows what each method guides along (the PRM path, the channel's cell centres) at
+// 5 cm/s with 1 kHz ticks; the force must pull along the way on most ticks (it also pulls
+// sideways onto the path, and at the goal it pulls to the vertex) and never exceed the device.
+TEST_P(GuidedShippedScene, ProbeAlongTheWayFeelsForcesAlongItWithinLimits) {
+  test::GuidedScene s(kScenes + "/" + GetParam());
+  DeviceCapabilities caps;
+  ForceFilter filter;
+  filter.configure(caps, 0.0);
+  struct Case {
+    GuidanceMethod* method;
+    std::vector<Eigen::Vector3d> way;
+  } cases[] = {{&s.path, test::resample(s.prmPath, 0.00005)}, {&s.balls, test::resample(s.centres, 0.00005)}};
+  for (auto& c : cases) {
+    c.method->reset();
+    int along = 0, counted = 0, atGoal = 0;
+    double peak = 0;
+    for (std::size_t i = 0; i + 1 < c.way.size(); ++i) {
+      const Eigen::Vector3d& q = c.way[i];
+      const Eigen::Vector3d dir = (c.way[i + 1] - q).normalized();
+      const auto t = c.method->tick(q, dir * 0.05);
+      const Eigen::Vector3d f = filter.apply(t.force, 1e-3);
+      peak = std::max(peak, f.norm());
+      if (t.state == GuidanceState::AtGoal) {
+        ++atGoal;
+        continue;
+      }
+      ++counted;
+      along += (t.force + s.gains.k_d * dir * 0.05).dot(dir) > 0;  // damping aside
+    }
+    EXPECT_LE(peak, caps.max_force + 1e-9) << c.method->name();
+    ASSERT_GT(counted, 100) << c.method->name();
+    EXPECT_GT(double(along) / counted, 0.9) << c.method->name() << " on " << GetParam() << ": " << along << "/" << counted;
+    EXPECT_GT(atGoal, 0) << c.method->name() << " never reached the goal state on " << GetParam();
+  }
+}
+
+// Method 3 guides along its local paths (axis-aligned legs through cell centres), not the line
+// between cell centres: the probe walks the local path the method holds it on, from the init
+// configuration, and must reach the goal cell with the force pulling forward on most ticks.
+TEST_P(GuidedShippedScene, ProbeWalkingTheLocalChannelsReachesTheGoal) {
+  test::GuidedScene s(kScenes + "/" + GetParam());
+  DeviceCapabilities caps;
+  ForceFilter filter;
+  filter.configure(caps, 0.0);
+  s.channels.reset();
+  Eigen::Vector3d q = s.scene.init, v = Eigen::Vector3d::Zero();
+  const double step = 0.00005;  // 5 cm/s at 1 kHz
+  int along = 0, counted = 0;
+  double peak = 0;
+  bool reached = false;
+  for (int tick = 0; tick < 2'000'000 && !reached; ++tick) {
+    const auto t = s.channels.tick(q, v);
+    peak = std::max(peak, filter.apply(t.force, 1e-3).norm());
+    if (t.state == GuidanceState::AtGoal) {
+      reached = true;
+      break;
+    }
+    const auto pr = project(s.channels.localPath(), q);
+    ++counted;
+    along += (t.force - damping(v, s.gains.k_d)).dot(pr.direction) > 0;
+    const Eigen::Vector3d next = pr.closest + step * pr.direction;
+    v = (next - q) * 1000.0;
+    q = next;
+  }
+  EXPECT_TRUE(reached) << "the probe did not reach the goal cell on " << GetParam();
+  EXPECT_LE(peak, caps.max_force + 1e-9);
+  ASSERT_GT(counted, 100);
+  EXPECT_GT(double(along) / counted, 0.95) << along << "/" << counted;
+  EXPECT_GT(s.channels.transitions(), 3u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Shipped, GuidedShippedScene,
+                         ::testing::Values("corridor2d.xml", "maze2d.xml", "serpentine2d.xml", "hole3d.xml"),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           return n.substr(0, n.find('.'));
+                         });
