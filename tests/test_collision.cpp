@@ -3,6 +3,8 @@
 #include "ariadne/common/collision.h"
 #include "ariadne/common/scene.h"
 
+#include <random>
+
 using ariadne::CollisionChecker;
 
 namespace {
@@ -78,4 +80,41 @@ TEST(Collision, NoObstacles) {
   CollisionChecker c(s);
   EXPECT_FALSE(c.inCollision({0.5, 0.5, 0}));
   EXPECT_TRUE(std::isinf(c.clearance({0.5, 0.5, 0})));
+}
+
+// The threshold query against the distance query, over seeded random configurations, for every
+// robot primitive (including unrotated boxes, whose bounding boxes decide without FCL's narrow
+// phase, and a rotated box, which does not).
+TEST(Collision, ProximityAgreesWithClearance) {
+  const char* robots[] = {"<box size='0.06 0.06 0.06'/>", "<box size='0.06 0.04 0.06' rpy='0 0 0.4'/>",
+                          "<sphere radius='0.03'/>", "<cylinder radius='0.03' length='0.05'/>"};
+  for (int dim : {2, 3}) {
+    for (const char* robot : robots) {
+      const std::string xml =
+          std::string("<scene name='p' dim='") +
+          (dim == 2 ? "2'><bounds min='0 0' max='1 1' z='0'/>" : "3'><bounds min='0 0 0' max='1 1 1'/>") +
+          "<robot name='r'>" + robot + "</robot>"
+          "<obstacle name='a'><box size='0.3 0.1 0.2' xyz='0.4 0.5 0'/></obstacle>"
+          "<obstacle name='b'><box size='0.2 0.2 0.2' xyz='0.75 0.25 0' rpy='0 0 0.5'/></obstacle>"
+          "<obstacle name='c'><sphere radius='0.1' xyz='0.2 0.2 0'/></obstacle>" +
+          (dim == 2 ? "<query init='0.9 0.9' goal='0.95 0.95'/>" : "<query init='.9 .9 .9' goal='.95 .95 .95'/>") +
+          "</scene>";
+      CollisionChecker c(ariadne::parseScene(xml, "p.xml"));
+      std::mt19937 rng(11);
+      std::uniform_real_distribution<double> u(0, 1), ur(0.001, 0.1);
+      for (int i = 0; i < 3000; ++i) {
+        const Eigen::Vector3d q(u(rng), u(rng), dim == 3 ? u(rng) * 0.2 - 0.1 : 0.0);
+        const double r = ur(rng);
+        const double d = c.clearance(q);
+        const auto p = c.proximity(q, r);
+        const bool hit = c.inCollision(q);
+        SCOPED_TRACE(::testing::Message() << "robot " << robot << " dim " << dim << " q " << q.transpose() << " r " << r
+                                          << " clearance " << d);
+        EXPECT_EQ(hit, d == 0.0);
+        EXPECT_EQ(p == CollisionChecker::Proximity::Colliding, hit);
+        if (p == CollisionChecker::Proximity::Clear) EXPECT_GE(d, r - 1e-9);
+        if (d >= r * 1.5 + 0.05) EXPECT_EQ(p, CollisionChecker::Proximity::Clear);  // grown boxes are a superset
+      }
+    }
+  }
 }

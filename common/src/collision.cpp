@@ -53,6 +53,7 @@ struct CollisionChecker::Impl {
     std::unique_ptr<fcl::CollisionObjectd> object;
     Eigen::Isometry3d local;   // shape pose in its body
     Eigen::AlignedBox3d box;   // robot parts: box at q = 0; obstacles: world box
+    bool aligned = false;      // an unrotated box: its bounding box is the shape itself
   };
   std::vector<Part> robot;
   // Spheres inscribed in the robot's primitive parts: separating the robot needs separating
@@ -136,6 +137,7 @@ struct CollisionChecker::Impl {
         g = std::make_shared<fcl::Boxd>(s.size.x() + 2 * radius, s.size.y() + 2 * radius, s.size.z() + 2 * grow_z);
       if (s.kind == Shape::Kind::Cylinder) g = std::make_shared<fcl::Cylinderd>(s.radius + radius, s.length + 2 * grow_z);
       Part p{g ? std::make_unique<fcl::CollisionObjectd>(g) : nullptr, s.pose, {}};
+      p.aligned = s.kind == Shape::Kind::Box && s.pose.linear().isIdentity(1e-12);
       parts.push_back(std::move(p));
     }
     grown.emplace_back(radius, std::move(parts));
@@ -189,8 +191,12 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
   };
   impl_->robotShapes = scene_.robot.shapes;
   impl_->dim = scene_.dim;
+  auto unrotatedBox = [](const Shape& s, const Eigen::Isometry3d& pose) {
+    return s.kind == Shape::Kind::Box && pose.linear().isIdentity(1e-12);
+  };
   for (const auto& s : scene_.robot.shapes) {
     impl_->robot.push_back(robotPart(makeGeometry(s), s.pose));
+    impl_->robot.back().aligned = unrotatedBox(s, s.pose);
     double r = 0;
     if (s.kind == Shape::Kind::Sphere) r = s.radius;
     if (s.kind == Shape::Kind::Box) r = 0.5 * s.size.minCoeff();
@@ -201,6 +207,7 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
     const size_t first = impl_->obstacles.size();
     for (const auto& s : body.shapes) {
       Impl::Part p{std::make_unique<fcl::CollisionObjectd>(makeGeometry(s)), s.pose, {}};
+      p.aligned = unrotatedBox(s, body.pose * s.pose);
       p.object->setTransform(body.pose * s.pose);
       p.object->computeAABB();
       p.box = Impl::boxOf(*p.object);
@@ -232,7 +239,9 @@ bool CollisionChecker::inCollision(const Eigen::Vector3d& qIn) {
             Impl::place(impl_->robot, q);
             placedYet = true;
           }
-          return pairCollides(r.object.get(), impl_->obstacles[k].object.get());
+          const auto& o = impl_->obstacles[k];
+          // Two unrotated boxes whose bounding boxes touch do collide: no narrow phase needed.
+          return (r.aligned && o.aligned) || pairCollides(r.object.get(), o.object.get());
         }))
       return true;
   }
@@ -271,10 +280,15 @@ CollisionChecker::Proximity CollisionChecker::proximity(const Eigen::Vector3d& q
         Impl::place(grown, q);
         placedYet = true;
       }
-      auto* o = impl_->obstacles[k].object.get();
-      if (overlapping && pairCollides(r.object.get(), o)) return colliding = true;
+      const auto& part = impl_->obstacles[k];
+      auto* o = part.object.get();
+      const bool boxes = r.aligned && part.aligned;  // unrotated boxes: their bounding boxes decide
+      if (overlapping && (boxes || pairCollides(r.object.get(), o))) return colliding = true;
       // Once one pair is nearer than radius, only a collision can still change the answer.
-      if (!near) near = g.object ? pairCollides(g.object.get(), o) : pairDistance(r.object.get(), o) < radius;
+      if (!near) {
+        if (boxes && g.object) near = g.object->getAABB().overlap(o->getAABB());
+        else near = g.object ? pairCollides(g.object.get(), o) : pairDistance(r.object.get(), o) < radius;
+      }
       return false;
     });
   }
@@ -340,6 +354,7 @@ void CollisionChecker::setObstaclePose(size_t i, const Eigen::Isometry3d& pose) 
     p.object->setTransform(pose * p.local);
     p.object->computeAABB();
     p.box = Impl::boxOf(*p.object);
+    p.aligned = p.object->getNodeType() == fcl::GEOM_BOX && (pose * p.local).linear().isIdentity(1e-12);
     impl_->packBox(k);
   }
 }
