@@ -8,6 +8,7 @@
 #include "ariadne/guidance/local_path.h"
 #include "ariadne/guidance/path_guidance.h"
 #include "ariadne/guidance/primitives.h"
+#include "ariadne/guidance/renderer.h"
 #include "ariadne/guidance/safety.h"
 
 using namespace ariadne;
@@ -352,4 +353,29 @@ TEST_F(ChannelFsm, StartingInsideAnObstacleGivesNoGuidanceUntilFree) {
   t = fsm.tick(Vec3(0.05, 0.15, 0), Vec3::Zero());
   EXPECT_EQ(t.state, GuidanceState::Tracking);
   EXPECT_EQ(fsm.currentCell(), 4);
+}
+
+TEST(Renderer, SwitchingMethodsRampsInsteadOfStepping) {
+  DeviceCapabilities caps;
+  caps.max_force_rate = 1e6;  // let the ramp, not the rate limit, shape the output
+  GuidanceGains g;
+  GuidanceRenderer r;
+  r.configure(caps, g, 0.1);
+  PathGuidance a, b;
+  a.install({Vec3(0, 0, 0), Vec3(1, 0, 0)}, g);
+  b.install({Vec3(0, 0, 0), Vec3(0, 1, 0)}, g);
+  r.select(&a);
+  Vec3 f = Vec3::Zero();
+  for (int i = 0; i < 200; ++i) f = r.render(Vec3(0.5, 0, 0), Vec3::Zero(), 1e-3);
+  EXPECT_NEAR(f.x(), g.k_dir, 1e-9);  // engaged
+  r.select(&b);
+  const Vec3 first = r.render(Vec3(0, 0.5, 0), Vec3::Zero(), 1e-3);  // b alone would give k_dir along y
+  EXPECT_NEAR(r.lastTick().force.y(), g.k_dir, 1e-9);
+  EXPECT_LT(first.norm(), 0.01 * caps.max_force) << "a method change must not step the force";
+  EXPECT_TRUE(r.lastFlags() & kFilterRamping);
+  for (int i = 0; i < 200; ++i) f = r.render(Vec3(0, 0.5, 0), Vec3::Zero(), 1e-3);
+  EXPECT_NEAR(f.y(), g.k_dir, 1e-9);
+  GuidanceGains tooStiff = g;
+  tooStiff.k_c = 1e6;
+  EXPECT_THROW(r.configure(caps, tooStiff, 0.1), std::invalid_argument);
 }

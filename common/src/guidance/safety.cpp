@@ -69,3 +69,25 @@ Eigen::Vector3d ForceFilter::apply(const Eigen::Vector3d& force, double dt) noex
 }
 
 }  // namespace ariadne::guidance
+
+#include "ariadne/guidance/renderer.h"
+
+namespace ariadne::guidance {
+
+void GuidanceRenderer::configure(const DeviceCapabilities& caps, const GuidanceGains& gains, double ramp_s) {
+  checkGains(gains, caps);
+  filter_.configure(caps, ramp_s);
+}
+
+void GuidanceRenderer::select(GuidanceMethod* method) noexcept {
+  method_ = method;
+  if (method_) method_->reset();
+  filter_.engage();
+}
+
+Eigen::Vector3d GuidanceRenderer::render(const Eigen::Vector3d& q, const Eigen::Vector3d& v, double dt) noexcept {
+  tick_ = method_ ? method_->tick(q, v) : GuidanceTick{};
+  return filter_.apply(tick_.force, dt);
+}
+
+}  // namespace ariadne::guidance

@@ -1,0 +1,27 @@
+#pragma once
+// One rendered force per tick: the selected method, then the ForceFilter. Selecting a method (or
+// starting guidance) restarts the engage ramp, so no method change reaches the hand as a step.
+#include "ariadne/guidance/method.h"
+#include "ariadne/guidance/safety.h"
+
+namespace ariadne::guidance {
+
+class GuidanceRenderer {
+ public:
+  // Setup: throws std::invalid_argument when a gain exceeds the device or a limit is not positive.
+  void configure(const DeviceCapabilities& caps, const GuidanceGains& gains, double ramp_s = 0.5);
+  // Real-time safe. nullptr renders no guidance (the force ramps down at the rate limit).
+  void select(GuidanceMethod* method) noexcept;
+  // Real-time safe: tick, then saturate, rate-limit and finite-check.
+  Vec3 render(const Vec3& q, const Vec3& v, double dt) noexcept;
+  const GuidanceTick& lastTick() const noexcept { return tick_; }
+  std::uint8_t lastFlags() const noexcept { return filter_.lastFlags(); }
+  GuidanceMethod* method() const noexcept { return method_; }
+
+ private:
+  GuidanceMethod* method_ = nullptr;
+  ForceFilter filter_;
+  GuidanceTick tick_;
+};
+
+}  // namespace ariadne::guidance
