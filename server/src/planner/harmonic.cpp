@@ -182,6 +182,7 @@ void HarmonicFunction::solve(std::int32_t goal, std::vector<double>& potential) 
   const std::size_t L = dec.leafCount();
   stats_.iterations = 1;
   stats_.converged = true;
+  bool checked = false;
   switch (options_.method) {
     case HarmonicMethod::Ldlt:
       // The factor's entries are conductance-sized; it is φ that spans hundreds of decades, so the
@@ -190,10 +191,13 @@ void HarmonicFunction::solve(std::int32_t goal, std::vector<double>& potential) 
       if (std::holds_alternative<SparseLdl<double>>(impl_->ldl)) {
         impl_->solveAs<double, XFloat>(goal, potential);
         stats_.precision = "double factor, xfloat solve";
-        if (stalledCells(dec, passable, potential, goal) == 0) break;
+        stats_.stalled_cells = stalledCells(dec, passable, potential, goal);
+        checked = true;
+        if (stats_.stalled_cells == 0) break;
         impl_->factorAs<XFloat>(stats_);
       }
       impl_->solveAs<XFloat>(goal, potential);
+      checked = false;
       break;
     case HarmonicMethod::LdltXFloat: impl_->solveAs<XFloat>(goal, potential); break;
     case HarmonicMethod::LdltLongDouble: impl_->solveAs<long double>(goal, potential); break;
@@ -271,6 +275,7 @@ void HarmonicFunction::solve(std::int32_t goal, std::vector<double>& potential) 
       break;
     }
   }
+  if (!checked) stats_.stalled_cells = stalledCells(dec, passable, potential, goal);
   stats_.solve_ms = msSince(t0);
 }
 

@@ -106,7 +106,7 @@ PlanStatus KauthamPlanner::finish(const Termination& stop, bool refactor, double
     if (!passable_[i]) cls_[i] = CellClass::Obstacle;
     (t >= 1.0 ? stats_.cells_free : t <= 0.0 ? stats_.cells_obstacle : stats_.cells_mixed)++;
   }
-  stats_.stalled_cells = HarmonicFunction::stalledCells(dec_, passable_, potential_, goal_cell_);
+  stats_.stalled_cells = hf_.stats().stalled_cells;
   channel_ = localChannel(init_cell_);
   const double accept = scene().planner.delta_acceptance;
   for (std::int32_t c : channel_)

@@ -49,6 +49,7 @@ struct HarmonicStats {
   bool converged = true;
   std::size_t factor_nonzeros = 0;   // direct methods
   const char* precision = "";        // direct methods: the scalar of the factor in use
+  std::size_t stalled_cells = 0;     // of the last solve (see stalledCells), checked once per solve
   double setup_ms = 0, solve_ms = 0;
 };
 
