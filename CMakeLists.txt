@@ -30,6 +30,8 @@ target_compile_options(ariadne_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-
 
 add_subdirectory(common)
 add_subdirectory(server)
+add_subdirectory(haptic_client)
+add_subdirectory(experiment)
 
 enable_testing()
 add_subdirectory(tests)

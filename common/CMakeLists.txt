@@ -4,6 +4,7 @@ add_library(ariadne_common
   src/guidance/cell_model.cpp
   src/guidance/channel_guidance.cpp
   src/guidance/local_path.cpp
+  src/guidance/mapping.cpp
   src/guidance/path_ball.cpp
   src/guidance/safety.cpp
   src/mesh_io.cpp

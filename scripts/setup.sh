@@ -13,6 +13,8 @@ PACKAGES=(
   nlohmann-json3-dev       # JSON reports
   libspdlog-dev libfmt-dev # logging
   libgtest-dev libgmock-dev libbenchmark-dev  # tests and benchmarks
+  rt-tests                 # cyclictest: the OS's timing floor beside the 1 kHz loop (scripts/bench_loop.sh)
+  python3                  # small result parsers in scripts/
 )
 
 missing=()

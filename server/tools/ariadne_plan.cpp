@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "ariadne/common/error.h"
+#include "ariadne/common/output.h"
 #include "ariadne/common/scene.h"
 #include "ariadne/planner/planner.h"
 #include "ariadne/planner/report.h"
@@ -14,16 +15,6 @@ namespace {
 
 constexpr int kExitNoChannel = 3;
 constexpr int kExitBadInput = 2;
-
-bool writeFile(const std::string& path, const std::string& text) {
-  if (path == "-") {
-    std::cout << text << std::flush;
-    return true;
-  }
-  std::ofstream out(path, std::ios::binary);
-  out << text;
-  return static_cast<bool>(out);
-}
 
 }  // namespace
 
@@ -72,11 +63,11 @@ int main(int argc, char** argv) {
       human << "no channel: " << planner.message() << "\n";
     if (st.stalled_cells > 0)
       human << "warning: " << st.stalled_cells << " cells connected to the goal have no lower neighbour\n";
-    if (!jsonPath.empty() && !writeFile(jsonPath, ariadne::planner::planJson(planner).dump(2) + "\n")) {
+    if (!jsonPath.empty() && !ariadne::writeReport(jsonPath, ariadne::planner::planJson(planner).dump(2) + "\n")) {
       std::cerr << "ariadne-plan: cannot write " << jsonPath << "\n";
       return kExitBadInput;
     }
-    if (!svgPath.empty() && !writeFile(svgPath, ariadne::planner::planSvg(planner))) {
+    if (!svgPath.empty() && !ariadne::writeReport(svgPath, ariadne::planner::planSvg(planner))) {
       std::cerr << "ariadne-plan: cannot write " << svgPath << "\n";
       return kExitBadInput;
     }

@@ -74,9 +74,13 @@ Eigen::Vector3d ForceFilter::apply(const Eigen::Vector3d& force, double dt) noex
 
 namespace ariadne::guidance {
 
-void GuidanceRenderer::configure(const DeviceCapabilities& caps, const GuidanceGains& gains, double ramp_s) {
-  checkGains(gains, caps);
-  filter_.configure(caps, ramp_s);
+void GuidanceRenderer::configure(const DeviceCapabilities& caps, const GuidanceGains& gains, double ramp_s,
+                                 const WorkspaceMapping& mapping) {
+  checkGains(feltGains(gains, mapping), caps);
+  DeviceCapabilities inScene = caps;
+  inScene.max_force /= mapping.force_scale;
+  inScene.max_force_rate /= mapping.force_scale;
+  filter_.configure(inScene, ramp_s);
 }
 
 void GuidanceRenderer::select(GuidanceMethod* method) noexcept {

@@ -35,7 +35,8 @@ struct View {
   double py(double y) const { return oy + (hy - y) * scale; }
 };
 
-void drawPanel(std::ostringstream& o, const KauthamPlanner& P, const View& v, const std::vector<SvgPath>& paths) {
+void drawPanel(std::ostringstream& o, const KauthamPlanner& P, const View& v, const SvgPanel& panel) {
+  const auto& paths = panel.paths;
   const auto& dec = P.decomposition();
   const auto& s = P.scene();
   const bool flat = s.dim == 2;
@@ -78,6 +79,9 @@ void drawPanel(std::ostringstream& o, const KauthamPlanner& P, const View& v, co
       << "' stroke='#000'/><text x='" << v.px(q[v.ax]) + 8 << "' y='" << v.py(q[v.ay]) - 8
       << "' font-size='14' font-family='sans-serif'>" << label << "</text>\n";
   };
+  for (const auto& m : panel.marks)
+    o << "<circle cx='" << v.px(m[v.ax]) << "' cy='" << v.py(m[v.ay]) << "' r='7' fill='none' stroke='#ffd700' "
+      << "stroke-width='3'/>\n";
   dot(P.init(), "#2ca02c", "init");
   dot(P.goal(), "#d62728", "goal");
 }
@@ -126,26 +130,51 @@ nlohmann::json planJson(const KauthamPlanner& P) {
 }
 
 std::string planSvg(const KauthamPlanner& P, const std::vector<SvgPath>& paths) {
+  return planSvg(P, std::vector<SvgPanel>{SvgPanel{"", paths, {}}});
+}
+
+std::string planSvg(const KauthamPlanner& P, const std::vector<SvgPanel>& panels) {
   const auto& s = P.scene();
-  const double panel = 800;
+  const double panel = panels.size() > 1 ? 600 : 800;
+  const int n = std::max<int>(1, int(panels.size()));
   std::ostringstream o;
+  auto title = [&](double x, double y, const std::string& t) {
+    if (t.empty()) return;
+    o << "<text x='" << x << "' y='" << y << "' font-size='15' font-family='sans-serif'>";
+    for (char ch : t) {  // XML text: escape the three that matter
+      if (ch == '&') o << "&amp;";
+      else if (ch == '<') o << "&lt;";
+      else if (ch == '>') o << "&gt;";
+      else o << ch;
+    }
+    o << "</text>\n";
+  };
   if (s.dim == 2) {
     const double ext = std::max(s.hi.x() - s.lo.x(), s.hi.y() - s.lo.y());
     const double scale = panel / ext;
-    const double w = (s.hi.x() - s.lo.x()) * scale + 20, h = (s.hi.y() - s.lo.y()) * scale + 50;
-    o << "<svg xmlns='http://www.w3.org/2000/svg' width='" << w << "' height='" << h << "'>\n";
+    const double pw = (s.hi.x() - s.lo.x()) * scale + 20, h = (s.hi.y() - s.lo.y()) * scale + 70;
+    o << "<svg xmlns='http://www.w3.org/2000/svg' width='" << pw * n << "' height='" << h << "'>\n";
     o << "<text x='10' y='24' font-size='16' font-family='sans-serif'>" << s.name
       << ": cells by potential (dark = near goal), C_O grey, channel blue</text>\n";
-    drawPanel(o, P, View{0, 1, 10, 40, scale, s.lo.x(), s.lo.y(), s.hi.y()}, paths);
+    for (int k = 0; k < n; ++k) {
+      title(10 + k * pw, 50, panels.empty() ? "" : panels[k].title);
+      drawPanel(o, P, View{0, 1, 10 + k * pw, 60, scale, s.lo.x(), s.lo.y(), s.hi.y()}, panels.empty() ? SvgPanel{} : panels[k]);
+    }
   } else {
     const double ext = (s.hi - s.lo).maxCoeff();
     const double scale = (panel / 2) / ext;
-    o << "<svg xmlns='http://www.w3.org/2000/svg' width='" << 2 * panel / 2 + 40 << "' height='" << panel / 2 + 60
+    const double rowH = panel / 2 + 40;
+    o << "<svg xmlns='http://www.w3.org/2000/svg' width='" << 2 * panel / 2 + 40 << "' height='" << rowH * n + 40
       << "'>\n";
     o << "<text x='10' y='24' font-size='16' font-family='sans-serif'>" << s.name
       << ": top view (x,y) and side view (x,z); C_O cells shaded by depth, channel blue</text>\n";
-    drawPanel(o, P, View{0, 1, 10, 40, scale, s.lo.x(), s.lo.y(), s.hi.y()}, paths);
-    drawPanel(o, P, View{0, 2, 30 + panel / 2, 40, scale, s.lo.x(), s.lo.z(), s.hi.z()}, paths);
+    for (int k = 0; k < n; ++k) {
+      const SvgPanel& pk = panels.empty() ? SvgPanel{} : panels[k];
+      const double y0 = 60 + k * rowH;
+      title(10, y0 - 6, pk.title);
+      drawPanel(o, P, View{0, 1, 10, y0, scale, s.lo.x(), s.lo.y(), s.hi.y()}, pk);
+      drawPanel(o, P, View{0, 2, 30 + panel / 2, y0, scale, s.lo.x(), s.lo.z(), s.hi.z()}, pk);
+    }
   }
   o << "</svg>\n";
   return o.str();

@@ -1,6 +1,7 @@
 #pragma once
 // One rendered force per tick: the selected method, then the ForceFilter. Selecting a method (or
 // starting guidance) restarts the engage ramp, so no method change reaches the hand as a step.
+#include "ariadne/guidance/mapping.h"
 #include "ariadne/guidance/method.h"
 #include "ariadne/guidance/safety.h"
 
@@ -8,8 +9,11 @@ namespace ariadne::guidance {
 
 class GuidanceRenderer {
  public:
-  // Setup: throws std::invalid_argument when a gain exceeds the device or a limit is not positive.
-  void configure(const DeviceCapabilities& caps, const GuidanceGains& gains, double ramp_s = 0.5);
+  // Setup: throws std::invalid_argument when a gain, as the hand feels it through `mapping`,
+  // exceeds the device, or a limit is not positive. Forces stay in scene newtons; the filter's
+  // limits are the device's divided by mapping.force_scale.
+  void configure(const DeviceCapabilities& caps, const GuidanceGains& gains, double ramp_s = 0.5,
+                 const WorkspaceMapping& mapping = {});
   // Real-time safe. nullptr renders no guidance (the force ramps down at the rate limit).
   void select(GuidanceMethod* method) noexcept;
   // Real-time safe: tick, then saturate, rate-limit and finite-check.

@@ -23,4 +23,13 @@ struct SvgPath {
 // 3-D: the same as two projections, top (x,y) and side (x,z).
 std::string planSvg(const KauthamPlanner& planner, const std::vector<SvgPath>& paths = {});
 
+// One picture of several panels side by side (a row of views each in 3-D), e.g. the user paths
+// of each guidance method as in Fig. 6 (c–f). Marks are drawn as yellow rings (collisions).
+struct SvgPanel {
+  std::string title;
+  std::vector<SvgPath> paths;
+  std::vector<Eigen::Vector3d> marks;
+};
+std::string planSvg(const KauthamPlanner& planner, const std::vector<SvgPanel>& panels);
+
 }  // namespace ariadne::planner

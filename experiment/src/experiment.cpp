@@ -1,0 +1,377 @@
+#include "ariadne/experiment/experiment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+
+#include "ariadne/haptic/loop.h"
+#include "ariadne/planner/model.h"
+#include "ariadne/planner/report.h"
+#include "ariadne/planner/roadmap.h"
+
+namespace ariadne::experiment {
+
+const char* toString(Method m) noexcept {
+  switch (m) {
+    case Method::None: return "none";
+    case Method::Path: return "path";
+    case Method::Balls: return "balls";
+    case Method::Channels: return "channels";
+  }
+  return "?";
+}
+
+const char* paperName(Method m) noexcept {
+  switch (m) {
+    case Method::None: return "Without Guidance";
+    case Method::Path: return "Solution Path";
+    case Method::Balls: return "Attracting-Balls";
+    case Method::Channels: return "Local Channels & Local Paths";
+  }
+  return "?";
+}
+
+std::vector<Method> parseMethods(const std::string& w) {
+  if (w == "all") return {Method::None, Method::Path, Method::Balls, Method::Channels};
+  for (Method m : {Method::None, Method::Path, Method::Balls, Method::Channels})
+    if (w == toString(m)) return {m};
+  throw std::invalid_argument("unknown method '" + w + "' (expected none, path, balls, channels or all)");
+}
+
+namespace {
+
+constexpr std::size_t kMaxMarks = 4096;  // collision marks kept per trial (the count is exact)
+
+Stat stat(const std::vector<double>& v) {
+  Stat s;
+  if (v.empty()) return s;
+  for (double x : v) s.mean += x;
+  s.mean /= double(v.size());
+  if (v.size() > 1) {
+    double ss = 0;
+    for (double x : v) ss += (x - s.mean) * (x - s.mean);
+    s.sd = std::sqrt(ss / double(v.size() - 1));
+  }
+  return s;
+}
+
+std::uint64_t splitmix(std::uint64_t x) {
+  x += 0x9e3779b97f4a7c15ULL;
+  x = (x ^ (x >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  x = (x ^ (x >> 27)) * 0x94d049bb133111ebULL;
+  return x ^ (x >> 31);
+}
+
+// The robot grown by m on every side (meshes stay as they are): method 1's solution path is
+// planned for it so that the path keeps that clearance from the obstacles.
+Scene grownRobot(Scene s, double m) {
+  for (auto& shape : s.robot.shapes) {
+    switch (shape.kind) {
+      case Shape::Kind::Box: shape.size.array() += 2 * m; break;
+      case Shape::Kind::Sphere: shape.radius += m; break;
+      case Shape::Kind::Cylinder:
+        shape.radius += m;
+        shape.length += 2 * m;
+        break;
+      case Shape::Kind::Mesh: break;
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
+std::vector<Vec3> exitDirections(int dim) {
+  std::vector<Vec3> d;
+  if (dim == 2) {
+    for (int k = 0; k < 16; ++k) d.emplace_back(std::cos(k * M_PI / 8), std::sin(k * M_PI / 8), 0);
+  } else {  // the 98 directions of a 5x5x5 cube's surface lattice, normalised
+    for (int x = -2; x <= 2; ++x)
+      for (int y = -2; y <= 2; ++y)
+        for (int z = -2; z <= 2; ++z)
+          if (std::max({std::abs(x), std::abs(y), std::abs(z)}) == 2) d.push_back(Vec3(x, y, z).normalized());
+  }
+  return d;
+}
+
+MethodSummary summarize(Method m, const std::vector<TrialResult>& trials) {
+  MethodSummary s;
+  s.method = m;
+  s.trials = int(trials.size());
+  std::vector<double> col, time, samples, length;
+  int done = 0;
+  for (const auto& t : trials) {
+    col.push_back(t.collisions);
+    if (t.completed) {
+      ++done;
+      time.push_back(t.time_s);
+      samples.push_back(t.samples);
+      length.push_back(t.path_length_m);
+    }
+    s.max_penetration_m = std::max(s.max_penetration_m, t.max_penetration_m);
+    s.peak_force_n = std::max(s.peak_force_n, t.peak_force_n);
+  }
+  s.success_rate = trials.empty() ? 0 : double(done) / double(trials.size());
+  s.collisions = stat(col);
+  s.time_s = stat(time);
+  s.samples = stat(samples);
+  s.path_length_m = stat(length);
+  return s;
+}
+
+double exitDepth(CollisionChecker& checker, const Vec3& q, const std::vector<Vec3>& dirs, double step,
+                 double tolerance) {
+  if (!checker.inCollision(q)) return 0;
+  const Scene& s = checker.scene();
+  const double limit = (s.hi - s.lo).norm();
+  double best = limit;
+  for (const Vec3& d : dirs) {
+    // March until free (or beyond the best so far), then bisect the last step.
+    double inside = 0, outside = -1;
+    for (double t = step; t < best; t += step) {
+      if (!checker.inCollision(q + t * d)) {
+        outside = t;
+        break;
+      }
+      inside = t;
+    }
+    if (outside < 0) continue;
+    while (outside - inside > tolerance) {
+      const double mid = (inside + outside) / 2;
+      (checker.inCollision(q + mid * d) ? inside : outside) = mid;
+    }
+    best = std::min(best, outside);
+  }
+  return best;
+}
+
+Experiment::Experiment(const Scene& scene, const ExperimentConfig& cfg, const std::vector<Method>& methods)
+    : scene_(scene), cfg_(cfg) {
+  if (!(cfg.time_limit_s > 0) || !std::isfinite(cfg.time_limit_s))
+    throw std::invalid_argument("time limit must be > 0 s");
+  if (!(cfg.log_rate_hz > 0)) throw std::invalid_argument("log rate must be > 0 Hz");
+  if (cfg.period_ns <= 0) throw std::invalid_argument("loop period must be > 0");
+  if (!(cfg.goal_tolerance >= 0)) throw std::invalid_argument("goal tolerance must be >= 0");
+  cfg_.op.validate();
+  mapping_ = guidance::WorkspaceMapping::fit(scene.lo, scene.hi, scene.dim, cfg.device.caps);
+  gains_ = guidance::gainsInScene(cfg.felt_gains, mapping_);
+  guidance::checkGains(cfg.felt_gains, cfg.device.caps);
+  const double longest = (scene.hi - scene.lo).head(scene.dim).maxCoeff();
+  goal_tol_ = cfg.goal_tolerance > 0 ? cfg.goal_tolerance : 0.01 * longest;
+
+  auto wants = [&](Method m) { return std::find(methods.begin(), methods.end(), m) != methods.end(); };
+  planner_ = std::make_unique<planner::KauthamPlanner>(scene_);
+  const bool solved = planner_->solve() == planner::PlanStatus::Solved;
+  if (solved) {
+    model_ = planner::makeCellModel(*planner_);
+    balls_.install(planner::channelCells(*planner_), scene_.goal, scene_.dim, gains_);
+    channels_.install(&model_, gains_);
+    have_channel_ = true;
+  } else if (wants(Method::Balls) || wants(Method::Channels)) {
+    throw std::runtime_error("the planner found no solution channel in " + scene_.name + " (" + planner_->message() +
+                             "): balls and channels have nothing to guide along");
+  }
+  if (wants(Method::Path)) {
+    static const bool seeded = (planner::RoadmapPlanner::seed(cfg.seed), true);  // OMPL: once, first
+    (void)seeded;
+    // A taut (simplified) path grazes every corner it turns round; plan it for the robot grown by
+    // path_clearance robot radii so that it keeps clear, and for the true robot if that fails.
+    const Eigen::AlignedBox3d rb = CollisionChecker(scene_).robotBox();
+    double radius = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < scene_.dim; ++a) radius = std::min(radius, rb.sizes()[a] / 2);
+    for (double grow : {cfg.path_clearance * radius, 0.0}) {
+      const Scene s = grownRobot(scene_, grow);
+      CollisionChecker check(s);
+      if (check.inCollision(s.init) || check.inCollision(s.goal)) continue;
+      planner::RoadmapPlanner prm(s, planner::RoadmapKind::Prm);
+      auto r = prm.solve(s.init, s.goal, cfg.prm_time_s / 2);
+      if (!r.solved) continue;
+      prm_path_ = prm.simplify(r.path, 1.0);
+      break;
+    }
+    if (prm_path_.empty())
+      throw std::runtime_error("PRM found no solution path in " + scene_.name + " within " +
+                               std::to_string(cfg.prm_time_s) + " s");
+    path_.install(prm_path_, gains_);
+    have_path_ = true;
+  }
+  operator_ = std::make_unique<haptic::SimulatedOperator>(scene_, mapping_, cfg_.op);
+  checker_ = std::make_unique<CollisionChecker>(scene_);
+  exit_dirs_ = exitDirections(scene_.dim);
+}
+
+Experiment::~Experiment() = default;
+
+void Experiment::setTimeLimit(double seconds) {
+  if (!(seconds > 0) || !std::isfinite(seconds)) throw std::invalid_argument("time limit must be > 0 s");
+  cfg_.time_limit_s = seconds;
+}
+
+guidance::GuidanceMethod* Experiment::method(Method m) noexcept {
+  switch (m) {
+    case Method::None: return nullptr;
+    case Method::Path: return have_path_ ? &path_ : nullptr;
+    case Method::Balls: return have_channel_ ? &balls_ : nullptr;
+    case Method::Channels: return have_channel_ ? &channels_ : nullptr;
+  }
+  return nullptr;
+}
+
+TrialResult Experiment::run(Method m, int trial, Time time) {
+  if (m == Method::Path && !have_path_) throw std::logic_error("method path was not prepared");
+  if ((m == Method::Balls || m == Method::Channels) && !have_channel_) throw std::logic_error("no channel");
+  TrialResult r;
+  r.method = m;
+  r.trial = trial;
+
+  haptic::SimulatedDevice device(cfg_.device);
+  device.addMass(cfg_.op.mass);
+  device.open();
+  device.place(mapping_.toDevice(scene_.init));
+  guidance::GuidanceRenderer renderer;
+  renderer.configure(cfg_.device.caps, gains_, cfg_.engage_ramp_s, mapping_);
+  guidance::GuidanceMethod* gm = method(m);
+  if (gm) gm->reset();
+  renderer.select(gm);
+  operator_->reset(splitmix(cfg_.seed ^ splitmix(std::uint64_t(trial))));
+
+  const Eigen::AlignedBox3d rb = checker_->robotBox();
+  double radius = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < scene_.dim; ++a) radius = std::min(radius, rb.sizes()[a] / 2);
+  const double depthStep = radius / 8, depthTol = radius * 1e-3;
+  const double logEvery = 1.0 / cfg_.log_rate_hz;
+  const std::size_t logCap = std::size_t(cfg_.time_limit_s * cfg_.log_rate_hz) + 4;
+  r.trajectory.reserve(logCap);
+  r.forces.reserve(logCap);
+  r.states.reserve(logCap);
+  r.collision_marks.reserve(kMaxMarks);
+  double nextLog = 0, freeFor = 0;
+  bool inContact = false;
+  Vec3 prev = scene_.init;
+  const int dim = scene_.dim;
+
+  const auto maxTicks = std::uint64_t(std::ceil(cfg_.time_limit_s * 1e9 / double(cfg_.period_ns)));
+  std::vector<Vec3> inside;  // colliding configurations, for the penetration depth
+  inside.reserve(std::min<std::size_t>(maxTicks, 1u << 16));
+  auto body = [&](std::uint64_t, double t, double dt) {
+    Vec3 p, v;
+    device.position(p);
+    device.velocity(v);
+    const Vec3 q = mapping_.toScene(p), vq = mapping_.velocityToScene(v);
+    const bool colliding = checker_->inCollision(q);
+    if (colliding) {
+      // Depths are found after the loop: an exit search costs hundreds of collision checks.
+      if (inside.size() < inside.capacity()) inside.push_back(q);
+      if (!inContact) {
+        ++r.collisions;
+        if (r.collision_marks.size() < kMaxMarks) r.collision_marks.push_back(q);
+      }
+      inContact = true;
+      freeFor = 0;
+    } else if (inContact && (freeFor += dt) >= cfg_.episode_gap_s) {
+      inContact = false;
+    }
+    const Vec3 f = mapping_.forceToDevice(renderer.render(q, vq, dt));
+    device.setForce(f);
+    r.peak_force_n = std::max(r.peak_force_n, device.motorForce().norm());
+    device.setHandForce(operator_->handForce(dt, p, v, device.motorForce(), colliding));
+    device.step(dt);
+
+    r.path_length_m += (q - prev).head(dim).norm();
+    prev = q;
+    if (t >= nextLog && r.trajectory.size() + 1 < r.trajectory.capacity()) {
+      r.trajectory.push_back(q);
+      r.forces.push_back(device.motorForce());
+      r.states.push_back(renderer.lastTick().state);
+      nextLog += logEvery;
+    }
+    r.time_s = t;
+    if ((q - scene_.goal).head(dim).norm() <= goal_tol_) {
+      r.completed = true;
+      r.trajectory.push_back(q);  // the reserve keeps room for this last sample
+      return haptic::TickResult::Stop;
+    }
+    return haptic::TickResult::Continue;
+  };
+  if (time == Time::Simulated) {
+    haptic::SimClock clock;
+    haptic::runDeadlineLoop(clock, cfg_.period_ns, maxTicks, body, r.loop);
+  } else {
+    haptic::MonotonicClock clock;
+    haptic::runDeadlineLoop(clock, cfg_.period_ns, maxTicks, body, r.loop);
+  }
+  r.ticks = r.loop.ticks;
+  for (const Vec3& q : inside)
+    r.max_penetration_m = std::max(r.max_penetration_m, exitDepth(*checker_, q, exit_dirs_, depthStep, depthTol));
+  r.samples = int(r.trajectory.size());
+  return r;
+}
+
+nlohmann::json resultsJson(const Experiment& e, const std::vector<MethodSummary>& rows) {
+  nlohmann::json j;
+  j["scene"] = e.scene().name;
+  j["dim"] = e.scene().dim;
+  j["goal_tolerance_m"] = e.goalTolerance();
+  j["workspace_scale"] = e.mapping().scale;
+  j["operator_route_found"] = e.op().routeFound();
+  auto arr = nlohmann::json::array();
+  for (const auto& s : rows)
+    arr.push_back({{"method", toString(s.method)},
+                   {"trials", s.trials},
+                   {"success_rate", s.success_rate},
+                   {"collisions_mean", s.collisions.mean},
+                   {"collisions_sd", s.collisions.sd},
+                   {"time_mean_s", s.time_s.mean},
+                   {"time_sd_s", s.time_s.sd},
+                   {"samples_mean", s.samples.mean},
+                   {"samples_sd", s.samples.sd},
+                   {"path_length_mean_m", s.path_length_m.mean},
+                   {"path_length_sd_m", s.path_length_m.sd},
+                   {"max_penetration_m", s.max_penetration_m},
+                   {"peak_force_n", s.peak_force_n}});
+  j["results"] = arr;
+  return j;
+}
+
+std::string resultsTable(const std::vector<MethodSummary>& rows) {
+  std::ostringstream o;
+  auto pm = [](const Stat& s, int prec) {
+    std::ostringstream x;
+    x << std::fixed << std::setprecision(prec) << s.mean << " ± " << s.sd;
+    return x.str();
+  };
+  o << std::left << std::setw(30) << "Guidance Method" << std::setw(8) << "Trials" << std::setw(9) << "Success"
+    << std::setw(16) << "Num. Collisions" << std::setw(16) << "Num. Samples" << std::setw(18) << "Time [s]"
+    << std::setw(16) << "Path [m]" << std::setw(15) << "Max pen. [mm]" << "Peak F [N]\n";
+  for (const auto& s : rows) {
+    std::ostringstream rate, pen, force;
+    rate << std::fixed << std::setprecision(0) << 100 * s.success_rate << " %";
+    pen << std::fixed << std::setprecision(2) << 1e3 * s.max_penetration_m;
+    force << std::fixed << std::setprecision(2) << s.peak_force_n;
+    o << std::left << std::setw(30) << paperName(s.method) << std::setw(8) << s.trials << std::setw(9) << rate.str()
+      << std::setw(17) << pm(s.collisions, 2) << std::setw(17) << pm(s.samples, 0) << std::setw(19) << pm(s.time_s, 2)
+      << std::setw(17) << pm(s.path_length_m, 2) << std::setw(15) << pen.str() << force.str() << "\n";
+  }
+  return o.str();
+}
+
+std::string resultsSvg(const Experiment& e, const std::vector<Method>& methods,
+                       const std::vector<std::vector<TrialResult>>& trials) {
+  std::vector<planner::SvgPanel> panels;
+  for (std::size_t k = 0; k < methods.size(); ++k) {
+    planner::SvgPanel p;
+    p.title = std::string(paperName(methods[k])) + " (user paths red, collisions yellow)";
+    if (methods[k] == Method::Path) p.paths.push_back({e.prmPath(), "#1f3fff", 2.5, "solution path"});
+    p.paths.push_back({e.op().routeScene(), "#909090", 1.0, "operator's route"});
+    for (const auto& t : trials[k]) {
+      p.paths.push_back({t.trajectory, "#d62728", 1.0, "user path"});
+      p.marks.insert(p.marks.end(), t.collision_marks.begin(), t.collision_marks.end());
+    }
+    panels.push_back(std::move(p));
+  }
+  return planner::planSvg(e.planner(), panels);
+}
+
+}  // namespace ariadne::experiment

@@ -1,0 +1,94 @@
+// ariadne-experiment SCENE.xml --method none|path|balls|channels|all --trials N --seed S
+//                    [--json FILE|-] [--svg FILE] [--time-limit S] [--goal-tolerance M]
+// The Table 1 experiment with the simulated operator (docs/experiment.md). Exit codes: 0 done,
+// 3 nothing to guide along (no channel or PRM path), 2 bad input (with file, line and problem).
+#include <CLI/CLI.hpp>
+#include <fstream>
+#include <iostream>
+
+#include "ariadne/common/error.h"
+#include "ariadne/common/output.h"
+#include "ariadne/experiment/experiment.h"
+
+namespace {
+
+constexpr int kExitBadInput = 2;
+constexpr int kExitNothingToGuide = 3;
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  namespace ex = ariadne::experiment;
+  CLI::App app{"Run the Table 1 guidance experiment with a simulated operator on a simulated device."};
+  std::string scenePath, methodWord = "all", jsonPath, svgPath;
+  int trials = 20;
+  std::uint64_t seed = 1;
+  ex::ExperimentConfig cfg;
+  app.add_option("scene", scenePath, "scene XML file")->required();
+  app.add_option("--method", methodWord, "none, path, balls, channels or all")->capture_default_str();
+  app.add_option("--trials", trials, "trials per method")->check(CLI::Range(1, 100000))->capture_default_str();
+  app.add_option("--seed", seed, "seed of the operator's motor noise")->capture_default_str();
+  app.add_option("--json", jsonPath, "write the results as JSON to FILE, or - for standard output");
+  app.add_option("--svg", svgPath, "draw the user paths over the cells and the channel");
+  app.add_option("--time-limit", cfg.time_limit_s, "seconds of simulated time a trial may take")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--goal-tolerance", cfg.goal_tolerance, "goal reached within this many scene metres (0: 1 % of the scene)")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "ariadne-experiment: " << e.what() << "\n" << app.help();
+    return kExitBadInput;
+  }
+  std::ostream& human = jsonPath == "-" ? std::cerr : std::cout;
+  std::vector<ex::Method> methods;
+  try {
+    methods = ex::parseMethods(methodWord);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "ariadne-experiment: --method: " << e.what() << "\n";
+    return kExitBadInput;
+  }
+  cfg.seed = seed;
+  try {
+    const ariadne::Scene scene = ariadne::loadScene(scenePath);
+    std::unique_ptr<ex::Experiment> e;
+    try {
+      e = std::make_unique<ex::Experiment>(scene, cfg, methods);
+    } catch (const std::runtime_error& err) {
+      if (dynamic_cast<const ariadne::InputError*>(&err)) throw;
+      std::cerr << "ariadne-experiment: " << err.what() << "\n";
+      return kExitNothingToGuide;
+    }
+    human << scene.name << ": " << trials << " trials per method, seed " << seed << ", device scale "
+          << e->mapping().scale << " scene m per device m, goal within " << e->goalTolerance() << " m\n";
+    if (!e->op().routeFound())
+      human << "warning: the operator's view finds no route through " << scene.name
+            << "; the simulated person aims straight at the goal\n";
+    std::vector<std::vector<ex::TrialResult>> all;
+    std::vector<ex::MethodSummary> rows;
+    for (ex::Method m : methods) {
+      std::vector<ex::TrialResult> rs;
+      for (int k = 0; k < trials; ++k) rs.push_back(e->run(m, k));
+      rows.push_back(ex::summarize(m, rs));
+      all.push_back(std::move(rs));
+    }
+    human << "\n" << ex::resultsTable(rows);
+    if (!jsonPath.empty() && !ariadne::writeReport(jsonPath, ex::resultsJson(*e, rows).dump(2) + "\n")) {
+      std::cerr << "ariadne-experiment: cannot write " << jsonPath << "\n";
+      return kExitBadInput;
+    }
+    if (!svgPath.empty() && !ariadne::writeReport(svgPath, ex::resultsSvg(*e, methods, all))) {
+      std::cerr << "ariadne-experiment: cannot write " << svgPath << "\n";
+      return kExitBadInput;
+    }
+  } catch (const ariadne::InputError& err) {
+    std::cerr << err.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::invalid_argument& err) {
+    std::cerr << "ariadne-experiment: " << err.what() << "\n";
+    return kExitBadInput;
+  }
+  return 0;
+}

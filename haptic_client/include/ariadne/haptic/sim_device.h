@@ -1,0 +1,53 @@
+#pragma once
+// A simulated Phantom-Omni-like device: a point mass in the device's workspace box, with Coulomb
+// and viscous friction, stiff damped walls at the workspace limits (the arm's joint stops) and the
+// motors' force limit. The operator (or a test) pushes on it with setHandForce(); step() advances
+// it by one tick. Figures and their sources: docs/experiment.md.
+#include "ariadne/haptic/device.h"
+
+namespace ariadne::haptic {
+
+struct SimDeviceParams {
+  DeviceCapabilities caps;       // workspace, force limit
+  double mass = 0.045;           // kg, apparent mass at the stylus tip
+  double coulomb = 0.26;         // N, back-drive friction (sticks below it, slides against it above)
+  double viscous = 0.05;         // N·s/m
+  double wall_stiffness = 3000;  // N/m beyond the workspace box
+  double wall_damping = 10;      // N·s/m beyond the workspace box
+};
+
+class SimulatedDevice final : public HapticDevice {
+ public:
+  // Setup: throws std::invalid_argument for a non-positive mass or a negative friction.
+  explicit SimulatedDevice(const SimDeviceParams& p = {});
+
+  const char* name() const noexcept override { return "sim"; }
+  DeviceStatus open() noexcept override;
+  DeviceStatus close() noexcept override;
+  const DeviceCapabilities& capabilities() const noexcept override { return p_.caps; }
+  DeviceStatus position(Vec3& p) const noexcept override;
+  DeviceStatus velocity(Vec3& v) const noexcept override;
+  DeviceStatus buttons(std::uint32_t& mask) const noexcept override;
+  // Clamped at caps.max_force; a non-finite force is refused (BadValue) and the motors go to zero.
+  DeviceStatus setForce(const Vec3& f) noexcept override;
+
+  // Simulation side. Real-time safe: no allocation, no lock, no throw.
+  void setHandForce(const Vec3& f) noexcept;  // non-finite → zero
+  void addMass(double kg) noexcept;            // the hand's mass rides on the stylus
+  void place(const Vec3& p, const Vec3& v = Vec3::Zero()) noexcept;
+  void setButtons(std::uint32_t mask) noexcept { buttons_ = mask; }
+  // Semi-implicit Euler over dt seconds; Coulomb friction is applied implicitly (it can stop the
+  // stylus within a tick but never reverses it), so it is stable at any dt.
+  void step(double dt) noexcept;
+  const Vec3& motorForce() const noexcept { return motor_; }
+  double totalMass() const noexcept { return mass_; }
+
+ private:
+  SimDeviceParams p_;
+  double mass_;
+  bool open_ = false;
+  Vec3 pos_ = Vec3::Zero(), vel_ = Vec3::Zero(), motor_ = Vec3::Zero(), hand_ = Vec3::Zero();
+  std::uint32_t buttons_ = 0;
+};
+
+}  // namespace ariadne::haptic

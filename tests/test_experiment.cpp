@@ -1,0 +1,147 @@
+// The Table 1 experiment: guided methods reach the goal, the unguided operator collides sometimes,
+// results repeat under a seed, 3-D scenes run, and the command line keeps its contract.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "ariadne/experiment/experiment.h"
+#include "test_support.h"
+
+using namespace ariadne;
+using namespace ariadne::experiment;
+
+namespace {
+const std::string kScenes = ARIADNE_SCENE_DIR;
+const std::string kBin = ARIADNE_BIN_DIR;
+
+Experiment& maze() {
+  static Experiment e(loadScene(kScenes + "/maze2d.xml"), ExperimentConfig{}, parseMethods("all"));
+  return e;
+}
+}  // namespace
+
+TEST(Experiment, GuidedMethodsReachTheGoalOnTheMaze) {
+  for (Method m : {Method::Path, Method::Balls, Method::Channels})
+    for (int k = 0; k < 3; ++k) {
+      const TrialResult r = maze().run(m, k);
+      EXPECT_TRUE(r.completed) << toString(m) << " trial " << k;
+      EXPECT_GT(r.path_length_m, 1.0);  // the maze's way is about 2 m
+      EXPECT_LE(r.peak_force_n, ExperimentConfig{}.device.caps.max_force + 1e-12);
+      EXPECT_GT(r.peak_force_n, 0.0);
+      EXPECT_EQ(r.samples, int(r.trajectory.size()));
+    }
+}
+
+TEST(Experiment, UnguidedOperatorCollidesSometimesAndFeelsNoForce) {
+  int collisions = 0;
+  for (int k = 0; k < 5; ++k) {
+    const TrialResult r = maze().run(Method::None, k);
+    collisions += r.collisions;
+    EXPECT_EQ(r.peak_force_n, 0.0);
+    if (r.collisions > 0) {
+      EXPECT_GT(r.max_penetration_m, 0.0);
+      EXPECT_FALSE(r.collision_marks.empty());
+    }
+  }
+  EXPECT_GT(collisions, 0);
+}
+
+TEST(Experiment, SameSeedAndTrialRepeatExactly) {
+  const TrialResult a = maze().run(Method::Channels, 7), b = maze().run(Method::Channels, 7);
+  EXPECT_EQ(a.time_s, b.time_s);
+  EXPECT_EQ(a.collisions, b.collisions);
+  EXPECT_EQ(a.path_length_m, b.path_length_m);
+  ASSERT_EQ(a.trajectory.size(), b.trajectory.size());
+  EXPECT_EQ(a.trajectory.back(), b.trajectory.back());
+  const TrialResult c = maze().run(Method::Channels, 8);
+  EXPECT_NE(a.path_length_m, c.path_length_m);
+}
+
+TEST(Experiment, SummaryCountsFailuresAndAveragesCompletedTrials) {
+  TrialResult ok, failed;
+  ok.completed = true;
+  ok.time_s = 4;
+  ok.collisions = 1;
+  ok.samples = 120;
+  ok.path_length_m = 2;
+  ok.peak_force_n = 1.5;
+  failed.time_s = 60;
+  failed.collisions = 3;
+  failed.max_penetration_m = 0.004;
+  const MethodSummary s = summarize(Method::Balls, {ok, failed, ok});
+  EXPECT_EQ(s.trials, 3);
+  EXPECT_NEAR(s.success_rate, 2.0 / 3.0, 1e-12);
+  EXPECT_NEAR(s.collisions.mean, 5.0 / 3.0, 1e-12);
+  EXPECT_NEAR(s.collisions.sd, std::sqrt(((1 - 5.0 / 3) * (1 - 5.0 / 3) * 2 + (3 - 5.0 / 3) * (3 - 5.0 / 3)) / 2), 1e-12);
+  EXPECT_EQ(s.time_s.mean, 4.0);  // the failed trial's 60 s is not a completion time
+  EXPECT_EQ(s.max_penetration_m, 0.004);
+  EXPECT_EQ(s.peak_force_n, 1.5);
+}
+
+TEST(Experiment, ExitDepthOfAKnownOverlap) {
+  // A 0.02 radius cylinder whose centre is 0.005 inside a wall face: it must move 0.025 to be free.
+  const Scene s = parseScene(R"(<scene name='wall' dim='2'><bounds min='0 0' max='1 1' z='0'/>
+    <robot name='r'><cylinder radius='0.02' length='0.05'/></robot>
+    <obstacle name='w'><box size='0.2 1 0.2' xyz='0.6 0.5 0'/></obstacle>
+    <query init='0.1 0.5' goal='0.9 0.9'/></scene>)", "inline");
+  CollisionChecker check(s);
+  const double d = exitDepth(check, Vec3(0.505, 0.5, 0), exitDirections(2), 0.0025, 1e-6);
+  EXPECT_NEAR(d, 0.025, 1e-5);
+  EXPECT_EQ(exitDepth(check, Vec3(0.2, 0.5, 0), exitDirections(2), 0.0025, 1e-6), 0.0);
+}
+
+TEST(Experiment, RunsOnA3DScene) {
+  Experiment e(loadScene(kScenes + "/hole3d.xml"), ExperimentConfig{}, {Method::Channels});
+  const TrialResult r = e.run(Method::Channels, 0);
+  EXPECT_TRUE(r.completed);
+  EXPECT_GT(r.path_length_m, 0.5);
+}
+
+TEST(ExperimentCli, JsonHasTheContractKeysAndSvgDrawsEveryMethod) {
+  const std::string svg = (test::tempDir() / "exp.svg").string();
+  const auto r = test::run(kBin + "/ariadne-experiment " + kScenes + "/corridor2d.xml --method all --trials 2 --seed 3 --json - --svg " +
+                           svg + " 2>/dev/null");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  ASSERT_EQ(j["results"].size(), 4u);
+  const char* keys[] = {"method", "trials", "success_rate", "collisions_mean", "time_mean_s", "samples_mean",
+                        "path_length_mean_m", "max_penetration_m", "peak_force_n"};
+  for (const auto& row : j["results"]) {
+    for (const char* k : keys) EXPECT_TRUE(row.contains(k)) << k;
+    EXPECT_EQ(row["trials"], 2);
+  }
+  EXPECT_EQ(j["results"][0]["method"], "none");
+  EXPECT_EQ(j["results"][3]["method"], "channels");
+  std::ifstream in(svg);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("Without Guidance"), std::string::npos);
+  EXPECT_NE(text.find("Local Channels &amp; Local Paths"), std::string::npos);
+}
+
+TEST(ExperimentCli, PrintsATableShapedLikeTable1) {
+  const auto r = test::run(kBin + "/ariadne-experiment " + kScenes + "/corridor2d.xml --method channels --trials 2");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_NE(r.out.find("Num. Collisions"), std::string::npos);
+  EXPECT_NE(r.out.find("Local Channels & Local Paths"), std::string::npos);
+}
+
+TEST(ExperimentCli, BadInputIsExit2WithWhereAndWhat) {
+  auto r = test::run(kBin + "/ariadne-experiment " + kScenes + "/maze2d.xml --method fastest");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("unknown method 'fastest'"), std::string::npos) << r.out;
+  r = test::run(kBin + "/ariadne-experiment " + kScenes + "/maze2d.xml --trials 0");
+  EXPECT_EQ(r.exit_code, 2);
+  const std::string bad = test::writeFile("bad_exp.xml", "<scene name='x' dim='2'>\n<bounds min='0 0' max='1'/>\n<robot name='r'><sphere radius='0.1'/></robot>\n<query init='0.2 0.2' goal='0.8 0.8'/>\n</scene>\n");
+  r = test::run(kBin + "/ariadne-experiment " + bad);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("bad_exp.xml:2"), std::string::npos) << r.out;
+}
+
+TEST(ExperimentCli, NoChannelIsExit3ButUnguidedStillRuns) {
+  auto r = test::run(kBin + "/ariadne-experiment " + kScenes + "/blocked2d.xml --method channels --trials 1");
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.out.find("no solution channel"), std::string::npos) << r.out;
+  r = test::run(kBin + "/ariadne-experiment " + kScenes + "/blocked2d.xml --method none --trials 1 --time-limit 5");
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+}
