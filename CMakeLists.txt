@@ -23,12 +23,15 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
-find_package(ompl REQUIRED)  # gives OMPL_INCLUDE_DIRS / OMPL_LIBRARIES, no target
+find_package(ompl REQUIRED)
+find_package(Protobuf REQUIRED)
+find_package(OpenSSL REQUIRED)  # gives OMPL_INCLUDE_DIRS / OMPL_LIBRARIES, no target
 
 add_library(ariadne_warnings INTERFACE)
 target_compile_options(ariadne_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
 
 add_subdirectory(common)
+add_subdirectory(proto)
 add_subdirectory(server)
 add_subdirectory(haptic_client)
 add_subdirectory(experiment)

@@ -30,3 +30,6 @@ ariadne_haptic_test(test_haptic test_haptic.cpp)
 ariadne_haptic_test(test_experiment test_experiment.cpp)
 ariadne_haptic_test(test_haptic_rt test_haptic_rt.cpp)
 add_dependencies(test_experiment ariadne-experiment)
+
+ariadne_test(test_wire test_wire.cpp)
+target_link_libraries(test_wire PRIVATE ariadne_proto)

@@ -1,0 +1,53 @@
+#pragma once
+// Datagram framing and authentication: envelope bytes, then an HMAC-SHA256 tag (OpenSSL) under a
+// pre-shared key or the session key derived from it; a sliding replay window per sender. The
+// network threads call these; none of it runs on the 1 kHz loop.
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "ariadne/proto/version.h"
+
+namespace ariadne::wire {
+
+using Key = std::array<std::uint8_t, 32>;
+
+// Reads a key file: the key as hex on one line (`openssl rand -hex 32 > key`), at least 16 bytes.
+// Throws InputError naming the file, line and problem.
+Key loadKeyFile(const std::string& path);
+// Parses hex; std::nullopt when it is not even-length hex of 16 to 64 bytes.
+std::optional<std::vector<std::uint8_t>> parseHex(const std::string& text);
+
+// The session key: HMAC(psk, "ariadne session" ‖ client nonce ‖ server nonce).
+Key sessionKey(const Key& psk, std::span<const std::uint8_t> client_nonce, std::span<const std::uint8_t> server_nonce);
+
+// What became of a received datagram.
+enum class FrameStatus : std::uint8_t { Ok, Oversized, TooShort, Forged, Replayed, Malformed, VersionMismatch };
+const char* toString(FrameStatus s) noexcept;
+
+// Appends the tag of `bytes` under `key` (nullopt: insecure mode, no tag).
+void seal(std::vector<std::uint8_t>& datagram, const std::optional<Key>& key);
+// Checks size and tag; on Ok `payload` is the envelope bytes (without the tag).
+FrameStatus open(std::span<const std::uint8_t> datagram, const std::optional<Key>& key,
+                 std::span<const std::uint8_t>& payload);
+
+// Accepts each sequence number once, within a window of the 64 below the highest seen
+// (IPsec-style). Older or repeated numbers are replays.
+class ReplayWindow {
+ public:
+  bool accept(std::uint64_t seq) noexcept;
+  std::uint64_t highest() const noexcept { return highest_; }
+  void reset() noexcept { highest_ = 0, bits_ = 0, any_ = false; }
+
+ private:
+  std::uint64_t highest_ = 0, bits_ = 0;
+  bool any_ = false;
+};
+
+// 16 bytes from the operating system's random source (OpenSSL RAND_bytes). Throws on failure.
+std::array<std::uint8_t, kNonceBytes> randomNonce();
+
+}  // namespace ariadne::wire

@@ -1,0 +1,133 @@
+#include "ariadne/proto/frame.h"
+
+#include <openssl/crypto.h>
+#include <openssl/evp.h>
+#include <openssl/hmac.h>
+#include <openssl/rand.h>
+
+#include <cctype>
+#include <fstream>
+#include <stdexcept>
+
+#include "ariadne/common/error.h"
+
+namespace ariadne::wire {
+
+namespace {
+
+std::array<std::uint8_t, kTagBytes> tag(const std::uint8_t* key, std::size_t keyLen, const std::uint8_t* data,
+                                        std::size_t n) {
+  std::array<std::uint8_t, kTagBytes> out{};
+  unsigned int len = 0;
+  if (!HMAC(EVP_sha256(), key, int(keyLen), data, n, out.data(), &len) || len != kTagBytes)
+    throw std::runtime_error("HMAC-SHA256 failed in OpenSSL");
+  return out;
+}
+
+}  // namespace
+
+std::optional<std::vector<std::uint8_t>> parseHex(const std::string& text) {
+  if (text.size() % 2 != 0 || text.size() < 32 || text.size() > 128) return std::nullopt;
+  std::vector<std::uint8_t> out;
+  for (std::size_t i = 0; i < text.size(); i += 2) {
+    auto nibble = [](char c) -> int {
+      if (c >= '0' && c <= '9') return c - '0';
+      c = char(std::tolower(static_cast<unsigned char>(c)));
+      if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+      return -1;
+    };
+    const int hi = nibble(text[i]), lo = nibble(text[i + 1]);
+    if (hi < 0 || lo < 0) return std::nullopt;
+    out.push_back(std::uint8_t(hi * 16 + lo));
+  }
+  return out;
+}
+
+Key loadKeyFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, 0, "cannot read the key file");
+  std::string line;
+  std::getline(in, line);
+  while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back()))) line.pop_back();
+  const auto bytes = parseHex(line);
+  if (!bytes)
+    throw InputError(path, 1, "expected the key as 32 to 128 hex digits on one line (openssl rand -hex 32 > key)");
+  std::string rest;
+  while (std::getline(in, rest))
+    if (rest.find_first_not_of(" \t\r") != std::string::npos) throw InputError(path, 2, "the key file has more than one line");
+  // Keys of any accepted length are hashed to 32 bytes so that every key has the same shape.
+  Key key{};
+  unsigned int len = 0;
+  EVP_Digest(bytes->data(), bytes->size(), key.data(), &len, EVP_sha256(), nullptr);
+  return key;
+}
+
+Key sessionKey(const Key& psk, std::span<const std::uint8_t> client, std::span<const std::uint8_t> server) {
+  static constexpr char kLabel[] = "ariadne session";
+  std::vector<std::uint8_t> msg(kLabel, kLabel + sizeof(kLabel) - 1);
+  msg.insert(msg.end(), client.begin(), client.end());
+  msg.insert(msg.end(), server.begin(), server.end());
+  return tag(psk.data(), psk.size(), msg.data(), msg.size());
+}
+
+const char* toString(FrameStatus s) noexcept {
+  switch (s) {
+    case FrameStatus::Ok: return "ok";
+    case FrameStatus::Oversized: return "oversized";
+    case FrameStatus::TooShort: return "too short";
+    case FrameStatus::Forged: return "forged";
+    case FrameStatus::Replayed: return "replayed";
+    case FrameStatus::Malformed: return "malformed";
+    case FrameStatus::VersionMismatch: return "version mismatch";
+  }
+  return "?";
+}
+
+void seal(std::vector<std::uint8_t>& d, const std::optional<Key>& key) {
+  if (!key) return;
+  const auto t = tag(key->data(), key->size(), d.data(), d.size());
+  d.insert(d.end(), t.begin(), t.end());
+}
+
+FrameStatus open(std::span<const std::uint8_t> d, const std::optional<Key>& key, std::span<const std::uint8_t>& payload) {
+  if (d.size() > kMaxDatagram) return FrameStatus::Oversized;
+  if (!key) {
+    payload = d;
+    return FrameStatus::Ok;
+  }
+  if (d.size() < kTagBytes + 1) return FrameStatus::TooShort;
+  const std::size_t n = d.size() - kTagBytes;
+  const auto t = tag(key->data(), key->size(), d.data(), n);
+  if (CRYPTO_memcmp(t.data(), d.data() + n, kTagBytes) != 0) return FrameStatus::Forged;
+  payload = d.first(n);
+  return FrameStatus::Ok;
+}
+
+bool ReplayWindow::accept(std::uint64_t seq) noexcept {
+  if (!any_) {
+    any_ = true;
+    highest_ = seq;
+    bits_ = 1;
+    return true;
+  }
+  if (seq > highest_) {
+    const std::uint64_t shift = seq - highest_;
+    bits_ = shift >= 64 ? 1 : (bits_ << shift) | 1;
+    highest_ = seq;
+    return true;
+  }
+  const std::uint64_t back = highest_ - seq;
+  if (back >= 64) return false;
+  const std::uint64_t bit = 1ull << back;
+  if (bits_ & bit) return false;
+  bits_ |= bit;
+  return true;
+}
+
+std::array<std::uint8_t, kNonceBytes> randomNonce() {
+  std::array<std::uint8_t, kNonceBytes> n{};
+  if (RAND_bytes(n.data(), int(n.size())) != 1) throw std::runtime_error("no random bytes from OpenSSL");
+  return n;
+}
+
+}  // namespace ariadne::wire
