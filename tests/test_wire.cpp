@@ -1,12 +1,17 @@
 // The wire protocol: the schema round-trips, datagrams are sealed and opened with HMAC-SHA256,
-// forged, short and oversized ones are told apart, replays are caught, key files are checked.
+// forged, short and oversized ones are told apart, replays are caught, key files are checked,
+// and channel windows are chunked into datagrams and reassembled into the model they came from.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 #include <set>
 
 #include "ariadne.pb.h"
 #include "ariadne/common/error.h"
+#include "ariadne/planner/model.h"
+#include "ariadne/planner/planner.h"
+#include "ariadne/proto/channel_codec.h"
 #include "ariadne/proto/frame.h"
 #include "test_support.h"
 
@@ -128,4 +133,97 @@ TEST(Wire, KeyFilesAreCheckedWithFileAndLine) {
   EXPECT_THROW(loadKeyFile((test::tempDir() / "missing_key").string()), InputError);
   EXPECT_FALSE(parseHex("abc").has_value());          // odd length
   EXPECT_FALSE(parseHex(std::string(30, 'a')).has_value());  // too short: 15 bytes
+}
+
+// --- channel windows on the wire ---
+
+TEST(WireWindow, ChunksFitADatagramAndReassembleInAnyOrder) {
+  Scene scene = loadScene(std::string(ARIADNE_SCENE_DIR) + "/maze2d.xml");
+  planner::KauthamPlanner P(scene);
+  ASSERT_EQ(P.solve(), planner::PlanStatus::Solved);
+  const guidance::CellModel model = planner::makeCellModel(P);
+  // The channel and its neighbours: a few hundred cells, many datagrams.
+  std::set<std::int32_t> window;
+  for (std::int32_t c : P.channel()) {
+    window.insert(c);
+    for (std::int32_t j : model.neighbours(c)) window.insert(j);
+  }
+  const std::vector<std::int32_t> ids(window.begin(), window.end());
+  const auto chunks = encodeWindow(model, ids, WindowInfo{9, 3, 1, P.channel().front()});
+  ASSERT_GT(chunks.size(), 3u);
+  std::vector<ChannelUpdate> wire;
+  for (const auto& e : chunks) {
+    auto d = bytesOf(e);
+    seal(d, keyOf(4));
+    ASSERT_LE(d.size(), kMaxDatagram);
+    std::span<const std::uint8_t> payload;
+    ASSERT_EQ(open(d, keyOf(4), payload), FrameStatus::Ok);
+    Envelope back;
+    ASSERT_TRUE(back.ParseFromArray(payload.data(), int(payload.size())));
+    wire.push_back(back.channel());
+  }
+  std::mt19937 rng(5);
+  auto shuffled = wire;
+  shuffled.insert(shuffled.end(), wire.begin(), wire.begin() + 2);  // duplicates
+  std::shuffle(shuffled.begin(), shuffled.end(), rng);
+  WindowAssembler a(model.dim, model.lo, model.hi);
+  int completes = 0, duplicates = 0;
+  for (const auto& u : shuffled) {
+    const auto r = a.add(u);
+    completes += r == WindowAssembler::Result::Complete;
+    duplicates += r == WindowAssembler::Result::Duplicate;
+  }
+  EXPECT_EQ(completes, 1);
+  EXPECT_EQ(duplicates, 2);
+  ASSERT_TRUE(a.complete());
+  std::vector<std::int32_t> global;
+  const guidance::CellModel m = a.build(&global);
+  ASSERT_EQ(m.size(), ids.size());
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    const Cell& want = model.cells[std::size_t(global[i])];
+    EXPECT_EQ(m.cells[i].centre, want.centre);
+    EXPECT_EQ(m.cells[i].potential, want.potential);
+    EXPECT_EQ(m.cells[i].cls, want.cls);
+    // Adjacency: exactly the model's neighbours that are in the window.
+    std::set<std::int32_t> got, expect;
+    for (std::int32_t j : m.neighbours(std::int32_t(i))) got.insert(global[std::size_t(j)]);
+    for (std::int32_t j : model.neighbours(global[i]))
+      if (window.count(j)) expect.insert(j);
+    EXPECT_EQ(got, expect) << "cell " << global[i];
+  }
+  ASSERT_GE(m.goal_cell, 0);
+  EXPECT_EQ(global[std::size_t(m.goal_cell)], model.goal_cell);
+  // The next cell by eq. 6 agrees wherever the model's choice lies in the window.
+  for (std::size_t i = 0; i < m.size(); ++i) {
+    const std::int32_t n = model.nextCell(global[i]);
+    if (n >= 0 && window.count(n) && m.cells[i].cls != ariadne::CellClass::Obstacle) {
+      const std::int32_t local = m.nextCell(std::int32_t(i));
+      ASSERT_GE(local, 0);
+      EXPECT_EQ(global[std::size_t(local)], n);
+    }
+  }
+}
+
+TEST(WireWindow, StaleNewerAndMalformedChunks) {
+  WindowAssembler a(2, Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones());
+  ChannelUpdate u;
+  u.set_epoch(2);
+  u.set_window(5);
+  u.set_chunks(2);
+  u.set_chunk(0);
+  EXPECT_EQ(a.add(u), WindowAssembler::Result::Added);
+  ChannelUpdate old = u;
+  old.set_window(4);
+  EXPECT_EQ(a.add(old), WindowAssembler::Result::Stale);
+  ChannelUpdate bad = u;
+  bad.set_chunk(2);
+  EXPECT_EQ(a.add(bad), WindowAssembler::Result::Malformed);
+  EXPECT_THROW(a.build(), std::logic_error);
+  ChannelUpdate next = u;
+  next.set_epoch(3);
+  next.set_window(0);
+  next.set_chunks(1);
+  EXPECT_EQ(a.add(next), WindowAssembler::Result::Complete);  // a newer epoch restarts
+  EXPECT_EQ(a.epoch(), 3u);
+  EXPECT_EQ(a.add(u), WindowAssembler::Result::Stale);
 }

@@ -1,0 +1,53 @@
+#pragma once
+// A window of cells on the wire: the server cuts the cells ahead of the user out of its model and
+// encodes them as ChannelUpdate envelopes that each fit one datagram, tag included; the client
+// collects the chunks of a window (in any order, duplicates ignored) and builds the CellModel its
+// 1 kHz loop reads. Runs on the network threads, not on the loop.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "ariadne.pb.h"
+#include "ariadne/guidance/cell_model.h"
+
+namespace ariadne::wire {
+
+struct WindowInfo {
+  std::uint64_t session_id = 0;
+  std::uint64_t epoch = 0;
+  std::uint64_t window = 0;
+  std::int32_t current_cell = -1;
+};
+
+// Envelopes (seq left 0 for the sender to set) whose serialized size plus a tag stays within
+// kMaxDatagram. Cell ids are the model's. Throws std::invalid_argument for an id outside the model.
+std::vector<Envelope> encodeWindow(const guidance::CellModel& model, std::span<const std::int32_t> ids,
+                                   const WindowInfo& info);
+
+// Collects one window's chunks.
+class WindowAssembler {
+ public:
+  // What a chunk did.
+  enum class Result : std::uint8_t { Added, Duplicate, Complete, Stale, Malformed };
+  // dim and bounds come from the handshake's scene summary.
+  WindowAssembler(int dim, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);
+  // Chunks of an older (epoch, window) than the one in progress are stale; a newer one restarts.
+  Result add(const ChannelUpdate& chunk);
+  bool complete() const noexcept { return received_ == chunks_ && chunks_ > 0; }
+  // The window as a model with local indices (neighbours outside the window dropped), and the
+  // model id of each local cell. Only when complete(); throws std::logic_error otherwise.
+  guidance::CellModel build(std::vector<std::int32_t>* ids = nullptr) const;
+  std::uint64_t epoch() const noexcept { return epoch_; }
+  std::uint64_t window() const noexcept { return window_; }
+
+ private:
+  int dim_;
+  Eigen::Vector3d lo_, hi_;
+  std::uint64_t epoch_ = 0, window_ = 0;
+  bool started_ = false;
+  std::uint32_t chunks_ = 0, received_ = 0;
+  std::vector<char> have_;
+  std::vector<ChannelUpdate> parts_;
+};
+
+}  // namespace ariadne::wire

@@ -1,0 +1,140 @@
+#include "ariadne/proto/channel_codec.h"
+
+#include <limits>
+#include <stdexcept>
+#include <unordered_map>
+
+#include "ariadne/proto/version.h"
+
+namespace ariadne::wire {
+
+namespace {
+
+void setVec(Vec3* v, const Eigen::Vector3d& e) {
+  v->set_x(e.x());
+  v->set_y(e.y());
+  v->set_z(e.z());
+}
+Eigen::Vector3d vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+CellClass toWire(ariadne::CellClass c) {
+  switch (c) {
+    case ariadne::CellClass::Channel: return CELL_CHANNEL;
+    case ariadne::CellClass::Free: return CELL_FREE;
+    case ariadne::CellClass::Obstacle: return CELL_OBSTACLE;
+  }
+  return CELL_OBSTACLE;
+}
+
+}  // namespace
+
+std::vector<Envelope> encodeWindow(const guidance::CellModel& m, std::span<const std::int32_t> ids,
+                                   const WindowInfo& info) {
+  const std::size_t budget = kMaxDatagram - kTagBytes;
+  auto fresh = [&] {
+    Envelope e;
+    e.set_protocol_version(kProtocolVersion);
+    e.set_session_id(info.session_id);
+    e.set_seq(std::numeric_limits<std::uint64_t>::max());  // sized at its widest; the sender sets it
+    auto* u = e.mutable_channel();
+    u->set_epoch(info.epoch);
+    u->set_window(info.window);
+    u->set_chunk(std::numeric_limits<std::uint32_t>::max());
+    u->set_chunks(std::numeric_limits<std::uint32_t>::max());
+    u->set_current_cell(info.current_cell);
+    u->set_goal_cell(m.goal_cell);
+    setVec(u->mutable_goal(), m.goal);
+    u->set_echo_device_time_ns(std::numeric_limits<std::int64_t>::min());
+    return e;
+  };
+  std::vector<Envelope> out{fresh()};
+  for (std::int32_t id : ids) {
+    if (id < 0 || std::size_t(id) >= m.size()) throw std::invalid_argument("window cell " + std::to_string(id) + " is not in the model");
+    CellRecord r;
+    const Cell& c = m.cells[std::size_t(id)];
+    r.set_id(id);
+    setVec(r.mutable_centre(), c.centre);
+    setVec(r.mutable_size(), c.size);
+    r.set_potential(c.potential);
+    r.set_cls(toWire(c.cls));
+    for (std::int32_t j : m.neighbours(id)) r.add_neighbours(j);
+    *out.back().mutable_channel()->add_cells() = r;
+    if (out.back().ByteSizeLong() > budget) {
+      out.back().mutable_channel()->mutable_cells()->RemoveLast();
+      if (out.back().channel().cells_size() == 0)
+        throw std::invalid_argument("cell " + std::to_string(id) + " alone does not fit in one datagram");
+      out.push_back(fresh());
+      *out.back().mutable_channel()->add_cells() = r;
+    }
+  }
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    out[k].set_seq(0);
+    out[k].mutable_channel()->set_chunk(std::uint32_t(k));
+    out[k].mutable_channel()->set_chunks(std::uint32_t(out.size()));
+    out[k].mutable_channel()->set_echo_device_time_ns(0);
+  }
+  return out;
+}
+
+WindowAssembler::WindowAssembler(int dim, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi)
+    : dim_(dim), lo_(lo), hi_(hi) {}
+
+WindowAssembler::Result WindowAssembler::add(const ChannelUpdate& u) {
+  if (u.chunks() == 0 || u.chunk() >= u.chunks() || u.chunks() > 4096) return Result::Malformed;
+  const bool newer = !started_ || u.epoch() > epoch_ || (u.epoch() == epoch_ && u.window() > window_);
+  const bool same = started_ && u.epoch() == epoch_ && u.window() == window_;
+  if (!newer && !same) return Result::Stale;
+  if (newer) {
+    started_ = true;
+    epoch_ = u.epoch();
+    window_ = u.window();
+    chunks_ = u.chunks();
+    received_ = 0;
+    have_.assign(chunks_, 0);
+    parts_.assign(chunks_, ChannelUpdate{});
+  } else if (u.chunks() != chunks_) {
+    return Result::Malformed;
+  }
+  if (have_[u.chunk()]) return Result::Duplicate;
+  have_[u.chunk()] = 1;
+  parts_[u.chunk()] = u;
+  ++received_;
+  return complete() ? Result::Complete : Result::Added;
+}
+
+guidance::CellModel WindowAssembler::build(std::vector<std::int32_t>* ids) const {
+  if (!complete()) throw std::logic_error("window is not complete");
+  guidance::CellModel m;
+  m.dim = dim_;
+  m.lo = lo_;
+  m.hi = hi_;
+  std::unordered_map<std::int32_t, std::int32_t> local;
+  std::vector<const CellRecord*> records;
+  for (const auto& p : parts_)
+    for (const auto& r : p.cells())
+      if (local.emplace(r.id(), std::int32_t(records.size())).second) records.push_back(&r);
+  const ChannelUpdate& first = parts_.front();
+  m.goal = vec(first.goal());
+  for (const CellRecord* r : records) {
+    Cell c;
+    c.centre = vec(r->centre());
+    c.size = vec(r->size());
+    c.potential = r->potential();
+    c.cls = r->cls() == CELL_CHANNEL ? ariadne::CellClass::Channel
+            : r->cls() == CELL_FREE  ? ariadne::CellClass::Free
+                                     : ariadne::CellClass::Obstacle;
+    c.transparency = c.cls == ariadne::CellClass::Obstacle ? 0.0 : 1.0;
+    m.cells.push_back(c);
+    for (std::int32_t j : r->neighbours()) {
+      const auto it = local.find(j);
+      if (it != local.end()) m.adj.push_back(it->second);
+    }
+    m.adj_offset.push_back(std::int32_t(m.adj.size()));
+    if (ids) ids->push_back(r->id());
+  }
+  const auto g = local.find(first.goal_cell());
+  m.goal_cell = g == local.end() ? -1 : g->second;
+  return m;
+}
+
+}  // namespace ariadne::wire
