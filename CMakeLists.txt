@@ -25,7 +25,10 @@ find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(ompl REQUIRED)
 find_package(Protobuf REQUIRED)
-find_package(OpenSSL REQUIRED)  # gives OMPL_INCLUDE_DIRS / OMPL_LIBRARIES, no target
+find_package(OpenSSL REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(Threads REQUIRED)
+find_package(Boost 1.74 REQUIRED)  # Asio is header-only  # gives OMPL_INCLUDE_DIRS / OMPL_LIBRARIES, no target
 
 add_library(ariadne_warnings INTERFACE)
 target_compile_options(ariadne_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter)

@@ -14,6 +14,8 @@ PACKAGES=(
   libspdlog-dev libfmt-dev # logging
   libgtest-dev libgmock-dev libbenchmark-dev  # tests and benchmarks
   libprotobuf-dev protobuf-compiler  # the wire schema (proto/ariadne.proto)
+  libboost-dev             # Boost.Asio: the UDP transport
+  libyaml-cpp-dev          # runtime configuration files
   libssl-dev               # HMAC-SHA256 and random nonces (OpenSSL), never hand-rolled crypto
   rt-tests                 # cyclictest: the OS's timing floor beside the 1 kHz loop (scripts/bench_loop.sh)
   python3                  # small result parsers in scripts/

@@ -108,7 +108,9 @@ TEST(Safety, EngageRampStartsFromZero) {
     const double x = f.apply(target, 1e-3).x();
     EXPECT_GE(x, prev - 1e-15);
     prev = x;
-    if (i == 50) EXPECT_NEAR(x, 0.5, 1e-9);  // smoothstep midpoint
+    if (i == 50) {
+      EXPECT_NEAR(x, 0.5, 1e-9);  // smoothstep midpoint
+    }
   }
   EXPECT_NEAR(prev, 1.0, 1e-12);
   EXPECT_THROW(f.configure(DeviceCapabilities{.max_force = 0}, 0.1), std::invalid_argument);

@@ -32,6 +32,8 @@ int main(int argc, char** argv) {
   app.add_option("--svg", svgPath, "draw the user paths over the cells and the channel");
   app.add_option("--time-limit", cfg.time_limit_s, "seconds of simulated time a trial may take")
       ->check(CLI::PositiveNumber)->capture_default_str();
+  std::string operatorFile;
+  app.add_option("--operator", operatorFile, "YAML file of simulated-operator parameters (docs/experiment.md)");
   app.add_option("--goal-tolerance", cfg.goal_tolerance, "goal reached within this many scene metres (0: 1 % of the scene)")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   try {
@@ -52,6 +54,7 @@ int main(int argc, char** argv) {
   }
   cfg.seed = seed;
   try {
+    if (!operatorFile.empty()) cfg.op = ariadne::haptic::OperatorParams::load(operatorFile, cfg.op);
     const ariadne::Scene scene = ariadne::loadScene(scenePath);
     std::unique_ptr<ex::Experiment> e;
     try {

@@ -7,7 +7,10 @@
 #include <stdexcept>
 #include <string>
 
+#include <yaml-cpp/yaml.h>
+
 #include "ariadne/common/collision.h"
+#include "ariadne/common/error.h"
 
 namespace ariadne::haptic {
 
@@ -28,6 +31,7 @@ void OperatorParams::validate() const {
   positive(lead, "lead");
   positive(look_ahead, "look_ahead");
   nonNegative(yield_detour, "yield_detour");
+  nonNegative(wall_aversion, "wall_aversion");
   positive(yield_force, "yield_force");
   nonNegative(caution_s, "caution_s");
   if (!(caution_ratio > 0 && caution_ratio <= 1)) throw std::invalid_argument("operator: caution_ratio must be in (0, 1]");
@@ -40,11 +44,53 @@ void OperatorParams::validate() const {
   positive(noise_tau, "noise_tau");
 }
 
-namespace {
+OperatorParams OperatorParams::load(const std::string& path, OperatorParams p) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw InputError(path, 0, "cannot read the operator file");
+  } catch (const YAML::Exception& e) {
+    throw InputError(path, e.mark.line + 1, "not YAML: " + e.msg);
+  }
+  if (!root.IsMap()) throw InputError(path, 1, "expected a map of operator parameters");
+  const std::pair<const char*, double*> reals[] = {
+      {"margin", &p.margin}, {"wall_aversion", &p.wall_aversion}, {"steering_tau", &p.steering_tau},
+      {"max_speed", &p.max_speed}, {"min_speed", &p.min_speed}, {"lead", &p.lead}, {"look_ahead", &p.look_ahead},
+      {"caution_s", &p.caution_s}, {"caution_ratio", &p.caution_ratio}, {"reaction_s", &p.reaction_s},
+      {"yield_detour", &p.yield_detour}, {"yield_force", &p.yield_force}, {"mass", &p.mass},
+      {"stiffness", &p.stiffness}, {"damping", &p.damping}, {"noise_base", &p.noise_base},
+      {"noise_per_speed", &p.noise_per_speed}, {"noise_tau", &p.noise_tau}};
+  for (const auto& kv : root) {
+    const std::string field = kv.first.as<std::string>();
+    const int line = kv.first.Mark().line + 1;
+    double value;
+    try {
+      value = kv.second.as<double>();
+    } catch (const YAML::Exception&) {
+      throw InputError(path, line, field + ": expected a number");
+    }
+    bool known = false;
+    for (const auto& [name, slot] : reals)
+      if (field == name) {
+        *slot = value;
+        known = true;
+      }
+    if (field == "grid_2d" || field == "grid_3d") {
+      (field == "grid_2d" ? p.grid_2d : p.grid_3d) = int(value);
+      known = true;
+    }
+    if (!known) throw InputError(path, line, "unknown operator parameter '" + field + "'");
+    try {
+      p.validate();
+    } catch (const std::invalid_argument& e) {
+      throw InputError(path, line, e.what());
+    }
+  }
+  return p;
+}
 
-// Length over the scene's axes (z is not one in 2-D). Written out: Eigen's dynamic head() on a
-// fixed vector trips GCC 12's array-bounds warning.
-double normIn(const Vec3& v, int dim) { return dim == 2 ? std::hypot(v.x(), v.y()) : v.norm(); }
+namespace {
 
 using Heap = std::priority_queue<std::pair<double, std::int32_t>, std::vector<std::pair<double, std::int32_t>>,
                                  std::greater<>>;
@@ -89,7 +135,8 @@ SimulatedOperator::SimulatedOperator(const Scene& scene, const WorkspaceMapping&
           offsets.emplace_back(dx, dy, dz);
           offsetIndex_.push_back(dx + n_[0] * (dy + n_[1] * dz));
         }
-  auto dijkstra = [&](std::vector<double>& dist, std::vector<std::int32_t>* parent, auto&& usable, auto&& edgeOk) {
+  auto dijkstra = [&](std::vector<double>& dist, std::vector<std::int32_t>* parent, auto&& usable, auto&& edgeOk,
+                      auto&& weight) {
     Heap open;
     for (std::int32_t i = 0; i < count; ++i)
       if (std::isfinite(dist[std::size_t(i)])) open.emplace(dist[std::size_t(i)], i);
@@ -101,7 +148,7 @@ SimulatedOperator::SimulatedOperator(const Scene& scene, const WorkspaceMapping&
       for (const auto& o : offsets) {
         const std::int32_t j = index(ci + o);
         if (j < 0 || !usable(j)) continue;
-        const double nd = d + (nodePoint(j) - nodePoint(i)).norm();
+        const double nd = d + (nodePoint(j) - nodePoint(i)).norm() * weight(j);
         if (nd >= dist[std::size_t(j)] || !edgeOk(i, j)) continue;
         dist[std::size_t(j)] = nd;
         if (parent) (*parent)[std::size_t(j)] = i;
@@ -123,8 +170,9 @@ SimulatedOperator::SimulatedOperator(const Scene& scene, const WorkspaceMapping&
       toBlocked[std::size_t(i)] =
           std::min({toBlocked[std::size_t(i)], q[a] - scene.lo[a] + cellSize_[a] / 2, scene.hi[a] - q[a] + cellSize_[a] / 2});
   }
+  auto unit = [](std::int32_t) { return 1.0; };
   dijkstra(toBlocked, nullptr, [&](std::int32_t j) { return free[std::size_t(j)] != 0; },
-           [](std::int32_t, std::int32_t) { return true; });
+           [](std::int32_t, std::int32_t) { return true; }, unit);
   // The width of the way (what the steering law needs) is that of the corridor the point lies in,
   // not its distance to the nearest wall: the largest clearance within three grid steps.
   width_.assign(std::size_t(count), 0.f);
@@ -166,8 +214,10 @@ SimulatedOperator::SimulatedOperator(const Scene& scene, const WorkspaceMapping&
           }
         }
   }
+  // People keep off walls where they can: a way close to one counts as longer.
+  auto aversion = [&](std::int32_t j) { return 1.0 + p_.wall_aversion * h / std::max(toBlocked[std::size_t(j)], h / 2); };
   dijkstra(toGoal, &next_, [&](std::int32_t j) { return free[std::size_t(j)] != 0; },
-           [&](std::int32_t i, std::int32_t j) { return clear((nodePoint(i) + nodePoint(j)) / 2, margin); });
+           [&](std::int32_t i, std::int32_t j) { return clear((nodePoint(i) + nodePoint(j)) / 2, margin); }, aversion);
   // Links between points on the map, for the choice of way at each step.
   links_.assign(std::size_t(count), 0);
   toGoal_.assign(std::size_t(count), std::numeric_limits<float>::infinity());
@@ -192,7 +242,7 @@ SimulatedOperator::SimulatedOperator(const Scene& scene, const WorkspaceMapping&
   if (anyReachable) {
     std::vector<std::int32_t> escape(std::size_t(count), -1);
     dijkstra(toMap, &escape, [&](std::int32_t j) { return !std::isfinite(toGoal[std::size_t(j)]); },
-             [](std::int32_t, std::int32_t) { return true; });
+             [](std::int32_t, std::int32_t) { return true; }, unit);
     for (std::int32_t i = 0; i < count; ++i)
       if (!std::isfinite(toGoal[std::size_t(i)])) next_[std::size_t(i)] = escape[std::size_t(i)];
   }
@@ -236,7 +286,7 @@ Vec3 SimulatedOperator::ahead(const Vec3& q, double dist, const Vec3& felt, doub
   std::int32_t k = node(q);
   if (width) *width = k >= 0 ? width_[std::size_t(k)] : 0.0;
   // How much a detour along the felt force is worth, in scene metres per unit of alignment.
-  const double fn = normIn(felt, dim_);
+  const double fn = guidance::sceneNorm(felt, dim_);
   const double bias = fn > 0 ? p_.yield_detour * (dim_ == 2 ? std::min(cellSize_.x(), cellSize_.y()) : cellSize_.minCoeff()) * std::min(1.0, fn / p_.yield_force) : 0;
   const Vec3 fdir = fn > 0 ? Vec3(felt / fn) : Vec3::Zero();
   Vec3 cur = q;
@@ -253,7 +303,7 @@ Vec3 SimulatedOperator::ahead(const Vec3& q, double dist, const Vec3& felt, doub
         const std::int32_t j = k + offsetIndex_[o];
         if (j == prev || !usable(o, j)) continue;
         const Vec3 d = nodePoint(j) - nodePoint(k);
-        const double len = normIn(d, dim_);
+        const double len = guidance::sceneNorm(d, dim_);
         const double cost = remaining[std::size_t(j)] + len - bias * std::max(0.0, fdir.dot(d) / len);
         if (cost < best) {
           best = cost;
@@ -269,7 +319,7 @@ Vec3 SimulatedOperator::ahead(const Vec3& q, double dist, const Vec3& felt, doub
       choose([&](std::size_t o, std::int32_t) { return (links_[std::size_t(k)] >> o & 1u) != 0; }, toGoal_);
     }
     const Vec3 to = (atGoal_[std::size_t(k)] || nxt < 0) ? goal_ : nodePoint(nxt);
-    const double d = normIn(to - cur, dim_);
+    const double d = guidance::sceneNorm(to - cur, dim_);
     if (d >= dist || to == goal_) return d > dist ? Vec3(cur + (to - cur) * (dist / d)) : to;
     cur = to;
     dist -= d;

@@ -138,3 +138,18 @@ guidance::CellModel WindowAssembler::build(std::vector<std::int32_t>* ids) const
 }
 
 }  // namespace ariadne::wire
+
+namespace ariadne::wire {
+
+std::vector<Eigen::Vector3d> WindowAssembler::path() const {
+  std::vector<Eigen::Vector3d> out;
+  if (!complete()) return out;
+  for (const auto& p : parts_.front().path()) out.emplace_back(p.x(), p.y(), p.z());
+  return out;
+}
+
+std::int32_t WindowAssembler::currentCell() const noexcept {
+  return complete() ? parts_.front().current_cell() : -1;
+}
+
+}  // namespace ariadne::wire

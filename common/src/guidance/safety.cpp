@@ -74,6 +74,15 @@ Eigen::Vector3d ForceFilter::apply(const Eigen::Vector3d& force, double dt) noex
 
 namespace ariadne::guidance {
 
+void GuidanceRenderer::replace(GuidanceMethod* method) noexcept {
+  if (!method_ || !method) {
+    select(method);
+    return;
+  }
+  method_ = method;
+  method_->reset();  // it re-acquires the user in its new data on the next tick
+}
+
 void GuidanceRenderer::configure(const DeviceCapabilities& caps, const GuidanceGains& gains, double ramp_s,
                                  const WorkspaceMapping& mapping) {
   checkGains(feltGains(gains, mapping), caps);

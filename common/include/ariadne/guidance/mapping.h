@@ -1,11 +1,22 @@
 #pragma once
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
 
 #include "ariadne/guidance/safety.h"
 
 namespace ariadne::guidance {
 
 using Vec3 = Eigen::Vector3d;
+
+// Length over the scene's axes (z is not one in 2-D). Written out: Eigen's dynamic head() on a
+// fixed vector trips GCC 12's array-bounds warning. Real-time safe.
+inline double sceneNorm(const Vec3& v, int dim) noexcept { return dim == 2 ? std::hypot(v.x(), v.y()) : v.norm(); }
+// Largest extent of the box [lo, hi] over the scene's axes.
+inline double sceneExtent(const Vec3& lo, const Vec3& hi, int dim) noexcept {
+  const Vec3 d = hi - lo;
+  return dim == 2 ? std::max(d.x(), d.y()) : d.maxCoeff();
+}
 
 // Device workspace ↔ scene bounds: q = offset + scale·p, a uniform scale so that shapes are not
 // distorted. Forces reach the hand as force_scale·F_scene newtons; a scene stiffness k (N per scene

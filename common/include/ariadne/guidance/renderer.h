@@ -16,6 +16,9 @@ class GuidanceRenderer {
                  const WorkspaceMapping& mapping = {});
   // Real-time safe. nullptr renders no guidance (the force ramps down at the rate limit).
   void select(GuidanceMethod* method) noexcept;
+  // Real-time safe. The same guidance on new data (a new window of cells): no engage ramp, the
+  // rate limit smooths the change. From no method it engages as select() does.
+  void replace(GuidanceMethod* method) noexcept;
   // Real-time safe: tick, then saturate, rate-limit and finite-check.
   Vec3 render(const Vec3& q, const Vec3& v, double dt) noexcept;
   const GuidanceTick& lastTick() const noexcept { return tick_; }

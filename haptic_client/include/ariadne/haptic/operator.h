@@ -20,6 +20,7 @@
 //   noise     low-pass motor noise whose size grows with the intended speed (signal-dependent).
 #include <cstdint>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "ariadne/common/scene.h"
@@ -32,6 +33,7 @@ struct OperatorParams {
   int grid_2d = 96;                // cells along the longest axis of a 2-D scene (visual resolution)
   int grid_3d = 32;                // the same for 3-D scenes
   double margin = 0.3;             // clearance kept from obstacles, in units of the robot's radius
+  double wall_aversion = 0.0;      // a step next to a wall counts (1 + this·grid/clearance) long
   // Intention (device metres and seconds).
   double steering_tau = 0.10;      // s: intended speed = free width / steering_tau
   double max_speed = 0.08;         // m/s
@@ -54,6 +56,9 @@ struct OperatorParams {
 
   // Throws std::invalid_argument naming the first bad field.
   void validate() const;
+  // A YAML map of the fields above (any subset) over `base`. Throws InputError naming the file,
+  // line and field for an unknown field, a value that is not a number, or a bad value.
+  static OperatorParams load(const std::string& path, OperatorParams base);
 };
 
 class SimulatedOperator {
@@ -64,6 +69,13 @@ class SimulatedOperator {
 
   // Starts a trial: back to the start of the route, noise and rng seeded. Real-time safe.
   void reset(std::uint64_t seed) noexcept;
+  // Takes over a hand already at p (device frame), e.g. after the goal moved and the person
+  // re-planned: the target starts where the hand is. Real-time safe.
+  void resume(const Vec3& p, std::uint64_t seed) noexcept {
+    reset(seed);
+    if (p.allFinite()) target_ = p;
+  }
+  const Vec3& goal() const noexcept { return goal_; }
   // The hand's force on the stylus for a tick of dt seconds, given the stylus state and the force
   // the device pushes with (device frame), and whether the robot is in collision now (seen after
   // the reaction time). Real-time safe: no allocation, no lock, no throw; non-finite inputs give

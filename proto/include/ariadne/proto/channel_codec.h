@@ -37,6 +37,9 @@ class WindowAssembler {
   // The window as a model with local indices (neighbours outside the window dropped), and the
   // model id of each local cell. Only when complete(); throws std::logic_error otherwise.
   guidance::CellModel build(std::vector<std::int32_t>* ids = nullptr) const;
+  // Method 1's path as the window carried it (first chunk), scene frame.
+  std::vector<Eigen::Vector3d> path() const;
+  std::int32_t currentCell() const noexcept;  // model id the window was built around
   std::uint64_t epoch() const noexcept { return epoch_; }
   std::uint64_t window() const noexcept { return window_; }
 

@@ -1,0 +1,514 @@
+#include "ariadne/haptic/client.h"
+
+#include <openssl/evp.h>
+#include <poll.h>
+#include <spdlog/spdlog.h>
+
+#include <boost/asio.hpp>
+#include <fstream>
+#include <thread>
+
+#include "ariadne.pb.h"
+#include "ariadne/common/collision.h"
+#include "ariadne/common/error.h"
+#include "ariadne/common/scene.h"
+#include "ariadne/guidance/ball_guidance.h"
+#include "ariadne/guidance/channel_guidance.h"
+#include "ariadne/guidance/path_guidance.h"
+#include "ariadne/guidance/renderer.h"
+#include "ariadne/haptic/loop.h"
+#include "ariadne/haptic/operator.h"
+#include "ariadne/haptic/sim_device.h"
+#include "ariadne/haptic/triple_buffer.h"
+#include "ariadne/proto/channel_codec.h"
+#include "ariadne/proto/link.h"
+
+namespace ariadne::haptic {
+
+namespace asio = boost::asio;
+using udp = asio::ip::udp;
+
+namespace {
+
+Vec3 vec(const wire::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+void setVec(wire::Vec3* v, const Vec3& e) {
+  v->set_x(e.x());
+  v->set_y(e.y());
+  v->set_z(e.z());
+}
+
+std::string fileSha256(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  unsigned char md[32];
+  unsigned int n = 0;
+  EVP_Digest(bytes.data(), bytes.size(), md, &n, EVP_sha256(), nullptr);
+  return std::string(reinterpret_cast<char*>(md), n);
+}
+
+wire::Method methodOf(const std::string& m) {
+  if (m == "none") return wire::METHOD_NONE;
+  if (m == "path") return wire::METHOD_PATH;
+  if (m == "balls") return wire::METHOD_BALLS;
+  if (m == "channels") return wire::METHOD_CHANNELS;
+  throw std::invalid_argument("unknown method '" + m + "' (expected none, path, balls or channels)");
+}
+
+// One window's guidance, built on the network thread, read by the loop. Never moved: the channel
+// method points at the model beside it.
+struct Bundle {
+  std::uint64_t session = 0, epoch = 0, window = 0;
+  guidance::CellModel model;
+  std::vector<std::int32_t> ids;  // model id of each local cell
+  Vec3 goal = Vec3::Zero();
+  guidance::ChannelGuidance channels;
+  guidance::BallGuidance balls;
+  guidance::PathGuidance path;
+  guidance::GuidanceMethod* method = nullptr;
+};
+
+struct PoseSample {
+  std::int64_t t_ns = 0;
+  Vec3 q = Vec3::Zero(), v = Vec3::Zero();
+  std::int32_t cell = -1;  // model id
+  bool valid = false;
+};
+
+struct OperatorSlot {
+  std::unique_ptr<SimulatedOperator> op;
+};
+
+std::int64_t monotonicNs() { return MonotonicClock{}.now(); }
+
+}  // namespace
+
+struct HapticClient::Impl {
+  ClientConfig cfg;
+  wire::Method method;
+  asio::io_context io;
+  udp::socket socket{io};
+  udp::endpoint server;
+  wire::SecureLink link;
+  std::array<std::uint8_t, 65536> rx{};
+  // From the handshake.
+  Scene scene;
+  guidance::WorkspaceMapping mapping;
+  std::uint64_t session = 0;
+  std::uint32_t update_period_us = 4000;
+  guidance::GuidanceGains gains;  // scene units
+  // Shared with the loop.
+  TripleBuffer<Bundle> bundles;
+  TripleBuffer<PoseSample> poses;
+  TripleBuffer<OperatorSlot> operators;
+  LinkWatchdog watchdog;
+  std::atomic<std::int64_t> loop_start_ns{0};
+  std::atomic<bool> net_stop{false};
+  // Network-side figures (read after the network thread ends).
+  LatenessHistogram rtt;
+  std::uint64_t poses_sent = 0, answers = 0, windows_complete = 0, reconnects = 0, session_changes = 0;
+  double link_quality_min = 1.0;
+  std::array<std::int64_t, 100> sent_ring{};
+  std::array<char, 100> acked_ring{};
+  std::size_t ring_pos = 0;
+
+  explicit Impl(const ClientConfig& c) : cfg(c), method(methodOf(c.method)) {
+    if (!(c.pose_rate_hz > 0 && c.pose_rate_hz <= 1000)) throw std::invalid_argument("pose rate must be in (0, 1000] Hz");
+    if (!(c.max_seconds > 0)) throw std::invalid_argument("--seconds must be > 0");
+    udp::resolver resolver(io);
+    server = *resolver.resolve(c.host, std::to_string(c.port)).begin();
+    socket.open(server.protocol());
+    socket.connect(server);
+    socket.non_blocking(true);
+    link.setVersion(c.protocol_version);
+  }
+
+  // Waits up to `timeout_ms` for a datagram; false when none came.
+  bool waitReadable(double timeout_ms) {
+    pollfd p{socket.native_handle(), POLLIN, 0};
+    timespec ts{};
+    const double t = std::max(0.0, timeout_ms);
+    ts.tv_sec = time_t(t / 1000);
+    ts.tv_nsec = long((t - 1000.0 * double(ts.tv_sec)) * 1e6);
+    return ppoll(&p, 1, &ts, nullptr) > 0;
+  }
+
+  std::size_t receiveOne() {
+    boost::system::error_code ec;
+    const std::size_t n = socket.receive(asio::buffer(rx), 0, ec);
+    return ec ? 0 : n;
+  }
+
+  void sendEnvelope(wire::SecureLink& l, wire::Envelope& e) {
+    const auto d = l.pack(e);
+    boost::system::error_code ec;
+    socket.send(asio::buffer(d), 0, ec);
+  }
+
+  // Hello under the pre-shared key; returns the nonce sent.
+  std::array<std::uint8_t, wire::kNonceBytes> sendHello(wire::SecureLink& hs) {
+    const auto nonce = wire::randomNonce();
+    wire::Envelope e;
+    auto* h = e.mutable_hello();
+    h->set_protocol_version(cfg.protocol_version);
+    h->set_method(method);
+    h->set_client_name("ariadne-client");
+    h->set_client_nonce(std::string(nonce.begin(), nonce.end()));
+    DeviceCapabilities caps;
+    setVec(h->mutable_caps()->mutable_workspace_lo(), caps.workspace_lo);
+    setVec(h->mutable_caps()->mutable_workspace_hi(), caps.workspace_hi);
+    h->mutable_caps()->set_max_force(caps.max_force);
+    h->mutable_caps()->set_max_stiffness(caps.max_stiffness);
+    h->mutable_caps()->set_max_damping(caps.max_damping);
+    h->mutable_caps()->set_max_force_rate(caps.max_force_rate);
+    sendEnvelope(hs, e);
+    return nonce;
+  }
+
+  // Takes a Welcome (or throws for a Refused); false for anything else.
+  bool takeWelcome(std::span<const std::uint8_t> d, const std::array<std::uint8_t, wire::kNonceBytes>& nonce) {
+    wire::SecureLink hs;
+    hs.setKey(cfg.key);
+    wire::Envelope e;
+    const auto st = hs.unpack(d, e, false);
+    if (st == wire::FrameStatus::VersionMismatch || (st == wire::FrameStatus::Ok && e.has_welcome() &&
+                                                     e.welcome().protocol_version() != cfg.protocol_version))
+      throw ClientRefused("the server speaks protocol version " + std::to_string(e.protocol_version()) +
+                          ", this client " + std::to_string(cfg.protocol_version));
+    if (st != wire::FrameStatus::Ok) return false;
+    if (e.has_refused()) throw ClientRefused("the server refused the session: " + e.refused().reason());
+    if (!e.has_welcome()) return false;
+    const auto& w = e.welcome();
+    session = w.session_id();
+    update_period_us = w.update_period_us();
+    if (cfg.key) {
+      const std::string& sn = w.server_nonce();
+      const std::vector<std::uint8_t> s(sn.begin(), sn.end());
+      link.setKey(wire::sessionKey(*cfg.key, nonce, s));
+    }
+    link.setSession(session);
+    const auto& sum = w.scene();
+    mapping.dim = int(sum.dim());
+    mapping.scale = sum.workspace_scale();
+    mapping.offset = vec(sum.workspace_offset());
+    mapping.force_scale = sum.force_scale();
+    mapping.height = sum.lo().z();
+    if (scene.name.empty()) {  // first session: the scene the person sees
+      const std::string file = cfg.scene_file.empty() ? sum.file() : cfg.scene_file;
+      scene = loadScene(file);
+      if (fileSha256(file) != sum.sha256())
+        throw InputError(file, 0, "this scene file differs from the server's (" + sum.file() + ")");
+    }
+    return true;
+  }
+
+  void connect() {
+    wire::SecureLink hs;
+    hs.setKey(cfg.key);
+    hs.setVersion(cfg.protocol_version);
+    const auto deadline = monotonicNs() + std::int64_t(cfg.handshake_timeout_s * 1e9);
+    while (monotonicNs() < deadline) {
+      const auto nonce = sendHello(hs);
+      const auto until = monotonicNs() + std::int64_t(cfg.rehello_s * 1e9);
+      while (monotonicNs() < until) {
+        if (!waitReadable(double(until - monotonicNs()) / 1e6)) break;
+        while (const std::size_t n = receiveOne())
+          if (takeWelcome({rx.data(), n}, nonce)) {
+            watchdog.heard(monotonicNs());
+            spdlog::info("session {} with {}:{} on {} ({})", session, cfg.host, cfg.port, scene.name, cfg.method);
+            return;
+          }
+      }
+    }
+    throw std::runtime_error("no answer from " + cfg.host + ":" + std::to_string(cfg.port) + " within " +
+                             std::to_string(cfg.handshake_timeout_s) + " s");
+  }
+
+  // --- network thread ---
+  // Returns the window's goal.
+  Vec3 buildBundle(const wire::WindowAssembler& a) {
+    Bundle& b = bundles.back();
+    b.ids.clear();
+    b.model = a.build(&b.ids);
+    b.session = session;
+    b.epoch = a.epoch();
+    b.window = a.window();
+    b.goal = b.model.goal;
+    b.method = nullptr;
+    if (method == wire::METHOD_CHANNELS) {
+      b.channels.install(&b.model, gains);
+      b.method = &b.channels;
+    } else if (method == wire::METHOD_BALLS) {
+      std::vector<Cell> chain;
+      std::int32_t c = -1;
+      for (std::size_t i = 0; i < b.ids.size(); ++i)
+        if (b.ids[i] == a.currentCell()) c = std::int32_t(i);
+      for (int k = 0; c >= 0 && k < 4096; c = b.model.nextCell(c), ++k) chain.push_back(b.model.cells[std::size_t(c)]);
+      if (!chain.empty()) {
+        b.balls.install(chain, b.goal, scene.dim, gains);
+        b.method = &b.balls;
+      }
+    } else if (method == wire::METHOD_PATH) {
+      const auto p = a.path();
+      if (p.size() >= 2) {
+        b.path.install(p, gains);
+        b.method = &b.path;
+      }
+    }
+    const Vec3 goal = b.goal;
+    bundles.publish();
+    ++windows_complete;
+    return goal;
+  }
+
+  void maybeRetarget(const Vec3& goal, Vec3& operatorGoal) {
+    if ((goal - operatorGoal).norm() < 1e-12) return;
+    Scene s = scene;
+    s.goal = goal;
+    operators.back().op = std::make_unique<SimulatedOperator>(s, mapping, cfg.op);
+    operators.publish();
+    operatorGoal = goal;
+    spdlog::info("goal now ({}, {}, {}): the operator re-plans", goal.x(), goal.y(), goal.z());
+  }
+
+  void network() {
+    wire::WindowAssembler assembler(scene.dim, scene.lo, scene.hi);
+    const std::int64_t period = std::int64_t(1e9 / cfg.pose_rate_hz);
+    std::int64_t nextPose = monotonicNs();
+    std::size_t nextGoalChange = 0;
+    Vec3 operatorGoal = scene.goal;
+    bool linkDown = false;
+    std::int64_t nextHello = 0;
+    std::array<std::uint8_t, wire::kNonceBytes> helloNonce{};
+    wire::SecureLink hs;
+    hs.setKey(cfg.key);
+    hs.setVersion(cfg.protocol_version);
+    bool haveWindow = false;
+    std::uint64_t haveEpoch = 0, haveWindowNo = 0;
+    std::int64_t lastHeard = monotonicNs();
+    const std::int64_t quiet = std::int64_t(cfg.watchdog.timeout_s * 1e9);
+    while (!net_stop.load(std::memory_order_relaxed)) {
+      const std::int64_t now = monotonicNs();
+      // Requests due.
+      const std::int64_t start = loop_start_ns.load();
+      if (start > 0 && nextGoalChange < cfg.goal_changes.size() &&
+          now - start >= std::int64_t(cfg.goal_changes[nextGoalChange].at_s * 1e9)) {
+        wire::Envelope e;
+        setVec(e.mutable_set_goal()->mutable_goal(), cfg.goal_changes[nextGoalChange].goal);
+        sendEnvelope(link, e);
+        spdlog::info("asked for a new goal");
+        ++nextGoalChange;
+      }
+      // The link: quiet for longer than the watchdog's timeout plus a margin → say Hello again.
+      if (!linkDown && now - lastHeard > quiet) {
+        linkDown = true;
+        nextHello = now;
+        spdlog::warn("link lost: guidance fading; saying Hello every {} s", cfg.rehello_s);
+      }
+      if (linkDown && now >= nextHello) {
+        helloNonce = sendHello(hs);
+        nextHello = now + std::int64_t(cfg.rehello_s * 1e9);
+      }
+      if (now >= nextPose) {
+        nextPose += period;
+        if (nextPose < now) nextPose = now + period;
+        poses.update();
+        const PoseSample& ps = poses.front();
+        if (ps.valid && !linkDown) {
+          wire::Envelope e;
+          auto* p = e.mutable_pose();
+          p->set_device_time_ns(now);
+          setVec(p->mutable_position(), ps.q);
+          setVec(p->mutable_velocity(), ps.v);
+          p->set_cell(ps.cell);
+          p->set_epoch(haveEpoch);
+          p->set_window(haveWindowNo);
+          p->set_has_window(haveWindow);
+          sendEnvelope(link, e);
+          ++poses_sent;
+          if (poses_sent > 100) {
+            int acked = 0;
+            for (char a : acked_ring) acked += a;
+            link_quality_min = std::min(link_quality_min, acked / 100.0);
+          }
+          sent_ring[ring_pos] = now;
+          acked_ring[ring_pos] = 0;
+          ring_pos = (ring_pos + 1) % sent_ring.size();
+        }
+      }
+      if (!waitReadable(double(nextPose - monotonicNs()) / 1e6)) continue;
+      // Drain: every datagram waiting is taken now.
+      while (const std::size_t n = receiveOne()) {
+        const std::span<const std::uint8_t> d(rx.data(), n);
+        if (linkDown) {
+          try {
+            if (takeWelcome(d, helloNonce)) {
+              linkDown = false;
+              ++reconnects;
+              ++session_changes;
+              assembler = wire::WindowAssembler(scene.dim, scene.lo, scene.hi);
+              haveWindow = false;
+              haveEpoch = haveWindowNo = 0;
+              lastHeard = monotonicNs();
+              watchdog.heard(lastHeard);
+              spdlog::info("link back: session {}", session);
+            }
+          } catch (const ClientRefused& e) {
+            spdlog::error("{}", e.what());
+          }
+          continue;
+        }
+        wire::Envelope e;
+        if (link.unpack(d, e) != wire::FrameStatus::Ok) continue;
+        const std::int64_t t = monotonicNs();
+        watchdog.heard(t);
+        lastHeard = t;
+        if (e.has_heartbeat() && e.heartbeat().device_time_ns() > 0) {
+          const std::int64_t echo = e.heartbeat().device_time_ns();
+          rtt.record(t - echo);
+          ++answers;
+          for (std::size_t k = 0; k < sent_ring.size(); ++k)
+            if (sent_ring[k] == echo) acked_ring[k] = 1;
+        } else if (e.has_channel()) {
+          const auto r = assembler.add(e.channel());
+          if (r == wire::WindowAssembler::Result::Complete) {
+            const Vec3 g = buildBundle(assembler);
+            haveWindow = true;
+            haveEpoch = assembler.epoch();
+            haveWindowNo = assembler.window();
+            maybeRetarget(g, operatorGoal);
+          }
+        } else if (e.has_refused()) {
+          spdlog::error("server: {}", e.refused().reason());
+        }
+      }
+    }
+  }
+
+  // --- the loop ---
+  nlohmann::json run(const std::atomic<bool>& stop) {
+    if (cfg.realtime) spdlog::info("{}", tryRealtime(80).line);
+    gains = guidance::gainsInScene(guidance::GuidanceGains{}, mapping);
+    SimDeviceParams dp;
+    SimulatedDevice device(dp);
+    const OperatorParams& opParams = cfg.op;
+    device.addMass(opParams.mass);
+    device.open();
+    device.place(mapping.toDevice(scene.init));
+    operators.back().op = std::make_unique<SimulatedOperator>(scene, mapping, opParams);
+    operators.publish();
+    operators.update();
+    SimulatedOperator* op = operators.front().op.get();
+    op->reset(cfg.seed);
+    guidance::GuidanceRenderer renderer;
+    renderer.configure(dp.caps, gains, 0.5, mapping);
+    watchdog.configure(cfg.watchdog);
+    CollisionChecker checker(scene);
+    const double longest = guidance::sceneExtent(scene.lo, scene.hi, scene.dim);
+    const double tol = cfg.goal_tolerance > 0 ? cfg.goal_tolerance : 0.01 * longest;
+
+    Bundle* bundle = nullptr;
+    std::uint64_t bundles_taken = 0;
+    int collisions = 0;
+    bool inContact = false, completed = false;
+    double freeFor = 0, completedAt = 0, peak = 0, minGain = 1;
+    Vec3 goal = scene.goal;
+    MonotonicClock clock;
+    LoopStats stats;
+    loop_start_ns = clock.now();
+    std::thread net([this] { network(); });
+    // The loop body: real-time safe. Takes the newest window and operator by pointer swaps,
+    // renders, fades with the watchdog, commands the device, publishes the pose.
+    auto body = [&](std::uint64_t, double t, double dt) {
+      if (bundles.update()) {
+        bundle = &bundles.front();
+        renderer.replace(method == wire::METHOD_NONE ? nullptr : bundle->method);
+        goal = bundle->goal;
+        ++bundles_taken;
+      }
+      Vec3 p, v;
+      device.position(p);
+      device.velocity(v);
+      if (operators.update()) {
+        op = operators.front().op.get();
+        op->resume(p, cfg.seed + bundles_taken);
+      }
+      const Vec3 q = mapping.toScene(p), vq = mapping.velocityToScene(v);
+      const double gain = watchdog.update(clock.now(), dt);
+      minGain = std::min(minGain, gain);
+      Vec3 f = mapping.forceToDevice(renderer.render(q, vq, dt)) * gain - watchdog.damping() * v;
+      if (!f.allFinite()) f.setZero();
+      const double n = f.norm();
+      if (n > dp.caps.max_force) f *= dp.caps.max_force / n;
+      device.setForce(f);
+      peak = std::max(peak, device.motorForce().norm());
+      // The pose for the network thread.
+      PoseSample& ps = poses.back();
+      ps.t_ns = clock.now();
+      ps.q = q;
+      ps.v = vq;
+      const std::int32_t local = (bundle && method == wire::METHOD_CHANNELS) ? bundle->channels.currentCell() : -1;
+      ps.cell = (local >= 0 && std::size_t(local) < bundle->ids.size()) ? bundle->ids[std::size_t(local)] : -1;
+      ps.valid = true;
+      poses.publish();
+      // The simulated hand, and the collision check of the report.
+      const bool colliding = checker.inCollision(q);
+      if (colliding) {
+        if (!inContact) ++collisions;
+        inContact = true;
+        freeFor = 0;
+      } else if (inContact && (freeFor += dt) >= 0.05) {
+        inContact = false;
+      }
+      device.setHandForce(op->handForce(dt, p, v, device.motorForce(), colliding));
+      device.step(dt);
+      if (!completed && guidance::sceneNorm(q - goal, scene.dim) <= tol) {
+        completed = true;
+        completedAt = t;
+        if (cfg.until_goal) return TickResult::Stop;
+      }
+      return TickResult::Continue;
+    };
+    const auto result =
+        runDeadlineLoop(clock, 1000000, std::uint64_t(cfg.max_seconds * 1000), body, stats, &stop);
+    net_stop = true;
+    net.join();
+    wire::Envelope bye;
+    bye.mutable_bye();
+    sendEnvelope(link, bye);
+    Vec3 end;
+    device.position(end);
+    nlohmann::json j;
+    j["completed"] = completed;
+    j["collisions"] = collisions;
+    j["time_s"] = completed ? completedAt : double(stats.ticks) * 1e-3;
+    j["loop"] = {{"ticks", stats.ticks},
+                 {"overruns", stats.overruns},
+                 {"lateness_p99_us", stats.lateness.percentileUs(0.99)},
+                 {"lateness_max_us", stats.lateness.maxUs()},
+                 {"ended", toString(result)}};
+    j["link"] = {{"rtt_p50_us", rtt.percentileUs(0.5)},
+                 {"rtt_p99_us", rtt.percentileUs(0.99)},
+                 {"received", link.counters().received},
+                 {"lost", poses_sent >= answers ? poses_sent - answers : 0},
+                 {"poses_sent", poses_sent},
+                 {"dropped", link.counters().dropped()},
+                 {"quality_min", link_quality_min},
+                 {"reconnects", reconnects}};
+    j["channel_updates"] = windows_complete;
+    j["watchdog"] = {{"fades", watchdog.fades()}, {"longest_fade_s", watchdog.longestFade()}, {"min_gain", minGain}};
+    j["peak_force_n"] = peak;
+    j["goal"] = {goal.x(), goal.y(), goal.z()};
+    const Vec3 qe = mapping.toScene(end);
+    j["end"] = {qe.x(), qe.y(), qe.z()};
+    j["method"] = cfg.method;
+    j["scene"] = scene.name;
+    return j;
+  }
+};
+
+HapticClient::HapticClient(const ClientConfig& cfg) : impl_(std::make_unique<Impl>(cfg)) {}
+HapticClient::~HapticClient() = default;
+void HapticClient::connect() { impl_->connect(); }
+nlohmann::json HapticClient::run(const std::atomic<bool>& stop) { return impl_->run(stop); }
+
+}  // namespace ariadne::haptic

@@ -1,0 +1,29 @@
+#include "ariadne/haptic/watchdog.h"
+
+#include <algorithm>
+
+namespace ariadne::haptic {
+
+double LinkWatchdog::update(std::int64_t now_ns, double dt) noexcept {
+  const std::int64_t last = last_ns_.load(std::memory_order_acquire);
+  const double silent = last > 0 ? double(now_ns - last) * 1e-9 : 1e9;
+  up_ = silent <= c_.timeout_s;
+  if (up_) {
+    gain_ = c_.return_s > 0 ? std::min(1.0, gain_ + dt / c_.return_s) : 1.0;
+    fading_for_ = 0;
+    counted_ = false;
+  } else {
+    if (!counted_ && gain_ > 0) {
+      ++fades_;
+      counted_ = true;
+    }
+    if (gain_ > 0) {
+      fading_for_ += dt;
+      gain_ = c_.fade_s > 0 ? std::max(0.0, gain_ - dt / c_.fade_s) : 0.0;
+      if (gain_ == 0) longest_fade_ = std::max(longest_fade_, fading_for_);
+    }
+  }
+  return gain_;
+}
+
+}  // namespace ariadne::haptic

@@ -1,0 +1,120 @@
+// ariadne-client --server HOST:PORT --device sim [--method channels] [--key-file K | --insecure]
+//                [--until-goal] [--json report.json] [--seconds S] [--scene S.xml] [--goal-at T:x,y[,z]]
+// The haptic client (docs/protocol.md): the simulated device and operator in the 1 kHz loop,
+// guidance from the server's channel windows. Exit 0 done, 2 bad input or refused, 1 no server.
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <csignal>
+#include <iostream>
+#include <sstream>
+
+#include "ariadne/common/error.h"
+#include "ariadne/common/output.h"
+#include "ariadne/haptic/client.h"
+
+namespace {
+std::atomic<bool> g_stop{false};
+void onSignal(int) { g_stop = true; }
+
+ariadne::haptic::GoalChange parseGoalAt(const std::string& s) {
+  const auto colon = s.find(':');
+  if (colon == std::string::npos) throw std::invalid_argument("--goal-at: expected T:x,y[,z], got '" + s + "'");
+  ariadne::haptic::GoalChange g;
+  std::vector<double> v;
+  try {
+    g.at_s = std::stod(s.substr(0, colon));
+    std::stringstream in(s.substr(colon + 1));
+    for (std::string part; std::getline(in, part, ',');) v.push_back(std::stod(part));
+  } catch (const std::exception&) {
+    throw std::invalid_argument("--goal-at: not numbers in '" + s + "'");
+  }
+  if (v.size() < 2 || v.size() > 3) throw std::invalid_argument("--goal-at: expected 2 or 3 coordinates in '" + s + "'");
+  for (std::size_t a = 0; a < v.size(); ++a) g.goal[long(a)] = v[a];
+  return g;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Ariadne haptic client: the 1 kHz guidance loop fed by the planning server."};
+  std::string serverAddr, device = "sim", keyFile, jsonPath, level = "info";
+  std::vector<std::string> goalAt;
+  bool insecure = false;
+  ariadne::haptic::ClientConfig cfg;
+  app.add_option("--server", serverAddr, "HOST:PORT of the planning server")->required();
+  app.add_option("--device", device, "the device: sim (the simulated Omni and operator)")->capture_default_str();
+  app.add_option("--method", cfg.method, "none, path, balls or channels")->capture_default_str();
+  app.add_option("--key-file", keyFile, "pre-shared key: hex on one line");
+  app.add_flag("--insecure", insecure, "run without authentication");
+  app.add_flag("--until-goal", cfg.until_goal, "stop when the goal is reached");
+  app.add_option("--json", jsonPath, "write the report to FILE, or - for standard output");
+  app.add_option("--seconds", cfg.max_seconds, "stop after this long")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--scene", cfg.scene_file, "the scene file (default: the one the server names)");
+  app.add_option("--goal-at", goalAt, "ask for a new goal T seconds in: T:x,y[,z] (repeatable)");
+  std::string operatorFile;
+  app.add_option("--operator", operatorFile, "YAML file of simulated-operator parameters");
+  app.add_option("--seed", cfg.seed, "the simulated operator's seed")->capture_default_str();
+  app.add_option("--fade", cfg.watchdog.fade_s, "seconds over which guidance fades when the link goes quiet")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--link-timeout", cfg.watchdog.timeout_s, "seconds of silence before the fade starts")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--protocol-version", cfg.protocol_version, "speak another protocol version (tests)")->group("");
+  app.add_option("--log-level", level, "trace, debug, info, warn, error")->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "ariadne-client: " << e.what() << "\n";
+    return 2;
+  }
+  spdlog::set_level(spdlog::level::from_str(level));
+  spdlog::set_pattern("[%H:%M:%S.%e] [client] [%l] %v");
+  try {
+    if (device != "sim") throw std::invalid_argument("--device: only 'sim' is built in (got '" + device + "')");
+    const auto colon = serverAddr.rfind(':');
+    if (colon == std::string::npos) throw std::invalid_argument("--server: expected HOST:PORT");
+    cfg.host = serverAddr.substr(0, colon);
+    if (cfg.host.size() > 2 && cfg.host.front() == '[') cfg.host = cfg.host.substr(1, cfg.host.size() - 2);
+    int port = -1;
+    try {
+      port = std::stoi(serverAddr.substr(colon + 1));
+    } catch (const std::exception&) {
+    }
+    if (port <= 0 || port > 65535) throw std::invalid_argument("--server: bad port in '" + serverAddr + "'");
+    cfg.port = std::uint16_t(port);
+    for (const auto& g : goalAt) cfg.goal_changes.push_back(parseGoalAt(g));
+    if (!operatorFile.empty()) cfg.op = ariadne::haptic::OperatorParams::load(operatorFile, cfg.op);
+    if (!keyFile.empty() && insecure) throw std::invalid_argument("give --key-file or --insecure, not both");
+    if (keyFile.empty() && !insecure)
+      throw std::invalid_argument("no --key-file: refusing an unauthenticated session (give --insecure to allow it)");
+    if (!keyFile.empty()) cfg.key = ariadne::wire::loadKeyFile(keyFile);
+    else spdlog::warn("--insecure: datagrams are not authenticated");
+    ariadne::haptic::HapticClient client(cfg);
+    client.connect();
+    std::signal(SIGINT, onSignal);
+    std::signal(SIGTERM, onSignal);
+    const auto report = client.run(g_stop);
+    std::ostream& human = jsonPath == "-" ? std::cerr : std::cout;
+    human << "completed " << report["completed"] << ", collisions " << report["collisions"] << ", time "
+          << report["time_s"] << " s, rtt p50 " << report["link"]["rtt_p50_us"] << " us, channel updates "
+          << report["channel_updates"] << "\n";
+    if (!jsonPath.empty() && !ariadne::writeReport(jsonPath, report.dump(2) + "\n")) {
+      std::cerr << "ariadne-client: cannot write " << jsonPath << "\n";
+      return 2;
+    }
+  } catch (const ariadne::haptic::ClientRefused& e) {
+    std::cerr << "ariadne-client: " << e.what() << "\n";
+    return 2;
+  } catch (const ariadne::InputError& e) {
+    std::cerr << e.what() << "\n";
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "ariadne-client: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "ariadne-client: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

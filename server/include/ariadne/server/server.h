@@ -1,0 +1,57 @@
+#pragma once
+// The planning server: owns the C-space model, plans one harmonic function per session (each its
+// own goal and method) on a worker thread, publishes immutable snapshots, and serves every
+// session from one UDP socket (Boost.Asio) on the network thread: it answers each pose at once
+// and pushes a window of the local channel ahead of the user when the user's cell or the model
+// epoch changes. docs/protocol.md.
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "ariadne/common/scene.h"
+#include "ariadne/proto/frame.h"
+
+namespace ariadne::server {
+
+struct ServerConfig {
+  std::string host = "127.0.0.1";
+  std::uint16_t port = 0;              // 0: any free port (see PlanningServer::port)
+  std::optional<wire::Key> key;        // nullopt: insecure (no tags)
+  int window_ahead = 16;               // cells along the descent in a window
+  int window_refresh = 4;              // a new window once the user is this many cells along
+  double resend_ms = 60;               // re-send a window the client has not completed by then
+  double session_timeout_s = 10;       // forget a session silent this long
+  int max_sessions = 64;
+  std::uint32_t update_period_us = 4000;  // what the client may expect between answers
+
+  // Reads a YAML file of the fields above (except key, host and port). Throws InputError naming
+  // the file, line and field for an unknown field or a bad value.
+  static ServerConfig load(const std::string& path, ServerConfig base);
+};
+
+struct ServerTotals {
+  std::uint64_t sessions = 0, poses = 0, windows = 0, datagrams_out = 0;
+  std::uint64_t forged = 0, replayed = 0, malformed = 0, oversized = 0, refused = 0;
+};
+
+class PlanningServer {
+ public:
+  // Setup: binds the socket and checks the scene plans (throws InputError / std::runtime_error).
+  PlanningServer(const Scene& scene, const std::string& scene_file, const ServerConfig& cfg);
+  ~PlanningServer();
+  PlanningServer(const PlanningServer&) = delete;
+  PlanningServer& operator=(const PlanningServer&) = delete;
+
+  std::uint16_t port() const noexcept;
+  // Serves until *stop becomes true. The worker thread runs inside.
+  void run(const std::atomic<bool>& stop);
+  ServerTotals totals() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace ariadne::server

@@ -1,0 +1,586 @@
+#include "ariadne/server/server.h"
+
+#include <openssl/evp.h>
+#include <spdlog/spdlog.h>
+#include <yaml-cpp/yaml.h>
+
+#include <boost/asio.hpp>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "ariadne.pb.h"
+#include "ariadne/common/error.h"
+#include "ariadne/guidance/cell_model.h"
+#include "ariadne/guidance/mapping.h"
+#include "ariadne/planner/model.h"
+#include "ariadne/planner/planner.h"
+#include "ariadne/planner/roadmap.h"
+#include "ariadne/proto/channel_codec.h"
+#include "ariadne/proto/link.h"
+
+namespace ariadne::server {
+
+namespace asio = boost::asio;
+using udp = asio::ip::udp;
+using Clock = std::chrono::steady_clock;
+
+// --- configuration ---
+
+ServerConfig ServerConfig::load(const std::string& path, ServerConfig c) {
+  YAML::Node root;
+  try {
+    root = YAML::LoadFile(path);
+  } catch (const YAML::BadFile&) {
+    throw InputError(path, 0, "cannot read the configuration file");
+  } catch (const YAML::Exception& e) {
+    throw InputError(path, e.mark.line + 1, "not YAML: " + e.msg);
+  }
+  if (!root.IsMap()) throw InputError(path, 1, "expected a map of settings");
+  for (const auto& kv : root) {
+    const std::string field = kv.first.as<std::string>();
+    const int line = kv.first.Mark().line + 1;
+    auto number = [&](double lo, double hi) {
+      double v;
+      try {
+        v = kv.second.as<double>();
+      } catch (const YAML::Exception&) {
+        throw InputError(path, line, field + ": expected a number");
+      }
+      if (!(v >= lo && v <= hi))
+        throw InputError(path, line, field + ": " + std::to_string(v) + " is outside [" + std::to_string(lo) + ", " +
+                                         std::to_string(hi) + "]");
+      return v;
+    };
+    if (field == "window_ahead") c.window_ahead = int(number(1, 4096));
+    else if (field == "window_refresh") c.window_refresh = int(number(1, 4096));
+    else if (field == "resend_ms") c.resend_ms = number(1, 60000);
+    else if (field == "session_timeout_s") c.session_timeout_s = number(0.1, 86400);
+    else if (field == "max_sessions") c.max_sessions = int(number(1, 100000));
+    else if (field == "update_period_us") c.update_period_us = std::uint32_t(number(100, 1e7));
+    else throw InputError(path, line, "unknown setting '" + field + "'");
+  }
+  if (c.window_refresh > c.window_ahead) throw InputError(path, 0, "window_refresh must not exceed window_ahead");
+  return c;
+}
+
+namespace {
+
+void setVec(wire::Vec3* v, const Eigen::Vector3d& e) {
+  v->set_x(e.x());
+  v->set_y(e.y());
+  v->set_z(e.z());
+}
+Eigen::Vector3d vec(const wire::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+std::string fileSha256(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  unsigned char md[32];
+  unsigned int n = 0;
+  EVP_Digest(bytes.data(), bytes.size(), md, &n, EVP_sha256(), nullptr);
+  return std::string(reinterpret_cast<char*>(md), n);
+}
+
+// What a session's guidance reads, as of one model epoch. Immutable once published.
+struct Snapshot {
+  std::uint64_t epoch = 0;
+  guidance::CellModel model;
+  std::vector<Eigen::Vector3d> path;  // method 1
+  Eigen::Vector3d goal = Eigen::Vector3d::Zero();
+  bool solved = false;
+  std::string message;
+};
+
+struct Job {
+  enum Kind { Open, Goal, Obstacle, Method, Close } kind;
+  std::uint64_t session = 0;
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  std::size_t obstacle = 0;
+  wire::Method method = wire::METHOD_CHANNELS;
+};
+
+struct Session {
+  std::uint64_t id = 0;
+  udp::endpoint peer;
+  wire::SecureLink link;
+  wire::Method method = wire::METHOD_CHANNELS;
+  Clock::time_point last_heard;
+  std::int32_t cell = -1;
+  // The window last sent.
+  std::uint64_t window_epoch = 0, window_no = 0;
+  bool window_sent = false;
+  std::vector<std::int32_t> chain;
+  std::vector<std::int32_t> ids;
+  Clock::time_point window_at;
+  std::uint64_t windows = 0;
+};
+
+}  // namespace
+
+struct PlanningServer::Impl {
+  Scene scene;
+  std::string scene_file, scene_sha;
+  ServerConfig cfg;
+  asio::io_context io;
+  udp::socket socket{io};
+  std::array<std::uint8_t, 65536> rx{};
+  udp::endpoint from;
+  wire::SecureLink handshake;  // pre-shared key, no replay window: Hello, Welcome, Refused
+  std::map<std::uint64_t, Session> sessions;
+  std::map<udp::endpoint, std::uint64_t> by_peer;
+  std::set<std::string> recent_nonces;
+  std::uint64_t next_id = 1;
+  ServerTotals totals;
+  mutable std::mutex totals_mutex;
+
+  // Worker side.
+  std::mutex jobs_mutex;
+  std::condition_variable jobs_cv;
+  std::deque<Job> jobs;
+  bool stopping = false;
+  std::mutex snap_mutex;
+  std::map<std::uint64_t, std::shared_ptr<const Snapshot>> snapshots;
+
+  Impl(const Scene& s, const std::string& file, const ServerConfig& c) : scene(s), scene_file(file), cfg(c) {
+    scene_sha = fileSha256(file);
+    handshake.setKey(cfg.key);
+    const auto addr = asio::ip::make_address(cfg.host);
+    socket.open(addr.is_v6() ? udp::v6() : udp::v4());
+    socket.bind(udp::endpoint(addr, cfg.port));
+  }
+
+  void post(Job j) {
+    {
+      std::lock_guard<std::mutex> l(jobs_mutex);
+      jobs.push_back(std::move(j));
+    }
+    jobs_cv.notify_one();
+  }
+
+  std::shared_ptr<const Snapshot> snapshot(std::uint64_t id) {
+    std::lock_guard<std::mutex> l(snap_mutex);
+    auto it = snapshots.find(id);
+    return it == snapshots.end() ? nullptr : it->second;
+  }
+
+  // --- worker: plans off the network thread and publishes snapshots ---
+  void worker() {
+    std::map<std::uint64_t, std::unique_ptr<planner::KauthamPlanner>> planners;
+    std::map<std::uint64_t, wire::Method> methods;
+    std::map<std::uint64_t, std::uint64_t> epochs;
+    static const bool seeded = (planner::RoadmapPlanner::seed(1), true);
+    (void)seeded;
+    auto publish = [&](std::uint64_t id) {
+      auto& P = *planners[id];
+      auto snap = std::make_shared<Snapshot>();
+      snap->epoch = ++epochs[id];
+      snap->solved = P.status() == planner::PlanStatus::Solved;
+      snap->message = P.message();
+      snap->goal = P.goal();
+      if (snap->solved) {
+        snap->model = planner::makeCellModel(P);
+        if (methods[id] == wire::METHOD_PATH) {
+          planner::RoadmapPlanner prm(P.scene(), planner::RoadmapKind::Prm);
+          auto r = prm.solve(P.init(), P.goal(), 5.0);
+          if (r.solved) snap->path = prm.simplify(r.path, 0.5);
+        }
+      }
+      std::lock_guard<std::mutex> l(snap_mutex);
+      snapshots[id] = std::move(snap);
+    };
+    for (;;) {
+      Job j;
+      {
+        std::unique_lock<std::mutex> l(jobs_mutex);
+        jobs_cv.wait(l, [&] { return stopping || !jobs.empty(); });
+        if (stopping) return;
+        j = std::move(jobs.front());
+        jobs.pop_front();
+      }
+      const auto t0 = Clock::now();
+      switch (j.kind) {
+        case Job::Open: {
+          auto P = std::make_unique<planner::KauthamPlanner>(scene, 1);
+          P->solve();
+          planners[j.session] = std::move(P);
+          methods[j.session] = j.method;
+          publish(j.session);
+          break;
+        }
+        case Job::Goal:
+          if (planners.count(j.session)) {
+            planners[j.session]->setGoal(j.v);
+            publish(j.session);
+          }
+          break;
+        case Job::Method:
+          if (planners.count(j.session)) {
+            methods[j.session] = j.method;
+            publish(j.session);
+          }
+          break;
+        case Job::Obstacle:  // one world: every session's model changes
+          scene.obstacles.at(j.obstacle).pose = j.pose;
+          for (auto& [id, P] : planners) {
+            P->moveObstacle(j.obstacle, j.pose);
+            publish(id);
+          }
+          break;
+        case Job::Close:
+          planners.erase(j.session);
+          methods.erase(j.session);
+          {
+            std::lock_guard<std::mutex> l(snap_mutex);
+            snapshots.erase(j.session);
+          }
+          break;
+      }
+      spdlog::debug("worker: job {} for session {} in {:.1f} ms", int(j.kind), j.session,
+                    std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    }
+  }
+
+  // --- network thread ---
+  void send(Session& s, wire::Envelope& e) {
+    const auto d = s.link.pack(e);
+    boost::system::error_code ec;
+    socket.send_to(asio::buffer(d), s.peer, 0, ec);
+    std::lock_guard<std::mutex> l(totals_mutex);
+    ++totals.datagrams_out;
+  }
+
+  void refuse(const udp::endpoint& to, const std::string& reason) {
+    wire::Envelope e;
+    e.mutable_refused()->set_reason(reason);
+    e.mutable_refused()->set_protocol_version(wire::kProtocolVersion);
+    const auto d = handshake.pack(e);
+    boost::system::error_code ec;
+    socket.send_to(asio::buffer(d), to, 0, ec);
+    std::lock_guard<std::mutex> l(totals_mutex);
+    ++totals.refused;
+  }
+
+  void count(wire::FrameStatus st) {
+    std::lock_guard<std::mutex> l(totals_mutex);
+    switch (st) {
+      case wire::FrameStatus::Forged:
+      case wire::FrameStatus::TooShort: ++totals.forged; break;
+      case wire::FrameStatus::Replayed: ++totals.replayed; break;
+      case wire::FrameStatus::Malformed:
+      case wire::FrameStatus::VersionMismatch: ++totals.malformed; break;
+      case wire::FrameStatus::Oversized: ++totals.oversized; break;
+      case wire::FrameStatus::Ok: break;
+    }
+  }
+
+  void onHello(const wire::Envelope& e, const udp::endpoint& peer) {
+    const auto& h = e.hello();
+    if (h.protocol_version() != wire::kProtocolVersion) {
+      spdlog::warn("refused {}:{}: protocol version {}, this server speaks {}", peer.address().to_string(), peer.port(),
+                   h.protocol_version(), wire::kProtocolVersion);
+      refuse(peer, "protocol version " + std::to_string(h.protocol_version()) + " is not this server's version " +
+                       std::to_string(wire::kProtocolVersion));
+      return;
+    }
+    if (h.client_nonce().size() != wire::kNonceBytes) {
+      refuse(peer, "hello without a 16-byte nonce");
+      return;
+    }
+    if (!recent_nonces.insert(h.client_nonce()).second) {  // a replayed hello opens nothing
+      std::lock_guard<std::mutex> l(totals_mutex);
+      ++totals.replayed;
+      return;
+    }
+    // The mapping fits the scene into this client's device.
+    guidance::DeviceCapabilities caps;
+    caps.workspace_lo = vec(h.caps().workspace_lo());
+    caps.workspace_hi = vec(h.caps().workspace_hi());
+    caps.max_force = h.caps().max_force();
+    guidance::WorkspaceMapping mapping;
+    try {
+      mapping = guidance::WorkspaceMapping::fit(scene.lo, scene.hi, scene.dim, caps);
+    } catch (const std::invalid_argument& ex) {
+      refuse(peer, std::string("device capabilities: ") + ex.what());
+      return;
+    }
+    if (int(sessions.size()) >= cfg.max_sessions) {
+      refuse(peer, "server full (" + std::to_string(cfg.max_sessions) + " sessions)");
+      return;
+    }
+    if (auto old = by_peer.find(peer); old != by_peer.end()) closeSession(old->second, "reopened");
+    Session s;
+    s.id = next_id++;
+    s.peer = peer;
+    s.method = h.method();
+    s.last_heard = Clock::now();
+    const auto server_nonce = wire::randomNonce();
+    if (cfg.key) {
+      const std::vector<std::uint8_t> cn(h.client_nonce().begin(), h.client_nonce().end());
+      s.link.setKey(wire::sessionKey(*cfg.key, cn, server_nonce));
+    }
+    s.link.setSession(s.id);
+    wire::Envelope w;
+    auto* wel = w.mutable_welcome();
+    wel->set_protocol_version(wire::kProtocolVersion);
+    wel->set_session_id(s.id);
+    wel->set_server_nonce(std::string(server_nonce.begin(), server_nonce.end()));
+    wel->set_method(s.method);
+    wel->set_update_period_us(cfg.update_period_us);
+    auto* sum = wel->mutable_scene();
+    sum->set_name(scene.name);
+    sum->set_dim(std::uint32_t(scene.dim));
+    setVec(sum->mutable_lo(), scene.lo);
+    setVec(sum->mutable_hi(), scene.hi);
+    setVec(sum->mutable_init(), scene.init);
+    setVec(sum->mutable_goal(), scene.goal);
+    sum->set_workspace_scale(mapping.scale);
+    setVec(sum->mutable_workspace_offset(), mapping.offset);
+    sum->set_force_scale(mapping.force_scale);
+    sum->set_file(scene_file);
+    sum->set_sha256(scene_sha);
+    sum->set_obstacles(std::uint32_t(scene.obstacles.size()));
+    const auto d = handshake.pack(w);
+    boost::system::error_code ec;
+    socket.send_to(asio::buffer(d), peer, 0, ec);
+    spdlog::info("session {} opened for {}:{} ({}, method {})", s.id, peer.address().to_string(), peer.port(),
+                 h.client_name(), wire::Method_Name(s.method));
+    by_peer[peer] = s.id;
+    post(Job{Job::Open, s.id, {}, {}, 0, s.method});
+    sessions.emplace(s.id, std::move(s));
+    std::lock_guard<std::mutex> l(totals_mutex);
+    ++totals.sessions;
+  }
+
+  void closeSession(std::uint64_t id, const char* why) {
+    auto it = sessions.find(id);
+    if (it == sessions.end()) return;
+    spdlog::info("session {} closed: {}", id, why);
+    by_peer.erase(it->second.peer);
+    sessions.erase(it);
+    post(Job{Job::Close, id});
+  }
+
+  // The cells ahead of the user along the descent, with every neighbour of them.
+  void makeWindow(Session& s, const Snapshot& snap, std::int32_t cur) {
+    s.chain.clear();
+    std::set<std::int32_t> ids;
+    for (std::int32_t c = cur, k = 0; c >= 0 && k <= cfg.window_ahead; c = snap.model.nextCell(c), ++k) {
+      s.chain.push_back(c);
+      ids.insert(c);
+      for (std::int32_t j : snap.model.neighbours(c)) ids.insert(j);
+      if (c == snap.model.goal_cell) break;
+    }
+    s.ids.assign(ids.begin(), ids.end());
+    s.window_no = s.window_epoch == snap.epoch && s.window_sent ? s.window_no + 1 : 0;
+    s.window_epoch = snap.epoch;
+    s.window_sent = true;
+  }
+
+  void sendWindow(Session& s, const Snapshot& snap, std::int32_t cur, std::int64_t echo) {
+    auto chunks = wire::encodeWindow(snap.model, s.ids, wire::WindowInfo{s.id, s.window_epoch, s.window_no, cur});
+    if (!snap.path.empty() && !chunks.empty()) {  // method 1's path rides in the first chunk
+      auto* u = chunks.front().mutable_channel();
+      for (const auto& p : snap.path) setVec(u->add_path(), p);
+      if (chunks.front().ByteSizeLong() + wire::kTagBytes > wire::kMaxDatagram) u->clear_path();
+    }
+    for (auto& e : chunks) {
+      e.mutable_channel()->set_echo_device_time_ns(echo);
+      send(s, e);
+    }
+    s.window_at = Clock::now();
+    ++s.windows;
+    std::lock_guard<std::mutex> l(totals_mutex);
+    ++totals.windows;
+  }
+
+  void onPose(Session& s, const wire::Pose& p) {
+    {
+      std::lock_guard<std::mutex> l(totals_mutex);
+      ++totals.poses;
+    }
+    const auto snap = snapshot(s.id);
+    wire::Envelope hb;
+    hb.mutable_heartbeat()->set_device_time_ns(p.device_time_ns());
+    hb.mutable_heartbeat()->set_epoch(snap ? snap->epoch : 0);
+    send(s, hb);  // the answer first: the round trip is timed from it
+    if (!snap || !snap->solved) return;
+    const Eigen::Vector3d q = vec(p.position());
+    const std::int32_t hint = p.cell() >= 0 && std::size_t(p.cell()) < snap->model.size() ? p.cell() : s.cell;
+    const std::int32_t cur = snap->model.locate(q, hint);
+    if (cur < 0) return;
+    s.cell = cur;
+    const bool newEpoch = !s.window_sent || s.window_epoch != snap->epoch;
+    bool advanced = false;
+    if (!newEpoch) {
+      const auto it = std::find(s.chain.begin(), s.chain.end(), cur);
+      advanced = it == s.chain.end() || int(it - s.chain.begin()) >= cfg.window_refresh;
+    }
+    if (newEpoch || advanced) {
+      makeWindow(s, *snap, cur);
+      sendWindow(s, *snap, cur, p.device_time_ns());
+      return;
+    }
+    const bool clientHas = p.has_window() && p.epoch() == s.window_epoch && p.window() == s.window_no;
+    if (!clientHas && Clock::now() - s.window_at > std::chrono::duration<double, std::milli>(cfg.resend_ms))
+      sendWindow(s, *snap, s.chain.empty() ? cur : s.chain.front(), p.device_time_ns());
+  }
+
+  void onSession(Session& s, const wire::Envelope& e) {
+    s.last_heard = Clock::now();
+    switch (e.body_case()) {
+      case wire::Envelope::kPose: onPose(s, e.pose()); break;
+      case wire::Envelope::kSetGoal: {
+        const Eigen::Vector3d g = vec(e.set_goal().goal());
+        spdlog::info("session {}: new goal ({}, {}, {})", s.id, g.x(), g.y(), g.z());
+        post(Job{Job::Goal, s.id, g});
+        break;
+      }
+      case wire::Envelope::kMoveObstacle: {
+        const auto& m = e.move_obstacle();
+        if (m.obstacle() >= scene.obstacles.size()) {
+          spdlog::warn("session {}: no obstacle {}", s.id, m.obstacle());
+          break;
+        }
+        Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+        pose.translation() = vec(m.xyz());
+        pose.linear() = (Eigen::AngleAxisd(m.rpy().z(), Eigen::Vector3d::UnitZ()) *
+                         Eigen::AngleAxisd(m.rpy().y(), Eigen::Vector3d::UnitY()) *
+                         Eigen::AngleAxisd(m.rpy().x(), Eigen::Vector3d::UnitX()))
+                            .toRotationMatrix();
+        post(Job{Job::Obstacle, s.id, {}, pose, m.obstacle()});
+        break;
+      }
+      case wire::Envelope::kSetMethod:
+        s.method = e.set_method().method();
+        post(Job{Job::Method, s.id, {}, {}, 0, s.method});
+        break;
+      case wire::Envelope::kStats: {
+        wire::Envelope r;
+        auto* st = r.mutable_stats();
+        const auto& c = s.link.counters();
+        st->set_poses_received(c.received);
+        st->set_updates_sent(c.sent);
+        st->set_dropped_forged(c.forged);
+        st->set_dropped_replayed(c.replayed);
+        st->set_dropped_malformed(c.malformed + c.version);
+        st->set_dropped_oversized(c.oversized);
+        st->set_windows_sent(s.windows);
+        const auto snap = snapshot(s.id);
+        st->set_epoch(snap ? snap->epoch : 0);
+        send(s, r);
+        break;
+      }
+      case wire::Envelope::kBye: closeSession(s.id, "bye"); break;
+      case wire::Envelope::kHeartbeat: break;
+      default: break;
+    }
+  }
+
+  void onDatagram(std::size_t n, const udp::endpoint& peer) {
+    const std::span<const std::uint8_t> d(rx.data(), n);
+    wire::Envelope e;
+    if (auto it = by_peer.find(peer); it != by_peer.end()) {
+      Session& s = sessions.at(it->second);
+      const auto st = s.link.unpack(d, e);
+      if (st == wire::FrameStatus::Ok) {
+        onSession(s, e);
+        return;
+      }
+      // A client that restarted on the same port says Hello under the pre-shared key.
+      wire::Envelope h;
+      wire::SecureLink probe;
+      probe.setKey(cfg.key);
+      if (probe.unpack(d, h, false) == wire::FrameStatus::Ok && h.body_case() == wire::Envelope::kHello) {
+        s.link.counters().forged -= st == wire::FrameStatus::Forged ? 1 : 0;
+        onHello(h, peer);
+        return;
+      }
+      count(st);
+      return;
+    }
+    const auto st = handshake.unpack(d, e, false);
+    if (st == wire::FrameStatus::VersionMismatch && e.body_case() == wire::Envelope::kHello) {
+      onHello(e, peer);  // refuses with the reason
+      return;
+    }
+    if (st != wire::FrameStatus::Ok) {
+      count(st);
+      return;
+    }
+    if (e.body_case() == wire::Envelope::kHello) onHello(e, peer);
+    else count(wire::FrameStatus::Forged);  // not a session's, not a hello
+  }
+
+  void receive() {
+    socket.async_receive_from(asio::buffer(rx), from, [this](const boost::system::error_code& ec, std::size_t n) {
+      if (ec == asio::error::operation_aborted) return;
+      if (!ec) {
+        try {
+          onDatagram(n, from);
+        } catch (const std::exception& ex) {  // nothing a datagram does may stop the server
+          spdlog::error("datagram from {}:{} dropped: {}", from.address().to_string(), from.port(), ex.what());
+          count(wire::FrameStatus::Malformed);
+        }
+      } else if (ec == asio::error::message_size) {
+        count(wire::FrameStatus::Oversized);
+      }
+      receive();
+    });
+  }
+
+  void housekeeping() {
+    const auto now = Clock::now();
+    std::vector<std::uint64_t> idle;
+    for (auto& [id, s] : sessions)
+      if (now - s.last_heard > std::chrono::duration<double>(cfg.session_timeout_s)) idle.push_back(id);
+    for (auto id : idle) closeSession(id, "silent");
+    if (recent_nonces.size() > 100000) recent_nonces.clear();
+  }
+};
+
+PlanningServer::PlanningServer(const Scene& scene, const std::string& file, const ServerConfig& cfg)
+    : impl_(std::make_unique<Impl>(scene, file, cfg)) {
+  planner::KauthamPlanner check(scene);
+  if (check.solve() != planner::PlanStatus::Solved)
+    spdlog::warn("{}: {} (sessions will get no channel until the goal moves)", scene.name, check.message());
+}
+
+PlanningServer::~PlanningServer() = default;
+
+std::uint16_t PlanningServer::port() const noexcept { return impl_->socket.local_endpoint().port(); }
+
+ServerTotals PlanningServer::totals() const {
+  std::lock_guard<std::mutex> l(impl_->totals_mutex);
+  return impl_->totals;
+}
+
+void PlanningServer::run(const std::atomic<bool>& stop) {
+  Impl& I = *impl_;
+  std::thread worker([&] { I.worker(); });
+  I.receive();
+  auto last = Clock::now();
+  while (!stop.load()) {
+    I.io.run_for(std::chrono::milliseconds(20));
+    if (Clock::now() - last > std::chrono::milliseconds(200)) {
+      I.housekeeping();
+      last = Clock::now();
+    }
+  }
+  {
+    std::lock_guard<std::mutex> l(I.jobs_mutex);
+    I.stopping = true;
+  }
+  I.jobs_cv.notify_all();
+  worker.join();
+  I.socket.close();
+}
+
+}  // namespace ariadne::server

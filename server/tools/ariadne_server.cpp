@@ -1,0 +1,87 @@
+// ariadne-server --scene S.xml --listen HOST:PORT [--key-file K | --insecure] [--config C.yaml]
+// The planning server (docs/protocol.md). Port 0 picks a free port; the first line on stdout
+// says which. Exits cleanly on SIGINT/SIGTERM with a summary line. Exit 2: bad input.
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <csignal>
+#include <iostream>
+
+#include "ariadne/common/error.h"
+#include "ariadne/server/server.h"
+
+namespace {
+std::atomic<bool> g_stop{false};
+void onSignal(int) { g_stop = true; }
+
+// "127.0.0.1:7000", "[::1]:7000". Throws std::invalid_argument.
+std::pair<std::string, std::uint16_t> splitHostPort(const std::string& s) {
+  const auto colon = s.rfind(':');
+  if (colon == std::string::npos) throw std::invalid_argument("--listen: expected HOST:PORT, got '" + s + "'");
+  std::string host = s.substr(0, colon);
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  const std::string port = s.substr(colon + 1);
+  std::size_t used = 0;
+  int p = -1;
+  try {
+    p = std::stoi(port, &used);
+  } catch (const std::exception&) {
+  }
+  if (used != port.size() || p < 0 || p > 65535) throw std::invalid_argument("--listen: bad port '" + port + "'");
+  return {host, std::uint16_t(p)};
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Ariadne planning server: plans the scene and serves haptic clients over UDP."};
+  std::string scenePath, listen = "127.0.0.1:7700", keyFile, configFile, level = "info";
+  bool insecure = false;
+  app.add_option("--scene", scenePath, "scene XML file")->required();
+  app.add_option("--listen", listen, "HOST:PORT to bind (port 0: any free one)")->capture_default_str();
+  app.add_option("--key-file", keyFile, "pre-shared key: hex on one line (openssl rand -hex 32 > key)");
+  app.add_flag("--insecure", insecure, "run without authentication (no key file)");
+  app.add_option("--config", configFile, "YAML settings (docs/protocol.md)");
+  app.add_option("--log-level", level, "trace, debug, info, warn, error")->capture_default_str();
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "ariadne-server: " << e.what() << "\n";
+    return 2;
+  }
+  spdlog::set_level(spdlog::level::from_str(level));
+  spdlog::set_pattern("[%H:%M:%S.%e] [server] [%l] %v");
+  try {
+    ariadne::server::ServerConfig cfg;
+    const auto [host, port] = splitHostPort(listen);
+    cfg.host = host;
+    cfg.port = port;
+    if (!configFile.empty()) cfg = ariadne::server::ServerConfig::load(configFile, cfg);
+    if (!keyFile.empty() && insecure) throw std::invalid_argument("give --key-file or --insecure, not both");
+    if (keyFile.empty() && !insecure)
+      throw std::invalid_argument("no --key-file: refusing to serve unauthenticated sessions (give --insecure to allow them)");
+    if (!keyFile.empty()) cfg.key = ariadne::wire::loadKeyFile(keyFile);
+    else spdlog::warn("--insecure: datagrams are not authenticated");
+    const ariadne::Scene scene = ariadne::loadScene(scenePath);
+    ariadne::server::PlanningServer server(scene, scenePath, cfg);
+    std::cout << "listening on " << host << ":" << server.port() << std::endl;
+    std::signal(SIGINT, onSignal);
+    std::signal(SIGTERM, onSignal);
+    server.run(g_stop);
+    const auto t = server.totals();
+    std::cout << "stopped: sessions " << t.sessions << ", poses " << t.poses << ", windows " << t.windows
+              << ", dropped forged " << t.forged << " replayed " << t.replayed << " malformed " << t.malformed
+              << " oversized " << t.oversized << ", refused " << t.refused << std::endl;
+  } catch (const ariadne::InputError& e) {
+    std::cerr << e.what() << "\n";
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "ariadne-server: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "ariadne-server: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
