@@ -2,7 +2,9 @@
 
 #include <openssl/crypto.h>
 #include <openssl/evp.h>
+#include <openssl/core_names.h>
 #include <openssl/hmac.h>
+#include <openssl/params.h>
 #include <openssl/rand.h>
 
 #include <cctype>
@@ -83,24 +85,67 @@ const char* toString(FrameStatus s) noexcept {
   return "?";
 }
 
-void seal(std::vector<std::uint8_t>& d, const std::optional<Key>& key) {
-  if (!key) return;
-  const auto t = tag(key->data(), key->size(), d.data(), d.size());
+struct Hmac::Ctx {
+  EVP_MAC* mac = nullptr;
+  EVP_MAC_CTX* ctx = nullptr;
+  ~Ctx() {
+    EVP_MAC_CTX_free(ctx);
+    EVP_MAC_free(mac);
+  }
+};
+
+Hmac::Hmac(const Key& key) : ctx_(std::make_unique<Ctx>()) {
+  ctx_->mac = EVP_MAC_fetch(nullptr, "HMAC", nullptr);
+  if (ctx_->mac) ctx_->ctx = EVP_MAC_CTX_new(ctx_->mac);
+  char digest[] = "SHA256";
+  const OSSL_PARAM params[] = {OSSL_PARAM_construct_utf8_string(OSSL_MAC_PARAM_DIGEST, digest, 0), OSSL_PARAM_construct_end()};
+  if (!ctx_->ctx || EVP_MAC_init(ctx_->ctx, key.data(), key.size(), params) != 1)
+    throw std::runtime_error("HMAC-SHA256 is not available from OpenSSL");
+}
+Hmac::~Hmac() = default;
+Hmac::Hmac(Hmac&&) noexcept = default;
+Hmac& Hmac::operator=(Hmac&&) noexcept = default;
+
+std::array<std::uint8_t, kTagBytes> Hmac::tag(std::span<const std::uint8_t> data) const {
+  std::array<std::uint8_t, kTagBytes> out{};
+  std::size_t len = 0;
+  // A null key re-initialises with the key set at construction.
+  if (EVP_MAC_init(ctx_->ctx, nullptr, 0, nullptr) != 1 || EVP_MAC_update(ctx_->ctx, data.data(), data.size()) != 1 ||
+      EVP_MAC_final(ctx_->ctx, out.data(), &len, out.size()) != 1 || len != kTagBytes)
+    throw std::runtime_error("HMAC-SHA256 failed in OpenSSL");
+  return out;
+}
+
+void seal(std::vector<std::uint8_t>& d, const Hmac* mac) {
+  if (!mac) return;
+  const auto t = mac->tag(d);
   d.insert(d.end(), t.begin(), t.end());
 }
 
-FrameStatus open(std::span<const std::uint8_t> d, const std::optional<Key>& key, std::span<const std::uint8_t>& payload) {
+void seal(std::vector<std::uint8_t>& d, const std::optional<Key>& key) {
+  if (!key) return;
+  const Hmac mac(*key);
+  seal(d, &mac);
+}
+
+FrameStatus open(std::span<const std::uint8_t> d, const Hmac* mac, std::span<const std::uint8_t>& payload) {
   if (d.size() > kMaxDatagram) return FrameStatus::Oversized;
-  if (!key) {
+  if (!mac) {
     payload = d;
     return FrameStatus::Ok;
   }
   if (d.size() < kTagBytes + 1) return FrameStatus::TooShort;
   const std::size_t n = d.size() - kTagBytes;
-  const auto t = tag(key->data(), key->size(), d.data(), n);
+  const auto t = mac->tag(d.first(n));
   if (CRYPTO_memcmp(t.data(), d.data() + n, kTagBytes) != 0) return FrameStatus::Forged;
   payload = d.first(n);
   return FrameStatus::Ok;
+}
+
+FrameStatus open(std::span<const std::uint8_t> d, const std::optional<Key>& key, std::span<const std::uint8_t>& payload) {
+  if (!key) return open(d, static_cast<const Hmac*>(nullptr), payload);
+  const Hmac mac(*key);
+  return open(d, &mac, payload);
 }
 
 bool ReplayWindow::accept(std::uint64_t seq) noexcept {

@@ -8,14 +8,14 @@ std::vector<std::uint8_t> SecureLink::pack(Envelope& e) {
   e.set_seq(++seq_);
   std::vector<std::uint8_t> d(e.ByteSizeLong());
   e.SerializeToArray(d.data(), int(d.size()));
-  seal(d, key_);
+  seal(d, mac_ ? &*mac_ : nullptr);
   ++c_.sent;
   return d;
 }
 
 FrameStatus SecureLink::unpack(std::span<const std::uint8_t> datagram, Envelope& out, bool check_replay) {
   std::span<const std::uint8_t> payload;
-  FrameStatus s = open(datagram, key_, payload);
+  FrameStatus s = open(datagram, mac_ ? &*mac_ : nullptr, payload);
   if (s == FrameStatus::Ok && !out.ParseFromArray(payload.data(), int(payload.size()))) s = FrameStatus::Malformed;
   if (s == FrameStatus::Ok && out.body_case() == Envelope::BODY_NOT_SET) s = FrameStatus::Malformed;
   if (s == FrameStatus::Ok && out.protocol_version() != kProtocolVersion) s = FrameStatus::VersionMismatch;

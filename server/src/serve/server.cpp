@@ -15,6 +15,8 @@
 #include <sstream>
 #include <thread>
 
+#include <poll.h>
+
 #include "ariadne.pb.h"
 #include "ariadne/common/error.h"
 #include "ariadne/guidance/cell_model.h"
@@ -519,21 +521,14 @@ struct PlanningServer::Impl {
     else count(wire::FrameStatus::Forged);  // not a session's, not a hello
   }
 
-  void receive() {
-    socket.async_receive_from(asio::buffer(rx), from, [this](const boost::system::error_code& ec, std::size_t n) {
-      if (ec == asio::error::operation_aborted) return;
-      if (!ec) {
-        try {
-          onDatagram(n, from);
-        } catch (const std::exception& ex) {  // nothing a datagram does may stop the server
-          spdlog::error("datagram from {}:{} dropped: {}", from.address().to_string(), from.port(), ex.what());
-          count(wire::FrameStatus::Malformed);
-        }
-      } else if (ec == asio::error::message_size) {
-        count(wire::FrameStatus::Oversized);
-      }
-      receive();
-    });
+  // One datagram: nothing a datagram does may stop the server.
+  void handle(std::size_t n, const udp::endpoint& peer) {
+    try {
+      onDatagram(n, peer);
+    } catch (const std::exception& ex) {
+      spdlog::error("datagram from {}:{} dropped: {}", peer.address().to_string(), peer.port(), ex.what());
+      count(wire::FrameStatus::Malformed);
+    }
   }
 
   void housekeeping() {
@@ -565,10 +560,22 @@ ServerTotals PlanningServer::totals() const {
 void PlanningServer::run(const std::atomic<bool>& stop) {
   Impl& I = *impl_;
   std::thread worker([&] { I.worker(); });
-  I.receive();
+  // Wait for the socket with poll (20 ms, so the loop notices the stop flag and does its
+  // housekeeping), then drain it without blocking: the lowest-latency wake-up a socket has.
+  I.socket.non_blocking(true);
   auto last = Clock::now();
   while (!stop.load()) {
-    I.io.run_for(std::chrono::milliseconds(20));
+    pollfd p{I.socket.native_handle(), POLLIN, 0};
+    if (::poll(&p, 1, 20) > 0) {
+      for (;;) {
+        boost::system::error_code ec;
+        const std::size_t n = I.socket.receive_from(asio::buffer(I.rx), I.from, 0, ec);
+        if (ec == asio::error::would_block || ec == asio::error::try_again) break;
+        if (!ec) I.handle(n, I.from);
+        else if (ec == asio::error::message_size) I.count(wire::FrameStatus::Oversized);
+        else break;
+      }
+    }
     if (Clock::now() - last > std::chrono::milliseconds(200)) {
       I.housekeeping();
       last = Clock::now();

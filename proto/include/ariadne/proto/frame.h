@@ -4,6 +4,7 @@
 // network threads call these; none of it runs on the 1 kHz loop.
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -24,15 +25,32 @@ std::optional<std::vector<std::uint8_t>> parseHex(const std::string& text);
 // The session key: HMAC(psk, "ariadne session" ‖ client nonce ‖ server nonce).
 Key sessionKey(const Key& psk, std::span<const std::uint8_t> client_nonce, std::span<const std::uint8_t> server_nonce);
 
+// HMAC-SHA256 under one key, keyed once: OpenSSL's one-shot HMAC() fetches the algorithm and
+// sets the key on every call, which costs more than the hash of a small datagram.
+class Hmac {
+ public:
+  explicit Hmac(const Key& key);
+  ~Hmac();
+  Hmac(Hmac&&) noexcept;
+  Hmac& operator=(Hmac&&) noexcept;
+  std::array<std::uint8_t, kTagBytes> tag(std::span<const std::uint8_t> data) const;
+
+ private:
+  struct Ctx;
+  std::unique_ptr<Ctx> ctx_;
+};
+
 // What became of a received datagram.
 enum class FrameStatus : std::uint8_t { Ok, Oversized, TooShort, Forged, Replayed, Malformed, VersionMismatch };
 const char* toString(FrameStatus s) noexcept;
 
-// Appends the tag of `bytes` under `key` (nullopt: insecure mode, no tag).
+// Appends the tag of `bytes` under `key` (nullopt / nullptr: insecure mode, no tag).
 void seal(std::vector<std::uint8_t>& datagram, const std::optional<Key>& key);
+void seal(std::vector<std::uint8_t>& datagram, const Hmac* mac);
 // Checks size and tag; on Ok `payload` is the envelope bytes (without the tag).
 FrameStatus open(std::span<const std::uint8_t> datagram, const std::optional<Key>& key,
                  std::span<const std::uint8_t>& payload);
+FrameStatus open(std::span<const std::uint8_t> datagram, const Hmac* mac, std::span<const std::uint8_t>& payload);
 
 // Accepts each sequence number once, within a window of the 64 below the highest seen
 // (IPsec-style). Older or repeated numbers are replays.

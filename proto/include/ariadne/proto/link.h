@@ -21,7 +21,11 @@ struct LinkCounters {
 class SecureLink {
  public:
   // key: the pre-shared key for the handshake, the session key after it; nullopt = insecure.
-  void setKey(const std::optional<Key>& key) { key_ = key; }
+  void setKey(const std::optional<Key>& key) {
+    key_ = key;
+    mac_.reset();
+    if (key) mac_.emplace(*key);
+  }
   void setSession(std::uint64_t id) {
     session_ = id;
     replay_.reset();
@@ -42,6 +46,7 @@ class SecureLink {
 
  private:
   std::optional<Key> key_;
+  std::optional<Hmac> mac_;  // keyed once
   std::uint64_t session_ = 0, seq_ = 0;
   std::uint32_t version_ = kProtocolVersion;
   ReplayWindow replay_;

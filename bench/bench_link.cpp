@@ -1,0 +1,175 @@
+// Pose → answer round trip through the real planning server on loopback, beside a bare UDP
+// ping-pong between two threads of this process (the floor), interleaved in blocks so both see
+// the same machine. Prints p50 / p99 / max of each and the ratio of the p50s (target <= 1.5).
+// Usage: bench_link [SCENE.xml] [--round-trips N]
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "ariadne.pb.h"
+#include "ariadne/haptic/loop.h"
+#include "ariadne/proto/link.h"
+#include "ariadne/server/server.h"
+
+using namespace ariadne;
+
+namespace {
+
+std::int64_t now() { return haptic::MonotonicClock{}.now(); }
+
+int udpSocket(sockaddr_in* bound) {
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  socklen_t n = sizeof a;
+  getsockname(fd, reinterpret_cast<sockaddr*>(&a), &n);
+  if (bound) *bound = a;
+  return fd;
+}
+
+// Waits for one datagram (ppoll, as the client's network thread does) up to 100 ms.
+long waitReceive(int fd, std::uint8_t* buf, std::size_t cap) {
+  pollfd p{fd, POLLIN, 0};
+  timespec ts{0, 100000000};
+  if (ppoll(&p, 1, &ts, nullptr) <= 0) return -1;
+  return recv(fd, buf, cap, 0);
+}
+
+struct Stats {
+  std::vector<double> us;
+  double pct(double p) {
+    if (us.empty()) return 0;
+    std::sort(us.begin(), us.end());
+    return us[std::min(us.size() - 1, std::size_t(p * double(us.size())))];
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string scenePath = ARIADNE_SCENE_DIR "/maze2d.xml";
+  int roundTrips = 4000;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--round-trips" && i + 1 < argc) roundTrips = std::max(100, std::atoi(argv[++i]));
+    else scenePath = a;
+  }
+  // The floor: an echo thread on a blocking socket.
+  sockaddr_in echoAddr{};
+  const int echoFd = udpSocket(&echoAddr);
+  std::atomic<bool> stop{false};
+  std::thread echo([&] {
+    std::uint8_t buf[2048];
+    while (!stop) {
+      sockaddr_in from{};
+      socklen_t fl = sizeof from;
+      pollfd p{echoFd, POLLIN, 0};
+      if (poll(&p, 1, 50) <= 0) continue;
+      const auto n = recvfrom(echoFd, buf, sizeof buf, 0, reinterpret_cast<sockaddr*>(&from), &fl);
+      if (n > 0) sendto(echoFd, buf, std::size_t(n), 0, reinterpret_cast<sockaddr*>(&from), fl);
+    }
+  });
+  // The server, authenticated as in production.
+  server::ServerConfig cfg;
+  cfg.key = wire::Key{};
+  cfg.key->fill(0x5a);
+  const Scene scene = loadScene(scenePath);
+  server::PlanningServer srv(scene, scenePath, cfg);
+  std::thread serving([&] { srv.run(stop); });
+  sockaddr_in srvAddr{};
+  srvAddr.sin_family = AF_INET;
+  srvAddr.sin_port = htons(srv.port());
+  srvAddr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+
+  const int fd = udpSocket(nullptr);
+  std::uint8_t buf[65536];
+  // Handshake.
+  wire::SecureLink hs, link;
+  hs.setKey(cfg.key);
+  const auto nonce = wire::randomNonce();
+  wire::Envelope hello;
+  auto* h = hello.mutable_hello();
+  h->set_protocol_version(wire::kProtocolVersion);
+  h->set_client_nonce(std::string(nonce.begin(), nonce.end()));
+  h->set_method(wire::METHOD_CHANNELS);
+  auto* caps = h->mutable_caps();
+  caps->mutable_workspace_lo()->set_x(-0.08), caps->mutable_workspace_lo()->set_y(-0.06), caps->mutable_workspace_lo()->set_z(-0.035);
+  caps->mutable_workspace_hi()->set_x(0.08), caps->mutable_workspace_hi()->set_y(0.06), caps->mutable_workspace_hi()->set_z(0.035);
+  caps->set_max_force(3.3);
+  const auto hb = hs.pack(hello);
+  sendto(fd, hb.data(), hb.size(), 0, reinterpret_cast<sockaddr*>(&srvAddr), sizeof srvAddr);
+  wire::Envelope w;
+  for (int k = 0; k < 50; ++k) {
+    const long n = waitReceive(fd, buf, sizeof buf);
+    if (n > 0 && hs.unpack({buf, std::size_t(n)}, w, false) == wire::FrameStatus::Ok && w.has_welcome()) break;
+  }
+  if (!w.has_welcome()) {
+    std::fprintf(stderr, "bench_link: no welcome from the server\n");
+    return 1;
+  }
+  const std::string sn = w.welcome().server_nonce();
+  link.setKey(wire::sessionKey(*cfg.key, nonce, std::vector<std::uint8_t>(sn.begin(), sn.end())));
+  link.setSession(w.welcome().session_id());
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the session's plan
+
+  Stats bare, ariadneRtt;
+  std::vector<std::uint8_t> ping(64, 0x42);
+  const int block = 250;
+  for (int done = 0; done < roundTrips; done += block) {
+    for (int k = 0; k < block; ++k) {  // bare ping-pong, 64 bytes
+      const std::int64_t t0 = now();
+      sendto(fd, ping.data(), ping.size(), 0, reinterpret_cast<sockaddr*>(&echoAddr), sizeof echoAddr);
+      if (waitReceive(fd, buf, sizeof buf) > 0) bare.us.push_back(double(now() - t0) / 1e3);
+    }
+    for (int k = 0; k < block; ++k) {  // a pose in the start room, answered by a heartbeat
+      wire::Envelope e;
+      const std::int64_t t0 = now();
+      auto* p = e.mutable_pose();
+      p->set_device_time_ns(t0);
+      p->mutable_position()->set_x(scene.init.x());
+      p->mutable_position()->set_y(scene.init.y());
+      p->mutable_position()->set_z(scene.init.z());
+      p->set_cell(-1);
+      p->set_has_window(true);  // do not ask for windows: time the answer alone
+      p->set_epoch(1);
+      const auto d = link.pack(e);
+      sendto(fd, d.data(), d.size(), 0, reinterpret_cast<sockaddr*>(&srvAddr), sizeof srvAddr);
+      for (int tries = 0; tries < 64; ++tries) {
+        const long n = waitReceive(fd, buf, sizeof buf);
+        if (n <= 0) break;
+        wire::Envelope r;
+        if (link.unpack({buf, std::size_t(n)}, r) == wire::FrameStatus::Ok && r.has_heartbeat() &&
+            r.heartbeat().device_time_ns() == t0) {
+          ariadneRtt.us.push_back(double(now() - t0) / 1e3);
+          break;
+        }
+      }
+    }
+  }
+  stop = true;
+  serving.join();
+  echo.join();
+  const double b50 = bare.pct(0.5), a50 = ariadneRtt.pct(0.5);
+  std::printf("bare UDP ping-pong (64 B)   : n %zu, p50 %.1f us, p99 %.1f us, max %.1f us\n", bare.us.size(), b50,
+              bare.pct(0.99), bare.us.empty() ? 0 : bare.us.back());
+  std::printf("pose -> answer (server, HMAC): n %zu, p50 %.1f us, p99 %.1f us, max %.1f us\n", ariadneRtt.us.size(), a50,
+              ariadneRtt.pct(0.99), ariadneRtt.us.empty() ? 0 : ariadneRtt.us.back());
+  std::printf("p50 ratio: %.2f (target <= 1.5)\n", b50 > 0 ? a50 / b50 : 0.0);
+  std::printf("{\"bare_p50_us\": %.1f, \"bare_p99_us\": %.1f, \"pose_p50_us\": %.1f, \"pose_p99_us\": %.1f, \"ratio_p50\": %.3f}\n",
+              b50, bare.pct(0.99), a50, ariadneRtt.pct(0.99), b50 > 0 ? a50 / b50 : 0.0);
+  close(fd);
+  close(echoFd);
+  return 0;
+}
