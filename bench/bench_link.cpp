@@ -1,7 +1,9 @@
 // Pose → answer round trip through the real planning server on loopback, beside a bare UDP
 // ping-pong between two threads of this process (the floor), interleaved in blocks so both see
 // the same machine. Prints p50 / p99 / max of each and the ratio of the p50s (target <= 1.5).
-// Usage: bench_link [SCENE.xml] [--round-trips N]
+// --rate R paces every round trip at R per second, as the client sends poses (250): both sides
+// then wake from idle, which on a VM costs more than the work; 0 runs them back to back.
+// Usage: bench_link [SCENE.xml] [--round-trips N] [--rate R]
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
@@ -61,9 +63,11 @@ struct Stats {
 int main(int argc, char** argv) {
   std::string scenePath = ARIADNE_SCENE_DIR "/maze2d.xml";
   int roundTrips = 4000;
+  double rate = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--round-trips" && i + 1 < argc) roundTrips = std::max(100, std::atoi(argv[++i]));
+    else if (a == "--rate" && i + 1 < argc) rate = std::max(0.0, std::atof(argv[++i]));
     else scenePath = a;
   }
   // The floor: an echo thread on a blocking socket.
@@ -127,13 +131,21 @@ int main(int argc, char** argv) {
   Stats bare, ariadneRtt;
   std::vector<std::uint8_t> ping(64, 0x42);
   const int block = 250;
+  std::int64_t slot = now();
+  auto pace = [&] {
+    if (rate <= 0) return;
+    slot += std::int64_t(1e9 / rate);
+    haptic::MonotonicClock{}.sleepUntil(slot);
+  };
   for (int done = 0; done < roundTrips; done += block) {
     for (int k = 0; k < block; ++k) {  // bare ping-pong, 64 bytes
+      pace();
       const std::int64_t t0 = now();
       sendto(fd, ping.data(), ping.size(), 0, reinterpret_cast<sockaddr*>(&echoAddr), sizeof echoAddr);
       if (waitReceive(fd, buf, sizeof buf) > 0) bare.us.push_back(double(now() - t0) / 1e3);
     }
     for (int k = 0; k < block; ++k) {  // a pose in the start room, answered by a heartbeat
+      pace();
       wire::Envelope e;
       const std::int64_t t0 = now();
       auto* p = e.mutable_pose();

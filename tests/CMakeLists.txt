@@ -40,3 +40,6 @@ target_link_libraries(test_split PRIVATE ariadne_proto GTest::gtest_main nlohman
 target_compile_definitions(test_split PRIVATE ${ARIADNE_TEST_DEFS} ARIADNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
 gtest_discover_tests(test_split DISCOVERY_TIMEOUT 60 PROPERTIES LABELS system TIMEOUT 120)
 add_dependencies(test_split ariadne-server ariadne-client)
+
+ariadne_test(test_client_parts test_client_parts.cpp)
+target_link_libraries(test_client_parts PRIVATE ariadne_client)

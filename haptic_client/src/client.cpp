@@ -2,6 +2,8 @@
 
 #include <openssl/evp.h>
 #include <poll.h>
+#include <pthread.h>
+#include <sched.h>
 #include <spdlog/spdlog.h>
 
 #include <boost/asio.hpp>
@@ -271,6 +273,10 @@ struct HapticClient::Impl {
   }
 
   void network() {
+    // Not real-time: the loop never waits on this thread, and a SCHED_FIFO network thread beside
+    // the SCHED_FIFO loop tripled the round trip here (110 µs against 37 µs at p50).
+    sched_param normal{};
+    pthread_setschedparam(pthread_self(), SCHED_OTHER, &normal);
     wire::WindowAssembler assembler(scene.dim, scene.lo, scene.hi);
     const std::int64_t period = std::int64_t(1e9 / cfg.pose_rate_hz);
     std::int64_t nextPose = monotonicNs();

@@ -58,6 +58,8 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)->capture_default_str();
   app.add_option("--link-timeout", cfg.watchdog.timeout_s, "seconds of silence before the fade starts")
       ->check(CLI::PositiveNumber)->capture_default_str();
+  bool noRealtime = false;
+  app.add_flag("--no-realtime", noRealtime, "do not ask for SCHED_FIFO and mlockall");
   app.add_option("--protocol-version", cfg.protocol_version, "speak another protocol version (tests)")->group("");
   app.add_option("--log-level", level, "trace, debug, info, warn, error")->capture_default_str();
   try {
@@ -84,6 +86,7 @@ int main(int argc, char** argv) {
     if (port <= 0 || port > 65535) throw std::invalid_argument("--server: bad port in '" + serverAddr + "'");
     cfg.port = std::uint16_t(port);
     for (const auto& g : goalAt) cfg.goal_changes.push_back(parseGoalAt(g));
+    cfg.realtime = !noRealtime;
     if (!operatorFile.empty()) cfg.op = ariadne::haptic::OperatorParams::load(operatorFile, cfg.op);
     if (!keyFile.empty() && insecure) throw std::invalid_argument("give --key-file or --insecure, not both");
     if (keyFile.empty() && !insecure)

@@ -1,0 +1,107 @@
+// The client's real-time hand-overs: the triple buffer always yields the newest published value
+// and never a torn one, and the watchdog fades within its configured time and comes back.
+#include <gtest/gtest.h>
+
+#include <thread>
+
+#include "alloc_counter.h"  // replaces operator new for this binary
+#include "ariadne/haptic/triple_buffer.h"
+#include "ariadne/haptic/watchdog.h"
+
+using namespace ariadne::haptic;
+
+TEST(TripleBuffer, ReaderGetsTheNewestPublishedValue) {
+  TripleBuffer<int> b;
+  EXPECT_FALSE(b.update());
+  b.back() = 1;
+  b.publish();
+  b.back() = 2;
+  b.publish();  // 1 was never read: 2 replaces it
+  EXPECT_TRUE(b.update());
+  EXPECT_EQ(b.front(), 2);
+  EXPECT_FALSE(b.update());
+  EXPECT_EQ(b.front(), 2);
+  b.back() = 3;
+  b.publish();
+  EXPECT_TRUE(b.update());
+  EXPECT_EQ(b.front(), 3);
+}
+
+TEST(TripleBuffer, ConcurrentWriterNeverTearsAValueAndReaderSeesItRise) {
+  struct Pair {
+    long a = 0, b = 0;  // written together: a reader must see a == b
+  };
+  TripleBuffer<Pair> buf;
+  std::atomic<bool> done{false};
+  std::thread writer([&] {
+    for (long k = 1; k <= 200000; ++k) {
+      buf.back().a = k;
+      buf.back().b = k;
+      buf.publish();
+    }
+    done = true;
+  });
+  long last = 0, reads = 0;
+  g_allocations = 0;
+  g_counting = true;
+  for (;;) {
+    const bool finished = done.load();  // read first: the writer's last publish comes before it
+    if (buf.update()) {
+      const Pair& p = buf.front();
+      ASSERT_EQ(p.a, p.b);
+      ASSERT_GT(p.a, last);  // strictly newer each time
+      last = p.a;
+      ++reads;
+    } else if (finished) {
+      break;
+    }
+  }
+  g_counting = false;
+  writer.join();
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(last, 200000);
+  EXPECT_GT(reads, 0);
+}
+
+TEST(Watchdog, FadesWithinItsTimeAddsDampingAndReturns) {
+  LinkWatchdog w;
+  WatchdogConfig c;
+  c.timeout_s = 0.1;
+  c.fade_s = 0.3;
+  c.return_s = 0.2;
+  c.damping = 4.0;
+  w.configure(c);
+  const std::int64_t ms = 1000000;
+  std::int64_t t = 1000 * ms;
+  w.heard(t);
+  for (int k = 0; k < 100; ++k) w.update(t += ms, 1e-3);  // 100 ms: at the timeout, still up
+  EXPECT_EQ(w.gain(), 1.0);
+  EXPECT_EQ(w.damping(), 0.0);
+  int ticks = 0;
+  while (w.gain() > 0 && ticks < 10000) {
+    w.update(t += ms, 1e-3);
+    ++ticks;
+  }
+  EXPECT_LE(ticks, 302);  // one past the timeout, then 300 ticks of fade
+  EXPECT_EQ(w.fades(), 1u);
+  EXPECT_NEAR(w.longestFade(), 0.3, 2e-3);
+  EXPECT_DOUBLE_EQ(w.damping(), 4.0);
+  // Link back: gain returns over return_s, smoothly (no step larger than one tick's share).
+  w.heard(t);
+  double prev = w.gain();
+  for (int k = 0; k < 200; ++k) {
+    w.heard(t);  // datagrams keep coming
+    const double g = w.update(t += ms, 1e-3);
+    EXPECT_LE(g - prev, 1e-3 / 0.2 + 1e-12);
+    prev = g;
+  }
+  EXPECT_DOUBLE_EQ(w.gain(), 1.0);
+  EXPECT_EQ(w.fades(), 1u);
+}
+
+TEST(Watchdog, NeverHeardMeansNoGuidance) {
+  LinkWatchdog w;
+  w.configure(WatchdogConfig{});
+  for (int k = 0; k < 1000; ++k) w.update(std::int64_t(k) * 1000000, 1e-3);
+  EXPECT_EQ(w.gain(), 0.0);
+}
