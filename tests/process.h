@@ -31,6 +31,8 @@ class Process {
     if (posix_spawn(&pid_, args[0], &fa, nullptr, args.data(), environ) != 0) pid_ = -1;
     posix_spawn_file_actions_destroy(&fa);
   }
+  Process(const Process&) = delete;  // the destructor kills the child: one owner only
+  Process& operator=(const Process&) = delete;
   ~Process() {
     if (pid_ > 0 && !exited_) {
       ::kill(pid_, SIGKILL);

@@ -39,11 +39,15 @@ struct Server {
   }
 };
 
-test::Process client(const std::string& tag, int port, std::vector<std::string> extra) {
+std::vector<std::string> clientArgs(int port, const std::vector<std::string>& extra) {
   std::vector<std::string> argv{kBin + "/ariadne-client", "--server", "127.0.0.1:" + std::to_string(port), "--device",
                                 "sim", "--key-file", keyFile(), "--operator", kConfigs + "/operators/careful.yaml"};
   argv.insert(argv.end(), extra.begin(), extra.end());
-  return test::Process(argv, (test::tempDir() / ("client-" + tag + ".log")).string());
+  return argv;
+}
+
+test::Process client(const std::string& tag, int port, const std::vector<std::string>& extra) {
+  return test::Process(clientArgs(port, extra), (test::tempDir() / ("client-" + tag + ".log")).string());
 }
 
 nlohmann::json readJson(const std::string& path) {
@@ -71,6 +75,30 @@ TEST(SplitSystem, MazeCompletedByTheSimulatedOperatorWithoutCollisions) {
   EXPECT_NE(s.proc->output().find("stopped: sessions 1"), std::string::npos) << s.proc->output();
 }
 
+TEST(SplitSystem, SessionsAtOnceEachWithItsOwnMethod) {
+  Server s("three");
+  ASSERT_GT(s.port, 0) << s.proc->output();
+  std::vector<std::string> methods = {"balls", "path", "none"};
+  std::vector<std::unique_ptr<test::Process>> clients;
+  for (const auto& m : methods) {
+    const std::string report = (test::tempDir() / ("three-" + m + ".json")).string();
+    clients.push_back(std::make_unique<test::Process>(
+        clientArgs(s.port, {"--method", m, "--until-goal", "--seconds", "60", "--json", report}),
+        (test::tempDir() / ("client-three-" + m + ".log")).string()));
+  }
+  for (std::size_t k = 0; k < methods.size(); ++k) {
+    ASSERT_EQ(clients[k]->wait(90), 0) << clients[k]->output();
+    const auto j = readJson((test::tempDir() / ("three-" + methods[k] + ".json")).string());
+    EXPECT_TRUE(j["completed"].get<bool>()) << methods[k] << j.dump(2);
+    EXPECT_EQ(j["method"], methods[k]);
+    if (methods[k] == "none") EXPECT_EQ(j["peak_force_n"].get<double>(), 0.0);  // no guidance, no force
+    else EXPECT_GT(j["peak_force_n"].get<double>(), 0.1) << methods[k];        // guided over the link
+  }
+  s.proc->signal(SIGTERM);
+  EXPECT_EQ(s.proc->wait(10), 0);
+  EXPECT_NE(s.proc->output().find("stopped: sessions 3"), std::string::npos) << s.proc->output();
+}
+
 TEST(SplitSystem, GoalChangeMidRunReachesTheClientWhichCompletesThere) {
   Server s("goal");
   ASSERT_GT(s.port, 0) << s.proc->output();
@@ -87,7 +115,10 @@ TEST(SplitSystem, GoalChangeMidRunReachesTheClientWhichCompletesThere) {
 }
 
 TEST(SplitSystem, KilledServerFadesTheForceAndAServerComingBackResumesGuidance) {
-  Server a("kill-a");
+  // A port below the ephemeral range (32768+), so that no other test's server can be handed it
+  // while this one is down.
+  const int fixed = 20000 + int(getpid() % 10000);
+  Server a("kill-a", fixed);
   ASSERT_GT(a.port, 0) << a.proc->output();
   const std::string report = (test::tempDir() / "kill-report.json").string();
   auto c = client("kill", a.port,
@@ -98,7 +129,7 @@ TEST(SplitSystem, KilledServerFadesTheForceAndAServerComingBackResumesGuidance) 
   a.proc->wait(5);
   ASSERT_FALSE(c.waitFor("link lost", 5).empty()) << c.output();
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  Server b("kill-b", a.port);
+  Server b("kill-b", fixed);
   ASSERT_EQ(b.port, a.port) << b.proc->output();
   ASSERT_FALSE(c.waitFor("link back", 10).empty()) << c.output();
   ASSERT_EQ(c.wait(90), 0) << c.output();
@@ -169,12 +200,9 @@ struct Peer {
 };
 }  // namespace
 
-TEST(SplitSystem, ForgedReplayedOversizedAndMalformedDatagramsAreCountedAndIgnored) {
-  Server s("attack");
-  ASSERT_GT(s.port, 0) << s.proc->output();
-  const wire::Key psk = wire::loadKeyFile(keyFile());
-  Peer peer(s.port);
-  // Handshake as a client would.
+namespace {
+// Opens a session as a client would; the session's link is returned in `link`.
+bool openSession(Peer& peer, const wire::Key& psk, wire::SecureLink& link, std::vector<std::uint8_t>* helloOut = nullptr) {
   wire::SecureLink hs;
   hs.setKey(psk);
   const auto nonce = wire::randomNonce();
@@ -189,13 +217,71 @@ TEST(SplitSystem, ForgedReplayedOversizedAndMalformedDatagramsAreCountedAndIgnor
   hello.mutable_hello()->mutable_caps()->mutable_workspace_hi()->set_z(0.035);
   hello.mutable_hello()->mutable_caps()->set_max_force(3.3);
   const auto helloBytes = hs.pack(hello);
+  if (helloOut) *helloOut = helloBytes;
   peer.send(helloBytes);
   wire::Envelope w;
-  ASSERT_TRUE(peer.expect(hs, wire::Envelope::kWelcome, w, 5000, false));
-  wire::SecureLink link;
+  if (!peer.expect(hs, wire::Envelope::kWelcome, w, 5000, false)) return false;
   const std::string sn = w.welcome().server_nonce();
   link.setKey(wire::sessionKey(psk, nonce, std::vector<std::uint8_t>(sn.begin(), sn.end())));
   link.setSession(w.welcome().session_id());
+  return true;
+}
+}  // namespace
+
+TEST(SplitSystem, ObstacleMovedOnRequestGivesANewEpochAndWindow) {
+  Server s("obstacle", 0, "corridor2d.xml");
+  ASSERT_GT(s.port, 0) << s.proc->output();
+  Peer peer(s.port);
+  wire::SecureLink link;
+  ASSERT_TRUE(openSession(peer, wire::loadKeyFile(keyFile()), link));
+  auto pose = [&](std::int64_t t) {
+    wire::Envelope e;
+    e.mutable_pose()->set_device_time_ns(t);
+    e.mutable_pose()->mutable_position()->set_x(0.9);
+    e.mutable_pose()->mutable_position()->set_y(0.9);
+    e.mutable_pose()->set_cell(-1);
+    return link.pack(e);
+  };
+  // Wait for the session's first plan: the answer to a pose carries the epoch.
+  wire::Envelope hb;
+  std::uint64_t epoch = 0;
+  for (int k = 0; k < 100 && epoch == 0; ++k) {
+    peer.send(pose(k + 1));
+    if (peer.expect(link, wire::Envelope::kHeartbeat, hb, 50)) epoch = hb.heartbeat().epoch();
+  }
+  ASSERT_EQ(epoch, 1u);
+  wire::Envelope move;
+  move.mutable_move_obstacle()->set_obstacle(0);  // the left block, up out of the way
+  move.mutable_move_obstacle()->mutable_xyz()->set_x(0.2325);
+  move.mutable_move_obstacle()->mutable_xyz()->set_y(0.8);
+  move.mutable_move_obstacle()->mutable_rpy();
+  peer.send(link.pack(move));
+  bool newWindow = false;
+  for (int k = 0; k < 200 && !newWindow; ++k) {
+    peer.send(pose(1000 + k));
+    wire::Envelope e;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::milliseconds(30);
+    while (std::chrono::steady_clock::now() < until && !newWindow) {
+      const auto d = peer.receive(10);
+      if (!d.empty() && link.unpack(d, e) == wire::FrameStatus::Ok) {
+        if (e.has_heartbeat()) epoch = std::max(epoch, e.heartbeat().epoch());
+        newWindow = e.has_channel() && e.channel().epoch() == 2;
+      }
+    }
+  }
+  EXPECT_EQ(epoch, 2u);
+  EXPECT_TRUE(newWindow);
+  EXPECT_FALSE(s.proc->waitFor("obstacle 0 moves to (0.2325, 0.8", 5).empty()) << s.proc->output();
+}
+
+TEST(SplitSystem, ForgedReplayedOversizedAndMalformedDatagramsAreCountedAndIgnored) {
+  Server s("attack");
+  ASSERT_GT(s.port, 0) << s.proc->output();
+  const wire::Key psk = wire::loadKeyFile(keyFile());
+  Peer peer(s.port);
+  wire::SecureLink link;
+  std::vector<std::uint8_t> helloBytes;
+  ASSERT_TRUE(openSession(peer, psk, link, &helloBytes));
   auto pose = [&](std::int64_t t) {
     wire::Envelope e;
     e.mutable_pose()->set_device_time_ns(t);

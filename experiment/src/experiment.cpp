@@ -64,23 +64,6 @@ std::uint64_t splitmix(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
-// The robot grown by m on every side (meshes stay as they are): method 1's solution path is
-// planned for it so that the path keeps that clearance from the obstacles.
-Scene grownRobot(Scene s, double m) {
-  for (auto& shape : s.robot.shapes) {
-    switch (shape.kind) {
-      case Shape::Kind::Box: shape.size.array() += 2 * m; break;
-      case Shape::Kind::Sphere: shape.radius += m; break;
-      case Shape::Kind::Cylinder:
-        shape.radius += m;
-        shape.length += 2 * m;
-        break;
-      case Shape::Kind::Mesh: break;
-    }
-  }
-  return s;
-}
-
 }  // namespace
 
 std::vector<Vec3> exitDirections(int dim) {
@@ -176,21 +159,7 @@ Experiment::Experiment(const Scene& scene, const ExperimentConfig& cfg, const st
   if (wants(Method::Path)) {
     static const bool seeded = (planner::RoadmapPlanner::seed(cfg.seed), true);  // OMPL: once, first
     (void)seeded;
-    // A taut (simplified) path grazes every corner it turns round; plan it for the robot grown by
-    // path_clearance robot radii so that it keeps clear, and for the true robot if that fails.
-    const Eigen::AlignedBox3d rb = CollisionChecker(scene_).robotBox();
-    double radius = std::numeric_limits<double>::infinity();
-    for (int a = 0; a < scene_.dim; ++a) radius = std::min(radius, rb.sizes()[a] / 2);
-    for (double grow : {cfg.path_clearance * radius, 0.0}) {
-      const Scene s = grownRobot(scene_, grow);
-      CollisionChecker check(s);
-      if (check.inCollision(s.init) || check.inCollision(s.goal)) continue;
-      planner::RoadmapPlanner prm(s, planner::RoadmapKind::Prm);
-      auto r = prm.solve(s.init, s.goal, cfg.prm_time_s / 2);
-      if (!r.solved) continue;
-      prm_path_ = prm.simplify(r.path, 1.0);
-      break;
-    }
+    prm_path_ = planner::clearSolutionPath(scene_, scene_.init, scene_.goal, cfg.path_clearance, cfg.prm_time_s);
     if (prm_path_.empty())
       throw std::runtime_error("PRM found no solution path in " + scene_.name + " within " +
                                std::to_string(cfg.prm_time_s) + " s");

@@ -108,6 +108,7 @@ struct HapticClient::Impl {
   // Network-side figures (read after the network thread ends).
   LatenessHistogram rtt;
   std::uint64_t poses_sent = 0, answers = 0, windows_complete = 0, reconnects = 0, session_changes = 0;
+  std::uint64_t epochs_seen = 0;  // model epochs the client received windows of (over all sessions)
   double link_quality_min = 1.0;
   std::array<std::int64_t, 100> sent_ring{};
   std::array<char, 100> acked_ring{};
@@ -291,6 +292,7 @@ struct HapticClient::Impl {
     bool haveWindow = false;
     std::uint64_t haveEpoch = 0, haveWindowNo = 0;
     std::int64_t lastHeard = monotonicNs();
+    std::uint64_t lastEpoch = 0;
     const std::int64_t quiet = std::int64_t(cfg.watchdog.timeout_s * 1e9);
     while (!net_stop.load(std::memory_order_relaxed)) {
       const std::int64_t now = monotonicNs();
@@ -378,6 +380,10 @@ struct HapticClient::Impl {
           const auto r = assembler.add(e.channel());
           if (r == wire::WindowAssembler::Result::Complete) {
             const Vec3 g = buildBundle(assembler);
+            if (assembler.epoch() != lastEpoch) {
+              ++epochs_seen;
+              lastEpoch = assembler.epoch();
+            }
             haveWindow = true;
             haveEpoch = assembler.epoch();
             haveWindowNo = assembler.window();
@@ -501,6 +507,7 @@ struct HapticClient::Impl {
                  {"quality_min", link_quality_min},
                  {"reconnects", reconnects}};
     j["channel_updates"] = windows_complete;
+    j["model_epochs"] = epochs_seen;
     j["watchdog"] = {{"fades", watchdog.fades()}, {"longest_fade_s", watchdog.longestFade()}, {"min_gain", minGain}};
     j["peak_force_n"] = peak;
     j["goal"] = {goal.x(), goal.y(), goal.z()};

@@ -29,7 +29,7 @@ CellClass toWire(ariadne::CellClass c) {
 }  // namespace
 
 std::vector<Envelope> encodeWindow(const guidance::CellModel& m, std::span<const std::int32_t> ids,
-                                   const WindowInfo& info) {
+                                   const WindowInfo& info, std::span<const Eigen::Vector3d> path) {
   const std::size_t budget = kMaxDatagram - kTagBytes;
   auto fresh = [&] {
     Envelope e;
@@ -48,6 +48,14 @@ std::vector<Envelope> encodeWindow(const guidance::CellModel& m, std::span<const
     return e;
   };
   std::vector<Envelope> out{fresh()};
+  for (const auto& q : path) {
+    setVec(out.back().mutable_channel()->add_path(), q);
+    if (out.back().ByteSizeLong() > budget) {
+      out.back().mutable_channel()->mutable_path()->RemoveLast();
+      out.push_back(fresh());
+      setVec(out.back().mutable_channel()->add_path(), q);
+    }
+  }
   for (std::int32_t id : ids) {
     if (id < 0 || std::size_t(id) >= m.size()) throw std::invalid_argument("window cell " + std::to_string(id) + " is not in the model");
     CellRecord r;
@@ -61,7 +69,7 @@ std::vector<Envelope> encodeWindow(const guidance::CellModel& m, std::span<const
     *out.back().mutable_channel()->add_cells() = r;
     if (out.back().ByteSizeLong() > budget) {
       out.back().mutable_channel()->mutable_cells()->RemoveLast();
-      if (out.back().channel().cells_size() == 0)
+      if (out.back().channel().cells_size() == 0 && out.back().channel().path_size() == 0)
         throw std::invalid_argument("cell " + std::to_string(id) + " alone does not fit in one datagram");
       out.push_back(fresh());
       *out.back().mutable_channel()->add_cells() = r;
@@ -144,7 +152,8 @@ namespace ariadne::wire {
 std::vector<Eigen::Vector3d> WindowAssembler::path() const {
   std::vector<Eigen::Vector3d> out;
   if (!complete()) return out;
-  for (const auto& p : parts_.front().path()) out.emplace_back(p.x(), p.y(), p.z());
+  for (const auto& part : parts_)
+    for (const auto& p : part.path()) out.emplace_back(p.x(), p.y(), p.z());
   return out;
 }
 

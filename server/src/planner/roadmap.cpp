@@ -106,3 +106,43 @@ std::vector<Eigen::Vector3d> RoadmapPlanner::simplify(const std::vector<Eigen::V
 }
 
 }  // namespace ariadne::planner
+
+namespace ariadne::planner {
+
+namespace {
+// The robot grown by m on every side (meshes stay as they are): method 1's solution path is
+// planned for it so that the path keeps that clearance from the obstacles.
+Scene grownRobot(Scene s, double m) {
+  for (auto& shape : s.robot.shapes) {
+    switch (shape.kind) {
+      case Shape::Kind::Box: shape.size.array() += 2 * m; break;
+      case Shape::Kind::Sphere: shape.radius += m; break;
+      case Shape::Kind::Cylinder:
+        shape.radius += m;
+        shape.length += 2 * m;
+        break;
+      case Shape::Kind::Mesh: break;
+    }
+  }
+  return s;
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3d> clearSolutionPath(const Scene& scene, const Eigen::Vector3d& init,
+                                               const Eigen::Vector3d& goal, double clearance, double seconds) {
+  const Eigen::AlignedBox3d rb = CollisionChecker(scene).robotBox();
+  double radius = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < scene.dim; ++a) radius = std::min(radius, rb.sizes()[a] / 2);
+  for (double grow : {clearance * radius, 0.0}) {
+    const Scene s = grownRobot(scene, grow);
+    CollisionChecker check(s);
+    if (check.inCollision(init) || check.inCollision(goal)) continue;
+    RoadmapPlanner prm(s, RoadmapKind::Prm);
+    auto r = prm.solve(init, goal, seconds / 2);
+    if (r.solved) return prm.simplify(r.path, std::min(1.0, seconds / 4));
+  }
+  return {};
+}
+
+}  // namespace ariadne::planner

@@ -190,9 +190,7 @@ struct PlanningServer::Impl {
       if (snap->solved) {
         snap->model = planner::makeCellModel(P);
         if (methods[id] == wire::METHOD_PATH) {
-          planner::RoadmapPlanner prm(P.scene(), planner::RoadmapKind::Prm);
-          auto r = prm.solve(P.init(), P.goal(), 5.0);
-          if (r.solved) snap->path = prm.simplify(r.path, 0.5);
+          snap->path = planner::clearSolutionPath(P.scene(), P.init(), P.goal(), 0.5, 5.0);
         }
       }
       std::lock_guard<std::mutex> l(snap_mutex);
@@ -387,12 +385,9 @@ struct PlanningServer::Impl {
   }
 
   void sendWindow(Session& s, const Snapshot& snap, std::int32_t cur, std::int64_t echo) {
-    auto chunks = wire::encodeWindow(snap.model, s.ids, wire::WindowInfo{s.id, s.window_epoch, s.window_no, cur});
-    if (!snap.path.empty() && !chunks.empty()) {  // method 1's path rides in the first chunk
-      auto* u = chunks.front().mutable_channel();
-      for (const auto& p : snap.path) setVec(u->add_path(), p);
-      if (chunks.front().ByteSizeLong() + wire::kTagBytes > wire::kMaxDatagram) u->clear_path();
-    }
+    auto chunks = wire::encodeWindow(snap.model, s.ids, wire::WindowInfo{s.id, s.window_epoch, s.window_no, cur},
+                                     s.method == wire::METHOD_PATH ? std::span<const Eigen::Vector3d>(snap.path)
+                                                                   : std::span<const Eigen::Vector3d>());
     for (auto& e : chunks) {
       e.mutable_channel()->set_echo_device_time_ns(echo);
       send(s, e);
@@ -457,6 +452,8 @@ struct PlanningServer::Impl {
                          Eigen::AngleAxisd(m.rpy().y(), Eigen::Vector3d::UnitY()) *
                          Eigen::AngleAxisd(m.rpy().x(), Eigen::Vector3d::UnitX()))
                             .toRotationMatrix();
+        spdlog::info("session {}: obstacle {} moves to ({}, {}, {})", s.id, m.obstacle(), m.xyz().x(), m.xyz().y(),
+                     m.xyz().z());
         post(Job{Job::Obstacle, s.id, {}, pose, m.obstacle()});
         break;
       }

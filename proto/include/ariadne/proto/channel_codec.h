@@ -21,8 +21,9 @@ struct WindowInfo {
 
 // Envelopes (seq left 0 for the sender to set) whose serialized size plus a tag stays within
 // kMaxDatagram. Cell ids are the model's. Throws std::invalid_argument for an id outside the model.
+// Method 1's path points ride first, in chunk order, then the cells.
 std::vector<Envelope> encodeWindow(const guidance::CellModel& model, std::span<const std::int32_t> ids,
-                                   const WindowInfo& info);
+                                   const WindowInfo& info, std::span<const Eigen::Vector3d> path = {});
 
 // Collects one window's chunks.
 class WindowAssembler {
@@ -37,7 +38,7 @@ class WindowAssembler {
   // The window as a model with local indices (neighbours outside the window dropped), and the
   // model id of each local cell. Only when complete(); throws std::logic_error otherwise.
   guidance::CellModel build(std::vector<std::int32_t>* ids = nullptr) const;
-  // Method 1's path as the window carried it (first chunk), scene frame.
+  // Method 1's path as the window carried it (all chunks, in order), scene frame.
   std::vector<Eigen::Vector3d> path() const;
   std::int32_t currentCell() const noexcept;  // model id the window was built around
   std::uint64_t epoch() const noexcept { return epoch_; }

@@ -40,4 +40,11 @@ class RoadmapPlanner {
   std::unique_ptr<Impl> impl_;
 };
 
+// Method 1's solution path: OMPL's PRM path, simplified, planned for the robot grown by
+// `clearance` robot radii (its half-width over the scene's axes) so that the taut path keeps that
+// clearance from every corner it turns round; planned for the true robot when the grown one
+// finds none. Empty when neither finds a path within `seconds` (each attempt gets half).
+std::vector<Eigen::Vector3d> clearSolutionPath(const Scene& scene, const Eigen::Vector3d& init,
+                                               const Eigen::Vector3d& goal, double clearance, double seconds);
+
 }  // namespace ariadne::planner
