@@ -70,6 +70,8 @@ TEST(SplitSystem, MazeCompletedByTheSimulatedOperatorWithoutCollisions) {
   EXPECT_GT(j["link"]["received"].get<int>(), 100);
   EXPECT_GT(j["link"]["rtt_p50_us"].get<double>(), 0.0);
   EXPECT_EQ(j["watchdog"]["fades"], 0);
+  // Prefetch: the loop almost never finds the user outside its cached window.
+  EXPECT_LT(j["loop"]["out_of_window_ticks"].get<double>(), 0.01 * j["loop"]["guided_ticks"].get<double>()) << j.dump(2);
   s.proc->signal(SIGTERM);
   EXPECT_EQ(s.proc->wait(10), 0);
   EXPECT_NE(s.proc->output().find("stopped: sessions 1"), std::string::npos) << s.proc->output();

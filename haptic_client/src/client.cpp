@@ -423,6 +423,7 @@ struct HapticClient::Impl {
     int collisions = 0;
     bool inContact = false, completed = false;
     double freeFor = 0, completedAt = 0, peak = 0, minGain = 1;
+    std::uint64_t outOfWindow = 0, guidedTicks = 0;  // ticks the user was outside the cached cells
     Vec3 goal = scene.goal;
     MonotonicClock clock;
     LoopStats stats;
@@ -453,6 +454,10 @@ struct HapticClient::Impl {
       if (n > dp.caps.max_force) f *= dp.caps.max_force / n;
       device.setForce(f);
       peak = std::max(peak, device.motorForce().norm());
+      if (bundle && method == wire::METHOD_CHANNELS) {
+        ++guidedTicks;
+        outOfWindow += renderer.lastTick().state == guidance::GuidanceState::OutOfModel;
+      }
       // The pose for the network thread.
       PoseSample& ps = poses.back();
       ps.t_ns = clock.now();
@@ -497,6 +502,8 @@ struct HapticClient::Impl {
                  {"overruns", stats.overruns},
                  {"lateness_p99_us", stats.lateness.percentileUs(0.99)},
                  {"lateness_max_us", stats.lateness.maxUs()},
+                 {"out_of_window_ticks", outOfWindow},
+                 {"guided_ticks", guidedTicks},
                  {"ended", toString(result)}};
     j["link"] = {{"rtt_p50_us", rtt.percentileUs(0.5)},
                  {"rtt_p99_us", rtt.percentileUs(0.99)},
