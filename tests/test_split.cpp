@@ -28,26 +28,30 @@ std::string keyFile() {
 struct Server {
   std::unique_ptr<test::Process> proc;
   int port = 0;
-  explicit Server(const std::string& tag, int fixedPort = 0, const std::string& scene = "maze2d.xml") {
+  explicit Server(const std::string& tag, int fixedPort = 0, const std::string& scene = "maze2d.xml",
+                  bool insecure = false) {
     const std::string out = (test::tempDir() / ("server-" + tag + ".log")).string();
-    proc = std::make_unique<test::Process>(
-        std::vector<std::string>{kBin + "/ariadne-server", "--scene", kScenes + "/" + scene, "--listen",
-                                 "127.0.0.1:" + std::to_string(fixedPort), "--key-file", keyFile()},
-        out);
+    std::vector<std::string> argv{kBin + "/ariadne-server", "--scene", kScenes + "/" + scene, "--listen",
+                                  "127.0.0.1:" + std::to_string(fixedPort)};
+    if (insecure) argv.push_back("--insecure");
+    else argv.insert(argv.end(), {"--key-file", keyFile()});
+    proc = std::make_unique<test::Process>(argv, out);
     const std::string line = proc->waitFor("listening on 127.0.0.1:", 20);
     if (!line.empty()) port = std::stoi(line.substr(line.rfind(':') + 1));
   }
 };
 
-std::vector<std::string> clientArgs(int port, const std::vector<std::string>& extra) {
+std::vector<std::string> clientArgs(int port, const std::vector<std::string>& extra, bool insecure = false) {
   std::vector<std::string> argv{kBin + "/ariadne-client", "--server", "127.0.0.1:" + std::to_string(port), "--device",
-                                "sim", "--key-file", keyFile(), "--operator", kConfigs + "/operators/careful.yaml"};
+                                "sim", "--operator", kConfigs + "/operators/careful.yaml"};
+  if (insecure) argv.push_back("--insecure");
+  else argv.insert(argv.end(), {"--key-file", keyFile()});
   argv.insert(argv.end(), extra.begin(), extra.end());
   return argv;
 }
 
-test::Process client(const std::string& tag, int port, const std::vector<std::string>& extra) {
-  return test::Process(clientArgs(port, extra), (test::tempDir() / ("client-" + tag + ".log")).string());
+test::Process client(const std::string& tag, int port, const std::vector<std::string>& extra, bool insecure = false) {
+  return test::Process(clientArgs(port, extra, insecure), (test::tempDir() / ("client-" + tag + ".log")).string());
 }
 
 nlohmann::json readJson(const std::string& path) {
@@ -102,10 +106,13 @@ TEST(SplitSystem, SessionsAtOnceEachWithItsOwnMethod) {
 }
 
 TEST(SplitSystem, GoalChangeMidRunReachesTheClientWhichCompletesThere) {
-  Server s("goal");
+  // Both sides --insecure here, so that mode runs end to end too.
+  Server s("goal", 0, "maze2d.xml", true);
   ASSERT_GT(s.port, 0) << s.proc->output();
+  EXPECT_NE(s.proc->output().find("not authenticated"), std::string::npos);
   const std::string report = (test::tempDir() / "goal-report.json").string();
-  auto c = client("goal", s.port, {"--until-goal", "--seconds", "60", "--goal-at", "1.5:0.05,0.95", "--json", report});
+  auto c = client("goal", s.port, {"--until-goal", "--seconds", "60", "--goal-at", "1.5:0.05,0.95", "--json", report},
+                  true);
   ASSERT_EQ(c.wait(90), 0) << c.output();
   const auto j = readJson(report);
   EXPECT_TRUE(j["completed"].get<bool>()) << j.dump(2);
