@@ -94,6 +94,7 @@ struct HapticClient::Impl {
   std::array<std::uint8_t, 65536> rx{};
   // From the handshake.
   Scene scene;
+  std::string scene_sha;
   guidance::WorkspaceMapping mapping;
   std::uint64_t session = 0;
   std::uint32_t update_period_us = 4000;
@@ -190,15 +191,23 @@ struct HapticClient::Impl {
     }
     link.setSession(session);
     const auto& sum = w.scene();
-    mapping.dim = int(sum.dim());
-    mapping.scale = sum.workspace_scale();
-    mapping.offset = vec(sum.workspace_offset());
-    mapping.force_scale = sum.force_scale();
-    mapping.height = sum.lo().z();
+    // The mapping and the scene are set by the first session only: the loop reads them without
+    // a lock, so a later session (a server that came back) must not write them.
+    if (scene.name.empty()) {
+      mapping.dim = int(sum.dim());
+      mapping.scale = sum.workspace_scale();
+      mapping.offset = vec(sum.workspace_offset());
+      mapping.force_scale = sum.force_scale();
+      mapping.height = sum.lo().z();
+    } else if (std::abs(sum.workspace_scale() - mapping.scale) > 1e-12 * mapping.scale ||
+               (vec(sum.workspace_offset()) - mapping.offset).norm() > 1e-12 || sum.sha256() != scene_sha) {
+      throw ClientRefused("the server that came back serves another scene or mapping (" + sum.name() + ")");
+    }
     if (scene.name.empty()) {  // first session: the scene the person sees
       const std::string file = cfg.scene_file.empty() ? sum.file() : cfg.scene_file;
       scene = loadScene(file);
-      if (fileSha256(file) != sum.sha256())
+      scene_sha = fileSha256(file);
+      if (scene_sha != sum.sha256())
         throw InputError(file, 0, "this scene file differs from the server's (" + sum.file() + ")");
     }
     return true;
