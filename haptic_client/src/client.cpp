@@ -6,7 +6,6 @@
 #include <sched.h>
 #include <spdlog/spdlog.h>
 
-#include <boost/asio.hpp>
 #include <fstream>
 #include <thread>
 
@@ -24,11 +23,9 @@
 #include "ariadne/haptic/triple_buffer.h"
 #include "ariadne/proto/channel_codec.h"
 #include "ariadne/proto/link.h"
+#include "ariadne/proto/udp_transport.h"
 
 namespace ariadne::haptic {
-
-namespace asio = boost::asio;
-using udp = asio::ip::udp;
 
 namespace {
 
@@ -87,9 +84,7 @@ std::int64_t monotonicNs() { return MonotonicClock{}.now(); }
 struct HapticClient::Impl {
   ClientConfig cfg;
   wire::Method method;
-  asio::io_context io;
-  udp::socket socket{io};
-  udp::endpoint server;
+  std::unique_ptr<wire::ClientTransport> transport;
   wire::SecureLink link;
   std::array<std::uint8_t, 65536> rx{};
   // From the handshake.
@@ -118,34 +113,15 @@ struct HapticClient::Impl {
   explicit Impl(const ClientConfig& c) : cfg(c), method(methodOf(c.method)) {
     if (!(c.pose_rate_hz > 0 && c.pose_rate_hz <= 1000)) throw std::invalid_argument("pose rate must be in (0, 1000] Hz");
     if (!(c.max_seconds > 0)) throw std::invalid_argument("--seconds must be > 0");
-    udp::resolver resolver(io);
-    server = *resolver.resolve(c.host, std::to_string(c.port)).begin();
-    socket.open(server.protocol());
-    socket.connect(server);
-    socket.non_blocking(true);
+    transport = wire::makeUdpClient(c.host, c.port);
     link.setVersion(c.protocol_version);
   }
 
-  // Waits up to `timeout_ms` for a datagram; false when none came.
-  bool waitReadable(double timeout_ms) {
-    pollfd p{socket.native_handle(), POLLIN, 0};
-    timespec ts{};
-    const double t = std::max(0.0, timeout_ms);
-    ts.tv_sec = time_t(t / 1000);
-    ts.tv_nsec = long((t - 1000.0 * double(ts.tv_sec)) * 1e6);
-    return ppoll(&p, 1, &ts, nullptr) > 0;
-  }
-
-  std::size_t receiveOne() {
-    boost::system::error_code ec;
-    const std::size_t n = socket.receive(asio::buffer(rx), 0, ec);
-    return ec ? 0 : n;
-  }
-
-  void sendEnvelope(wire::SecureLink& l, wire::Envelope& e) {
+  bool waitReadable(double timeout_ms) { return transport->wait(timeout_ms); }
+  std::size_t receiveOne() { return transport->receive(rx); }
+  void sendEnvelope(wire::SecureLink& l, wire::Envelope& e, wire::Stream stream = wire::Stream::Control) {
     const auto d = l.pack(e);
-    boost::system::error_code ec;
-    socket.send(asio::buffer(d), 0, ec);
+    transport->send(stream, d);
   }
 
   // Hello under the pre-shared key; returns the nonce sent.
@@ -226,12 +202,12 @@ struct HapticClient::Impl {
         while (const std::size_t n = receiveOne())
           if (takeWelcome({rx.data(), n}, nonce)) {
             watchdog.heard(monotonicNs());
-            spdlog::info("session {} with {}:{} on {} ({})", session, cfg.host, cfg.port, scene.name, cfg.method);
+            spdlog::info("session {} with {} on {} ({})", session, transport->describe(), scene.name, cfg.method);
             return;
           }
       }
     }
-    throw std::runtime_error("no answer from " + cfg.host + ":" + std::to_string(cfg.port) + " within " +
+    throw std::runtime_error("no answer from " + transport->describe() + " within " +
                              std::to_string(cfg.handshake_timeout_s) + " s");
   }
 
@@ -340,7 +316,7 @@ struct HapticClient::Impl {
           p->set_epoch(haveEpoch);
           p->set_window(haveWindowNo);
           p->set_has_window(haveWindow);
-          sendEnvelope(link, e);
+          sendEnvelope(link, e, wire::Stream::Pose);
           ++poses_sent;
           if (poses_sent > 100) {
             int acked = 0;

@@ -4,7 +4,6 @@
 #include <spdlog/spdlog.h>
 #include <yaml-cpp/yaml.h>
 
-#include <boost/asio.hpp>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -15,8 +14,6 @@
 #include <sstream>
 #include <thread>
 
-#include <poll.h>
-
 #include "ariadne.pb.h"
 #include "ariadne/common/error.h"
 #include "ariadne/guidance/cell_model.h"
@@ -26,11 +23,10 @@
 #include "ariadne/planner/roadmap.h"
 #include "ariadne/proto/channel_codec.h"
 #include "ariadne/proto/link.h"
+#include "ariadne/proto/udp_transport.h"
 
 namespace ariadne::server {
 
-namespace asio = boost::asio;
-using udp = asio::ip::udp;
 using Clock = std::chrono::steady_clock;
 
 // --- configuration ---
@@ -111,7 +107,7 @@ struct Job {
 
 struct Session {
   std::uint64_t id = 0;
-  udp::endpoint peer;
+  wire::PeerId peer = 0;
   wire::SecureLink link;
   wire::Method method = wire::METHOD_CHANNELS;
   Clock::time_point last_heard;
@@ -131,13 +127,10 @@ struct PlanningServer::Impl {
   Scene scene;
   std::string scene_file, scene_sha;
   ServerConfig cfg;
-  asio::io_context io;
-  udp::socket socket{io};
-  std::array<std::uint8_t, 65536> rx{};
-  udp::endpoint from;
+  std::unique_ptr<wire::ServerTransport> transport;
   wire::SecureLink handshake;  // pre-shared key, no replay window: Hello, Welcome, Refused
   std::map<std::uint64_t, Session> sessions;
-  std::map<udp::endpoint, std::uint64_t> by_peer;
+  std::map<wire::PeerId, std::uint64_t> by_peer;
   std::set<std::string> recent_nonces;
   std::uint64_t next_id = 1;
   ServerTotals totals;
@@ -154,9 +147,7 @@ struct PlanningServer::Impl {
   Impl(const Scene& s, const std::string& file, const ServerConfig& c) : scene(s), scene_file(file), cfg(c) {
     scene_sha = fileSha256(file);
     handshake.setKey(cfg.key);
-    const auto addr = asio::ip::make_address(cfg.host);
-    socket.open(addr.is_v6() ? udp::v6() : udp::v4());
-    socket.bind(udp::endpoint(addr, cfg.port));
+    transport = wire::makeUdpServer(cfg.host, cfg.port);
   }
 
   void post(Job j) {
@@ -249,21 +240,19 @@ struct PlanningServer::Impl {
   }
 
   // --- network thread ---
-  void send(Session& s, wire::Envelope& e) {
+  void send(Session& s, wire::Envelope& e, wire::Stream stream) {
     const auto d = s.link.pack(e);
-    boost::system::error_code ec;
-    socket.send_to(asio::buffer(d), s.peer, 0, ec);
+    transport->send(s.peer, stream, d);
     std::lock_guard<std::mutex> l(totals_mutex);
     ++totals.datagrams_out;
   }
 
-  void refuse(const udp::endpoint& to, const std::string& reason) {
+  void refuse(wire::PeerId to, const std::string& reason) {
     wire::Envelope e;
     e.mutable_refused()->set_reason(reason);
     e.mutable_refused()->set_protocol_version(wire::kProtocolVersion);
     const auto d = handshake.pack(e);
-    boost::system::error_code ec;
-    socket.send_to(asio::buffer(d), to, 0, ec);
+    transport->send(to, wire::Stream::Control, d);
     std::lock_guard<std::mutex> l(totals_mutex);
     ++totals.refused;
   }
@@ -281,10 +270,10 @@ struct PlanningServer::Impl {
     }
   }
 
-  void onHello(const wire::Envelope& e, const udp::endpoint& peer) {
+  void onHello(const wire::Envelope& e, wire::PeerId peer) {
     const auto& h = e.hello();
     if (h.protocol_version() != wire::kProtocolVersion) {
-      spdlog::warn("refused {}:{}: protocol version {}, this server speaks {}", peer.address().to_string(), peer.port(),
+      spdlog::warn("refused {}: protocol version {}, this server speaks {}", transport->peerName(peer),
                    h.protocol_version(), wire::kProtocolVersion);
       refuse(peer, "protocol version " + std::to_string(h.protocol_version()) + " is not this server's version " +
                        std::to_string(wire::kProtocolVersion));
@@ -348,10 +337,9 @@ struct PlanningServer::Impl {
     sum->set_sha256(scene_sha);
     sum->set_obstacles(std::uint32_t(scene.obstacles.size()));
     const auto d = handshake.pack(w);
-    boost::system::error_code ec;
-    socket.send_to(asio::buffer(d), peer, 0, ec);
-    spdlog::info("session {} opened for {}:{} ({}, method {})", s.id, peer.address().to_string(), peer.port(),
-                 h.client_name(), wire::Method_Name(s.method));
+    transport->send(peer, wire::Stream::Control, d);
+    spdlog::info("session {} opened for {} ({}, method {})", s.id, transport->peerName(peer), h.client_name(),
+                 wire::Method_Name(s.method));
     by_peer[peer] = s.id;
     post(Job{Job::Open, s.id, {}, {}, 0, s.method});
     sessions.emplace(s.id, std::move(s));
@@ -390,7 +378,7 @@ struct PlanningServer::Impl {
                                                                    : std::span<const Eigen::Vector3d>());
     for (auto& e : chunks) {
       e.mutable_channel()->set_echo_device_time_ns(echo);
-      send(s, e);
+      send(s, e, wire::Stream::Channel);
     }
     s.window_at = Clock::now();
     ++s.windows;
@@ -407,7 +395,7 @@ struct PlanningServer::Impl {
     wire::Envelope hb;
     hb.mutable_heartbeat()->set_device_time_ns(p.device_time_ns());
     hb.mutable_heartbeat()->set_epoch(snap ? snap->epoch : 0);
-    send(s, hb);  // the answer first: the round trip is timed from it
+    send(s, hb, wire::Stream::Pose);  // the answer first: the round trip is timed from it
     if (!snap || !snap->solved) return;
     const Eigen::Vector3d q = vec(p.position());
     const std::int32_t hint = p.cell() >= 0 && std::size_t(p.cell()) < snap->model.size() ? p.cell() : s.cell;
@@ -474,7 +462,7 @@ struct PlanningServer::Impl {
         st->set_windows_sent(s.windows);
         const auto snap = snapshot(s.id);
         st->set_epoch(snap ? snap->epoch : 0);
-        send(s, r);
+        send(s, r, wire::Stream::Control);
         break;
       }
       case wire::Envelope::kBye: closeSession(s.id, "bye"); break;
@@ -483,9 +471,12 @@ struct PlanningServer::Impl {
     }
   }
 
-  void onDatagram(std::size_t n, const udp::endpoint& peer) {
-    const std::span<const std::uint8_t> d(rx.data(), n);
+  void onDatagram(std::span<const std::uint8_t> d, wire::PeerId peer) {
     wire::Envelope e;
+    if (peer == 0) {  // the transport could not name the sender
+      count(wire::FrameStatus::Forged);
+      return;
+    }
     if (auto it = by_peer.find(peer); it != by_peer.end()) {
       Session& s = sessions.at(it->second);
       const auto st = s.link.unpack(d, e);
@@ -519,11 +510,11 @@ struct PlanningServer::Impl {
   }
 
   // One datagram: nothing a datagram does may stop the server.
-  void handle(std::size_t n, const udp::endpoint& peer) {
+  void handle(std::span<const std::uint8_t> d, wire::PeerId peer) {
     try {
-      onDatagram(n, peer);
+      onDatagram(d, peer);
     } catch (const std::exception& ex) {
-      spdlog::error("datagram from {}:{} dropped: {}", peer.address().to_string(), peer.port(), ex.what());
+      spdlog::error("datagram from {} dropped: {}", transport->peerName(peer), ex.what());
       count(wire::FrameStatus::Malformed);
     }
   }
@@ -547,32 +538,23 @@ PlanningServer::PlanningServer(const Scene& scene, const std::string& file, cons
 
 PlanningServer::~PlanningServer() = default;
 
-std::uint16_t PlanningServer::port() const noexcept { return impl_->socket.local_endpoint().port(); }
+std::uint16_t PlanningServer::port() const noexcept { return wire::udpPort(*impl_->transport); }
 
 ServerTotals PlanningServer::totals() const {
   std::lock_guard<std::mutex> l(impl_->totals_mutex);
-  return impl_->totals;
+  ServerTotals t = impl_->totals;
+  t.oversized += impl_->transport->oversized();
+  return t;
 }
 
 void PlanningServer::run(const std::atomic<bool>& stop) {
   Impl& I = *impl_;
   std::thread worker([&] { I.worker(); });
-  // Wait for the socket with poll (20 ms, so the loop notices the stop flag and does its
-  // housekeeping), then drain it without blocking: the lowest-latency wake-up a socket has.
-  I.socket.non_blocking(true);
+  // 20 ms at most between looks at the stop flag and the housekeeping.
   auto last = Clock::now();
+  const auto on = [&I](std::span<const std::uint8_t> d, wire::PeerId peer) { I.handle(d, peer); };
   while (!stop.load()) {
-    pollfd p{I.socket.native_handle(), POLLIN, 0};
-    if (::poll(&p, 1, 20) > 0) {
-      for (;;) {
-        boost::system::error_code ec;
-        const std::size_t n = I.socket.receive_from(asio::buffer(I.rx), I.from, 0, ec);
-        if (ec == asio::error::would_block || ec == asio::error::try_again) break;
-        if (!ec) I.handle(n, I.from);
-        else if (ec == asio::error::message_size) I.count(wire::FrameStatus::Oversized);
-        else break;
-      }
-    }
+    I.transport->receive(20, on);
     if (Clock::now() - last > std::chrono::milliseconds(200)) {
       I.housekeeping();
       last = Clock::now();
@@ -584,7 +566,6 @@ void PlanningServer::run(const std::atomic<bool>& stop) {
   }
   I.jobs_cv.notify_all();
   worker.join();
-  I.socket.close();
 }
 
 }  // namespace ariadne::server

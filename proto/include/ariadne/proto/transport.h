@@ -1,0 +1,46 @@
+#pragma once
+// How datagrams of the protocol travel: one interface per side, so that the server and the
+// client are written once for every transport (UDP here; Cyclone DDS next). A transport moves
+// opaque, already sealed datagrams; it neither parses nor authenticates them. Each datagram names
+// its stream, which a transport may map to its own quality of service (DDS: best-effort poses,
+// reliable channel updates). Network threads only.
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <string>
+
+namespace ariadne::wire {
+
+enum class Stream : std::uint8_t {
+  Control,  // hello, welcome, refused, requests, stats, bye
+  Pose,     // poses and their answers: the newest matters, a lost one is replaced 4 ms later
+  Channel,  // channel-window chunks: every chunk of a window matters
+};
+
+using PeerId = std::uint64_t;  // a transport's handle for one remote client
+
+class ServerTransport {
+ public:
+  virtual ~ServerTransport() = default;
+  // Waits up to timeout_ms for traffic, then hands every waiting datagram to `on`.
+  virtual void receive(int timeout_ms, const std::function<void(std::span<const std::uint8_t>, PeerId)>& on) = 0;
+  virtual void send(PeerId peer, Stream stream, std::span<const std::uint8_t> datagram) = 0;
+  virtual std::string peerName(PeerId peer) const = 0;  // for logs
+  virtual std::string describe() const = 0;             // e.g. "127.0.0.1:7700"
+  // Datagrams the transport itself refused (larger than its buffer, ...), counted as oversized.
+  virtual std::uint64_t oversized() const noexcept { return 0; }
+};
+
+class ClientTransport {
+ public:
+  virtual ~ClientTransport() = default;
+  // True when a datagram is waiting, after up to timeout_ms.
+  virtual bool wait(double timeout_ms) = 0;
+  // The next waiting datagram into buf; 0 when none is waiting.
+  virtual std::size_t receive(std::span<std::uint8_t> buf) = 0;
+  virtual void send(Stream stream, std::span<const std::uint8_t> datagram) = 0;
+  virtual std::string describe() const = 0;
+};
+
+}  // namespace ariadne::wire
