@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(ariadne VERSION 0.1.0 LANGUAGES CXX)
+project(ariadne VERSION 0.1.0 LANGUAGES C CXX)  # C: the code idlc generates for DDS
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -26,6 +26,7 @@ find_package(benchmark REQUIRED)
 find_package(ompl REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(OpenSSL REQUIRED)
+find_package(CycloneDDS REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # Asio is header-only  # gives OMPL_INCLUDE_DIRS / OMPL_LIBRARIES, no target

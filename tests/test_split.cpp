@@ -1,15 +1,19 @@
-// The split system over real UDP on loopback: ariadne-server and ariadne-client as processes, and
-// a scripted peer (this test) that speaks the protocol to the server to attack it.
+// The split system over real transports on loopback, UDP and Cyclone DDS alike (every test runs
+// over both): ariadne-server and ariadne-client as processes, and a scripted peer (this test)
+// that speaks the protocol to the server through the same transport interface to attack it.
+// DDS is confined to loopback with multicast off (configs/dds/loopback.xml), on a domain of its
+// own per test process; every test has its own key, so tests running at once cannot talk.
 #include <gtest/gtest.h>
-#include <netinet/in.h>
-#include <poll.h>
-#include <sys/socket.h>
+#include <unistd.h>
 
+#include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "ariadne.pb.h"
+#include "ariadne/proto/dds_transport.h"
 #include "ariadne/proto/link.h"
+#include "ariadne/proto/udp_transport.h"
 #include "process.h"
 #include "test_support.h"
 
@@ -20,39 +24,86 @@ const std::string kBin = ARIADNE_BIN_DIR;
 const std::string kScenes = ARIADNE_SCENE_DIR;
 const std::string kConfigs = ARIADNE_CONFIG_DIR;
 
-std::string keyFile() {
-  static const std::string k = test::writeFile("split.key", std::string(64, 'c') + "\n");
-  return k;
+// Children inherit the environment: DDS stays on loopback for them and for this process.
+const bool kLoopbackDds = [] {
+  setenv("CYCLONEDDS_URI", ("file://" + kConfigs + "/dds/loopback.xml").c_str(), 1);
+  return true;
+}();
+const int kDomain = 1 + int(getpid() % 200);
+
+std::string testName() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string n = std::string(info->test_suite_name()) + "_" + info->name();
+  for (char& ch : n)
+    if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+  return n;
 }
 
+std::string keyFile() {
+  // A key of its own per test: a datagram from another test's peer fails the tag.
+  std::string hex;
+  std::size_t h = std::hash<std::string>{}(testName());
+  for (int k = 0; k < 64; ++k) hex += "0123456789abcdef"[((h >> (4 * (k % 16))) & 15) ^ std::size_t(k / 16)];
+  return test::writeFile(testName() + ".key", hex + "\n");
+}
+
+std::string sceneName(const std::string& file) { return file.substr(0, file.rfind('.')); }
+
 struct Server {
+  std::string transport, scene;
   std::unique_ptr<test::Process> proc;
   int port = 0;
-  explicit Server(const std::string& tag, int fixedPort = 0, const std::string& scene = "maze2d.xml",
-                  bool insecure = false) {
-    const std::string out = (test::tempDir() / ("server-" + tag + ".log")).string();
-    std::vector<std::string> argv{kBin + "/ariadne-server", "--scene", kScenes + "/" + scene, "--listen",
-                                  "127.0.0.1:" + std::to_string(fixedPort)};
+  bool up = false;
+  Server(const std::string& transport_, const std::string& tag, int fixedPort = 0,
+         const std::string& sceneFile = "maze2d.xml", bool insecure = false)
+      : transport(transport_), scene(sceneName(sceneFile)) {
+    const std::string out = (test::tempDir() / ("server-" + transport + "-" + tag + ".log")).string();
+    std::vector<std::string> argv{kBin + "/ariadne-server", "--scene", kScenes + "/" + sceneFile, "--transport",
+                                  transport};
+    if (transport == "udp") argv.insert(argv.end(), {"--listen", "127.0.0.1:" + std::to_string(fixedPort)});
+    else argv.insert(argv.end(), {"--dds-domain", std::to_string(kDomain)});
     if (insecure) argv.push_back("--insecure");
     else argv.insert(argv.end(), {"--key-file", keyFile()});
     proc = std::make_unique<test::Process>(argv, out);
-    const std::string line = proc->waitFor("listening on 127.0.0.1:", 20);
-    if (!line.empty()) port = std::stoi(line.substr(line.rfind(':') + 1));
+    if (transport == "udp") {
+      const std::string line = proc->waitFor("listening on 127.0.0.1:", 20);
+      if (!line.empty()) port = std::stoi(line.substr(line.rfind(':') + 1));
+      up = port > 0;
+    } else {
+      up = !proc->waitFor("serving " + scene + " on dds domain", 20).empty();
+    }
+  }
+  // Where a client finds this server.
+  std::vector<std::string> address() const {
+    if (transport == "udp") return {"--server", "127.0.0.1:" + std::to_string(port)};
+    return {"--transport", "dds", "--scene-name", scene, "--dds-domain", std::to_string(kDomain)};
+  }
+  std::unique_ptr<wire::ClientTransport> peer() const {
+    if (transport == "udp") return wire::makeUdpClient("127.0.0.1", std::uint16_t(port));
+    wire::DdsSettings d;
+    d.domain = kDomain;
+    return wire::makeDdsClient(scene, d);
   }
 };
 
-std::vector<std::string> clientArgs(int port, const std::vector<std::string>& extra, bool insecure = false) {
-  std::vector<std::string> argv{kBin + "/ariadne-client", "--server", "127.0.0.1:" + std::to_string(port), "--device",
-                                "sim", "--operator", kConfigs + "/operators/careful.yaml"};
+std::vector<std::string> clientArgs(const Server& s, const std::vector<std::string>& extra, bool insecure = false) {
+  std::vector<std::string> argv{kBin + "/ariadne-client", "--device", "sim", "--operator",
+                                kConfigs + "/operators/careful.yaml"};
+  const auto a = s.address();
+  argv.insert(argv.end(), a.begin(), a.end());
   if (insecure) argv.push_back("--insecure");
   else argv.insert(argv.end(), {"--key-file", keyFile()});
   argv.insert(argv.end(), extra.begin(), extra.end());
   return argv;
 }
 
-test::Process client(const std::string& tag, int port, const std::vector<std::string>& extra, bool insecure = false) {
-  return test::Process(clientArgs(port, extra, insecure), (test::tempDir() / ("client-" + tag + ".log")).string());
+test::Process client(const Server& s, const std::string& tag, const std::vector<std::string>& extra,
+                     bool insecure = false) {
+  return test::Process(clientArgs(s, extra, insecure),
+                       (test::tempDir() / ("client-" + s.transport + "-" + tag + ".log")).string());
 }
+
+std::string reportPath(const std::string& tag) { return (test::tempDir() / (testName() + "-" + tag + ".json")).string(); }
 
 nlohmann::json readJson(const std::string& path) {
   std::ifstream in(path);
@@ -60,11 +111,16 @@ nlohmann::json readJson(const std::string& path) {
 }
 }  // namespace
 
-TEST(SplitSystem, MazeCompletedByTheSimulatedOperatorWithoutCollisions) {
-  Server s("maze");
-  ASSERT_GT(s.port, 0) << s.proc->output();
-  const std::string report = (test::tempDir() / "maze-report.json").string();
-  auto c = client("maze", s.port, {"--until-goal", "--seconds", "60", "--json", report});
+class SplitSystem : public ::testing::TestWithParam<const char*> {
+ protected:
+  std::string transport() const { return GetParam(); }
+};
+
+TEST_P(SplitSystem, MazeCompletedByTheSimulatedOperatorWithoutCollisions) {
+  Server s(transport(), "maze");
+  ASSERT_TRUE(s.up) << s.proc->output();
+  const std::string report = reportPath("maze");
+  auto c = client(s, "maze", {"--until-goal", "--seconds", "60", "--json", report});
   ASSERT_EQ(c.wait(90), 0) << c.output();
   const auto j = readJson(report);
   EXPECT_TRUE(j["completed"].get<bool>()) << j.dump(2);
@@ -81,20 +137,20 @@ TEST(SplitSystem, MazeCompletedByTheSimulatedOperatorWithoutCollisions) {
   EXPECT_NE(s.proc->output().find("stopped: sessions 1"), std::string::npos) << s.proc->output();
 }
 
-TEST(SplitSystem, SessionsAtOnceEachWithItsOwnMethod) {
-  Server s("three");
-  ASSERT_GT(s.port, 0) << s.proc->output();
+TEST_P(SplitSystem, SessionsAtOnceEachWithItsOwnMethod) {
+  Server s(transport(), "three");
+  ASSERT_TRUE(s.up) << s.proc->output();
   std::vector<std::string> methods = {"balls", "path", "none"};
   std::vector<std::unique_ptr<test::Process>> clients;
   for (const auto& m : methods) {
-    const std::string report = (test::tempDir() / ("three-" + m + ".json")).string();
+    const std::string report = reportPath(m);
     clients.push_back(std::make_unique<test::Process>(
-        clientArgs(s.port, {"--method", m, "--until-goal", "--seconds", "60", "--json", report}),
-        (test::tempDir() / ("client-three-" + m + ".log")).string()));
+        clientArgs(s, {"--method", m, "--until-goal", "--seconds", "60", "--json", report}),
+        (test::tempDir() / ("client-" + transport() + "-three-" + m + ".log")).string()));
   }
   for (std::size_t k = 0; k < methods.size(); ++k) {
     ASSERT_EQ(clients[k]->wait(90), 0) << clients[k]->output();
-    const auto j = readJson((test::tempDir() / ("three-" + methods[k] + ".json")).string());
+    const auto j = readJson(reportPath(methods[k]));
     EXPECT_TRUE(j["completed"].get<bool>()) << methods[k] << j.dump(2);
     EXPECT_EQ(j["method"], methods[k]);
     if (methods[k] == "none") EXPECT_EQ(j["peak_force_n"].get<double>(), 0.0);  // no guidance, no force
@@ -105,13 +161,13 @@ TEST(SplitSystem, SessionsAtOnceEachWithItsOwnMethod) {
   EXPECT_NE(s.proc->output().find("stopped: sessions 3"), std::string::npos) << s.proc->output();
 }
 
-TEST(SplitSystem, GoalChangeMidRunReachesTheClientWhichCompletesThere) {
+TEST_P(SplitSystem, GoalChangeMidRunReachesTheClientWhichCompletesThere) {
   // Both sides --insecure here, so that mode runs end to end too.
-  Server s("goal", 0, "maze2d.xml", true);
-  ASSERT_GT(s.port, 0) << s.proc->output();
+  Server s(transport(), "goal", 0, "maze2d.xml", true);
+  ASSERT_TRUE(s.up) << s.proc->output();
   EXPECT_NE(s.proc->output().find("not authenticated"), std::string::npos);
-  const std::string report = (test::tempDir() / "goal-report.json").string();
-  auto c = client("goal", s.port, {"--until-goal", "--seconds", "60", "--goal-at", "1.5:0.05,0.95", "--json", report},
+  const std::string report = reportPath("goal");
+  auto c = client(s, "goal", {"--until-goal", "--seconds", "60", "--goal-at", "1.5:0.05,0.95", "--json", report},
                   true);
   ASSERT_EQ(c.wait(90), 0) << c.output();
   const auto j = readJson(report);
@@ -123,14 +179,14 @@ TEST(SplitSystem, GoalChangeMidRunReachesTheClientWhichCompletesThere) {
   EXPECT_NE(s.proc->output().find("new goal (0.05, 0.95"), std::string::npos) << s.proc->output();
 }
 
-TEST(SplitSystem, KilledServerFadesTheForceAndAServerComingBackResumesGuidance) {
+TEST_P(SplitSystem, KilledServerFadesTheForceAndAServerComingBackResumesGuidance) {
   // A port below the ephemeral range (32768+), so that no other test's server can be handed it
   // while this one is down.
   const int fixed = 20000 + int(getpid() % 10000);
-  Server a("kill-a", fixed);
-  ASSERT_GT(a.port, 0) << a.proc->output();
-  const std::string report = (test::tempDir() / "kill-report.json").string();
-  auto c = client("kill", a.port,
+  Server a(transport(), "kill-a", fixed);
+  ASSERT_TRUE(a.up) << a.proc->output();
+  const std::string report = reportPath("kill");
+  auto c = client(a, "kill",
                   {"--until-goal", "--seconds", "60", "--fade", "0.3", "--link-timeout", "0.1", "--json", report});
   ASSERT_FALSE(c.waitFor("session 1", 10).empty()) << c.output();
   std::this_thread::sleep_for(std::chrono::seconds(2));
@@ -138,8 +194,11 @@ TEST(SplitSystem, KilledServerFadesTheForceAndAServerComingBackResumesGuidance) 
   a.proc->wait(5);
   ASSERT_FALSE(c.waitFor("link lost", 5).empty()) << c.output();
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-  Server b("kill-b", fixed);
-  ASSERT_EQ(b.port, a.port) << b.proc->output();
+  Server b(transport(), "kill-b", fixed);  // the same port, or the same scene on the domain
+  ASSERT_TRUE(b.up) << b.proc->output();
+  if (transport() == "udp") {
+    ASSERT_EQ(b.port, a.port);
+  }
   ASSERT_FALSE(c.waitFor("link back", 10).empty()) << c.output();
   ASSERT_EQ(c.wait(90), 0) << c.output();
   const auto j = readJson(report);
@@ -150,20 +209,21 @@ TEST(SplitSystem, KilledServerFadesTheForceAndAServerComingBackResumesGuidance) 
   EXPECT_TRUE(j["completed"].get<bool>()) << j.dump(2);
 }
 
-TEST(SplitSystem, VersionMismatchIsRefusedWithAClearError) {
-  Server s("version");
-  ASSERT_GT(s.port, 0) << s.proc->output();
-  auto c = client("version", s.port, {"--protocol-version", "99"});
+TEST_P(SplitSystem, VersionMismatchIsRefusedWithAClearError) {
+  Server s(transport(), "version");
+  ASSERT_TRUE(s.up) << s.proc->output();
+  auto c = client(s, "version", {"--protocol-version", "99"});
   EXPECT_EQ(c.wait(20), 2) << c.output();
   EXPECT_NE(c.output().find("protocol version 99 is not this server's version 1"), std::string::npos) << c.output();
   EXPECT_FALSE(s.proc->waitFor("refused", 5).empty()) << s.proc->output();
 }
 
-TEST(SplitSystem, BothSidesRefuseToStartWithoutAKeyUnlessInsecure) {
-  auto r = test::run(kBin + "/ariadne-server --scene " + kScenes + "/maze2d.xml --listen 127.0.0.1:0");
+TEST_P(SplitSystem, BothSidesRefuseToStartWithoutAKeyUnlessInsecure) {
+  auto r = test::run(kBin + "/ariadne-server --scene " + kScenes + "/maze2d.xml --transport " + transport());
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.out.find("--insecure"), std::string::npos) << r.out;
-  r = test::run(kBin + "/ariadne-client --server 127.0.0.1:9 --device sim");
+  r = test::run(kBin + "/ariadne-client --device sim --server 127.0.0.1:9 --transport " + transport() +
+                " --scene-name maze2d");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.out.find("--insecure"), std::string::npos) << r.out;
   const std::string bad = test::writeFile("bad.key", "xyz\n");
@@ -175,26 +235,16 @@ TEST(SplitSystem, BothSidesRefuseToStartWithoutAKeyUnlessInsecure) {
 // --- a scripted peer against the real server ---
 
 namespace {
+// A scripted peer speaking to the server through the same transport a client uses.
 struct Peer {
-  int fd = -1;
-  sockaddr_in to{};
-  explicit Peer(int port) {
-    fd = socket(AF_INET, SOCK_DGRAM, 0);
-    to.sin_family = AF_INET;
-    to.sin_port = htons(std::uint16_t(port));
-    to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  }
-  ~Peer() { close(fd); }
-  void send(const std::vector<std::uint8_t>& d) {
-    sendto(fd, d.data(), d.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to);
-  }
+  std::unique_ptr<wire::ClientTransport> t;
+  explicit Peer(const Server& s) : t(s.peer()) { t->ready(5000); }  // DDS: discovery first
+  void send(const std::vector<std::uint8_t>& d) { t->send(wire::Stream::Control, d); }
   // The next datagram within `ms`, or empty.
   std::vector<std::uint8_t> receive(int ms) {
-    pollfd p{fd, POLLIN, 0};
-    if (poll(&p, 1, ms) <= 0) return {};
+    if (!t->wait(ms)) return {};
     std::vector<std::uint8_t> d(65536);
-    const auto n = recv(fd, d.data(), d.size(), 0);
-    d.resize(n > 0 ? std::size_t(n) : 0);
+    d.resize(t->receive(d));
     return d;
   }
   // The next datagram that opens under `link` as an envelope with `body`, within `ms`.
@@ -207,9 +257,7 @@ struct Peer {
     return false;
   }
 };
-}  // namespace
 
-namespace {
 // Opens a session as a client would; the session's link is returned in `link`.
 bool openSession(Peer& peer, const wire::Key& psk, wire::SecureLink& link, std::vector<std::uint8_t>* helloOut = nullptr) {
   wire::SecureLink hs;
@@ -237,10 +285,10 @@ bool openSession(Peer& peer, const wire::Key& psk, wire::SecureLink& link, std::
 }
 }  // namespace
 
-TEST(SplitSystem, ObstacleMovedOnRequestGivesANewEpochAndWindow) {
-  Server s("obstacle", 0, "corridor2d.xml");
-  ASSERT_GT(s.port, 0) << s.proc->output();
-  Peer peer(s.port);
+TEST_P(SplitSystem, ObstacleMovedOnRequestGivesANewEpochAndWindow) {
+  Server s(transport(), "obstacle", 0, "corridor2d.xml");
+  ASSERT_TRUE(s.up) << s.proc->output();
+  Peer peer(s);
   wire::SecureLink link;
   ASSERT_TRUE(openSession(peer, wire::loadKeyFile(keyFile()), link));
   auto pose = [&](std::int64_t t) {
@@ -283,11 +331,11 @@ TEST(SplitSystem, ObstacleMovedOnRequestGivesANewEpochAndWindow) {
   EXPECT_FALSE(s.proc->waitFor("obstacle 0 moves to (0.2325, 0.8", 5).empty()) << s.proc->output();
 }
 
-TEST(SplitSystem, ForgedReplayedOversizedAndMalformedDatagramsAreCountedAndIgnored) {
-  Server s("attack");
-  ASSERT_GT(s.port, 0) << s.proc->output();
+TEST_P(SplitSystem, ForgedReplayedOversizedAndMalformedDatagramsAreCountedAndIgnored) {
+  Server s(transport(), "attack");
+  ASSERT_TRUE(s.up) << s.proc->output();
   const wire::Key psk = wire::loadKeyFile(keyFile());
-  Peer peer(s.port);
+  Peer peer(s);
   wire::SecureLink link;
   std::vector<std::uint8_t> helloBytes;
   ASSERT_TRUE(openSession(peer, psk, link, &helloBytes));
@@ -339,4 +387,39 @@ TEST(SplitSystem, ForgedReplayedOversizedAndMalformedDatagramsAreCountedAndIgnor
   // The server's totals: the session's drops and the replayed hello.
   EXPECT_NE(s.proc->output().find("dropped forged 4 replayed 6 malformed 2 oversized 3"), std::string::npos)
       << s.proc->output();
+}
+
+INSTANTIATE_TEST_SUITE_P(Transports, SplitSystem, ::testing::Values("udp", "dds"),
+                         [](const ::testing::TestParamInfo<const char*>& i) { return std::string(i.param); });
+
+// Over DDS: two servers of different scenes and three clients share one domain; each client finds
+// its server by the scene's name alone.
+TEST(SplitSystemDds, TwoServersAndThreeClientsOnOneDomain) {
+  Server maze("dds", "two-maze", 0, "maze2d.xml"), corridor("dds", "two-corridor", 0, "corridor2d.xml");
+  ASSERT_TRUE(maze.up) << maze.proc->output();
+  ASSERT_TRUE(corridor.up) << corridor.proc->output();
+  struct Run {
+    const Server* server;
+    std::string method, tag;
+  };
+  const std::vector<Run> runs = {{&maze, "channels", "maze-channels"}, {&maze, "balls", "maze-balls"},
+                                 {&corridor, "channels", "corridor-channels"}};
+  std::vector<std::unique_ptr<test::Process>> clients;
+  for (const auto& r : runs)
+    clients.push_back(std::make_unique<test::Process>(
+        clientArgs(*r.server, {"--method", r.method, "--until-goal", "--seconds", "60", "--json", reportPath(r.tag)}),
+        (test::tempDir() / ("client-dds-" + r.tag + ".log")).string()));
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    ASSERT_EQ(clients[k]->wait(90), 0) << clients[k]->output();
+    const auto j = readJson(reportPath(runs[k].tag));
+    EXPECT_TRUE(j["completed"].get<bool>()) << runs[k].tag << j.dump(2);
+    EXPECT_EQ(j["scene"], runs[k].server->scene);
+    EXPECT_EQ(j["collisions"], 0) << runs[k].tag;
+  }
+  maze.proc->signal(SIGTERM);
+  corridor.proc->signal(SIGTERM);
+  EXPECT_EQ(maze.proc->wait(10), 0);
+  EXPECT_EQ(corridor.proc->wait(10), 0);
+  EXPECT_NE(maze.proc->output().find("stopped: sessions 2"), std::string::npos) << maze.proc->output();
+  EXPECT_NE(corridor.proc->output().find("stopped: sessions 1"), std::string::npos) << corridor.proc->output();
 }

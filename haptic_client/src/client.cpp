@@ -23,6 +23,7 @@
 #include "ariadne/haptic/triple_buffer.h"
 #include "ariadne/proto/channel_codec.h"
 #include "ariadne/proto/link.h"
+#include "ariadne/proto/dds_transport.h"
 #include "ariadne/proto/udp_transport.h"
 
 namespace ariadne::haptic {
@@ -113,7 +114,14 @@ struct HapticClient::Impl {
   explicit Impl(const ClientConfig& c) : cfg(c), method(methodOf(c.method)) {
     if (!(c.pose_rate_hz > 0 && c.pose_rate_hz <= 1000)) throw std::invalid_argument("pose rate must be in (0, 1000] Hz");
     if (!(c.max_seconds > 0)) throw std::invalid_argument("--seconds must be > 0");
-    transport = wire::makeUdpClient(c.host, c.port);
+    if (c.transport == "dds") {
+      if (c.scene_name.empty()) throw std::invalid_argument("--transport dds needs --scene-name");
+      wire::DdsSettings d;
+      d.domain = c.dds_domain;
+      transport = wire::makeDdsClient(c.scene_name, d);
+    } else {
+      transport = wire::makeUdpClient(c.host, c.port);
+    }
     link.setVersion(c.protocol_version);
   }
 
@@ -190,6 +198,8 @@ struct HapticClient::Impl {
   }
 
   void connect() {
+    if (!transport->ready(cfg.handshake_timeout_s * 1000))
+      spdlog::warn("no server heard from on {} yet; saying Hello anyway", transport->describe());
     wire::SecureLink hs;
     hs.setKey(cfg.key);
     hs.setVersion(cfg.protocol_version);

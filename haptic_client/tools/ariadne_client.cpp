@@ -1,4 +1,5 @@
-// ariadne-client --server HOST:PORT --device sim [--method channels] [--key-file K | --insecure]
+// ariadne-client (--server HOST:PORT | --transport dds --scene-name NAME [--dds-domain N])
+//                --device sim [--method channels] [--key-file K | --insecure]
 //                [--until-goal] [--json report.json] [--seconds S] [--scene S.xml] [--goal-at T:x,y[,z]]
 // The haptic client (docs/protocol.md): the simulated device and operator in the 1 kHz loop,
 // guidance from the server's channel windows. Exit 0 done, 2 bad input or refused, 1 no server.
@@ -41,7 +42,11 @@ int main(int argc, char** argv) {
   std::vector<std::string> goalAt;
   bool insecure = false;
   ariadne::haptic::ClientConfig cfg;
-  app.add_option("--server", serverAddr, "HOST:PORT of the planning server")->required();
+  std::string transport = "udp";
+  app.add_option("--server", serverAddr, "HOST:PORT of the planning server (udp)");
+  app.add_option("--transport", transport, "udp or dds")->check(CLI::IsMember({"udp", "dds"}))->capture_default_str();
+  app.add_option("--scene-name", cfg.scene_name, "the scene whose server to find (dds)");
+  app.add_option("--dds-domain", cfg.dds_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--device", device, "the device: sim (the simulated Omni and operator)")->capture_default_str();
   app.add_option("--method", cfg.method, "none, path, balls or channels")->capture_default_str();
   app.add_option("--key-file", keyFile, "pre-shared key: hex on one line");
@@ -74,17 +79,23 @@ int main(int argc, char** argv) {
   spdlog::set_pattern("[%H:%M:%S.%e] [client] [%l] %v");
   try {
     if (device != "sim") throw std::invalid_argument("--device: only 'sim' is built in (got '" + device + "')");
-    const auto colon = serverAddr.rfind(':');
-    if (colon == std::string::npos) throw std::invalid_argument("--server: expected HOST:PORT");
-    cfg.host = serverAddr.substr(0, colon);
-    if (cfg.host.size() > 2 && cfg.host.front() == '[') cfg.host = cfg.host.substr(1, cfg.host.size() - 2);
-    int port = -1;
-    try {
-      port = std::stoi(serverAddr.substr(colon + 1));
-    } catch (const std::exception&) {
+    cfg.transport = transport;
+    if (transport == "udp") {
+      if (serverAddr.empty()) throw std::invalid_argument("--server HOST:PORT is required over udp");
+      const auto colon = serverAddr.rfind(':');
+      if (colon == std::string::npos) throw std::invalid_argument("--server: expected HOST:PORT");
+      cfg.host = serverAddr.substr(0, colon);
+      if (cfg.host.size() > 2 && cfg.host.front() == '[') cfg.host = cfg.host.substr(1, cfg.host.size() - 2);
+      int port = -1;
+      try {
+        port = std::stoi(serverAddr.substr(colon + 1));
+      } catch (const std::exception&) {
+      }
+      if (port <= 0 || port > 65535) throw std::invalid_argument("--server: bad port in '" + serverAddr + "'");
+      cfg.port = std::uint16_t(port);
+    } else if (cfg.scene_name.empty()) {
+      throw std::invalid_argument("--transport dds needs --scene-name NAME (the scene whose server to find)");
     }
-    if (port <= 0 || port > 65535) throw std::invalid_argument("--server: bad port in '" + serverAddr + "'");
-    cfg.port = std::uint16_t(port);
     for (const auto& g : goalAt) cfg.goal_changes.push_back(parseGoalAt(g));
     cfg.realtime = !noRealtime;
     if (!operatorFile.empty()) cfg.op = ariadne::haptic::OperatorParams::load(operatorFile, cfg.op);

@@ -1,6 +1,8 @@
-// ariadne-server --scene S.xml --listen HOST:PORT [--key-file K | --insecure] [--config C.yaml]
-// The planning server (docs/protocol.md). Port 0 picks a free port; the first line on stdout
-// says which. Exits cleanly on SIGINT/SIGTERM with a summary line. Exit 2: bad input.
+// ariadne-server --scene S.xml [--transport udp|dds] [--listen HOST:PORT] [--dds-domain N]
+//                [--key-file K | --insecure] [--config C.yaml]
+// The planning server (docs/protocol.md, docs/transports.md). Over UDP port 0 picks a free port
+// and the first line on stdout says which; over DDS clients find it by the scene's name. Exits
+// cleanly on SIGINT/SIGTERM with a summary line. Exit 2: bad input.
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
@@ -36,7 +38,11 @@ int main(int argc, char** argv) {
   CLI::App app{"Ariadne planning server: plans the scene and serves haptic clients over UDP."};
   std::string scenePath, listen = "127.0.0.1:7700", keyFile, configFile, level = "info";
   bool insecure = false;
+  std::string transport = "udp";
+  int domain = 0;
   app.add_option("--scene", scenePath, "scene XML file")->required();
+  app.add_option("--transport", transport, "udp or dds")->check(CLI::IsMember({"udp", "dds"}))->capture_default_str();
+  app.add_option("--dds-domain", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--listen", listen, "HOST:PORT to bind (port 0: any free one)")->capture_default_str();
   app.add_option("--key-file", keyFile, "pre-shared key: hex on one line (openssl rand -hex 32 > key)");
   app.add_flag("--insecure", insecure, "run without authentication (no key file)");
@@ -57,6 +63,8 @@ int main(int argc, char** argv) {
     const auto [host, port] = splitHostPort(listen);
     cfg.host = host;
     cfg.port = port;
+    cfg.transport = transport;
+    cfg.dds_domain = domain;
     if (!configFile.empty()) cfg = ariadne::server::ServerConfig::load(configFile, cfg);
     if (!keyFile.empty() && insecure) throw std::invalid_argument("give --key-file or --insecure, not both");
     if (keyFile.empty() && !insecure)
@@ -65,7 +73,8 @@ int main(int argc, char** argv) {
     else spdlog::warn("--insecure: datagrams are not authenticated");
     const ariadne::Scene scene = ariadne::loadScene(scenePath);
     ariadne::server::PlanningServer server(scene, scenePath, cfg);
-    std::cout << "listening on " << host << ":" << server.port() << std::endl;
+    if (transport == "udp") std::cout << "listening on " << host << ":" << server.port() << std::endl;
+    else std::cout << "serving " << scene.name << " on " << server.describe() << std::endl;
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
     server.run(g_stop);

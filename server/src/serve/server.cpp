@@ -23,6 +23,7 @@
 #include "ariadne/planner/roadmap.h"
 #include "ariadne/proto/channel_codec.h"
 #include "ariadne/proto/link.h"
+#include "ariadne/proto/dds_transport.h"
 #include "ariadne/proto/udp_transport.h"
 
 namespace ariadne::server {
@@ -147,7 +148,13 @@ struct PlanningServer::Impl {
   Impl(const Scene& s, const std::string& file, const ServerConfig& c) : scene(s), scene_file(file), cfg(c) {
     scene_sha = fileSha256(file);
     handshake.setKey(cfg.key);
-    transport = wire::makeUdpServer(cfg.host, cfg.port);
+    if (cfg.transport == "dds") {
+      wire::DdsSettings d;
+      d.domain = cfg.dds_domain;
+      transport = wire::makeDdsServer(scene.name, d);
+    } else {
+      transport = wire::makeUdpServer(cfg.host, cfg.port);
+    }
   }
 
   void post(Job j) {
@@ -539,6 +546,7 @@ PlanningServer::PlanningServer(const Scene& scene, const std::string& file, cons
 PlanningServer::~PlanningServer() = default;
 
 std::uint16_t PlanningServer::port() const noexcept { return wire::udpPort(*impl_->transport); }
+std::string PlanningServer::describe() const { return impl_->transport->describe(); }
 
 ServerTotals PlanningServer::totals() const {
   std::lock_guard<std::mutex> l(impl_->totals_mutex);

@@ -31,6 +31,9 @@ struct GoalChange {
 };
 
 struct ClientConfig {
+  std::string transport = "udp";      // udp | dds
+  std::string scene_name;             // dds: the scene whose server to find
+  int dds_domain = 0;
   std::string host = "127.0.0.1";
   std::uint16_t port = 7700;
   std::optional<wire::Key> key;       // nullopt: insecure

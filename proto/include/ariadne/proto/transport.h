@@ -41,6 +41,9 @@ class ClientTransport {
   virtual std::size_t receive(std::span<std::uint8_t> buf) = 0;
   virtual void send(Stream stream, std::span<const std::uint8_t> datagram) = 0;
   virtual std::string describe() const = 0;
+  // Waits up to timeout_ms until a server can hear this side (DDS: discovery has matched a
+  // server's reader; UDP: at once). False when none did: datagrams sent now may be lost.
+  virtual bool ready(double timeout_ms) { return true; }
 };
 
 }  // namespace ariadne::wire

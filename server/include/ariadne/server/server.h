@@ -16,6 +16,8 @@
 namespace ariadne::server {
 
 struct ServerConfig {
+  std::string transport = "udp";       // udp | dds
+  int dds_domain = 0;
   std::string host = "127.0.0.1";
   std::uint16_t port = 0;              // 0: any free port (see PlanningServer::port)
   std::optional<wire::Key> key;        // nullopt: insecure (no tags)
@@ -44,7 +46,8 @@ class PlanningServer {
   PlanningServer(const PlanningServer&) = delete;
   PlanningServer& operator=(const PlanningServer&) = delete;
 
-  std::uint16_t port() const noexcept;
+  std::uint16_t port() const noexcept;  // UDP only; 0 over DDS
+  std::string describe() const;         // where it serves, for the first log line
   // Serves until *stop becomes true. The worker thread runs inside.
   void run(const std::atomic<bool>& stop);
   ServerTotals totals() const;

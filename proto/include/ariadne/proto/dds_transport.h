@@ -1,0 +1,31 @@
+#pragma once
+// The protocol over Cyclone DDS. A server serves one scene on one domain; a client finds it by
+// the scene's name alone (the topics are named after the scene), so several servers with
+// different scenes and several clients share a domain. Each stream has its own topic and QoS:
+//   control  reliable, volatile, keep last 32;
+//   pose     best effort, keep last 1 per client, with a deadline (both directions);
+//   channel  reliable, transient-local, keep last 64 per client: a client that joins late or
+//            reconnects gets the current window at once.
+// The standard CYCLONEDDS_URI configures interfaces and discovery (configs/dds/).
+#include <memory>
+#include <string>
+
+#include "ariadne/proto/transport.h"
+
+namespace ariadne::wire {
+
+struct DdsSettings {
+  int domain = 0;
+  double pose_deadline_s = 0.1;  // a pose or an answer at least this often (DDS deadline QoS)
+};
+
+// Setup: a participant on the domain and the scene's topics. Throws std::runtime_error with
+// Cyclone's reason.
+std::unique_ptr<ServerTransport> makeDdsServer(const std::string& scene_name, const DdsSettings& s = {});
+std::unique_ptr<ClientTransport> makeDdsClient(const std::string& scene_name, const DdsSettings& s = {});
+
+// Deadline misses the transport has seen on its incoming pose stream (for reports and tests).
+std::uint64_t ddsDeadlineMisses(const ServerTransport& t);
+std::uint64_t ddsDeadlineMisses(const ClientTransport& t);
+
+}  // namespace ariadne::wire
