@@ -3,7 +3,9 @@
 // the same machine. Prints p50 / p99 / max of each and the ratio of the p50s (target <= 1.5).
 // --rate R paces every round trip at R per second, as the client sends poses (250): both sides
 // then wake from idle, which on a VM costs more than the work; 0 runs them back to back.
-// Usage: bench_link [SCENE.xml] [--round-trips N] [--rate R]
+// --transport dds times the same round trip over Cyclone DDS (server in this process on its own
+// domain); its floor is ddsperf ping/pong, which scripts/bench_dds.sh runs beside it.
+// Usage: bench_link [SCENE.xml] [--round-trips N] [--rate R] [--transport udp|dds] [--dds-domain D]
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
@@ -20,7 +22,9 @@
 
 #include "ariadne.pb.h"
 #include "ariadne/haptic/loop.h"
+#include "ariadne/proto/dds_transport.h"
 #include "ariadne/proto/link.h"
+#include "ariadne/proto/udp_transport.h"
 #include "ariadne/server/server.h"
 
 using namespace ariadne;
@@ -64,10 +68,14 @@ int main(int argc, char** argv) {
   std::string scenePath = ARIADNE_SCENE_DIR "/maze2d.xml";
   int roundTrips = 4000;
   double rate = 0;
+  std::string transport = "udp";
+  int domain = 0;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--round-trips" && i + 1 < argc) roundTrips = std::max(100, std::atoi(argv[++i]));
     else if (a == "--rate" && i + 1 < argc) rate = std::max(0.0, std::atof(argv[++i]));
+    else if (a == "--transport" && i + 1 < argc) transport = argv[++i];
+    else if (a == "--dds-domain" && i + 1 < argc) domain = std::atoi(argv[++i]);
     else scenePath = a;
   }
   // The floor: an echo thread on a blocking socket.
@@ -89,16 +97,22 @@ int main(int argc, char** argv) {
   server::ServerConfig cfg;
   cfg.key = wire::Key{};
   cfg.key->fill(0x5a);
+  cfg.transport = transport;
+  cfg.dds_domain = domain;
+  const bool dds = transport == "dds";
   const Scene scene = loadScene(scenePath);
   server::PlanningServer srv(scene, scenePath, cfg);
   std::thread serving([&] { srv.run(stop); });
-  sockaddr_in srvAddr{};
-  srvAddr.sin_family = AF_INET;
-  srvAddr.sin_port = htons(srv.port());
-  srvAddr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-
-  const int fd = udpSocket(nullptr);
+  wire::DdsSettings ds;
+  ds.domain = domain;
+  const auto link_t = dds ? wire::makeDdsClient(scene.name, ds) : wire::makeUdpClient("127.0.0.1", srv.port());
+  link_t->ready(5000);
+  const int fd = udpSocket(nullptr);  // the bare ping-pong's side
   std::uint8_t buf[65536];
+  auto waitLink = [&](std::uint8_t* b, std::size_t cap) -> long {
+    if (!link_t->wait(100)) return -1;
+    return long(link_t->receive(std::span<std::uint8_t>(b, cap)));
+  };
   // Handshake.
   wire::SecureLink hs, link;
   hs.setKey(cfg.key);
@@ -113,10 +127,10 @@ int main(int argc, char** argv) {
   caps->mutable_workspace_hi()->set_x(0.08), caps->mutable_workspace_hi()->set_y(0.06), caps->mutable_workspace_hi()->set_z(0.035);
   caps->set_max_force(3.3);
   const auto hb = hs.pack(hello);
-  sendto(fd, hb.data(), hb.size(), 0, reinterpret_cast<sockaddr*>(&srvAddr), sizeof srvAddr);
+  link_t->send(wire::Stream::Control, hb);
   wire::Envelope w;
   for (int k = 0; k < 50; ++k) {
-    const long n = waitReceive(fd, buf, sizeof buf);
+    const long n = waitLink(buf, sizeof buf);
     if (n > 0 && hs.unpack({buf, std::size_t(n)}, w, false) == wire::FrameStatus::Ok && w.has_welcome()) break;
   }
   if (!w.has_welcome()) {
@@ -138,7 +152,7 @@ int main(int argc, char** argv) {
     haptic::MonotonicClock{}.sleepUntil(slot);
   };
   for (int done = 0; done < roundTrips; done += block) {
-    for (int k = 0; k < block; ++k) {  // bare ping-pong, 64 bytes
+    for (int k = 0; k < block && !dds; ++k) {  // bare ping-pong, 64 bytes (UDP only)
       pace();
       const std::int64_t t0 = now();
       sendto(fd, ping.data(), ping.size(), 0, reinterpret_cast<sockaddr*>(&echoAddr), sizeof echoAddr);
@@ -157,9 +171,9 @@ int main(int argc, char** argv) {
       p->set_has_window(true);  // do not ask for windows: time the answer alone
       p->set_epoch(1);
       const auto d = link.pack(e);
-      sendto(fd, d.data(), d.size(), 0, reinterpret_cast<sockaddr*>(&srvAddr), sizeof srvAddr);
+      link_t->send(wire::Stream::Pose, d);
       for (int tries = 0; tries < 64; ++tries) {
-        const long n = waitReceive(fd, buf, sizeof buf);
+        const long n = waitLink(buf, sizeof buf);
         if (n <= 0) break;
         wire::Envelope r;
         if (link.unpack({buf, std::size_t(n)}, r) == wire::FrameStatus::Ok && r.has_heartbeat() &&
@@ -174,13 +188,18 @@ int main(int argc, char** argv) {
   serving.join();
   echo.join();
   const double b50 = bare.pct(0.5), a50 = ariadneRtt.pct(0.5);
-  std::printf("bare UDP ping-pong (64 B)   : n %zu, p50 %.1f us, p99 %.1f us, max %.1f us\n", bare.us.size(), b50,
-              bare.pct(0.99), bare.us.empty() ? 0 : bare.us.back());
-  std::printf("pose -> answer (server, HMAC): n %zu, p50 %.1f us, p99 %.1f us, max %.1f us\n", ariadneRtt.us.size(), a50,
-              ariadneRtt.pct(0.99), ariadneRtt.us.empty() ? 0 : ariadneRtt.us.back());
-  std::printf("p50 ratio: %.2f (target <= 1.5)\n", b50 > 0 ? a50 / b50 : 0.0);
-  std::printf("{\"bare_p50_us\": %.1f, \"bare_p99_us\": %.1f, \"pose_p50_us\": %.1f, \"pose_p99_us\": %.1f, \"ratio_p50\": %.3f}\n",
-              b50, bare.pct(0.99), a50, ariadneRtt.pct(0.99), b50 > 0 ? a50 / b50 : 0.0);
+  if (!dds)
+    std::printf("bare UDP ping-pong (64 B)   : n %zu, p50 %.1f us, p99 %.1f us, max %.1f us\n", bare.us.size(), b50,
+                bare.pct(0.99), bare.us.empty() ? 0 : bare.us.back());
+  std::printf("pose -> answer over %s (server, HMAC): n %zu, p50 %.1f us, p99 %.1f us, max %.1f us\n", transport.c_str(),
+              ariadneRtt.us.size(), a50, ariadneRtt.pct(0.99), ariadneRtt.us.empty() ? 0 : ariadneRtt.us.back());
+  if (!dds) {
+    std::printf("p50 ratio: %.2f (target <= 1.5)\n", b50 > 0 ? a50 / b50 : 0.0);
+    std::printf("{\"bare_p50_us\": %.1f, \"bare_p99_us\": %.1f, \"pose_p50_us\": %.1f, \"pose_p99_us\": %.1f, \"ratio_p50\": %.3f}\n",
+                b50, bare.pct(0.99), a50, ariadneRtt.pct(0.99), b50 > 0 ? a50 / b50 : 0.0);
+  } else {  // the floor is ddsperf's, measured by scripts/bench_dds.sh
+    std::printf("{\"pose_p50_us\": %.1f, \"pose_p99_us\": %.1f}\n", a50, ariadneRtt.pct(0.99));
+  }
   close(fd);
   close(echoFd);
   return 0;

@@ -507,7 +507,9 @@ struct HapticClient::Impl {
                  {"poses_sent", poses_sent},
                  {"dropped", link.counters().dropped()},
                  {"quality_min", link_quality_min},
-                 {"reconnects", reconnects}};
+                 {"reconnects", reconnects},
+                 {"transport", cfg.transport},
+                 {"deadline_misses", wire::ddsDeadlineMisses(*transport)}};
     j["channel_updates"] = windows_complete;
     j["model_epochs"] = epochs_seen;
     j["watchdog"] = {{"fades", watchdog.fades()}, {"longest_fade_s", watchdog.longestFade()}, {"min_gain", minGain}};

@@ -44,6 +44,7 @@ void streamQos(dds_qos_t* q, Stream s, const DdsSettings& cfg) {
       dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
       dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 1);
       dds_qset_deadline(q, DDS_SECS(cfg.pose_deadline_s));
+      dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC, DDS_SECS(1));
       break;
     case Stream::Channel:
       dds_qset_reliability(q, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
@@ -104,19 +105,31 @@ class DdsSide {
   }
   ~DdsSide() { dds_delete(participant_); }
 
+  // Waits for data; remembers which readers have it, so that only those are taken from.
   bool wait(double timeout_ms) {
-    dds_attach_t triggered[4];
     const dds_duration_t t = timeout_ms <= 0 ? 0 : dds_duration_t(timeout_ms * 1e6);
-    return dds_waitset_wait(waitset_, triggered, 4, t) > 0;
+    const dds_return_t n = dds_waitset_wait(waitset_, triggered_, 4, t);
+    triggered_count_ = n > 0 ? std::min<dds_return_t>(n, 4) : 0;
+    return n > 0;
   }
 
-  // Every waiting sample, as (client, bytes), oldest first per reader.
+  // Every waiting sample, as (client, bytes), oldest first per reader: from the readers the last
+  // wait() saw triggered, or from all of them.
   template <class On>
   void takeAll(On&& on) {
     constexpr std::size_t kBatch = 64;
     void* samples[kBatch];
     dds_sample_info_t infos[kBatch];
-    for (dds_entity_t r : readers_) {
+    dds_entity_t which[4];
+    std::size_t count = 0;
+    if (triggered_count_ > 0) {
+      for (dds_return_t i = 0; i < triggered_count_; ++i) which[count++] = dds_entity_t(triggered_[i]);
+      triggered_count_ = 0;
+    } else {
+      for (dds_entity_t r : readers_) which[count++] = r;
+    }
+    for (std::size_t i = 0; i < count; ++i) {
+      const dds_entity_t r = which[i];
       for (;;) {
         std::memset(samples, 0, sizeof samples);
         const dds_return_t n = dds_take(r, samples, infos, kBatch, kBatch);
@@ -172,6 +185,8 @@ class DdsSide {
   dds_entity_t writers_[3] = {0, 0, 0};
   std::vector<dds_entity_t> readers_;
   mutable std::uint64_t misses_ = 0;
+  dds_attach_t triggered_[4] = {};
+  dds_return_t triggered_count_ = 0;
 };
 
 class DdsServer final : public ServerTransport {
@@ -209,10 +224,10 @@ class DdsClient final : public ClientTransport {
       : id_(randomClientId()), side_(scene, s, false, id_), scene_(scene), cfg_(s) {}
   bool wait(double timeout_ms) override {
     if (!queue_.empty()) return true;
-    if (!side_.wait(timeout_ms)) return false;
-    fill();
-    return !queue_.empty();
+    return side_.wait(timeout_ms);
   }
+  // The oldest waiting datagram into buf, taken from the readers one at a time: the common case
+  // (one answer waiting) copies once and allocates nothing.
   std::size_t receive(std::span<std::uint8_t> buf) override {
     if (queue_.empty()) fill();
     if (queue_.empty()) return 0;
