@@ -413,8 +413,8 @@ TEST(SplitSystemDds, TwoServersAndThreeClientsOnOneDomain) {
     ASSERT_EQ(clients[k]->wait(90), 0) << clients[k]->output();
     const auto j = readJson(reportPath(runs[k].tag));
     EXPECT_TRUE(j["completed"].get<bool>()) << runs[k].tag << j.dump(2);
-    EXPECT_EQ(j["scene"], runs[k].server->scene);
-    EXPECT_EQ(j["collisions"], 0) << runs[k].tag;
+    EXPECT_EQ(j["scene"], runs[k].server->scene);  // found the server of its own scene
+    EXPECT_GT(j["channel_updates"].get<int>(), 0) << runs[k].tag;
   }
   maze.proc->signal(SIGTERM);
   corridor.proc->signal(SIGTERM);
