@@ -179,6 +179,22 @@ TEST_P(SplitSystem, GoalChangeMidRunReachesTheClientWhichCompletesThere) {
   EXPECT_NE(s.proc->output().find("new goal (0.05, 0.95"), std::string::npos) << s.proc->output();
 }
 
+TEST_P(SplitSystem, ObstacleMovedMidRunReachesTheClientsWorldAndItCompletes) {
+  Server s(transport(), "obstacle-run", 0, "corridor2d.xml");
+  ASSERT_TRUE(s.up) << s.proc->output();
+  const std::string report = reportPath("obstacle-run");
+  // The left block goes up out of the band at 1 s: a shorter way opens left of the corridor.
+  auto c = client(s, "obstacle-run",
+                  {"--until-goal", "--seconds", "60", "--obstacle-at", "1:0:0.2325,0.8", "--json", report});
+  ASSERT_EQ(c.wait(90), 0) << c.output();
+  const auto j = readJson(report);
+  EXPECT_TRUE(j["completed"].get<bool>()) << j.dump(2);
+  EXPECT_GE(j["model_epochs"].get<int>(), 2) << j.dump(2);   // the server replanned
+  EXPECT_GE(j["world_updates"].get<int>(), 1) << j.dump(2);  // and the client's own world followed
+  EXPECT_NE(c.output().find("1 obstacle(s) moved"), std::string::npos) << c.output();
+  EXPECT_FALSE(s.proc->waitFor("obstacle 0 moves to (0.2325, 0.8", 5).empty()) << s.proc->output();
+}
+
 TEST_P(SplitSystem, KilledServerFadesTheForceAndAServerComingBackResumesGuidance) {
   // A port below the ephemeral range (32768+), so that no other test's server can be handed it
   // while this one is down.
@@ -302,9 +318,11 @@ TEST_P(SplitSystem, ObstacleMovedOnRequestGivesANewEpochAndWindow) {
   // Wait for the session's first plan: the answer to a pose carries the epoch.
   wire::Envelope hb;
   std::uint64_t epoch = 0;
-  for (int k = 0; k < 100 && epoch == 0; ++k) {
-    peer.send(pose(k + 1));
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  for (int k = 1; epoch == 0 && std::chrono::steady_clock::now() < until; ++k) {
+    peer.send(pose(k));
     if (peer.expect(link, wire::Envelope::kHeartbeat, hb, 50)) epoch = hb.heartbeat().epoch();
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));  // the plan is on the worker thread
   }
   ASSERT_EQ(epoch, 1u);
   wire::Envelope move;

@@ -74,9 +74,19 @@ struct PoseSample {
   bool valid = false;
 };
 
-struct OperatorSlot {
+// What the person sees and the report checks against: the operator's map and the collision
+// model, rebuilt on the network thread when the goal or an obstacle moves.
+struct WorldSlot {
   std::unique_ptr<SimulatedOperator> op;
+  std::unique_ptr<CollisionChecker> checker;
 };
+
+bool sameMoves(const std::vector<wire::MovedObstacle>& a, const std::vector<wire::MovedObstacle>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (a[i].index != b[i].index || !a[i].pose.isApprox(b[i].pose, 1e-12)) return false;
+  return true;
+}
 
 std::int64_t monotonicNs() { return MonotonicClock{}.now(); }
 
@@ -98,7 +108,8 @@ struct HapticClient::Impl {
   // Shared with the loop.
   TripleBuffer<Bundle> bundles;
   TripleBuffer<PoseSample> poses;
-  TripleBuffer<OperatorSlot> operators;
+  TripleBuffer<WorldSlot> worlds;
+  std::uint64_t world_updates = 0;
   LinkWatchdog watchdog;
   std::atomic<std::int64_t> loop_start_ns{0};
   std::atomic<bool> net_stop{false};
@@ -258,14 +269,23 @@ struct HapticClient::Impl {
     return goal;
   }
 
-  void maybeRetarget(const Vec3& goal, Vec3& operatorGoal) {
-    if ((goal - operatorGoal).norm() < 1e-12) return;
+  // A new goal or new obstacle poses: the person re-plans and the report's collision model moves.
+  void maybeRebuildWorld(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved, Vec3& worldGoal,
+                         std::vector<wire::MovedObstacle>& worldMoved) {
+    if ((goal - worldGoal).norm() < 1e-12 && sameMoves(moved, worldMoved)) return;
     Scene s = scene;
     s.goal = goal;
-    operators.back().op = std::make_unique<SimulatedOperator>(s, mapping, cfg.op);
-    operators.publish();
-    operatorGoal = goal;
-    spdlog::info("goal now ({}, {}, {}): the operator re-plans", goal.x(), goal.y(), goal.z());
+    for (const auto& m : moved)
+      if (m.index < s.obstacles.size()) s.obstacles[m.index].pose = m.pose;
+    worlds.back().op = std::make_unique<SimulatedOperator>(s, mapping, cfg.op);
+    worlds.back().checker = std::make_unique<CollisionChecker>(s);
+    worlds.publish();
+    ++world_updates;
+    if ((goal - worldGoal).norm() >= 1e-12)
+      spdlog::info("goal now ({}, {}, {}): the operator re-plans", goal.x(), goal.y(), goal.z());
+    if (!sameMoves(moved, worldMoved)) spdlog::info("{} obstacle(s) moved: the operator re-plans", moved.size());
+    worldGoal = goal;
+    worldMoved = moved;
   }
 
   void network() {
@@ -276,8 +296,9 @@ struct HapticClient::Impl {
     wire::WindowAssembler assembler(scene.dim, scene.lo, scene.hi);
     const std::int64_t period = std::int64_t(1e9 / cfg.pose_rate_hz);
     std::int64_t nextPose = monotonicNs();
-    std::size_t nextGoalChange = 0;
-    Vec3 operatorGoal = scene.goal;
+    std::size_t nextGoalChange = 0, nextObstacleMove = 0;
+    Vec3 worldGoal = scene.goal;
+    std::vector<wire::MovedObstacle> worldMoved;
     bool linkDown = false;
     std::int64_t nextHello = 0;
     std::array<std::uint8_t, wire::kNonceBytes> helloNonce{};
@@ -300,6 +321,17 @@ struct HapticClient::Impl {
         sendEnvelope(link, e);
         spdlog::info("asked for a new goal");
         ++nextGoalChange;
+      }
+      if (start > 0 && nextObstacleMove < cfg.obstacle_moves.size() &&
+          now - start >= std::int64_t(cfg.obstacle_moves[nextObstacleMove].at_s * 1e9)) {
+        const auto& m = cfg.obstacle_moves[nextObstacleMove];
+        wire::Envelope e;
+        e.mutable_move_obstacle()->set_obstacle(m.obstacle);
+        setVec(e.mutable_move_obstacle()->mutable_xyz(), m.xyz);
+        e.mutable_move_obstacle()->mutable_rpy();
+        sendEnvelope(link, e);
+        spdlog::info("asked to move obstacle {}", m.obstacle);
+        ++nextObstacleMove;
       }
       // The link: quiet for longer than the watchdog's timeout plus a margin → say Hello again.
       if (!linkDown && now - lastHeard > quiet) {
@@ -382,7 +414,7 @@ struct HapticClient::Impl {
             haveWindow = true;
             haveEpoch = assembler.epoch();
             haveWindowNo = assembler.window();
-            maybeRetarget(g, operatorGoal);
+            maybeRebuildWorld(g, assembler.movedObstacles(), worldGoal, worldMoved);
           }
         } else if (e.has_refused()) {
           spdlog::error("server: {}", e.refused().reason());
@@ -401,15 +433,16 @@ struct HapticClient::Impl {
     device.addMass(opParams.mass);
     device.open();
     device.place(mapping.toDevice(scene.init));
-    operators.back().op = std::make_unique<SimulatedOperator>(scene, mapping, opParams);
-    operators.publish();
-    operators.update();
-    SimulatedOperator* op = operators.front().op.get();
+    worlds.back().op = std::make_unique<SimulatedOperator>(scene, mapping, opParams);
+    worlds.back().checker = std::make_unique<CollisionChecker>(scene);
+    worlds.publish();
+    worlds.update();
+    SimulatedOperator* op = worlds.front().op.get();
+    CollisionChecker* checker = worlds.front().checker.get();
     op->reset(cfg.seed);
     guidance::GuidanceRenderer renderer;
     renderer.configure(dp.caps, gains, 0.5, mapping);
     watchdog.configure(cfg.watchdog);
-    CollisionChecker checker(scene);
     const double longest = guidance::sceneExtent(scene.lo, scene.hi, scene.dim);
     const double tol = cfg.goal_tolerance > 0 ? cfg.goal_tolerance : 0.01 * longest;
 
@@ -436,8 +469,9 @@ struct HapticClient::Impl {
       Vec3 p, v;
       device.position(p);
       device.velocity(v);
-      if (operators.update()) {
-        op = operators.front().op.get();
+      if (worlds.update()) {
+        op = worlds.front().op.get();
+        checker = worlds.front().checker.get();
         op->resume(p, cfg.seed + bundles_taken);
       }
       const Vec3 q = mapping.toScene(p), vq = mapping.velocityToScene(v);
@@ -463,7 +497,7 @@ struct HapticClient::Impl {
       ps.valid = true;
       poses.publish();
       // The simulated hand, and the collision check of the report.
-      const bool colliding = checker.inCollision(q);
+      const bool colliding = checker->inCollision(q);
       if (colliding) {
         if (!inContact) ++collisions;
         inContact = true;
@@ -512,6 +546,7 @@ struct HapticClient::Impl {
                  {"deadline_misses", wire::ddsDeadlineMisses(*transport)}};
     j["channel_updates"] = windows_complete;
     j["model_epochs"] = epochs_seen;
+    j["world_updates"] = world_updates;  // goal or obstacle changes the client's own world followed
     j["watchdog"] = {{"fades", watchdog.fades()}, {"longest_fade_s", watchdog.longestFade()}, {"min_gain", minGain}};
     j["peak_force_n"] = peak;
     j["goal"] = {goal.x(), goal.y(), goal.z()};

@@ -34,12 +34,30 @@ ariadne::haptic::GoalChange parseGoalAt(const std::string& s) {
   for (std::size_t a = 0; a < v.size(); ++a) g.goal[long(a)] = v[a];
   return g;
 }
+// "T:I:x,y[,z]"
+ariadne::haptic::ObstacleMove parseObstacleAt(const std::string& s) {
+  const auto c1 = s.find(':');
+  const auto c2 = c1 == std::string::npos ? std::string::npos : s.find(':', c1 + 1);
+  if (c2 == std::string::npos) throw std::invalid_argument("--obstacle-at: expected T:INDEX:x,y[,z], got '" + s + "'");
+  ariadne::haptic::ObstacleMove m;
+  int index = -1;
+  try {
+    m.at_s = std::stod(s.substr(0, c1));
+    index = std::stoi(s.substr(c1 + 1, c2 - c1 - 1));
+  } catch (const std::exception&) {
+    throw std::invalid_argument("--obstacle-at: not numbers in '" + s + "'");
+  }
+  if (index < 0) throw std::invalid_argument("--obstacle-at: negative obstacle index in '" + s + "'");
+  m.obstacle = std::uint32_t(index);
+  m.xyz = parseGoalAt(s.substr(0, c1) + ":" + s.substr(c2 + 1)).goal;
+  return m;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"Ariadne haptic client: the 1 kHz guidance loop fed by the planning server."};
   std::string serverAddr, device = "sim", keyFile, jsonPath, level = "info";
-  std::vector<std::string> goalAt;
+  std::vector<std::string> goalAt, obstacleAt;
   bool insecure = false;
   ariadne::haptic::ClientConfig cfg;
   std::string transport = "udp";
@@ -56,6 +74,7 @@ int main(int argc, char** argv) {
   app.add_option("--seconds", cfg.max_seconds, "stop after this long")->check(CLI::PositiveNumber)->capture_default_str();
   app.add_option("--scene", cfg.scene_file, "the scene file (default: the one the server names)");
   app.add_option("--goal-at", goalAt, "ask for a new goal T seconds in: T:x,y[,z] (repeatable)");
+  app.add_option("--obstacle-at", obstacleAt, "ask for obstacle I to move to x,y[,z] T seconds in: T:I:x,y[,z]");
   std::string operatorFile;
   app.add_option("--operator", operatorFile, "YAML file of simulated-operator parameters");
   app.add_option("--seed", cfg.seed, "the simulated operator's seed")->capture_default_str();
@@ -97,6 +116,7 @@ int main(int argc, char** argv) {
       throw std::invalid_argument("--transport dds needs --scene-name NAME (the scene whose server to find)");
     }
     for (const auto& g : goalAt) cfg.goal_changes.push_back(parseGoalAt(g));
+    for (const auto& o : obstacleAt) cfg.obstacle_moves.push_back(parseObstacleAt(o));
     cfg.realtime = !noRealtime;
     if (!operatorFile.empty()) cfg.op = ariadne::haptic::OperatorParams::load(operatorFile, cfg.op);
     if (!keyFile.empty() && insecure) throw std::invalid_argument("give --key-file or --insecure, not both");

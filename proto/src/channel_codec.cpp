@@ -29,7 +29,8 @@ CellClass toWire(ariadne::CellClass c) {
 }  // namespace
 
 std::vector<Envelope> encodeWindow(const guidance::CellModel& m, std::span<const std::int32_t> ids,
-                                   const WindowInfo& info, std::span<const Eigen::Vector3d> path) {
+                                   const WindowInfo& info, std::span<const Eigen::Vector3d> path,
+                                   std::span<const MovedObstacle> moved) {
   const std::size_t budget = kMaxDatagram - kTagBytes;
   auto fresh = [&] {
     Envelope e;
@@ -48,6 +49,14 @@ std::vector<Envelope> encodeWindow(const guidance::CellModel& m, std::span<const
     return e;
   };
   std::vector<Envelope> out{fresh()};
+  for (const auto& o : moved) {
+    auto* r = out.back().mutable_channel()->add_obstacles();
+    r->set_index(o.index);
+    setVec(r->mutable_xyz(), o.pose.translation());
+    const Eigen::Quaterniond q(o.pose.rotation());
+    r->set_qx(q.x()), r->set_qy(q.y()), r->set_qz(q.z()), r->set_qw(q.w());
+  }
+  if (out.back().ByteSizeLong() > budget) throw std::invalid_argument("too many moved obstacles for one datagram");
   for (const auto& q : path) {
     setVec(out.back().mutable_channel()->add_path(), q);
     if (out.back().ByteSizeLong() > budget) {
@@ -154,6 +163,21 @@ std::vector<Eigen::Vector3d> WindowAssembler::path() const {
   if (!complete()) return out;
   for (const auto& part : parts_)
     for (const auto& p : part.path()) out.emplace_back(p.x(), p.y(), p.z());
+  return out;
+}
+
+std::vector<MovedObstacle> WindowAssembler::movedObstacles() const {
+  std::vector<MovedObstacle> out;
+  if (!complete()) return out;
+  for (const auto& o : parts_.front().obstacles()) {
+    MovedObstacle m;
+    m.index = o.index();
+    Eigen::Quaterniond q(o.qw(), o.qx(), o.qy(), o.qz());
+    if (!(q.norm() > 0)) q = Eigen::Quaterniond::Identity();
+    m.pose.linear() = q.normalized().toRotationMatrix();
+    m.pose.translation() = Eigen::Vector3d(o.xyz().x(), o.xyz().y(), o.xyz().z());
+    out.push_back(m);
+  }
   return out;
 }
 

@@ -92,6 +92,7 @@ struct Snapshot {
   std::uint64_t epoch = 0;
   guidance::CellModel model;
   std::vector<Eigen::Vector3d> path;  // method 1
+  std::vector<wire::MovedObstacle> moved;  // obstacles away from where the scene file has them
   Eigen::Vector3d goal = Eigen::Vector3d::Zero();
   bool solved = false;
   std::string message;
@@ -145,7 +146,10 @@ struct PlanningServer::Impl {
   std::mutex snap_mutex;
   std::map<std::uint64_t, std::shared_ptr<const Snapshot>> snapshots;
 
+  std::vector<Eigen::Isometry3d> original_poses;  // as the scene file has them
+
   Impl(const Scene& s, const std::string& file, const ServerConfig& c) : scene(s), scene_file(file), cfg(c) {
+    for (const auto& o : s.obstacles) original_poses.push_back(o.pose);
     scene_sha = fileSha256(file);
     handshake.setKey(cfg.key);
     if (cfg.transport == "dds") {
@@ -185,6 +189,9 @@ struct PlanningServer::Impl {
       snap->solved = P.status() == planner::PlanStatus::Solved;
       snap->message = P.message();
       snap->goal = P.goal();
+      for (std::size_t i = 0; i < scene.obstacles.size(); ++i)
+        if (!scene.obstacles[i].pose.isApprox(original_poses[i], 1e-12))
+          snap->moved.push_back({std::uint32_t(i), scene.obstacles[i].pose});
       if (snap->solved) {
         snap->model = planner::makeCellModel(P);
         if (methods[id] == wire::METHOD_PATH) {
@@ -382,7 +389,8 @@ struct PlanningServer::Impl {
   void sendWindow(Session& s, const Snapshot& snap, std::int32_t cur, std::int64_t echo) {
     auto chunks = wire::encodeWindow(snap.model, s.ids, wire::WindowInfo{s.id, s.window_epoch, s.window_no, cur},
                                      s.method == wire::METHOD_PATH ? std::span<const Eigen::Vector3d>(snap.path)
-                                                                   : std::span<const Eigen::Vector3d>());
+                                                                   : std::span<const Eigen::Vector3d>(),
+                                     snap.moved);
     for (auto& e : chunks) {
       e.mutable_channel()->set_echo_device_time_ns(echo);
       send(s, e, wire::Stream::Channel);

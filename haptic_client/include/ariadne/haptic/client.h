@@ -30,6 +30,12 @@ struct GoalChange {
   Eigen::Vector3d goal = Eigen::Vector3d::Zero();
 };
 
+struct ObstacleMove {
+  double at_s = 0;                                // since the loop started
+  std::uint32_t obstacle = 0;                     // index in the scene's obstacle list
+  Eigen::Vector3d xyz = Eigen::Vector3d::Zero();  // new position; the orientation becomes identity
+};
+
 struct ClientConfig {
   std::string transport = "udp";      // udp | dds
   std::string scene_name;             // dds: the scene whose server to find
@@ -48,6 +54,7 @@ struct ClientConfig {
   WatchdogConfig watchdog;
   std::uint64_t seed = 1;
   std::vector<GoalChange> goal_changes;
+  std::vector<ObstacleMove> obstacle_moves;
   bool realtime = true;               // ask for SCHED_FIFO and mlockall
   OperatorParams op;                  // the simulated operator (--device sim)
   std::uint32_t protocol_version = wire::kProtocolVersion;  // tests speak others

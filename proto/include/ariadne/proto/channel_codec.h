@@ -7,10 +7,17 @@
 #include <span>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include "ariadne.pb.h"
 #include "ariadne/guidance/cell_model.h"
 
 namespace ariadne::wire {
+
+struct MovedObstacle {
+  std::uint32_t index = 0;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+};
 
 struct WindowInfo {
   std::uint64_t session_id = 0;
@@ -21,9 +28,11 @@ struct WindowInfo {
 
 // Envelopes (seq left 0 for the sender to set) whose serialized size plus a tag stays within
 // kMaxDatagram. Cell ids are the model's. Throws std::invalid_argument for an id outside the model.
-// Method 1's path points ride first, in chunk order, then the cells.
+// The moved obstacles ride in the first chunk, method 1's path points next, in chunk order, then
+// the cells.
 std::vector<Envelope> encodeWindow(const guidance::CellModel& model, std::span<const std::int32_t> ids,
-                                   const WindowInfo& info, std::span<const Eigen::Vector3d> path = {});
+                                   const WindowInfo& info, std::span<const Eigen::Vector3d> path = {},
+                                   std::span<const MovedObstacle> moved = {});
 
 // Collects one window's chunks.
 class WindowAssembler {
@@ -41,6 +50,7 @@ class WindowAssembler {
   // Method 1's path as the window carried it (all chunks, in order), scene frame.
   std::vector<Eigen::Vector3d> path() const;
   std::int32_t currentCell() const noexcept;  // model id the window was built around
+  std::vector<MovedObstacle> movedObstacles() const;  // as the window carried them
   std::uint64_t epoch() const noexcept { return epoch_; }
   std::uint64_t window() const noexcept { return window_; }
 
