@@ -161,9 +161,16 @@ struct PlanningServer::Impl {
     }
   }
 
+  // Queues a job for the worker. Sessions open and close always; requests beyond kMaxJobs
+  // waiting are dropped, so a flood of requests cannot grow the queue without bound.
+  static constexpr std::size_t kMaxJobs = 256;
   void post(Job j) {
     {
       std::lock_guard<std::mutex> l(jobs_mutex);
+      if (jobs.size() >= kMaxJobs && j.kind != Job::Open && j.kind != Job::Close) {
+        spdlog::warn("session {}: request dropped, {} jobs already waiting", j.session, jobs.size());
+        return;
+      }
       jobs.push_back(std::move(j));
     }
     jobs_cv.notify_one();
