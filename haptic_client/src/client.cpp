@@ -177,6 +177,7 @@ struct HapticClient::Impl {
     if (e.has_refused()) throw ClientRefused("the server refused the session: " + e.refused().reason());
     if (!e.has_welcome()) return false;
     const auto& w = e.welcome();
+    if (w.client_nonce() != std::string(nonce.begin(), nonce.end())) return false;  // answers an older Hello
     session = w.session_id();
     update_period_us = w.update_period_us();
     if (cfg.key) {
@@ -309,7 +310,9 @@ struct HapticClient::Impl {
     std::uint64_t haveEpoch = 0, haveWindowNo = 0;
     std::int64_t lastHeard = monotonicNs();
     std::uint64_t lastEpoch = 0;
-    const std::int64_t quiet = std::int64_t(cfg.watchdog.timeout_s * 1e9);
+    // The fade starts at the watchdog's timeout; a new session is sought only after a longer
+    // silence, and poses keep going meanwhile, so a server that was only slow is not abandoned.
+    const std::int64_t quiet = std::int64_t(std::max(0.5, 5 * cfg.watchdog.timeout_s) * 1e9);
     while (!net_stop.load(std::memory_order_relaxed)) {
       const std::int64_t now = monotonicNs();
       // Requests due.
@@ -348,7 +351,7 @@ struct HapticClient::Impl {
         if (nextPose < now) nextPose = now + period;
         poses.update();
         const PoseSample& ps = poses.front();
-        if (ps.valid && !linkDown) {
+        if (ps.valid) {
           wire::Envelope e;
           auto* p = e.mutable_pose();
           p->set_device_time_ns(now);
@@ -375,8 +378,9 @@ struct HapticClient::Impl {
       while (const std::size_t n = receiveOne()) {
         const std::span<const std::uint8_t> d(rx.data(), n);
         if (linkDown) {
+          bool welcomed = false;
           try {
-            if (takeWelcome(d, helloNonce)) {
+            if ((welcomed = takeWelcome(d, helloNonce))) {
               linkDown = false;
               ++reconnects;
               ++session_changes;
@@ -390,10 +394,15 @@ struct HapticClient::Impl {
           } catch (const ClientRefused& e) {
             spdlog::error("{}", e.what());
           }
-          continue;
+          if (welcomed) continue;
+          // Not a Welcome: perhaps the old session's server was only slow, and answers again.
         }
         wire::Envelope e;
         if (link.unpack(d, e) != wire::FrameStatus::Ok) continue;
+        if (linkDown) {
+          linkDown = false;
+          spdlog::info("link back: session {} (the same server)", session);
+        }
         const std::int64_t t = monotonicNs();
         watchdog.heard(t);
         lastHeard = t;
@@ -406,7 +415,13 @@ struct HapticClient::Impl {
         } else if (e.has_channel()) {
           const auto r = assembler.add(e.channel());
           if (r == wire::WindowAssembler::Result::Complete) {
-            const Vec3 g = buildBundle(assembler);
+            Vec3 g;
+            try {
+              g = buildBundle(assembler);
+            } catch (const std::exception& ex) {  // a window the methods cannot take: keep the last one
+              spdlog::error("window {} of epoch {} not usable: {}", assembler.window(), assembler.epoch(), ex.what());
+              continue;
+            }
             if (assembler.epoch() != lastEpoch) {
               ++epochs_seen;
               lastEpoch = assembler.epoch();
@@ -414,7 +429,11 @@ struct HapticClient::Impl {
             haveWindow = true;
             haveEpoch = assembler.epoch();
             haveWindowNo = assembler.window();
-            maybeRebuildWorld(g, assembler.movedObstacles(), worldGoal, worldMoved);
+            try {
+              maybeRebuildWorld(g, assembler.movedObstacles(), worldGoal, worldMoved);
+            } catch (const std::exception& ex) {
+              spdlog::error("the operator could not re-plan: {}", ex.what());
+            }
           }
         } else if (e.has_refused()) {
           spdlog::error("server: {}", e.refused().reason());
@@ -456,6 +475,7 @@ struct HapticClient::Impl {
     MonotonicClock clock;
     LoopStats stats;
     loop_start_ns = clock.now();
+    watchdog.heard(loop_start_ns);  // setup took time; the link was fine at the handshake
     std::thread net([this] { network(); });
     // The loop body: real-time safe. Takes the newest window and operator by pointer swaps,
     // renders, fades with the watchdog, commands the device, publishes the pose.

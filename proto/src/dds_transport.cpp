@@ -116,7 +116,7 @@ class DdsSide {
   // Every waiting sample, as (client, bytes), oldest first per reader: from the readers the last
   // wait() saw triggered, or from all of them.
   template <class On>
-  void takeAll(On&& on) {
+  void takeAll(On&& on, std::size_t limit = std::size_t(-1)) {
     constexpr std::size_t kBatch = 64;
     void* samples[kBatch];
     dds_sample_info_t infos[kBatch];
@@ -128,11 +128,14 @@ class DdsSide {
     } else {
       for (dds_entity_t r : readers_) which[count++] = r;
     }
-    for (std::size_t i = 0; i < count; ++i) {
+    std::size_t taken = 0;
+    for (std::size_t i = 0; i < count && taken < limit; ++i) {
       const dds_entity_t r = which[i];
       for (;;) {
         std::memset(samples, 0, sizeof samples);
-        const dds_return_t n = dds_take(r, samples, infos, kBatch, kBatch);
+        const std::size_t want = std::min(kBatch, limit - taken);
+        if (want == 0) break;
+        const dds_return_t n = dds_take(r, samples, infos, want, std::uint32_t(want));
         if (n <= 0) break;
         for (dds_return_t k = 0; k < n; ++k) {
           if (!infos[k].valid_data) continue;
@@ -140,7 +143,8 @@ class DdsSide {
           on(d->client, std::span<const std::uint8_t>(d->bytes._buffer, d->bytes._length));
         }
         dds_return_loan(r, samples, n);
-        if (std::size_t(n) < kBatch) break;
+        taken += std::size_t(n);
+        if (std::size_t(n) < want) break;
       }
     }
   }
@@ -154,6 +158,14 @@ class DdsSide {
     d.bytes._buffer = const_cast<std::uint8_t*>(bytes.data());
     d.bytes._release = false;
     dds_write(w, &d);
+  }
+
+  // Unregisters the client's instance on every writer, so the history kept for it is freed.
+  void unregister(std::uint64_t client) {
+    ariadne_dds_Datagram key{};
+    key.client = client;
+    for (dds_entity_t w : writers_)
+      if (w > 0) dds_unregister_instance(w, &key);
   }
 
   bool matched(Stream s, double timeout_ms) {
@@ -194,8 +206,10 @@ class DdsServer final : public ServerTransport {
   DdsServer(const std::string& scene, const DdsSettings& s) : side_(scene, s, true, 0), scene_(scene), cfg_(s) {}
   void receive(int timeout_ms, const std::function<void(std::span<const std::uint8_t>, PeerId)>& on) override {
     if (!side_.wait(timeout_ms)) return;
-    side_.takeAll([&](std::uint64_t client, std::span<const std::uint8_t> bytes) { on(bytes, client); });
+    side_.takeAll([&](std::uint64_t client, std::span<const std::uint8_t> bytes) { on(bytes, client); },
+                  std::size_t(kMaxDrain));
   }
+  void forget(PeerId peer) override { side_.unregister(peer); }
   void send(PeerId peer, Stream stream, std::span<const std::uint8_t> d) override { side_.write(stream, peer, d); }
   std::string peerName(PeerId peer) const override {
     char b[32];

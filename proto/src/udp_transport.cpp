@@ -3,6 +3,7 @@
 #include <poll.h>
 
 #include <array>
+#include <atomic>
 #include <utility>  // Boost 1.74 Asio uses std::exchange without including it
 
 #include <boost/asio.hpp>
@@ -40,13 +41,13 @@ class UdpServer final : public ServerTransport {
 
   void receive(int timeout_ms, const std::function<void(std::span<const std::uint8_t>, PeerId)>& on) override {
     if (!readable(socket_.native_handle(), timeout_ms)) return;
-    for (;;) {
+    for (int taken = 0; taken < kMaxDrain; ++taken) {
       boost::system::error_code ec;
       udp::endpoint from;
       const std::size_t n = socket_.receive_from(asio::buffer(rx_), from, 0, ec);
       if (ec == asio::error::would_block || ec == asio::error::try_again) return;
       if (ec == asio::error::message_size) {
-        ++oversized_;
+        oversized_.fetch_add(1, std::memory_order_relaxed);
         continue;
       }
       if (ec) return;
@@ -69,7 +70,7 @@ class UdpServer final : public ServerTransport {
     const auto e = socket_.local_endpoint();
     return e.address().to_string() + ":" + std::to_string(e.port());
   }
-  std::uint64_t oversized() const noexcept override { return oversized_; }
+  std::uint64_t oversized() const noexcept override { return oversized_.load(std::memory_order_relaxed); }
   std::uint16_t port() const { return socket_.local_endpoint().port(); }
 
  private:
@@ -87,7 +88,7 @@ class UdpServer final : public ServerTransport {
   std::array<std::uint8_t, 65536> rx_{};
   std::map<udp::endpoint, PeerId> ids_;
   std::vector<udp::endpoint> peers_;
-  std::uint64_t oversized_ = 0;
+  std::atomic<std::uint64_t> oversized_{0};
 };
 
 class UdpClient final : public ClientTransport {

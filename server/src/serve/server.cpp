@@ -218,6 +218,19 @@ struct PlanningServer::Impl {
         jobs.pop_front();
       }
       const auto t0 = Clock::now();
+      try {
+        runJob(j, planners, methods, publish);
+      } catch (const std::exception& ex) {  // a request the planner cannot take must not stop the server
+        spdlog::error("worker: job {} for session {} failed: {}", int(j.kind), j.session, ex.what());
+      }
+      spdlog::debug("worker: job {} for session {} in {:.1f} ms", int(j.kind), j.session,
+                    std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+    }
+  }
+
+  template <class Planners, class Methods, class Publish>
+  void runJob(const Job& j, Planners& planners, Methods& methods, Publish& publish) {
+    {
       switch (j.kind) {
         case Job::Open: {
           auto P = std::make_unique<planner::KauthamPlanner>(scene, 1);
@@ -255,8 +268,6 @@ struct PlanningServer::Impl {
           }
           break;
       }
-      spdlog::debug("worker: job {} for session {} in {:.1f} ms", int(j.kind), j.session,
-                    std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
     }
   }
 
@@ -321,11 +332,18 @@ struct PlanningServer::Impl {
       refuse(peer, std::string("device capabilities: ") + ex.what());
       return;
     }
+    if (auto old = by_peer.find(peer); old != by_peer.end()) closeSession(old->second, "reopened");
     if (int(sessions.size()) >= cfg.max_sessions) {
       refuse(peer, "server full (" + std::to_string(cfg.max_sessions) + " sessions)");
       return;
     }
-    if (auto old = by_peer.find(peer); old != by_peer.end()) closeSession(old->second, "reopened");
+    {
+      std::lock_guard<std::mutex> l(jobs_mutex);
+      if (jobs.size() >= kMaxJobs) {  // planning is behind: say so rather than queue without bound
+        refuse(peer, "server busy, try again");
+        return;
+      }
+    }
     Session s;
     s.id = next_id++;
     s.peer = peer;
@@ -342,6 +360,7 @@ struct PlanningServer::Impl {
     wel->set_protocol_version(wire::kProtocolVersion);
     wel->set_session_id(s.id);
     wel->set_server_nonce(std::string(server_nonce.begin(), server_nonce.end()));
+    wel->set_client_nonce(h.client_nonce());
     wel->set_method(s.method);
     wel->set_update_period_us(cfg.update_period_us);
     auto* sum = wel->mutable_scene();
@@ -373,6 +392,7 @@ struct PlanningServer::Impl {
     if (it == sessions.end()) return;
     spdlog::info("session {} closed: {}", id, why);
     by_peer.erase(it->second.peer);
+    transport->forget(it->second.peer);
     sessions.erase(it);
     post(Job{Job::Close, id});
   }
@@ -446,12 +466,20 @@ struct PlanningServer::Impl {
       case wire::Envelope::kPose: onPose(s, e.pose()); break;
       case wire::Envelope::kSetGoal: {
         const Eigen::Vector3d g = vec(e.set_goal().goal());
+        if (!g.allFinite()) {
+          spdlog::warn("session {}: goal with a non-finite coordinate ignored", s.id);
+          break;
+        }
         spdlog::info("session {}: new goal ({}, {}, {})", s.id, g.x(), g.y(), g.z());
         post(Job{Job::Goal, s.id, g});
         break;
       }
       case wire::Envelope::kMoveObstacle: {
         const auto& m = e.move_obstacle();
+        if (!vec(m.xyz()).allFinite() || !vec(m.rpy()).allFinite()) {
+          spdlog::warn("session {}: obstacle pose with a non-finite number ignored", s.id);
+          break;
+        }
         if (m.obstacle() >= scene.obstacles.size()) {
           spdlog::warn("session {}: no obstacle {}", s.id, m.obstacle());
           break;

@@ -23,11 +23,15 @@ using PeerId = std::uint64_t;  // a transport's handle for one remote client
 class ServerTransport {
  public:
   virtual ~ServerTransport() = default;
-  // Waits up to timeout_ms for traffic, then hands every waiting datagram to `on`.
+  // Waits up to timeout_ms for traffic, then hands the waiting datagrams to `on`: at most
+  // kMaxDrain per call, so a flood cannot keep the caller from its other duties.
+  static constexpr int kMaxDrain = 256;
   virtual void receive(int timeout_ms, const std::function<void(std::span<const std::uint8_t>, PeerId)>& on) = 0;
   virtual void send(PeerId peer, Stream stream, std::span<const std::uint8_t> datagram) = 0;
   virtual std::string peerName(PeerId peer) const = 0;  // for logs
   virtual std::string describe() const = 0;             // e.g. "127.0.0.1:7700"
+  // The session of `peer` ended: drop what the transport keeps for it (DDS: its instances).
+  virtual void forget(PeerId peer) {}
   // Datagrams the transport itself refused (larger than its buffer, ...), counted as oversized.
   virtual std::uint64_t oversized() const noexcept { return 0; }
 };
