@@ -1,6 +1,5 @@
 #include "ariadne/haptic/client.h"
 
-#include <openssl/evp.h>
 #include <poll.h>
 #include <pthread.h>
 #include <sched.h>
@@ -35,15 +34,6 @@ void setVec(wire::Vec3* v, const Vec3& e) {
   v->set_x(e.x());
   v->set_y(e.y());
   v->set_z(e.z());
-}
-
-std::string fileSha256(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  unsigned char md[32];
-  unsigned int n = 0;
-  EVP_Digest(bytes.data(), bytes.size(), md, &n, EVP_sha256(), nullptr);
-  return std::string(reinterpret_cast<char*>(md), n);
 }
 
 wire::Method methodOf(const std::string& m) {
@@ -202,7 +192,7 @@ struct HapticClient::Impl {
     if (scene.name.empty()) {  // first session: the scene the person sees
       const std::string file = cfg.scene_file.empty() ? sum.file() : cfg.scene_file;
       scene = loadScene(file);
-      scene_sha = fileSha256(file);
+      scene_sha = wire::sha256File(file);
       if (scene_sha != sum.sha256())
         throw InputError(file, 0, "this scene file differs from the server's (" + sum.file() + ")");
     }

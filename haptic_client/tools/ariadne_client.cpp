@@ -119,11 +119,8 @@ int main(int argc, char** argv) {
     for (const auto& o : obstacleAt) cfg.obstacle_moves.push_back(parseObstacleAt(o));
     cfg.realtime = !noRealtime;
     if (!operatorFile.empty()) cfg.op = ariadne::haptic::OperatorParams::load(operatorFile, cfg.op);
-    if (!keyFile.empty() && insecure) throw std::invalid_argument("give --key-file or --insecure, not both");
-    if (keyFile.empty() && !insecure)
-      throw std::invalid_argument("no --key-file: refusing an unauthenticated session (give --insecure to allow it)");
-    if (!keyFile.empty()) cfg.key = ariadne::wire::loadKeyFile(keyFile);
-    else spdlog::warn("--insecure: datagrams are not authenticated");
+    cfg.key = ariadne::wire::keyOption(keyFile, insecure);
+    if (!cfg.key) spdlog::warn("--insecure: datagrams are not authenticated");
     ariadne::haptic::HapticClient client(cfg);
     client.connect();
     std::signal(SIGINT, onSignal);

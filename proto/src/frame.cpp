@@ -169,6 +169,24 @@ bool ReplayWindow::accept(std::uint64_t seq) noexcept {
   return true;
 }
 
+std::string sha256File(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return {};
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  unsigned char md[32];
+  unsigned int n = 0;
+  EVP_Digest(bytes.data(), bytes.size(), md, &n, EVP_sha256(), nullptr);
+  return std::string(reinterpret_cast<char*>(md), n);
+}
+
+std::optional<Key> keyOption(const std::string& key_file, bool insecure) {
+  if (!key_file.empty() && insecure) throw std::invalid_argument("give --key-file or --insecure, not both");
+  if (key_file.empty() && !insecure)
+    throw std::invalid_argument("no --key-file: refusing unauthenticated sessions (give --insecure to allow them)");
+  if (insecure) return std::nullopt;
+  return loadKeyFile(key_file);
+}
+
 std::array<std::uint8_t, kNonceBytes> randomNonce() {
   std::array<std::uint8_t, kNonceBytes> n{};
   if (RAND_bytes(n.data(), int(n.size())) != 1) throw std::runtime_error("no random bytes from OpenSSL");

@@ -66,11 +66,8 @@ int main(int argc, char** argv) {
     cfg.transport = transport;
     cfg.dds_domain = domain;
     if (!configFile.empty()) cfg = ariadne::server::ServerConfig::load(configFile, cfg);
-    if (!keyFile.empty() && insecure) throw std::invalid_argument("give --key-file or --insecure, not both");
-    if (keyFile.empty() && !insecure)
-      throw std::invalid_argument("no --key-file: refusing to serve unauthenticated sessions (give --insecure to allow them)");
-    if (!keyFile.empty()) cfg.key = ariadne::wire::loadKeyFile(keyFile);
-    else spdlog::warn("--insecure: datagrams are not authenticated");
+    cfg.key = ariadne::wire::keyOption(keyFile, insecure);
+    if (!cfg.key) spdlog::warn("--insecure: datagrams are not authenticated");
     const ariadne::Scene scene = ariadne::loadScene(scenePath);
     ariadne::server::PlanningServer server(scene, scenePath, cfg);
     if (transport == "udp") std::cout << "listening on " << host << ":" << server.port() << std::endl;

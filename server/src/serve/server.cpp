@@ -1,6 +1,5 @@
 #include "ariadne/server/server.h"
 
-#include <openssl/evp.h>
 #include <spdlog/spdlog.h>
 #include <yaml-cpp/yaml.h>
 
@@ -78,15 +77,6 @@ void setVec(wire::Vec3* v, const Eigen::Vector3d& e) {
 }
 Eigen::Vector3d vec(const wire::Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
-std::string fileSha256(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  unsigned char md[32];
-  unsigned int n = 0;
-  EVP_Digest(bytes.data(), bytes.size(), md, &n, EVP_sha256(), nullptr);
-  return std::string(reinterpret_cast<char*>(md), n);
-}
-
 // What a session's guidance reads, as of one model epoch. Immutable once published.
 struct Snapshot {
   std::uint64_t epoch = 0;
@@ -150,7 +140,7 @@ struct PlanningServer::Impl {
 
   Impl(const Scene& s, const std::string& file, const ServerConfig& c) : scene(s), scene_file(file), cfg(c) {
     for (const auto& o : s.obstacles) original_poses.push_back(o.pose);
-    scene_sha = fileSha256(file);
+    scene_sha = wire::sha256File(file);
     handshake.setKey(cfg.key);
     if (cfg.transport == "dds") {
       wire::DdsSettings d;

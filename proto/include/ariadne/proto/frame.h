@@ -65,6 +65,14 @@ class ReplayWindow {
   bool any_ = false;
 };
 
+// SHA-256 of a file's bytes (OpenSSL), as raw bytes: how a client checks its scene against the
+// server's. Empty when the file cannot be read.
+std::string sha256File(const std::string& path);
+
+// The key a tool runs with: the key file's, or none with --insecure. Throws std::invalid_argument
+// when both or neither are given (the message names --insecure), InputError for a bad file.
+std::optional<Key> keyOption(const std::string& key_file, bool insecure);
+
 // 16 bytes from the operating system's random source (OpenSSL RAND_bytes). Throws on failure.
 std::array<std::uint8_t, kNonceBytes> randomNonce();
 
