@@ -5,11 +5,13 @@
 #include <cmath>
 
 #include "ariadne/common/collision.h"
+#include "ariadne/common/error.h"
 #include "ariadne/common/scene.h"
 #include "ariadne/guidance/renderer.h"
 #include "ariadne/haptic/loop.h"
 #include "ariadne/haptic/operator.h"
 #include "ariadne/haptic/sim_device.h"
+#include "test_support.h"
 
 using namespace ariadne;
 using namespace ariadne::haptic;
@@ -340,4 +342,24 @@ TEST(Operator, RejectsBadParametersByName) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("stiffness"), std::string::npos);
   }
+}
+
+TEST(Operator, ParameterFilesAreCheckedWithFileLineAndField) {
+  const std::string good = test::writeFile("op_good.yaml", "steering_tau: 0.2\nwall_aversion: 1\n");
+  const OperatorParams p = OperatorParams::load(good, OperatorParams{});
+  EXPECT_EQ(p.steering_tau, 0.2);
+  EXPECT_EQ(p.wall_aversion, 1.0);
+  EXPECT_EQ(p.stiffness, OperatorParams{}.stiffness);  // what the file does not name stays
+  auto message = [](const std::string& text) {
+    try {
+      OperatorParams::load(test::writeFile("op_bad.yaml", text), OperatorParams{});
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(message("lead: 0.004\nwindow: 3\n").find("op_bad.yaml:2: unknown operator parameter 'window'"), std::string::npos);
+  EXPECT_NE(message("steering_tau: fast\n").find("op_bad.yaml:1: steering_tau: expected a number"), std::string::npos);
+  EXPECT_NE(message("stiffness: -5\n").find("op_bad.yaml:1:"), std::string::npos);
+  EXPECT_NE(message("[1, 2]\n").find("expected a map"), std::string::npos);
 }

@@ -248,6 +248,22 @@ TEST_P(SplitSystem, BothSidesRefuseToStartWithoutAKeyUnlessInsecure) {
   EXPECT_NE(r.out.find("bad.key:1"), std::string::npos) << r.out;
 }
 
+TEST(SplitSystemConfig, ServerSettingsFileErrorsNameFileLineAndField) {
+  auto run = [](const std::string& text) {
+    const std::string f = test::writeFile("server_bad.yaml", text);
+    return test::run(kBin + "/ariadne-server --scene " + kScenes + "/maze2d.xml --insecure --config " + f);
+  };
+  auto r = run("window_ahead: 8\nresend_ms: 0\n");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("server_bad.yaml:2: resend_ms: 0.000000 is outside [1.000000, 60000.000000]"), std::string::npos) << r.out;
+  r = run("windows: 3\n");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("server_bad.yaml:1: unknown setting 'windows'"), std::string::npos) << r.out;
+  r = run("window_ahead: 2\nwindow_refresh: 4\n");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("window_refresh must not exceed window_ahead"), std::string::npos) << r.out;
+}
+
 // --- a scripted peer against the real server ---
 
 namespace {

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "ariadne.pb.h"
+#include "ariadne/proto/convert.h"
 #include "ariadne/common/collision.h"
 #include "ariadne/common/error.h"
 #include "ariadne/common/scene.h"
@@ -29,12 +30,8 @@ namespace ariadne::haptic {
 
 namespace {
 
-Vec3 vec(const wire::Vec3& v) { return {v.x(), v.y(), v.z()}; }
-void setVec(wire::Vec3* v, const Vec3& e) {
-  v->set_x(e.x());
-  v->set_y(e.y());
-  v->set_z(e.z());
-}
+using wire::fromWire;
+using wire::toWire;
 
 wire::Method methodOf(const std::string& m) {
   if (m == "none") return wire::METHOD_NONE;
@@ -143,8 +140,8 @@ struct HapticClient::Impl {
     h->set_client_name("ariadne-client");
     h->set_client_nonce(std::string(nonce.begin(), nonce.end()));
     DeviceCapabilities caps;
-    setVec(h->mutable_caps()->mutable_workspace_lo(), caps.workspace_lo);
-    setVec(h->mutable_caps()->mutable_workspace_hi(), caps.workspace_hi);
+    toWire(h->mutable_caps()->mutable_workspace_lo(), caps.workspace_lo);
+    toWire(h->mutable_caps()->mutable_workspace_hi(), caps.workspace_hi);
     h->mutable_caps()->set_max_force(caps.max_force);
     h->mutable_caps()->set_max_stiffness(caps.max_stiffness);
     h->mutable_caps()->set_max_damping(caps.max_damping);
@@ -182,11 +179,11 @@ struct HapticClient::Impl {
     if (scene.name.empty()) {
       mapping.dim = int(sum.dim());
       mapping.scale = sum.workspace_scale();
-      mapping.offset = vec(sum.workspace_offset());
+      mapping.offset = fromWire(sum.workspace_offset());
       mapping.force_scale = sum.force_scale();
       mapping.height = sum.lo().z();
     } else if (std::abs(sum.workspace_scale() - mapping.scale) > 1e-12 * mapping.scale ||
-               (vec(sum.workspace_offset()) - mapping.offset).norm() > 1e-12 || sum.sha256() != scene_sha) {
+               (fromWire(sum.workspace_offset()) - mapping.offset).norm() > 1e-12 || sum.sha256() != scene_sha) {
       throw ClientRefused("the server that came back serves another scene or mapping (" + sum.name() + ")");
     }
     if (scene.name.empty()) {  // first session: the scene the person sees
@@ -310,7 +307,7 @@ struct HapticClient::Impl {
       if (start > 0 && nextGoalChange < cfg.goal_changes.size() &&
           now - start >= std::int64_t(cfg.goal_changes[nextGoalChange].at_s * 1e9)) {
         wire::Envelope e;
-        setVec(e.mutable_set_goal()->mutable_goal(), cfg.goal_changes[nextGoalChange].goal);
+        toWire(e.mutable_set_goal()->mutable_goal(), cfg.goal_changes[nextGoalChange].goal);
         sendEnvelope(link, e);
         spdlog::info("asked for a new goal");
         ++nextGoalChange;
@@ -320,7 +317,7 @@ struct HapticClient::Impl {
         const auto& m = cfg.obstacle_moves[nextObstacleMove];
         wire::Envelope e;
         e.mutable_move_obstacle()->set_obstacle(m.obstacle);
-        setVec(e.mutable_move_obstacle()->mutable_xyz(), m.xyz);
+        toWire(e.mutable_move_obstacle()->mutable_xyz(), m.xyz);
         e.mutable_move_obstacle()->mutable_rpy();
         sendEnvelope(link, e);
         spdlog::info("asked to move obstacle {}", m.obstacle);
@@ -345,8 +342,8 @@ struct HapticClient::Impl {
           wire::Envelope e;
           auto* p = e.mutable_pose();
           p->set_device_time_ns(now);
-          setVec(p->mutable_position(), ps.q);
-          setVec(p->mutable_velocity(), ps.v);
+          toWire(p->mutable_position(), ps.q);
+          toWire(p->mutable_velocity(), ps.v);
           p->set_cell(ps.cell);
           p->set_epoch(haveEpoch);
           p->set_window(haveWindowNo);

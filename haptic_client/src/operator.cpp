@@ -7,10 +7,9 @@
 #include <stdexcept>
 #include <string>
 
-#include <yaml-cpp/yaml.h>
-
 #include "ariadne/common/collision.h"
 #include "ariadne/common/error.h"
+#include "ariadne/common/yaml_numbers.h"
 
 namespace ariadne::haptic {
 
@@ -45,15 +44,6 @@ void OperatorParams::validate() const {
 }
 
 OperatorParams OperatorParams::load(const std::string& path, OperatorParams p) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw InputError(path, 0, "cannot read the operator file");
-  } catch (const YAML::Exception& e) {
-    throw InputError(path, e.mark.line + 1, "not YAML: " + e.msg);
-  }
-  if (!root.IsMap()) throw InputError(path, 1, "expected a map of operator parameters");
   const std::pair<const char*, double*> reals[] = {
       {"margin", &p.margin}, {"wall_aversion", &p.wall_aversion}, {"steering_tau", &p.steering_tau},
       {"max_speed", &p.max_speed}, {"min_speed", &p.min_speed}, {"lead", &p.lead}, {"look_ahead", &p.look_ahead},
@@ -61,15 +51,7 @@ OperatorParams OperatorParams::load(const std::string& path, OperatorParams p) {
       {"yield_detour", &p.yield_detour}, {"yield_force", &p.yield_force}, {"mass", &p.mass},
       {"stiffness", &p.stiffness}, {"damping", &p.damping}, {"noise_base", &p.noise_base},
       {"noise_per_speed", &p.noise_per_speed}, {"noise_tau", &p.noise_tau}};
-  for (const auto& kv : root) {
-    const std::string field = kv.first.as<std::string>();
-    const int line = kv.first.Mark().line + 1;
-    double value;
-    try {
-      value = kv.second.as<double>();
-    } catch (const YAML::Exception&) {
-      throw InputError(path, line, field + ": expected a number");
-    }
+  forEachYamlNumber(path, "operator", [&](const std::string& field, int line, double value) {
     bool known = false;
     for (const auto& [name, slot] : reals)
       if (field == name) {
@@ -86,7 +68,7 @@ OperatorParams OperatorParams::load(const std::string& path, OperatorParams p) {
     } catch (const std::invalid_argument& e) {
       throw InputError(path, line, e.what());
     }
-  }
+  });
   return p;
 }
 

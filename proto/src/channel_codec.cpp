@@ -1,4 +1,5 @@
 #include "ariadne/proto/channel_codec.h"
+#include "ariadne/proto/convert.h"
 
 #include <limits>
 #include <stdexcept>
@@ -10,12 +11,6 @@ namespace ariadne::wire {
 
 namespace {
 
-void setVec(Vec3* v, const Eigen::Vector3d& e) {
-  v->set_x(e.x());
-  v->set_y(e.y());
-  v->set_z(e.z());
-}
-Eigen::Vector3d vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
 CellClass toWire(ariadne::CellClass c) {
   switch (c) {
@@ -44,7 +39,7 @@ std::vector<Envelope> encodeWindow(const guidance::CellModel& m, std::span<const
     u->set_chunks(std::numeric_limits<std::uint32_t>::max());
     u->set_current_cell(info.current_cell);
     u->set_goal_cell(m.goal_cell);
-    setVec(u->mutable_goal(), m.goal);
+    toWire(u->mutable_goal(), m.goal);
     u->set_echo_device_time_ns(std::numeric_limits<std::int64_t>::min());
     return e;
   };
@@ -52,17 +47,17 @@ std::vector<Envelope> encodeWindow(const guidance::CellModel& m, std::span<const
   for (const auto& o : moved) {
     auto* r = out.back().mutable_channel()->add_obstacles();
     r->set_index(o.index);
-    setVec(r->mutable_xyz(), o.pose.translation());
+    toWire(r->mutable_xyz(), o.pose.translation());
     const Eigen::Quaterniond q(o.pose.rotation());
     r->set_qx(q.x()), r->set_qy(q.y()), r->set_qz(q.z()), r->set_qw(q.w());
   }
   if (out.back().ByteSizeLong() > budget) throw std::invalid_argument("too many moved obstacles for one datagram");
   for (const auto& q : path) {
-    setVec(out.back().mutable_channel()->add_path(), q);
+    toWire(out.back().mutable_channel()->add_path(), q);
     if (out.back().ByteSizeLong() > budget) {
       out.back().mutable_channel()->mutable_path()->RemoveLast();
       out.push_back(fresh());
-      setVec(out.back().mutable_channel()->add_path(), q);
+      toWire(out.back().mutable_channel()->add_path(), q);
     }
   }
   for (std::int32_t id : ids) {
@@ -70,8 +65,8 @@ std::vector<Envelope> encodeWindow(const guidance::CellModel& m, std::span<const
     CellRecord r;
     const Cell& c = m.cells[std::size_t(id)];
     r.set_id(id);
-    setVec(r.mutable_centre(), c.centre);
-    setVec(r.mutable_size(), c.size);
+    toWire(r.mutable_centre(), c.centre);
+    toWire(r.mutable_size(), c.size);
     r.set_potential(c.potential);
     r.set_cls(toWire(c.cls));
     for (std::int32_t j : m.neighbours(id)) r.add_neighbours(j);
@@ -131,11 +126,11 @@ guidance::CellModel WindowAssembler::build(std::vector<std::int32_t>* ids) const
     for (const auto& r : p.cells())
       if (local.emplace(r.id(), std::int32_t(records.size())).second) records.push_back(&r);
   const ChannelUpdate& first = parts_.front();
-  m.goal = vec(first.goal());
+  m.goal = fromWire(first.goal());
   for (const CellRecord* r : records) {
     Cell c;
-    c.centre = vec(r->centre());
-    c.size = vec(r->size());
+    c.centre = fromWire(r->centre());
+    c.size = fromWire(r->size());
     c.potential = r->potential();
     c.cls = r->cls() == CELL_CHANNEL ? ariadne::CellClass::Channel
             : r->cls() == CELL_FREE  ? ariadne::CellClass::Free

@@ -1,7 +1,6 @@
 #include "ariadne/server/server.h"
 
 #include <spdlog/spdlog.h>
-#include <yaml-cpp/yaml.h>
 
 #include <chrono>
 #include <condition_variable>
@@ -14,7 +13,9 @@
 #include <thread>
 
 #include "ariadne.pb.h"
+#include "ariadne/proto/convert.h"
 #include "ariadne/common/error.h"
+#include "ariadne/common/yaml_numbers.h"
 #include "ariadne/guidance/cell_model.h"
 #include "ariadne/guidance/mapping.h"
 #include "ariadne/planner/model.h"
@@ -32,25 +33,8 @@ using Clock = std::chrono::steady_clock;
 // --- configuration ---
 
 ServerConfig ServerConfig::load(const std::string& path, ServerConfig c) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw InputError(path, 0, "cannot read the configuration file");
-  } catch (const YAML::Exception& e) {
-    throw InputError(path, e.mark.line + 1, "not YAML: " + e.msg);
-  }
-  if (!root.IsMap()) throw InputError(path, 1, "expected a map of settings");
-  for (const auto& kv : root) {
-    const std::string field = kv.first.as<std::string>();
-    const int line = kv.first.Mark().line + 1;
+  forEachYamlNumber(path, "server configuration", [&](const std::string& field, int line, double v) {
     auto number = [&](double lo, double hi) {
-      double v;
-      try {
-        v = kv.second.as<double>();
-      } catch (const YAML::Exception&) {
-        throw InputError(path, line, field + ": expected a number");
-      }
       if (!(v >= lo && v <= hi))
         throw InputError(path, line, field + ": " + std::to_string(v) + " is outside [" + std::to_string(lo) + ", " +
                                          std::to_string(hi) + "]");
@@ -63,19 +47,15 @@ ServerConfig ServerConfig::load(const std::string& path, ServerConfig c) {
     else if (field == "max_sessions") c.max_sessions = int(number(1, 100000));
     else if (field == "update_period_us") c.update_period_us = std::uint32_t(number(100, 1e7));
     else throw InputError(path, line, "unknown setting '" + field + "'");
-  }
+  });
   if (c.window_refresh > c.window_ahead) throw InputError(path, 0, "window_refresh must not exceed window_ahead");
   return c;
 }
 
 namespace {
 
-void setVec(wire::Vec3* v, const Eigen::Vector3d& e) {
-  v->set_x(e.x());
-  v->set_y(e.y());
-  v->set_z(e.z());
-}
-Eigen::Vector3d vec(const wire::Vec3& v) { return {v.x(), v.y(), v.z()}; }
+using wire::fromWire;
+using wire::toWire;
 
 // What a session's guidance reads, as of one model epoch. Immutable once published.
 struct Snapshot {
@@ -312,8 +292,8 @@ struct PlanningServer::Impl {
     }
     // The mapping fits the scene into this client's device.
     guidance::DeviceCapabilities caps;
-    caps.workspace_lo = vec(h.caps().workspace_lo());
-    caps.workspace_hi = vec(h.caps().workspace_hi());
+    caps.workspace_lo = fromWire(h.caps().workspace_lo());
+    caps.workspace_hi = fromWire(h.caps().workspace_hi());
     caps.max_force = h.caps().max_force();
     guidance::WorkspaceMapping mapping;
     try {
@@ -356,12 +336,12 @@ struct PlanningServer::Impl {
     auto* sum = wel->mutable_scene();
     sum->set_name(scene.name);
     sum->set_dim(std::uint32_t(scene.dim));
-    setVec(sum->mutable_lo(), scene.lo);
-    setVec(sum->mutable_hi(), scene.hi);
-    setVec(sum->mutable_init(), scene.init);
-    setVec(sum->mutable_goal(), scene.goal);
+    toWire(sum->mutable_lo(), scene.lo);
+    toWire(sum->mutable_hi(), scene.hi);
+    toWire(sum->mutable_init(), scene.init);
+    toWire(sum->mutable_goal(), scene.goal);
     sum->set_workspace_scale(mapping.scale);
-    setVec(sum->mutable_workspace_offset(), mapping.offset);
+    toWire(sum->mutable_workspace_offset(), mapping.offset);
     sum->set_force_scale(mapping.force_scale);
     sum->set_file(scene_file);
     sum->set_sha256(scene_sha);
@@ -429,7 +409,7 @@ struct PlanningServer::Impl {
     hb.mutable_heartbeat()->set_epoch(snap ? snap->epoch : 0);
     send(s, hb, wire::Stream::Pose);  // the answer first: the round trip is timed from it
     if (!snap || !snap->solved) return;
-    const Eigen::Vector3d q = vec(p.position());
+    const Eigen::Vector3d q = fromWire(p.position());
     const std::int32_t hint = p.cell() >= 0 && std::size_t(p.cell()) < snap->model.size() ? p.cell() : s.cell;
     const std::int32_t cur = snap->model.locate(q, hint);
     if (cur < 0) return;
@@ -455,7 +435,7 @@ struct PlanningServer::Impl {
     switch (e.body_case()) {
       case wire::Envelope::kPose: onPose(s, e.pose()); break;
       case wire::Envelope::kSetGoal: {
-        const Eigen::Vector3d g = vec(e.set_goal().goal());
+        const Eigen::Vector3d g = fromWire(e.set_goal().goal());
         if (!g.allFinite()) {
           spdlog::warn("session {}: goal with a non-finite coordinate ignored", s.id);
           break;
@@ -466,7 +446,7 @@ struct PlanningServer::Impl {
       }
       case wire::Envelope::kMoveObstacle: {
         const auto& m = e.move_obstacle();
-        if (!vec(m.xyz()).allFinite() || !vec(m.rpy()).allFinite()) {
+        if (!fromWire(m.xyz()).allFinite() || !fromWire(m.rpy()).allFinite()) {
           spdlog::warn("session {}: obstacle pose with a non-finite number ignored", s.id);
           break;
         }
@@ -475,7 +455,7 @@ struct PlanningServer::Impl {
           break;
         }
         Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-        pose.translation() = vec(m.xyz());
+        pose.translation() = fromWire(m.xyz());
         pose.linear() = (Eigen::AngleAxisd(m.rpy().z(), Eigen::Vector3d::UnitZ()) *
                          Eigen::AngleAxisd(m.rpy().y(), Eigen::Vector3d::UnitY()) *
                          Eigen::AngleAxisd(m.rpy().x(), Eigen::Vector3d::UnitX()))
