@@ -39,6 +39,7 @@ add_subdirectory(proto)
 add_subdirectory(server)
 add_subdirectory(haptic_client)
 add_subdirectory(experiment)
+add_subdirectory(linktest)
 
 enable_testing()
 add_subdirectory(tests)

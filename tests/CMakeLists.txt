@@ -33,6 +33,8 @@ add_dependencies(test_experiment ariadne-experiment)
 
 ariadne_test(test_wire test_wire.cpp)
 target_link_libraries(test_wire PRIVATE ariadne_proto)
+ariadne_test(test_impair test_impair.cpp)
+target_link_libraries(test_impair PRIVATE ariadne_proto CLI11::CLI11)
 
 # The split system: real server and client processes on loopback (about a minute).
 add_executable(test_split test_split.cpp)
@@ -43,3 +45,13 @@ add_dependencies(test_split ariadne-server ariadne-client)
 
 ariadne_test(test_client_parts test_client_parts.cpp)
 target_link_libraries(test_client_parts PRIVATE ariadne_client)
+
+# The link load test and the fault tests: real processes on loopback, impaired in user space.
+foreach(t test_linktest test_faults)
+  add_executable(${t} ${t}.cpp)
+  target_link_libraries(${t} PRIVATE ariadne_proto GTest::gtest_main nlohmann_json::nlohmann_json ariadne_warnings)
+  target_compile_definitions(${t} PRIVATE ${ARIADNE_TEST_DEFS} ARIADNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
+  add_dependencies(${t} ariadne-server ariadne-client ariadne-linktest)
+endforeach()
+gtest_discover_tests(test_linktest DISCOVERY_TIMEOUT 60 PROPERTIES LABELS system TIMEOUT 120)
+gtest_discover_tests(test_faults DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "system;faults" TIMEOUT 150)

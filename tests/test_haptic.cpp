@@ -143,6 +143,18 @@ TEST(Histogram, PercentilesFromBinsAndOverflow) {
   EXPECT_DOUBLE_EQ(g.maxUs(), 5000.0);
 }
 
+TEST(Histogram, BinsBeyondTwoMillisecondsAreWithinSixPercent) {
+  // A 100 ms round trip (an impaired link) must not read as 128 ms.
+  for (double ms : {2.0, 3.1, 50.0, 100.0, 128.0, 999.0, 20000.0}) {
+    LatenessHistogram h;
+    for (int i = 0; i < 10; ++i) h.record(std::int64_t(ms * 1e6));
+    h.record(std::int64_t(40e9));  // a larger maximum, so the cap does not hide the bin edge
+    const double p50 = h.percentileUs(0.5) / 1e3;
+    EXPECT_GE(p50, ms) << ms;
+    EXPECT_LE(p50, ms * 1.0626) << ms;
+  }
+}
+
 // --- simulated device ---
 
 TEST(SimDevice, RefusesCallsBeforeOpen) {

@@ -24,6 +24,7 @@
 #include "ariadne/proto/channel_codec.h"
 #include "ariadne/proto/link.h"
 #include "ariadne/proto/dds_transport.h"
+#include "ariadne/proto/impair.h"
 #include "ariadne/proto/udp_transport.h"
 
 namespace ariadne::haptic {
@@ -33,13 +34,7 @@ namespace {
 using wire::fromWire;
 using wire::toWire;
 
-wire::Method methodOf(const std::string& m) {
-  if (m == "none") return wire::METHOD_NONE;
-  if (m == "path") return wire::METHOD_PATH;
-  if (m == "balls") return wire::METHOD_BALLS;
-  if (m == "channels") return wire::METHOD_CHANNELS;
-  throw std::invalid_argument("unknown method '" + m + "' (expected none, path, balls or channels)");
-}
+using wire::methodOf;
 
 // One window's guidance, built on the network thread, read by the loop. Never moved: the channel
 // method points at the model beside it.
@@ -83,6 +78,7 @@ struct HapticClient::Impl {
   ClientConfig cfg;
   wire::Method method;
   std::unique_ptr<wire::ClientTransport> transport;
+  const wire::ClientTransport* raw_transport = nullptr;  // under the impairment, if any
   wire::SecureLink link;
   std::array<std::uint8_t, 65536> rx{};
   // From the handshake.
@@ -105,6 +101,7 @@ struct HapticClient::Impl {
   std::uint64_t poses_sent = 0, answers = 0, windows_complete = 0, reconnects = 0, session_changes = 0;
   std::uint64_t epochs_seen = 0;  // model epochs the client received windows of (over all sessions)
   double link_quality_min = 1.0;
+  std::atomic<double> longest_silence_s{0};  // the longest gap between valid datagrams
   std::array<std::int64_t, 100> sent_ring{};
   std::array<char, 100> acked_ring{};
   std::size_t ring_pos = 0;
@@ -119,6 +116,11 @@ struct HapticClient::Impl {
       transport = wire::makeDdsClient(c.scene_name, d);
     } else {
       transport = wire::makeUdpClient(c.host, c.port);
+    }
+    raw_transport = transport.get();
+    if (c.impairment.any()) {
+      spdlog::warn("link impaired: {}", c.impairment.describe());
+      transport = wire::impair(std::move(transport), c.impairment);
     }
     link.setVersion(c.protocol_version);
   }
@@ -374,7 +376,9 @@ struct HapticClient::Impl {
               assembler = wire::WindowAssembler(scene.dim, scene.lo, scene.hi);
               haveWindow = false;
               haveEpoch = haveWindowNo = 0;
-              lastHeard = monotonicNs();
+              const std::int64_t t = monotonicNs();
+              longest_silence_s = std::max(longest_silence_s.load(), double(t - lastHeard) * 1e-9);
+              lastHeard = t;
               watchdog.heard(lastHeard);
               spdlog::info("link back: session {}", session);
             }
@@ -392,6 +396,8 @@ struct HapticClient::Impl {
         }
         const std::int64_t t = monotonicNs();
         watchdog.heard(t);
+        if (loop_start_ns.load() > 0)
+          longest_silence_s = std::max(longest_silence_s.load(), double(t - lastHeard) * 1e-9);
         lastHeard = t;
         if (e.has_heartbeat() && e.heartbeat().device_time_ns() > 0) {
           const std::int64_t echo = e.heartbeat().device_time_ns();
@@ -457,6 +463,8 @@ struct HapticClient::Impl {
     int collisions = 0;
     bool inContact = false, completed = false;
     double freeFor = 0, completedAt = 0, peak = 0, minGain = 1;
+    double lastGain = 1, maxReturnStep = 0;  // the largest tick-to-tick force change while guidance returns
+    Vec3 lastF = Vec3::Zero();
     std::uint64_t outOfWindow = 0, guidedTicks = 0;  // ticks the user was outside the cached cells
     Vec3 goal = scene.goal;
     MonotonicClock clock;
@@ -490,6 +498,9 @@ struct HapticClient::Impl {
       if (n > dp.caps.max_force) f *= dp.caps.max_force / n;
       device.setForce(f);
       peak = std::max(peak, device.motorForce().norm());
+      if (gain > lastGain && gain < 1) maxReturnStep = std::max(maxReturnStep, (f - lastF).norm());
+      lastGain = gain;
+      lastF = f;
       if (bundle && method == wire::METHOD_CHANNELS) {
         ++guidedTicks;
         outOfWindow += renderer.lastTick().state == guidance::GuidanceState::OutOfModel;
@@ -548,13 +559,26 @@ struct HapticClient::Impl {
                  {"poses_sent", poses_sent},
                  {"dropped", link.counters().dropped()},
                  {"quality_min", link_quality_min},
+                 {"longest_silence_s", longest_silence_s.load()},
                  {"reconnects", reconnects},
                  {"transport", cfg.transport},
-                 {"deadline_misses", wire::ddsDeadlineMisses(*transport)}};
+                 {"deadline_misses", wire::ddsDeadlineMisses(*raw_transport)}};
     j["channel_updates"] = windows_complete;
     j["model_epochs"] = epochs_seen;
     j["world_updates"] = world_updates;  // goal or obstacle changes the client's own world followed
-    j["watchdog"] = {{"fades", watchdog.fades()}, {"longest_fade_s", watchdog.longestFade()}, {"min_gain", minGain}};
+    j["watchdog"] = {{"fades", watchdog.fades()},
+                     {"longest_fade_s", watchdog.longestFade()},
+                     {"silence_to_zero_s", watchdog.longestSilenceToZero()},
+                     {"max_return_step_n", maxReturnStep},
+                     {"min_gain", minGain}};
+    const auto ic = wire::impairCounters(*transport);
+    j["link"]["impairment"] = {{"applied", cfg.impairment.describe()},
+                               {"passed", ic.passed},
+                               {"lost", ic.lost},
+                               {"outage_lost", ic.outage_lost},
+                               {"duplicated", ic.duplicated},
+                               {"reordered", ic.reordered},
+                               {"corrupted", ic.corrupted}};
     j["peak_force_n"] = peak;
     j["goal"] = {goal.x(), goal.y(), goal.z()};
     const Vec3 qe = mapping.toScene(end);

@@ -32,15 +32,16 @@ void LatenessHistogram::record(std::int64_t ns) noexcept {
   if (ns < std::int64_t(kLinearBins) * 1000) {
     bin = int(ns / 1000);
   } else {
-    std::int64_t edge = std::int64_t(kLinearBins) * 2000;  // upper edge of the first log bin
+    std::int64_t lo = std::int64_t(kLinearBins) * 1000;  // lower edge of the octave
     int k = 0;
-    while (ns >= edge && k < kLogBins - 1) {
-      edge *= 2;
+    while (ns >= 2 * lo && k < kOctaves - 1) {
+      lo *= 2;
       ++k;
     }
-    bin = kLinearBins + k;
+    const int sub = int(std::min<std::int64_t>(kPerOctave - 1, (ns - lo) * kPerOctave / lo));
+    bin = kLinearBins + k * kPerOctave + sub;
   }
-  ++bins_[bin];
+  ++bins_[std::size_t(bin)];
   ++count_;
   sum_ns_ += double(ns);
   max_ns_ = std::max(max_ns_, ns);
@@ -60,7 +61,11 @@ double LatenessHistogram::percentileUs(double p) const noexcept {
   for (int b = 0; b < kLinearBins + kLogBins; ++b) {
     seen += bins_[b];
     if (seen >= need) {
-      const double edge = b < kLinearBins ? double(b + 1) : double(kLinearBins) * 2 * std::ldexp(1.0, b - kLinearBins);
+      double edge = double(b + 1);
+      if (b >= kLinearBins) {  // upper edge of sub-bin `sub` of octave k, in µs
+        const int k = (b - kLinearBins) / kPerOctave, sub = (b - kLinearBins) % kPerOctave;
+        edge = double(kLinearBins) * std::ldexp(1.0, k) * (1.0 + double(sub + 1) / kPerOctave);
+      }
       return std::min(edge, maxUs());
     }
   }

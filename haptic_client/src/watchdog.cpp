@@ -20,7 +20,10 @@ double LinkWatchdog::update(std::int64_t now_ns, double dt) noexcept {
     if (gain_ > 0) {
       fading_for_ += dt;
       gain_ = c_.fade_s > 0 ? std::max(0.0, gain_ - dt / c_.fade_s) : 0.0;
-      if (gain_ == 0) longest_fade_ = std::max(longest_fade_, fading_for_);
+      if (gain_ == 0) {
+        longest_fade_ = std::max(longest_fade_, fading_for_);
+        longest_silence_ = std::max(longest_silence_, silent);
+      }
     }
   }
   return gain_;

@@ -13,6 +13,7 @@
 #include "ariadne/common/error.h"
 #include "ariadne/common/output.h"
 #include "ariadne/haptic/client.h"
+#include "ariadne/proto/address.h"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -86,6 +87,8 @@ int main(int argc, char** argv) {
   app.add_flag("--no-realtime", noRealtime, "do not ask for SCHED_FIFO and mlockall");
   app.add_option("--protocol-version", cfg.protocol_version, "speak another protocol version (tests)")->group("");
   app.add_option("--log-level", level, "trace, debug, info, warn, error")->capture_default_str();
+  ariadne::wire::ImpairmentOptions impair;
+  ariadne::wire::addImpairmentOptions(app, impair);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -101,17 +104,7 @@ int main(int argc, char** argv) {
     cfg.transport = transport;
     if (transport == "udp") {
       if (serverAddr.empty()) throw std::invalid_argument("--server HOST:PORT is required over udp");
-      const auto colon = serverAddr.rfind(':');
-      if (colon == std::string::npos) throw std::invalid_argument("--server: expected HOST:PORT");
-      cfg.host = serverAddr.substr(0, colon);
-      if (cfg.host.size() > 2 && cfg.host.front() == '[') cfg.host = cfg.host.substr(1, cfg.host.size() - 2);
-      int port = -1;
-      try {
-        port = std::stoi(serverAddr.substr(colon + 1));
-      } catch (const std::exception&) {
-      }
-      if (port <= 0 || port > 65535) throw std::invalid_argument("--server: bad port in '" + serverAddr + "'");
-      cfg.port = std::uint16_t(port);
+      std::tie(cfg.host, cfg.port) = ariadne::wire::splitHostPort("--server", serverAddr);
     } else if (cfg.scene_name.empty()) {
       throw std::invalid_argument("--transport dds needs --scene-name NAME (the scene whose server to find)");
     }
@@ -120,6 +113,7 @@ int main(int argc, char** argv) {
     cfg.realtime = !noRealtime;
     if (!operatorFile.empty()) cfg.op = ariadne::haptic::OperatorParams::load(operatorFile, cfg.op);
     cfg.key = ariadne::wire::keyOption(keyFile, insecure);
+    cfg.impairment = ariadne::wire::finishImpairment(impair);
     if (!cfg.key) spdlog::warn("--insecure: datagrams are not authenticated");
     ariadne::haptic::HapticClient client(cfg);
     client.connect();

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <deque>
 #include <stdexcept>
+#include <unordered_map>
 #include <vector>
 
 #include "ariadne/proto/frame.h"
@@ -90,7 +91,7 @@ class DdsSide {
       const dds_entity_t t = dds_create_topic(participant_, &ariadne_dds_Datagram_desc,
                                               topicName(scene, in, streamName(s)).c_str(), nullptr, nullptr);
       check(t, "topic " + topicName(scene, in, streamName(s)));
-      if (!server)  // a client keeps only its own instances, so others' history costs it nothing
+      if (!server && filter_client_ != 0)  // a client keeps only its own instances: others' cost it nothing
         dds_set_topic_filter_and_arg(t, &DdsSide::mine, &filter_client_);
       Qos q;
       streamQos(q.q, s, cfg);
@@ -267,7 +268,47 @@ class DdsClient final : public ClientTransport {
   std::deque<std::vector<std::uint8_t>> queue_;
 };
 
+// N client sessions on one participant (the link test): each member writes and reads under its
+// own client key; one reader per stream takes every member's samples, demultiplexed by key.
+class DdsGroup final : public ClientGroup {
+ public:
+  DdsGroup(const std::string& scene, const DdsSettings& s, std::size_t n) : side_(scene, s, false, 0), scene_(scene), cfg_(s) {
+    for (std::size_t i = 0; i < n; ++i) {
+      std::uint64_t id = randomClientId();
+      while (member_.count(id)) id = randomClientId();
+      ids_.push_back(id);
+      member_[id] = i;
+    }
+  }
+  std::size_t size() const override { return ids_.size(); }
+  void receive(double timeout_ms,
+               const std::function<void(std::size_t, std::span<const std::uint8_t>)>& on) override {
+    if (!side_.wait(timeout_ms)) return;
+    side_.takeAll(
+        [&](std::uint64_t client, std::span<const std::uint8_t> bytes) {
+          if (auto it = member_.find(client); it != member_.end()) on(it->second, bytes);
+        },
+        std::size_t(kMaxDrain));
+  }
+  void send(std::size_t member, Stream stream, std::span<const std::uint8_t> d) override {
+    if (member < ids_.size()) side_.write(stream, ids_[member], d);
+  }
+  std::string describe() const override { return "dds domain " + std::to_string(cfg_.domain) + " scene " + scene_; }
+  bool ready(double timeout_ms) override { return side_.matched(Stream::Control, timeout_ms); }
+
+ private:
+  DdsSide side_;
+  std::string scene_;
+  DdsSettings cfg_;
+  std::vector<std::uint64_t> ids_;
+  std::unordered_map<std::uint64_t, std::size_t> member_;
+};
+
 }  // namespace
+
+std::unique_ptr<ClientGroup> makeDdsClientGroup(const std::string& scene, const DdsSettings& s, std::size_t n) {
+  return std::make_unique<DdsGroup>(scene, s, n);
+}
 
 std::unique_ptr<ServerTransport> makeDdsServer(const std::string& scene, const DdsSettings& s) {
   return std::make_unique<DdsServer>(scene, s);

@@ -10,28 +10,13 @@
 #include <iostream>
 
 #include "ariadne/common/error.h"
+#include "ariadne/proto/address.h"
 #include "ariadne/server/server.h"
 
 namespace {
 std::atomic<bool> g_stop{false};
 void onSignal(int) { g_stop = true; }
 
-// "127.0.0.1:7000", "[::1]:7000". Throws std::invalid_argument.
-std::pair<std::string, std::uint16_t> splitHostPort(const std::string& s) {
-  const auto colon = s.rfind(':');
-  if (colon == std::string::npos) throw std::invalid_argument("--listen: expected HOST:PORT, got '" + s + "'");
-  std::string host = s.substr(0, colon);
-  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
-  const std::string port = s.substr(colon + 1);
-  std::size_t used = 0;
-  int p = -1;
-  try {
-    p = std::stoi(port, &used);
-  } catch (const std::exception&) {
-  }
-  if (used != port.size() || p < 0 || p > 65535) throw std::invalid_argument("--listen: bad port '" + port + "'");
-  return {host, std::uint16_t(p)};
-}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -47,7 +32,12 @@ int main(int argc, char** argv) {
   app.add_option("--key-file", keyFile, "pre-shared key: hex on one line (openssl rand -hex 32 > key)");
   app.add_flag("--insecure", insecure, "run without authentication (no key file)");
   app.add_option("--config", configFile, "YAML settings (docs/protocol.md)");
+  int maxSessions = 0;
+  app.add_option("--max-sessions", maxSessions, "sessions at once (overrides the settings file; default 64)")
+      ->check(CLI::Range(1, 100000));
   app.add_option("--log-level", level, "trace, debug, info, warn, error")->capture_default_str();
+  ariadne::wire::ImpairmentOptions impair;
+  ariadne::wire::addImpairmentOptions(app, impair);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -60,13 +50,15 @@ int main(int argc, char** argv) {
   spdlog::set_pattern("[%H:%M:%S.%e] [server] [%l] %v");
   try {
     ariadne::server::ServerConfig cfg;
-    const auto [host, port] = splitHostPort(listen);
+    const auto [host, port] = ariadne::wire::splitHostPort("--listen", listen, true);
     cfg.host = host;
     cfg.port = port;
     cfg.transport = transport;
     cfg.dds_domain = domain;
     if (!configFile.empty()) cfg = ariadne::server::ServerConfig::load(configFile, cfg);
+    if (maxSessions > 0) cfg.max_sessions = maxSessions;
     cfg.key = ariadne::wire::keyOption(keyFile, insecure);
+    cfg.impairment = ariadne::wire::finishImpairment(impair);
     if (!cfg.key) spdlog::warn("--insecure: datagrams are not authenticated");
     const ariadne::Scene scene = ariadne::loadScene(scenePath);
     ariadne::server::PlanningServer server(scene, scenePath, cfg);

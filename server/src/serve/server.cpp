@@ -24,6 +24,7 @@
 #include "ariadne/proto/channel_codec.h"
 #include "ariadne/proto/link.h"
 #include "ariadne/proto/dds_transport.h"
+#include "ariadne/proto/impair.h"
 #include "ariadne/proto/udp_transport.h"
 
 namespace ariadne::server {
@@ -57,15 +58,32 @@ namespace {
 using wire::fromWire;
 using wire::toWire;
 
-// What a session's guidance reads, as of one model epoch. Immutable once published.
-struct Snapshot {
-  std::uint64_t epoch = 0;
+// One plan's published state: shared by every session with the same goal and method needs, so
+// that N sessions on one goal plan once and hold one model. Immutable once published.
+struct PlanData {
   guidance::CellModel model;
   std::vector<Eigen::Vector3d> path;  // method 1
   std::vector<wire::MovedObstacle> moved;  // obstacles away from where the scene file has them
   Eigen::Vector3d goal = Eigen::Vector3d::Zero();
   bool solved = false;
   std::string message;
+};
+
+// What one session reads now: its plan's data and its own epoch, which grows by one with every
+// change the session sees (a new plan, the same plan republished), so that it never goes back.
+struct Snapshot {
+  std::shared_ptr<const PlanData> plan;
+  std::uint64_t epoch = 0;
+  explicit operator bool() const noexcept { return plan != nullptr; }
+  const PlanData* operator->() const noexcept { return plan.get(); }
+};
+
+// A planner and the sessions that share it (the worker's).
+struct Plan {
+  std::unique_ptr<planner::KauthamPlanner> planner;
+  bool with_path = false;  // method 1's path is planned too
+  std::set<std::uint64_t> sessions;
+  std::shared_ptr<const PlanData> data;
 };
 
 struct Job {
@@ -100,6 +118,7 @@ struct PlanningServer::Impl {
   std::string scene_file, scene_sha;
   ServerConfig cfg;
   std::unique_ptr<wire::ServerTransport> transport;
+  std::uint16_t udp_port = 0;
   wire::SecureLink handshake;  // pre-shared key, no replay window: Hello, Welcome, Refused
   std::map<std::uint64_t, Session> sessions;
   std::map<wire::PeerId, std::uint64_t> by_peer;
@@ -114,7 +133,7 @@ struct PlanningServer::Impl {
   std::deque<Job> jobs;
   bool stopping = false;
   std::mutex snap_mutex;
-  std::map<std::uint64_t, std::shared_ptr<const Snapshot>> snapshots;
+  std::map<std::uint64_t, Snapshot> snapshots;
 
   std::vector<Eigen::Isometry3d> original_poses;  // as the scene file has them
 
@@ -128,6 +147,11 @@ struct PlanningServer::Impl {
       transport = wire::makeDdsServer(scene.name, d);
     } else {
       transport = wire::makeUdpServer(cfg.host, cfg.port);
+      udp_port = wire::udpPort(*transport);
+    }
+    if (cfg.impairment.any()) {
+      spdlog::warn("link impaired: {}", cfg.impairment.describe());
+      transport = wire::impair(std::move(transport), cfg.impairment);
     }
   }
 
@@ -146,38 +170,76 @@ struct PlanningServer::Impl {
     jobs_cv.notify_one();
   }
 
-  std::shared_ptr<const Snapshot> snapshot(std::uint64_t id) {
+  Snapshot snapshot(std::uint64_t id) {
     std::lock_guard<std::mutex> l(snap_mutex);
     auto it = snapshots.find(id);
-    return it == snapshots.end() ? nullptr : it->second;
+    return it == snapshots.end() ? Snapshot{} : it->second;
   }
 
   // --- worker: plans off the network thread and publishes snapshots ---
+  // Sessions that want the same goal (and the same need for method 1's path) share one plan.
+  std::map<std::uint64_t, Plan> plans;            // worker only
+  std::map<std::uint64_t, std::uint64_t> plan_of;  // session → plan, worker only
+  std::uint64_t next_plan = 1;
+
+  // Plans the published state of `pl` and hands it to every session of the plan.
+  void publish(Plan& pl) {
+    auto& P = *pl.planner;
+    auto d = std::make_shared<PlanData>();
+    d->solved = P.status() == planner::PlanStatus::Solved;
+    d->message = P.message();
+    d->goal = P.goal();
+    for (std::size_t i = 0; i < scene.obstacles.size(); ++i)
+      if (!scene.obstacles[i].pose.isApprox(original_poses[i], 1e-12))
+        d->moved.push_back({std::uint32_t(i), scene.obstacles[i].pose});
+    if (d->solved) {
+      d->model = planner::makeCellModel(P);
+      if (pl.with_path) d->path = planner::clearSolutionPath(P.scene(), P.init(), P.goal(), 0.5, 5.0);
+    }
+    pl.data = std::move(d);
+    std::lock_guard<std::mutex> l(snap_mutex);
+    for (std::uint64_t s : pl.sessions) {
+      auto& view = snapshots[s];
+      view = Snapshot{pl.data, view.epoch + 1};
+    }
+  }
+
+  void leave(std::uint64_t session) {
+    auto it = plan_of.find(session);
+    if (it == plan_of.end()) return;
+    auto p = plans.find(it->second);
+    plan_of.erase(it);
+    if (p == plans.end()) return;
+    p->second.sessions.erase(session);
+    if (p->second.sessions.empty()) plans.erase(p);
+  }
+
+  // Moves `session` to the plan for (goal, with_path): an existing one, or a new one planned now.
+  void join(std::uint64_t session, const Eigen::Vector3d& goal, bool with_path) {
+    leave(session);
+    for (auto& [id, pl] : plans) {
+      if (pl.with_path != with_path || (pl.planner->goal() - goal).norm() > 1e-12) continue;
+      pl.sessions.insert(session);
+      plan_of[session] = id;
+      std::lock_guard<std::mutex> l(snap_mutex);
+      auto& view = snapshots[session];
+      view = Snapshot{pl.data, view.epoch + 1};
+      return;
+    }
+    Plan pl;
+    pl.planner = std::make_unique<planner::KauthamPlanner>(scene, 1);
+    pl.planner->solve();
+    if ((pl.planner->goal() - goal).norm() > 1e-12) pl.planner->setGoal(goal);
+    pl.with_path = with_path;
+    pl.sessions.insert(session);
+    const std::uint64_t id = next_plan++;
+    plan_of[session] = id;
+    publish(plans.emplace(id, std::move(pl)).first->second);
+  }
+
   void worker() {
-    std::map<std::uint64_t, std::unique_ptr<planner::KauthamPlanner>> planners;
-    std::map<std::uint64_t, wire::Method> methods;
-    std::map<std::uint64_t, std::uint64_t> epochs;
     static const bool seeded = (planner::RoadmapPlanner::seed(1), true);
     (void)seeded;
-    auto publish = [&](std::uint64_t id) {
-      auto& P = *planners[id];
-      auto snap = std::make_shared<Snapshot>();
-      snap->epoch = ++epochs[id];
-      snap->solved = P.status() == planner::PlanStatus::Solved;
-      snap->message = P.message();
-      snap->goal = P.goal();
-      for (std::size_t i = 0; i < scene.obstacles.size(); ++i)
-        if (!scene.obstacles[i].pose.isApprox(original_poses[i], 1e-12))
-          snap->moved.push_back({std::uint32_t(i), scene.obstacles[i].pose});
-      if (snap->solved) {
-        snap->model = planner::makeCellModel(P);
-        if (methods[id] == wire::METHOD_PATH) {
-          snap->path = planner::clearSolutionPath(P.scene(), P.init(), P.goal(), 0.5, 5.0);
-        }
-      }
-      std::lock_guard<std::mutex> l(snap_mutex);
-      snapshots[id] = std::move(snap);
-    };
     for (;;) {
       Job j;
       {
@@ -189,55 +251,60 @@ struct PlanningServer::Impl {
       }
       const auto t0 = Clock::now();
       try {
-        runJob(j, planners, methods, publish);
+        runJob(j);
       } catch (const std::exception& ex) {  // a request the planner cannot take must not stop the server
         spdlog::error("worker: job {} for session {} failed: {}", int(j.kind), j.session, ex.what());
       }
-      spdlog::debug("worker: job {} for session {} in {:.1f} ms", int(j.kind), j.session,
-                    std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      spdlog::debug("worker: job {} for session {} in {:.1f} ms ({} plans)", int(j.kind), j.session,
+                    std::chrono::duration<double, std::milli>(Clock::now() - t0).count(), plans.size());
     }
   }
 
-  template <class Planners, class Methods, class Publish>
-  void runJob(const Job& j, Planners& planners, Methods& methods, Publish& publish) {
-    {
-      switch (j.kind) {
-        case Job::Open: {
-          auto P = std::make_unique<planner::KauthamPlanner>(scene, 1);
-          P->solve();
-          planners[j.session] = std::move(P);
-          methods[j.session] = j.method;
-          publish(j.session);
-          break;
+  void runJob(const Job& j) {
+    const auto current = [&]() -> Plan* {
+      auto it = plan_of.find(j.session);
+      return it == plan_of.end() ? nullptr : &plans.at(it->second);
+    };
+    switch (j.kind) {
+      case Job::Open: join(j.session, scene.goal, j.method == wire::METHOD_PATH); break;
+      case Job::Goal:
+        if (Plan* pl = current()) {
+          if (pl->sessions.size() == 1 && std::none_of(plans.begin(), plans.end(), [&](const auto& kv) {
+                return kv.second.with_path == pl->with_path && (kv.second.planner->goal() - j.v).norm() <= 1e-12;
+              })) {
+            pl->planner->setGoal(j.v);  // its own plan: one triangular solve re-targets it
+            publish(*pl);
+          } else {
+            join(j.session, j.v, pl->with_path);
+          }
         }
-        case Job::Goal:
-          if (planners.count(j.session)) {
-            planners[j.session]->setGoal(j.v);
-            publish(j.session);
-          }
-          break;
-        case Job::Method:
-          if (planners.count(j.session)) {
-            methods[j.session] = j.method;
-            publish(j.session);
-          }
-          break;
-        case Job::Obstacle:  // one world: every session's model changes
-          scene.obstacles.at(j.obstacle).pose = j.pose;
-          for (auto& [id, P] : planners) {
-            P->moveObstacle(j.obstacle, j.pose);
-            publish(id);
-          }
-          break;
-        case Job::Close:
-          planners.erase(j.session);
-          methods.erase(j.session);
-          {
+        break;
+      case Job::Method:
+        if (Plan* pl = current()) {
+          const bool with_path = j.method == wire::METHOD_PATH;
+          if (with_path != pl->with_path) {
+            join(j.session, pl->planner->goal(), with_path);
+          } else {  // the same plan: a new epoch, so the session gets a fresh window for its method
             std::lock_guard<std::mutex> l(snap_mutex);
-            snapshots.erase(j.session);
+            auto& view = snapshots[j.session];
+            view = Snapshot{pl->data, view.epoch + 1};
           }
-          break;
-      }
+        }
+        break;
+      case Job::Obstacle:  // one world: every plan changes
+        scene.obstacles.at(j.obstacle).pose = j.pose;
+        for (auto& [id, pl] : plans) {
+          pl.planner->moveObstacle(j.obstacle, j.pose);
+          publish(pl);
+        }
+        break;
+      case Job::Close:
+        leave(j.session);
+        {
+          std::lock_guard<std::mutex> l(snap_mutex);
+          snapshots.erase(j.session);
+        }
+        break;
     }
   }
 
@@ -371,11 +438,12 @@ struct PlanningServer::Impl {
   void makeWindow(Session& s, const Snapshot& snap, std::int32_t cur) {
     s.chain.clear();
     std::set<std::int32_t> ids;
-    for (std::int32_t c = cur, k = 0; c >= 0 && k <= cfg.window_ahead; c = snap.model.nextCell(c), ++k) {
+    const auto& model = snap->model;
+    for (std::int32_t c = cur, k = 0; c >= 0 && k <= cfg.window_ahead; c = model.nextCell(c), ++k) {
       s.chain.push_back(c);
       ids.insert(c);
-      for (std::int32_t j : snap.model.neighbours(c)) ids.insert(j);
-      if (c == snap.model.goal_cell) break;
+      for (std::int32_t j : model.neighbours(c)) ids.insert(j);
+      if (c == model.goal_cell) break;
     }
     s.ids.assign(ids.begin(), ids.end());
     s.window_no = s.window_epoch == snap.epoch && s.window_sent ? s.window_no + 1 : 0;
@@ -384,10 +452,10 @@ struct PlanningServer::Impl {
   }
 
   void sendWindow(Session& s, const Snapshot& snap, std::int32_t cur, std::int64_t echo) {
-    auto chunks = wire::encodeWindow(snap.model, s.ids, wire::WindowInfo{s.id, s.window_epoch, s.window_no, cur},
-                                     s.method == wire::METHOD_PATH ? std::span<const Eigen::Vector3d>(snap.path)
+    auto chunks = wire::encodeWindow(snap->model, s.ids, wire::WindowInfo{s.id, s.window_epoch, s.window_no, cur},
+                                     s.method == wire::METHOD_PATH ? std::span<const Eigen::Vector3d>(snap->path)
                                                                    : std::span<const Eigen::Vector3d>(),
-                                     snap.moved);
+                                     snap->moved);
     for (auto& e : chunks) {
       e.mutable_channel()->set_echo_device_time_ns(echo);
       send(s, e, wire::Stream::Channel);
@@ -406,7 +474,7 @@ struct PlanningServer::Impl {
     const auto snap = snapshot(s.id);
     wire::Envelope hb;
     hb.mutable_heartbeat()->set_device_time_ns(p.device_time_ns());
-    hb.mutable_heartbeat()->set_epoch(snap ? snap->epoch : 0);
+    hb.mutable_heartbeat()->set_epoch(snap.epoch);
     send(s, hb, wire::Stream::Pose);  // the answer first: the round trip is timed from it
     if (!snap || !snap->solved) return;
     const Eigen::Vector3d q = fromWire(p.position());
@@ -414,20 +482,20 @@ struct PlanningServer::Impl {
     const std::int32_t cur = snap->model.locate(q, hint);
     if (cur < 0) return;
     s.cell = cur;
-    const bool newEpoch = !s.window_sent || s.window_epoch != snap->epoch;
+    const bool newEpoch = !s.window_sent || s.window_epoch != snap.epoch;
     bool advanced = false;
     if (!newEpoch) {
       const auto it = std::find(s.chain.begin(), s.chain.end(), cur);
       advanced = it == s.chain.end() || int(it - s.chain.begin()) >= cfg.window_refresh;
     }
     if (newEpoch || advanced) {
-      makeWindow(s, *snap, cur);
-      sendWindow(s, *snap, cur, p.device_time_ns());
+      makeWindow(s, snap, cur);
+      sendWindow(s, snap, cur, p.device_time_ns());
       return;
     }
     const bool clientHas = p.has_window() && p.epoch() == s.window_epoch && p.window() == s.window_no;
     if (!clientHas && Clock::now() - s.window_at > std::chrono::duration<double, std::milli>(cfg.resend_ms))
-      sendWindow(s, *snap, s.chain.empty() ? cur : s.chain.front(), p.device_time_ns());
+      sendWindow(s, snap, s.chain.empty() ? cur : s.chain.front(), p.device_time_ns());
   }
 
   void onSession(Session& s, const wire::Envelope& e) {
@@ -481,7 +549,7 @@ struct PlanningServer::Impl {
         st->set_dropped_oversized(c.oversized);
         st->set_windows_sent(s.windows);
         const auto snap = snapshot(s.id);
-        st->set_epoch(snap ? snap->epoch : 0);
+        st->set_epoch(snap.epoch);
         send(s, r, wire::Stream::Control);
         break;
       }
@@ -558,7 +626,7 @@ PlanningServer::PlanningServer(const Scene& scene, const std::string& file, cons
 
 PlanningServer::~PlanningServer() = default;
 
-std::uint16_t PlanningServer::port() const noexcept { return wire::udpPort(*impl_->transport); }
+std::uint16_t PlanningServer::port() const noexcept { return impl_->udp_port; }
 std::string PlanningServer::describe() const { return impl_->transport->describe(); }
 
 ServerTotals PlanningServer::totals() const {
@@ -578,6 +646,7 @@ void PlanningServer::run(const std::atomic<bool>& stop) {
     I.transport->receive(20, on);
     if (Clock::now() - last > std::chrono::milliseconds(200)) {
       I.housekeeping();
+      I.transport->flush();
       last = Clock::now();
     }
   }

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "ariadne/haptic/operator.h"
+#include "ariadne/proto/impair.h"
 #include "ariadne/haptic/watchdog.h"
 #include "ariadne/proto/frame.h"
 
@@ -57,6 +58,7 @@ struct ClientConfig {
   std::vector<ObstacleMove> obstacle_moves;
   bool realtime = true;               // ask for SCHED_FIFO and mlockall
   OperatorParams op;                  // the simulated operator (--device sim)
+  wire::Impairment impairment;        // a bad network in front of the transport (tests, drills)
   std::uint32_t protocol_version = wire::kProtocolVersion;  // tests speak others
 };
 

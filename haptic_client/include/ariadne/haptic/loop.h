@@ -19,11 +19,14 @@ struct DeadlineStep {
 // keeps its phase (next = deadline + (missed + 1)·period). Real-time safe.
 DeadlineStep advanceDeadline(std::int64_t deadline_ns, std::int64_t end_ns, std::int64_t period_ns) noexcept;
 
-// Lateness of wake-ups: 1 µs bins up to 2 ms, then power-of-two bins. Fixed size, no allocation.
+// Lateness of wake-ups (and round trips): 1 µs bins up to 2 ms, then 16 bins per octave (about 4 %
+// wide) to beyond 30 s. Fixed size, no allocation.
 class LatenessHistogram {
  public:
   static constexpr int kLinearBins = 2000;
-  static constexpr int kLogBins = 24;  // 2 ms · 2^k, to beyond 30 s
+  static constexpr int kOctaves = 24;  // 2 ms · 2^k, to beyond 30 s
+  static constexpr int kPerOctave = 16;
+  static constexpr int kLogBins = kOctaves * kPerOctave;
   void clear() noexcept;
   void record(std::int64_t lateness_ns) noexcept;  // negative (early) counts as 0
   void merge(const LatenessHistogram& other) noexcept;

@@ -29,11 +29,14 @@ class LinkWatchdog {
   std::uint64_t fades() const noexcept { return fades_; }
   // Longest time from the start of a fade to gain 0, in seconds (0 when no fade finished).
   double longestFade() const noexcept { return longest_fade_; }
+  // Longest time from the last valid datagram to gain 0, in seconds: timeout plus fade, at most
+  // one tick late (0 when no fade finished).
+  double longestSilenceToZero() const noexcept { return longest_silence_; }
 
  private:
   WatchdogConfig c_;
   std::atomic<std::int64_t> last_ns_{0};
-  double gain_ = 1.0, fading_for_ = 0, longest_fade_ = 0;
+  double gain_ = 1.0, fading_for_ = 0, longest_fade_ = 0, longest_silence_ = 0;
   bool up_ = true, counted_ = false;
   std::uint64_t fades_ = 0;
 };

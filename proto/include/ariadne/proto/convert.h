@@ -1,6 +1,9 @@
 #pragma once
-// Eigen vectors to and from the wire's Vec3. Real-time safe (no allocation).
+// Eigen vectors to and from the wire's Vec3 (real-time safe: no allocation), and a method's name
+// on the command line to its wire value.
 #include <Eigen/Core>
+#include <stdexcept>
+#include <string>
 
 #include "ariadne.pb.h"
 
@@ -12,5 +15,14 @@ inline void toWire(Vec3* out, const Eigen::Vector3d& v) {
   out->set_z(v.z());
 }
 inline Eigen::Vector3d fromWire(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+// "none", "path", "balls", "channels". Setup: throws std::invalid_argument for anything else.
+inline Method methodOf(const std::string& m) {
+  if (m == "none") return METHOD_NONE;
+  if (m == "path") return METHOD_PATH;
+  if (m == "balls") return METHOD_BALLS;
+  if (m == "channels") return METHOD_CHANNELS;
+  throw std::invalid_argument("unknown method '" + m + "' (expected none, path, balls or channels)");
+}
 
 }  // namespace ariadne::wire

@@ -23,6 +23,8 @@ struct DdsSettings {
 // Cyclone's reason.
 std::unique_ptr<ServerTransport> makeDdsServer(const std::string& scene_name, const DdsSettings& s = {});
 std::unique_ptr<ClientTransport> makeDdsClient(const std::string& scene_name, const DdsSettings& s = {});
+// n client sessions on one participant, each under its own key (the link test).
+std::unique_ptr<ClientGroup> makeDdsClientGroup(const std::string& scene_name, const DdsSettings& s, std::size_t n);
 
 // Deadline misses the transport has seen on its incoming pose stream (for reports and tests).
 std::uint64_t ddsDeadlineMisses(const ServerTransport& t);

@@ -30,6 +30,8 @@ class ServerTransport {
   virtual void send(PeerId peer, Stream stream, std::span<const std::uint8_t> datagram) = 0;
   virtual std::string peerName(PeerId peer) const = 0;  // for logs
   virtual std::string describe() const = 0;             // e.g. "127.0.0.1:7700"
+  // What send() may have queued goes out now (UDP batches sends within a receive()).
+  virtual void flush() {}
   // The session of `peer` ended: drop what the transport keeps for it (DDS: its instances).
   virtual void forget(PeerId peer) {}
   // Datagrams the transport itself refused (larger than its buffer, ...), counted as oversized.
@@ -47,6 +49,22 @@ class ClientTransport {
   virtual std::string describe() const = 0;
   // Waits up to timeout_ms until a server can hear this side (DDS: discovery has matched a
   // server's reader; UDP: at once). False when none did: datagrams sent now may be lost.
+  virtual bool ready(double timeout_ms) { return true; }
+};
+
+// Many client sessions from one process behind one wait: the link test's load. Member i is what
+// one ClientTransport would be (over UDP its own socket and port, over DDS its own client key).
+class ClientGroup {
+ public:
+  virtual ~ClientGroup() = default;
+  virtual std::size_t size() const = 0;
+  // Waits up to timeout_ms for any member's datagram, then hands the waiting ones to
+  // on(member, bytes): at most kMaxDrain per call.
+  static constexpr int kMaxDrain = 1024;
+  virtual void receive(double timeout_ms,
+                       const std::function<void(std::size_t, std::span<const std::uint8_t>)>& on) = 0;
+  virtual void send(std::size_t member, Stream stream, std::span<const std::uint8_t> datagram) = 0;
+  virtual std::string describe() const = 0;
   virtual bool ready(double timeout_ms) { return true; }
 };
 

@@ -15,5 +15,7 @@ std::unique_ptr<ServerTransport> makeUdpServer(const std::string& host, std::uin
 std::uint16_t udpPort(const ServerTransport& t);
 // Setup: resolves and connects. Throws std::runtime_error naming the address.
 std::unique_ptr<ClientTransport> makeUdpClient(const std::string& host, std::uint16_t port);
+// Setup: n connected sockets, one per member (the link test). Throws std::runtime_error.
+std::unique_ptr<ClientGroup> makeUdpClientGroup(const std::string& host, std::uint16_t port, std::size_t n);
 
 }  // namespace ariadne::wire

@@ -12,6 +12,7 @@
 
 #include "ariadne/common/scene.h"
 #include "ariadne/proto/frame.h"
+#include "ariadne/proto/impair.h"
 
 namespace ariadne::server {
 
@@ -27,6 +28,7 @@ struct ServerConfig {
   double session_timeout_s = 10;       // forget a session silent this long
   int max_sessions = 64;
   std::uint32_t update_period_us = 4000;  // what the client may expect between answers
+  wire::Impairment impairment;         // a bad network in front of the transport (tests, drills)
 
   // Reads a YAML file of the fields above (except key, host and port). Throws InputError naming
   // the file, line and field for an unknown field or a bad value.

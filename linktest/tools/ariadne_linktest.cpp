@@ -1,0 +1,139 @@
+// ariadne-linktest --server HOST:PORT | --scene NAME  [--transport udp|dds] --clients N --rate HZ
+//                  --duration S [--key-file K | --insecure] [--loss P --delay-ms D --jitter-ms J
+//                  --reorder P --duplicate P --corrupt P --outage T:D] [--json FILE|-]
+//                  [--require EXPR ...] [--threads T] [--server-pid PID] [--dds-domain D]
+// Loads a running planning server with N real sessions (docs/operations.md). Exit codes:
+// 0 every requirement held, 1 could not run, 2 bad input, 3 a requirement failed,
+// 4 some sessions never opened.
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <csignal>
+#include <iostream>
+
+#include "ariadne/common/output.h"
+#include "ariadne/linktest/linktest.h"
+#include "ariadne/proto/address.h"
+#include "ariadne/proto/convert.h"
+
+namespace {
+std::atomic<bool> g_stop{false};
+void onSignal(int) { g_stop = true; }
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace ariadne;
+  CLI::App app{"Ariadne link load test: N authenticated sessions stream poses at a running planning server."};
+  linktest::LinkTestConfig cfg;
+  std::string serverAddr, keyFile, jsonPath, method = "channels";
+  std::vector<std::string> requires_;
+  bool insecure = false, quiet = false;
+  app.add_option("--server", serverAddr, "HOST:PORT of the planning server (udp)");
+  app.add_option("--scene", cfg.scene_name, "the scene whose server to load (dds)");
+  app.add_option("--transport", cfg.transport, "udp or dds")->check(CLI::IsMember({"udp", "dds"}))->capture_default_str();
+  app.add_option("--dds-domain", cfg.dds_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  app.add_option("--clients", cfg.clients, "sessions to open")->required()->check(CLI::Range(1, 100000));
+  app.add_option("--rate", cfg.rate_hz, "poses per second, each session")->check(CLI::Range(0.1, 100000.0))
+      ->capture_default_str();
+  app.add_option("--duration", cfg.duration_s, "seconds of streaming")->check(CLI::Range(0.1, 86400.0))
+      ->capture_default_str();
+  app.add_option("--key-file", keyFile, "pre-shared key: hex on one line");
+  app.add_flag("--insecure", insecure, "run without authentication");
+  app.add_option("--method", method, "the guidance method each session asks for")
+      ->check(CLI::IsMember({"none", "path", "balls", "channels"}))->capture_default_str();
+  app.add_option("--json", jsonPath, "write the report to FILE, or - for standard output");
+  app.add_option("--require", requires_, "pass/fail criterion KEY OP NUMBER, e.g. 'rtt_p99_us<2000' (repeatable)");
+  app.add_option("--threads", cfg.threads, "sender threads")->check(CLI::Range(1, 64))->capture_default_str();
+  app.add_option("--server-pid", cfg.server_pid, "the server's pid, for its CPU (found by port over udp)");
+  app.add_option("--handshake-timeout", cfg.handshake_timeout_s, "seconds to open every session")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_flag("--quiet", quiet, "no progress line");
+  wire::ImpairmentOptions impair;
+  wire::addImpairmentOptions(app, impair);
+  std::vector<linktest::Requirement> reqs;
+  try {
+    app.parse(argc, argv);
+    if (cfg.transport == "udp") {
+      if (serverAddr.empty()) throw std::invalid_argument("--server HOST:PORT is required over udp");
+      std::tie(cfg.host, cfg.port) = wire::splitHostPort("--server", serverAddr);
+    } else if (cfg.scene_name.empty()) {
+      throw std::invalid_argument("--transport dds needs --scene NAME (the scene whose server to load)");
+    }
+    for (const auto& r : requires_) reqs.push_back(linktest::Requirement::parse(r));
+    cfg.impairment = wire::finishImpairment(impair);
+    cfg.key = wire::keyOption(keyFile, insecure);
+    cfg.method = wire::methodOf(method);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "ariadne-linktest: " << e.what() << "\n";
+    return linktest::kBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "ariadne-linktest: " << e.what() << "\n";
+    return linktest::kBadInput;
+  }
+  spdlog::set_level(spdlog::level::warn);
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  const bool terminal = isatty(STDERR_FILENO) && !quiet;
+  nlohmann::json report;
+  try {
+    if (!cfg.impairment.any()) cfg.impairment.seed = 1;
+    if (terminal)
+      std::cerr << "ariadne-linktest: " << cfg.clients << " sessions at " << cfg.rate_hz << " Hz for "
+                << cfg.duration_s << " s over " << cfg.transport << " (impairment: " << cfg.impairment.describe()
+                << ")\n";
+    report = linktest::runLinkTest(
+        cfg, terminal ? std::function<void(const std::string&)>([](const std::string& l) { std::cerr << l << "\n"; })
+                      : std::function<void(const std::string&)>(),
+        g_stop);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "ariadne-linktest: " << e.what() << "\n";
+    return linktest::kBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "ariadne-linktest: " << e.what() << "\n";
+    return linktest::kCannotRun;
+  }
+  bool allHeld = true;
+  report["requirements"] = nlohmann::json::array();
+  for (const auto& r : reqs) {
+    const double v = linktest::reportValue(report, r.key);
+    const bool held = r.holds(v);
+    allHeld = allHeld && held;
+    report["requirements"].push_back({{"require", r.text}, {"measured", std::isfinite(v) ? nlohmann::json(v) : nullptr},
+                                      {"held", held}});
+  }
+  const bool allOpened = report["sessions"].get<std::size_t>() == cfg.clients;
+  report["passed"] = allHeld && allOpened;
+  std::ostream& human = jsonPath == "-" ? std::cerr : std::cout;
+  char line[320];
+  std::snprintf(line, sizeof line,
+                "%zu/%zu sessions, %s, %.0f Hz: sent %llu, received %llu, loss %.4f %%, rtt p50 %.0f p90 %.0f p99 %.0f "
+                "max %.0f us, reordered %llu, duplicates %llu",
+                report["sessions"].get<std::size_t>(), cfg.clients, cfg.transport.c_str(), cfg.rate_hz,
+                report["sent"].get<unsigned long long>(), report["received"].get<unsigned long long>(),
+                100 * report["loss"].get<double>(), report["rtt_us"]["p50"].get<double>(),
+                report["rtt_us"]["p90"].get<double>(), report["rtt_us"]["p99"].get<double>(),
+                report["rtt_us"]["max"].get<double>(), report["reordered"].get<unsigned long long>(),
+                report["duplicates"].get<unsigned long long>());
+  human << line << "\n";
+  if (report["server_cpu_percent"].is_number())
+    human << "server cpu " << int(report["server_cpu_percent"].get<double>()) << " % of one core (pid "
+          << report["server_pid"] << "), linktest " << int(report["linktest_cpu_percent"].get<double>()) << " %\n";
+  for (const auto& r : report["requirements"])
+    human << (r["held"].get<bool>() ? "held:   " : "FAILED: ") << r["require"].get<std::string>() << " (measured "
+          << r["measured"] << ")\n";
+  if (!allOpened) {
+    human << "sessions not opened:";
+    for (const auto& [why, n] : report["refused"].items()) human << " " << why << " (" << n << ")";
+    human << "\n";
+  }
+  if (!jsonPath.empty() && !writeReport(jsonPath, report.dump(2) + "\n")) {
+    std::cerr << "ariadne-linktest: cannot write " << jsonPath << "\n";
+    return linktest::kCannotRun;
+  }
+  if (!allHeld) return linktest::kRequirementFailed;
+  if (!allOpened) return linktest::kSessionsFailed;
+  return linktest::kPassed;
+}
