@@ -9,3 +9,6 @@ target_link_libraries(bench_guidance PRIVATE ariadne_planner ariadne_warnings)
 add_executable(bench_link bench_link.cpp)
 target_compile_definitions(bench_link PRIVATE ARIADNE_SCENE_DIR="${PROJECT_SOURCE_DIR}/configs/scenes")
 target_link_libraries(bench_link PRIVATE ariadne_server ariadne_haptic Threads::Threads ariadne_warnings)
+
+add_executable(bench_udp_floor bench_udp_floor.cpp)
+target_link_libraries(bench_udp_floor PRIVATE CLI11::CLI11 Threads::Threads ariadne_warnings)

@@ -26,6 +26,7 @@
 #include "ariadne/proto/link.h"
 #include "ariadne/proto/udp_transport.h"
 #include "ariadne/server/server.h"
+#include "loopback_socket.h"
 
 using namespace ariadne;
 
@@ -33,17 +34,7 @@ namespace {
 
 std::int64_t now() { return haptic::MonotonicClock{}.now(); }
 
-int udpSocket(sockaddr_in* bound) {
-  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t n = sizeof a;
-  getsockname(fd, reinterpret_cast<sockaddr*>(&a), &n);
-  if (bound) *bound = a;
-  return fd;
-}
+using bench::loopbackUdpSocket;
 
 // Waits for one datagram (ppoll, as the client's network thread does) up to 100 ms.
 long waitReceive(int fd, std::uint8_t* buf, std::size_t cap) {
@@ -80,7 +71,7 @@ int main(int argc, char** argv) {
   }
   // The floor: an echo thread on a blocking socket.
   sockaddr_in echoAddr{};
-  const int echoFd = udpSocket(&echoAddr);
+  const int echoFd = loopbackUdpSocket(&echoAddr);
   std::atomic<bool> stop{false};
   std::thread echo([&] {
     std::uint8_t buf[2048];
@@ -107,7 +98,7 @@ int main(int argc, char** argv) {
   ds.domain = domain;
   const auto link_t = dds ? wire::makeDdsClient(scene.name, ds) : wire::makeUdpClient("127.0.0.1", srv.port());
   link_t->ready(5000);
-  const int fd = udpSocket(nullptr);  // the bare ping-pong's side
+  const int fd = loopbackUdpSocket(nullptr);  // the bare ping-pong's side
   std::uint8_t buf[65536];
   auto waitLink = [&](std::uint8_t* b, std::size_t cap) -> long {
     if (!link_t->wait(100)) return -1;

@@ -1,5 +1,7 @@
 #include "ariadne/linktest/linktest.h"
 
+#include <sys/prctl.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -29,7 +31,7 @@ const std::vector<std::string>& Requirement::keys() {
   static const std::vector<std::string> k{"loss",        "rtt_p50_us", "rtt_p90_us",  "rtt_p99_us",
                                           "rtt_max_us",  "sent",       "received",    "sessions",
                                           "reordered",   "duplicates", "server_cpu_percent",
-                                          "generator_late_sends", "worst_second_loss"};
+                                          "server_cpu_us_per_pose", "generator_late_sends", "worst_second_loss"};
   return k;
 }
 
@@ -433,6 +435,7 @@ nlohmann::json runLinkTest(const LinkTestConfig& cfg, const std::function<void(c
   std::vector<std::thread> pool;
   for (int t = 0; t < threads; ++t)
     pool.emplace_back([&, t] {
+      prctl(PR_SET_TIMERSLACK, 1000UL);  // wake within 1 µs of a pose's time, not the default 50 µs
       try {
         senders[std::size_t(t)]->open();
       } catch (const std::exception& ex) {
@@ -559,9 +562,13 @@ nlohmann::json runLinkTest(const LinkTestConfig& cfg, const std::function<void(c
   if (serverPid > 0 && serverCpu0 >= 0 && serverCpu1 >= 0) {
     j["server_pid"] = serverPid;
     j["server_cpu_percent"] = 100.0 * (serverCpu1 - serverCpu0) / measured;
+    // The server's whole CPU per answered pose: what one core of it can carry, whatever limits
+    // the load generator on the same machine.
+    j["server_cpu_us_per_pose"] = answered ? 1e6 * (serverCpu1 - serverCpu0) / double(answered) : 0.0;
   } else {
     j["server_pid"] = nullptr;
     j["server_cpu_percent"] = nullptr;
+    j["server_cpu_us_per_pose"] = nullptr;
   }
   j["linktest_cpu_percent"] = 100.0 * (selfCpu1 - selfCpu0) / measured;
   j["threads"] = threads;

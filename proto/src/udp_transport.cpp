@@ -17,6 +17,7 @@
 #include <boost/asio.hpp>
 #include <cmath>
 #include <map>
+#include <unordered_map>
 #include <stdexcept>
 #include <vector>
 
@@ -123,16 +124,46 @@ class UdpServer final : public ServerTransport {
   std::uint16_t port() const { return socket_.local_endpoint().port(); }
 
  private:
+  // A source address as a hash key: family, port and address bytes.
+  struct Source {
+    std::uint64_t hi = 0, lo = 0;
+    bool operator==(const Source&) const = default;
+  };
+  struct SourceHash {
+    std::size_t operator()(const Source& k) const noexcept { return std::size_t(k.hi * 0x9E3779B97F4A7C15ull ^ k.lo); }
+  };
+  static Source sourceOf(const sockaddr_storage& from) {
+    Source k;
+    if (from.ss_family == AF_INET) {
+      const auto& a = reinterpret_cast<const sockaddr_in&>(from);
+      k.lo = (std::uint64_t(a.sin_addr.s_addr) << 16) | a.sin_port;
+      k.hi = AF_INET;
+    } else {
+      const auto& a = reinterpret_cast<const sockaddr_in6&>(from);
+      std::memcpy(&k.hi, a.sin6_addr.s6_addr, 8);
+      std::memcpy(&k.lo, a.sin6_addr.s6_addr + 8, 8);
+      k.hi ^= std::uint64_t(a.sin6_port) << 48;  // collisions only cost a lookup miss, never a wrong peer:
+      k.lo ^= std::uint64_t(a.sin6_scope_id);    // the table maps to the exact endpoint below
+    }
+    return k;
+  }
   PeerId idOf(const sockaddr_storage& from, socklen_t len) {
     udp::endpoint e;
     if (len > e.capacity()) return 0;
+    const Source k = sourceOf(from);
+    if (auto it = ids_.find(k); it != ids_.end()) {
+      const auto& known = peers_[it->second - 1];
+      if (known.size() == len && std::memcmp(known.data(), &from, len) == 0) return it->second;
+    }
     std::memcpy(e.data(), &from, len);
     e.resize(len);
-    auto it = ids_.find(e);
-    if (it != ids_.end()) return it->second;
+    if (auto it = exact_.find(e); it != exact_.end()) return it->second;  // a rare hash collision
     if (peers_.size() >= kMaxPeers) return 0;  // a flood of spoofed sources cannot grow the table
     peers_.push_back(e);
-    return ids_[e] = peers_.size();
+    const PeerId id = peers_.size();
+    exact_[e] = id;
+    ids_.try_emplace(k, id);
+    return id;
   }
 
   static constexpr std::size_t kMaxPeers = 1u << 16;
@@ -145,7 +176,8 @@ class UdpServer final : public ServerTransport {
   std::array<sockaddr_storage, kBatch> in_from_{};
   std::array<std::array<std::uint8_t, kSlot>, kBatch> in_buf_{}, out_buf_{};
   std::size_t out_count_ = 0;
-  std::map<udp::endpoint, PeerId> ids_;
+  std::unordered_map<Source, PeerId, SourceHash> ids_;  // the fast path
+  std::map<udp::endpoint, PeerId> exact_;              // every endpoint seen, exactly
   std::vector<udp::endpoint> peers_;
   std::atomic<std::uint64_t> oversized_{0};
 };
@@ -214,6 +246,11 @@ class UdpGroup final : public ClientGroup {
         throw std::runtime_error(std::string("epoll_ctl: ") + std::strerror(errno));
     }
     events_.resize(std::min<std::size_t>(n, 1024));
+    for (std::size_t k = 0; k < kPerMember; ++k) {
+      iov_[k] = {bufs_[k].data(), bufs_[k].size()};
+      msgs_[k].msg_hdr.msg_iov = &iov_[k];
+      msgs_[k].msg_hdr.msg_iovlen = 1;
+    }
   }
   ~UdpGroup() override {
     for (int fd : fds_) ::close(fd);
@@ -226,14 +263,15 @@ class UdpGroup final : public ClientGroup {
     timespec ts{time_t(t / 1000), long(std::fmod(t, 1000.0) * 1e6)};
     int n = epoll_pwait2(epoll_, events_.data(), int(events_.size()), &ts, nullptr);
     if (n < 0 && errno == ENOSYS) n = epoll_wait(epoll_, events_.data(), int(events_.size()), int(std::ceil(t)));
+    // Every ready member drained in one call each (recvmmsg): a short count says it is empty,
+    // so no call is spent learning that.
     int taken = 0;
-    for (int k = 0; k < n; ++k) {
+    for (int k = 0; k < n && taken < kMaxDrain; ++k) {
       const std::size_t m = events_[std::size_t(k)].data.u64;
-      for (; taken < kMaxDrain; ++taken) {
-        const ssize_t got = ::recv(fds_[m], rx_.data(), rx_.size(), 0);
-        if (got < 0) break;
-        on(m, std::span<const std::uint8_t>(rx_.data(), std::size_t(got)));
-      }
+      const int got = recvmmsg(fds_[m], msgs_.data(), unsigned(kPerMember), MSG_DONTWAIT, nullptr);
+      for (int i = 0; i < got; ++i)
+        on(m, std::span<const std::uint8_t>(bufs_[std::size_t(i)].data(), msgs_[std::size_t(i)].msg_len));
+      taken += std::max(got, 0);
     }
   }
   void send(std::size_t member, Stream, std::span<const std::uint8_t> d) override {
@@ -246,7 +284,10 @@ class UdpGroup final : public ClientGroup {
   int epoll_ = -1;
   std::vector<int> fds_;
   std::vector<epoll_event> events_;
-  std::array<std::uint8_t, 65536> rx_{};
+  static constexpr std::size_t kPerMember = 8;
+  std::array<std::array<std::uint8_t, 2048>, kPerMember> bufs_{};
+  std::array<iovec, kPerMember> iov_{};
+  std::array<mmsghdr, kPerMember> msgs_{};
 };
 
 }  // namespace
