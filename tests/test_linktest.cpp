@@ -100,6 +100,17 @@ TEST_P(LinkTest, ImpairedLinkShowsItsLossAndDelayInTheReport) {
   EXPECT_NE(j["impairment"]["applied"].get<std::string>().find("loss 0.2"), std::string::npos);
 }
 
+TEST_P(LinkTest, ImpairmentInTheServerShowsToTheLinkTestToo) {
+  // The same shim in front of the server's transport: both ways, loss on the server's side.
+  Server s(transport(), "lt-server-impair", 0, "maze2d.xml", false, {"--loss", "0.2", "--impair-seed", "5"});
+  ASSERT_TRUE(s.up) << s.proc->output();
+  EXPECT_NE(s.proc->output().find("link impaired: loss 0.200"), std::string::npos) << s.proc->output();
+  const auto o = runLinktest(s, "server-impair", {"--clients", "2", "--rate", "500", "--duration", "2"});
+  ASSERT_EQ(o.code, 0) << o.output;
+  EXPECT_NEAR(o.report["loss"].get<double>(), 0.36, 0.054) << o.report.dump(2);
+  EXPECT_EQ(o.report["impairment"]["lost"], 0);  // none of it on the linktest's side
+}
+
 INSTANTIATE_TEST_SUITE_P(Transports, LinkTest, ::testing::Values("udp", "dds"),
                          [](const auto& info) { return std::string(info.param); });
 
