@@ -15,6 +15,17 @@ if(ARIADNE_SANITIZE)
   add_link_options(-fsanitize=${ARIADNE_SANITIZE})
 endif()
 
+# libFuzzer targets (tests/fuzz, scripts/fuzz.sh): clang only, in their own build directory.
+# Everything is built with coverage, ASan and UBSan (UB aborts); the fuzz targets add libFuzzer's main.
+option(ARIADNE_FUZZ "Build the libFuzzer targets in tests/fuzz (clang; scripts/fuzz.sh sets it)" OFF)
+if(ARIADNE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang" OR NOT CMAKE_C_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "ARIADNE_FUZZ needs clang: CC=clang-14 CXX=clang++-14 cmake -DARIADNE_FUZZ=ON ...")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(fcl REQUIRED)
 find_package(tinyxml2 REQUIRED)
@@ -43,4 +54,7 @@ add_subdirectory(linktest)
 
 enable_testing()
 add_subdirectory(tests)
+if(ARIADNE_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()
 add_subdirectory(bench)

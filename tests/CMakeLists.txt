@@ -55,3 +55,18 @@ foreach(t test_linktest test_faults)
 endforeach()
 gtest_discover_tests(test_linktest DISCOVERY_TIMEOUT 60 PROPERTIES LABELS system TIMEOUT 120)
 gtest_discover_tests(test_faults DISCOVERY_TIMEOUT 60 PROPERTIES LABELS faults TIMEOUT 150)
+
+# The soak (scripts/soak.sh): 60 s each transport in CI (label soak60, its own CI step), 10 minutes
+# by hand (label soak). scripts/test.sh runs neither.
+foreach(transport udp dds)
+  foreach(seconds 60 600)
+    add_test(NAME soak_${transport}_${seconds}s COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh ${seconds} ${transport})
+    if(seconds EQUAL 60)
+      set(label soak60)
+    else()
+      set(label soak)
+    endif()
+    set_tests_properties(soak_${transport}_${seconds}s PROPERTIES LABELS ${label} TIMEOUT 1200 RUN_SERIAL TRUE
+                         ENVIRONMENT BUILD_DIR=${CMAKE_BINARY_DIR})
+  endforeach()
+endforeach()

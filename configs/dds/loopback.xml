@@ -17,5 +17,10 @@
         <Peer address="127.0.0.1"/>
       </Peers>
     </Discovery>
+    <Internal>
+      <!-- 1 MiB by default: a burst of poses from many sessions overflowed it while the receive
+           thread waited for a core, and best-effort samples were lost (ariadne-linktest, soak). -->
+      <SocketReceiveBufferSize min="4MiB"/>
+    </Internal>
   </Domain>
 </CycloneDDS>

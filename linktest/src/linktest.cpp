@@ -1,6 +1,7 @@
 #include "ariadne/linktest/linktest.h"
 
 #include <sys/prctl.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -31,7 +32,8 @@ const std::vector<std::string>& Requirement::keys() {
   static const std::vector<std::string> k{"loss",        "rtt_p50_us", "rtt_p90_us",  "rtt_p99_us",
                                           "rtt_max_us",  "sent",       "received",    "sessions",
                                           "reordered",   "duplicates", "server_cpu_percent",
-                                          "server_cpu_us_per_pose", "generator_late_sends", "worst_second_loss"};
+                                          "server_cpu_us_per_pose", "generator_late_sends",
+                                          "server_rss_growth_kb", "linktest_rss_growth_kb", "worst_second_loss"};
   return k;
 }
 
@@ -461,8 +463,22 @@ nlohmann::json runLinkTest(const LinkTestConfig& cfg, const std::function<void(c
   // The progress line, once a second, while the streams run.
   std::int64_t nextLine = start + 1'000'000'000;
   const std::int64_t end = start + std::int64_t(cfg.duration_s * 1e9);
+  // Resident memory, once a second; growth is counted from the end of a warm-up (a tenth of the
+  // run, at least 1 s), after the first windows and buffers are allocated (a soak's measure).
+  const int self = int(getpid());
+  const std::int64_t warmEnd = start + std::int64_t(std::max(1.0, 0.1 * cfg.duration_s) * 1e9);
+  std::int64_t nextSample = start, serverWarm = -1, serverRss = -1, serverMax = -1, selfWarm = -1, selfRss = -1,
+               selfMax = -1;
   while (nowNs() < end && !stop.load()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (nowNs() >= nextSample) {
+      serverRss = rssKb(serverPid);
+      selfRss = rssKb(self);
+      serverMax = std::max(serverMax, serverRss);
+      selfMax = std::max(selfMax, selfRss);
+      if (serverWarm < 0 && nowNs() >= warmEnd) serverWarm = serverRss, selfWarm = selfRss;
+      nextSample += 1'000'000'000;
+    }
     if (nowNs() < nextLine || !progress || sessions == 0) continue;
     std::uint64_t sent = 0, answered = 0;
     LatenessHistogram h;
@@ -571,6 +587,14 @@ nlohmann::json runLinkTest(const LinkTestConfig& cfg, const std::function<void(c
     j["server_cpu_us_per_pose"] = nullptr;
   }
   j["linktest_cpu_percent"] = 100.0 * (selfCpu1 - selfCpu0) / measured;
+  const auto memory = [](std::int64_t warm, std::int64_t last, std::int64_t max) {
+    return warm < 0 || last < 0 ? nlohmann::json(nullptr)
+                                : nlohmann::json{{"after_warmup", warm}, {"end", last}, {"max", max}};
+  };
+  j["server_rss_kb"] = memory(serverWarm, serverRss, serverMax);
+  j["server_rss_growth_kb"] = serverWarm >= 0 && serverRss >= 0 ? nlohmann::json(serverRss - serverWarm) : nullptr;
+  j["linktest_rss_kb"] = memory(selfWarm, selfRss, selfMax);
+  j["linktest_rss_growth_kb"] = selfWarm >= 0 && selfRss >= 0 ? nlohmann::json(selfRss - selfWarm) : nullptr;
   j["threads"] = threads;
   j["impairment"] = {{"applied", cfg.impairment.describe()}, {"passed", imp.passed},   {"lost", imp.lost},
                      {"outage_lost", imp.outage_lost},       {"duplicated", imp.duplicated},

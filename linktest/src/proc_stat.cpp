@@ -65,6 +65,14 @@ double cpuSeconds(int pid) {
   return (utime + stime) / double(sysconf(_SC_CLK_TCK));
 }
 
+std::int64_t rssKb(int pid) {
+  if (pid <= 0) return -1;
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("VmRSS:", 0) == 0) return std::stoll(line.substr(6));
+  return -1;
+}
+
 double selfCpuSeconds() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);

@@ -9,6 +9,8 @@ namespace ariadne::linktest {
 int pidOfUdpPort(std::uint16_t port);
 // User plus system CPU seconds `pid` has used, or -1 when it cannot be read.
 double cpuSeconds(int pid);
+// Resident memory of `pid` in KiB (VmRSS), or -1 when it cannot be read.
+std::int64_t rssKb(int pid);
 // This process's own user plus system CPU seconds.
 double selfCpuSeconds();
 

@@ -3,7 +3,7 @@
 // the scene's name alone (the topics are named after the scene), so several servers with
 // different scenes and several clients share a domain. Each stream has its own topic and QoS:
 //   control  reliable, volatile, keep last 32;
-//   pose     best effort, keep last 8 per client (a late wake-up loses nothing), with a deadline;
+//   pose     best effort, keep last 64 per client (a late wake-up loses nothing), with a deadline;
 //   channel  reliable, transient-local, keep last 64 per client: a client that joins late or
 //            reconnects gets the current window at once.
 // The standard CYCLONEDDS_URI configures interfaces and discovery (configs/dds/).

@@ -1,0 +1,112 @@
+#!/usr/bin/env bash
+# The whole suite under a sanitizer, in its own build directory:
+#   scripts/sanitize.sh asan [ctest args...]   AddressSanitizer + UndefinedBehaviorSanitizer + LeakSanitizer
+#   scripts/sanitize.sh tsan [ctest args...]   ThreadSanitizer
+# Builds into build-asan/ or build-tsan/ (BUILD_DIR overrides) with gcc and the flags on the command
+# line (CMakeLists.txt is not touched), then runs ctest there: everything but the soak, fuzz-long and
+# bench labels unless ctest arguments are given (then exactly those, e.g. `-L unit`).
+# Any report fails: the test binaries and every child process they spawn (ariadne-server,
+# -client, -linktest from the same build) inherit the options below, stop at the first report
+# with a non-zero exit code the tests check, and write the report to stderr (into the test's
+# output, or into the child's log file, which the tests print on failure). As a safety net for
+# children whose exit code a test does not check, every child log is kept under the run's own
+# TMPDIR and scanned afterwards; a report found there fails the run too.
+# Process tests (labels system, faults) run one at a time after the rest (SANITIZE_PROCESS_JOBS,
+# default 1): under a sanitizer their real-time clients and servers are 2-15x slower, and two of
+# them side by side on 2 cores miss their own time limits (docs in the report of issue 8).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$PWD
+
+kind=${1:-}
+case "$kind" in
+  asan)
+    FLAGS="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
+    LINK="-fsanitize=address,undefined"
+    ;;
+  tsan)
+    FLAGS="-fsanitize=thread -fno-omit-frame-pointer"
+    LINK="-fsanitize=thread"
+    ;;
+  *)
+    echo "usage: scripts/sanitize.sh asan|tsan [ctest args...]" >&2
+    exit 2
+    ;;
+esac
+shift
+
+bash scripts/setup.sh
+
+SUPP="$ROOT/tests/sanitizers"
+# Runtime options, exported for the build too (gtest_discover_tests runs each test binary once).
+#  exitcode=66: a report ends the process with 66, which no test expects (they check 0, 1, 2, 3, 4).
+#  halt_on_error=1: stop at the first report, so nothing after it can mask it.
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:exitcode=66:report_error_type=1"
+export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:exitcode=66:abort_on_error=0:detect_stack_use_after_return=1:check_initialization_order=1:strict_init_order=1:detect_invalid_pointer_pairs=0:print_summary=1"
+export LSAN_OPTIONS="suppressions=$SUPP/lsan.supp:print_suppressions=0:exitcode=66"
+export TSAN_OPTIONS="suppressions=$SUPP/tsan.supp:print_suppressions=0:halt_on_error=1:exitcode=66:second_deadlock_stack=1:history_size=4"
+
+# TSan maps its shadow at fixed addresses; kernels with more ASLR entropy than gcc 12's TSan knows
+# (vm.mmap_rnd_bits > 28, e.g. Ubuntu 24.04's 32) make every instrumented program die with
+# "FATAL: ThreadSanitizer: unexpected memory mapping". Probe once; if it happens, run this whole
+# script (build included: test discovery runs the binaries) without ASLR (`setarch -R`, inherited
+# by every child process).
+if [ "$kind" = tsan ] && [ -z "${ARIADNE_SANITIZE_NO_ASLR:-}" ]; then
+  probe=$(mktemp -d)
+  printf 'int main(){return 0;}\n' >"$probe/p.c"
+  gcc -fsanitize=thread "$probe/p.c" -o "$probe/p"
+  if ! "$probe/p" >"$probe/out" 2>&1; then
+    if grep -q "unexpected memory mapping" "$probe/out" && command -v setarch >/dev/null; then
+      rm -rf "$probe"
+      echo "sanitize.sh: TSan cannot map its shadow with ASLR on (vm.mmap_rnd_bits=$(sysctl -n vm.mmap_rnd_bits 2>/dev/null || echo ?)); running without ASLR (setarch -R)"
+      ARIADNE_SANITIZE_NO_ASLR=1 exec setarch "$(uname -m)" -R "$0" "$kind" "$@"
+    fi
+    cat "$probe/out" >&2
+    rm -rf "$probe"
+    echo "sanitize.sh: a TSan-built program does not run here" >&2
+    exit 1
+  fi
+  rm -rf "$probe"
+fi
+
+BUILD=${BUILD_DIR:-build-$kind}
+t0=$(date +%s)
+cmake -S . -B "$BUILD" -G Ninja \
+  -DCMAKE_C_COMPILER=gcc -DCMAKE_CXX_COMPILER=g++ \
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_C_FLAGS="$FLAGS" -DCMAKE_CXX_FLAGS="$FLAGS" \
+  -DCMAKE_EXE_LINKER_FLAGS="$LINK" -DCMAKE_SHARED_LINKER_FLAGS="$LINK" >/dev/null
+cmake --build "$BUILD" -j"$(nproc)"
+t1=$(date +%s)
+echo "sanitize.sh: $kind build took $((t1 - t0)) s"
+
+# Every test's temporary files (the children's logs among them) under one fresh directory.
+RUN_TMP="$ROOT/$BUILD/sanitize-tmp"
+rm -rf "$RUN_TMP"
+mkdir -p "$RUN_TMP"
+export TMPDIR="$RUN_TMP"
+
+cd "$BUILD"
+rc=0
+if [ $# -gt 0 ]; then
+  ctest --output-on-failure -j"$(nproc)" "$@" || rc=$?
+else
+  ctest --output-on-failure -j"$(nproc)" -LE "soak|fuzz-long|bench|system|faults" || rc=$?
+  ctest --output-on-failure -j"${SANITIZE_PROCESS_JOBS:-1}" -L "system|faults" -LE "soak|fuzz-long|bench" || rc=$?
+fi
+t2=$(date +%s)
+echo "sanitize.sh: $kind tests took $((t2 - t1)) s"
+
+# The safety net: a report in any child's log fails the run even if its test passed.
+pattern='ERROR: AddressSanitizer|ERROR: LeakSanitizer|WARNING: ThreadSanitizer|ThreadSanitizer: reported|runtime error:|SUMMARY: UndefinedBehaviorSanitizer'
+mapfile -t reports < <(grep -rlE "$pattern" "$RUN_TMP" 2>/dev/null || true)
+if [ ${#reports[@]} -gt 0 ]; then
+  for f in "${reports[@]}"; do
+    echo "=== sanitizer report in $f"
+    cat "$f"
+  done
+  echo "sanitize.sh: $kind: ${#reports[@]} child log(s) hold a sanitizer report" >&2
+  [ $rc -ne 0 ] || rc=1
+fi
+[ $rc -eq 0 ] && echo "sanitize.sh: $kind clean"
+exit $rc
