@@ -163,9 +163,9 @@ class Sender {
 
   // Opens every session; returns when each is open or has failed.
   void open() {
-    if (!group_->ready(cfg_.handshake_timeout_s * 1000)) {
-      // DDS: no server matched yet; the Hellos below may still find one.
-    }
+    // DDS: wait for discovery first, or the first Hellos are lost; if no server matched, the
+    // Hellos below still try until the handshake timeout.
+    (void)group_->ready(cfg_.handshake_timeout_s * 1000);
     const std::int64_t deadline = nowNs() + std::int64_t(cfg_.handshake_timeout_s * 1e9);
     const int maxPending = std::max(1, cfg_.max_pending_hellos);
     for (;;) {
