@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages Ariadne builds and tests with. Idempotent; silent when all is there.
 # Run as root (or with sudo available). See docs/operations.md for why each package is used.
+# `setup.sh fuzz` also installs clang-14 and its libFuzzer/sanitizer runtimes (scripts/fuzz.sh).
 set -euo pipefail
 
 PACKAGES=(
@@ -22,6 +23,11 @@ PACKAGES=(
   rt-tests                 # cyclictest: the OS's timing floor beside the 1 kHz loop (scripts/bench_loop.sh)
   python3                  # small result parsers in scripts/
 )
+case "${1:-}" in
+  "") ;;
+  fuzz) PACKAGES+=(clang-14 libclang-rt-14-dev) ;;  # libFuzzer, ASan and UBSan for tests/fuzz
+  *) echo "setup.sh: unknown extra '$1' (expected: fuzz)" >&2; exit 2 ;;
+esac
 
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -375,3 +375,21 @@ TEST(Operator, ParameterFilesAreCheckedWithFileLineAndField) {
   EXPECT_NE(message("stiffness: -5\n").find("op_bad.yaml:1:"), std::string::npos);
   EXPECT_NE(message("[1, 2]\n").find("expected a map"), std::string::npos);
 }
+
+// Found by tests/fuzz/fuzz_yaml: a key that is not a name escaped as YAML::TypedBadConversion, and a
+// grid beyond int's range (or NaN) was converted with undefined behaviour. Both are InputErrors now.
+TEST(Operator, ParameterFilesWithOddKeysOrHugeGridsAreInputErrors) {
+  auto message = [](const std::string& text) {
+    try {
+      OperatorParams::load(test::writeFile("op_odd.yaml", text), OperatorParams{});
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  for (const char* text : {"? :\n", "[1]: 2\n", "? {a: 1}\n: 2\n", "lead: 0.004\n{x: 1}: 2\n"})
+    EXPECT_NE(message(text).find("expected a setting name as each key"), std::string::npos) << text;
+  EXPECT_NE(message("lead: 0.004\n[1]: 2\n").find("op_odd.yaml:2:"), std::string::npos);
+  for (const char* text : {"grid_2d: 1e300\n", "grid_3d: .nan\n", "grid_2d: -1e12\n", "grid_3d: .inf\n"})
+    EXPECT_NE(message(text).find("op_odd.yaml:1: operator: grid_"), std::string::npos) << text;
+}

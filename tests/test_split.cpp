@@ -170,6 +170,9 @@ TEST(SplitSystemConfig, ServerSettingsFileErrorsNameFileLineAndField) {
   r = run("window_ahead: 2\nwindow_refresh: 4\n");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.out.find("window_refresh must not exceed window_ahead"), std::string::npos) << r.out;
+  r = run("window_ahead: 8\n[1]: 2\n");  // escaped as YAML::TypedBadConversion before (tests/fuzz/fuzz_yaml)
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("server_bad.yaml:2: expected a setting name as each key"), std::string::npos) << r.out;
 }
 
 // --- a scripted peer against the real server ---

@@ -4,6 +4,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
 #include <random>
 #include <set>
 
@@ -226,4 +229,35 @@ TEST(WireWindow, StaleNewerAndMalformedChunks) {
   EXPECT_EQ(a.add(next), WindowAssembler::Result::Complete);  // a newer epoch restarts
   EXPECT_EQ(a.epoch(), 3u);
   EXPECT_EQ(a.add(u), WindowAssembler::Result::Stale);
+}
+
+// Found with tests/fuzz/fuzz_window: an obstacle pose whose quaternion had an infinite component
+// normalised to a NaN rotation, and one of components near 1e-161 (whose squares are denormal) to a
+// matrix that was no rotation; the client would have put either into its collision world. A
+// quaternion that is not finite, or zero, now reads as no rotation; any other as its rotation.
+TEST(WireWindow, MovedObstaclesAlwaysCarryARotation) {
+  WindowAssembler a(2, Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones());
+  ChannelUpdate u;
+  u.set_epoch(1);
+  u.set_chunks(1);
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+  using Q = std::array<double, 4>;  // x y z w
+  const Eigen::Matrix3d I = Eigen::Matrix3d::Identity();
+  const Eigen::Matrix3d halfTurnX = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Matrix3d quarterZ = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const std::vector<std::pair<Q, Eigen::Matrix3d>> cases{
+      {{0, 0, 0, inf}, I},           {{inf, 0, 0, 1}, I},
+      {{nan, 0, 0, 1}, I},           {{0, 0, 0, 0}, I},
+      {{-1.5057677481385928e-161, 0, 0, 0}, halfTurnX},  // the fuzzer's
+      {{0, 0, 1e-170, 1e-170}, quarterZ}, {{0, 0, 1e200, 1e200}, quarterZ},
+      {{0, 0, std::sin(0.15), std::cos(0.15)}, Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix()}};
+  for (const auto& [q, R] : cases) {
+    auto* o = u.add_obstacles();
+    o->set_qx(q[0]), o->set_qy(q[1]), o->set_qz(q[2]), o->set_qw(q[3]);
+  }
+  ASSERT_EQ(a.add(u), WindowAssembler::Result::Complete);
+  const auto moved = a.movedObstacles();
+  ASSERT_EQ(moved.size(), cases.size());
+  for (std::size_t i = 0; i < moved.size(); ++i)
+    EXPECT_TRUE(moved[i].pose.linear().isApprox(cases[i].second, 1e-12)) << i << ":\n" << moved[i].pose.linear();
 }

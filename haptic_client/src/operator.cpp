@@ -59,7 +59,8 @@ OperatorParams OperatorParams::load(const std::string& path, OperatorParams p) {
         known = true;
       }
     if (field == "grid_2d" || field == "grid_3d") {
-      (field == "grid_2d" ? p.grid_2d : p.grid_3d) = int(value);
+      // Beyond int's range, or NaN, int(value) is undefined (UBSan in tests/fuzz/fuzz_yaml); -1 fails validate().
+      (field == "grid_2d" ? p.grid_2d : p.grid_3d) = std::abs(value) < 1e6 ? int(value) : -1;
       known = true;
     }
     if (!known) throw InputError(path, line, "unknown operator parameter '" + field + "'");

@@ -168,8 +168,12 @@ std::vector<MovedObstacle> WindowAssembler::movedObstacles() const {
     MovedObstacle m;
     m.index = o.index();
     Eigen::Quaterniond q(o.qw(), o.qx(), o.qy(), o.qz());
-    if (!(q.norm() > 0)) q = Eigen::Quaterniond::Identity();
-    m.pose.linear() = q.normalized().toRotationMatrix();
+    // A zero or non-finite quaternion is no orientation. stableNorm: normalized() squares, so an
+    // infinite one became NaN and a tiny one (squares below 1e-308) no unit one (tests/fuzz/fuzz_window).
+    const double n = q.coeffs().stableNorm();
+    if (!q.coeffs().allFinite() || !(n > 0)) q = Eigen::Quaterniond::Identity();
+    else q.coeffs() /= n;
+    m.pose.linear() = q.toRotationMatrix();
     m.pose.translation() = Eigen::Vector3d(o.xyz().x(), o.xyz().y(), o.xyz().z());
     out.push_back(m);
   }

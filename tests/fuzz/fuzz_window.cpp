@@ -4,9 +4,10 @@
 // Every time a window completes it is built, and installed on the client's guidance as
 // haptic_client/src/client.cpp buildBundle() does (channels on the model, balls on the chain of
 // eq. 6 cells from the current cell, path on method 1's points), then ticked through the renderer
-// at a few positions. The documented setup errors (std::invalid_argument, std::logic_error) are
-// expected; anything else, or a force the renderer lets out non-finite or above the device's limit,
-// is a bug.
+// at a few positions. The documented errors are expected: std::invalid_argument from a method's
+// install(), std::logic_error from build() of an incomplete window. Anything else, or a force the
+// renderer lets out non-finite or above the device's limit, is a bug.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <set>
@@ -173,13 +174,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       FUZZ_CHECK(threw);
       FUZZ_CHECK(a.path().empty() && a.movedObstacles().empty() && a.currentCell() == -1);
     }
-    if (r == R::Complete) {
-      try {
-        useWindow(a, renderer);
-      } catch (const std::invalid_argument&) {
-      } catch (const std::logic_error&) {
-      }
-    }
+    if (r == R::Complete) useWindow(a, renderer);  // build() of a complete window throws nothing
   }
   return 0;
 }

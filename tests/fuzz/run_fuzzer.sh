@@ -18,7 +18,7 @@ seeded=$(ls "$work/corpus" | wc -l)
 flags=(-max_total_time="$secs" -print_final_stats=1 -timeout=10 -rss_limit_mb=2048 -artifact_prefix="$work/artifacts/")
 case $name in
   fuzz_datagram) flags+=(-max_len=1300) ;;  # past kMaxDatagram (1200) and the mode byte
-  fuzz_window) flags+=(-max_len=16384) ;;
+  fuzz_window) flags+=(-max_len=16384 -dict="$here/window.dict") ;;
   fuzz_scene) flags+=(-max_len=16384 -dict="$here/scene.dict") ;;
   fuzz_yaml) flags+=(-max_len=4096 -dict="$here/yaml.dict") ;;
 esac
@@ -28,7 +28,7 @@ export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 rc=$?
 
 stat() { sed -n "s/^stat::$1: *//p" "$work/fuzzer.log" | tail -1; }
-done_line=$(grep -E '^#[0-9]+[[:space:]]+DONE' "$work/fuzzer.log" | tail -1)
+done_line=$(grep -E '^#[0-9]+[[:space:]].* cov: ' "$work/fuzzer.log" | tail -1)  # DONE, or the last before a crash
 cov=$(sed -n 's/.* cov: \([0-9]*\).*/\1/p' <<<"$done_line")
 ft=$(sed -n 's/.* ft: \([0-9]*\).*/\1/p' <<<"$done_line")
 files=$(ls "$work/corpus" | wc -l)

@@ -24,8 +24,11 @@ void forEachYamlNumber(const std::string& path, const std::string& what, On&& on
   }
   if (!root.IsMap()) throw InputError(path, 1, "expected a map of " + what + " settings");
   for (const auto& kv : root) {
-    const std::string field = kv.first.as<std::string>();
     const int line = kv.first.Mark().line + 1;
+    // A key that is not a scalar (`[1]: 2`, `? {a: 1}`, `? :`, `~: 1`) names no setting; as<std::string>()
+    // threw YAML::TypedBadConversion past the caller for the first three (found by tests/fuzz/fuzz_yaml).
+    if (!kv.first.IsScalar()) throw InputError(path, line, "expected a setting name as each key");
+    const std::string field = kv.first.Scalar();
     double value;
     try {
       value = kv.second.as<double>();

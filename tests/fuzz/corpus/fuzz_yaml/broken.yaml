@@ -1,0 +1,2 @@
+window_ahead: 8
+  resend_ms: [

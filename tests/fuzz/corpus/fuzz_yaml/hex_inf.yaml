@@ -1,0 +1,2 @@
+grid_2d: 0x40
+noise_tau: .inf

@@ -1,0 +1,3 @@
+mass: !!float 0.5
+stiffness: "300"
+damping: ~
