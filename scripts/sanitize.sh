@@ -70,13 +70,35 @@ if [ "$kind" = tsan ] && [ -z "${ARIADNE_SANITIZE_NO_ASLR:-}" ]; then
 fi
 
 BUILD=${BUILD_DIR:-build-$kind}
+CC_PATH=$(command -v gcc)
+CXX_PATH=$(command -v g++)
+cached() { sed -n "s/^$1:[A-Z]*=//p" "$BUILD/CMakeCache.txt" 2>/dev/null; }
+# A cache made with another compiler or other flags is dropped first: CMake would otherwise wipe
+# it itself on the compiler change and silently forget the -D flags below (an unsanitized build).
+if [ -f "$BUILD/CMakeCache.txt" ] &&
+   { [ "$(realpath -q "$(command -v "$(cached CMAKE_CXX_COMPILER)")")" != "$(realpath "$CXX_PATH")" ] ||
+     [ "$(cached CMAKE_CXX_FLAGS)" != "$FLAGS" ] ||
+     [ "$(cached CMAKE_EXE_LINKER_FLAGS)" != "$LINK" ]; }; then
+  echo "sanitize.sh: $BUILD was configured otherwise; reconfiguring from scratch"
+  rm -rf "$BUILD/CMakeCache.txt" "$BUILD/CMakeFiles"
+fi
 t0=$(date +%s)
+# ARIADNE_SANITIZE (CMakeLists.txt's own switch) stays empty: the flags come from here alone.
 cmake -S . -B "$BUILD" -G Ninja \
-  -DCMAKE_C_COMPILER=gcc -DCMAKE_CXX_COMPILER=g++ \
-  -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_C_COMPILER="$CC_PATH" -DCMAKE_CXX_COMPILER="$CXX_PATH" \
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DARIADNE_SANITIZE= \
   -DCMAKE_C_FLAGS="$FLAGS" -DCMAKE_CXX_FLAGS="$FLAGS" \
   -DCMAKE_EXE_LINKER_FLAGS="$LINK" -DCMAKE_SHARED_LINKER_FLAGS="$LINK" >/dev/null
+if [ "$(cached CMAKE_CXX_FLAGS)" != "$FLAGS" ] || [ "$(cached CMAKE_C_FLAGS)" != "$FLAGS" ]; then
+  echo "sanitize.sh: $BUILD/CMakeCache.txt does not hold the $kind flags; refusing to run an unsanitized build" >&2
+  exit 1
+fi
 cmake --build "$BUILD" -j"$(nproc)"
+runtime=$([ "$kind" = asan ] && echo libasan || echo libtsan)
+if ! ldd "$BUILD/bin/ariadne-server" | grep -q "$runtime"; then
+  echo "sanitize.sh: $BUILD/bin/ariadne-server is not linked with $runtime" >&2
+  exit 1
+fi
 t1=$(date +%s)
 echo "sanitize.sh: $kind build took $((t1 - t0)) s"
 

@@ -105,3 +105,22 @@ TEST(Watchdog, NeverHeardMeansNoGuidance) {
   for (int k = 0; k < 1000; ++k) w.update(std::int64_t(k) * 1000000, 1e-3);
   EXPECT_EQ(w.gain(), 0.0);
 }
+
+// The counting replacements cover the nothrow forms too (FCL builds its meshes with them): each is
+// counted, and its delete pairs with it. Under ASan, before they were replaced, the sanitizer's own
+// nothrow new[] met our free() and reported alloc-dealloc-mismatch (hole3d's mesh, issue 8).
+TEST(AllocCounter, NothrowAllocationsAreCountedAndFreedByTheSameReplacement) {
+  g_allocations = 0;
+  g_counting = true;
+  int* many = new (std::nothrow) int[16];
+  int* one = new (std::nothrow) int(3);
+  g_counting = false;
+  asm volatile("" : : "g"(many), "g"(one) : "memory");  // kept: the pair may not be optimised away
+  ASSERT_NE(many, nullptr);
+  ASSERT_NE(one, nullptr);
+  many[15] = *one;
+  EXPECT_EQ(many[15], 3);
+  delete[] many;
+  delete one;
+  EXPECT_EQ(g_allocations.load(), 2);
+}

@@ -837,3 +837,29 @@ TEST(ImpairClient, ReceiveWithoutWaitHandsOutADatagramAlreadyWaiting) {
     EXPECT_EQ(client->receive(buf), payload(2).size());
   }
 }
+
+TEST(UdpServerTransport, AnswersQueuedBeforeNewPeersArriveInTheSameBatchReachTheirPeers) {
+  // An answer queued from inside the callback must not point into the peer table: new peers later
+  // in the same recvmmsg batch grow it (ASan found the server's sendmmsg reading the freed table,
+  // issue 8; the answers then went to a garbage address or not at all).
+  Server server;
+  auto first = makeUdpClient("127.0.0.1", server.port);
+  first->send(Stream::Control, payload(0));
+  ASSERT_TRUE(server.drainUntil(1, 1000));  // the first peer is known: the table holds one
+  constexpr std::uint32_t kNew = 16;
+  std::vector<std::unique_ptr<ClientTransport>> clients;
+  clients.push_back(std::move(first));
+  for (std::uint32_t k = 0; k < kNew; ++k) clients.push_back(makeUdpClient("127.0.0.1", server.port));
+  for (std::uint32_t k = 0; k <= kNew; ++k) clients[k]->send(Stream::Control, payload(100 + k));  // known peer first
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));  // all waiting: one receive takes one batch
+  const auto echo = [&](const Arrival& a) { server.t->send(a.peer, Stream::Pose, payload(seqOf(a.bytes) + 1000)); };
+  const std::int64_t t0 = nowNs();
+  while (server.got.size() < 2 + kNew && msSince(t0) < 1000) server.pump(2, echo);
+  ASSERT_EQ(server.got.size(), 2 + kNew);
+  for (std::uint32_t k = 0; k <= kNew; ++k) {
+    std::vector<Arrival> back;
+    drainClient(*clients[k], 500, back);
+    ASSERT_EQ(back.size(), 1u) << "client " << k << " got no answer";
+    EXPECT_EQ(back[0].bytes, payload(1100 + k)) << "client " << k;
+  }
+}

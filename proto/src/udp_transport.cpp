@@ -91,10 +91,12 @@ class UdpServer final : public ServerTransport {
     if (out_count_ == kBatch) flush();
     const std::size_t k = out_count_++;
     std::copy(d.begin(), d.end(), out_buf_[k].begin());
+    // The address is copied: a new peer later in the same batch may grow peers_ and move it.
     const auto& to = peers_[peer - 1];
+    std::memcpy(&out_to_[k], to.data(), to.size());
     out_iov_[k] = {out_buf_[k].data(), d.size()};
     out_[k] = {};
-    out_[k].msg_hdr.msg_name = const_cast<sockaddr*>(to.data());
+    out_[k].msg_hdr.msg_name = &out_to_[k];
     out_[k].msg_hdr.msg_namelen = socklen_t(to.size());
     out_[k].msg_hdr.msg_iov = &out_iov_[k];
     out_[k].msg_hdr.msg_iovlen = 1;
@@ -173,7 +175,7 @@ class UdpServer final : public ServerTransport {
   udp::socket socket_{io_};
   std::array<mmsghdr, kBatch> in_{}, out_{};
   std::array<iovec, kBatch> in_iov_{}, out_iov_{};
-  std::array<sockaddr_storage, kBatch> in_from_{};
+  std::array<sockaddr_storage, kBatch> in_from_{}, out_to_{};
   std::array<std::array<std::uint8_t, kSlot>, kBatch> in_buf_{}, out_buf_{};
   std::size_t out_count_ = 0;
   std::unordered_map<Source, PeerId, SourceHash> ids_;  // the fast path
