@@ -4,7 +4,8 @@
 #   scripts/sanitize.sh tsan [ctest args...]   ThreadSanitizer
 # Builds into build-asan/ or build-tsan/ (BUILD_DIR overrides) with gcc and the flags on the command
 # line (CMakeLists.txt is not touched), then runs ctest there: everything but the soak, fuzz-long and
-# bench labels unless ctest arguments are given (then exactly those, e.g. `-L unit`).
+# bench labels, or what the ctest arguments select (e.g. `-L unit`, `-R udp -j1`; without a -L/-LE
+# of their own the soak, fuzz-long and bench labels stay excluded).
 # Any report fails: the test binaries and every child process they spawn (ariadne-server,
 # -client, -linktest from the same build) inherit the options below, stop at the first report
 # with a non-zero exit code the tests check, and write the report to stderr (into the test's
@@ -12,8 +13,9 @@
 # children whose exit code a test does not check, every child log is kept under the run's own
 # TMPDIR and scanned afterwards; a report found there fails the run too.
 # Process tests (labels system, faults) run one at a time after the rest (SANITIZE_PROCESS_JOBS,
-# default 1): under a sanitizer their real-time clients and servers are 2-15x slower, and two of
-# them side by side on 2 cores miss their own time limits (docs in the report of issue 8).
+# default 1): they start real servers and 1 kHz SCHED_FIFO clients, assert on link silence (the
+# watchdog's 0.1 s), round trips and session counts, and under a sanitizer two of them side by side
+# on 2 cores are timing-flaky; alone they pass.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$PWD
@@ -21,7 +23,13 @@ ROOT=$PWD
 kind=${1:-}
 case "$kind" in
   asan)
-    FLAGS="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
+    # gcc leaves float-cast-overflow out of "undefined"; clang's fuzz builds have it. Adding it
+    # here (SANITIZE_FLOAT_CAST=1) is not yet proven clean on the whole suite.
+    if [ -n "${SANITIZE_FLOAT_CAST:-}" ]; then
+      FLAGS="-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer -fno-sanitize-recover=undefined,float-cast-overflow"
+    else
+      FLAGS="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
+    fi
     LINK="-fsanitize=address,undefined"
     ;;
   tsan)
@@ -42,7 +50,7 @@ SUPP="$ROOT/tests/sanitizers"
 #  exitcode=66: a report ends the process with 66, which no test expects (they check 0, 1, 2, 3, 4).
 #  halt_on_error=1: stop at the first report, so nothing after it can mask it.
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1:exitcode=66:report_error_type=1"
-export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:exitcode=66:abort_on_error=0:detect_stack_use_after_return=1:check_initialization_order=1:strict_init_order=1:detect_invalid_pointer_pairs=0:print_summary=1"
+export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:exitcode=66:abort_on_error=0:detect_stack_use_after_return=1:check_initialization_order=1:strict_init_order=1:print_summary=1"
 export LSAN_OPTIONS="suppressions=$SUPP/lsan.supp:print_suppressions=0:exitcode=66"
 export TSAN_OPTIONS="suppressions=$SUPP/tsan.supp:print_suppressions=0:halt_on_error=1:exitcode=66:second_deadlock_stack=1:history_size=4"
 
@@ -111,7 +119,11 @@ export TMPDIR="$RUN_TMP"
 cd "$BUILD"
 rc=0
 if [ $# -gt 0 ]; then
-  ctest --output-on-failure -j"$(nproc)" "$@" || rc=$?
+  exclude=(-LE "soak|fuzz-long|bench")
+  for a in "$@"; do
+    case "$a" in -L* | --label*) exclude=() ;; esac
+  done
+  ctest --output-on-failure -j"$(nproc)" "${exclude[@]}" "$@" || rc=$?
 else
   ctest --output-on-failure -j"$(nproc)" -LE "soak|fuzz-long|bench|system|faults" || rc=$?
   ctest --output-on-failure -j"${SANITIZE_PROCESS_JOBS:-1}" -L "system|faults" -LE "soak|fuzz-long|bench" || rc=$?
