@@ -191,32 +191,40 @@ struct Link {
   Held scratch, out_scratch;  // apart: a send from inside a delivery must not overwrite it
 };
 
+// The receive loop of the sides that hand datagrams to a callback (server, group): deliver what
+// is due (at most `max`); when nothing is, wait on the inner transport until the next release
+// or the deadline (`wait(now, next)`, next == now: do not wait), and look once more at the end.
+template <class Deliver, class Flush, class Wait>
+void receiveLoop(Link& l, std::int64_t until, int max, Deliver&& deliver, Flush&& flush, Wait&& wait) {
+  for (bool last = false;;) {
+    const std::int64_t now = nowNs();
+    flush(now);
+    int delivered = 0;
+    while (delivered < max && l.in.take(now, l.scratch)) {
+      deliver(l.scratch);
+      ++delivered;
+    }
+    if (delivered > 0 || last) return;
+    if (now >= until) {
+      last = true;
+      wait(now, now);
+      continue;
+    }
+    wait(now, std::min({until, l.in.nextDue(), l.out.nextDue()}));
+  }
+}
+
 class ImpairedServer final : public ServerTransport {
  public:
   ImpairedServer(std::unique_ptr<ServerTransport> inner, const Impairment& imp) : inner_(std::move(inner)), l_(imp) {}
 
   void receive(int timeout_ms, const std::function<void(std::span<const std::uint8_t>, PeerId)>& on) override {
-    const std::int64_t until = nowNs() + std::int64_t(timeout_ms) * 1'000'000;
     const auto pull = [this](std::span<const std::uint8_t> d, PeerId p) { l_.in.admit(nowNs(), p, Stream::Control, d); };
-    for (bool last = false;;) {
-      const std::int64_t now = nowNs();
-      flush(now);
-      int delivered = 0;
-      while (delivered < kMaxDrain && l_.in.take(now, l_.scratch)) {
-        on(l_.scratch.bytes, l_.scratch.who);
-        ++delivered;
-      }
-      if (delivered > 0 || last) {
-        flush();  // what the deliveries answered goes out by the end of receive(), as unimpaired
-        return;
-      }
-      if (now >= until) {
-        last = true;
-        inner_->receive(0, pull);
-        continue;
-      }
-      inner_->receive(waitMs(now, std::min({until, l_.in.nextDue(), l_.out.nextDue()})), pull);
-    }
+    receiveLoop(
+        l_, nowNs() + std::int64_t(timeout_ms) * 1'000'000, kMaxDrain, [&](const Held& h) { on(h.bytes, h.who); },
+        [this](std::int64_t now) { flush(now); },
+        [&](std::int64_t now, std::int64_t next) { inner_->receive(waitMs(now, next), pull); });
+    flush();  // what the deliveries answered goes out by the end of receive(), as unimpaired
   }
   void send(PeerId peer, Stream stream, std::span<const std::uint8_t> d) override {
     const std::int64_t now = nowNs();
@@ -305,26 +313,13 @@ class ImpairedGroup final : public ClientGroup {
   std::size_t size() const override { return inner_->size(); }
   void receive(double timeout_ms,
                const std::function<void(std::size_t, std::span<const std::uint8_t>)>& on) override {
-    const std::int64_t until = nowNs() + std::int64_t(std::max(0.0, timeout_ms) * 1e6);
     const auto pull = [this](std::size_t m, std::span<const std::uint8_t> d) {
       l_.in.admit(nowNs(), m, Stream::Control, d);
     };
-    for (bool last = false;;) {
-      const std::int64_t now = nowNs();
-      flush(now);
-      int delivered = 0;
-      while (delivered < kMaxDrain && l_.in.take(now, l_.scratch)) {
-        on(l_.scratch.who, l_.scratch.bytes);
-        ++delivered;
-      }
-      if (delivered > 0 || last) return;
-      if (now >= until) {
-        last = true;
-        inner_->receive(0, pull);
-        continue;
-      }
-      inner_->receive(double(std::min({until, l_.in.nextDue(), l_.out.nextDue()}) - now) * 1e-6, pull);
-    }
+    receiveLoop(
+        l_, nowNs() + std::int64_t(std::max(0.0, timeout_ms) * 1e6), kMaxDrain,
+        [&](const Held& h) { on(h.who, h.bytes); }, [this](std::int64_t now) { flush(now); },
+        [&](std::int64_t now, std::int64_t next) { inner_->receive(double(next - now) * 1e-6, pull); });
   }
   void send(std::size_t member, Stream stream, std::span<const std::uint8_t> d) override {
     const std::int64_t now = nowNs();
