@@ -12,7 +12,7 @@
 # output, or into the child's log file, which the tests print on failure). As a safety net for
 # children whose exit code a test does not check, every child log is kept under the run's own
 # TMPDIR and scanned afterwards; a report found there fails the run too.
-# Process tests (labels system, faults) run one at a time after the rest (SANITIZE_PROCESS_JOBS,
+# Process tests (labels system, faults, view) run one at a time after the rest (SANITIZE_PROCESS_JOBS,
 # default 1): they start real servers and 1 kHz SCHED_FIFO clients, assert on link silence (the
 # watchdog's 0.1 s), round trips and session counts, and under a sanitizer two of them side by side
 # on 2 cores are timing-flaky; alone they pass.
@@ -23,9 +23,10 @@ ROOT=$PWD
 kind=${1:-}
 case "$kind" in
   asan)
-    # gcc leaves float-cast-overflow out of "undefined"; clang's fuzz builds have it. Adding it
-    # here (SANITIZE_FLOAT_CAST=1) is not yet proven clean on the whole suite.
-    if [ -n "${SANITIZE_FLOAT_CAST:-}" ]; then
+    # gcc leaves float-cast-overflow (a double outside an integer's range, NaN included, converted
+    # to it) out of "undefined"; clang's fuzz builds have it. The whole suite is clean with it
+    # (2026-12-13); SANITIZE_FLOAT_CAST=0 leaves it out.
+    if [ "${SANITIZE_FLOAT_CAST:-1}" != 0 ]; then
       FLAGS="-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer -fno-sanitize-recover=undefined,float-cast-overflow"
     else
       FLAGS="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
@@ -91,10 +92,14 @@ if [ -f "$BUILD/CMakeCache.txt" ] &&
   rm -rf "$BUILD/CMakeCache.txt" "$BUILD/CMakeFiles"
 fi
 t0=$(date +%s)
+# -O2 as the main build (the process tests are timing-sensitive), but -g1: line tables only, which
+# is all a report's stack needs (function, file:line), and a third less compile time than -g.
+OPT="-O2 -g1 -DNDEBUG"
 # ARIADNE_SANITIZE (CMakeLists.txt's own switch) stays empty: the flags come from here alone.
 cmake -S . -B "$BUILD" -G Ninja \
   -DCMAKE_C_COMPILER="$CC_PATH" -DCMAKE_CXX_COMPILER="$CXX_PATH" \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DARIADNE_SANITIZE= \
+  -DCMAKE_C_FLAGS_RELWITHDEBINFO="$OPT" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$OPT" \
   -DCMAKE_C_FLAGS="$FLAGS" -DCMAKE_CXX_FLAGS="$FLAGS" \
   -DCMAKE_EXE_LINKER_FLAGS="$LINK" -DCMAKE_SHARED_LINKER_FLAGS="$LINK" >/dev/null
 if [ "$(cached CMAKE_CXX_FLAGS)" != "$FLAGS" ] || [ "$(cached CMAKE_C_FLAGS)" != "$FLAGS" ]; then
@@ -125,8 +130,8 @@ if [ $# -gt 0 ]; then
   done
   ctest --output-on-failure -j"$(nproc)" "${exclude[@]}" "$@" || rc=$?
 else
-  ctest --output-on-failure -j"$(nproc)" -LE "soak|fuzz-long|bench|system|faults" || rc=$?
-  ctest --output-on-failure -j"${SANITIZE_PROCESS_JOBS:-1}" -L "system|faults" -LE "soak|fuzz-long|bench" || rc=$?
+  ctest --output-on-failure -j"$(nproc)" -LE "soak|fuzz-long|bench|system|faults|view" || rc=$?
+  ctest --output-on-failure -j"${SANITIZE_PROCESS_JOBS:-1}" -L "system|faults|view" -LE "soak|fuzz-long|bench" || rc=$?
 fi
 t2=$(date +%s)
 echo "sanitize.sh: $kind tests took $((t2 - t1)) s"
