@@ -47,6 +47,7 @@ target_compile_options(ariadne_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-
 
 add_subdirectory(common)
 add_subdirectory(proto)
+add_subdirectory(view)
 add_subdirectory(server)
 add_subdirectory(haptic_client)
 add_subdirectory(experiment)

@@ -8,8 +8,8 @@ target_include_directories(ariadne_haptic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inc
 target_link_libraries(ariadne_haptic PUBLIC ariadne_common PRIVATE yaml-cpp ariadne_warnings)
 
 # The haptic client of the split system (no planner: it renders from the server's windows).
-add_library(ariadne_client src/client.cpp src/watchdog.cpp)
+add_library(ariadne_client src/client.cpp src/client_view.cpp src/watchdog.cpp)
 target_link_libraries(ariadne_client PUBLIC ariadne_haptic ariadne_proto nlohmann_json::nlohmann_json
-                                     PRIVATE spdlog::spdlog OpenSSL::Crypto Threads::Threads ariadne_warnings)
+                                     PRIVATE ariadne_view spdlog::spdlog OpenSSL::Crypto Threads::Threads ariadne_warnings)
 add_executable(ariadne-client tools/ariadne_client.cpp)
 target_link_libraries(ariadne-client PRIVATE ariadne_client CLI11::CLI11 spdlog::spdlog ariadne_warnings)

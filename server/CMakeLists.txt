@@ -20,6 +20,7 @@ target_link_libraries(ariadne-plan PRIVATE ariadne_planner CLI11::CLI11 ariadne_
 add_library(ariadne_server src/serve/server.cpp)
 target_include_directories(ariadne_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(ariadne_server PUBLIC ariadne_planner ariadne_proto
-                                     PRIVATE spdlog::spdlog yaml-cpp OpenSSL::Crypto Threads::Threads ariadne_warnings)
+                                     PRIVATE ariadne_view nlohmann_json::nlohmann_json spdlog::spdlog yaml-cpp OpenSSL::Crypto
+                                             Threads::Threads ariadne_warnings)
 add_executable(ariadne-server tools/ariadne_server.cpp)
 target_link_libraries(ariadne-server PRIVATE ariadne_server CLI11::CLI11 spdlog::spdlog ariadne_warnings)

@@ -70,3 +70,19 @@ foreach(transport udp dds)
                          ENVIRONMENT BUILD_DIR=${CMAKE_BINARY_DIR})
   endforeach()
 endforeach()
+
+# The live view (issue 9): its web server and the client's frames on loopback (unit), and the
+# pages in headless Chromium against real server and client processes (label view).
+ariadne_test(test_view_server test_view_server.cpp)
+target_link_libraries(test_view_server PRIVATE ariadne_client ariadne_view nlohmann_json::nlohmann_json)
+target_include_directories(test_view_server PRIVATE ${PROJECT_SOURCE_DIR}/haptic_client/src)
+target_compile_definitions(test_view_server PRIVATE ARIADNE_THREE_DIR="${ARIADNE_THREE_DIR}")
+add_executable(test_view test_view.cpp)
+target_link_libraries(test_view PRIVATE ariadne_proto GTest::gtest_main nlohmann_json::nlohmann_json OpenSSL::Crypto
+                                        Threads::Threads ariadne_warnings)
+target_compile_definitions(test_view PRIVATE ${ARIADNE_TEST_DEFS} ARIADNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs"
+                                             ARIADNE_SCREENSHOT_DIR="${CMAKE_BINARY_DIR}/screenshots")
+# RUN_SERIAL: a browser drawing WebGL in software takes a core, and the process tests beside it
+# assert on link silence.
+gtest_discover_tests(test_view DISCOVERY_TIMEOUT 60 PROPERTIES LABELS view TIMEOUT 120 RUN_SERIAL TRUE)
+add_dependencies(test_view ariadne-server ariadne-client)

@@ -26,6 +26,7 @@
 #include "ariadne/proto/dds_transport.h"
 #include "ariadne/proto/impair.h"
 #include "ariadne/proto/udp_transport.h"
+#include "client_view.h"
 
 namespace ariadne::haptic {
 
@@ -100,11 +101,12 @@ struct HapticClient::Impl {
   LatenessHistogram rtt;
   std::uint64_t poses_sent = 0, answers = 0, windows_complete = 0, reconnects = 0, session_changes = 0;
   std::uint64_t epochs_seen = 0;  // model epochs the client received windows of (over all sessions)
-  double link_quality_min = 1.0;
+  double link_quality_min = 1.0, link_quality_now = 1.0, last_rtt_ms = 0;
   std::atomic<double> longest_silence_s{0};  // the longest gap between valid datagrams
   std::array<std::int64_t, 100> sent_ring{};
   std::array<char, 100> acked_ring{};
   std::size_t ring_pos = 0;
+  std::unique_ptr<ClientView> view;  // with --view
 
   explicit Impl(const ClientConfig& c) : cfg(c), method(methodOf(c.method)) {
     if (!(c.pose_rate_hz > 0 && c.pose_rate_hz <= 1000)) throw std::invalid_argument("pose rate must be in (0, 1000] Hz");
@@ -123,6 +125,11 @@ struct HapticClient::Impl {
       transport = wire::impair(std::move(transport), c.impairment);
     }
     link.setVersion(c.protocol_version);
+    if (c.device != "sim" && c.device != "mouse")
+      throw std::invalid_argument("--device: 'sim' or 'mouse' (got '" + c.device + "')");
+    if (c.device == "mouse" && c.view.empty())
+      throw std::invalid_argument("--device mouse needs --view HOST:PORT: the page's mouse drives the user");
+    if (!c.view.empty()) view = std::make_unique<ClientView>(c.view);
   }
 
   bool waitReadable(double timeout_ms) { return transport->wait(timeout_ms); }
@@ -254,9 +261,43 @@ struct HapticClient::Impl {
       }
     }
     const Vec3 goal = b.goal;
+    if (view) showWindow(a, b);
     bundles.publish();
     ++windows_complete;
     return goal;
+  }
+
+  // Network thread: the window as the view draws it (the bundle is not published yet).
+  void showWindow(const wire::WindowAssembler& a, const Bundle& b) {
+    ViewChannel c;
+    c.epoch = b.epoch;
+    c.window = b.window;
+    c.goal = b.goal;
+    c.cells.reserve(b.model.cells.size());
+    for (std::size_t i = 0; i < b.model.cells.size(); ++i) {
+      const Cell& m = b.model.cells[i];
+      ViewCell v;
+      v.id = i < b.ids.size() ? b.ids[i] : -1;
+      const std::int32_t n = b.model.nextCell(std::int32_t(i));
+      v.next = n >= 0 && std::size_t(n) < b.ids.size() ? b.ids[std::size_t(n)] : -1;
+      v.centre = m.centre;
+      v.size = m.size;
+      v.potential = m.potential;
+      v.cls = std::uint8_t(m.cls);
+      c.cells.push_back(v);
+    }
+    if (method == wire::METHOD_PATH) c.path = a.path();
+    if (method == wire::METHOD_BALLS && b.method == &b.balls) {
+      std::int32_t k = -1;
+      for (std::size_t i = 0; i < b.ids.size(); ++i)
+        if (b.ids[i] == a.currentCell()) k = std::int32_t(i);
+      for (int n = 0; k >= 0 && n < 4096; k = b.model.nextCell(k), ++n) {
+        const Cell& m = b.model.cells[std::size_t(k)];
+        c.balls.emplace_back(m.centre, m.width(scene.dim));
+      }
+    }
+    for (const auto& m : a.movedObstacles()) c.moved.emplace_back(m.index, m.pose);
+    view->channel(std::move(c));
   }
 
   // A new goal or new obstacle poses: the person re-plans and the report's collision model moves.
@@ -350,12 +391,15 @@ struct HapticClient::Impl {
           p->set_epoch(haveEpoch);
           p->set_window(haveWindowNo);
           p->set_has_window(haveWindow);
+          if (answers > 0) p->set_link_rtt_ms(last_rtt_ms);
+          if (poses_sent > 100) p->set_link_quality(link_quality_now);
           sendEnvelope(link, e, wire::Stream::Pose);
           ++poses_sent;
           if (poses_sent > 100) {
             int acked = 0;
             for (char a : acked_ring) acked += a;
-            link_quality_min = std::min(link_quality_min, acked / 100.0);
+            link_quality_now = acked / 100.0;
+            link_quality_min = std::min(link_quality_min, link_quality_now);
           }
           sent_ring[ring_pos] = now;
           acked_ring[ring_pos] = 0;
@@ -403,6 +447,8 @@ struct HapticClient::Impl {
           const std::int64_t echo = e.heartbeat().device_time_ns();
           rtt.record(t - echo);
           ++answers;
+          last_rtt_ms = double(t - echo) * 1e-6;
+          if (view) view->linkFigures(last_rtt_ms, link_quality_now);
           for (std::size_t k = 0; k < sent_ring.size(); ++k)
             if (sent_ring[k] == echo) acked_ring[k] = 1;
         } else if (e.has_channel()) {
@@ -457,6 +503,9 @@ struct HapticClient::Impl {
     watchdog.configure(cfg.watchdog);
     const double longest = guidance::sceneExtent(scene.lo, scene.hi, scene.dim);
     const double tol = cfg.goal_tolerance > 0 ? cfg.goal_tolerance : 0.01 * longest;
+    const bool mouse = cfg.device == "mouse";
+    if (view) view->start(scene, mapping, cfg.method, cfg.device, dp.caps.max_force, cfg.watchdog.timeout_s);
+    Vec3 mouseQ = scene.init, mouseP = mapping.toDevice(scene.init), mouseV = Vec3::Zero();
 
     Bundle* bundle = nullptr;
     std::uint64_t bundles_taken = 0;
@@ -473,8 +522,10 @@ struct HapticClient::Impl {
     watchdog.heard(loop_start_ns);  // setup took time; the link was fine at the handshake
     std::thread net([this] { network(); });
     // The loop body: real-time safe. Takes the newest window and operator by pointer swaps,
-    // renders, fades with the watchdog, commands the device, publishes the pose.
-    auto body = [&](std::uint64_t, double t, double dt) {
+    // renders, fades with the watchdog, commands the device, publishes the pose (and, every 16th
+    // tick, the view's sample: a triple-buffer slot, no allocation, no lock). With the mouse, the
+    // position is the page's and the force is only shown.
+    auto body = [&](std::uint64_t tick, double t, double dt) {
       if (bundles.update()) {
         bundle = &bundles.front();
         renderer.replace(method == wire::METHOD_NONE ? nullptr : bundle->method);
@@ -482,8 +533,17 @@ struct HapticClient::Impl {
         ++bundles_taken;
       }
       Vec3 p, v;
-      device.position(p);
-      device.velocity(v);
+      if (mouse) {
+        (void)view->takeMouse(mouseQ);  // keeps the last position when none came
+        const Vec3 np = mapping.toDevice(mouseQ);
+        mouseV = 0.9 * mouseV + 0.1 * (np - mouseP) / dt;  // a mouse jumps: smooth the velocity
+        mouseP = np;
+        p = mouseP;
+        v = mouseV.allFinite() ? mouseV : Vec3::Zero();
+      } else {
+        device.position(p);
+        device.velocity(v);
+      }
       if (worlds.update()) {
         op = worlds.front().op.get();
         checker = worlds.front().checker.get();
@@ -492,12 +552,14 @@ struct HapticClient::Impl {
       const Vec3 q = mapping.toScene(p), vq = mapping.velocityToScene(v);
       const double gain = watchdog.update(clock.now(), dt);
       minGain = std::min(minGain, gain);
-      Vec3 f = mapping.forceToDevice(renderer.render(q, vq, dt)) * gain - watchdog.damping() * v;
+      // Method none renders nothing, so a quiet link has nothing to fade and adds no damping.
+      const double damping = method == wire::METHOD_NONE ? 0.0 : watchdog.damping();
+      Vec3 f = mapping.forceToDevice(renderer.render(q, vq, dt)) * gain - damping * v;
       if (!f.allFinite()) f.setZero();
       const double n = f.norm();
       if (n > dp.caps.max_force) f *= dp.caps.max_force / n;
-      device.setForce(f);
-      peak = std::max(peak, device.motorForce().norm());
+      if (!mouse) device.setForce(f);
+      peak = std::max(peak, mouse ? f.norm() : device.motorForce().norm());
       if (gain > lastGain && gain < 1) maxReturnStep = std::max(maxReturnStep, (f - lastF).norm());
       lastGain = gain;
       lastF = f;
@@ -523,8 +585,40 @@ struct HapticClient::Impl {
       } else if (inContact && (freeFor += dt) >= 0.05) {
         inContact = false;
       }
-      device.setHandForce(op->handForce(dt, p, v, device.motorForce(), colliding));
-      device.step(dt);
+      if (!mouse) {
+        device.setHandForce(op->handForce(dt, p, v, device.motorForce(), colliding));
+        device.step(dt);
+      }
+      if (view && (tick % 16 == 0)) {
+        ViewSample& vs = view->sample();
+        const guidance::GuidanceTick& gt = renderer.lastTick();
+        vs.tick = tick;
+        vs.t_s = t;
+        vs.q = q;
+        vs.force = f;
+        vs.gain = gain;
+        vs.link_up = watchdog.linkUp();
+        vs.state = std::uint8_t(gt.state);
+        vs.cell = gt.cell;
+        vs.next = gt.next;
+        vs.local_path_count = 0;
+        if (bundle && method == wire::METHOD_CHANNELS) {
+          const auto toId = [&](std::int32_t c) {
+            return c >= 0 && std::size_t(c) < bundle->ids.size() ? bundle->ids[std::size_t(c)] : -1;
+          };
+          vs.cell = toId(bundle->channels.currentCell());
+          vs.next = toId(bundle->channels.nextCell());
+          const auto& lp = bundle->channels.localPath();
+          vs.local_path_count = std::min<int>(lp.count, int(vs.local_path.size()));
+          for (int k = 0; k < vs.local_path_count; ++k) vs.local_path[std::size_t(k)] = lp.points[std::size_t(k)];
+        }
+        vs.epoch = bundle ? bundle->epoch : 0;
+        vs.window = bundle ? bundle->window : 0;
+        vs.collisions = collisions;
+        vs.completed = completed;
+        vs.valid = true;
+        view->publish();
+      }
       if (!completed && guidance::sceneNorm(q - goal, scene.dim) <= tol) {
         completed = true;
         completedAt = t;
@@ -536,11 +630,13 @@ struct HapticClient::Impl {
         runDeadlineLoop(clock, 1000000, std::uint64_t(cfg.max_seconds * 1000), body, stats, &stop);
     net_stop = true;
     net.join();
+    if (view) view->stop();
     wire::Envelope bye;
     bye.mutable_bye();
     sendEnvelope(link, bye);
     Vec3 end;
     device.position(end);
+    if (mouse) end = mapping.toDevice(mouseQ);
     nlohmann::json j;
     j["completed"] = completed;
     j["collisions"] = collisions;
@@ -585,6 +681,8 @@ struct HapticClient::Impl {
     j["end"] = {qe.x(), qe.y(), qe.z()};
     j["method"] = cfg.method;
     j["scene"] = scene.name;
+    j["device"] = cfg.device;
+    if (view) j["view"] = view->report();
     return j;
   }
 };
@@ -592,6 +690,7 @@ struct HapticClient::Impl {
 HapticClient::HapticClient(const ClientConfig& cfg) : impl_(std::make_unique<Impl>(cfg)) {}
 HapticClient::~HapticClient() = default;
 void HapticClient::connect() { impl_->connect(); }
+std::string HapticClient::viewUrl() const { return impl_->view ? impl_->view->url() : std::string(); }
 nlohmann::json HapticClient::run(const std::atomic<bool>& stop) { return impl_->run(stop); }
 
 }  // namespace ariadne::haptic

@@ -1,5 +1,5 @@
 // ariadne-client (--server HOST:PORT | --transport dds --scene-name NAME [--dds-domain N])
-//                --device sim [--method channels] [--key-file K | --insecure]
+//                --device sim|mouse [--view HOST:PORT] [--method channels] [--key-file K | --insecure]
 //                [--until-goal] [--json report.json] [--seconds S] [--scene S.xml] [--goal-at T:x,y[,z]]
 // The haptic client (docs/protocol.md): the simulated device and operator in the 1 kHz loop,
 // guidance from the server's channel windows. Exit 0 done, 2 bad input or refused, 1 no server.
@@ -66,7 +66,11 @@ int main(int argc, char** argv) {
   app.add_option("--transport", transport, "udp or dds")->check(CLI::IsMember({"udp", "dds"}))->capture_default_str();
   app.add_option("--scene-name", cfg.scene_name, "the scene whose server to find (dds)");
   app.add_option("--dds-domain", cfg.dds_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
-  app.add_option("--device", device, "the device: sim (the simulated Omni and operator)")->capture_default_str();
+  app.add_option("--device", device,
+                 "the device: sim (the simulated Omni and operator) or mouse (the view's mouse drives the user; "
+                 "the force is shown, not felt; needs --view)")
+      ->capture_default_str();
+  app.add_option("--view", cfg.view, "serve the live view on HOST:PORT (e.g. 127.0.0.1:8080; docs/view.md)");
   app.add_option("--method", cfg.method, "none, path, balls or channels")->capture_default_str();
   app.add_option("--key-file", keyFile, "pre-shared key: hex on one line");
   app.add_flag("--insecure", insecure, "run without authentication");
@@ -100,7 +104,9 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::from_str(level));
   spdlog::set_pattern("[%H:%M:%S.%e] [client] [%l] %v");
   try {
-    if (device != "sim") throw std::invalid_argument("--device: only 'sim' is built in (got '" + device + "')");
+    if (device != "sim" && device != "mouse")
+      throw std::invalid_argument("--device: 'sim' or 'mouse' (got '" + device + "')");
+    cfg.device = device;
     cfg.transport = transport;
     if (transport == "udp") {
       if (serverAddr.empty()) throw std::invalid_argument("--server HOST:PORT is required over udp");
@@ -116,6 +122,7 @@ int main(int argc, char** argv) {
     cfg.impairment = ariadne::wire::finishImpairment(impair);
     if (!cfg.key) spdlog::warn("--insecure: datagrams are not authenticated");
     ariadne::haptic::HapticClient client(cfg);
+    if (!cfg.view.empty()) std::cout << "view on " << client.viewUrl() << std::endl;
     client.connect();
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);

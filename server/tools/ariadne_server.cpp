@@ -1,5 +1,5 @@
 // ariadne-server --scene S.xml [--transport udp|dds] [--listen HOST:PORT] [--dds-domain N]
-//                [--key-file K | --insecure] [--config C.yaml]
+//                [--key-file K | --insecure] [--config C.yaml] [--view HOST:PORT]
 // The planning server (docs/protocol.md, docs/transports.md). Over UDP port 0 picks a free port
 // and the first line on stdout says which; over DDS clients find it by the scene's name. Exits
 // cleanly on SIGINT/SIGTERM with a summary line. Exit 2: bad input.
@@ -35,6 +35,8 @@ int main(int argc, char** argv) {
   int maxSessions = 0;
   app.add_option("--max-sessions", maxSessions, "sessions at once (overrides the settings file; default 64)")
       ->check(CLI::Range(1, 100000));
+  std::string viewAddr;
+  app.add_option("--view", viewAddr, "serve the overview page of all sessions on HOST:PORT (docs/view.md)");
   app.add_option("--log-level", level, "trace, debug, info, warn, error")->capture_default_str();
   ariadne::wire::ImpairmentOptions impair;
   ariadne::wire::addImpairmentOptions(app, impair);
@@ -57,6 +59,7 @@ int main(int argc, char** argv) {
     cfg.dds_domain = domain;
     if (!configFile.empty()) cfg = ariadne::server::ServerConfig::load(configFile, cfg);
     if (maxSessions > 0) cfg.max_sessions = maxSessions;
+    cfg.view = viewAddr;
     cfg.key = ariadne::wire::keyOption(keyFile, insecure);
     cfg.impairment = ariadne::wire::finishImpairment(impair);
     if (!cfg.key) spdlog::warn("--insecure: datagrams are not authenticated");
@@ -64,6 +67,7 @@ int main(int argc, char** argv) {
     ariadne::server::PlanningServer server(scene, scenePath, cfg);
     if (transport == "udp") std::cout << "listening on " << host << ":" << server.port() << std::endl;
     else std::cout << "serving " << scene.name << " on " << server.describe() << std::endl;
+    if (!cfg.view.empty()) std::cout << "overview on " << server.viewUrl() << std::endl;
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
     server.run(g_stop);

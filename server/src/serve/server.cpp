@@ -3,6 +3,9 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <condition_variable>
 #include <deque>
 #include <fstream>
@@ -26,6 +29,7 @@
 #include "ariadne/proto/dds_transport.h"
 #include "ariadne/proto/impair.h"
 #include "ariadne/proto/udp_transport.h"
+#include "ariadne/view/view_server.h"
 
 namespace ariadne::server {
 
@@ -109,6 +113,11 @@ struct Session {
   std::vector<std::int32_t> ids;
   Clock::time_point window_at;
   std::uint64_t windows = 0;
+  // For the overview page.
+  std::string client_name, address;
+  Clock::time_point opened_at;
+  std::uint64_t poses = 0;
+  std::optional<double> rtt_ms, link_quality;  // as the client reports them
 };
 
 }  // namespace
@@ -137,6 +146,11 @@ struct PlanningServer::Impl {
 
   std::vector<Eigen::Isometry3d> original_poses;  // as the scene file has them
 
+  // The overview page: the network thread writes the sessions' summary, the view thread serves it.
+  std::unique_ptr<view::ViewServer> view;
+  std::mutex overview_mutex;
+  std::string overview_json;
+
   Impl(const Scene& s, const std::string& file, const ServerConfig& c) : scene(s), scene_file(file), cfg(c) {
     for (const auto& o : s.obstacles) original_poses.push_back(o.pose);
     scene_sha = wire::sha256File(file);
@@ -153,6 +167,53 @@ struct PlanningServer::Impl {
       spdlog::warn("link impaired: {}", cfg.impairment.describe());
       transport = wire::impair(std::move(transport), cfg.impairment);
     }
+    if (!cfg.view.empty()) {
+      view = std::make_unique<view::ViewServer>(cfg.view);
+      view->page("/server.html", "server.html");
+      view->page("/view.css", "view.css");
+      view->document("/sessions.json", [this] {
+        std::lock_guard<std::mutex> l(overview_mutex);
+        return overview_json;
+      });
+      summarize();
+    }
+  }
+
+  // Network thread: what the overview page shows, every housekeeping round.
+  void summarize() {
+    nlohmann::json j;
+    j["scene"] = scene.name;
+    j["transport"] = cfg.transport;
+    j["where"] = transport->describe();
+    j["max_sessions"] = cfg.max_sessions;
+    {
+      std::lock_guard<std::mutex> l(totals_mutex);
+      j["totals"] = {{"sessions", totals.sessions}, {"poses", totals.poses},     {"windows", totals.windows},
+                     {"refused", totals.refused},   {"forged", totals.forged},   {"replayed", totals.replayed},
+                     {"malformed", totals.malformed}};
+    }
+    const auto now = Clock::now();
+    nlohmann::json list = nlohmann::json::array();
+    for (const auto& [id, s] : sessions) {
+      const auto snap = snapshot(id);
+      list.push_back({{"session", id},
+                      {"client", s.client_name},
+                      {"address", s.address},
+                      {"scene", scene.name},
+                      {"method", wire::methodName(s.method)},
+                      {"link_quality", s.link_quality ? nlohmann::json(*s.link_quality) : nlohmann::json(nullptr)},
+                      {"rtt_ms", s.rtt_ms ? nlohmann::json(*s.rtt_ms) : nlohmann::json(nullptr)},
+                      {"poses", s.poses},
+                      {"windows", s.windows},
+                      {"epoch", snap.epoch},
+                      {"cell", s.cell},
+                      {"last_heard_s", std::chrono::duration<double>(now - s.last_heard).count()},
+                      {"open_s", std::chrono::duration<double>(now - s.opened_at).count()}});
+    }
+    j["sessions"] = std::move(list);
+    std::string out = j.dump();
+    std::lock_guard<std::mutex> l(overview_mutex);
+    overview_json = std::move(out);
   }
 
   // Queues a job for the worker. Sessions open and close always; requests beyond kMaxJobs
@@ -386,6 +447,9 @@ struct PlanningServer::Impl {
     s.peer = peer;
     s.method = h.method();
     s.last_heard = Clock::now();
+    s.opened_at = s.last_heard;
+    s.client_name = h.client_name().substr(0, 64);
+    s.address = transport->peerName(peer);
     const auto server_nonce = wire::randomNonce();
     if (cfg.key) {
       const std::vector<std::uint8_t> cn(h.client_nonce().begin(), h.client_nonce().end());
@@ -471,6 +535,9 @@ struct PlanningServer::Impl {
       std::lock_guard<std::mutex> l(totals_mutex);
       ++totals.poses;
     }
+    ++s.poses;
+    if (p.has_link_rtt_ms() && std::isfinite(p.link_rtt_ms()) && p.link_rtt_ms() >= 0) s.rtt_ms = p.link_rtt_ms();
+    if (p.has_link_quality() && p.link_quality() >= 0 && p.link_quality() <= 1) s.link_quality = p.link_quality();
     const auto snap = snapshot(s.id);
     wire::Envelope hb;
     hb.mutable_heartbeat()->set_device_time_ns(p.device_time_ns());
@@ -614,6 +681,7 @@ struct PlanningServer::Impl {
       if (now - s.last_heard > std::chrono::duration<double>(cfg.session_timeout_s)) idle.push_back(id);
     for (auto id : idle) closeSession(id, "silent");
     if (recent_nonces.size() > 100000) recent_nonces.clear();
+    if (view) summarize();
   }
 };
 
@@ -628,6 +696,7 @@ PlanningServer::~PlanningServer() = default;
 
 std::uint16_t PlanningServer::port() const noexcept { return impl_->udp_port; }
 std::string PlanningServer::describe() const { return impl_->transport->describe(); }
+std::string PlanningServer::viewUrl() const { return impl_->view ? impl_->view->url() : std::string(); }
 
 ServerTotals PlanningServer::totals() const {
   std::lock_guard<std::mutex> l(impl_->totals_mutex);
@@ -639,6 +708,10 @@ ServerTotals PlanningServer::totals() const {
 void PlanningServer::run(const std::atomic<bool>& stop) {
   Impl& I = *impl_;
   std::thread worker([&] { I.worker(); });
+  if (I.view) {
+    I.view->start();
+    spdlog::info("overview on {}", I.view->url());
+  }
   // 20 ms at most between looks at the stop flag and the housekeeping.
   auto last = Clock::now();
   const auto on = [&I](std::span<const std::uint8_t> d, wire::PeerId peer) { I.handle(d, peer); };
@@ -656,6 +729,7 @@ void PlanningServer::run(const std::atomic<bool>& stop) {
   }
   I.jobs_cv.notify_all();
   worker.join();
+  if (I.view) I.view->stop();
 }
 
 }  // namespace ariadne::server

@@ -60,11 +60,14 @@ struct ClientConfig {
   OperatorParams op;                  // the simulated operator (--device sim)
   wire::Impairment impairment;        // a bad network in front of the transport (tests, drills)
   std::uint32_t protocol_version = wire::kProtocolVersion;  // tests speak others
+  std::string view;                   // HOST:PORT of the live view (docs/view.md); "" = none
+  std::string device = "sim";         // sim: simulated device and operator; mouse: the view's mouse
 };
 
 class HapticClient {
  public:
-  // Setup: opens the socket. Throws std::invalid_argument for a bad configuration.
+  // Setup: opens the socket (and binds the view's address). Throws std::invalid_argument for a
+  // bad configuration, view::ViewError for a view address that cannot be bound.
   explicit HapticClient(const ClientConfig& cfg);
   ~HapticClient();
   HapticClient(const HapticClient&) = delete;
@@ -73,10 +76,13 @@ class HapticClient {
   // Setup: the handshake. Throws ClientRefused with the server's reason, std::runtime_error on
   // timeout, InputError when the scene file is missing or differs from the server's.
   void connect();
-  // Runs the simulated device and operator in the 1 kHz loop until the goal (with until_goal),
-  // max_seconds or *stop; the network thread runs inside. Returns the report
-  // {"completed", "collisions", "time_s", "loop": {...}, "link": {...}, "channel_updates", ...}.
+  // Runs the simulated device and operator (or, with device "mouse", the view's mouse) in the
+  // 1 kHz loop until the goal (with until_goal), max_seconds or *stop; the network thread (and
+  // the view's thread) run inside. Returns the report
+  // {"completed", "collisions", "time_s", "loop": {...}, "link": {...}, "channel_updates", ...,
+  //  "view": {...} with a view}.
   nlohmann::json run(const std::atomic<bool>& stop);
+  std::string viewUrl() const;  // the live view's page, "" without one
 
  private:
   struct Impl;

@@ -25,4 +25,15 @@ inline Method methodOf(const std::string& m) {
   throw std::invalid_argument("unknown method '" + m + "' (expected none, path, balls or channels)");
 }
 
+// The inverse of methodOf: the command line's name of a method ("?" for a value off the list).
+inline const char* methodName(Method m) noexcept {
+  switch (m) {
+    case METHOD_NONE: return "none";
+    case METHOD_PATH: return "path";
+    case METHOD_BALLS: return "balls";
+    case METHOD_CHANNELS: return "channels";
+    default: return "?";
+  }
+}
+
 }  // namespace ariadne::wire

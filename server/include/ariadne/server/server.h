@@ -29,6 +29,7 @@ struct ServerConfig {
   int max_sessions = 64;
   std::uint32_t update_period_us = 4000;  // what the client may expect between answers
   wire::Impairment impairment;         // a bad network in front of the transport (tests, drills)
+  std::string view;                    // HOST:PORT of the overview page (docs/view.md); "" = none
 
   // Reads a YAML file of the fields above (except key, host and port). Throws InputError naming
   // the file, line and field for an unknown field or a bad value.
@@ -42,7 +43,8 @@ struct ServerTotals {
 
 class PlanningServer {
  public:
-  // Setup: binds the socket and checks the scene plans (throws InputError / std::runtime_error).
+  // Setup: binds the socket (and the view's address) and checks the scene plans (throws
+  // InputError / std::invalid_argument / std::runtime_error).
   PlanningServer(const Scene& scene, const std::string& scene_file, const ServerConfig& cfg);
   ~PlanningServer();
   PlanningServer(const PlanningServer&) = delete;
@@ -50,6 +52,7 @@ class PlanningServer {
 
   std::uint16_t port() const noexcept;  // UDP only; 0 over DDS
   std::string describe() const;         // where it serves, for the first log line
+  std::string viewUrl() const;          // the overview page, "" without one
   // Serves until *stop becomes true. The worker thread runs inside.
   void run(const std::atomic<bool>& stop);
   ServerTotals totals() const;
