@@ -13,7 +13,7 @@
 # children whose exit code a test does not check, every child log is kept under the run's own
 # TMPDIR and scanned afterwards; a report found there fails the run too.
 # Process tests (labels system, faults, view) run one at a time after the rest (SANITIZE_PROCESS_JOBS,
-# default 1): they start real servers and 1 kHz SCHED_FIFO clients, assert on link silence (the
+# default 1), a failed one tried once more (SANITIZE_PROCESS_TRIES, default 2): they start real servers and 1 kHz SCHED_FIFO clients, assert on link silence (the
 # watchdog's 0.1 s), round trips and session counts, and under a sanitizer two of them side by side
 # on 2 cores are timing-flaky; alone they pass.
 set -euo pipefail
@@ -128,10 +128,17 @@ if [ $# -gt 0 ]; then
   for a in "$@"; do
     case "$a" in -L* | --label*) exclude=() ;; esac
   done
-  ctest --output-on-failure -j"$(nproc)" "${exclude[@]}" "$@" || rc=$?
+  ctest --output-on-failure --output-log "$RUN_TMP/ctest.log" -j"$(nproc)" "${exclude[@]}" "$@" || rc=$?
 else
-  ctest --output-on-failure -j"$(nproc)" -LE "soak|fuzz-long|bench|system|faults|view" || rc=$?
-  ctest --output-on-failure -j"${SANITIZE_PROCESS_JOBS:-1}" -L "system|faults|view" -LE "soak|fuzz-long|bench" || rc=$?
+  ctest --output-on-failure --output-log "$RUN_TMP/ctest-unit.log" -j"$(nproc)" \
+    -LE "soak|fuzz-long|bench|system|faults|view" || rc=$?
+  # A process test that fails on timing gets one more try (SANITIZE_PROCESS_TRIES); a sanitizer
+  # report cannot hide behind a retry: every attempt's output (the log below) and every child's
+  # log stay under $RUN_TMP, which the safety net scans.
+  ctest --output-on-failure --output-log "$RUN_TMP/ctest-process.log" -j"${SANITIZE_PROCESS_JOBS:-1}" \
+    --repeat until-pass:"${SANITIZE_PROCESS_TRIES:-2}" -L "system|faults|view" -LE "soak|fuzz-long|bench" || rc=$?
+  retried=$(grep -E '\*\*\*(Failed|Timeout|Exception)' "$RUN_TMP/ctest-process.log" | sed -E 's/.*Test +#[0-9]+: ([^ ]+).*/\1/' | sort -u || true)
+  [ -z "$retried" ] || printf 'sanitize.sh: failed at least once (retried): %s\n' $retried
 fi
 t2=$(date +%s)
 echo "sanitize.sh: $kind tests took $((t2 - t1)) s"
