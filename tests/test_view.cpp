@@ -8,6 +8,11 @@
 #include <filesystem>
 #include <set>
 
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+
+#include "ariadne.pb.h"
+#include "ariadne/proto/link.h"
 #include "browser.h"
 #include "split_support.h"
 
@@ -86,7 +91,7 @@ void liveViewOf(const std::string& scene, const std::string& shot, double minTra
   EXPECT_GE(w.travel, minTravel) << "the user marker did not move";
   EXPECT_GE(w.cells.size(), 2u) << "the current cell never changed";
   EXPECT_GE(w.frames_last - w.frames_first, 40u) << "not drawing at screen rate";
-  EXPECT_TRUE(w.links.count("link fresh")) << *w.links.begin();
+  EXPECT_TRUE(w.links.count("link fresh")) << (w.links.empty() ? "the page drew nothing" : *w.links.begin());
   ASSERT_EQ(c.wait(30), 0) << c.output();
   const auto j = readJson(report);
   const auto& v = j["view"];
@@ -134,6 +139,12 @@ TEST(View, ThreeDimensionalSceneDrawsTheUserMovingAndTheCameraOrbits) {
   EXPECT_GT(distance(before, after), 0.05) << before << " " << after;
   const double r0 = b.eval("ariadneView.draw.camera.position.distanceTo(ariadneView.draw.controls.target)");
   EXPECT_GT(r0, 0.1);
+  // The same scene without WebGL: the SVG renderer draws it.
+  b.open(url + "?renderer=svg");
+  const Watched svg = watch(b, 1.5);
+  EXPECT_EQ(svg.renderers, std::set<std::string>{"svg"});
+  EXPECT_GE(svg.frames_last - svg.frames_first, 3u);
+  EXPECT_GE(b.eval("document.querySelectorAll('#stage svg path').length").get<int>(), 10) << "an empty drawing";
   ASSERT_EQ(c.wait(30), 0) << c.output();
   const auto j = readJson(report);
   EXPECT_GE(j["view"]["cells_shown"].get<int>(), 2);
@@ -196,8 +207,10 @@ TEST(View, MouseDrivesTheUserWhereThePageDragsItAndTheForceIsShown) {
   ASSERT_FALSE(url.empty()) << c.output();
   Browser b("mouse");
   b.open(url);
-  for (int k = 0; k < 50 && !b.eval("!!(ariadneView.last && ariadneView.channel)").get<bool>(); ++k)
+  bool ready = false;
+  for (int k = 0; k < 50 && !(ready = b.eval("!!(ariadneView.last && ariadneView.channel)").get<bool>()); ++k)
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  ASSERT_TRUE(ready) << "the page got no frame or no window";
   // CSS pixels of scene points, from the page's own transform.
   const auto px = [&](double x, double y) {
     return b.eval("(() => { const d = ariadneView.draw, r = d.canvas.getBoundingClientRect(), k = devicePixelRatio || 1;"
@@ -207,15 +220,16 @@ TEST(View, MouseDrivesTheUserWhereThePageDragsItAndTheForceIsShown) {
   const auto p0 = px(0.5, 0.5), p1 = px(0.56, 0.5);
   b.drag(p0[0], p0[1], p1[0], p1[1], 12);
   nlohmann::json q;
+  double force = 0;  // the largest the page was sent while the user sat off the local path
   for (int k = 0; k < 30; ++k) {
     q = b.eval("ariadneView.last.q");
-    if (std::abs(q[0].get<double>() - 0.56) < 0.005) break;
+    force = std::max(force, b.eval("Math.hypot(...ariadneView.last.f)").get<double>());
+    if (std::abs(q[0].get<double>() - 0.56) < 0.005 && force > 0.05) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   EXPECT_NEAR(q[0].get<double>(), 0.56, 0.005) << q;
   EXPECT_NEAR(q[1].get<double>(), 0.5, 0.005) << q;
-  const double force = b.eval("Math.hypot(...ariadneView.last.f)");
-  EXPECT_TRUE(std::isfinite(force));
+  EXPECT_GT(force, 0.05) << "no guiding force shown for a user pulled off the channel";
   EXPECT_EQ(b.eval("document.getElementById('device').textContent"), "mouse (no force felt)");
   saveShot(b, "view-mouse.png");
   ASSERT_EQ(c.wait(30), 0) << c.output();
@@ -227,6 +241,56 @@ TEST(View, MouseDrivesTheUserWhereThePageDragsItAndTheForceIsShown) {
   EXPECT_GT(j["peak_force_n"].get<double>(), 0.0) << "no force computed while the mouse moved off the local path";
   s.proc->signal(SIGINT);
   EXPECT_EQ(s.proc->wait(10), 0);
+}
+
+// A client may name itself with anything: a long name cut inside a character once made the
+// overview's JSON throw on the server's network thread and end the server.
+TEST(View, OverviewSurvivesAClientNameCutInsideACharacter) {
+  Server s("udp", "utf8", 0, "maze2d.xml", true, {"--view", "127.0.0.1:0"});
+  ASSERT_TRUE(s.up) << s.proc->output();
+  const std::string url = urlFrom(*s.proc, "overview on");
+  ASSERT_FALSE(url.empty()) << s.proc->output();
+  const auto port = std::uint16_t(std::stoi(url.substr(url.rfind(':') + 1)));
+  auto get = [port] {
+    namespace http = boost::beast::http;
+    boost::asio::io_context io;
+    boost::beast::tcp_stream st(io);
+    st.connect(boost::asio::ip::tcp::endpoint(boost::asio::ip::make_address("127.0.0.1"), port));
+    http::request<http::string_body> req{http::verb::get, "/sessions.json", 11};
+    req.set(http::field::host, "127.0.0.1");
+    http::write(st, req);
+    boost::beast::flat_buffer buf;
+    http::response<http::string_body> res;
+    http::read(st, buf, res);
+    return nlohmann::json::parse(res.body());
+  };
+  get();  // a page looks: the server keeps the overview current from now on
+  auto peer = s.peer();
+  wire::SecureLink hs;  // insecure: no key
+  const auto nonce = wire::randomNonce();
+  wire::Envelope hello;
+  auto* h = hello.mutable_hello();
+  h->set_protocol_version(wire::kProtocolVersion);
+  h->set_client_nonce(std::string(nonce.begin(), nonce.end()));
+  h->set_client_name(std::string(63, 'a') + "\xc3\xa9" + "tail");  // byte 64 is inside the é
+  h->mutable_caps()->mutable_workspace_lo()->set_x(-0.08);
+  h->mutable_caps()->mutable_workspace_lo()->set_y(-0.06);
+  h->mutable_caps()->mutable_workspace_lo()->set_z(-0.035);
+  h->mutable_caps()->mutable_workspace_hi()->set_x(0.08);
+  h->mutable_caps()->mutable_workspace_hi()->set_y(0.06);
+  h->mutable_caps()->mutable_workspace_hi()->set_z(0.035);
+  h->mutable_caps()->set_max_force(3.3);
+  peer->send(wire::Stream::Control, hs.pack(hello));
+  nlohmann::json j;
+  for (int k = 0; k < 50; ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    j = get();
+    if (!j["sessions"].empty()) break;
+  }
+  ASSERT_EQ(j["sessions"].size(), 1u) << j;
+  EXPECT_EQ(j["sessions"][0]["client"], std::string(63, 'a'));
+  s.proc->signal(SIGINT);
+  EXPECT_EQ(s.proc->wait(10), 0) << s.proc->output();
 }
 
 TEST(View, BadViewOptionsAreRefusedWithTheReason) {

@@ -6,7 +6,9 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
+#include <atomic>
 #include <fstream>
+#include <iostream>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -28,12 +30,13 @@ struct Reply {
   std::string type, body;
 };
 
-Reply get(std::uint16_t port, const std::string& target, http::verb verb = http::verb::get) {
+Reply get(std::uint16_t port, const std::string& target, http::verb verb = http::verb::get,
+          const std::string& host = "127.0.0.1") {
   boost::asio::io_context io;
   beast::tcp_stream s(io);
   s.connect(tcp::endpoint(boost::asio::ip::make_address("127.0.0.1"), port));
   http::request<http::string_body> req{verb, target, 11};
-  req.set(http::field::host, "127.0.0.1");
+  req.set(http::field::host, host);
   req.prepare_payload();
   http::write(s, req);
   beast::flat_buffer b;
@@ -45,9 +48,12 @@ Reply get(std::uint16_t port, const std::string& target, http::verb verb = http:
 struct Live {
   boost::asio::io_context io;
   websocket::stream<tcp::socket> ws{io};
-  Live(std::uint16_t port, const std::string& path) {
+  Live(std::uint16_t port, const std::string& path, const std::string& origin = "") {
     ws.next_layer().connect(tcp::endpoint(boost::asio::ip::make_address("127.0.0.1"), port));
-    ws.handshake("127.0.0.1", path);
+    if (!origin.empty())
+      ws.set_option(websocket::stream_base::decorator(
+          [origin](websocket::request_type& r) { r.set(http::field::origin, origin); }));
+    ws.handshake("127.0.0.1:" + std::to_string(port), path);
   }
   std::string read() {
     beast::flat_buffer b;
@@ -99,7 +105,7 @@ TEST(ViewServer, ServesBuiltInPagesDocumentsAndRefusesTheRest) {
   EXPECT_EQ(c.not_found, 1u);
 }
 
-TEST(ViewServer, LiveStreamSendsFramesAtItsRateAndHandsOnThePagesMessages) {
+TEST(ViewServer, LiveStreamKeepsACursorPerConnectionAndHandsOnThePagesMessages) {
   ViewServer v("127.0.0.1:0");
   std::mutex m;
   std::vector<std::string> got;
@@ -161,8 +167,48 @@ TEST(ViewServer, AddressesThatAreNotHostPortOrAreTakenAreRefused) {
   } catch (const view::ViewError& e) {
     EXPECT_NE(std::string(e.what()).find("cannot listen"), std::string::npos) << e.what();
   }
-  ViewServer v6("[::1]:0");
-  EXPECT_EQ(v6.url(), "http://[::1]:" + std::to_string(v6.port()) + "/");
+  try {
+    ViewServer v6("[::1]:0");
+    EXPECT_EQ(v6.url(), "http://[::1]:" + std::to_string(v6.port()) + "/");
+  } catch (const view::ViewError& e) {  // a host without IPv6: nothing to check
+    std::cerr << "no IPv6 loopback here: " << e.what() << "\n";
+  }
+}
+
+// DNS rebinding and other sites in the same browser: requests naming a foreign host, and live
+// streams opened from a foreign origin, are refused on a loopback view.
+TEST(ViewServer, ForeignHostsAndOriginsAreRefused) {
+  ViewServer v("127.0.0.1:0");
+  v.page("/client.html", "client.html");
+  v.live("/live", 50, [](std::uint64_t&) { return std::string("{}"); }, nullptr);
+  v.start();
+  const std::string port = std::to_string(v.port());
+  EXPECT_EQ(get(v.port(), "/", http::verb::get, "127.0.0.1:" + port).status, 200u);
+  EXPECT_EQ(get(v.port(), "/", http::verb::get, "localhost:" + port).status, 200u);
+  EXPECT_EQ(get(v.port(), "/", http::verb::get, "evil.example:" + port).status, 403u);
+  EXPECT_EQ(get(v.port(), "/", http::verb::get, "").status, 403u);
+  Live own(v.port(), "/live", "http://127.0.0.1:" + port);
+  EXPECT_EQ(own.read(), "{}");
+  EXPECT_THROW(Live(v.port(), "/live", "http://evil.example"), boost::system::system_error);
+  EXPECT_EQ(v.counters().refused, 3u);
+}
+
+// A page that sends more than a page ever would is cut off; the view goes on for the others.
+TEST(ViewServer, OversizedMessagesCloseOnlyTheirOwnStream) {
+  ViewServer v("127.0.0.1:0");
+  std::atomic<int> got{0};
+  v.live("/live", 50, [](std::uint64_t&) { return std::string("{}"); }, [&got](std::string_view) { ++got; });
+  v.start();
+  Live big(v.port(), "/live"), fine(v.port(), "/live");
+  big.send(std::string(64 * 1024, 'x'));
+  beast::error_code ec;
+  beast::flat_buffer buf;
+  for (int k = 0; k < 1000 && !ec; ++k) big.ws.read(buf, ec);
+  EXPECT_TRUE(ec) << "an oversized message did not close its stream";
+  fine.send("{}");
+  EXPECT_EQ(fine.read(), "{}");
+  for (int k = 0; k < 200 && got == 0; ++k) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  EXPECT_EQ(got, 1);
 }
 
 // --- the client's view: frames from the loop's samples and the network thread's windows ---
@@ -205,7 +251,6 @@ TEST(ClientView, FramesCarryTheSampleAndTheWindowOnlyWhenItChanged) {
   m.dim = 2;
   v.start(squareScene(), m, "balls", "sim", 3.3, 0.1);
   Live page(std::uint16_t(std::stoi(v.url().substr(v.url().rfind(':') + 1))), "/live");
-  v.channel(twoCells());
   auto& s = v.sample();
   s.q = {0.7, 0.2, 0};
   s.cell = 0;  // ball 0
@@ -213,14 +258,16 @@ TEST(ClientView, FramesCarryTheSampleAndTheWindowOnlyWhenItChanged) {
   s.link_up = false;
   s.valid = true;
   v.publish();
-  nlohmann::json f;
-  for (int k = 0; k < 100; ++k) {  // the first frames may predate the sample
+  v.channel(twoCells());
+  nlohmann::json f, channel;
+  for (int k = 0; k < 100; ++k) {  // the first frames may predate the sample or the window
     f = nlohmann::json::parse(page.read());
-    if (f["valid"].get<bool>() && f.contains("channel")) break;
+    if (f.contains("channel")) channel = f["channel"];
+    if (f["valid"].get<bool>() && !channel.is_null() && f["located"] != -1) break;
   }
-  ASSERT_TRUE(f.contains("channel")) << f;
-  EXPECT_EQ(f["channel"]["cells"].size(), 2u);
-  EXPECT_EQ(f["channel"]["balls"].size(), 2u);
+  ASSERT_FALSE(channel.is_null()) << f;
+  EXPECT_EQ(channel["cells"].size(), 2u);
+  EXPECT_EQ(channel["balls"].size(), 2u);
   EXPECT_EQ(f["located"], 11);  // (0.7, 0.2) lies in the second cell
   EXPECT_EQ(f["cell"], 11);     // balls: the highlighted cell is the located one
   EXPECT_EQ(f["index"], 0);
@@ -239,7 +286,7 @@ TEST(ClientView, FramesCarryTheSampleAndTheWindowOnlyWhenItChanged) {
   page.send(R"({"rendered": 20, "q": [0.4, 0.1, 0], "cell": 11})");
   page.send(R"({"mouse": [0.5, 0.5]})");
   page.send("not json");
-  page.send(R"({"rendered": 30, "q": [NaN, 0, 0]})");
+  page.send(R"({"rendered": 30, "q": [0.1]})");  // too few coordinates
   for (int k = 0; k < 200 && v.report()["bad_messages"].get<int>() < 3; ++k)
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   v.stop();
@@ -249,6 +296,30 @@ TEST(ClientView, FramesCarryTheSampleAndTheWindowOnlyWhenItChanged) {
   EXPECT_EQ(r["cells_shown"], 2);
   EXPECT_EQ(r["mouse_moves"], 0);
   EXPECT_EQ(r["bad_messages"], 3);
+}
+
+// Every script and style the page loads is served by the client's view (the SVG fallback's too).
+TEST(ClientView, EveryFileThePageLoadsIsServed) {
+  haptic::ClientView v("127.0.0.1:0");
+  guidance::WorkspaceMapping m;
+  v.start(squareScene(), m, "channels", "sim", 3.3, 0.1);
+  const auto port = std::uint16_t(std::stoi(v.url().substr(v.url().rfind(':') + 1)));
+  const std::string page = get(port, "/").body;
+  int refs = 0;
+  for (const std::string attr : {"src=\"", "href=\""}) {
+    for (std::size_t at = page.find(attr); at != std::string::npos; at = page.find(attr, at + 1)) {
+      const std::size_t from = at + attr.size(), to = page.find('"', from);
+      const std::string ref = page.substr(from, to - from);
+      const Reply r = get(port, ref);
+      EXPECT_EQ(r.status, 200u) << ref;
+      EXPECT_FALSE(r.body.empty()) << ref;
+      ++refs;
+    }
+  }
+  EXPECT_EQ(refs, 6);  // view.css, three.min.js, OrbitControls.js, Projector.js, SVGRenderer.js, client.js
+  const auto scene = nlohmann::json::parse(get(port, "/scene.json").body);
+  EXPECT_EQ(scene["name"], "square");
+  EXPECT_EQ(scene["dim"], 2);
 }
 
 TEST(ClientView, MouseFromThePageReachesTheLoopClampedToTheScene) {

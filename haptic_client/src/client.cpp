@@ -261,14 +261,17 @@ struct HapticClient::Impl {
       }
     }
     const Vec3 goal = b.goal;
-    if (view) showWindow(a, b);
+    // The view's copy is made before the loop can take the bundle, and handed over after it has it.
+    std::optional<ViewChannel> shown;
+    if (view) shown = showWindow(a, b);
     bundles.publish();
+    if (shown) view->channel(std::move(*shown));
     ++windows_complete;
     return goal;
   }
 
   // Network thread: the window as the view draws it (the bundle is not published yet).
-  void showWindow(const wire::WindowAssembler& a, const Bundle& b) {
+  ViewChannel showWindow(const wire::WindowAssembler& a, const Bundle& b) {
     ViewChannel c;
     c.epoch = b.epoch;
     c.window = b.window;
@@ -297,7 +300,7 @@ struct HapticClient::Impl {
       }
     }
     for (const auto& m : a.movedObstacles()) c.moved.emplace_back(m.index, m.pose);
-    view->channel(std::move(c));
+    return c;
   }
 
   // A new goal or new obstacle poses: the person re-plans and the report's collision model moves.
@@ -506,6 +509,7 @@ struct HapticClient::Impl {
     const bool mouse = cfg.device == "mouse";
     if (view) view->start(scene, mapping, cfg.method, cfg.device, dp.caps.max_force, cfg.watchdog.timeout_s);
     Vec3 mouseQ = scene.init, mouseP = mapping.toDevice(scene.init), mouseV = Vec3::Zero();
+    std::uint64_t mouseTick = 0;  // when the last position came
 
     Bundle* bundle = nullptr;
     std::uint64_t bundles_taken = 0;
@@ -534,10 +538,17 @@ struct HapticClient::Impl {
       }
       Vec3 p, v;
       if (mouse) {
-        (void)view->takeMouse(mouseQ);  // keeps the last position when none came
-        const Vec3 np = mapping.toDevice(mouseQ);
-        mouseV = 0.9 * mouseV + 0.1 * (np - mouseP) / dt;  // a mouse jumps: smooth the velocity
-        mouseP = np;
+        // The page sends at most 60 positions a second: the velocity is the step over the time
+        // since the last one (held between them), and drops to zero when the mouse rests.
+        if (view->takeMouse(mouseQ)) {
+          const Vec3 np = mapping.toDevice(mouseQ);
+          const double since = double(std::max<std::uint64_t>(1, tick - mouseTick)) * dt;
+          mouseV = since < 0.1 ? Vec3((np - mouseP) / since) : Vec3::Zero();
+          mouseP = np;
+          mouseTick = tick;
+        } else if (double(tick - mouseTick) * dt > 0.1) {
+          mouseV.setZero();
+        }
         p = mouseP;
         v = mouseV.allFinite() ? mouseV : Vec3::Zero();
       } else {

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
+#include <limits>
 
 #include "ariadne/common/cell.h"
 #include "ariadne/guidance/method.h"
@@ -82,8 +83,9 @@ const char* linkState(const ViewSample& s, double quality, double rtt_ms, double
   return "fresh";
 }
 
-bool finite3(const json& a) {
-  if (!a.is_array() || a.size() < 2 || a.size() > 3) return false;
+// A point from a page: dim or 3 finite numbers.
+bool finitePoint(const json& a, int dim) {
+  if (!a.is_array() || a.size() < std::size_t(dim) || a.size() > 3) return false;
   for (const auto& x : a)
     if (!x.is_number() || !std::isfinite(x.get<double>())) return false;
   return true;
@@ -107,6 +109,8 @@ void ClientView::start(const Scene& scene, const guidance::WorkspaceMapping& map
   server_.page("/view.css", "view.css");
   server_.page("/three.min.js", "three.min.js");
   server_.page("/OrbitControls.js", "OrbitControls.js");
+  server_.page("/Projector.js", "Projector.js");
+  server_.page("/SVGRenderer.js", "SVGRenderer.js");
   const std::string sj = sceneJson();
   server_.document("/scene.json", [sj] { return sj; });
   server_.live(
@@ -126,10 +130,13 @@ bool ClientView::takeMouse(ViewVec& q) noexcept {
 }
 
 void ClientView::channel(ViewChannel c) {
-  std::lock_guard<std::mutex> l(channel_mutex_);
-  channel_ = std::move(c);
-  ++channel_version_;
-}
+  auto fresh = std::make_shared<const ViewChannel>(std::move(c));
+  {
+    std::lock_guard<std::mutex> l(channel_mutex_);
+    channel_.swap(fresh);
+    ++channel_version_;
+  }
+}  // the old window is freed here, outside the lock
 
 std::string ClientView::sceneJson() const {
   json j;
@@ -161,16 +168,21 @@ std::string ClientView::frame(std::uint64_t& cursor) {
   if (samples_.update()) last_ = samples_.front();
   const ViewSample& s = last_;
   std::uint64_t version = 0;
+  std::shared_ptr<const ViewChannel> ch;
   {
-    std::lock_guard<std::mutex> l(channel_mutex_);
+    std::lock_guard<std::mutex> l(channel_mutex_);  // a pointer copy: the network thread never waits long
     version = channel_version_;
-    if (channel_json_version_ != version) {
+    ch = channel_;
+  }
+  if (ch && channel_json_version_ != version) {
+    const ViewChannel& channel = *ch;
+    {
       json c;
-      c["epoch"] = channel_.epoch;
-      c["window"] = channel_.window;
-      c["goal"] = vec(channel_.goal);
+      c["epoch"] = channel.epoch;
+      c["window"] = channel.window;
+      c["goal"] = vec(channel.goal);
       json cs = json::array();
-      for (const auto& cell : channel_.cells)
+      for (const auto& cell : channel.cells)
         cs.push_back({{"id", cell.id},
                       {"next", cell.next},
                       {"c", vec(cell.centre)},
@@ -179,14 +191,14 @@ std::string ClientView::frame(std::uint64_t& cursor) {
                       {"cls", toString(CellClass(cell.cls))}});
       c["cells"] = std::move(cs);
       c["path"] = json::array();
-      for (const auto& p : channel_.path) c["path"].push_back(vec(p));
+      for (const auto& p : channel.path) c["path"].push_back(vec(p));
       c["balls"] = json::array();
-      for (const auto& [b, w] : channel_.balls) c["balls"].push_back({{"c", vec(b)}, {"w", w}});
+      for (const auto& [b, w] : channel.balls) c["balls"].push_back({{"c", vec(b)}, {"w", w}});
       c["moved"] = json::array();
-      for (const auto& [i, T] : channel_.moved) c["moved"].push_back({{"index", i}, {"pose", poseJson(T)}});
-      channel_json_ = c.dump();
+      for (const auto& [i, T] : channel.moved) c["moved"].push_back({{"index", i}, {"pose", poseJson(T)}});
+      channel_json_ = c.dump(-1, ' ', false, json::error_handler_t::replace);
       channel_json_version_ = version;
-      cells_ = channel_.cells;
+      cells_ = channel.cells;
     }
   }
   const std::vector<ViewCell>& cells = cells_;
@@ -232,7 +244,7 @@ std::string ClientView::frame(std::uint64_t& cursor) {
   j["window"] = s.window;
   j["collisions"] = s.collisions;
   j["completed"] = s.completed;
-  std::string out = j.dump();
+  std::string out = j.dump(-1, ' ', false, json::error_handler_t::replace);
   if (cursor != version && !channel_json_.empty()) {
     cursor = version;
     out.pop_back();  // the closing brace
@@ -249,23 +261,35 @@ void ClientView::onMessage(std::string_view text) {
     return;
   }
   if (m.contains("mouse")) {
-    if (device_ != "mouse" || !finite3(m["mouse"])) {
+    if (device_ != "mouse" || !finitePoint(m["mouse"], scene_.dim)) {
       ++bad_messages_;
-      return;
+    } else {
+      takeMousePoint(m["mouse"]);
     }
+  }
+  if (m.contains("rendered")) {
+    if (!m["rendered"].is_number_unsigned() || !m.contains("q") || !finitePoint(m["q"], 3)) {
+      ++bad_messages_;
+    } else {
+      takeRendered(m);
+    }
+  }
+}
+
+void ClientView::takeMousePoint(const json& point) {
+  {
     ViewVec q = scene_.init;
-    for (std::size_t a = 0; a < m["mouse"].size(); ++a) q[long(a)] = m["mouse"][a].get<double>();
+    for (std::size_t a = 0; a < point.size(); ++a) q[long(a)] = point[a].get<double>();
     if (scene_.dim == 2) q.z() = mapping_.height;
     for (int a = 0; a < scene_.dim; ++a) q[a] = std::clamp(q[a], scene_.lo[a], scene_.hi[a]);
     mouse_.back() = q;
     mouse_.publish();
     ++mouse_moves_;
   }
-  if (m.contains("rendered")) {
-    if (!m["rendered"].is_number_unsigned() || !m.contains("q") || !finite3(m["q"])) {
-      ++bad_messages_;
-      return;
-    }
+}
+
+void ClientView::takeRendered(const json& m) {
+  {
     pages_rendered_ = std::max(pages_rendered_.load(), m["rendered"].get<std::uint64_t>());
     ViewVec q = ViewVec::Zero();
     for (std::size_t a = 0; a < m["q"].size(); ++a) q[long(a)] = m["q"][a].get<double>();
@@ -275,7 +299,7 @@ void ClientView::onMessage(std::string_view text) {
     }
     marker_travel_ = std::max(marker_travel_.load(), (q - first_q_).norm());
     if (m.contains("cell") && m["cell"].is_number_integer() && m["cell"].get<std::int64_t>() >= 0 &&
-        cells_shown_.size() < 100000)
+        m["cell"].get<std::int64_t>() <= std::numeric_limits<std::int32_t>::max() && cells_shown_.size() < 100000)
       cells_shown_.insert(std::int32_t(m["cell"].get<std::int64_t>()));
     cells_shown_count_ = cells_shown_.size();
   }

@@ -10,6 +10,7 @@
 #include <array>
 #include <atomic>
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <set>
@@ -65,6 +66,9 @@ class ClientView {
  public:
   // Setup: binds the address (throws view::ViewError), so a bad --view fails before the handshake.
   explicit ClientView(const std::string& address);
+  ~ClientView() { stop(); }  // the view thread reads the members below: it ends first
+  ClientView(const ClientView&) = delete;
+  ClientView& operator=(const ClientView&) = delete;
   // Setup: the routes, then the view thread. `device` is "sim" or "mouse".
   void start(const Scene& scene, const guidance::WorkspaceMapping& mapping, const std::string& method,
              const std::string& device, double max_force, double link_timeout_s);
@@ -76,7 +80,8 @@ class ClientView {
   // Loop side, real-time: the newest mouse position the page sent, if a new one came.
   bool takeMouse(ViewVec& q) noexcept;
 
-  // Network thread: a new window (takes the mutex the view thread shares; never the loop).
+  // Network thread: a new window. Swaps a pointer under the mutex the view thread shares (never
+  // the loop's); the old window is freed outside it.
   void channel(ViewChannel c);
   // Network thread: link figures for the page.
   void linkFigures(double rtt_ms, double quality) noexcept {
@@ -92,6 +97,8 @@ class ClientView {
   std::string frame(std::uint64_t& cursor);
   std::string sceneJson() const;
   void onMessage(std::string_view text);
+  void takeMousePoint(const nlohmann::json& point);
+  void takeRendered(const nlohmann::json& m);
 
   view::ViewServer server_;
   Scene scene_;
@@ -102,7 +109,7 @@ class ClientView {
   TripleBuffer<ViewVec> mouse_;
   // Network thread ↔ view thread.
   mutable std::mutex channel_mutex_;
-  ViewChannel channel_;
+  std::shared_ptr<const ViewChannel> channel_;
   std::uint64_t channel_version_ = 0;
   std::atomic<double> rtt_ms_{0}, quality_{1};
   // View thread only (and report() after stop()).

@@ -132,14 +132,16 @@
             const c = new THREE.Vector3().applyMatrix4(world);
             g.beginPath(); g.arc(this.X(c.x), this.Y(c.y), sh.radius * this.k, 0, 2 * Math.PI); g.fill();
           } else if (sh.kind === 'mesh') {
+            // Each triangle filled on its own: in one path, a closed mesh's upper and lower faces
+            // project with opposite windings and cancel out.
             const v = sh.vertices, P = [];
             for (let k = 0; k < v.length; k += 3) P.push(new THREE.Vector3(v[k], v[k + 1], v[k + 2]).applyMatrix4(world));
-            g.beginPath();
             for (let k = 0; k < sh.triangles.length; k += 3) {
               const [a, b, c] = [P[sh.triangles[k]], P[sh.triangles[k + 1]], P[sh.triangles[k + 2]]];
-              g.moveTo(this.X(a.x), this.Y(a.y)); g.lineTo(this.X(b.x), this.Y(b.y)); g.lineTo(this.X(c.x), this.Y(c.y)); g.closePath();
+              g.beginPath();
+              g.moveTo(this.X(a.x), this.Y(a.y)); g.lineTo(this.X(b.x), this.Y(b.y)); g.lineTo(this.X(c.x), this.Y(c.y));
+              g.closePath(); g.fill();
             }
-            g.fill('nonzero');
           } else {
             const h = hull(footprintPoints(sh, world));
             g.beginPath();
@@ -221,6 +223,8 @@
       this.canvas.addEventListener('pointerdown', (e) => { down = true; this.canvas.setPointerCapture(e.pointerId); at(e); });
       this.canvas.addEventListener('pointermove', (e) => { if (down) at(e); });
       this.canvas.addEventListener('pointerup', () => { down = false; });
+      this.canvas.addEventListener('pointercancel', () => { down = false; });
+      this.canvas.addEventListener('lostpointercapture', () => { down = false; });
       $('hint').textContent = 'No device: press and drag to move the user. The arrow is the force a device would render.';
     }
   }
@@ -239,7 +243,8 @@
     constructor(scene, stage) {
       this.scene = scene;
       this.stage = stage;
-      const gl = webglRenderer();
+      // ?renderer=svg asks for the SVG renderer (no WebGL needed; slower on large windows).
+      const gl = new URLSearchParams(location.search).get('renderer') === 'svg' ? null : webglRenderer();
       this.r = gl || new THREE.SVGRenderer();
       view.renderer = gl ? 'webgl' : 'svg';
       if (gl) this.r.setPixelRatio(window.devicePixelRatio || 1);
@@ -280,9 +285,11 @@
           group.add(m);
         }
         group.matrixAutoUpdate = false;
+        group.matrix.copy(matrixOf(o.pose));  // where the scene file has it, until a window says otherwise
         this.world.add(group);
         return group;
       });
+      this.unitBox = new THREE.BoxBufferGeometry(1, 1, 1);  // every cell: one geometry, scaled
       this.cells = new THREE.Group();
       this.world.add(this.cells);
       this.guide = new THREE.Group();
@@ -302,6 +309,7 @@
       this.world.add(this.arrow);
       this.localPath = new THREE.Line(new THREE.BufferGeometry(), new THREE.LineBasicMaterial({ color: 0xf5f5f5 }));
       this.localPath.geometry.setAttribute('position', new THREE.Float32BufferAttribute(new Float32Array(18), 3));
+      this.localPath.frustumCulled = false;  // its bounding sphere is computed once, the points move
       this.world.add(this.localPath);
       this.balls = [0, 1, 2].map((k) => {
         const m = new THREE.Mesh(new THREE.SphereBufferGeometry(1, 20, 14), new THREE.MeshBasicMaterial({
@@ -325,17 +333,19 @@
     }
     setChannel(c) {
       this.channel = c;
-      while (this.cells.children.length) {
-        const m = this.cells.children.pop();
-        m.geometry.dispose(); m.material.dispose();
-      }
+      while (this.cells.children.length) this.cells.remove(this.cells.children[0]);
+      for (const m of this.cellMaterials || []) m.dispose();
+      this.cellMaterials = [];
       const [lo, hi] = potentialRange(c.cells);
       for (const cell of c.cells) {
         if (cell.cls === 'obstacle') continue;
         const col = ramp(((cell.u ?? hi) - lo) / (hi - lo));
-        const m = new THREE.Mesh(new THREE.BoxBufferGeometry(...cell.s), new THREE.MeshBasicMaterial({
-          color: new THREE.Color(col[0] / 255, col[1] / 255, col[2] / 255), transparent: true, opacity: 0.18, depthWrite: false }));
+        const mat = new THREE.MeshBasicMaterial({
+          color: new THREE.Color(col[0] / 255, col[1] / 255, col[2] / 255), transparent: true, opacity: 0.18, depthWrite: false });
+        this.cellMaterials.push(mat);
+        const m = new THREE.Mesh(this.unitBox, mat);
         m.position.set(...cell.c);
+        m.scale.set(...cell.s);
         this.cells.add(m);
       }
       this.scene.obstacles.forEach((o, i) => {
@@ -343,7 +353,11 @@
         this.obstacles[i].matrixWorldNeedsUpdate = true;
       });
       this.goal.position.set(...c.goal);
-      while (this.guide.children.length) this.guide.remove(this.guide.children[0]);
+      while (this.guide.children.length) {
+        const line = this.guide.children[0];
+        this.guide.remove(line);
+        line.geometry.dispose(); line.material.dispose();
+      }
       const pts = this.scene.method === 'path' ? c.path : this.scene.method === 'balls' ? c.balls.map((b) => b.c) : [];
       if (pts.length > 1) {
         const g = new THREE.BufferGeometry().setFromPoints(pts.map((p) => new THREE.Vector3(...p)));

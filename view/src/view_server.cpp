@@ -11,6 +11,7 @@
 #include <boost/beast/websocket.hpp>
 #include <chrono>
 #include <map>
+#include <optional>
 #include <thread>
 
 #include "ariadne/proto/address.h"
@@ -34,9 +35,33 @@ struct Route {
   ViewServer::Message on_message;
 };
 
+// Bounds on what a browser may send: the pages send a few hundred bytes at a time.
+constexpr std::size_t kMaxMessage = 16 * 1024;   // one WebSocket message
+constexpr std::uint32_t kMaxHeader = 8 * 1024;   // an HTTP request's header
+constexpr std::size_t kMaxConnections = 64;      // beyond this a new connection is closed at once
+
+// Who may talk to the view. Bound to loopback, only requests naming a loopback host (or the bound
+// one) are answered, so a page elsewhere that rebinds its DNS name to 127.0.0.1 gets nothing; and a
+// live stream opened from a page must come from the view's own origin, so another site open in the
+// same browser cannot read the stream or drive the user.
+struct Guard {
+  bool loopback = true;
+  std::string host;  // as bound
+  bool hostAllowed(std::string_view h) const {
+    if (!loopback) return true;
+    std::string name(h);
+    if (!name.empty() && name.front() == '[') name = name.substr(1, name.find(']') - 1);
+    else if (const auto c = name.rfind(':'); c != std::string::npos) name = name.substr(0, c);
+    return name == "localhost" || name == "127.0.0.1" || name == "::1" || name == host;
+  }
+  bool originAllowed(std::string_view origin, std::string_view h) const {
+    return origin.empty() || origin == "http://" + std::string(h);
+  }
+};
+
 struct Stats {
   std::atomic<std::uint64_t> requests{0}, not_found{0}, live_opened{0}, frames_sent{0}, frames_skipped{0},
-      messages{0};
+      messages{0}, refused{0};
 };
 
 // Every connection, so that stop() can close them (the io thread only).
@@ -73,6 +98,7 @@ class LiveSession : public Connection, public std::enable_shared_from_this<LiveS
   void accept(http::request<http::string_body> req) {
     beast::get_lowest_layer(ws_).expires_never();
     ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+    ws_.read_message_max(kMaxMessage);
     ws_.async_accept(req, [self = shared_from_this()](beast::error_code ec) {
       if (ec) return;
       ++self->stats_.live_opened;
@@ -139,7 +165,7 @@ class LiveSession : public Connection, public std::enable_shared_from_this<LiveS
   net::steady_timer timer_;
   const Route& route_;
   Stats& stats_;
-  beast::flat_buffer in_;
+  beast::flat_buffer in_{kMaxMessage};
   std::string out_;
   std::uint64_t cursor_ = 0;
   bool writing_ = false, closed_ = false;
@@ -148,8 +174,8 @@ class LiveSession : public Connection, public std::enable_shared_from_this<LiveS
 // One browser connection: HTTP/1.1 keep-alive requests, or an upgrade to a live stream.
 class HttpSession : public Connection, public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket&& s, const std::map<std::string, Route>& routes, Stats& st, Registry& reg)
-      : stream_(std::move(s)), routes_(routes), stats_(st), registry_(reg) {}
+  HttpSession(tcp::socket&& s, const std::map<std::string, Route>& routes, Stats& st, Registry& reg, const Guard& g)
+      : stream_(std::move(s)), routes_(routes), stats_(st), registry_(reg), guard_(g) {}
   void close() override {
     beast::error_code ignored;
     stream_.socket().shutdown(tcp::socket::shutdown_both, ignored);
@@ -157,10 +183,14 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
   }
 
   void read() {
-    req_ = {};
+    parser_.emplace();
+    parser_->header_limit(kMaxHeader);
+    parser_->body_limit(kMaxMessage);  // GET and HEAD carry none; a POST is answered 405
     stream_.expires_after(std::chrono::seconds(60));
-    http::async_read(stream_, buf_, req_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
-      if (!ec) self->answer();
+    http::async_read(stream_, buf_, *parser_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+      if (ec) return;
+      self->req_ = self->parser_->release();
+      self->answer();
     });
   }
 
@@ -168,7 +198,12 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
   void answer() {
     const std::string path = pathOf(std::string_view(req_.target().data(), req_.target().size()));
     const auto it = routes_.find(path);
-    if (websocket::is_upgrade(req_)) {
+    const auto host = req_[http::field::host];
+    const auto origin = req_[http::field::origin];
+    const std::string_view hostView(host.data(), host.size()), originView(origin.data(), origin.size());
+    const bool allowed = guard_.hostAllowed(hostView) &&
+                         (!websocket::is_upgrade(req_) || guard_.originAllowed(originView, hostView));
+    if (allowed && websocket::is_upgrade(req_)) {
       if (it != routes_.end() && it->second.kind == Route::Kind::Live) {
         auto live = std::make_shared<LiveSession>(stream_.release_socket(), it->second, stats_);
         enrol(registry_, live);
@@ -181,7 +216,12 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
     res->keep_alive(req_.keep_alive());
     res->set(http::field::server, "ariadne-view");
     ++stats_.requests;
-    if (req_.method() != http::verb::get && req_.method() != http::verb::head) {
+    if (!allowed) {
+      ++stats_.refused;
+      res->result(http::status::forbidden);
+      res->set(http::field::content_type, "text/plain");
+      res->body() = "the view answers its own pages on loopback only\n";
+    } else if (req_.method() != http::verb::get && req_.method() != http::verb::head) {
       res->result(http::status::method_not_allowed);
       res->set(http::field::content_type, "text/plain");
       res->body() = "only GET\n";
@@ -226,10 +266,12 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
 
   beast::tcp_stream stream_;
   beast::flat_buffer buf_;
+  std::optional<http::request_parser<http::string_body>> parser_;
   http::request<http::string_body> req_;
   const std::map<std::string, Route>& routes_;
   Stats& stats_;
   Registry& registry_;
+  const Guard& guard_;
 };
 
 }  // namespace
@@ -242,17 +284,31 @@ struct ViewServer::Impl {
   std::map<std::string, Route> routes;
   std::string root;
   Stats stats;
+  Guard guard;
   Registry connections;
+  net::steady_timer backoff{io};
   std::thread thread;
   bool started = false;
 
   void accept() {
     acceptor.async_accept(net::make_strand(io), [this](beast::error_code ec, tcp::socket s) {
+      if (!acceptor.is_open()) return;
       if (ec) {
-        if (ec != net::error::operation_aborted) spdlog::warn("view: accept: {}", ec.message());
-        if (!acceptor.is_open()) return;
+        // Out of descriptors, say: try again in a while rather than spin.
+        spdlog::warn("view: accept: {}", ec.message());
+        backoff.expires_after(std::chrono::milliseconds(200));
+        backoff.async_wait([this](beast::error_code e) {
+          if (!e) accept();
+        });
+        return;
+      }
+      std::erase_if(connections, [](const auto& w) { return w.expired(); });
+      if (connections.size() >= kMaxConnections) {
+        ++stats.refused;
+        beast::error_code ignored;
+        s.close(ignored);
       } else {
-        auto http = std::make_shared<HttpSession>(std::move(s), routes, stats, connections);
+        auto http = std::make_shared<HttpSession>(std::move(s), routes, stats, connections, guard);
         enrol(connections, http);
         http->read();
       }
@@ -277,6 +333,8 @@ ViewServer::ViewServer(const std::string& address) : impl_(std::make_unique<Impl
   if (!ec) I.acceptor.listen(net::socket_base::max_listen_connections, ec);
   if (ec) throw ViewError("--view " + address + ": cannot listen: " + ec.message());
   I.port = I.acceptor.local_endpoint().port();
+  I.guard.loopback = ep.address().is_loopback();
+  I.guard.host = ep.address().to_string();
   if (!ep.address().is_loopback())
     spdlog::warn("view on {}: not a loopback address, and the view has no authentication", address);
 }
@@ -322,10 +380,14 @@ void ViewServer::start() {
     // view from its SCHED_FIFO loop thread. A page must not compete with the 1 kHz loop.
     sched_param normal{};
     pthread_setschedparam(pthread_self(), SCHED_OTHER, &normal);
-    try {
-      impl_->io.run();
-    } catch (const std::exception& e) {
-      spdlog::error("view: server thread ended: {}", e.what());
+    // A handler that throws (out of memory, say) must not end the view for the rest of the run.
+    for (;;) {
+      try {
+        impl_->io.run();
+        return;
+      } catch (const std::exception& e) {
+        spdlog::error("view: a handler failed: {}", e.what());
+      }
     }
   });
 }
@@ -335,11 +397,19 @@ void ViewServer::stop() {
   net::post(impl_->io, [this] {
     beast::error_code ignored;
     impl_->acceptor.close(ignored);
+    impl_->backoff.cancel();
     for (auto& w : impl_->connections)
       if (auto c = w.lock()) c->close();
     impl_->io.stop();
   });
   impl_->thread.join();
+  // The handlers the closes aborted, run now while everything they refer to is alive.
+  impl_->io.restart();
+  try {
+    impl_->io.poll();
+  } catch (const std::exception&) {
+  }
+  impl_->connections.clear();
 }
 
 std::uint16_t ViewServer::port() const noexcept { return impl_->port; }
@@ -352,7 +422,7 @@ std::string ViewServer::url() const {
 ViewServer::Counters ViewServer::counters() const noexcept {
   const Stats& s = impl_->stats;
   return {s.requests.load(), s.not_found.load(), s.live_opened.load(), s.frames_sent.load(), s.frames_skipped.load(),
-          s.messages.load()};
+          s.messages.load(), s.refused.load()};
 }
 
 }  // namespace ariadne::view

@@ -73,6 +73,14 @@ struct PlanData {
   std::string message;
 };
 
+// At most `bytes` of s, cut before a UTF-8 continuation byte so that no character is split.
+std::string utf8Prefix(const std::string& s, std::size_t bytes) {
+  if (s.size() <= bytes) return s;
+  std::size_t n = bytes;
+  while (n > 0 && (static_cast<unsigned char>(s[n]) & 0xC0) == 0x80) --n;
+  return s.substr(0, n);
+}
+
 // What one session reads now: its plan's data and its own epoch, which grows by one with every
 // change the session sees (a new plan, the same plan republished), so that it never goes back.
 struct Snapshot {
@@ -146,10 +154,13 @@ struct PlanningServer::Impl {
 
   std::vector<Eigen::Isometry3d> original_poses;  // as the scene file has them
 
-  // The overview page: the network thread writes the sessions' summary, the view thread serves it.
-  std::unique_ptr<view::ViewServer> view;
+  // The overview page: the network thread writes the sessions' summary while a page has asked
+  // for it in the last few seconds, the view thread serves it. The view is declared after what its
+  // document reads, so that it stops first.
   std::mutex overview_mutex;
   std::string overview_json;
+  std::atomic<std::int64_t> overview_asked_ns{0};
+  std::unique_ptr<view::ViewServer> view;
 
   Impl(const Scene& s, const std::string& file, const ServerConfig& c) : scene(s), scene_file(file), cfg(c) {
     for (const auto& o : s.obstacles) original_poses.push_back(o.pose);
@@ -172,10 +183,22 @@ struct PlanningServer::Impl {
       view->page("/server.html", "server.html");
       view->page("/view.css", "view.css");
       view->document("/sessions.json", [this] {
+        overview_asked_ns = Clock::now().time_since_epoch().count();
         std::lock_guard<std::mutex> l(overview_mutex);
         return overview_json;
       });
       summarize();
+    }
+  }
+
+  // Network thread, every housekeeping round: the overview, while somebody looks at it.
+  void maybeSummarize() {
+    const auto asked = Clock::time_point(Clock::duration(overview_asked_ns.load()));
+    if (Clock::now() - asked > std::chrono::seconds(5)) return;
+    try {
+      summarize();
+    } catch (const std::exception& e) {  // the overview is an aid: it never stops the server
+      spdlog::warn("overview not updated: {}", e.what());
     }
   }
 
@@ -211,7 +234,8 @@ struct PlanningServer::Impl {
                       {"open_s", std::chrono::duration<double>(now - s.opened_at).count()}});
     }
     j["sessions"] = std::move(list);
-    std::string out = j.dump();
+    // A client names itself: bytes that are not UTF-8 become U+FFFD rather than an exception.
+    std::string out = j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
     std::lock_guard<std::mutex> l(overview_mutex);
     overview_json = std::move(out);
   }
@@ -448,7 +472,7 @@ struct PlanningServer::Impl {
     s.method = h.method();
     s.last_heard = Clock::now();
     s.opened_at = s.last_heard;
-    s.client_name = h.client_name().substr(0, 64);
+    s.client_name = utf8Prefix(h.client_name(), 64);
     s.address = transport->peerName(peer);
     const auto server_nonce = wire::randomNonce();
     if (cfg.key) {
@@ -681,7 +705,7 @@ struct PlanningServer::Impl {
       if (now - s.last_heard > std::chrono::duration<double>(cfg.session_timeout_s)) idle.push_back(id);
     for (auto id : idle) closeSession(id, "silent");
     if (recent_nonces.size() > 100000) recent_nonces.clear();
-    if (view) summarize();
+    if (view) maybeSummarize();
   }
 };
 
