@@ -66,7 +66,12 @@ TEST_P(SplitSystem, SessionsAtOnceEachWithItsOwnMethod) {
   }
   s.proc->signal(SIGTERM);
   EXPECT_EQ(s.proc->wait(10), 0);
-  EXPECT_NE(s.proc->output().find("stopped: sessions 3"), std::string::npos) << s.proc->output();
+  // Three sessions ran to their end. (A client whose Hello is answered late says Hello again, and
+  // the server then reopens its session: under a sanitizer "sessions 4" happens, rightly.)
+  const std::string out = s.proc->output();
+  int byes = 0;
+  for (auto at = out.find("closed: bye"); at != std::string::npos; at = out.find("closed: bye", at + 1)) ++byes;
+  EXPECT_EQ(byes, 3) << out;
 }
 
 TEST_P(SplitSystem, GoalChangeMidRunReachesTheClientWhichCompletesThere) {
