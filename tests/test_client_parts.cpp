@@ -99,6 +99,31 @@ TEST(Watchdog, FadesWithinItsTimeAddsDampingAndReturns) {
   EXPECT_EQ(w.fades(), 1u);
 }
 
+// A loop that misses deadlines (an overrun skips ticks) must not stretch the fade: the guidance is
+// gone timeout + fade after the last datagram, on the clock.
+TEST(Watchdog, FadeKeepsToTheClockWhenTicksAreSkipped) {
+  LinkWatchdog w;
+  WatchdogConfig c;
+  c.timeout_s = 0.1;
+  c.fade_s = 0.3;
+  w.configure(c);
+  const std::int64_t ms = 1000000;
+  const std::int64_t heard = 1000 * ms;
+  w.heard(heard);
+  std::int64_t t = heard;
+  w.update(t, 1e-3);
+  // Ticks 1 ms apart, but every tenth one 20 ms late (19 deadlines skipped each time).
+  int k = 0;
+  while (w.gain() > 0 && t < heard + 2000 * ms) {
+    t += (++k % 10 == 0) ? 20 * ms : ms;
+    w.update(t, 1e-3);
+  }
+  EXPECT_EQ(w.gain(), 0.0);
+  EXPECT_LE(double(t - heard) * 1e-9, 0.1 + 0.3 + 0.021) << "the fade stretched with the skipped ticks";
+  EXPECT_GE(double(t - heard) * 1e-9, 0.1 + 0.3 - 1e-9);
+  EXPECT_LE(w.longestSilenceToZero(), 0.1 + 0.3 + 0.021);
+}
+
 TEST(Watchdog, NeverHeardMeansNoGuidance) {
   LinkWatchdog w;
   w.configure(WatchdogConfig{});

@@ -200,8 +200,11 @@ TEST(ViewServer, OversizedMessagesCloseOnlyTheirOwnStream) {
   v.live("/live", 50, [](std::uint64_t&) { return std::string("{}"); }, [&got](std::string_view) { ++got; });
   v.start();
   Live big(v.port(), "/live"), fine(v.port(), "/live");
-  big.send(std::string(64 * 1024, 'x'));
   beast::error_code ec;
+  const std::string huge(64 * 1024, 'x');
+  big.ws.text(true);
+  big.ws.write(boost::asio::buffer(huge), ec);  // the view may cut it off while it is still being sent
+  ec = {};
   beast::flat_buffer buf;
   for (int k = 0; k < 1000 && !ec; ++k) big.ws.read(buf, ec);
   EXPECT_TRUE(ec) << "an oversized message did not close its stream";

@@ -20,7 +20,8 @@ class LinkWatchdog {
   void configure(const WatchdogConfig& c) noexcept { c_ = c; }
   // Network thread: a valid datagram arrived at `now_ns` (CLOCK_MONOTONIC).
   void heard(std::int64_t now_ns) noexcept { last_ns_.store(now_ns, std::memory_order_release); }
-  // Loop: advances by dt and returns the guidance gain in [0, 1].
+  // Loop: advances (the fade by the time since the last update, at least dt; the return by dt)
+  // and returns the guidance gain in [0, 1].
   double update(std::int64_t now_ns, double dt) noexcept;
   double gain() const noexcept { return gain_; }
   // Extra damping to add now (device N·s/m): full when the guidance is gone.
@@ -37,6 +38,7 @@ class LinkWatchdog {
   WatchdogConfig c_;
   std::atomic<std::int64_t> last_ns_{0};
   double gain_ = 1.0, fading_for_ = 0, longest_fade_ = 0, longest_silence_ = 0;
+  std::int64_t prev_ns_ = 0;  // the previous update
   bool up_ = true, counted_ = false;
   std::uint64_t fades_ = 0;
 };
