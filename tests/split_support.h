@@ -8,7 +8,9 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "ariadne.pb.h"
 #include "ariadne/proto/dds_transport.h"
+#include "ariadne/proto/link.h"
 #include "ariadne/proto/udp_transport.h"
 #include "process.h"
 #include "test_support.h"
@@ -96,6 +98,22 @@ inline Process client(const Server& s, const std::string& tag, const std::vector
                      bool insecure = false) {
   return Process(clientArgs(s, extra, insecure),
                        (tempDir() / ("client-" + s.transport + "-" + tag + ".log")).string());
+}
+
+// A Hello as a client sends it (the simulated Omni's workspace and force), for scripted peers.
+inline wire::Envelope helloEnvelope(const std::array<std::uint8_t, wire::kNonceBytes>& nonce) {
+  wire::Envelope hello;
+  auto* h = hello.mutable_hello();
+  h->set_protocol_version(wire::kProtocolVersion);
+  h->set_client_nonce(std::string(nonce.begin(), nonce.end()));
+  h->mutable_caps()->mutable_workspace_lo()->set_x(-0.08);
+  h->mutable_caps()->mutable_workspace_lo()->set_y(-0.06);
+  h->mutable_caps()->mutable_workspace_lo()->set_z(-0.035);
+  h->mutable_caps()->mutable_workspace_hi()->set_x(0.08);
+  h->mutable_caps()->mutable_workspace_hi()->set_y(0.06);
+  h->mutable_caps()->mutable_workspace_hi()->set_z(0.035);
+  h->mutable_caps()->set_max_force(3.3);
+  return hello;
 }
 
 inline std::string reportPath(const std::string& tag) { return (tempDir() / (testName() + "-" + tag + ".json")).string(); }

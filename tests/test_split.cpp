@@ -211,16 +211,7 @@ bool openSession(Peer& peer, const wire::Key& psk, wire::SecureLink& link, std::
   wire::SecureLink hs;
   hs.setKey(psk);
   const auto nonce = wire::randomNonce();
-  wire::Envelope hello;
-  hello.mutable_hello()->set_protocol_version(wire::kProtocolVersion);
-  hello.mutable_hello()->set_client_nonce(std::string(nonce.begin(), nonce.end()));
-  hello.mutable_hello()->mutable_caps()->mutable_workspace_lo()->set_x(-0.08);
-  hello.mutable_hello()->mutable_caps()->mutable_workspace_lo()->set_y(-0.06);
-  hello.mutable_hello()->mutable_caps()->mutable_workspace_lo()->set_z(-0.035);
-  hello.mutable_hello()->mutable_caps()->mutable_workspace_hi()->set_x(0.08);
-  hello.mutable_hello()->mutable_caps()->mutable_workspace_hi()->set_y(0.06);
-  hello.mutable_hello()->mutable_caps()->mutable_workspace_hi()->set_z(0.035);
-  hello.mutable_hello()->mutable_caps()->set_max_force(3.3);
+  wire::Envelope hello = helloEnvelope(nonce);
   const auto helloBytes = hs.pack(hello);
   if (helloOut) *helloOut = helloBytes;
   peer.send(helloBytes);

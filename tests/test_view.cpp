@@ -11,8 +11,6 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 
-#include "ariadne.pb.h"
-#include "ariadne/proto/link.h"
 #include "browser.h"
 #include "split_support.h"
 
@@ -268,18 +266,8 @@ TEST(View, OverviewSurvivesAClientNameCutInsideACharacter) {
   auto peer = s.peer();
   wire::SecureLink hs;  // insecure: no key
   const auto nonce = wire::randomNonce();
-  wire::Envelope hello;
-  auto* h = hello.mutable_hello();
-  h->set_protocol_version(wire::kProtocolVersion);
-  h->set_client_nonce(std::string(nonce.begin(), nonce.end()));
-  h->set_client_name(std::string(63, 'a') + "\xc3\xa9" + "tail");  // byte 64 is inside the é
-  h->mutable_caps()->mutable_workspace_lo()->set_x(-0.08);
-  h->mutable_caps()->mutable_workspace_lo()->set_y(-0.06);
-  h->mutable_caps()->mutable_workspace_lo()->set_z(-0.035);
-  h->mutable_caps()->mutable_workspace_hi()->set_x(0.08);
-  h->mutable_caps()->mutable_workspace_hi()->set_y(0.06);
-  h->mutable_caps()->mutable_workspace_hi()->set_z(0.035);
-  h->mutable_caps()->set_max_force(3.3);
+  wire::Envelope hello = helloEnvelope(nonce);
+  hello.mutable_hello()->set_client_name(std::string(63, 'a') + "\xc3\xa9" + "tail");  // byte 64 is inside the é
   peer->send(wire::Stream::Control, hs.pack(hello));
   nlohmann::json j;
   for (int k = 0; k < 50; ++k) {

@@ -117,7 +117,6 @@ void ClientView::start(const Scene& scene, const guidance::WorkspaceMapping& map
       "/live", 60, [this](std::uint64_t& cursor) { return frame(cursor); },
       [this](std::string_view m) { onMessage(m); });
   server_.start();
-  started_ = true;
   spdlog::info("view on {}", server_.url());
 }
 
@@ -176,30 +175,28 @@ std::string ClientView::frame(std::uint64_t& cursor) {
   }
   if (ch && channel_json_version_ != version) {
     const ViewChannel& channel = *ch;
-    {
-      json c;
-      c["epoch"] = channel.epoch;
-      c["window"] = channel.window;
-      c["goal"] = vec(channel.goal);
-      json cs = json::array();
-      for (const auto& cell : channel.cells)
-        cs.push_back({{"id", cell.id},
-                      {"next", cell.next},
-                      {"c", vec(cell.centre)},
-                      {"s", vec(cell.size)},
-                      {"u", std::isfinite(cell.potential) ? json(cell.potential) : json(nullptr)},
-                      {"cls", toString(CellClass(cell.cls))}});
-      c["cells"] = std::move(cs);
-      c["path"] = json::array();
-      for (const auto& p : channel.path) c["path"].push_back(vec(p));
-      c["balls"] = json::array();
-      for (const auto& [b, w] : channel.balls) c["balls"].push_back({{"c", vec(b)}, {"w", w}});
-      c["moved"] = json::array();
-      for (const auto& [i, T] : channel.moved) c["moved"].push_back({{"index", i}, {"pose", poseJson(T)}});
-      channel_json_ = c.dump(-1, ' ', false, json::error_handler_t::replace);
-      channel_json_version_ = version;
-      cells_ = channel.cells;
-    }
+    json c;
+    c["epoch"] = channel.epoch;
+    c["window"] = channel.window;
+    c["goal"] = vec(channel.goal);
+    json cs = json::array();
+    for (const auto& cell : channel.cells)
+      cs.push_back({{"id", cell.id},
+                    {"next", cell.next},
+                    {"c", vec(cell.centre)},
+                    {"s", vec(cell.size)},
+                    {"u", std::isfinite(cell.potential) ? json(cell.potential) : json(nullptr)},
+                    {"cls", toString(CellClass(cell.cls))}});
+    c["cells"] = std::move(cs);
+    c["path"] = json::array();
+    for (const auto& p : channel.path) c["path"].push_back(vec(p));
+    c["balls"] = json::array();
+    for (const auto& [b, w] : channel.balls) c["balls"].push_back({{"c", vec(b)}, {"w", w}});
+    c["moved"] = json::array();
+    for (const auto& [i, T] : channel.moved) c["moved"].push_back({{"index", i}, {"pose", poseJson(T)}});
+    channel_json_ = c.dump(-1, ' ', false, json::error_handler_t::replace);
+    channel_json_version_ = version;
+    cells_ = channel.cells;
   }
   const std::vector<ViewCell>& cells = cells_;
   // The cell the user is in, for every method (channels also has the state machine's own).

@@ -123,7 +123,6 @@ class ClientView {
   // What report() reads, from any thread.
   std::atomic<std::uint64_t> pages_rendered_{0}, mouse_moves_{0}, bad_messages_{0}, cells_shown_count_{0};
   std::atomic<double> marker_travel_{0};
-  bool started_ = false;
 };
 
 }  // namespace ariadne::haptic
