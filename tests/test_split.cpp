@@ -92,6 +92,25 @@ TEST_P(SplitSystem, GoalChangeMidRunReachesTheClientWhichCompletesThere) {
   EXPECT_NE(s.proc->output().find("new goal (0.05, 0.95"), std::string::npos) << s.proc->output();
 }
 
+// The person re-plans for every new goal (0.11 s on hole3d here, seconds under TSan). That work
+// once ran on the client's network thread: no datagram was read meanwhile, and the watchdog faded
+// the guidance at each goal change. It has its own thread now; the link never goes quiet.
+TEST_P(SplitSystem, GoalChangesInThreeDimensionsNeverStallTheLink) {
+  Server s(transport(), "goals3d", 0, "hole3d.xml");
+  ASSERT_TRUE(s.up) << s.proc->output();
+  const std::string report = reportPath("goals3d");
+  auto c = client(s, "goals3d",
+                  {"--seconds", "7", "--link-timeout", "0.1", "--goal-at", "1.5:0.2,0.2,0.15", "--goal-at",
+                   "3:0.8,0.8,0.85", "--goal-at", "4.5:0.2,0.2,0.15", "--json", report});
+  ASSERT_EQ(c.wait(60), 0) << c.output();
+  const auto j = readJson(report);
+  EXPECT_EQ(j["world_updates"].get<int>(), 3) << j.dump(2);  // the person followed every goal
+  EXPECT_GE(j["model_epochs"].get<int>(), 4) << j.dump(2);
+  EXPECT_EQ(j["watchdog"]["fades"].get<int>(), 0) << j.dump(2);
+  EXPECT_LT(j["link"]["longest_silence_s"].get<double>(), 0.1) << j.dump(2);
+  EXPECT_EQ(j["collisions"].get<int>(), 0) << j.dump(2);
+}
+
 TEST_P(SplitSystem, ObstacleMovedMidRunReachesTheClientsWorldAndItCompletes) {
   Server s(transport(), "obstacle-run", 0, "corridor2d.xml");
   ASSERT_TRUE(s.up) << s.proc->output();

@@ -48,8 +48,10 @@ struct Watched {
   std::set<std::string> links, renderers;
 };
 
-// Samples what the page drew every 200 ms for `seconds`.
-Watched watch(Browser& b, double seconds) {
+// Samples what the page drew every 200 ms until `enough` says so, or for at most `seconds` (a
+// bound, not a speed limit: under a sanitizer the session starts slower).
+template <class Enough>
+Watched watch(Browser& b, double seconds, Enough enough) {
   Watched w;
   nlohmann::json first;
   const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
@@ -67,6 +69,7 @@ Watched watch(Browser& b, double seconds) {
       w.frames_last = s["frames"];
       w.links.insert(s["link"].get<std::string>());
       w.renderers.insert(s["renderer"].get<std::string>());
+      if (enough(w)) break;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(200));
   }
@@ -84,7 +87,10 @@ void liveViewOf(const std::string& scene, const std::string& shot, double minTra
   ASSERT_FALSE(url.empty()) << c.output();
   Browser b(shot);
   b.open(url);
-  const Watched w = watch(b, 4);
+  const Watched w = watch(b, 7, [&](const Watched& x) {
+    return x.travel >= minTravel && x.cells.size() >= 2 && x.frames_last - x.frames_first >= 40 &&
+           x.links.count("link fresh");
+  });
   saveShot(b, shot + ".png");
   EXPECT_GE(w.travel, minTravel) << "the user marker did not move";
   EXPECT_GE(w.cells.size(), 2u) << "the current cell never changed";
@@ -114,13 +120,15 @@ TEST(View, ThreeDimensionalSceneDrawsTheUserMovingAndTheCameraOrbits) {
   const std::string report = reportPath("client");
   // hole3d takes the simulated operator 1.5 s: new goals keep the user going through the hole.
   auto c = client(s, "view-3d",
-                  {"--view", "127.0.0.1:0", "--seconds", "12", "--goal-at", "2.5:0.2,0.2,0.15", "--goal-at",
+                  {"--view", "127.0.0.1:0", "--seconds", "14", "--goal-at", "2.5:0.2,0.2,0.15", "--goal-at",
                    "5.5:0.8,0.8,0.85", "--goal-at", "8.5:0.2,0.2,0.15", "--json", report});
   const std::string url = urlFrom(c, "view on");
   ASSERT_FALSE(url.empty()) << c.output();
   Browser b("view-3d", 960, 640);
   b.open(url);
-  const Watched w = watch(b, 4);
+  const Watched w = watch(b, 7, [](const Watched& x) {
+    return x.travel >= 0.1 && x.cells.size() >= 2 && x.frames_last - x.frames_first >= 10;
+  });
   EXPECT_GE(w.travel, 0.1);
   EXPECT_GE(w.cells.size(), 2u);
   // Without a GPU, WebGL runs in software (or the page draws with SVG): slower than the screen.
@@ -139,7 +147,7 @@ TEST(View, ThreeDimensionalSceneDrawsTheUserMovingAndTheCameraOrbits) {
   EXPECT_GT(r0, 0.1);
   // The same scene without WebGL: the SVG renderer draws it.
   b.open(url + "?renderer=svg");
-  const Watched svg = watch(b, 1.5);
+  const Watched svg = watch(b, 4, [](const Watched& x) { return x.frames_last - x.frames_first >= 3; });
   EXPECT_EQ(svg.renderers, std::set<std::string>{"svg"});
   EXPECT_GE(svg.frames_last - svg.frames_first, 3u);
   EXPECT_GE(b.eval("document.querySelectorAll('#stage svg path').length").get<int>(), 10) << "an empty drawing";

@@ -5,7 +5,10 @@
 #include <sched.h>
 #include <spdlog/spdlog.h>
 
+#include <condition_variable>
 #include <fstream>
+#include <mutex>
+#include <optional>
 #include <thread>
 
 #include "ariadne.pb.h"
@@ -58,7 +61,7 @@ struct PoseSample {
 };
 
 // What the person sees and the report checks against: the operator's map and the collision
-// model, rebuilt on the network thread when the goal or an obstacle moves.
+// model, rebuilt on the world thread when the goal or an obstacle moves.
 struct WorldSlot {
   std::unique_ptr<SimulatedOperator> op;
   std::unique_ptr<CollisionChecker> checker;
@@ -92,8 +95,19 @@ struct HapticClient::Impl {
   // Shared with the loop.
   TripleBuffer<Bundle> bundles;
   TripleBuffer<PoseSample> poses;
-  TripleBuffer<WorldSlot> worlds;
-  std::uint64_t world_updates = 0;
+  TripleBuffer<WorldSlot> worlds;  // produced by the world thread only (after run() made the first)
+  std::uint64_t world_updates = 0;  // world thread; read after it ends
+  // The person's re-planning for a new goal or moved obstacles: the network thread asks, the world
+  // thread builds the newest request. (On the network thread it took 0.11 s on hole3d, seconds
+  // under TSan, and the watchdog faded the guidance at every goal change.)
+  struct WorldRequest {
+    Vec3 goal;
+    std::vector<wire::MovedObstacle> moved;
+  };
+  std::mutex world_mutex;
+  std::condition_variable world_cv;
+  std::optional<WorldRequest> world_request;  // the newest not yet taken
+  bool world_stop = false;
   LinkWatchdog watchdog;
   std::atomic<std::int64_t> loop_start_ns{0};
   std::atomic<bool> net_stop{false};
@@ -303,23 +317,51 @@ struct HapticClient::Impl {
     return c;
   }
 
-  // A new goal or new obstacle poses: the person re-plans and the report's collision model moves.
+  // Network thread: a new goal or new obstacle poses → the world thread re-plans the person and
+  // moves the report's collision model. Never waits for the re-plan; a newer request replaces one
+  // not yet started.
   void maybeRebuildWorld(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved, Vec3& worldGoal,
                          std::vector<wire::MovedObstacle>& worldMoved) {
     if ((goal - worldGoal).norm() < 1e-12 && sameMoves(moved, worldMoved)) return;
-    Scene s = scene;
-    s.goal = goal;
-    for (const auto& m : moved)
-      if (m.index < s.obstacles.size()) s.obstacles[m.index].pose = m.pose;
-    worlds.back().op = std::make_unique<SimulatedOperator>(s, mapping, cfg.op);
-    worlds.back().checker = std::make_unique<CollisionChecker>(s);
-    worlds.publish();
-    ++world_updates;
     if ((goal - worldGoal).norm() >= 1e-12)
       spdlog::info("goal now ({}, {}, {}): the operator re-plans", goal.x(), goal.y(), goal.z());
     if (!sameMoves(moved, worldMoved)) spdlog::info("{} obstacle(s) moved: the operator re-plans", moved.size());
     worldGoal = goal;
     worldMoved = moved;
+    {
+      std::lock_guard<std::mutex> l(world_mutex);
+      world_request = WorldRequest{goal, moved};
+    }
+    world_cv.notify_one();
+  }
+
+  // World thread: builds what the network thread asked for, the newest request first, and hands
+  // it to the loop by the triple buffer (the slot it replaces is freed here, not on the loop).
+  void worldBuilder() {
+    sched_param normal{};  // created by the SCHED_FIFO loop thread: not real-time itself
+    pthread_setschedparam(pthread_self(), SCHED_OTHER, &normal);
+    for (;;) {
+      WorldRequest r;
+      {
+        std::unique_lock<std::mutex> l(world_mutex);
+        world_cv.wait(l, [&] { return world_stop || world_request.has_value(); });
+        if (world_stop) return;
+        r = std::move(*world_request);
+        world_request.reset();
+      }
+      try {
+        Scene s = scene;
+        s.goal = r.goal;
+        for (const auto& m : r.moved)
+          if (m.index < s.obstacles.size()) s.obstacles[m.index].pose = m.pose;
+        worlds.back().op = std::make_unique<SimulatedOperator>(s, mapping, cfg.op);
+        worlds.back().checker = std::make_unique<CollisionChecker>(s);
+        worlds.publish();
+        ++world_updates;
+      } catch (const std::exception& ex) {
+        spdlog::error("the operator could not re-plan: {}", ex.what());
+      }
+    }
   }
 
   void network() {
@@ -471,11 +513,7 @@ struct HapticClient::Impl {
             haveWindow = true;
             haveEpoch = assembler.epoch();
             haveWindowNo = assembler.window();
-            try {
-              maybeRebuildWorld(g, assembler.movedObstacles(), worldGoal, worldMoved);
-            } catch (const std::exception& ex) {
-              spdlog::error("the operator could not re-plan: {}", ex.what());
-            }
+            maybeRebuildWorld(g, assembler.movedObstacles(), worldGoal, worldMoved);
           }
         } else if (e.has_refused()) {
           spdlog::error("server: {}", e.refused().reason());
@@ -524,6 +562,7 @@ struct HapticClient::Impl {
     LoopStats stats;
     loop_start_ns = clock.now();
     watchdog.heard(loop_start_ns);  // setup took time; the link was fine at the handshake
+    std::thread world([this] { worldBuilder(); });
     std::thread net([this] { network(); });
     // The loop body: real-time safe. Takes the newest window and operator by pointer swaps,
     // renders, fades with the watchdog, commands the device, publishes the pose (and, every 16th
@@ -641,6 +680,12 @@ struct HapticClient::Impl {
         runDeadlineLoop(clock, 1000000, std::uint64_t(cfg.max_seconds * 1000), body, stats, &stop);
     net_stop = true;
     net.join();
+    {
+      std::lock_guard<std::mutex> l(world_mutex);
+      world_stop = true;
+    }
+    world_cv.notify_one();
+    world.join();
     if (view) view->stop();
     wire::Envelope bye;
     bye.mutable_bye();
