@@ -376,6 +376,35 @@ TEST(Operator, ParameterFilesAreCheckedWithFileLineAndField) {
   EXPECT_NE(message("[1, 2]\n").find("expected a map"), std::string::npos);
 }
 
+// A file is judged whole: fields that only fit together once all are read (min_speed ≤ max_speed)
+// pass in either order; the conflict, when there is one, names the later of the two lines.
+TEST(Operator, ParameterFilesAreJudgedWholeWhateverTheFieldOrder) {
+  auto load = [](const std::string& text) {
+    return OperatorParams::load(test::writeFile("op_order.yaml", text), OperatorParams{});
+  };
+  for (const char* text : {"min_speed: 0.1\nmax_speed: 0.2\n", "max_speed: 0.2\nmin_speed: 0.1\n"}) {
+    const OperatorParams p = load(text);
+    EXPECT_EQ(p.min_speed, 0.1) << text;
+    EXPECT_EQ(p.max_speed, 0.2) << text;
+  }
+  auto message = [&](const std::string& text) {
+    try {
+      load(text);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(message("min_speed: 0.1\n").find("op_order.yaml:1: operator: min_speed must not exceed max_speed"),
+            std::string::npos);
+  EXPECT_NE(message("lead: 0.01\nmax_speed: 0.001\n").find("op_order.yaml:2: operator: min_speed must not exceed"),
+            std::string::npos);
+  EXPECT_NE(message("min_speed: 0.3\nlead: 0.01\nmax_speed: 0.2\n").find("op_order.yaml:3:"), std::string::npos);
+  // A field out of its own range is named at its line, wherever the relation stands.
+  EXPECT_NE(message("min_speed: 0.5\ndamping: -1\n").find("op_order.yaml:2: operator: damping must be >= 0"),
+            std::string::npos);
+}
+
 // Found by tests/fuzz/fuzz_yaml: a key that is not a name escaped as YAML::TypedBadConversion, and a
 // grid beyond int's range (or NaN) was converted with undefined behaviour. Both are InputErrors now.
 TEST(Operator, ParameterFilesWithOddKeysOrHugeGridsAreInputErrors) {

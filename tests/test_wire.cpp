@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <random>
 #include <set>
@@ -260,4 +261,66 @@ TEST(WireWindow, MovedObstaclesAlwaysCarryARotation) {
   ASSERT_EQ(moved.size(), cases.size());
   for (std::size_t i = 0; i < moved.size(); ++i)
     EXPECT_TRUE(moved[i].pose.linear().isApprox(cases[i].second, 1e-12)) << i << ":\n" << moved[i].pose.linear();
+}
+
+// Found open by the issue-8 review: a window carrying a non-finite goal, cell or obstacle position
+// was built and handed to the guidance and the client's FCL world. build() now refuses such a
+// window and names the field; the client keeps its last window (buildBundle).
+TEST(WireWindow, WindowWithAValueTheGuidanceCannotTakeIsRefusedNamingIt) {
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+  const auto set = [](Vec3* v, double x, double y, double z) { v->set_x(x), v->set_y(y), v->set_z(z); };
+  const auto window = [&] {
+    ChannelUpdate u;
+    u.set_epoch(4);
+    u.set_window(2);
+    u.set_chunks(1);
+    set(u.mutable_goal(), 0.9, 0.9, 0);
+    for (int k = 0; k < 3; ++k) {
+      auto* c = u.add_cells();
+      c->set_id(10 + k);
+      set(c->mutable_centre(), 0.25 + 0.25 * k, 0.5, 0);
+      set(c->mutable_size(), 0.25, 0.25, 0);
+      c->set_potential(k == 2 ? inf : 1.0 - 0.5 * k);  // +inf: an unreachable cell, allowed
+      c->set_cls(CELL_CHANNEL);
+      if (k > 0) c->add_neighbours(10 + k - 1);
+    }
+    set(u.add_path(), 0.1, 0.1, 0);
+    set(u.add_path(), 0.9, 0.9, 0);
+    auto* o = u.add_obstacles();
+    o->set_index(0);
+    set(o->mutable_xyz(), 0.5, 0.5, 0);
+    o->set_qw(1);
+    return u;
+  };
+  {
+    WindowAssembler a(2, Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones());
+    ASSERT_EQ(a.add(window()), WindowAssembler::Result::Complete);
+    EXPECT_EQ(a.build().size(), 3u);
+  }
+  using Edit = std::function<void(ChannelUpdate&)>;
+  const std::vector<std::pair<Edit, std::string>> cases{
+      {[&](ChannelUpdate& u) { u.mutable_goal()->set_x(nan); }, "goal is not finite"},
+      {[&](ChannelUpdate& u) { u.mutable_goal()->set_z(inf); }, "goal is not finite"},
+      {[&](ChannelUpdate& u) { u.mutable_cells(1)->mutable_centre()->set_y(-inf); }, "cell 11: centre is not finite"},
+      {[&](ChannelUpdate& u) { u.mutable_cells(0)->mutable_size()->set_x(nan); }, "cell 10: size is not finite"},
+      {[&](ChannelUpdate& u) { u.mutable_cells(2)->mutable_size()->set_y(0); }, "cell 12: size 0.000000 on axis 1"},
+      {[&](ChannelUpdate& u) { u.mutable_cells(2)->mutable_size()->set_z(-1); }, "cell 12: size -1.000000 on axis 2"},
+      {[&](ChannelUpdate& u) { u.mutable_cells(0)->set_potential(nan); }, "cell 10: potential nan"},
+      {[&](ChannelUpdate& u) { u.mutable_cells(1)->set_potential(-inf); }, "cell 11: potential -inf"},
+      {[&](ChannelUpdate& u) { u.mutable_path(1)->set_x(inf); }, "chunk 0: a path point is not finite"},
+      {[&](ChannelUpdate& u) { u.mutable_obstacles(0)->mutable_xyz()->set_z(nan); },
+       "moved obstacle 0: position is not finite"},
+  };
+  for (std::size_t k = 0; k < cases.size(); ++k) {
+    ChannelUpdate u = window();
+    cases[k].first(u);
+    WindowAssembler a(2, Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones());
+    ASSERT_EQ(a.add(u), WindowAssembler::Result::Complete) << k;
+    try {
+      (void)a.build();
+      ADD_FAILURE() << "case " << k << " built: " << u.ShortDebugString();
+    } catch (const std::invalid_argument& e) {
+      EXPECT_EQ(std::string(e.what()), "window 2 of epoch 4: " + cases[k].second) << "case " << k;
+    }
+  }
 }

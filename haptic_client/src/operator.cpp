@@ -13,35 +13,43 @@
 
 namespace ariadne::haptic {
 
-void OperatorParams::validate() const {
+namespace {
+
+// Each field in its own range; with `relations`, also the order between fields (min_speed ≤
+// max_speed), which a file may only satisfy once all of it is read.
+void check(const OperatorParams& p, bool relations) {
   auto positive = [](double v, const char* name) {
     if (!(v > 0) || !std::isfinite(v)) throw std::invalid_argument(std::string("operator: ") + name + " must be > 0");
   };
   auto nonNegative = [](double v, const char* name) {
     if (!(v >= 0) || !std::isfinite(v)) throw std::invalid_argument(std::string("operator: ") + name + " must be >= 0");
   };
-  if (grid_2d < 4 || grid_2d > 2048) throw std::invalid_argument("operator: grid_2d must be in [4, 2048]");
-  if (grid_3d < 4 || grid_3d > 256) throw std::invalid_argument("operator: grid_3d must be in [4, 256]");
-  nonNegative(margin, "margin");
-  positive(steering_tau, "steering_tau");
-  positive(max_speed, "max_speed");
-  positive(min_speed, "min_speed");
-  if (min_speed > max_speed) throw std::invalid_argument("operator: min_speed must not exceed max_speed");
-  positive(lead, "lead");
-  positive(look_ahead, "look_ahead");
-  nonNegative(yield_detour, "yield_detour");
-  nonNegative(wall_aversion, "wall_aversion");
-  positive(yield_force, "yield_force");
-  nonNegative(caution_s, "caution_s");
-  if (!(caution_ratio > 0 && caution_ratio <= 1)) throw std::invalid_argument("operator: caution_ratio must be in (0, 1]");
-  nonNegative(reaction_s, "reaction_s");
-  nonNegative(mass, "mass");
-  positive(stiffness, "stiffness");
-  nonNegative(damping, "damping");
-  nonNegative(noise_base, "noise_base");
-  nonNegative(noise_per_speed, "noise_per_speed");
-  positive(noise_tau, "noise_tau");
+  if (p.grid_2d < 4 || p.grid_2d > 2048) throw std::invalid_argument("operator: grid_2d must be in [4, 2048]");
+  if (p.grid_3d < 4 || p.grid_3d > 256) throw std::invalid_argument("operator: grid_3d must be in [4, 256]");
+  nonNegative(p.margin, "margin");
+  positive(p.steering_tau, "steering_tau");
+  positive(p.max_speed, "max_speed");
+  positive(p.min_speed, "min_speed");
+  if (relations && p.min_speed > p.max_speed) throw std::invalid_argument("operator: min_speed must not exceed max_speed");
+  positive(p.lead, "lead");
+  positive(p.look_ahead, "look_ahead");
+  nonNegative(p.yield_detour, "yield_detour");
+  nonNegative(p.wall_aversion, "wall_aversion");
+  positive(p.yield_force, "yield_force");
+  nonNegative(p.caution_s, "caution_s");
+  if (!(p.caution_ratio > 0 && p.caution_ratio <= 1)) throw std::invalid_argument("operator: caution_ratio must be in (0, 1]");
+  nonNegative(p.reaction_s, "reaction_s");
+  nonNegative(p.mass, "mass");
+  positive(p.stiffness, "stiffness");
+  nonNegative(p.damping, "damping");
+  nonNegative(p.noise_base, "noise_base");
+  nonNegative(p.noise_per_speed, "noise_per_speed");
+  positive(p.noise_tau, "noise_tau");
 }
+
+}  // namespace
+
+void OperatorParams::validate() const { check(*this, true); }
 
 OperatorParams OperatorParams::load(const std::string& path, OperatorParams p) {
   const std::pair<const char*, double*> reals[] = {
@@ -51,7 +59,9 @@ OperatorParams OperatorParams::load(const std::string& path, OperatorParams p) {
       {"yield_detour", &p.yield_detour}, {"yield_force", &p.yield_force}, {"mass", &p.mass},
       {"stiffness", &p.stiffness}, {"damping", &p.damping}, {"noise_base", &p.noise_base},
       {"noise_per_speed", &p.noise_per_speed}, {"noise_tau", &p.noise_tau}};
+  int speedLine = 0;  // the later of the min_speed and max_speed lines
   forEachYamlNumber(path, "operator", [&](const std::string& field, int line, double value) {
+    if (field == "min_speed" || field == "max_speed") speedLine = std::max(speedLine, line);
     bool known = false;
     for (const auto& [name, slot] : reals)
       if (field == name) {
@@ -64,12 +74,17 @@ OperatorParams OperatorParams::load(const std::string& path, OperatorParams p) {
       known = true;
     }
     if (!known) throw InputError(path, line, "unknown operator parameter '" + field + "'");
-    try {
-      p.validate();
+    try {  // the fields read so far were in range: only this one can be out of it
+      check(p, false);
     } catch (const std::invalid_argument& e) {
       throw InputError(path, line, e.what());
     }
   });
+  try {
+    check(p, true);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(path, speedLine, e.what());
+  }
   return p;
 }
 

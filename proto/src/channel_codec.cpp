@@ -1,6 +1,7 @@
 #include "ariadne/proto/channel_codec.h"
 #include "ariadne/proto/convert.h"
 
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <unordered_map>
@@ -10,7 +11,6 @@
 namespace ariadne::wire {
 
 namespace {
-
 
 CellClass toWire(ariadne::CellClass c) {
   switch (c) {
@@ -114,8 +114,44 @@ WindowAssembler::Result WindowAssembler::add(const ChannelUpdate& u) {
   return complete() ? Result::Complete : Result::Added;
 }
 
+namespace {
+
+bool finite(const Vec3& p) { return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()); }
+
+// What the guidance and the client's collision world may take: finite coordinates, cells of
+// positive extent on the scene's axes, potentials that are numbers (+inf: unreachable).
+void checkWindow(const std::vector<ChannelUpdate>& parts, int dim, std::uint64_t epoch, std::uint64_t window) {
+  const auto refuse = [&](const std::string& what) {
+    throw std::invalid_argument("window " + std::to_string(window) + " of epoch " + std::to_string(epoch) + ": " +
+                                what);
+  };
+  const ChannelUpdate& first = parts.front();
+  if (!finite(first.goal())) refuse("goal is not finite");
+  for (const auto& o : first.obstacles())
+    if (!finite(o.xyz())) refuse("moved obstacle " + std::to_string(o.index()) + ": position is not finite");
+  for (std::size_t k = 0; k < parts.size(); ++k) {
+    for (const auto& q : parts[k].path())
+      if (!finite(q)) refuse("chunk " + std::to_string(k) + ": a path point is not finite");
+    for (const auto& r : parts[k].cells()) {
+      const std::string cell = "cell " + std::to_string(r.id()) + ": ";
+      if (!finite(r.centre())) refuse(cell + "centre is not finite");
+      const Vec3& z = r.size();
+      if (!finite(z)) refuse(cell + "size is not finite");
+      const double size[3] = {z.x(), z.y(), z.z()};
+      for (int a = 0; a < 3; ++a)
+        if (a < dim ? !(size[a] > 0) : size[a] < 0) refuse(cell + "size " + std::to_string(size[a]) + " on axis " +
+                                                           std::to_string(a));
+      if (std::isnan(r.potential()) || r.potential() == -std::numeric_limits<double>::infinity())
+        refuse(cell + "potential " + std::to_string(r.potential()));
+    }
+  }
+}
+
+}  // namespace
+
 guidance::CellModel WindowAssembler::build(std::vector<std::int32_t>* ids) const {
   if (!complete()) throw std::logic_error("window is not complete");
+  checkWindow(parts_, dim_, epoch_, window_);
   guidance::CellModel m;
   m.dim = dim_;
   m.lo = lo_;

@@ -5,7 +5,8 @@
 // haptic_client/src/client.cpp buildBundle() does (channels on the model, balls on the chain of
 // eq. 6 cells from the current cell, path on method 1's points), then ticked through the renderer
 // at a few positions. The documented errors are expected: std::invalid_argument from a method's
-// install(), std::logic_error from build() of an incomplete window. Anything else, or a force the
+// install() and from build() refusing a window with a non-finite or empty field, std::logic_error
+// from build() of an incomplete window. Anything else, or a force the
 // renderer lets out non-finite or above the device's limit, is a bug.
 #include <algorithm>
 #include <cmath>
@@ -91,12 +92,25 @@ void checkModel(const guidance::CellModel& m, const std::vector<std::int32_t>& i
 // What buildBundle() does with a complete window, then guidance at a few positions.
 void useWindow(const wire::WindowAssembler& a, guidance::GuidanceRenderer& renderer) {
   std::vector<std::int32_t> ids;
-  const guidance::CellModel model = a.build(&ids);
+  guidance::CellModel model;
+  try {
+    model = a.build(&ids);
+  } catch (const std::invalid_argument&) {  // refused, naming the field: the client keeps its last window
+    return;
+  }
   checkModel(model, ids);
+  // What build() accepts the guidance and the collision world can take.
+  FUZZ_CHECK(model.goal.allFinite());
+  for (const Cell& c : model.cells) {
+    FUZZ_CHECK(c.centre.allFinite() && c.size.allFinite() && !std::isnan(c.potential));
+    for (int ax = 0; ax < kDim; ++ax) FUZZ_CHECK(c.size[ax] > 0);
+  }
   const auto path = a.path();
-  for (const auto& o : a.movedObstacles()) {  // whatever the quaternion, a rotation
+  for (const Vec3& q : path) FUZZ_CHECK(q.allFinite());
+  for (const auto& o : a.movedObstacles()) {  // whatever the quaternion, a rotation; a finite place
     const Eigen::Matrix3d R = o.pose.linear();
     FUZZ_CHECK(R.allFinite() && (R.transpose() * R - Eigen::Matrix3d::Identity()).norm() < 1e-6);
+    FUZZ_CHECK(o.pose.translation().allFinite());
   }
   const std::int32_t current = a.currentCell();
 
@@ -174,7 +188,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       FUZZ_CHECK(threw);
       FUZZ_CHECK(a.path().empty() && a.movedObstacles().empty() && a.currentCell() == -1);
     }
-    if (r == R::Complete) useWindow(a, renderer);  // build() of a complete window throws nothing
+    if (r == R::Complete) useWindow(a, renderer);  // build() of a complete window throws nothing but its refusal
   }
   return 0;
 }

@@ -45,7 +45,11 @@ class WindowAssembler {
   Result add(const ChannelUpdate& chunk);
   bool complete() const noexcept { return received_ == chunks_ && chunks_ > 0; }
   // The window as a model with local indices (neighbours outside the window dropped), and the
-  // model id of each local cell. Only when complete(); throws std::logic_error otherwise.
+  // model id of each local cell. Only when complete(); throws std::logic_error otherwise, and
+  // std::invalid_argument (naming the field) for a window the guidance and the collision world
+  // cannot take: a goal, cell centre or size, path point or moved obstacle's position that is
+  // not finite, a cell of no extent, a potential that is NaN or -inf. Once build() succeeded,
+  // path() and movedObstacles() hold finite values only.
   guidance::CellModel build(std::vector<std::int32_t>* ids = nullptr) const;
   // Method 1's path as the window carried it (all chunks, in order), scene frame.
   std::vector<Eigen::Vector3d> path() const;
