@@ -92,19 +92,24 @@ TEST_P(SplitSystem, GoalChangeMidRunReachesTheClientWhichCompletesThere) {
   EXPECT_NE(s.proc->output().find("new goal (0.05, 0.95"), std::string::npos) << s.proc->output();
 }
 
-// The person re-plans for every new goal (0.11 s on hole3d here, seconds under TSan). That work
-// once ran on the client's network thread: no datagram was read meanwhile, and the watchdog faded
-// the guidance at each goal change. It has its own thread now; the link never goes quiet.
+// The person re-plans for every new goal (0.11–0.14 s on hole3d here, seconds under TSan). That
+// work once ran on the client's network thread: no datagram was read meanwhile, and the watchdog
+// faded the guidance at each goal change (3 fades and a 0.11–0.14 s silence in this test on this
+// machine). It has its own thread now; the link never goes quiet. (A machine fast enough to
+// re-plan in under 0.1 s would not have shown the old fault here.)
 TEST_P(SplitSystem, GoalChangesInThreeDimensionsNeverStallTheLink) {
   Server s(transport(), "goals3d", 0, "hole3d.xml");
   ASSERT_TRUE(s.up) << s.proc->output();
   const std::string report = reportPath("goals3d");
   auto c = client(s, "goals3d",
-                  {"--seconds", "7", "--link-timeout", "0.1", "--goal-at", "1.5:0.2,0.2,0.15", "--goal-at",
+                  {"--seconds", "8", "--link-timeout", "0.1", "--goal-at", "1.5:0.2,0.2,0.15", "--goal-at",
                    "3:0.8,0.8,0.85", "--goal-at", "4.5:0.2,0.2,0.15", "--json", report});
   ASSERT_EQ(c.wait(60), 0) << c.output();
   const auto j = readJson(report);
-  EXPECT_EQ(j["world_updates"].get<int>(), 3) << j.dump(2);  // the person followed every goal
+  // The loop took the person's new worlds: all three, or (re-plans slower than the 1.5 s between
+  // goals, under a sanitizer) the first and the newest request.
+  EXPECT_GE(j["world_updates"].get<int>(), 2) << j.dump(2);
+  EXPECT_LE(j["world_updates"].get<int>(), 3) << j.dump(2);
   EXPECT_GE(j["model_epochs"].get<int>(), 4) << j.dump(2);
   EXPECT_EQ(j["watchdog"]["fades"].get<int>(), 0) << j.dump(2);
   EXPECT_LT(j["link"]["longest_silence_s"].get<double>(), 0.1) << j.dump(2);

@@ -303,9 +303,10 @@ TEST(WireWindow, WindowWithAValueTheGuidanceCannotTakeIsRefusedNamingIt) {
       {[&](ChannelUpdate& u) { u.mutable_goal()->set_z(inf); }, "goal is not finite"},
       {[&](ChannelUpdate& u) { u.mutable_cells(1)->mutable_centre()->set_y(-inf); }, "cell 11: centre is not finite"},
       {[&](ChannelUpdate& u) { u.mutable_cells(0)->mutable_size()->set_x(nan); }, "cell 10: size is not finite"},
-      {[&](ChannelUpdate& u) { u.mutable_cells(2)->mutable_size()->set_y(0); }, "cell 12: size 0.000000 on axis 1"},
-      {[&](ChannelUpdate& u) { u.mutable_cells(2)->mutable_size()->set_z(-1); }, "cell 12: size -1.000000 on axis 2"},
+      {[&](ChannelUpdate& u) { u.mutable_cells(2)->mutable_size()->set_y(0); }, "cell 12: size 0 on axis 1"},
+      {[&](ChannelUpdate& u) { u.mutable_cells(2)->mutable_size()->set_z(-1e-9); }, "cell 12: size -1e-09 on axis 2"},
       {[&](ChannelUpdate& u) { u.mutable_cells(0)->set_potential(nan); }, "cell 10: potential nan"},
+      {[&](ChannelUpdate& u) { u.mutable_cells(0)->set_potential(-nan); }, "cell 10: potential nan"},
       {[&](ChannelUpdate& u) { u.mutable_cells(1)->set_potential(-inf); }, "cell 11: potential -inf"},
       {[&](ChannelUpdate& u) { u.mutable_path(1)->set_x(inf); }, "chunk 0: a path point is not finite"},
       {[&](ChannelUpdate& u) { u.mutable_obstacles(0)->mutable_xyz()->set_z(nan); },
@@ -320,7 +321,7 @@ TEST(WireWindow, WindowWithAValueTheGuidanceCannotTakeIsRefusedNamingIt) {
       (void)a.build();
       ADD_FAILURE() << "case " << k << " built: " << u.ShortDebugString();
     } catch (const std::invalid_argument& e) {
-      EXPECT_EQ(std::string(e.what()), "window 2 of epoch 4: " + cases[k].second) << "case " << k;
+      EXPECT_EQ(std::string(e.what()), cases[k].second) << "case " << k;
     }
   }
 }

@@ -96,7 +96,7 @@ struct HapticClient::Impl {
   TripleBuffer<Bundle> bundles;
   TripleBuffer<PoseSample> poses;
   TripleBuffer<WorldSlot> worlds;  // produced by the world thread only (after run() made the first)
-  std::uint64_t world_updates = 0;  // world thread; read after it ends
+  std::uint64_t worlds_built = 0;  // world thread; read after it ends
   // The person's re-planning for a new goal or moved obstacles: the network thread asks, the world
   // thread builds the newest request. (On the network thread it took 0.11 s on hole3d, seconds
   // under TSan, and the watchdog faded the guidance at every goal change.)
@@ -357,7 +357,7 @@ struct HapticClient::Impl {
         worlds.back().op = std::make_unique<SimulatedOperator>(s, mapping, cfg.op);
         worlds.back().checker = std::make_unique<CollisionChecker>(s);
         worlds.publish();
-        ++world_updates;
+        ++worlds_built;
       } catch (const std::exception& ex) {
         spdlog::error("the operator could not re-plan: {}", ex.what());
       }
@@ -503,7 +503,8 @@ struct HapticClient::Impl {
             try {
               g = buildBundle(assembler);
             } catch (const std::exception& ex) {  // a window the methods cannot take: keep the last one
-              spdlog::error("window {} of epoch {} not usable: {}", assembler.window(), assembler.epoch(), ex.what());
+              spdlog::error("window {} of epoch {} not usable, the last one stays: {}", assembler.window(),
+                            assembler.epoch(), ex.what());
               continue;
             }
             if (assembler.epoch() != lastEpoch) {
@@ -513,7 +514,11 @@ struct HapticClient::Impl {
             haveWindow = true;
             haveEpoch = assembler.epoch();
             haveWindowNo = assembler.window();
-            maybeRebuildWorld(g, assembler.movedObstacles(), worldGoal, worldMoved);
+            try {
+              maybeRebuildWorld(g, assembler.movedObstacles(), worldGoal, worldMoved);
+            } catch (const std::exception& ex) {  // only bad_alloc or a lock failing: the old world stays
+              spdlog::error("could not ask for the operator's re-plan: {}", ex.what());
+            }
           }
         } else if (e.has_refused()) {
           spdlog::error("server: {}", e.refused().reason());
@@ -563,6 +568,22 @@ struct HapticClient::Impl {
     loop_start_ns = clock.now();
     watchdog.heard(loop_start_ns);  // setup took time; the link was fine at the handshake
     std::thread world([this] { worldBuilder(); });
+    // Stops and joins the world thread however run() leaves (a thread that cannot start throws).
+    struct WorldStop {
+      Impl& I;
+      std::thread& t;
+      void operator()() {
+        if (!t.joinable()) return;
+        {
+          std::lock_guard<std::mutex> l(I.world_mutex);
+          I.world_stop = true;
+        }
+        I.world_cv.notify_one();
+        t.join();  // a re-plan under way is finished first
+      }
+      ~WorldStop() { (*this)(); }
+    } stopWorld{*this, world};
+    std::uint64_t worldsTaken = 0;
     std::thread net([this] { network(); });
     // The loop body: real-time safe. Takes the newest window and operator by pointer swaps,
     // renders, fades with the watchdog, commands the device, publishes the pose (and, every 16th
@@ -598,6 +619,7 @@ struct HapticClient::Impl {
         op = worlds.front().op.get();
         checker = worlds.front().checker.get();
         op->resume(p, cfg.seed + bundles_taken);
+        ++worldsTaken;
       }
       const Vec3 q = mapping.toScene(p), vq = mapping.velocityToScene(v);
       const double gain = watchdog.update(clock.now(), dt);
@@ -680,12 +702,7 @@ struct HapticClient::Impl {
         runDeadlineLoop(clock, 1000000, std::uint64_t(cfg.max_seconds * 1000), body, stats, &stop);
     net_stop = true;
     net.join();
-    {
-      std::lock_guard<std::mutex> l(world_mutex);
-      world_stop = true;
-    }
-    world_cv.notify_one();
-    world.join();
+    stopWorld();  // the network thread asks no more; worlds_built is read below
     if (view) view->stop();
     wire::Envelope bye;
     bye.mutable_bye();
@@ -717,7 +734,8 @@ struct HapticClient::Impl {
                  {"deadline_misses", wire::ddsDeadlineMisses(*raw_transport)}};
     j["channel_updates"] = windows_complete;
     j["model_epochs"] = epochs_seen;
-    j["world_updates"] = world_updates;  // goal or obstacle changes the client's own world followed
+    j["world_updates"] = worldsTaken;  // re-planned worlds the loop took (goal or obstacle changes followed)
+    j["worlds_built"] = worlds_built;  // re-plans finished, also one that ended after the loop
     j["watchdog"] = {{"fades", watchdog.fades()},
                      {"longest_fade_s", watchdog.longestFade()},
                      {"silence_to_zero_s", watchdog.longestSilenceToZero()},

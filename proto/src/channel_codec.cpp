@@ -2,7 +2,9 @@
 #include "ariadne/proto/convert.h"
 
 #include <cmath>
+#include <cstdio>
 #include <limits>
+#include <string>
 #include <stdexcept>
 #include <unordered_map>
 
@@ -118,13 +120,19 @@ namespace {
 
 bool finite(const Vec3& p) { return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()); }
 
+// %g, and "nan" whatever its sign bit (0/0 on x86 sets it).
+std::string number(double v) {
+  if (std::isnan(v)) return "nan";
+  char b[32];
+  std::snprintf(b, sizeof b, "%g", v);
+  return b;
+}
+
 // What the guidance and the client's collision world may take: finite coordinates, cells of
 // positive extent on the scene's axes, potentials that are numbers (+inf: unreachable).
-void checkWindow(const std::vector<ChannelUpdate>& parts, int dim, std::uint64_t epoch, std::uint64_t window) {
-  const auto refuse = [&](const std::string& what) {
-    throw std::invalid_argument("window " + std::to_string(window) + " of epoch " + std::to_string(epoch) + ": " +
-                                what);
-  };
+// Throws std::invalid_argument naming the first bad field (the caller knows the window).
+void checkWindow(const std::vector<ChannelUpdate>& parts, int dim) {
+  const auto refuse = [](const std::string& what) { throw std::invalid_argument(what); };
   const ChannelUpdate& first = parts.front();
   if (!finite(first.goal())) refuse("goal is not finite");
   for (const auto& o : first.obstacles())
@@ -139,10 +147,9 @@ void checkWindow(const std::vector<ChannelUpdate>& parts, int dim, std::uint64_t
       if (!finite(z)) refuse(cell + "size is not finite");
       const double size[3] = {z.x(), z.y(), z.z()};
       for (int a = 0; a < 3; ++a)
-        if (a < dim ? !(size[a] > 0) : size[a] < 0) refuse(cell + "size " + std::to_string(size[a]) + " on axis " +
-                                                           std::to_string(a));
+        if (a < dim ? !(size[a] > 0) : size[a] < 0) refuse(cell + "size " + number(size[a]) + " on axis " + std::to_string(a));
       if (std::isnan(r.potential()) || r.potential() == -std::numeric_limits<double>::infinity())
-        refuse(cell + "potential " + std::to_string(r.potential()));
+        refuse(cell + "potential " + number(r.potential()));
     }
   }
 }
@@ -151,7 +158,7 @@ void checkWindow(const std::vector<ChannelUpdate>& parts, int dim, std::uint64_t
 
 guidance::CellModel WindowAssembler::build(std::vector<std::int32_t>* ids) const {
   if (!complete()) throw std::logic_error("window is not complete");
-  checkWindow(parts_, dim_, epoch_, window_);
+  checkWindow(parts_, dim_);
   guidance::CellModel m;
   m.dim = dim_;
   m.lo = lo_;

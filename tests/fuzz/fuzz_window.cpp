@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <set>
 #include <stdexcept>
 #include <vector>
@@ -103,6 +104,7 @@ void useWindow(const wire::WindowAssembler& a, guidance::GuidanceRenderer& rende
   FUZZ_CHECK(model.goal.allFinite());
   for (const Cell& c : model.cells) {
     FUZZ_CHECK(c.centre.allFinite() && c.size.allFinite() && !std::isnan(c.potential));
+    FUZZ_CHECK(c.potential != -std::numeric_limits<double>::infinity());
     for (int ax = 0; ax < kDim; ++ax) FUZZ_CHECK(c.size[ax] > 0);
   }
   const auto path = a.path();
