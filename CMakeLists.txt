@@ -33,23 +33,28 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(GTest REQUIRED)
-find_package(benchmark REQUIRED)
-find_package(ompl REQUIRED)
+find_package(ompl REQUIRED)  # gives OMPL_INCLUDE_DIRS / OMPL_LIBRARIES, no target
 find_package(Protobuf REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(CycloneDDS REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
-find_package(Boost 1.74 REQUIRED)  # Asio is header-only  # gives OMPL_INCLUDE_DIRS / OMPL_LIBRARIES, no target
+find_package(Boost 1.74 REQUIRED)  # Asio and Beast are header-only
 
 add_library(ariadne_warnings INTERFACE)
 target_compile_options(ariadne_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
 
+# One module a folder: folder = target ariadne::<name> = include/ariadne/<name>/ = namespace
+# (docs/design.md draws what each owns and may use). In the order they may use each other.
 add_subdirectory(common)
-add_subdirectory(proto)
+add_subdirectory(guidance)
+add_subdirectory(planner)
+add_subdirectory(wire)
+add_subdirectory(netsim)
 add_subdirectory(view)
+add_subdirectory(haptic)
+add_subdirectory(client)
 add_subdirectory(server)
-add_subdirectory(haptic_client)
 add_subdirectory(experiment)
 add_subdirectory(linktest)
 

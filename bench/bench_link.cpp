@@ -22,9 +22,10 @@
 
 #include "ariadne.pb.h"
 #include "ariadne/haptic/loop.h"
-#include "ariadne/proto/dds_transport.h"
-#include "ariadne/proto/link.h"
-#include "ariadne/proto/udp_transport.h"
+#include "ariadne/wire/dds_transport.h"
+#include "ariadne/wire/handshake.h"
+#include "ariadne/wire/link.h"
+#include "ariadne/wire/udp_transport.h"
 #include "ariadne/server/server.h"
 #include "loopback_socket.h"
 
@@ -88,8 +89,8 @@ int main(int argc, char** argv) {
   server::ServerConfig cfg;
   cfg.key = wire::Key{};
   cfg.key->fill(0x5a);
-  cfg.transport = transport;
-  cfg.dds_domain = domain;
+  cfg.transport.kind = wire::transportKindOf(transport);
+  cfg.transport.dds_domain = domain;
   const bool dds = transport == "dds";
   const Scene scene = loadScene(scenePath);
   server::PlanningServer srv(scene, scenePath, cfg);
@@ -107,30 +108,22 @@ int main(int argc, char** argv) {
   // Handshake.
   wire::SecureLink hs, link;
   hs.setKey(cfg.key);
-  const auto nonce = wire::randomNonce();
+  wire::HelloParams hp;
+  hp.client_name.clear();  // unnamed, as the bench always said Hello
   wire::Envelope hello;
-  auto* h = hello.mutable_hello();
-  h->set_protocol_version(wire::kProtocolVersion);
-  h->set_client_nonce(std::string(nonce.begin(), nonce.end()));
-  h->set_method(wire::METHOD_CHANNELS);
-  auto* caps = h->mutable_caps();
-  caps->mutable_workspace_lo()->set_x(-0.08), caps->mutable_workspace_lo()->set_y(-0.06), caps->mutable_workspace_lo()->set_z(-0.035);
-  caps->mutable_workspace_hi()->set_x(0.08), caps->mutable_workspace_hi()->set_y(0.06), caps->mutable_workspace_hi()->set_z(0.035);
-  caps->set_max_force(3.3);
-  const auto hb = hs.pack(hello);
-  link_t->send(wire::Stream::Control, hb);
-  wire::Envelope w;
-  for (int k = 0; k < 50; ++k) {
+  const wire::Nonce nonce = wire::makeHello(hp, hello);
+  link_t->send(wire::Stream::Control, hs.pack(hello));
+  wire::Answer welcome;
+  for (int k = 0; k < 50 && welcome.kind == wire::Answer::Kind::Ignored; ++k) {
     const long n = waitLink(buf, sizeof buf);
-    if (n > 0 && hs.unpack({buf, std::size_t(n)}, w, false) == wire::FrameStatus::Ok && w.has_welcome()) break;
+    if (n > 0) welcome = wire::acceptWelcome({buf, std::size_t(n)}, cfg.key, wire::kProtocolVersion, nonce);
   }
-  if (!w.has_welcome()) {
+  if (welcome.kind != wire::Answer::Kind::Welcome) {
     std::fprintf(stderr, "bench_link: no welcome from the server\n");
     return 1;
   }
-  const std::string sn = w.welcome().server_nonce();
-  link.setKey(wire::sessionKey(*cfg.key, nonce, std::vector<std::uint8_t>(sn.begin(), sn.end())));
-  link.setSession(w.welcome().session_id());
+  link.setKey(welcome.session_key);
+  link.setSession(welcome.session);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the session's plan
 
   Stats bare, ariadneRtt;

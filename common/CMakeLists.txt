@@ -1,16 +1,16 @@
+# The project's vocabulary (namespace ariadne): scenes, collision checks, cells, errors, settings
+# files, addresses, histograms, the device capability record.
 add_library(ariadne_common
+  src/address.cpp
   src/cell.cpp
   src/collision.cpp
-  src/guidance/cell_model.cpp
-  src/guidance/channel_guidance.cpp
-  src/guidance/local_path.cpp
-  src/guidance/mapping.cpp
-  src/guidance/path_ball.cpp
-  src/guidance/safety.cpp
+  src/histogram.cpp
   src/mesh_io.cpp
   src/scene.cpp
 )
+add_library(ariadne::common ALIAS ariadne_common)
 target_include_directories(ariadne_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+# yaml-cpp is public: yaml_numbers.h reads settings files in the header.
 target_link_libraries(ariadne_common
-  PUBLIC Eigen3::Eigen
+  PUBLIC Eigen3::Eigen yaml-cpp
   PRIVATE fcl tinyxml2::tinyxml2 ariadne_warnings)

@@ -1,11 +1,12 @@
 # The Table 1 experiment: simulated operator and device under each guidance method.
 add_library(ariadne_experiment src/experiment.cpp)
+add_library(ariadne::experiment ALIAS ariadne_experiment)
 target_include_directories(ariadne_experiment PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(ariadne_experiment PUBLIC ariadne_planner ariadne_haptic PRIVATE ariadne_warnings)
+target_link_libraries(ariadne_experiment PUBLIC ariadne::planner ariadne::haptic PRIVATE ariadne_warnings)
 
 add_executable(ariadne-experiment tools/ariadne_experiment.cpp)
-target_link_libraries(ariadne-experiment PRIVATE ariadne_experiment CLI11::CLI11 spdlog::spdlog ariadne_warnings)
+target_link_libraries(ariadne-experiment PRIVATE ariadne::experiment CLI11::CLI11 spdlog::spdlog ariadne_warnings)
 
 add_executable(ariadne-loopbench tools/ariadne_loopbench.cpp)
 target_compile_definitions(ariadne-loopbench PRIVATE ARIADNE_SCENE_DIR="${PROJECT_SOURCE_DIR}/configs/scenes")
-target_link_libraries(ariadne-loopbench PRIVATE ariadne_experiment CLI11::CLI11 ariadne_warnings)
+target_link_libraries(ariadne-loopbench PRIVATE ariadne::experiment CLI11::CLI11 ariadne_warnings)

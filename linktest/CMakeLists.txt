@@ -1,8 +1,9 @@
 # The link load test: N real sessions against a running server (docs/operations.md).
-add_library(ariadne_linktest src/linktest.cpp src/proc_stat.cpp)
+add_library(ariadne_linktest src/linktest.cpp src/proc_stat.cpp src/sender.cpp)
+add_library(ariadne::linktest ALIAS ariadne_linktest)
 target_include_directories(ariadne_linktest PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(ariadne_linktest PUBLIC ariadne_proto ariadne_haptic nlohmann_json::nlohmann_json
+target_link_libraries(ariadne_linktest PUBLIC ariadne::wire ariadne::netsim nlohmann_json::nlohmann_json
                                        PRIVATE ariadne_warnings)
 
 add_executable(ariadne-linktest tools/ariadne_linktest.cpp)
-target_link_libraries(ariadne-linktest PRIVATE ariadne_linktest CLI11::CLI11 spdlog::spdlog ariadne_warnings)
+target_link_libraries(ariadne-linktest PRIVATE ariadne::linktest CLI11::CLI11 spdlog::spdlog ariadne_warnings)

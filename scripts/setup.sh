@@ -13,7 +13,7 @@ PACKAGES=(
   libcli11-dev             # command lines
   nlohmann-json3-dev       # JSON reports
   libspdlog-dev libfmt-dev # logging
-  libgtest-dev libgmock-dev libbenchmark-dev  # tests and benchmarks
+  libgtest-dev libgmock-dev  # tests
   libprotobuf-dev protobuf-compiler  # the wire schema (proto/ariadne.proto)
   libboost-dev             # Boost.Asio: the UDP transport
   libyaml-cpp-dev          # runtime configuration files

@@ -6,7 +6,7 @@ set(ARIADNE_TEST_DEFS
 
 function(ariadne_test name)
   add_executable(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE ariadne_planner GTest::gtest_main ariadne_warnings)
+  target_link_libraries(${name} PRIVATE ariadne::planner GTest::gtest_main ariadne_warnings)
   target_compile_definitions(${name} PRIVATE ${ARIADNE_TEST_DEFS})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endfunction()
@@ -24,7 +24,7 @@ add_dependencies(test_plan_cli ariadne-plan)
 
 function(ariadne_haptic_test name)
   ariadne_test(${name} ${ARGN})
-  target_link_libraries(${name} PRIVATE ariadne_experiment)
+  target_link_libraries(${name} PRIVATE ariadne::experiment)
 endfunction()
 ariadne_haptic_test(test_haptic test_haptic.cpp)
 ariadne_haptic_test(test_experiment test_experiment.cpp)
@@ -32,24 +32,24 @@ ariadne_haptic_test(test_haptic_rt test_haptic_rt.cpp)
 add_dependencies(test_experiment ariadne-experiment)
 
 ariadne_test(test_wire test_wire.cpp)
-target_link_libraries(test_wire PRIVATE ariadne_proto)
+target_link_libraries(test_wire PRIVATE ariadne::wire OpenSSL::Crypto)
 ariadne_test(test_impair test_impair.cpp)
-target_link_libraries(test_impair PRIVATE ariadne_proto CLI11::CLI11)
+target_link_libraries(test_impair PRIVATE ariadne::netsim CLI11::CLI11)
 
 # The split system: real server and client processes on loopback (about a minute).
 add_executable(test_split test_split.cpp)
-target_link_libraries(test_split PRIVATE ariadne_proto GTest::gtest_main nlohmann_json::nlohmann_json ariadne_warnings)
+target_link_libraries(test_split PRIVATE ariadne::wire GTest::gtest_main nlohmann_json::nlohmann_json ariadne_warnings)
 target_compile_definitions(test_split PRIVATE ${ARIADNE_TEST_DEFS} ARIADNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
 gtest_discover_tests(test_split DISCOVERY_TIMEOUT 60 PROPERTIES LABELS system TIMEOUT 120)
 add_dependencies(test_split ariadne-server ariadne-client)
 
 ariadne_test(test_client_parts test_client_parts.cpp)
-target_link_libraries(test_client_parts PRIVATE ariadne_client)
+target_link_libraries(test_client_parts PRIVATE ariadne::client)
 
 # The link load test and the fault tests: real processes on loopback, impaired in user space.
 foreach(t test_linktest test_faults)
   add_executable(${t} ${t}.cpp)
-  target_link_libraries(${t} PRIVATE ariadne_proto GTest::gtest_main nlohmann_json::nlohmann_json ariadne_warnings)
+  target_link_libraries(${t} PRIVATE ariadne::wire GTest::gtest_main nlohmann_json::nlohmann_json ariadne_warnings)
   target_compile_definitions(${t} PRIVATE ${ARIADNE_TEST_DEFS} ARIADNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
   add_dependencies(${t} ariadne-server ariadne-client ariadne-linktest)
 endforeach()
@@ -71,14 +71,14 @@ foreach(transport udp dds)
   endforeach()
 endforeach()
 
-# The live view (issue 9): its web server and the client's frames on loopback (unit), and the
+# The live view: its web server and the client's frames on loopback (unit), and the
 # pages in headless Chromium against real server and client processes (label view).
 ariadne_test(test_view_server test_view_server.cpp)
-target_link_libraries(test_view_server PRIVATE ariadne_client ariadne_view nlohmann_json::nlohmann_json)
-target_include_directories(test_view_server PRIVATE ${PROJECT_SOURCE_DIR}/haptic_client/src)
+target_link_libraries(test_view_server PRIVATE ariadne::client ariadne::view nlohmann_json::nlohmann_json)
+target_include_directories(test_view_server PRIVATE ${PROJECT_SOURCE_DIR}/client/src)
 target_compile_definitions(test_view_server PRIVATE ARIADNE_THREE_DIR="${ARIADNE_THREE_DIR}")
 add_executable(test_view test_view.cpp)
-target_link_libraries(test_view PRIVATE ariadne_proto GTest::gtest_main nlohmann_json::nlohmann_json OpenSSL::Crypto
+target_link_libraries(test_view PRIVATE ariadne::wire GTest::gtest_main nlohmann_json::nlohmann_json OpenSSL::Crypto
                                         Threads::Threads ariadne_warnings)
 target_compile_definitions(test_view PRIVATE ${ARIADNE_TEST_DEFS} ARIADNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs"
                                              ARIADNE_SCREENSHOT_DIR="${CMAKE_BINARY_DIR}/screenshots")

@@ -30,7 +30,7 @@ inline std::string chromiumPath() {
 
 class Browser {
  public:
-  // Starts the browser with the flags of issue 9 (plus a DevTools port of its own choosing and a
+  // Starts the browser with the headless flags the view tests need (plus a DevTools port of its own choosing and a
   // window size). Throws std::runtime_error when it does not come up within 30 s.
   Browser(const std::string& tag, int width = 1200, int height = 800)
       : profile_(tempDir() / ("chromium-" + tag)), ws_(io_) {

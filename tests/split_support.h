@@ -9,9 +9,10 @@
 #include <nlohmann/json.hpp>
 
 #include "ariadne.pb.h"
-#include "ariadne/proto/dds_transport.h"
-#include "ariadne/proto/link.h"
-#include "ariadne/proto/udp_transport.h"
+#include "ariadne/wire/dds_transport.h"
+#include "ariadne/wire/handshake.h"
+#include "ariadne/wire/link.h"
+#include "ariadne/wire/udp_transport.h"
 #include "process.h"
 #include "test_support.h"
 
@@ -100,19 +101,15 @@ inline Process client(const Server& s, const std::string& tag, const std::vector
                        (tempDir() / ("client-" + s.transport + "-" + tag + ".log")).string());
 }
 
-// A Hello as a client sends it (the simulated Omni's workspace and force), for scripted peers.
-inline wire::Envelope helloEnvelope(const std::array<std::uint8_t, wire::kNonceBytes>& nonce) {
+// A Hello as a client sends it (the simulated Omni's workspace and force), for scripted peers;
+// the method, name and gain limits stay unset, as these peers have always sent it.
+inline wire::Envelope helloEnvelope(const wire::Nonce& nonce) {
+  wire::HelloParams p;
+  p.method = wire::METHOD_NONE;
+  p.client_name.clear();
+  p.caps.max_stiffness = p.caps.max_damping = p.caps.max_force_rate = 0;
   wire::Envelope hello;
-  auto* h = hello.mutable_hello();
-  h->set_protocol_version(wire::kProtocolVersion);
-  h->set_client_nonce(std::string(nonce.begin(), nonce.end()));
-  h->mutable_caps()->mutable_workspace_lo()->set_x(-0.08);
-  h->mutable_caps()->mutable_workspace_lo()->set_y(-0.06);
-  h->mutable_caps()->mutable_workspace_lo()->set_z(-0.035);
-  h->mutable_caps()->mutable_workspace_hi()->set_x(0.08);
-  h->mutable_caps()->mutable_workspace_hi()->set_y(0.06);
-  h->mutable_caps()->mutable_workspace_hi()->set_z(0.035);
-  h->mutable_caps()->set_max_force(3.3);
+  wire::makeHello(p, nonce, hello);
   return hello;
 }
 

@@ -6,9 +6,10 @@
 
 #include "alloc_counter.h"  // replaces operator new for this binary
 #include "ariadne/haptic/triple_buffer.h"
-#include "ariadne/haptic/watchdog.h"
+#include "ariadne/client/watchdog.h"
 
 using namespace ariadne::haptic;
+using namespace ariadne::client;
 
 TEST(TripleBuffer, ReaderGetsTheNewestPublishedValue) {
   TripleBuffer<int> b;
@@ -133,7 +134,7 @@ TEST(Watchdog, NeverHeardMeansNoGuidance) {
 
 // The counting replacements cover the nothrow forms too (FCL builds its meshes with them): each is
 // counted, and its delete pairs with it. Under ASan, before they were replaced, the sanitizer's own
-// nothrow new[] met our free() and reported alloc-dealloc-mismatch (hole3d's mesh, issue 8).
+// nothrow new[] met our free() and reported alloc-dealloc-mismatch (hole3d's mesh).
 TEST(AllocCounter, NothrowAllocationsAreCountedAndFreedByTheSameReplacement) {
   g_allocations = 0;
   g_counting = true;

@@ -224,7 +224,7 @@ TEST(SimDevice, WorkspaceWallsPushBackInside) {
 // --- mapping ---
 
 TEST(Mapping, FitsTheSceneInTheWorkspaceAndRoundTrips) {
-  guidance::DeviceCapabilities caps;
+  DeviceCapabilities caps;
   const Vec3 lo(0, 0, 0), hi(1, 1, 0.5);
   const auto m = guidance::WorkspaceMapping::fit(lo, hi, 3, caps);
   for (const Vec3& q : {lo, hi, Vec3(0.3, 0.9, 0.1)}) {
@@ -243,7 +243,7 @@ TEST(Mapping, FitsTheSceneInTheWorkspaceAndRoundTrips) {
 }
 
 TEST(Mapping, GainsAreCheckedAsTheHandFeelsThem) {
-  guidance::DeviceCapabilities caps;
+  DeviceCapabilities caps;
   const auto m = guidance::WorkspaceMapping::fit(Vec3(0, 0, 0), Vec3(1, 1, 0), 2, caps);
   guidance::GuidanceGains felt;  // defaults: within the device in device units
   const auto scene = guidance::gainsInScene(felt, m);
@@ -285,7 +285,7 @@ OperatorRun drive(SimulatedOperator& op, const guidance::WorkspaceMapping& m, co
 
 TEST(Operator, SameSeedSameHandDifferentSeedDifferentHand) {
   const Scene s = loadScene(kScenes + "/maze2d.xml");
-  const auto m = guidance::WorkspaceMapping::fit(s.lo, s.hi, s.dim, guidance::DeviceCapabilities{});
+  const auto m = guidance::WorkspaceMapping::fit(s.lo, s.hi, s.dim, DeviceCapabilities{});
   SimulatedOperator op(s, m);
   const auto a = drive(op, m, s, 42, 3000), b = drive(op, m, s, 42, 3000), c = drive(op, m, s, 43, 3000);
   ASSERT_EQ(a.forces.size(), b.forces.size());
@@ -301,7 +301,7 @@ TEST(Operator, SameSeedSameHandDifferentSeedDifferentHand) {
 
 TEST(Operator, RouteStaysInFreeSpaceAndMovesTheHandTowardsTheGoal) {
   const Scene s = loadScene(kScenes + "/maze2d.xml");
-  const auto m = guidance::WorkspaceMapping::fit(s.lo, s.hi, s.dim, guidance::DeviceCapabilities{});
+  const auto m = guidance::WorkspaceMapping::fit(s.lo, s.hi, s.dim, DeviceCapabilities{});
   SimulatedOperator op(s, m);
   ASSERT_TRUE(op.routeFound());
   CollisionChecker check(s);
@@ -314,7 +314,7 @@ TEST(Operator, RouteStaysInFreeSpaceAndMovesTheHandTowardsTheGoal) {
 TEST(Operator, HandYieldsToAnExternalForceAsAnImpedance) {
   // At the goal the intention rests; a steady push displaces the stylus by about F / K.
   const Scene s = loadScene(kScenes + "/corridor2d.xml");
-  const auto m = guidance::WorkspaceMapping::fit(s.lo, s.hi, s.dim, guidance::DeviceCapabilities{});
+  const auto m = guidance::WorkspaceMapping::fit(s.lo, s.hi, s.dim, DeviceCapabilities{});
   OperatorParams p;
   p.noise_base = 0;
   p.noise_per_speed = 0;
@@ -345,7 +345,7 @@ TEST(Operator, HandYieldsToAnExternalForceAsAnImpedance) {
 
 TEST(Operator, RejectsBadParametersByName) {
   const Scene s = loadScene(kScenes + "/corridor2d.xml");
-  const auto m = guidance::WorkspaceMapping::fit(s.lo, s.hi, s.dim, guidance::DeviceCapabilities{});
+  const auto m = guidance::WorkspaceMapping::fit(s.lo, s.hi, s.dim, DeviceCapabilities{});
   OperatorParams p;
   p.stiffness = -1;
   try {

@@ -13,7 +13,7 @@ using namespace ariadne;
 
 TEST(HapticLoopBody, NoHeapAllocationOverAGuidedTrial) {
   test::GuidedScene s(std::string(ARIADNE_SCENE_DIR) + "/maze2d.xml");
-  guidance::DeviceCapabilities caps;
+  DeviceCapabilities caps;
   const auto map = guidance::WorkspaceMapping::fit(s.scene.lo, s.scene.hi, s.scene.dim, caps);
   haptic::SimulatedOperator op(s.scene, map);
   haptic::SimulatedDevice dev;

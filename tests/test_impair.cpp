@@ -22,11 +22,12 @@
 #include <thread>
 #include <vector>
 
-#include "ariadne/proto/impair.h"
-#include "ariadne/proto/transport.h"
-#include "ariadne/proto/udp_transport.h"
+#include "ariadne/netsim/impair.h"
+#include "ariadne/wire/transport.h"
+#include "ariadne/wire/udp_transport.h"
 
 using namespace ariadne::wire;
+using namespace ariadne::netsim;
 
 namespace {
 
@@ -55,8 +56,8 @@ struct Arrival {
   std::int64_t t_ns = 0;
 };
 
-// A real UDP server on 127.0.0.1 (any free port), optionally wrapped; the port is read before
-// wrapping since udpPort() knows only the transport makeUdpServer made.
+// A real UDP server on 127.0.0.1 (any free port), optionally wrapped; the wrapper reports the
+// inner transport's port.
 struct Server {
   std::unique_ptr<ServerTransport> t;
   std::uint16_t port = 0;
@@ -64,8 +65,8 @@ struct Server {
 
   explicit Server(const Impairment* imp = nullptr) {
     auto raw = makeUdpServer("127.0.0.1", 0);
-    port = udpPort(*raw);
     t = imp ? impair(std::move(raw), *imp) : std::move(raw);
+    port = t->port();
   }
   // One receive call; what arrives is recorded (and handed to `also`, e.g. an echo).
   void pump(int timeout_ms, const std::function<void(const Arrival&)>& also = {}) {
@@ -841,7 +842,7 @@ TEST(ImpairClient, ReceiveWithoutWaitHandsOutADatagramAlreadyWaiting) {
 TEST(UdpServerTransport, AnswersQueuedBeforeNewPeersArriveInTheSameBatchReachTheirPeers) {
   // An answer queued from inside the callback must not point into the peer table: new peers later
   // in the same recvmmsg batch grow it (ASan found the server's sendmmsg reading the freed table,
-  // issue 8; the answers then went to a garbage address or not at all).
+  // the answers then went to a garbage address or not at all).
   Server server;
   auto first = makeUdpClient("127.0.0.1", server.port);
   first->send(Stream::Control, payload(0));

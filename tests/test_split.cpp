@@ -11,9 +11,9 @@
 #include <nlohmann/json.hpp>
 
 #include "ariadne.pb.h"
-#include "ariadne/proto/dds_transport.h"
-#include "ariadne/proto/link.h"
-#include "ariadne/proto/udp_transport.h"
+#include "ariadne/wire/dds_transport.h"
+#include "ariadne/wire/link.h"
+#include "ariadne/wire/udp_transport.h"
 #include "split_support.h"
 
 using namespace ariadne;

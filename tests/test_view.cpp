@@ -1,4 +1,4 @@
-// The live view (issue 9) end to end: a real server and a simulated client with --view, the page
+// The live view end to end: a real server and a simulated client with --view, the page
 // opened in headless Chromium, checked over the DevTools protocol while the session runs, and a
 // screenshot saved (ARIADNE_SCREENSHOT_DIR). Label view.
 #include <gtest/gtest.h>

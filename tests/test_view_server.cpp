@@ -227,12 +227,12 @@ Scene squareScene() {
   return s;
 }
 
-haptic::ViewChannel twoCells() {
-  haptic::ViewChannel c;
+client::ViewChannel twoCells() {
+  client::ViewChannel c;
   c.epoch = 3;
   c.window = 1;
   c.goal = {0.9, 0.9, 0};
-  haptic::ViewCell a, b;
+  client::ViewCell a, b;
   a.id = 10;
   a.next = 11;
   a.centre = {0.25, 0.25, 0};
@@ -249,7 +249,7 @@ haptic::ViewChannel twoCells() {
 }
 
 TEST(ClientView, FramesCarryTheSampleAndTheWindowOnlyWhenItChanged) {
-  haptic::ClientView v("127.0.0.1:0");
+  client::ClientView v("127.0.0.1:0");
   guidance::WorkspaceMapping m;
   m.dim = 2;
   v.start(squareScene(), m, "balls", "sim", 3.3, 0.1);
@@ -303,7 +303,7 @@ TEST(ClientView, FramesCarryTheSampleAndTheWindowOnlyWhenItChanged) {
 
 // Every script and style the page loads is served by the client's view (the SVG fallback's too).
 TEST(ClientView, EveryFileThePageLoadsIsServed) {
-  haptic::ClientView v("127.0.0.1:0");
+  client::ClientView v("127.0.0.1:0");
   guidance::WorkspaceMapping m;
   v.start(squareScene(), m, "channels", "sim", 3.3, 0.1);
   const auto port = std::uint16_t(std::stoi(v.url().substr(v.url().rfind(':') + 1)));
@@ -326,7 +326,7 @@ TEST(ClientView, EveryFileThePageLoadsIsServed) {
 }
 
 TEST(ClientView, MouseFromThePageReachesTheLoopClampedToTheScene) {
-  haptic::ClientView v("127.0.0.1:0");
+  client::ClientView v("127.0.0.1:0");
   guidance::WorkspaceMapping m;
   m.dim = 2;
   m.height = 0;

@@ -15,8 +15,8 @@
 #include "ariadne/common/error.h"
 #include "ariadne/planner/model.h"
 #include "ariadne/planner/planner.h"
-#include "ariadne/proto/channel_codec.h"
-#include "ariadne/proto/frame.h"
+#include "ariadne/wire/channel_codec.h"
+#include "ariadne/wire/frame.h"
 #include "test_support.h"
 
 using namespace ariadne;

@@ -1,4 +1,4 @@
-# The visual aid (issue 9): a web server on its own thread, and the pages it serves, built into
+# The visual aid: a web server on its own thread, and the pages it serves, built into
 # the binary with three.js from Debian's libjs-three: nothing is fetched at run time. docs/view.md.
 set(ARIADNE_THREE_DIR /usr/share/javascript/three CACHE PATH "Debian's libjs-three (three.min.js and examples/js)")
 set(view_assets
@@ -61,4 +61,5 @@ set_source_files_properties(${assets_cpp} PROPERTIES OBJECT_DEPENDS "${files}")
 
 add_library(ariadne_view src/view_server.cpp ${assets_cpp})
 target_include_directories(ariadne_view PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(ariadne_view PRIVATE ariadne_proto spdlog::spdlog Threads::Threads ariadne_warnings)
+add_library(ariadne::view ALIAS ariadne_view)
+target_link_libraries(ariadne_view PRIVATE ariadne::common spdlog::spdlog Threads::Threads ariadne_warnings)

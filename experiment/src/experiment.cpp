@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "ariadne/haptic/hand.h"
 #include "ariadne/haptic/loop.h"
 #include "ariadne/planner/model.h"
 #include "ariadne/planner/report.h"
@@ -216,8 +217,8 @@ TrialResult Experiment::run(Method m, int trial, Time time) {
   r.forces.reserve(logCap);
   r.states.reserve(logCap);
   r.collision_marks.reserve(kMaxMarks);
-  double nextLog = 0, freeFor = 0;
-  bool inContact = false;
+  double nextLog = 0;
+  haptic::ContactEpisodes contacts(cfg_.episode_gap_s);
   Vec3 prev = scene_.init;
   const int dim = scene_.dim;
 
@@ -230,23 +231,14 @@ TrialResult Experiment::run(Method m, int trial, Time time) {
     device.velocity(v);
     const Vec3 q = mapping_.toScene(p), vq = mapping_.velocityToScene(v);
     const bool colliding = checker_->inCollision(q);
-    if (colliding) {
-      // Depths are found after the loop: an exit search costs hundreds of collision checks.
-      if (inside.size() < inside.capacity()) inside.push_back(q);
-      if (!inContact) {
-        ++r.collisions;
-        if (r.collision_marks.size() < kMaxMarks) r.collision_marks.push_back(q);
-      }
-      inContact = true;
-      freeFor = 0;
-    } else if (inContact && (freeFor += dt) >= cfg_.episode_gap_s) {
-      inContact = false;
-    }
+    // Depths are found after the loop: an exit search costs hundreds of collision checks.
+    if (colliding && inside.size() < inside.capacity()) inside.push_back(q);
+    if (contacts.update(colliding, dt) && r.collision_marks.size() < kMaxMarks) r.collision_marks.push_back(q);
+    r.collisions = contacts.count();
     const Vec3 f = mapping_.forceToDevice(renderer.render(q, vq, dt));
     device.setForce(f);
     r.peak_force_n = std::max(r.peak_force_n, device.motorForce().norm());
-    device.setHandForce(operator_->handForce(dt, p, v, device.motorForce(), colliding));
-    device.step(dt);
+    haptic::stepSimulatedHand(device, *operator_, p, v, colliding, dt);
 
     r.path_length_m += (q - prev).head(dim).norm();
     prev = q;

@@ -12,10 +12,10 @@
 #include <csignal>
 #include <iostream>
 
+#include "ariadne/common/address.h"
 #include "ariadne/common/output.h"
 #include "ariadne/linktest/linktest.h"
-#include "ariadne/proto/address.h"
-#include "ariadne/proto/convert.h"
+#include "ariadne/wire/convert.h"
 
 namespace {
 std::atomic<bool> g_stop{false};
@@ -26,12 +26,12 @@ int main(int argc, char** argv) {
   using namespace ariadne;
   CLI::App app{"Ariadne link load test: N authenticated sessions stream poses at a running planning server."};
   linktest::LinkTestConfig cfg;
-  std::string serverAddr, keyFile, jsonPath, method = "channels";
+  std::string serverAddr, keyFile, jsonPath, method = "channels", transport = "udp";
   std::vector<std::string> requires_;
   bool insecure = false, quiet = false;
   app.add_option("--server", serverAddr, "HOST:PORT of the planning server (udp)");
   app.add_option("--scene", cfg.scene_name, "the scene whose server to load (dds)");
-  app.add_option("--transport", cfg.transport, "udp or dds")->check(CLI::IsMember({"udp", "dds"}))->capture_default_str();
+  app.add_option("--transport", transport, "udp or dds")->check(CLI::IsMember({"udp", "dds"}))->capture_default_str();
   app.add_option("--dds-domain", cfg.dds_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--clients", cfg.clients, "sessions to open")->required()->check(CLI::Range(1, 100000));
   app.add_option("--rate", cfg.rate_hz, "poses per second, each session")->check(CLI::Range(0.1, 100000.0))
@@ -49,19 +49,20 @@ int main(int argc, char** argv) {
   app.add_option("--handshake-timeout", cfg.handshake_timeout_s, "seconds to open every session")
       ->check(CLI::PositiveNumber)->capture_default_str();
   app.add_flag("--quiet", quiet, "no progress line");
-  wire::ImpairmentOptions impair;
-  wire::addImpairmentOptions(app, impair);
+  netsim::ImpairmentOptions impair;
+  netsim::addImpairmentOptions(app, impair);
   std::vector<linktest::Requirement> reqs;
   try {
     app.parse(argc, argv);
-    if (cfg.transport == "udp") {
+    cfg.transport = wire::transportKindOf(transport);
+    if (cfg.transport == wire::TransportKind::Udp) {
       if (serverAddr.empty()) throw std::invalid_argument("--server HOST:PORT is required over udp");
-      std::tie(cfg.host, cfg.port) = wire::splitHostPort("--server", serverAddr);
+      std::tie(cfg.host, cfg.port) = ariadne::splitHostPort("--server", serverAddr);
     } else if (cfg.scene_name.empty()) {
       throw std::invalid_argument("--transport dds needs --scene NAME (the scene whose server to load)");
     }
     for (const auto& r : requires_) reqs.push_back(linktest::Requirement::parse(r));
-    cfg.impairment = wire::finishImpairment(impair);
+    cfg.impairment = netsim::finishImpairment(impair);
     cfg.key = wire::keyOption(keyFile, insecure);
     cfg.method = wire::methodOf(method);
   } catch (const CLI::CallForHelp& e) {
@@ -82,8 +83,8 @@ int main(int argc, char** argv) {
     if (!cfg.impairment.any()) cfg.impairment.seed = 1;
     if (terminal)
       std::cerr << "ariadne-linktest: " << cfg.clients << " sessions at " << cfg.rate_hz << " Hz for "
-                << cfg.duration_s << " s over " << cfg.transport << " (impairment: " << cfg.impairment.describe()
-                << ")\n";
+                << cfg.duration_s << " s over " << wire::toString(cfg.transport)
+                << " (impairment: " << cfg.impairment.describe() << ")\n";
     report = linktest::runLinkTest(
         cfg, terminal ? std::function<void(const std::string&)>([](const std::string& l) { std::cerr << l << "\n"; })
                       : std::function<void(const std::string&)>(),
@@ -111,7 +112,7 @@ int main(int argc, char** argv) {
   std::snprintf(line, sizeof line,
                 "%zu/%zu sessions, %s, %.0f Hz: sent %llu, received %llu, loss %.4f %%, rtt p50 %.0f p90 %.0f p99 %.0f "
                 "max %.0f us, reordered %llu, duplicates %llu",
-                report["sessions"].get<std::size_t>(), cfg.clients, cfg.transport.c_str(), cfg.rate_hz,
+                report["sessions"].get<std::size_t>(), cfg.clients, wire::toString(cfg.transport), cfg.rate_hz,
                 report["sent"].get<unsigned long long>(), report["received"].get<unsigned long long>(),
                 100 * report["loss"].get<double>(), report["rtt_us"]["p50"].get<double>(),
                 report["rtt_us"]["p90"].get<double>(), report["rtt_us"]["p99"].get<double>(),

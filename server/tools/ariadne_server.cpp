@@ -10,7 +10,7 @@
 #include <iostream>
 
 #include "ariadne/common/error.h"
-#include "ariadne/proto/address.h"
+#include "ariadne/common/address.h"
 #include "ariadne/server/server.h"
 
 namespace {
@@ -38,8 +38,8 @@ int main(int argc, char** argv) {
   std::string viewAddr;
   app.add_option("--view", viewAddr, "serve the overview page of all sessions on HOST:PORT (docs/view.md)");
   app.add_option("--log-level", level, "trace, debug, info, warn, error")->capture_default_str();
-  ariadne::wire::ImpairmentOptions impair;
-  ariadne::wire::addImpairmentOptions(app, impair);
+  ariadne::netsim::ImpairmentOptions impair;
+  ariadne::netsim::addImpairmentOptions(app, impair);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -52,20 +52,20 @@ int main(int argc, char** argv) {
   spdlog::set_pattern("[%H:%M:%S.%e] [server] [%l] %v");
   try {
     ariadne::server::ServerConfig cfg;
-    const auto [host, port] = ariadne::wire::splitHostPort("--listen", listen, true);
-    cfg.host = host;
-    cfg.port = port;
-    cfg.transport = transport;
-    cfg.dds_domain = domain;
+    const auto [host, port] = ariadne::splitHostPort("--listen", listen, true);
+    cfg.transport.kind = ariadne::wire::transportKindOf(transport);
+    cfg.transport.host = host;
+    cfg.transport.port = port;
+    cfg.transport.dds_domain = domain;
     if (!configFile.empty()) cfg = ariadne::server::ServerConfig::load(configFile, cfg);
     if (maxSessions > 0) cfg.max_sessions = maxSessions;
     cfg.view = viewAddr;
     cfg.key = ariadne::wire::keyOption(keyFile, insecure);
-    cfg.impairment = ariadne::wire::finishImpairment(impair);
+    cfg.impairment = ariadne::netsim::finishImpairment(impair);
     if (!cfg.key) spdlog::warn("--insecure: datagrams are not authenticated");
     const ariadne::Scene scene = ariadne::loadScene(scenePath);
     ariadne::server::PlanningServer server(scene, scenePath, cfg);
-    if (transport == "udp") std::cout << "listening on " << host << ":" << server.port() << std::endl;
+    if (cfg.transport.kind == ariadne::wire::TransportKind::Udp) std::cout << "listening on " << host << ":" << server.port() << std::endl;
     else std::cout << "serving " << scene.name << " on " << server.describe() << std::endl;
     if (!cfg.view.empty()) std::cout << "overview on " << server.viewUrl() << std::endl;
     std::signal(SIGINT, onSignal);

@@ -13,15 +13,15 @@ function(ariadne_fuzzer name)
   target_compile_definitions(${name} PRIVATE ARIADNE_SCENE_DIR="${PROJECT_SOURCE_DIR}/configs/scenes")
 endfunction()
 
-ariadne_fuzzer(fuzz_datagram ariadne_proto)
-ariadne_fuzzer(fuzz_window ariadne_proto ariadne_common)
-ariadne_fuzzer(fuzz_scene ariadne_common)
-ariadne_fuzzer(fuzz_yaml ariadne_server ariadne_haptic)
+ariadne_fuzzer(fuzz_datagram ariadne::wire)
+ariadne_fuzzer(fuzz_window ariadne::wire)
+ariadne_fuzzer(fuzz_scene ariadne::common)
+ariadne_fuzzer(fuzz_yaml ariadne::server ariadne::haptic)
 
 # Writes the generated seeds (real datagrams, real encoded windows of maze2d's plan) into
 # corpus/fuzz_datagram and corpus/fuzz_window: `fuzz_seeds tests/fuzz/corpus`.
 add_executable(fuzz_seeds fuzz_seeds.cpp)
-target_link_libraries(fuzz_seeds PRIVATE ariadne_planner ariadne_proto ariadne_warnings)
+target_link_libraries(fuzz_seeds PRIVATE ariadne::planner ariadne::wire ariadne_warnings)
 target_compile_definitions(fuzz_seeds PRIVATE ARIADNE_SCENE_DIR="${PROJECT_SOURCE_DIR}/configs/scenes")
 
 foreach(t ${ARIADNE_FUZZERS})

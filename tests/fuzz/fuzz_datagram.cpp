@@ -8,8 +8,8 @@
 #include <span>
 #include <string>
 
-#include "ariadne/proto/frame.h"
-#include "ariadne/proto/link.h"
+#include "ariadne/wire/frame.h"
+#include "ariadne/wire/link.h"
 #include "fuzz_check.h"
 
 using namespace ariadne::wire;

@@ -15,9 +15,10 @@
 #include "ariadne/planner/model.h"
 #include "ariadne/planner/planner.h"
 #include "ariadne/planner/roadmap.h"
-#include "ariadne/proto/channel_codec.h"
-#include "ariadne/proto/convert.h"
-#include "ariadne/proto/link.h"
+#include "ariadne/wire/channel_codec.h"
+#include "ariadne/wire/convert.h"
+#include "ariadne/wire/handshake.h"
+#include "ariadne/wire/link.h"
 
 using namespace ariadne;
 namespace fs = std::filesystem;
@@ -171,48 +172,34 @@ int main(int argc, char** argv) {
       write(dgram / ("gen_" + name + (insecure ? "_insecure" : "_keyed")), bytes);
     }
   };
-  const std::string nonce(wire::kNonceBytes, '\x5a');
+  wire::Nonce nonce;
+  nonce.fill(0x5a);
+  wire::Envelope hello;  // the client's own: the default HelloParams
+  wire::makeHello(wire::HelloParams{}, nonce, hello);
+  datagram("hello", hello, true);
   {
+    wire::SceneSummary s;
+    s.set_name("maze2d");
+    s.set_dim(2);
+    wire::toWire(s.mutable_lo(), scene.lo);
+    wire::toWire(s.mutable_hi(), scene.hi);
+    wire::toWire(s.mutable_init(), scene.init);
+    wire::toWire(s.mutable_goal(), scene.goal);
+    s.set_workspace_scale(6.25);
+    wire::toWire(s.mutable_workspace_offset(), Eigen::Vector3d(0.5, 0.5, 0));
+    s.set_force_scale(1);
+    s.set_file("configs/scenes/maze2d.xml");
+    s.set_sha256(std::string(32, '\x11'));
+    s.set_obstacles(std::uint32_t(scene.obstacles.size()));
+    wire::Nonce serverNonce;
+    serverNonce.fill(0x33);
     wire::Envelope e;
-    auto* h = e.mutable_hello();
-    h->set_protocol_version(wire::kProtocolVersion);
-    h->set_method(wire::METHOD_CHANNELS);
-    h->set_client_name("ariadne-client");
-    h->set_client_nonce(nonce);
-    auto* c = h->mutable_caps();
-    wire::toWire(c->mutable_workspace_lo(), Eigen::Vector3d(-0.08, -0.06, -0.035));
-    wire::toWire(c->mutable_workspace_hi(), Eigen::Vector3d(0.08, 0.06, 0.035));
-    c->set_max_force(3.3), c->set_max_stiffness(800), c->set_max_damping(8), c->set_max_force_rate(300);
-    datagram("hello", e, true);
-  }
-  {
-    wire::Envelope e;
-    auto* w = e.mutable_welcome();
-    w->set_protocol_version(wire::kProtocolVersion);
-    w->set_session_id(1);
-    w->set_server_nonce(std::string(wire::kNonceBytes, '\x33'));
-    w->set_client_nonce(nonce);
-    w->set_method(wire::METHOD_CHANNELS);
-    w->set_update_period_us(4000);
-    auto* s = w->mutable_scene();
-    s->set_name("maze2d");
-    s->set_dim(2);
-    wire::toWire(s->mutable_lo(), scene.lo);
-    wire::toWire(s->mutable_hi(), scene.hi);
-    wire::toWire(s->mutable_init(), scene.init);
-    wire::toWire(s->mutable_goal(), scene.goal);
-    s->set_workspace_scale(6.25);
-    wire::toWire(s->mutable_workspace_offset(), Eigen::Vector3d(0.5, 0.5, 0));
-    s->set_force_scale(1);
-    s->set_file("configs/scenes/maze2d.xml");
-    s->set_sha256(std::string(32, '\x11'));
-    s->set_obstacles(std::uint32_t(scene.obstacles.size()));
+    wire::makeWelcome(hello.hello(), 1, serverNonce, 4000, s, e);
     datagram("welcome", e, true);
   }
   {
-    wire::Envelope e;
-    e.mutable_refused()->set_reason("protocol version 99 is not this server's version 1");
-    e.mutable_refused()->set_protocol_version(wire::kProtocolVersion);
+    wire::Envelope e;  // without a code, as a peer that sends none
+    wire::makeRefused(wire::REFUSAL_UNSPECIFIED, "protocol version 99 is not this server's version 1", e);
     datagram("refused", e, true);
   }
   {

@@ -21,7 +21,7 @@
 #include "ariadne/guidance/mapping.h"
 #include "ariadne/guidance/path_guidance.h"
 #include "ariadne/guidance/renderer.h"
-#include "ariadne/proto/channel_codec.h"
+#include "ariadne/wire/channel_codec.h"
 #include "fuzz_check.h"
 
 using namespace ariadne;
@@ -33,7 +33,7 @@ const Vec3 kLo(0, 0, 0), kHi(1, 1, 0);  // configs/scenes/maze2d.xml
 constexpr int kDim = 2;
 
 struct Setup {
-  guidance::DeviceCapabilities caps;
+  DeviceCapabilities caps;
   guidance::WorkspaceMapping mapping = guidance::WorkspaceMapping::fit(kLo, kHi, kDim, caps);
   guidance::GuidanceGains gains = guidance::gainsInScene(guidance::GuidanceGains{}, mapping);
 };

@@ -14,7 +14,7 @@
 #include <optional>
 #include <thread>
 
-#include "ariadne/proto/address.h"
+#include "ariadne/common/address.h"
 
 namespace ariadne::view {
 
@@ -318,7 +318,7 @@ struct ViewServer::Impl {
 };
 
 ViewServer::ViewServer(const std::string& address) : impl_(std::make_unique<Impl>()) {
-  const auto hp = wire::splitHostPort("--view", address, true);  // std::invalid_argument: not HOST:PORT
+  const auto hp = splitHostPort("--view", address, true);  // std::invalid_argument: not HOST:PORT
   Impl& I = *impl_;
   I.host = hp.first;
   beast::error_code ec;

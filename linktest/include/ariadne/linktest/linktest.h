@@ -13,13 +13,14 @@
 #include <vector>
 
 #include "ariadne.pb.h"
-#include "ariadne/proto/frame.h"
-#include "ariadne/proto/impair.h"
+#include "ariadne/netsim/impair.h"
+#include "ariadne/wire/frame.h"
+#include "ariadne/wire/transport.h"
 
 namespace ariadne::linktest {
 
 struct LinkTestConfig {
-  std::string transport = "udp";  // udp | dds
+  wire::TransportKind transport = wire::TransportKind::Udp;
   std::string host = "127.0.0.1";
   std::uint16_t port = 7700;
   std::string scene_name;         // dds: the scene whose server to load
@@ -29,7 +30,7 @@ struct LinkTestConfig {
   double duration_s = 10;
   std::optional<wire::Key> key;   // nullopt: insecure
   wire::Method method = wire::METHOD_CHANNELS;
-  wire::Impairment impairment;    // applied on this side, both ways
+  netsim::Impairment impairment;  // applied on this side, both ways
   int threads = 1;                // sessions are split between this many sender threads
   int server_pid = 0;             // whose CPU to report; 0: find the UDP server's process
   double handshake_timeout_s = 20;

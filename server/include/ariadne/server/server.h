@@ -1,9 +1,9 @@
 #pragma once
-// The planning server: owns the C-space model, plans one harmonic function per session (each its
-// own goal and method) on a worker thread, publishes immutable snapshots, and serves every
-// session from one UDP socket (Boost.Asio) on the network thread: it answers each pose at once
-// and pushes a window of the local channel ahead of the user when the user's cell or the model
-// epoch changes. docs/protocol.md.
+// The planning server: owns the C-space model, plans one harmonic function per goal (sessions on
+// the same goal share it) on a worker thread, publishes immutable snapshots, and serves every
+// session from one transport (a UDP socket with Boost.Asio, or Cyclone DDS) on the network
+// thread: it answers each pose at once and pushes a window of the local channel ahead of the user
+// when the user's cell or the model epoch changes. docs/protocol.md.
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -11,16 +11,16 @@
 #include <string>
 
 #include "ariadne/common/scene.h"
-#include "ariadne/proto/frame.h"
-#include "ariadne/proto/impair.h"
+#include "ariadne/netsim/impair.h"
+#include "ariadne/wire/frame.h"
+#include "ariadne/wire/transport.h"
 
 namespace ariadne::server {
 
 struct ServerConfig {
-  std::string transport = "udp";       // udp | dds
-  int dds_domain = 0;
-  std::string host = "127.0.0.1";
-  std::uint16_t port = 0;              // 0: any free port (see PlanningServer::port)
+  // UDP: where to bind (port 0: any free one, see PlanningServer::port); DDS: the domain (the
+  // scene's name names the topics).
+  wire::TransportConfig transport{wire::TransportKind::Udp, "127.0.0.1", 0, "", 0};
   std::optional<wire::Key> key;        // nullopt: insecure (no tags)
   int window_ahead = 16;               // cells along the descent in a window
   int window_refresh = 4;              // a new window once the user is this many cells along
@@ -28,7 +28,7 @@ struct ServerConfig {
   double session_timeout_s = 10;       // forget a session silent this long
   int max_sessions = 64;
   std::uint32_t update_period_us = 4000;  // what the client may expect between answers
-  wire::Impairment impairment;         // a bad network in front of the transport (tests, drills)
+  netsim::Impairment impairment;        // a bad network in front of the transport (tests, drills)
   std::string view;                    // HOST:PORT of the overview page (docs/view.md); "" = none
 
   // Reads a YAML file of the fields above (except key, host and port). Throws InputError naming
@@ -40,6 +40,10 @@ struct ServerTotals {
   std::uint64_t sessions = 0, poses = 0, windows = 0, datagrams_out = 0;
   std::uint64_t forged = 0, replayed = 0, malformed = 0, oversized = 0, refused = 0;
 };
+
+class PlanPool;
+class Sessions;
+class Overview;
 
 class PlanningServer {
  public:
@@ -58,8 +62,10 @@ class PlanningServer {
   ServerTotals totals() const;
 
  private:
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
+  std::unique_ptr<wire::ServerTransport> transport_;
+  std::unique_ptr<PlanPool> plans_;        // the worker thread's
+  std::unique_ptr<Sessions> sessions_;     // the network thread's
+  std::unique_ptr<Overview> overview_;     // with a view; stops before what it reads
 };
 
 }  // namespace ariadne::server

@@ -1,0 +1,20 @@
+# The haptic client of the split system (no planner: it renders from the server's windows): the
+# link on the network thread, the loop body on the real-time thread, the world thread that
+# re-plans the simulated person, the report (docs/protocol.md).
+add_library(ariadne_client
+  src/client.cpp
+  src/client_link.cpp
+  src/client_view.cpp
+  src/guidance_loop.cpp
+  src/report.cpp
+  src/watchdog.cpp
+  src/window_guidance.cpp
+  src/world_thread.cpp
+)
+add_library(ariadne::client ALIAS ariadne_client)
+target_include_directories(ariadne_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(ariadne_client PUBLIC ariadne::haptic ariadne::wire ariadne::netsim nlohmann_json::nlohmann_json
+                                     PRIVATE ariadne::view spdlog::spdlog Threads::Threads ariadne_warnings)
+add_executable(ariadne-client tools/ariadne_client.cpp)
+target_link_libraries(ariadne-client PRIVATE ariadne::client CLI11::CLI11 spdlog::spdlog ariadne_warnings)

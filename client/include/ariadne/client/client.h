@@ -1,0 +1,101 @@
+#pragma once
+// The haptic client of the split system: the 1 kHz loop renders guidance from a cached window of
+// the local channel; a network thread exchanges poses and channel updates with the planning
+// server over UDP (Boost.Asio) or Cyclone DDS. The loop never waits on the network: windows
+// reach it through a lock-free triple buffer, poses leave it through another, and a watchdog
+// fades the guidance when the link goes quiet. docs/protocol.md.
+#include <Eigen/Core>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "ariadne.pb.h"
+#include "ariadne/client/watchdog.h"
+#include "ariadne/haptic/operator.h"
+#include "ariadne/netsim/impair.h"
+#include "ariadne/wire/frame.h"
+#include "ariadne/wire/transport.h"
+
+namespace ariadne::client {
+
+// The server said no (version mismatch, server full, ...): the reason is in what().
+struct ClientRefused : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// What moves the user: the simulated device and operator, or the live view's mouse.
+enum class DeviceKind : std::uint8_t { Sim, Mouse };
+// Setup: "sim" or "mouse"; throws std::invalid_argument naming --device for anything else.
+DeviceKind deviceKindOf(const std::string& name);
+const char* toString(DeviceKind d) noexcept;
+
+struct GoalChange {
+  double at_s = 0;  // since the loop started
+  Eigen::Vector3d goal = Eigen::Vector3d::Zero();
+};
+
+struct ObstacleMove {
+  double at_s = 0;                                // since the loop started
+  std::uint32_t obstacle = 0;                     // index in the scene's obstacle list
+  Eigen::Vector3d xyz = Eigen::Vector3d::Zero();  // new position; the orientation becomes identity
+};
+
+struct ClientConfig {
+  // UDP: the server's host and port; DDS: the scene whose server to find, and the domain.
+  wire::TransportConfig transport{wire::TransportKind::Udp, "127.0.0.1", 7700, "", 0};
+  std::optional<wire::Key> key;       // nullopt: insecure
+  wire::Method method = wire::METHOD_CHANNELS;
+  std::string scene_file;             // "": the file the server names (same machine)
+  bool until_goal = false;
+  double max_seconds = 120;
+  double goal_tolerance = 0;          // scene metres; 0 = 1 % of the longest bounds extent
+  double pose_rate_hz = 250;
+  double handshake_timeout_s = 5;
+  double rehello_s = 0.25;            // while the link is down, say Hello this often
+  WatchdogConfig watchdog;
+  std::uint64_t seed = 1;
+  std::vector<GoalChange> goal_changes;
+  std::vector<ObstacleMove> obstacle_moves;
+  bool realtime = true;               // ask for SCHED_FIFO and mlockall
+  haptic::OperatorParams op;          // the simulated operator (DeviceKind::Sim)
+  netsim::Impairment impairment;      // a bad network in front of the transport (tests, drills)
+  std::uint32_t protocol_version = wire::kProtocolVersion;  // tests speak others
+  std::string view;                   // HOST:PORT of the live view (docs/view.md); "" = none
+  DeviceKind device = DeviceKind::Sim;
+};
+
+class ClientLink;
+class ClientView;
+
+class HapticClient {
+ public:
+  // Setup: opens the socket (and binds the view's address). Throws std::invalid_argument for a
+  // bad configuration, view::ViewError for a view address that cannot be bound.
+  explicit HapticClient(const ClientConfig& cfg);
+  ~HapticClient();
+  HapticClient(const HapticClient&) = delete;
+  HapticClient& operator=(const HapticClient&) = delete;
+
+  // Setup: the handshake. Throws ClientRefused with the server's reason, std::runtime_error on
+  // timeout, InputError when the scene file is missing or differs from the server's.
+  void connect();
+  // Runs the simulated device and operator (or, with DeviceKind::Mouse, the view's mouse) in the
+  // 1 kHz loop until the goal (with until_goal), max_seconds or *stop; the network thread, the
+  // world thread (and the view's thread) run inside. Returns the report
+  // {"completed", "collisions", "time_s", "loop": {...}, "link": {...}, "channel_updates", ...,
+  //  "view": {...} with a view}.
+  nlohmann::json run(const std::atomic<bool>& stop);
+  std::string viewUrl() const;  // the live view's page, "" without one
+
+ private:
+  ClientConfig cfg_;
+  std::unique_ptr<ClientLink> link_;  // the network side
+  std::unique_ptr<ClientView> view_;  // with a view
+};
+
+}  // namespace ariadne::client

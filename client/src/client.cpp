@@ -1,0 +1,82 @@
+#include "ariadne/client/client.h"
+
+#include <spdlog/spdlog.h>
+
+#include <thread>
+
+#include "ariadne/wire/convert.h"
+#include "client_link.h"
+#include "client_view.h"
+#include "guidance_loop.h"
+#include "handoff.h"
+#include "report.h"
+#include "world_thread.h"
+
+namespace ariadne::client {
+
+DeviceKind deviceKindOf(const std::string& name) {
+  if (name == "sim") return DeviceKind::Sim;
+  if (name == "mouse") return DeviceKind::Mouse;
+  throw std::invalid_argument("--device: 'sim' or 'mouse' (got '" + name + "')");
+}
+
+const char* toString(DeviceKind d) noexcept { return d == DeviceKind::Mouse ? "mouse" : "sim"; }
+
+namespace {
+const ClientConfig& checked(const ClientConfig& c) {
+  if (!(c.pose_rate_hz > 0 && c.pose_rate_hz <= 1000)) throw std::invalid_argument("pose rate must be in (0, 1000] Hz");
+  if (!(c.max_seconds > 0)) throw std::invalid_argument("--seconds must be > 0");
+  if (c.transport.kind == wire::TransportKind::Dds && c.transport.scene_name.empty())
+    throw std::invalid_argument("--transport dds needs --scene-name");
+  if (c.device == DeviceKind::Mouse && c.view.empty())
+    throw std::invalid_argument("--device mouse needs --view HOST:PORT: the page's mouse drives the user");
+  if (!wire::Method_IsValid(c.method)) throw std::invalid_argument("unknown method " + std::to_string(int(c.method)));
+  return c;
+}
+}  // namespace
+
+HapticClient::HapticClient(const ClientConfig& cfg) : cfg_(checked(cfg)) {
+  link_ = std::make_unique<ClientLink>(cfg_);
+  if (!cfg_.view.empty()) view_ = std::make_unique<ClientView>(cfg_.view);
+}
+
+HapticClient::~HapticClient() = default;
+
+void HapticClient::connect() { link_->connect(); }
+
+std::string HapticClient::viewUrl() const { return view_ ? view_->url() : std::string(); }
+
+nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
+  if (cfg_.realtime) spdlog::info("{}", haptic::tryRealtime(80).line);
+  const Scene& scene = link_->scene();
+  const guidance::WorkspaceMapping& mapping = link_->mapping();
+  const guidance::GuidanceGains gains = guidance::gainsInScene(guidance::GuidanceGains{}, mapping);
+  Handoff handoff;
+  GuidanceLoop loop(cfg_, scene, mapping, gains, handoff, view_.get());
+  if (view_)
+    view_->start(scene, mapping, wire::methodName(cfg_.method), toString(cfg_.device), loop.maxForce(),
+                 cfg_.watchdog.timeout_s);
+  haptic::MonotonicClock clock;
+  haptic::LoopStats stats;
+  handoff.loop_start_ns = clock.now();
+  handoff.watchdog.heard(handoff.loop_start_ns);  // setup took time; the link was fine at the handshake
+  WorldThread world(scene, mapping, cfg_.op, handoff.worlds);
+  world.start();  // stopped and joined by its destructor however run() leaves
+  std::atomic<bool> netStop{false};
+  std::thread net([&] { link_->serve(handoff, world, view_.get(), gains, netStop); });
+  const auto result = haptic::runDeadlineLoop(
+      clock, 1000000, std::uint64_t(cfg_.max_seconds * 1000),
+      [&](std::uint64_t tick, double t, double dt) { return loop.tick(tick, t, dt); }, stats, &stop);
+  netStop = true;
+  net.join();
+  world.stop();  // the network thread asks no more; built() is read below
+  if (view_) view_->stop();
+  link_->bye();
+  const LoopFigures lf = loop.figures();
+  const LinkFigures nf = link_->figures();
+  nlohmann::json j = clientReport({cfg_, scene.name, stats, result, lf, nf, handoff.watchdog, world.built()});
+  if (view_) j["view"] = view_->report();
+  return j;
+}
+
+}  // namespace ariadne::client

@@ -1,0 +1,288 @@
+#include "client_link.h"
+
+#include <pthread.h>
+#include <sched.h>
+#include <spdlog/spdlog.h>
+
+#include "ariadne/common/error.h"
+#include "ariadne/haptic/loop.h"
+#include "ariadne/wire/convert.h"
+#include "window_guidance.h"
+
+namespace ariadne::client {
+
+namespace {
+std::int64_t monotonicNs() { return haptic::MonotonicClock{}.now(); }
+}  // namespace
+
+ClientLink::ClientLink(const ClientConfig& cfg)
+    : cfg_(cfg), transport_(netsim::makeClientTransport(cfg.transport, cfg.impairment)) {
+  link_.setVersion(cfg.protocol_version);
+}
+
+wire::Nonce ClientLink::sayHello(wire::SecureLink& hs) {
+  wire::HelloParams p;
+  p.protocol_version = cfg_.protocol_version;
+  p.method = cfg_.method;
+  wire::Envelope e;
+  const auto nonce = wire::makeHello(p, e);
+  transport_->send(wire::Stream::Control, hs.pack(e));
+  return nonce;
+}
+
+bool ClientLink::takeWelcome(std::span<const std::uint8_t> d, const wire::Nonce& nonce) {
+  const wire::Answer a = wire::acceptWelcome(d, cfg_.key, cfg_.protocol_version, nonce);
+  switch (a.kind) {
+    case wire::Answer::Kind::Ignored: return false;
+    case wire::Answer::Kind::VersionMismatch:
+      throw ClientRefused("the server speaks protocol version " + std::to_string(a.server_version) + ", this client " +
+                          std::to_string(cfg_.protocol_version));
+    case wire::Answer::Kind::Refused: throw ClientRefused("the server refused the session: " + a.reason);
+    case wire::Answer::Kind::Welcome: break;
+  }
+  session_ = a.session;
+  update_period_us_ = a.update_period_us;
+  if (a.session_key) link_.setKey(*a.session_key);
+  link_.setSession(session_);
+  const auto& sum = a.scene;
+  // The mapping and the scene are set by the first session only: the loop reads them without
+  // a lock, so a later session (a server that came back) must not write them.
+  if (scene_.name.empty()) {
+    mapping_.dim = int(sum.dim());
+    mapping_.scale = sum.workspace_scale();
+    mapping_.offset = wire::fromWire(sum.workspace_offset());
+    mapping_.force_scale = sum.force_scale();
+    mapping_.height = sum.lo().z();
+    const std::string file = cfg_.scene_file.empty() ? sum.file() : cfg_.scene_file;
+    scene_ = loadScene(file);
+    scene_sha_ = wire::sha256File(file);
+    if (scene_sha_ != sum.sha256())
+      throw InputError(file, 0, "this scene file differs from the server's (" + sum.file() + ")");
+  } else if (std::abs(sum.workspace_scale() - mapping_.scale) > 1e-12 * mapping_.scale ||
+             (wire::fromWire(sum.workspace_offset()) - mapping_.offset).norm() > 1e-12 || sum.sha256() != scene_sha_) {
+    throw ClientRefused("the server that came back serves another scene or mapping (" + sum.name() + ")");
+  }
+  return true;
+}
+
+void ClientLink::connect() {
+  if (!transport_->ready(cfg_.handshake_timeout_s * 1000))
+    spdlog::warn("no server heard from on {} yet; saying Hello anyway", transport_->describe());
+  wire::SecureLink hs;
+  hs.setKey(cfg_.key);
+  hs.setVersion(cfg_.protocol_version);
+  const auto deadline = monotonicNs() + std::int64_t(cfg_.handshake_timeout_s * 1e9);
+  while (monotonicNs() < deadline) {
+    const auto nonce = sayHello(hs);
+    const auto until = monotonicNs() + std::int64_t(cfg_.rehello_s * 1e9);
+    while (monotonicNs() < until) {
+      if (!transport_->wait(double(until - monotonicNs()) / 1e6)) break;
+      while (const std::size_t n = transport_->receive(rx_))
+        if (takeWelcome({rx_.data(), n}, nonce)) {
+          last_heard_ = monotonicNs();
+          spdlog::info("session {} with {} on {} ({})", session_, transport_->describe(), scene_.name,
+                       wire::methodName(cfg_.method));
+          return;
+        }
+    }
+  }
+  throw std::runtime_error("no answer from " + transport_->describe() + " within " +
+                           std::to_string(cfg_.handshake_timeout_s) + " s");
+}
+
+void ClientLink::send(wire::Envelope& e, wire::Stream stream) { transport_->send(stream, link_.pack(e)); }
+
+void ClientLink::serve(Handoff& handoff, WorldThread& world, ClientView* view, const guidance::GuidanceGains& gains,
+                       const std::atomic<bool>& stop) {
+  // Not real-time: the loop never waits on this thread, and a SCHED_FIFO network thread beside
+  // the SCHED_FIFO loop tripled the round trip here (110 µs against 37 µs at p50).
+  sched_param normal{};
+  pthread_setschedparam(pthread_self(), SCHED_OTHER, &normal);
+  handoff_ = &handoff;
+  world_ = &world;
+  view_ = view;
+  gains_ = gains;
+  assembler_.emplace(scene_.dim, scene_.lo, scene_.hi);
+  next_pose_ = monotonicNs();
+  last_heard_ = next_pose_;
+  wire::SecureLink hs;
+  hs.setKey(cfg_.key);
+  hs.setVersion(cfg_.protocol_version);
+  const std::int64_t period = std::int64_t(1e9 / cfg_.pose_rate_hz);
+  while (!stop.load(std::memory_order_relaxed)) {
+    const std::int64_t now = monotonicNs();
+    sendRequestsDue(now);
+    watchSilence(now, hs);
+    if (now >= next_pose_) {
+      next_pose_ += period;
+      if (next_pose_ < now) next_pose_ = now + period;
+      sendPoseIfDue(now);
+    }
+    if (!transport_->wait(double(next_pose_ - monotonicNs()) / 1e6)) continue;
+    // Drain: every datagram waiting is taken now.
+    while (const std::size_t n = transport_->receive(rx_)) onDatagram({rx_.data(), n});
+  }
+}
+
+void ClientLink::sendRequestsDue(std::int64_t now) {
+  const std::int64_t start = handoff_->loop_start_ns.load();
+  if (start <= 0) return;
+  if (next_goal_change_ < cfg_.goal_changes.size() &&
+      now - start >= std::int64_t(cfg_.goal_changes[next_goal_change_].at_s * 1e9)) {
+    wire::Envelope e;
+    wire::toWire(e.mutable_set_goal()->mutable_goal(), cfg_.goal_changes[next_goal_change_].goal);
+    send(e);
+    spdlog::info("asked for a new goal");
+    ++next_goal_change_;
+  }
+  if (next_obstacle_move_ < cfg_.obstacle_moves.size() &&
+      now - start >= std::int64_t(cfg_.obstacle_moves[next_obstacle_move_].at_s * 1e9)) {
+    const auto& m = cfg_.obstacle_moves[next_obstacle_move_];
+    wire::Envelope e;
+    e.mutable_move_obstacle()->set_obstacle(m.obstacle);
+    wire::toWire(e.mutable_move_obstacle()->mutable_xyz(), m.xyz);
+    e.mutable_move_obstacle()->mutable_rpy();
+    send(e);
+    spdlog::info("asked to move obstacle {}", m.obstacle);
+    ++next_obstacle_move_;
+  }
+}
+
+// The fade starts at the watchdog's timeout; a new session is sought only after a longer
+// silence, and poses keep going meanwhile, so a server that was only slow is not abandoned.
+void ClientLink::watchSilence(std::int64_t now, wire::SecureLink& hs) {
+  const std::int64_t quiet = std::int64_t(std::max(0.5, 5 * cfg_.watchdog.timeout_s) * 1e9);
+  if (!link_down_ && now - last_heard_ > quiet) {
+    link_down_ = true;
+    next_hello_ = now;
+    spdlog::warn("link lost: guidance fading; saying Hello every {} s", cfg_.rehello_s);
+  }
+  if (link_down_ && now >= next_hello_) {
+    hello_nonce_ = sayHello(hs);
+    next_hello_ = now + std::int64_t(cfg_.rehello_s * 1e9);
+  }
+}
+
+void ClientLink::sendPoseIfDue(std::int64_t now) {
+  handoff_->poses.update();
+  const PoseSample& ps = handoff_->poses.front();
+  if (!ps.valid) return;
+  wire::Envelope e;
+  auto* p = e.mutable_pose();
+  p->set_device_time_ns(now);
+  wire::toWire(p->mutable_position(), ps.q);
+  wire::toWire(p->mutable_velocity(), ps.v);
+  p->set_cell(ps.cell);
+  p->set_epoch(have_epoch_);
+  p->set_window(have_window_no_);
+  p->set_has_window(have_window_);
+  if (f_.answers > 0) p->set_link_rtt_ms(f_.last_rtt_ms);
+  if (f_.poses_sent > 100) p->set_link_quality(f_.quality_now);
+  send(e, wire::Stream::Pose);
+  ++f_.poses_sent;
+  if (f_.poses_sent > 100) {
+    int acked = 0;
+    for (char a : acked_ring_) acked += a;
+    f_.quality_now = acked / 100.0;
+    f_.quality_min = std::min(f_.quality_min, f_.quality_now);
+  }
+  sent_ring_[ring_pos_] = now;
+  acked_ring_[ring_pos_] = 0;
+  ring_pos_ = (ring_pos_ + 1) % sent_ring_.size();
+}
+
+// While the link is down: a Welcome to the newest Hello opens the new session. False when the
+// datagram was not one (perhaps the old session's server was only slow, and answers again).
+bool ClientLink::takeReconnect(std::span<const std::uint8_t> d) {
+  try {
+    if (!takeWelcome(d, hello_nonce_)) return false;
+  } catch (const ClientRefused& e) {
+    spdlog::error("{}", e.what());
+    return false;
+  }
+  link_down_ = false;
+  ++f_.reconnects;
+  ++f_.session_changes;
+  assembler_.emplace(scene_.dim, scene_.lo, scene_.hi);
+  have_window_ = false;
+  have_epoch_ = have_window_no_ = 0;
+  const std::int64_t t = monotonicNs();
+  f_.longest_silence_s = std::max(f_.longest_silence_s, double(t - last_heard_) * 1e-9);
+  last_heard_ = t;
+  handoff_->watchdog.heard(last_heard_);
+  spdlog::info("link back: session {}", session_);
+  return true;
+}
+
+void ClientLink::onDatagram(std::span<const std::uint8_t> d) {
+  if (link_down_ && takeReconnect(d)) return;
+  wire::Envelope e;
+  if (link_.unpack(d, e) != wire::FrameStatus::Ok) return;
+  if (link_down_) {
+    link_down_ = false;
+    spdlog::info("link back: session {} (the same server)", session_);
+  }
+  const std::int64_t t = monotonicNs();
+  handoff_->watchdog.heard(t);
+  if (handoff_->loop_start_ns.load() > 0)
+    f_.longest_silence_s = std::max(f_.longest_silence_s, double(t - last_heard_) * 1e-9);
+  last_heard_ = t;
+  if (e.has_heartbeat() && e.heartbeat().device_time_ns() > 0) onAnswer(e.heartbeat().device_time_ns(), t);
+  else if (e.has_channel()) onChunk(e.channel());
+  else if (e.has_refused()) spdlog::error("server: {}", e.refused().reason());
+}
+
+void ClientLink::onAnswer(std::int64_t echo, std::int64_t now) {
+  f_.rtt.record(now - echo);
+  ++f_.answers;
+  f_.last_rtt_ms = double(now - echo) * 1e-6;
+  if (view_) view_->linkFigures(f_.last_rtt_ms, f_.quality_now);
+  for (std::size_t k = 0; k < sent_ring_.size(); ++k)
+    if (sent_ring_[k] == echo) acked_ring_[k] = 1;
+}
+
+void ClientLink::onChunk(const wire::ChannelUpdate& chunk) {
+  wire::WindowAssembler& a = *assembler_;
+  if (a.add(chunk) != wire::WindowAssembler::Result::Complete) return;
+  Bundle& b = handoff_->bundles.back();
+  std::optional<ViewChannel> shown;
+  try {
+    installWindow(b, a, cfg_.method, gains_, scene_.dim, session_);
+    // The view's copy is made before the loop can take the bundle, and handed over after it has it.
+    if (view_) shown = viewOf(a, b, cfg_.method, scene_.dim);
+  } catch (const std::exception& ex) {  // a window the methods cannot take: keep the last one
+    spdlog::error("window {} of epoch {} not usable, the last one stays: {}", a.window(), a.epoch(), ex.what());
+    return;
+  }
+  const Vec3 goal = b.goal;
+  handoff_->bundles.publish();
+  if (shown) view_->channel(std::move(*shown));
+  ++f_.windows_complete;
+  if (a.epoch() != last_epoch_) {
+    ++f_.epochs_seen;
+    last_epoch_ = a.epoch();
+  }
+  have_window_ = true;
+  have_epoch_ = a.epoch();
+  have_window_no_ = a.window();
+  try {
+    world_->follow(goal, a.movedObstacles());
+  } catch (const std::exception& ex) {  // only bad_alloc or a lock failing: the old world stays
+    spdlog::error("could not ask for the operator's re-plan: {}", ex.what());
+  }
+}
+
+void ClientLink::bye() {
+  wire::Envelope e;
+  e.mutable_bye();
+  send(e);
+}
+
+LinkFigures ClientLink::figures() const {
+  LinkFigures f = f_;
+  f.counters = link_.counters();
+  f.transport = transport_->stats();
+  return f;
+}
+
+}  // namespace ariadne::client

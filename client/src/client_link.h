@@ -1,0 +1,103 @@
+#pragma once
+// The client's side of the link, on the network thread: the transport, the session's secure link,
+// the handshake and reconnects, poses out at the pose rate, answers and window chunks in, the
+// watchdog fed. It owns every figure of the link; the loop never waits on it.
+#include <array>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "ariadne/client/client.h"
+#include "ariadne/common/histogram.h"
+#include "ariadne/common/scene.h"
+#include "ariadne/guidance/mapping.h"
+#include "ariadne/guidance/safety.h"
+#include "ariadne/wire/channel_codec.h"
+#include "ariadne/wire/handshake.h"
+#include "ariadne/wire/link.h"
+#include "ariadne/wire/transport.h"
+#include "client_view.h"
+#include "handoff.h"
+#include "world_thread.h"
+
+namespace ariadne::client {
+
+// The link's figures for the report (read after the network thread ended).
+struct LinkFigures {
+  LatenessHistogram rtt;
+  std::uint64_t poses_sent = 0, answers = 0, windows_complete = 0, reconnects = 0, session_changes = 0;
+  std::uint64_t epochs_seen = 0;  // model epochs the client received windows of (over all sessions)
+  double quality_min = 1.0, quality_now = 1.0, last_rtt_ms = 0;
+  double longest_silence_s = 0;  // the longest gap between valid datagrams while the loop ran
+  wire::LinkCounters counters;
+  wire::TransportStats transport;
+};
+
+class ClientLink {
+ public:
+  // Setup: opens the transport (impaired when the configuration says so). Throws as
+  // netsim::makeClientTransport does.
+  explicit ClientLink(const ClientConfig& cfg);
+
+  // Setup: the handshake (ClientConfig's contract: ClientRefused, std::runtime_error, InputError).
+  void connect();
+  // Set by the first session and never changed after: the loop reads them without a lock.
+  const Scene& scene() const noexcept { return scene_; }
+  const guidance::WorkspaceMapping& mapping() const noexcept { return mapping_; }
+  std::uint64_t session() const noexcept { return session_; }
+  std::string describe() const { return transport_->describe(); }
+
+  // The network thread's body: runs until `stop`. Not real-time (SCHED_OTHER): the loop never
+  // waits on it. `view` may be null.
+  void serve(Handoff& handoff, WorldThread& world, ClientView* view, const guidance::GuidanceGains& gains,
+             const std::atomic<bool>& stop);
+  // After serve(): tells the server the session ends.
+  void bye();
+  LinkFigures figures() const;
+
+ private:
+  wire::Nonce sayHello(wire::SecureLink& hs);
+  // Takes a Welcome to `nonce` (throws ClientRefused for a refusal or another version); false for
+  // anything else.
+  bool takeWelcome(std::span<const std::uint8_t> d, const wire::Nonce& nonce);
+  void send(wire::Envelope& e, wire::Stream stream = wire::Stream::Control);
+  // serve()'s steps.
+  void sendRequestsDue(std::int64_t now);
+  void watchSilence(std::int64_t now, wire::SecureLink& hs);
+  void sendPoseIfDue(std::int64_t now);
+  void onDatagram(std::span<const std::uint8_t> d);
+  bool takeReconnect(std::span<const std::uint8_t> d);
+  void onAnswer(std::int64_t echo, std::int64_t now);
+  void onChunk(const wire::ChannelUpdate& chunk);
+
+  const ClientConfig& cfg_;
+  std::unique_ptr<wire::ClientTransport> transport_;
+  wire::SecureLink link_;
+  std::array<std::uint8_t, 65536> rx_{};
+  // From the handshake.
+  Scene scene_;
+  std::string scene_sha_;
+  guidance::WorkspaceMapping mapping_;
+  std::uint64_t session_ = 0;
+  std::uint32_t update_period_us_ = 4000;
+  // While serve() runs.
+  Handoff* handoff_ = nullptr;
+  WorldThread* world_ = nullptr;
+  ClientView* view_ = nullptr;
+  guidance::GuidanceGains gains_;
+  std::optional<wire::WindowAssembler> assembler_;
+  std::int64_t next_pose_ = 0, next_hello_ = 0, last_heard_ = 0;
+  std::size_t next_goal_change_ = 0, next_obstacle_move_ = 0;
+  bool link_down_ = false, have_window_ = false;
+  wire::Nonce hello_nonce_{};
+  std::uint64_t have_epoch_ = 0, have_window_no_ = 0, last_epoch_ = 0;
+  // Figures.
+  LinkFigures f_;
+  std::array<std::int64_t, 100> sent_ring_{};
+  std::array<char, 100> acked_ring_{};
+  std::size_t ring_pos_ = 0;
+};
+
+}  // namespace ariadne::client

@@ -1,0 +1,157 @@
+#include "guidance_loop.h"
+
+#include <algorithm>
+
+#include "ariadne/guidance/mapping.h"
+
+namespace ariadne::client {
+
+GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const guidance::WorkspaceMapping& mapping,
+                           const guidance::GuidanceGains& gains, Handoff& handoff, ClientView* view)
+    : cfg_(cfg),
+      scene_(scene),
+      mapping_(mapping),
+      h_(handoff),
+      view_(view),
+      mouse_(cfg.device == DeviceKind::Mouse),
+      guides_(cfg.method != wire::METHOD_NONE),
+      device_(dp_),
+      mouse_q_(scene.init),
+      mouse_p_(mapping.toDevice(scene.init)) {
+  device_.addMass(cfg.op.mass);
+  device_.open();
+  device_.place(mapping.toDevice(scene.init));
+  h_.worlds.back().op = std::make_unique<haptic::SimulatedOperator>(scene, mapping, cfg.op);
+  h_.worlds.back().checker = std::make_unique<CollisionChecker>(scene);
+  h_.worlds.publish();
+  h_.worlds.update();
+  op_ = h_.worlds.front().op.get();
+  checker_ = h_.worlds.front().checker.get();
+  op_->reset(cfg.seed);
+  renderer_.configure(dp_.caps, gains, 0.5, mapping);
+  h_.watchdog.configure(cfg.watchdog);
+  const double longest = guidance::sceneExtent(scene.lo, scene.hi, scene.dim);
+  tol_ = cfg.goal_tolerance > 0 ? cfg.goal_tolerance : 0.01 * longest;
+  f_.goal = scene.goal;
+}
+
+// The user's position and velocity, device frame: the device's, or the page's mouse. The mouse's
+// velocity is the step over the time since the last position (held between them), zero when the
+// mouse rests. Real-time safe.
+void GuidanceLoop::readUser(std::uint64_t tick, double dt, Vec3& p, Vec3& v) noexcept {
+  if (!mouse_) {
+    device_.position(p);
+    device_.velocity(v);
+    return;
+  }
+  if (view_->takeMouse(mouse_q_)) {
+    const Vec3 np = mapping_.toDevice(mouse_q_);
+    const double since = double(std::max<std::uint64_t>(1, tick - mouse_tick_)) * dt;
+    mouse_v_ = since < 0.1 ? Vec3((np - mouse_p_) / since) : Vec3::Zero();
+    mouse_p_ = np;
+    mouse_tick_ = tick;
+  } else if (double(tick - mouse_tick_) * dt > 0.1) {
+    mouse_v_.setZero();
+  }
+  p = mouse_p_;
+  v = mouse_v_.allFinite() ? mouse_v_ : Vec3::Zero();
+}
+
+// Real-time safe: a triple-buffer slot, no allocation, no lock.
+void GuidanceLoop::publishPose(std::int64_t now_ns, const Vec3& q, const Vec3& vq) noexcept {
+  PoseSample& ps = h_.poses.back();
+  ps.t_ns = now_ns;
+  ps.q = q;
+  ps.v = vq;
+  const bool channels = bundle_ && cfg_.method == wire::METHOD_CHANNELS;
+  ps.cell = channels ? bundle_->idOf(bundle_->channels.currentCell()) : -1;
+  ps.valid = true;
+  h_.poses.publish();
+}
+
+// Real-time safe: the view's triple-buffer slot is fixed-size.
+void GuidanceLoop::publishView(std::uint64_t tick, double t, const Vec3& q, const Vec3& f, double gain) noexcept {
+  ViewSample& vs = view_->sample();
+  const guidance::GuidanceTick& gt = renderer_.lastTick();
+  vs.tick = tick;
+  vs.t_s = t;
+  vs.q = q;
+  vs.force = f;
+  vs.gain = gain;
+  vs.link_up = h_.watchdog.linkUp();
+  vs.state = std::uint8_t(gt.state);
+  vs.cell = gt.cell;
+  vs.next = gt.next;
+  vs.local_path_count = 0;
+  if (bundle_ && cfg_.method == wire::METHOD_CHANNELS) {
+    vs.cell = bundle_->idOf(bundle_->channels.currentCell());
+    vs.next = bundle_->idOf(bundle_->channels.nextCell());
+    const auto& lp = bundle_->channels.localPath();
+    vs.local_path_count = std::min<int>(lp.count, int(vs.local_path.size()));
+    for (int k = 0; k < vs.local_path_count; ++k) vs.local_path[std::size_t(k)] = lp.points[std::size_t(k)];
+  }
+  vs.epoch = bundle_ ? bundle_->epoch : 0;
+  vs.window = bundle_ ? bundle_->window : 0;
+  vs.collisions = f_.collisions;
+  vs.completed = f_.completed;
+  vs.valid = true;
+  view_->publish();
+}
+
+haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt) noexcept {
+  if (h_.bundles.update()) {
+    bundle_ = &h_.bundles.front();
+    renderer_.replace(guides_ ? bundle_->method : nullptr);
+    f_.goal = bundle_->goal;
+    ++bundles_taken_;
+  }
+  Vec3 p, v;
+  readUser(tick, dt, p, v);
+  if (h_.worlds.update()) {
+    op_ = h_.worlds.front().op.get();
+    checker_ = h_.worlds.front().checker.get();
+    op_->resume(p, cfg_.seed + bundles_taken_);
+    ++f_.worlds_taken;
+  }
+  const Vec3 q = mapping_.toScene(p), vq = mapping_.velocityToScene(v);
+  const double gain = h_.watchdog.update(clock_.now(), dt);
+  f_.min_gain = std::min(f_.min_gain, gain);
+  // Method none renders nothing, so a quiet link has nothing to fade and adds no damping.
+  const double damping = guides_ ? h_.watchdog.damping() : 0.0;
+  Vec3 f = mapping_.forceToDevice(renderer_.render(q, vq, dt)) * gain - damping * v;
+  if (!f.allFinite()) f.setZero();
+  const double n = f.norm();
+  if (n > dp_.caps.max_force) f *= dp_.caps.max_force / n;
+  if (!mouse_) device_.setForce(f);
+  f_.peak_force_n = std::max(f_.peak_force_n, mouse_ ? f.norm() : device_.motorForce().norm());
+  if (gain > last_gain_ && gain < 1) f_.max_return_step_n = std::max(f_.max_return_step_n, (f - last_f_).norm());
+  last_gain_ = gain;
+  last_f_ = f;
+  if (bundle_ && cfg_.method == wire::METHOD_CHANNELS) {
+    ++f_.guided_ticks;
+    f_.out_of_window_ticks += renderer_.lastTick().state == guidance::GuidanceState::OutOfModel;
+  }
+  publishPose(clock_.now(), q, vq);
+  // The simulated hand, and the collision check of the report.
+  const bool colliding = checker_->inCollision(q);
+  contacts_.update(colliding, dt);
+  f_.collisions = contacts_.count();
+  if (!mouse_) haptic::stepSimulatedHand(device_, *op_, p, v, colliding, dt);
+  if (view_ && (tick % 16 == 0)) publishView(tick, t, q, f, gain);
+  if (!f_.completed && guidance::sceneNorm(q - f_.goal, scene_.dim) <= tol_) {
+    f_.completed = true;
+    f_.completed_at_s = t;
+    if (cfg_.until_goal) return haptic::TickResult::Stop;
+  }
+  return haptic::TickResult::Continue;
+}
+
+LoopFigures GuidanceLoop::figures() const {
+  LoopFigures f = f_;
+  Vec3 end;
+  device_.position(end);
+  f.end = mapping_.toScene(mouse_ ? mapping_.toDevice(mouse_q_) : end);
+  return f;
+}
+
+}  // namespace ariadne::client

@@ -1,0 +1,72 @@
+#pragma once
+// The client's real-time loop body: takes the newest window and world by pointer swaps, renders
+// the method's guidance, fades it with the watchdog, commands the device, publishes the pose for
+// the network thread and, every 16th tick, a sample for the live view. Everything it touches is
+// prepared in the constructor; tick() allocates nothing, takes no lock and never throws.
+#include <cstdint>
+
+#include "ariadne/client/client.h"
+#include "ariadne/guidance/renderer.h"
+#include "ariadne/haptic/hand.h"
+#include "ariadne/haptic/loop.h"
+#include "ariadne/haptic/sim_device.h"
+#include "client_view.h"
+#include "handoff.h"
+
+namespace ariadne::client {
+
+// What the loop measured, for the report.
+struct LoopFigures {
+  int collisions = 0;
+  bool completed = false;
+  double completed_at_s = 0, peak_force_n = 0, min_gain = 1;
+  double max_return_step_n = 0;  // the largest tick-to-tick force change while guidance returns
+  std::uint64_t out_of_window_ticks = 0, guided_ticks = 0;  // ticks the user was outside the cached cells
+  std::uint64_t worlds_taken = 0;
+  Vec3 goal = Vec3::Zero(), end = Vec3::Zero();  // scene frame
+};
+
+class GuidanceLoop {
+ public:
+  // Setup: the device placed at the scene's start, the first world made and taken, the renderer
+  // and watchdog configured. Throws std::invalid_argument for bad parameters.
+  GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const guidance::WorkspaceMapping& mapping,
+               const guidance::GuidanceGains& gains, Handoff& handoff, ClientView* view);
+  double maxForce() const noexcept { return dp_.caps.max_force; }
+
+  // One tick of the 1 kHz loop. Real-time safe: no allocation, no lock, no throw; a non-finite
+  // force becomes zero, the force is clamped at the device's limit, the guidance fades with the
+  // watchdog when the link is stale.
+  haptic::TickResult tick(std::uint64_t tick, double t, double dt) noexcept;
+  // After the loop.
+  LoopFigures figures() const;
+
+ private:
+  void readUser(std::uint64_t tick, double dt, Vec3& p, Vec3& v) noexcept;
+  void publishPose(std::int64_t now_ns, const Vec3& q, const Vec3& vq) noexcept;
+  void publishView(std::uint64_t tick, double t, const Vec3& q, const Vec3& f, double gain) noexcept;
+
+  const ClientConfig& cfg_;
+  const Scene& scene_;
+  const guidance::WorkspaceMapping& mapping_;
+  Handoff& h_;
+  ClientView* view_;
+  const bool mouse_, guides_;  // guides_: a method that renders (not none)
+  haptic::SimDeviceParams dp_;
+  haptic::SimulatedDevice device_;
+  guidance::GuidanceRenderer renderer_;
+  haptic::MonotonicClock clock_;
+  haptic::SimulatedOperator* op_ = nullptr;
+  CollisionChecker* checker_ = nullptr;
+  const Bundle* bundle_ = nullptr;
+  std::uint64_t bundles_taken_ = 0;
+  haptic::ContactEpisodes contacts_;
+  double tol_ = 0, last_gain_ = 1;
+  Vec3 last_f_ = Vec3::Zero();
+  // The view's mouse (DeviceKind::Mouse): the page sends at most 60 positions a second.
+  Vec3 mouse_q_, mouse_p_, mouse_v_ = Vec3::Zero();
+  std::uint64_t mouse_tick_ = 0;  // when the last position came
+  LoopFigures f_;
+};
+
+}  // namespace ariadne::client

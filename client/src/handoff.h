@@ -1,0 +1,65 @@
+#pragma once
+// What the client's threads hand each other, and nothing else they share: windows of guidance
+// (network → loop), poses (loop → network), worlds (world thread → loop), through triple
+// buffers: the loop never waits and never allocates for them. The watchdog is fed by the
+// network thread (one atomic) and read by the loop.
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "ariadne/client/watchdog.h"
+#include "ariadne/common/collision.h"
+#include "ariadne/guidance/ball_guidance.h"
+#include "ariadne/guidance/cell_model.h"
+#include "ariadne/guidance/channel_guidance.h"
+#include "ariadne/guidance/path_guidance.h"
+#include "ariadne/haptic/operator.h"
+#include "ariadne/haptic/triple_buffer.h"
+
+namespace ariadne::client {
+
+using Vec3 = Eigen::Vector3d;
+
+// One window's guidance, built on the network thread, read by the loop. Never moved: the channel
+// method points at the model beside it.
+struct Bundle {
+  std::uint64_t session = 0, epoch = 0, window = 0;
+  guidance::CellModel model;
+  std::vector<std::int32_t> ids;  // model id of each local cell
+  Vec3 goal = Vec3::Zero();
+  guidance::ChannelGuidance channels;
+  guidance::BallGuidance balls;
+  guidance::PathGuidance path;
+  guidance::GuidanceMethod* method = nullptr;  // nullptr: nothing to guide along in this window
+
+  // The server's cell id of local cell c, -1 for none. Real-time safe.
+  std::int32_t idOf(std::int32_t c) const noexcept {
+    return c >= 0 && std::size_t(c) < ids.size() ? ids[std::size_t(c)] : -1;
+  }
+};
+
+// The user's state as the loop saw it, for the next pose datagram.
+struct PoseSample {
+  std::int64_t t_ns = 0;
+  Vec3 q = Vec3::Zero(), v = Vec3::Zero();
+  std::int32_t cell = -1;  // model id
+  bool valid = false;
+};
+
+// What the person sees and the report checks against: the operator's map and the collision
+// model, rebuilt on the world thread when the goal or an obstacle moves.
+struct WorldSlot {
+  std::unique_ptr<haptic::SimulatedOperator> op;
+  std::unique_ptr<CollisionChecker> checker;
+};
+
+struct Handoff {
+  haptic::TripleBuffer<Bundle> bundles;
+  haptic::TripleBuffer<PoseSample> poses;
+  haptic::TripleBuffer<WorldSlot> worlds;  // produced by the world thread only, after the loop made the first
+  LinkWatchdog watchdog;
+  std::atomic<std::int64_t> loop_start_ns{0};  // 0 until the loop runs: requests wait for it
+};
+
+}  // namespace ariadne::client

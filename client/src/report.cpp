@@ -1,0 +1,65 @@
+#include "report.h"
+
+#include "ariadne/wire/convert.h"
+
+namespace ariadne::client {
+
+namespace {
+nlohmann::json linkJson(const RunFigures& r) {
+  const LinkFigures& l = r.link;
+  nlohmann::json j = {{"rtt_p50_us", l.rtt.percentileUs(0.5)},
+                      {"rtt_p99_us", l.rtt.percentileUs(0.99)},
+                      {"received", l.counters.received},
+                      {"lost", l.poses_sent >= l.answers ? l.poses_sent - l.answers : 0},
+                      {"poses_sent", l.poses_sent},
+                      {"dropped", l.counters.dropped()},
+                      {"quality_min", l.quality_min},
+                      {"longest_silence_s", l.longest_silence_s},
+                      {"reconnects", l.reconnects},
+                      {"transport", wire::toString(r.cfg.transport.kind)},
+                      {"deadline_misses", l.transport.deadline_misses}};
+  const auto& ic = l.transport.impaired;
+  j["impairment"] = {{"applied", r.cfg.impairment.describe()},
+                     {"passed", ic.passed},
+                     {"lost", ic.lost},
+                     {"outage_lost", ic.outage_lost},
+                     {"duplicated", ic.duplicated},
+                     {"reordered", ic.reordered},
+                     {"corrupted", ic.corrupted}};
+  return j;
+}
+}  // namespace
+
+nlohmann::json clientReport(const RunFigures& r) {
+  const LoopFigures& f = r.loop;
+  nlohmann::json j;
+  j["completed"] = f.completed;
+  j["collisions"] = f.collisions;
+  j["time_s"] = f.completed ? f.completed_at_s : double(r.stats.ticks) * 1e-3;
+  j["loop"] = {{"ticks", r.stats.ticks},
+               {"overruns", r.stats.overruns},
+               {"lateness_p99_us", r.stats.lateness.percentileUs(0.99)},
+               {"lateness_max_us", r.stats.lateness.maxUs()},
+               {"out_of_window_ticks", f.out_of_window_ticks},
+               {"guided_ticks", f.guided_ticks},
+               {"ended", haptic::toString(r.result)}};
+  j["link"] = linkJson(r);
+  j["channel_updates"] = r.link.windows_complete;
+  j["model_epochs"] = r.link.epochs_seen;
+  j["world_updates"] = f.worlds_taken;   // re-planned worlds the loop took (goal or obstacle changes followed)
+  j["worlds_built"] = r.worlds_built;    // re-plans finished, also one that ended after the loop
+  j["watchdog"] = {{"fades", r.watchdog.fades()},
+                   {"longest_fade_s", r.watchdog.longestFade()},
+                   {"silence_to_zero_s", r.watchdog.longestSilenceToZero()},
+                   {"max_return_step_n", f.max_return_step_n},
+                   {"min_gain", f.min_gain}};
+  j["peak_force_n"] = f.peak_force_n;
+  j["goal"] = {f.goal.x(), f.goal.y(), f.goal.z()};
+  j["end"] = {f.end.x(), f.end.y(), f.end.z()};
+  j["method"] = wire::methodName(r.cfg.method);
+  j["device"] = toString(r.cfg.device);
+  j["scene"] = r.scene_name;
+  return j;
+}
+
+}  // namespace ariadne::client

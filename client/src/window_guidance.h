@@ -1,0 +1,25 @@
+#pragma once
+// A complete window of the local channel turned into what the loop renders (the method's
+// guidance over the window's cells) and what the live view draws. Network thread only: these
+// allocate.
+#include "ariadne.pb.h"
+#include "ariadne/guidance/safety.h"
+#include "ariadne/wire/channel_codec.h"
+#include "client_view.h"
+#include "handoff.h"
+
+namespace ariadne::client {
+
+// Fills `b` from the assembled window: model, ids, goal and the method's guidance over them
+// (method nullptr when the window holds nothing to guide along). Throws std::invalid_argument
+// for a window the guidance cannot take (WindowAssembler::build names the field).
+void installWindow(Bundle& b, const wire::WindowAssembler& a, wire::Method method, const guidance::GuidanceGains& gains,
+                   int dim, std::uint64_t session);
+
+// The window as the live view draws it.
+ViewChannel viewOf(const wire::WindowAssembler& a, const Bundle& b, wire::Method method, int dim);
+
+// Method 2's chain: the local cells from the window's current cell down the descent to the goal.
+std::vector<std::int32_t> descentChain(const Bundle& b, std::int32_t current_id);
+
+}  // namespace ariadne::client

@@ -1,0 +1,76 @@
+#include "world_thread.h"
+
+#include <pthread.h>
+#include <sched.h>
+#include <spdlog/spdlog.h>
+
+namespace ariadne::client {
+
+namespace {
+bool sameMoves(const std::vector<wire::MovedObstacle>& a, const std::vector<wire::MovedObstacle>& b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (a[i].index != b[i].index || !a[i].pose.isApprox(b[i].pose, 1e-12)) return false;
+  return true;
+}
+}  // namespace
+
+WorldThread::WorldThread(const Scene& scene, const guidance::WorkspaceMapping& mapping,
+                         const haptic::OperatorParams& op, haptic::TripleBuffer<WorldSlot>& worlds)
+    : scene_(scene), mapping_(mapping), op_(op), worlds_(worlds), asked_goal_(scene.goal) {}
+
+void WorldThread::start() { thread_ = std::thread([this] { body(); }); }
+
+void WorldThread::stop() {
+  if (!thread_.joinable()) return;
+  {
+    std::lock_guard<std::mutex> l(mutex_);
+    stop_ = true;
+  }
+  cv_.notify_one();
+  thread_.join();
+}
+
+void WorldThread::follow(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved) {
+  const bool newGoal = (goal - asked_goal_).norm() >= 1e-12, newMoves = !sameMoves(moved, asked_moved_);
+  if (!newGoal && !newMoves) return;
+  if (newGoal) spdlog::info("goal now ({}, {}, {}): the operator re-plans", goal.x(), goal.y(), goal.z());
+  if (newMoves) spdlog::info("{} obstacle(s) moved: the operator re-plans", moved.size());
+  asked_goal_ = goal;
+  asked_moved_ = moved;
+  {
+    std::lock_guard<std::mutex> l(mutex_);
+    request_ = Request{goal, moved};
+  }
+  cv_.notify_one();
+}
+
+// The slot a new world replaces is freed here, not on the loop.
+void WorldThread::body() {
+  sched_param normal{};  // created by the SCHED_FIFO loop thread: not real-time itself
+  pthread_setschedparam(pthread_self(), SCHED_OTHER, &normal);
+  for (;;) {
+    Request r;
+    {
+      std::unique_lock<std::mutex> l(mutex_);
+      cv_.wait(l, [&] { return stop_ || request_.has_value(); });
+      if (stop_) return;
+      r = std::move(*request_);
+      request_.reset();
+    }
+    try {
+      Scene s = scene_;
+      s.goal = r.goal;
+      for (const auto& m : r.moved)
+        if (m.index < s.obstacles.size()) s.obstacles[m.index].pose = m.pose;
+      worlds_.back().op = std::make_unique<haptic::SimulatedOperator>(s, mapping_, op_);
+      worlds_.back().checker = std::make_unique<CollisionChecker>(s);
+      worlds_.publish();
+      ++built_;
+    } catch (const std::exception& ex) {
+      spdlog::error("the operator could not re-plan: {}", ex.what());
+    }
+  }
+}
+
+}  // namespace ariadne::client

@@ -1,0 +1,64 @@
+#pragma once
+// The simulated person's re-planning for a new goal or moved obstacles, on a thread of its own:
+// the network thread asks (newest request wins), this thread builds the operator and the
+// collision model and hands them to the loop through the worlds triple buffer. On the network
+// thread it took 0.11 s on hole3d (seconds under TSan), and the watchdog faded the guidance at
+// every goal change.
+#include <condition_variable>
+#include <cstdint>
+#include <mutex>
+#include <optional>
+#include <thread>
+#include <vector>
+
+#include "ariadne/common/scene.h"
+#include "ariadne/guidance/mapping.h"
+#include "ariadne/haptic/operator.h"
+#include "ariadne/wire/channel_codec.h"
+#include "handoff.h"
+
+namespace ariadne::client {
+
+class WorldThread {
+ public:
+  // Setup: the scene and mapping of the session, the operator's parameters, where to publish.
+  WorldThread(const Scene& scene, const guidance::WorkspaceMapping& mapping, const haptic::OperatorParams& op,
+              haptic::TripleBuffer<WorldSlot>& worlds);
+  ~WorldThread() { stop(); }
+  WorldThread(const WorldThread&) = delete;
+  WorldThread& operator=(const WorldThread&) = delete;
+
+  void start();  // throws std::system_error when no thread can be made
+  // Stops and joins; a re-plan under way is finished first. Idempotent.
+  void stop();
+
+  // Network thread: re-plan for this goal and these moved obstacles when they differ from the
+  // last asked for. Never waits for the re-plan. May throw std::bad_alloc.
+  void follow(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved);
+
+  std::uint64_t built() const noexcept { return built_; }  // read after stop()
+
+ private:
+  struct Request {
+    Vec3 goal;
+    std::vector<wire::MovedObstacle> moved;
+  };
+  void body();
+
+  const Scene& scene_;
+  const guidance::WorkspaceMapping& mapping_;
+  haptic::OperatorParams op_;
+  haptic::TripleBuffer<WorldSlot>& worlds_;
+  // Network thread only: what was last asked for.
+  Vec3 asked_goal_;
+  std::vector<wire::MovedObstacle> asked_moved_;
+  // Network thread ↔ world thread.
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::optional<Request> request_;  // the newest not yet taken
+  bool stop_ = false;
+  std::uint64_t built_ = 0;  // world thread
+  std::thread thread_;
+};
+
+}  // namespace ariadne::client

@@ -1,0 +1,152 @@
+// ariadne-client (--server HOST:PORT | --transport dds --scene-name NAME [--dds-domain N])
+//                --device sim|mouse [--view HOST:PORT] [--method channels] [--key-file K | --insecure]
+//                [--until-goal] [--json report.json] [--seconds S] [--scene S.xml] [--goal-at T:x,y[,z]]
+// The haptic client (docs/protocol.md): the simulated device and operator in the 1 kHz loop,
+// guidance from the server's channel windows. Exit 0 done, 2 bad input or refused, 1 no server.
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <csignal>
+#include <iostream>
+#include <sstream>
+
+#include "ariadne/common/error.h"
+#include "ariadne/common/output.h"
+#include "ariadne/client/client.h"
+#include "ariadne/common/address.h"
+#include "ariadne/wire/convert.h"
+
+namespace {
+std::atomic<bool> g_stop{false};
+void onSignal(int) { g_stop = true; }
+
+ariadne::client::GoalChange parseGoalAt(const std::string& s) {
+  const auto colon = s.find(':');
+  if (colon == std::string::npos) throw std::invalid_argument("--goal-at: expected T:x,y[,z], got '" + s + "'");
+  ariadne::client::GoalChange g;
+  std::vector<double> v;
+  try {
+    g.at_s = std::stod(s.substr(0, colon));
+    std::stringstream in(s.substr(colon + 1));
+    for (std::string part; std::getline(in, part, ',');) v.push_back(std::stod(part));
+  } catch (const std::exception&) {
+    throw std::invalid_argument("--goal-at: not numbers in '" + s + "'");
+  }
+  if (v.size() < 2 || v.size() > 3) throw std::invalid_argument("--goal-at: expected 2 or 3 coordinates in '" + s + "'");
+  for (std::size_t a = 0; a < v.size(); ++a) g.goal[long(a)] = v[a];
+  return g;
+}
+// "T:I:x,y[,z]"
+ariadne::client::ObstacleMove parseObstacleAt(const std::string& s) {
+  const auto c1 = s.find(':');
+  const auto c2 = c1 == std::string::npos ? std::string::npos : s.find(':', c1 + 1);
+  if (c2 == std::string::npos) throw std::invalid_argument("--obstacle-at: expected T:INDEX:x,y[,z], got '" + s + "'");
+  ariadne::client::ObstacleMove m;
+  int index = -1;
+  try {
+    m.at_s = std::stod(s.substr(0, c1));
+    index = std::stoi(s.substr(c1 + 1, c2 - c1 - 1));
+  } catch (const std::exception&) {
+    throw std::invalid_argument("--obstacle-at: not numbers in '" + s + "'");
+  }
+  if (index < 0) throw std::invalid_argument("--obstacle-at: negative obstacle index in '" + s + "'");
+  m.obstacle = std::uint32_t(index);
+  m.xyz = parseGoalAt(s.substr(0, c1) + ":" + s.substr(c2 + 1)).goal;
+  return m;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Ariadne haptic client: the 1 kHz guidance loop fed by the planning server."};
+  std::string serverAddr, device = "sim", keyFile, jsonPath, level = "info";
+  std::vector<std::string> goalAt, obstacleAt;
+  bool insecure = false;
+  ariadne::client::ClientConfig cfg;
+  std::string transport = "udp", method = "channels";
+  app.add_option("--server", serverAddr, "HOST:PORT of the planning server (udp)");
+  app.add_option("--transport", transport, "udp or dds")->check(CLI::IsMember({"udp", "dds"}))->capture_default_str();
+  app.add_option("--scene-name", cfg.transport.scene_name, "the scene whose server to find (dds)");
+  app.add_option("--dds-domain", cfg.transport.dds_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  app.add_option("--device", device,
+                 "the device: sim (the simulated Omni and operator) or mouse (the view's mouse drives the user; "
+                 "the force is shown, not felt; needs --view)")
+      ->capture_default_str();
+  app.add_option("--view", cfg.view, "serve the live view on HOST:PORT (e.g. 127.0.0.1:8080; docs/view.md)");
+  app.add_option("--method", method, "none, path, balls or channels")->capture_default_str();
+  app.add_option("--key-file", keyFile, "pre-shared key: hex on one line");
+  app.add_flag("--insecure", insecure, "run without authentication");
+  app.add_flag("--until-goal", cfg.until_goal, "stop when the goal is reached");
+  app.add_option("--json", jsonPath, "write the report to FILE, or - for standard output");
+  app.add_option("--seconds", cfg.max_seconds, "stop after this long")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--scene", cfg.scene_file, "the scene file (default: the one the server names)");
+  app.add_option("--goal-at", goalAt, "ask for a new goal T seconds in: T:x,y[,z] (repeatable)");
+  app.add_option("--obstacle-at", obstacleAt, "ask for obstacle I to move to x,y[,z] T seconds in: T:I:x,y[,z]");
+  std::string operatorFile;
+  app.add_option("--operator", operatorFile, "YAML file of simulated-operator parameters");
+  app.add_option("--seed", cfg.seed, "the simulated operator's seed")->capture_default_str();
+  app.add_option("--fade", cfg.watchdog.fade_s, "seconds over which guidance fades when the link goes quiet")
+      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--link-timeout", cfg.watchdog.timeout_s, "seconds of silence before the fade starts")
+      ->check(CLI::PositiveNumber)->capture_default_str();
+  bool noRealtime = false;
+  app.add_flag("--no-realtime", noRealtime, "do not ask for SCHED_FIFO and mlockall");
+  app.add_option("--protocol-version", cfg.protocol_version, "speak another protocol version (tests)")->group("");
+  app.add_option("--log-level", level, "trace, debug, info, warn, error")->capture_default_str();
+  ariadne::netsim::ImpairmentOptions impair;
+  ariadne::netsim::addImpairmentOptions(app, impair);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "ariadne-client: " << e.what() << "\n";
+    return 2;
+  }
+  spdlog::set_level(spdlog::level::from_str(level));
+  spdlog::set_pattern("[%H:%M:%S.%e] [client] [%l] %v");
+  try {
+    cfg.device = ariadne::client::deviceKindOf(device);
+    cfg.method = ariadne::wire::methodOf(method);
+    cfg.transport.kind = ariadne::wire::transportKindOf(transport);
+    if (cfg.transport.kind == ariadne::wire::TransportKind::Udp) {
+      if (serverAddr.empty()) throw std::invalid_argument("--server HOST:PORT is required over udp");
+      std::tie(cfg.transport.host, cfg.transport.port) = ariadne::splitHostPort("--server", serverAddr);
+    } else if (cfg.transport.scene_name.empty()) {
+      throw std::invalid_argument("--transport dds needs --scene-name NAME (the scene whose server to find)");
+    }
+    for (const auto& g : goalAt) cfg.goal_changes.push_back(parseGoalAt(g));
+    for (const auto& o : obstacleAt) cfg.obstacle_moves.push_back(parseObstacleAt(o));
+    cfg.realtime = !noRealtime;
+    if (!operatorFile.empty()) cfg.op = ariadne::haptic::OperatorParams::load(operatorFile, cfg.op);
+    cfg.key = ariadne::wire::keyOption(keyFile, insecure);
+    cfg.impairment = ariadne::netsim::finishImpairment(impair);
+    if (!cfg.key) spdlog::warn("--insecure: datagrams are not authenticated");
+    ariadne::client::HapticClient client(cfg);
+    if (!cfg.view.empty()) std::cout << "view on " << client.viewUrl() << std::endl;
+    client.connect();
+    std::signal(SIGINT, onSignal);
+    std::signal(SIGTERM, onSignal);
+    const auto report = client.run(g_stop);
+    std::ostream& human = jsonPath == "-" ? std::cerr : std::cout;
+    human << "completed " << report["completed"] << ", collisions " << report["collisions"] << ", time "
+          << report["time_s"] << " s, rtt p50 " << report["link"]["rtt_p50_us"] << " us, channel updates "
+          << report["channel_updates"] << "\n";
+    if (!jsonPath.empty() && !ariadne::writeReport(jsonPath, report.dump(2) + "\n")) {
+      std::cerr << "ariadne-client: cannot write " << jsonPath << "\n";
+      return 2;
+    }
+  } catch (const ariadne::client::ClientRefused& e) {
+    std::cerr << "ariadne-client: " << e.what() << "\n";
+    return 2;
+  } catch (const ariadne::InputError& e) {
+    std::cerr << e.what() << "\n";
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "ariadne-client: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "ariadne-client: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

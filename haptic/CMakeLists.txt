@@ -1,0 +1,11 @@
+# The device side: device interface, simulated device and operator, the simulated hand, the
+# 1 kHz deadline loop and the triple buffer that feeds it (docs/experiment.md).
+add_library(ariadne_haptic
+  src/device.cpp
+  src/hand.cpp
+  src/loop.cpp
+  src/operator.cpp
+)
+add_library(ariadne::haptic ALIAS ariadne_haptic)
+target_include_directories(ariadne_haptic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(ariadne_haptic PUBLIC ariadne::common ariadne::guidance PRIVATE ariadne_warnings)

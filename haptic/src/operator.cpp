@@ -1,0 +1,422 @@
+#include "ariadne/haptic/operator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <queue>
+#include <stdexcept>
+#include <string>
+
+#include "ariadne/common/collision.h"
+#include "ariadne/common/error.h"
+#include "ariadne/common/yaml_numbers.h"
+
+namespace ariadne::haptic {
+
+namespace {
+
+// Each field in its own range; with `relations`, also the order between fields (min_speed ≤
+// max_speed), which a file may only satisfy once all of it is read.
+void check(const OperatorParams& p, bool relations) {
+  auto positive = [](double v, const char* name) {
+    if (!(v > 0) || !std::isfinite(v)) throw std::invalid_argument(std::string("operator: ") + name + " must be > 0");
+  };
+  auto nonNegative = [](double v, const char* name) {
+    if (!(v >= 0) || !std::isfinite(v)) throw std::invalid_argument(std::string("operator: ") + name + " must be >= 0");
+  };
+  if (p.grid_2d < 4 || p.grid_2d > 2048) throw std::invalid_argument("operator: grid_2d must be in [4, 2048]");
+  if (p.grid_3d < 4 || p.grid_3d > 256) throw std::invalid_argument("operator: grid_3d must be in [4, 256]");
+  nonNegative(p.margin, "margin");
+  positive(p.steering_tau, "steering_tau");
+  positive(p.max_speed, "max_speed");
+  positive(p.min_speed, "min_speed");
+  if (relations && p.min_speed > p.max_speed) throw std::invalid_argument("operator: min_speed must not exceed max_speed");
+  positive(p.lead, "lead");
+  positive(p.look_ahead, "look_ahead");
+  nonNegative(p.yield_detour, "yield_detour");
+  nonNegative(p.wall_aversion, "wall_aversion");
+  positive(p.yield_force, "yield_force");
+  nonNegative(p.caution_s, "caution_s");
+  if (!(p.caution_ratio > 0 && p.caution_ratio <= 1)) throw std::invalid_argument("operator: caution_ratio must be in (0, 1]");
+  nonNegative(p.reaction_s, "reaction_s");
+  nonNegative(p.mass, "mass");
+  positive(p.stiffness, "stiffness");
+  nonNegative(p.damping, "damping");
+  nonNegative(p.noise_base, "noise_base");
+  nonNegative(p.noise_per_speed, "noise_per_speed");
+  positive(p.noise_tau, "noise_tau");
+}
+
+}  // namespace
+
+void OperatorParams::validate() const { check(*this, true); }
+
+OperatorParams OperatorParams::load(const std::string& path, OperatorParams p) {
+  const std::pair<const char*, double*> reals[] = {
+      {"margin", &p.margin}, {"wall_aversion", &p.wall_aversion}, {"steering_tau", &p.steering_tau},
+      {"max_speed", &p.max_speed}, {"min_speed", &p.min_speed}, {"lead", &p.lead}, {"look_ahead", &p.look_ahead},
+      {"caution_s", &p.caution_s}, {"caution_ratio", &p.caution_ratio}, {"reaction_s", &p.reaction_s},
+      {"yield_detour", &p.yield_detour}, {"yield_force", &p.yield_force}, {"mass", &p.mass},
+      {"stiffness", &p.stiffness}, {"damping", &p.damping}, {"noise_base", &p.noise_base},
+      {"noise_per_speed", &p.noise_per_speed}, {"noise_tau", &p.noise_tau}};
+  int speedLine = 0;  // the later of the min_speed and max_speed lines
+  forEachYamlNumber(path, "operator", [&](const std::string& field, int line, double value) {
+    if (field == "min_speed" || field == "max_speed") speedLine = std::max(speedLine, line);
+    bool known = false;
+    for (const auto& [name, slot] : reals)
+      if (field == name) {
+        *slot = value;
+        known = true;
+      }
+    if (field == "grid_2d" || field == "grid_3d") {
+      // Beyond int's range, or NaN, int(value) is undefined (UBSan in tests/fuzz/fuzz_yaml); -1 fails validate().
+      (field == "grid_2d" ? p.grid_2d : p.grid_3d) = std::abs(value) < 1e6 ? int(value) : -1;
+      known = true;
+    }
+    if (!known) throw InputError(path, line, "unknown operator parameter '" + field + "'");
+    try {  // the fields read so far were in range: only this one can be out of it
+      check(p, false);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(path, line, e.what());
+    }
+  });
+  try {
+    check(p, true);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(path, speedLine, e.what());
+  }
+  return p;
+}
+
+namespace {
+
+using Heap = std::priority_queue<std::pair<double, std::int32_t>, std::vector<std::pair<double, std::int32_t>>,
+                                 std::greater<>>;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Half the robot's smallest extent along the scene's axes.
+double robotRadius(const CollisionChecker& checker, int dim) {
+  const Eigen::AlignedBox3d rb = checker.robotBox();
+  double radius = kInf;
+  for (int a = 0; a < dim; ++a) radius = std::min(radius, rb.sizes()[a] / 2);
+  return radius;
+}
+
+}  // namespace
+
+SimulatedOperator::SimulatedOperator(const Scene& scene, const WorkspaceMapping& mapping, const OperatorParams& params)
+    : p_(params), map_(mapping), dim_(scene.dim), lo_(scene.lo), goal_(scene.goal) {
+  p_.validate();
+  CollisionChecker checker(scene);
+  const double margin = p_.margin * robotRadius(checker, dim_);
+  const auto clear = [&](const Vec3& q, double m) {
+    if (!scene.inBounds(q)) return false;
+    return m > 0 ? checker.proximity(q, m) == CollisionChecker::Proximity::Clear : !checker.inCollision(q);
+  };
+  const double h = layOutGrid(scene);
+  std::vector<char> free(std::size_t(nodeCount()), 0);
+  for (std::int32_t i = 0; i < nodeCount(); ++i) free[std::size_t(i)] = clear(nodePoint(i), margin);
+  const std::vector<double> toBlocked = clearances(scene, free);
+  measureWidths(free, toBlocked, margin, h);
+  // The goal may lie closer to a wall than the margin: it is still seen from near it.
+  const double goalMargin = std::min(margin, 0.9 * checker.clearance(scene.goal));
+  const std::vector<double> toGoal = distancesToGoal(scene, free, toBlocked, clear, margin, goalMargin, h);
+  linkMap(toGoal, clear, margin);
+  leadOntoMap(toGoal);
+  traceRoute(scene, toGoal);
+  reset(0);
+}
+
+Eigen::Vector3i SimulatedOperator::coords(std::int32_t i) const noexcept {
+  return Eigen::Vector3i(i % n_[0], i / n_[0] % n_[1], i / (n_[0] * n_[1]));
+}
+
+std::int32_t SimulatedOperator::nodeAt(const Eigen::Vector3i& c) const noexcept {
+  for (int a = 0; a < 3; ++a)
+    if (c[a] < 0 || c[a] >= n_[a]) return -1;
+  return c[0] + n_[0] * (c[1] + n_[1] * c[2]);
+}
+
+void SimulatedOperator::nodesWithin(std::int32_t i, int r, std::vector<std::int32_t>& out) const {
+  out.clear();
+  const Eigen::Vector3i ci = coords(i);
+  for (int dz = (dim_ == 3 ? -r : 0); dz <= (dim_ == 3 ? r : 0); ++dz)
+    for (int dy = -r; dy <= r; ++dy)
+      for (int dx = -r; dx <= r; ++dx) {
+        const std::int32_t j = nodeAt(ci + Eigen::Vector3i(dx, dy, dz));
+        if (j >= 0) out.push_back(j);
+      }
+}
+
+// The grid of the person's view: square cells, grid_2d or grid_3d of them along the longest axis.
+double SimulatedOperator::layOutGrid(const Scene& scene) {
+  double longest = 0;
+  for (int a = 0; a < dim_; ++a) longest = std::max(longest, scene.hi[a] - scene.lo[a]);
+  const double h = longest / (dim_ == 2 ? p_.grid_2d : p_.grid_3d);
+  for (int a = 0; a < 3; ++a) {
+    n_[a] = a < dim_ ? std::max(1, int(std::lround((scene.hi[a] - scene.lo[a]) / h))) : 1;
+    cellSize_[a] = a < dim_ ? (scene.hi[a] - scene.lo[a]) / n_[a] : 1.0;
+  }
+  for (int dz = (dim_ == 3 ? -1 : 0); dz <= (dim_ == 3 ? 1 : 0); ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx)
+        if (dx || dy || dz) {
+          offsets_.emplace_back(dx, dy, dz);
+          offsetIndex_.push_back(dx + n_[0] * (dy + n_[1] * dz));
+        }
+  return h;
+}
+
+// Dijkstra from every node with a finite dist: the step to neighbour j costs its length times
+// weight(j) and needs usable(j) and edgeOk(i, j); parent (if set) gets each node's predecessor.
+template <class Usable, class EdgeOk, class Weight>
+void SimulatedOperator::relax(std::vector<double>& dist, std::vector<std::int32_t>* parent, const Usable& usable,
+                              const EdgeOk& edgeOk, const Weight& weight) const {
+  Heap open;
+  for (std::int32_t i = 0; i < nodeCount(); ++i)
+    if (std::isfinite(dist[std::size_t(i)])) open.emplace(dist[std::size_t(i)], i);
+  while (!open.empty()) {
+    auto [d, i] = open.top();
+    open.pop();
+    if (d > dist[std::size_t(i)]) continue;
+    const Eigen::Vector3i ci = coords(i);
+    for (const auto& o : offsets_) {
+      const std::int32_t j = nodeAt(ci + o);
+      if (j < 0 || !usable(j)) continue;
+      const double nd = d + (nodePoint(j) - nodePoint(i)).norm() * weight(j);
+      if (nd >= dist[std::size_t(j)] || !edgeOk(i, j)) continue;
+      dist[std::size_t(j)] = nd;
+      if (parent) (*parent)[std::size_t(j)] = i;
+      open.emplace(nd, j);
+    }
+  }
+}
+
+// Per node: the distance from it to the nearest blocked node or the bounds (0 when blocked).
+std::vector<double> SimulatedOperator::clearances(const Scene& scene, const std::vector<char>& free) const {
+  std::vector<double> toBlocked(std::size_t(nodeCount()), kInf);
+  for (std::int32_t i = 0; i < nodeCount(); ++i) {
+    if (!free[std::size_t(i)]) {
+      toBlocked[std::size_t(i)] = 0;
+      continue;
+    }
+    const Vec3 q = nodePoint(i);
+    for (int a = 0; a < dim_; ++a)
+      toBlocked[std::size_t(i)] =
+          std::min({toBlocked[std::size_t(i)], q[a] - scene.lo[a] + cellSize_[a] / 2, scene.hi[a] - q[a] + cellSize_[a] / 2});
+  }
+  relax(toBlocked, nullptr, [&](std::int32_t j) { return free[std::size_t(j)] != 0; },
+        [](std::int32_t, std::int32_t) { return true; }, [](std::int32_t) { return 1.0; });
+  return toBlocked;
+}
+
+// The width of the way (what the steering law needs) is that of the corridor the point lies in,
+// not its distance to the nearest wall: the largest clearance within three grid steps.
+void SimulatedOperator::measureWidths(const std::vector<char>& free, const std::vector<double>& toBlocked,
+                                      double margin, double h) {
+  width_.assign(std::size_t(nodeCount()), 0.f);
+  std::vector<std::int32_t> near;
+  for (std::int32_t i = 0; i < nodeCount(); ++i) {
+    if (!free[std::size_t(i)]) continue;
+    nodesWithin(i, 3, near);
+    double best = 0;
+    for (const std::int32_t j : near)
+      if (free[std::size_t(j)]) best = std::max(best, toBlocked[std::size_t(j)]);
+    width_[std::size_t(i)] = float(2 * (margin + std::max(0.0, best - h / 2)));
+  }
+}
+
+// Distance to the goal over free nodes whose connecting midpoints are clear too, from the nodes
+// near the goal that see it; next_ leads down it, atGoal_ marks those nodes.
+template <class Clear>
+std::vector<double> SimulatedOperator::distancesToGoal(const Scene& scene, const std::vector<char>& free,
+                                                       const std::vector<double>& toBlocked, const Clear& clear,
+                                                       double margin, double goalMargin, double h) {
+  next_.assign(std::size_t(nodeCount()), -1);
+  atGoal_.assign(std::size_t(nodeCount()), 0);
+  std::vector<double> toGoal(std::size_t(nodeCount()), kInf);
+  auto visible = [&](const Vec3& a, const Vec3& b, double m) {
+    const int n = std::max(1, int(std::ceil((b - a).norm() / (h / 4))));
+    for (int k = 0; k <= n; ++k)
+      if (!clear(a + (b - a) * (double(k) / n), m)) return false;
+    return true;
+  };
+  const std::int32_t goalNode = node(scene.goal);
+  if (goalNode >= 0) {
+    std::vector<std::int32_t> near;
+    nodesWithin(goalNode, 3, near);
+    for (const std::int32_t j : near)
+      if (free[std::size_t(j)] && visible(nodePoint(j), scene.goal, goalMargin)) {
+        toGoal[std::size_t(j)] = (nodePoint(j) - scene.goal).norm();
+        atGoal_[std::size_t(j)] = 1;
+      }
+  }
+  // People keep off walls where they can: a way close to one counts as longer.
+  auto aversion = [&](std::int32_t j) { return 1.0 + p_.wall_aversion * h / std::max(toBlocked[std::size_t(j)], h / 2); };
+  relax(toGoal, &next_, [&](std::int32_t j) { return free[std::size_t(j)] != 0; },
+        [&](std::int32_t i, std::int32_t j) { return clear((nodePoint(i) + nodePoint(j)) / 2, margin); }, aversion);
+  return toGoal;
+}
+
+// Links between nodes on the map (those that reach the goal), for the choice of way at each step.
+template <class Clear>
+void SimulatedOperator::linkMap(const std::vector<double>& toGoal, const Clear& clear, double margin) {
+  links_.assign(std::size_t(nodeCount()), 0);
+  toGoal_.assign(std::size_t(nodeCount()), std::numeric_limits<float>::infinity());
+  for (std::int32_t i = 0; i < nodeCount(); ++i) {
+    if (!std::isfinite(toGoal[std::size_t(i)])) continue;
+    toGoal_[std::size_t(i)] = float(toGoal[std::size_t(i)]);
+    const Eigen::Vector3i ci = coords(i);
+    for (std::size_t o = 0; o < offsets_.size(); ++o) {
+      const std::int32_t j = nodeAt(ci + offsets_[o]);
+      if (j >= 0 && std::isfinite(toGoal[std::size_t(j)]) && clear((nodePoint(i) + nodePoint(j)) / 2, margin))
+        links_[std::size_t(i)] |= 1u << o;
+    }
+  }
+}
+
+// Nodes off the map (blocked, or cut off from the goal) lead to the nearest node on it.
+void SimulatedOperator::leadOntoMap(const std::vector<double>& toGoal) {
+  std::vector<double> toMap(std::size_t(nodeCount()), kInf);
+  bool anyReachable = false;
+  for (std::int32_t i = 0; i < nodeCount(); ++i)
+    if (std::isfinite(toGoal[std::size_t(i)])) {
+      toMap[std::size_t(i)] = 0;
+      anyReachable = true;
+    }
+  if (anyReachable) {
+    std::vector<std::int32_t> escape(std::size_t(nodeCount()), -1);
+    relax(toMap, &escape, [&](std::int32_t j) { return !std::isfinite(toGoal[std::size_t(j)]); },
+          [](std::int32_t, std::int32_t) { return true; }, [](std::int32_t) { return 1.0; });
+    for (std::int32_t i = 0; i < nodeCount(); ++i)
+      if (!std::isfinite(toGoal[std::size_t(i)])) next_[std::size_t(i)] = escape[std::size_t(i)];
+  }
+  toMap_.assign(std::size_t(nodeCount()), 0.f);
+  for (std::int32_t i = 0; i < nodeCount(); ++i) toMap_[std::size_t(i)] = float(toMap[std::size_t(i)]);
+}
+
+// The route from init, for pictures; found when init lies on the map.
+void SimulatedOperator::traceRoute(const Scene& scene, const std::vector<double>& toGoal) {
+  route_scene_ = {scene.init};
+  const std::int32_t start = node(scene.init);
+  route_found_ = start >= 0 && std::isfinite(toGoal[std::size_t(start)]);
+  if (route_found_)
+    for (std::int32_t k = start; k >= 0 && !atGoal_[std::size_t(k)]; k = next_[std::size_t(k)])
+      route_scene_.push_back(nodePoint(next_[std::size_t(k)]));
+  route_scene_.push_back(scene.goal);
+  if (!route_found_) {  // no map: aim straight at the goal
+    std::fill(next_.begin(), next_.end(), -1);
+    std::fill(atGoal_.begin(), atGoal_.end(), 1);
+  }
+}
+
+std::int32_t SimulatedOperator::node(const Vec3& q) const noexcept {
+  std::int32_t idx = 0, stride = 1;
+  for (int a = 0; a < dim_; ++a) {
+    const int c = std::clamp(int(std::floor((q[a] - lo_[a]) / cellSize_[a])), 0, n_[a] - 1);
+    if (!std::isfinite(q[a])) return -1;
+    idx += c * stride;
+    stride *= n_[a];
+  }
+  return idx;
+}
+
+Vec3 SimulatedOperator::nodePoint(std::int32_t i) const noexcept {
+  Vec3 q = lo_;
+  const int c[3] = {i % n_[0], i / n_[0] % n_[1], i / (n_[0] * n_[1])};
+  for (int a = 0; a < dim_; ++a) q[a] = lo_[a] + (c[a] + 0.5) * cellSize_[a];
+  return q;
+}
+
+Vec3 SimulatedOperator::ahead(const Vec3& q, double dist, const Vec3& felt, double* width) const noexcept {
+  std::int32_t k = node(q);
+  if (width) *width = k >= 0 ? width_[std::size_t(k)] : 0.0;
+  // How much a detour along the felt force is worth, in scene metres per unit of alignment.
+  const double fn = guidance::sceneNorm(felt, dim_);
+  const double bias = fn > 0 ? p_.yield_detour * (dim_ == 2 ? std::min(cellSize_.x(), cellSize_.y()) : cellSize_.minCoeff()) * std::min(1.0, fn / p_.yield_force) : 0;
+  const Vec3 fdir = fn > 0 ? Vec3(felt / fn) : Vec3::Zero();
+  Vec3 cur = q;
+  std::int32_t prev = -1;
+  for (int step = 0; step < 64 && k >= 0; ++step) {
+    std::int32_t nxt = next_[std::size_t(k)];
+    // The neighbour j that minimises remaining(j) + step length minus the felt force's say.
+    auto choose = [&](auto&& usable, const std::vector<float>& remaining) {
+      const Eigen::Vector3i ck(k % n_[0], k / n_[0] % n_[1], k / (n_[0] * n_[1]));
+      double best = std::numeric_limits<double>::infinity();
+      for (std::size_t o = 0; o < offsets_.size(); ++o) {
+        const Eigen::Vector3i cj = ck + offsets_[o];
+        if (cj[0] < 0 || cj[1] < 0 || cj[2] < 0 || cj[0] >= n_[0] || cj[1] >= n_[1] || cj[2] >= n_[2]) continue;
+        const std::int32_t j = k + offsetIndex_[o];
+        if (j == prev || !usable(o, j)) continue;
+        const Vec3 d = nodePoint(j) - nodePoint(k);
+        const double len = guidance::sceneNorm(d, dim_);
+        const double cost = remaining[std::size_t(j)] + len - bias * std::max(0.0, fdir.dot(d) / len);
+        if (cost < best) {
+          best = cost;
+          nxt = j;
+        }
+      }
+    };
+    if (!std::isfinite(toGoal_[std::size_t(k)]) && std::isfinite(toMap_[std::size_t(k)]) && bias > 0) {
+      // Off the map (in an obstacle, say): back onto it, the way the felt force says if it says.
+      choose([&](std::size_t, std::int32_t j) { return std::isfinite(toMap_[std::size_t(j)]); }, toMap_);
+    } else if (links_[std::size_t(k)] && !atGoal_[std::size_t(k)]) {
+      // On the map: along the links towards the goal.
+      choose([&](std::size_t o, std::int32_t) { return (links_[std::size_t(k)] >> o & 1u) != 0; }, toGoal_);
+    }
+    const Vec3 to = (atGoal_[std::size_t(k)] || nxt < 0) ? goal_ : nodePoint(nxt);
+    const double d = guidance::sceneNorm(to - cur, dim_);
+    if (d >= dist || to == goal_) return d > dist ? Vec3(cur + (to - cur) * (dist / d)) : to;
+    cur = to;
+    dist -= d;
+    prev = k;
+    k = nxt;
+  }
+  return cur;
+}
+
+void SimulatedOperator::reset(std::uint64_t seed) noexcept {
+  rng_.seed(seed);
+  normal_.reset();
+  since_collision_ = 1e9;
+  caution_left_ = 0;
+  was_colliding_ = false;
+  noise_.setZero();
+  target_ = map_.toDevice(route_scene_.front());
+}
+
+Vec3 SimulatedOperator::handForce(double dt, const Vec3& p, const Vec3& v, const Vec3& felt, bool colliding) noexcept {
+  if (!(dt > 0) || !std::isfinite(dt) || !p.allFinite() || !v.allFinite()) return Vec3::Zero();
+  const Vec3 feltOk = felt.allFinite() ? felt : Vec3::Zero();
+  // What the person sees: a collision starts caution once the reaction time has passed.
+  if (colliding && !was_colliding_) since_collision_ = 0;
+  was_colliding_ = colliding;
+  since_collision_ += dt;
+  if (colliding && since_collision_ >= p_.reaction_s) caution_left_ = p_.caution_s;
+  caution_left_ = std::max(0.0, caution_left_ - dt);
+
+  // The target runs along the person's route at the steering-law speed, on a leash to the hand.
+  const Vec3 before = target_;
+  double width = 0;
+  const Vec3 aim = map_.toDevice(ahead(map_.toScene(target_), p_.look_ahead * map_.scale, feltOk, &width));
+  double speed = std::clamp(width / map_.scale / p_.steering_tau, p_.min_speed, p_.max_speed);
+  if (caution_left_ > 0) speed *= p_.caution_ratio;
+  const Vec3 toAim = aim - target_;
+  const double gap = toAim.norm();
+  if (gap > 0) target_ += toAim * (std::min(gap, speed * dt) / gap);
+  const Vec3 leash = target_ - p;
+  if (leash.norm() > p_.lead) target_ = p + leash * (p_.lead / leash.norm());
+  if (dim_ == 2) target_.z() = 0;
+  const Vec3 targetVel = (target_ - before) / dt;
+
+  // Ornstein–Uhlenbeck motor noise, its size growing with the intended speed.
+  const double sigma = p_.noise_base + p_.noise_per_speed * speed;
+  const double a = std::min(1.0, dt / p_.noise_tau), b = sigma * std::sqrt(2 * dt / p_.noise_tau);
+  for (int k = 0; k < dim_; ++k) noise_[k] += -a * noise_[k] + b * normal_(rng_);
+
+  Vec3 f = p_.stiffness * (target_ - p) + p_.damping * (targetVel - v) + noise_;
+  return f.allFinite() ? f : Vec3::Zero();
+}
+
+}  // namespace ariadne::haptic

@@ -1,0 +1,20 @@
+# The Kautham planner: deterministic sampling, 2^d cell decomposition with transparency, the
+# harmonic function, the solution channel; OMPL's PRM for method 1's path (docs/planner.md).
+add_library(ariadne_planner
+  src/decomposition.cpp
+  src/harmonic.cpp
+  src/model.cpp
+  src/planner.cpp
+  src/report.cpp
+  src/roadmap.cpp
+  src/sdk.cpp
+)
+add_library(ariadne::planner ALIAS ariadne_planner)
+target_include_directories(ariadne_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_include_directories(ariadne_planner SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
+target_link_libraries(ariadne_planner PUBLIC ariadne::common ariadne::guidance nlohmann_json::nlohmann_json
+                                      PRIVATE ${OMPL_LIBRARIES} ariadne_warnings)
+
+add_executable(ariadne-plan tools/ariadne_plan.cpp)
+target_link_libraries(ariadne-plan PRIVATE ariadne::planner CLI11::CLI11 ariadne_warnings)

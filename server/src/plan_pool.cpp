@@ -1,0 +1,180 @@
+#include "plan_pool.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+
+#include "ariadne/planner/model.h"
+#include "ariadne/planner/roadmap.h"
+
+namespace ariadne::server {
+
+PlanPool::PlanPool(const Scene& scene) : scene_(scene) {
+  for (const auto& o : scene.obstacles) original_poses_.push_back(o.pose);
+}
+
+void PlanPool::start() { thread_ = std::thread([this] { worker(); }); }
+
+void PlanPool::stop() {
+  if (!thread_.joinable()) return;
+  {
+    std::lock_guard<std::mutex> l(jobs_mutex_);
+    stopping_ = true;
+  }
+  jobs_cv_.notify_all();
+  thread_.join();
+}
+
+void PlanPool::post(Job j) {
+  {
+    std::lock_guard<std::mutex> l(jobs_mutex_);
+    if (jobs_.size() >= kMaxJobs && j.kind != Job::Open && j.kind != Job::Close) {
+      spdlog::warn("session {}: request dropped, {} jobs already waiting", j.session, jobs_.size());
+      return;
+    }
+    jobs_.push_back(std::move(j));
+  }
+  jobs_cv_.notify_one();
+}
+
+bool PlanPool::full() const {
+  std::lock_guard<std::mutex> l(jobs_mutex_);
+  return jobs_.size() >= kMaxJobs;
+}
+
+Snapshot PlanPool::snapshot(std::uint64_t session) const {
+  std::lock_guard<std::mutex> l(snap_mutex_);
+  auto it = snapshots_.find(session);
+  return it == snapshots_.end() ? Snapshot{} : it->second;
+}
+
+void PlanPool::republish(std::uint64_t session, const std::shared_ptr<const PlanData>& data) {
+  std::lock_guard<std::mutex> l(snap_mutex_);
+  auto& view = snapshots_[session];
+  view = Snapshot{data, view.epoch + 1};
+}
+
+// Plans the published state of `pl` and hands it to every session of the plan.
+void PlanPool::publish(Plan& pl) {
+  auto& P = *pl.planner;
+  auto d = std::make_shared<PlanData>();
+  d->solved = P.status() == planner::PlanStatus::Solved;
+  d->message = P.message();
+  d->goal = P.goal();
+  for (std::size_t i = 0; i < scene_.obstacles.size(); ++i)
+    if (!scene_.obstacles[i].pose.isApprox(original_poses_[i], 1e-12))
+      d->moved.push_back({std::uint32_t(i), scene_.obstacles[i].pose});
+  if (d->solved) {
+    d->model = planner::makeCellModel(P);
+    if (pl.with_path) d->path = planner::clearSolutionPath(P.scene(), P.init(), P.goal(), 0.5, 5.0);
+  }
+  pl.data = std::move(d);
+  for (std::uint64_t s : pl.sessions) republish(s, pl.data);
+}
+
+void PlanPool::leave(std::uint64_t session) {
+  auto it = plan_of_.find(session);
+  if (it == plan_of_.end()) return;
+  auto p = plans_.find(it->second);
+  plan_of_.erase(it);
+  if (p == plans_.end()) return;
+  p->second.sessions.erase(session);
+  if (p->second.sessions.empty()) plans_.erase(p);
+}
+
+// Moves `session` to the plan for (goal, with_path): an existing one, or a new one planned now.
+void PlanPool::join(std::uint64_t session, const Eigen::Vector3d& goal, bool with_path) {
+  leave(session);
+  for (auto& [id, pl] : plans_) {
+    if (pl.with_path != with_path || (pl.planner->goal() - goal).norm() > 1e-12) continue;
+    pl.sessions.insert(session);
+    plan_of_[session] = id;
+    republish(session, pl.data);
+    return;
+  }
+  Plan pl;
+  pl.planner = std::make_unique<planner::KauthamPlanner>(scene_, 1);
+  pl.planner->solve();
+  if ((pl.planner->goal() - goal).norm() > 1e-12) pl.planner->setGoal(goal);
+  pl.with_path = with_path;
+  pl.sessions.insert(session);
+  const std::uint64_t id = next_plan_++;
+  plan_of_[session] = id;
+  publish(plans_.emplace(id, std::move(pl)).first->second);
+}
+
+void PlanPool::worker() {
+  static const bool seeded = (planner::RoadmapPlanner::seed(1), true);
+  (void)seeded;
+  for (;;) {
+    Job j;
+    {
+      std::unique_lock<std::mutex> l(jobs_mutex_);
+      jobs_cv_.wait(l, [&] { return stopping_ || !jobs_.empty(); });
+      if (stopping_) return;
+      j = std::move(jobs_.front());
+      jobs_.pop_front();
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    try {
+      runJob(j);
+    } catch (const std::exception& ex) {  // a request the planner cannot take must not stop the server
+      spdlog::error("worker: job {} for session {} failed: {}", int(j.kind), j.session, ex.what());
+    }
+    spdlog::debug("worker: job {} for session {} in {:.1f} ms ({} plans)", int(j.kind), j.session,
+                  std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(),
+                  plans_.size());
+  }
+}
+
+PlanPool::Plan* PlanPool::planOf(std::uint64_t session) {
+  auto it = plan_of_.find(session);
+  return it == plan_of_.end() ? nullptr : &plans_.at(it->second);
+}
+
+void PlanPool::onGoal(const Job& j) {
+  Plan* pl = planOf(j.session);
+  if (!pl) return;
+  const bool shared = pl->sessions.size() != 1 || std::any_of(plans_.begin(), plans_.end(), [&](const auto& kv) {
+                        return kv.second.with_path == pl->with_path &&
+                               (kv.second.planner->goal() - j.v).norm() <= 1e-12;
+                      });
+  if (shared) {
+    join(j.session, j.v, pl->with_path);
+    return;
+  }
+  pl->planner->setGoal(j.v);  // its own plan: one triangular solve re-targets it
+  publish(*pl);
+}
+
+void PlanPool::onMethod(const Job& j) {
+  Plan* pl = planOf(j.session);
+  if (!pl) return;
+  const bool with_path = j.method == wire::METHOD_PATH;
+  if (with_path != pl->with_path) join(j.session, pl->planner->goal(), with_path);
+  else republish(j.session, pl->data);  // the same plan: a new epoch, a fresh window for the method
+}
+
+void PlanPool::runJob(const Job& j) {
+  switch (j.kind) {
+    case Job::Open: join(j.session, scene_.goal, j.method == wire::METHOD_PATH); break;
+    case Job::Goal: onGoal(j); break;
+    case Job::Method: onMethod(j); break;
+    case Job::Obstacle:  // one world: every plan changes
+      scene_.obstacles.at(j.obstacle).pose = j.pose;
+      for (auto& [id, pl] : plans_) {
+        pl.planner->moveObstacle(j.obstacle, j.pose);
+        publish(pl);
+      }
+      break;
+    case Job::Close: {
+      leave(j.session);
+      std::lock_guard<std::mutex> l(snap_mutex_);
+      snapshots_.erase(j.session);
+      break;
+    }
+  }
+}
+
+}  // namespace ariadne::server

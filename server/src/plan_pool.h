@@ -1,0 +1,106 @@
+#pragma once
+// The server's planning worker: one thread that owns every planner, so that N sessions on one
+// goal plan once and hold one model. The network thread posts jobs (open, goal, obstacle, method,
+// close) and reads each session's snapshot, an immutable plan and the session's own epoch.
+#include <Eigen/Geometry>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "ariadne.pb.h"
+#include "ariadne/common/scene.h"
+#include "ariadne/guidance/cell_model.h"
+#include "ariadne/planner/planner.h"
+#include "ariadne/wire/channel_codec.h"
+
+namespace ariadne::server {
+
+// One plan's published state, shared by every session with the same goal and method needs.
+// Immutable once published.
+struct PlanData {
+  guidance::CellModel model;
+  std::vector<Eigen::Vector3d> path;       // method 1
+  std::vector<wire::MovedObstacle> moved;  // obstacles away from where the scene file has them
+  Eigen::Vector3d goal = Eigen::Vector3d::Zero();
+  bool solved = false;
+  std::string message;
+};
+
+// What one session reads now: its plan's data and its own epoch, which grows by one with every
+// change the session sees (a new plan, the same plan republished), so that it never goes back.
+struct Snapshot {
+  std::shared_ptr<const PlanData> plan;
+  std::uint64_t epoch = 0;
+  explicit operator bool() const noexcept { return plan != nullptr; }
+  const PlanData* operator->() const noexcept { return plan.get(); }
+};
+
+struct Job {
+  enum Kind : std::uint8_t { Open, Goal, Obstacle, Method, Close } kind;
+  std::uint64_t session = 0;
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  std::size_t obstacle = 0;
+  wire::Method method = wire::METHOD_CHANNELS;
+};
+
+class PlanPool {
+ public:
+  explicit PlanPool(const Scene& scene);
+  ~PlanPool() { stop(); }
+  PlanPool(const PlanPool&) = delete;
+  PlanPool& operator=(const PlanPool&) = delete;
+
+  void start();  // the worker thread; throws std::system_error when it cannot be made
+  void stop();   // idempotent; a job under way is finished first
+
+  // Network thread: queues a job. Sessions open and close always; requests beyond kMaxJobs
+  // waiting are dropped (logged), so a flood of requests cannot grow the queue without bound.
+  static constexpr std::size_t kMaxJobs = 256;
+  void post(Job j);
+  bool full() const;  // kMaxJobs waiting: planning is behind
+  // Any thread: the session's snapshot now (empty before its first plan).
+  Snapshot snapshot(std::uint64_t session) const;
+
+ private:
+  // A planner and the sessions that share it (worker only).
+  struct Plan {
+    std::unique_ptr<planner::KauthamPlanner> planner;
+    bool with_path = false;  // method 1's path is planned too
+    std::set<std::uint64_t> sessions;
+    std::shared_ptr<const PlanData> data;
+  };
+  void worker();
+  void runJob(const Job& j);
+  void publish(Plan& pl);
+  void leave(std::uint64_t session);
+  void join(std::uint64_t session, const Eigen::Vector3d& goal, bool with_path);
+  void republish(std::uint64_t session, const std::shared_ptr<const PlanData>& data);  // takes snap_mutex_
+  Plan* planOf(std::uint64_t session);
+  void onGoal(const Job& j);
+  void onMethod(const Job& j);
+
+  Scene scene_;                                    // worker only once started
+  std::vector<Eigen::Isometry3d> original_poses_;  // as the scene file has them
+  // Network thread ↔ worker.
+  mutable std::mutex jobs_mutex_;
+  std::condition_variable jobs_cv_;
+  std::deque<Job> jobs_;
+  bool stopping_ = false;
+  mutable std::mutex snap_mutex_;
+  std::map<std::uint64_t, Snapshot> snapshots_;
+  // Worker only.
+  std::map<std::uint64_t, Plan> plans_;
+  std::map<std::uint64_t, std::uint64_t> plan_of_;  // session → plan
+  std::uint64_t next_plan_ = 1;
+  std::thread thread_;
+};
+
+}  // namespace ariadne::server

@@ -1,0 +1,331 @@
+#include "sessions.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "ariadne/guidance/mapping.h"
+#include "ariadne/wire/convert.h"
+#include "ariadne/wire/handshake.h"
+
+namespace ariadne::server {
+
+using wire::fromWire;
+using wire::toWire;
+
+namespace {
+// At most `bytes` of s, cut before a UTF-8 continuation byte so that no character is split.
+std::string utf8Prefix(const std::string& s, std::size_t bytes) {
+  if (s.size() <= bytes) return s;
+  std::size_t n = bytes;
+  while (n > 0 && (static_cast<unsigned char>(s[n]) & 0xC0) == 0x80) --n;
+  return s.substr(0, n);
+}
+}  // namespace
+
+void Totals::count(wire::FrameStatus st) {
+  std::lock_guard<std::mutex> l(m_);
+  switch (st) {
+    case wire::FrameStatus::Forged:
+    case wire::FrameStatus::TooShort: ++t_.forged; break;
+    case wire::FrameStatus::Replayed: ++t_.replayed; break;
+    case wire::FrameStatus::Malformed:
+    case wire::FrameStatus::VersionMismatch: ++t_.malformed; break;
+    case wire::FrameStatus::Oversized: ++t_.oversized; break;
+    case wire::FrameStatus::Ok: break;
+  }
+}
+
+Sessions::Sessions(const Scene& scene, const std::string& scene_file, const ServerConfig& cfg,
+                   wire::ServerTransport& transport, PlanPool& plans)
+    : scene_(scene), scene_file_(scene_file), cfg_(cfg), transport_(transport), plans_(plans) {
+  scene_sha_ = wire::sha256File(scene_file);
+  handshake_.setKey(cfg.key);
+}
+
+void Sessions::send(Session& s, wire::Envelope& e, wire::Stream stream) {
+  transport_.send(s.peer, stream, s.link.pack(e));
+  totals_.update([](ServerTotals& t) { ++t.datagrams_out; });
+}
+
+void Sessions::refuse(wire::PeerId to, wire::RefusalCode code, const std::string& reason) {
+  wire::Envelope e;
+  wire::makeRefused(code, reason, e);
+  transport_.send(to, wire::Stream::Control, handshake_.pack(e));
+  totals_.update([](ServerTotals& t) { ++t.refused; });
+}
+
+wire::SceneSummary Sessions::summary(const guidance::WorkspaceMapping& mapping) const {
+  wire::SceneSummary sum;
+  sum.set_name(scene_.name);
+  sum.set_dim(std::uint32_t(scene_.dim));
+  toWire(sum.mutable_lo(), scene_.lo);
+  toWire(sum.mutable_hi(), scene_.hi);
+  toWire(sum.mutable_init(), scene_.init);
+  toWire(sum.mutable_goal(), scene_.goal);
+  sum.set_workspace_scale(mapping.scale);
+  toWire(sum.mutable_workspace_offset(), mapping.offset);
+  sum.set_force_scale(mapping.force_scale);
+  sum.set_file(scene_file_);
+  sum.set_sha256(scene_sha_);
+  sum.set_obstacles(std::uint32_t(scene_.obstacles.size()));
+  return sum;
+}
+
+// The checks before a session opens; refuses (or drops a replay) and returns false when one fails.
+// `mapping` fits the scene into this client's device.
+bool Sessions::admissible(const wire::Hello& h, wire::PeerId peer, guidance::WorkspaceMapping& mapping) {
+  if (h.protocol_version() != wire::kProtocolVersion) {
+    spdlog::warn("refused {}: protocol version {}, this server speaks {}", transport_.peerName(peer),
+                 h.protocol_version(), wire::kProtocolVersion);
+    refuse(peer, wire::REFUSAL_VERSION,
+           "protocol version " + std::to_string(h.protocol_version()) + " is not this server's version " +
+               std::to_string(wire::kProtocolVersion));
+    return false;
+  }
+  if (h.client_nonce().size() != wire::kNonceBytes) {
+    refuse(peer, wire::REFUSAL_BAD_HELLO, "hello without a 16-byte nonce");
+    return false;
+  }
+  if (!recent_nonces_.insert(h.client_nonce()).second) {  // a replayed hello opens nothing
+    totals_.update([](ServerTotals& t) { ++t.replayed; });
+    return false;
+  }
+  try {
+    mapping = guidance::WorkspaceMapping::fit(scene_.lo, scene_.hi, scene_.dim, wire::capsOf(h));
+  } catch (const std::invalid_argument& ex) {
+    refuse(peer, wire::REFUSAL_DEVICE, std::string("device capabilities: ") + ex.what());
+    return false;
+  }
+  if (auto old = by_peer_.find(peer); old != by_peer_.end()) closeSession(old->second, "reopened");
+  if (int(sessions_.size()) >= cfg_.max_sessions) {
+    refuse(peer, wire::REFUSAL_FULL, "server full (" + std::to_string(cfg_.max_sessions) + " sessions)");
+    return false;
+  }
+  if (plans_.full()) {  // planning is behind: say so rather than queue without bound
+    refuse(peer, wire::REFUSAL_BUSY, "server busy, try again");
+    return false;
+  }
+  return true;
+}
+
+void Sessions::onHello(const wire::Envelope& e, wire::PeerId peer) {
+  const auto& h = e.hello();
+  guidance::WorkspaceMapping mapping;
+  if (admissible(h, peer, mapping)) open(h, peer, mapping);
+}
+
+void Sessions::open(const wire::Hello& h, wire::PeerId peer, const guidance::WorkspaceMapping& mapping) {
+  Session s;
+  s.id = next_id_++;
+  s.peer = peer;
+  s.method = h.method();
+  s.last_heard = Clock::now();
+  s.opened_at = s.last_heard;
+  s.client_name = utf8Prefix(h.client_name(), 64);
+  s.address = transport_.peerName(peer);
+  const wire::Nonce server_nonce = wire::randomNonce();
+  if (cfg_.key) s.link.setKey(wire::serverSessionKey(*cfg_.key, h, server_nonce));
+  s.link.setSession(s.id);
+  wire::Envelope w;
+  wire::makeWelcome(h, s.id, server_nonce, cfg_.update_period_us, summary(mapping), w);
+  transport_.send(peer, wire::Stream::Control, handshake_.pack(w));
+  spdlog::info("session {} opened for {} ({}, method {})", s.id, transport_.peerName(peer), h.client_name(),
+               wire::Method_Name(s.method));
+  by_peer_[peer] = s.id;
+  plans_.post(Job{Job::Open, s.id, {}, {}, 0, s.method});
+  sessions_.emplace(s.id, std::move(s));
+  totals_.update([](ServerTotals& t) { ++t.sessions; });
+}
+
+void Sessions::closeSession(std::uint64_t id, const char* why) {
+  auto it = sessions_.find(id);
+  if (it == sessions_.end()) return;
+  spdlog::info("session {} closed: {}", id, why);
+  by_peer_.erase(it->second.peer);
+  transport_.forget(it->second.peer);
+  sessions_.erase(it);
+  plans_.post(Job{Job::Close, id});
+}
+
+// The cells ahead of the user along the descent, with every neighbour of them.
+void Sessions::makeWindow(Session& s, const Snapshot& snap, std::int32_t cur) {
+  s.chain.clear();
+  std::set<std::int32_t> ids;
+  const auto& model = snap->model;
+  for (std::int32_t c = cur, k = 0; c >= 0 && k <= cfg_.window_ahead; c = model.nextCell(c), ++k) {
+    s.chain.push_back(c);
+    ids.insert(c);
+    for (std::int32_t j : model.neighbours(c)) ids.insert(j);
+    if (c == model.goal_cell) break;
+  }
+  s.ids.assign(ids.begin(), ids.end());
+  s.window_no = s.window_epoch == snap.epoch && s.window_sent ? s.window_no + 1 : 0;
+  s.window_epoch = snap.epoch;
+  s.window_sent = true;
+}
+
+void Sessions::sendWindow(Session& s, const Snapshot& snap, std::int32_t cur, std::int64_t echo) {
+  auto chunks = wire::encodeWindow(snap->model, s.ids, wire::WindowInfo{s.id, s.window_epoch, s.window_no, cur},
+                                   s.method == wire::METHOD_PATH ? std::span<const Eigen::Vector3d>(snap->path)
+                                                                 : std::span<const Eigen::Vector3d>(),
+                                   snap->moved);
+  for (auto& e : chunks) {
+    e.mutable_channel()->set_echo_device_time_ns(echo);
+    send(s, e, wire::Stream::Channel);
+  }
+  s.window_at = Clock::now();
+  ++s.windows;
+  totals_.update([](ServerTotals& t) { ++t.windows; });
+}
+
+void Sessions::onPose(Session& s, const wire::Pose& p) {
+  totals_.update([](ServerTotals& t) { ++t.poses; });
+  ++s.poses;
+  if (p.has_link_rtt_ms() && std::isfinite(p.link_rtt_ms()) && p.link_rtt_ms() >= 0) s.rtt_ms = p.link_rtt_ms();
+  if (p.has_link_quality() && p.link_quality() >= 0 && p.link_quality() <= 1) s.link_quality = p.link_quality();
+  const auto snap = plans_.snapshot(s.id);
+  wire::Envelope hb;
+  hb.mutable_heartbeat()->set_device_time_ns(p.device_time_ns());
+  hb.mutable_heartbeat()->set_epoch(snap.epoch);
+  send(s, hb, wire::Stream::Pose);  // the answer first: the round trip is timed from it
+  if (!snap || !snap->solved) return;
+  const Eigen::Vector3d q = fromWire(p.position());
+  const std::int32_t hint = p.cell() >= 0 && std::size_t(p.cell()) < snap->model.size() ? p.cell() : s.cell;
+  const std::int32_t cur = snap->model.locate(q, hint);
+  if (cur < 0) return;
+  s.cell = cur;
+  const bool newEpoch = !s.window_sent || s.window_epoch != snap.epoch;
+  bool advanced = false;
+  if (!newEpoch) {
+    const auto it = std::find(s.chain.begin(), s.chain.end(), cur);
+    advanced = it == s.chain.end() || int(it - s.chain.begin()) >= cfg_.window_refresh;
+  }
+  if (newEpoch || advanced) {
+    makeWindow(s, snap, cur);
+    sendWindow(s, snap, cur, p.device_time_ns());
+    return;
+  }
+  const bool clientHas = p.has_window() && p.epoch() == s.window_epoch && p.window() == s.window_no;
+  if (!clientHas && Clock::now() - s.window_at > std::chrono::duration<double, std::milli>(cfg_.resend_ms))
+    sendWindow(s, snap, s.chain.empty() ? cur : s.chain.front(), p.device_time_ns());
+}
+
+void Sessions::onMoveObstacle(Session& s, const wire::MoveObstacle& m) {
+  if (!fromWire(m.xyz()).allFinite() || !fromWire(m.rpy()).allFinite()) {
+    spdlog::warn("session {}: obstacle pose with a non-finite number ignored", s.id);
+    return;
+  }
+  if (m.obstacle() >= scene_.obstacles.size()) {
+    spdlog::warn("session {}: no obstacle {}", s.id, m.obstacle());
+    return;
+  }
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = fromWire(m.xyz());
+  pose.linear() = (Eigen::AngleAxisd(m.rpy().z(), Eigen::Vector3d::UnitZ()) *
+                   Eigen::AngleAxisd(m.rpy().y(), Eigen::Vector3d::UnitY()) *
+                   Eigen::AngleAxisd(m.rpy().x(), Eigen::Vector3d::UnitX()))
+                      .toRotationMatrix();
+  spdlog::info("session {}: obstacle {} moves to ({}, {}, {})", s.id, m.obstacle(), m.xyz().x(), m.xyz().y(),
+               m.xyz().z());
+  plans_.post(Job{Job::Obstacle, s.id, {}, pose, m.obstacle()});
+}
+
+void Sessions::onStats(Session& s) {
+  wire::Envelope r;
+  auto* st = r.mutable_stats();
+  const auto& c = s.link.counters();
+  st->set_poses_received(c.received);
+  st->set_updates_sent(c.sent);
+  st->set_dropped_forged(c.forged);
+  st->set_dropped_replayed(c.replayed);
+  st->set_dropped_malformed(c.malformed + c.version);
+  st->set_dropped_oversized(c.oversized);
+  st->set_windows_sent(s.windows);
+  st->set_epoch(plans_.snapshot(s.id).epoch);
+  send(s, r, wire::Stream::Control);
+}
+
+void Sessions::onSession(Session& s, const wire::Envelope& e) {
+  s.last_heard = Clock::now();
+  switch (e.body_case()) {
+    case wire::Envelope::kPose: onPose(s, e.pose()); break;
+    case wire::Envelope::kSetGoal: {
+      const Eigen::Vector3d g = fromWire(e.set_goal().goal());
+      if (!g.allFinite()) {
+        spdlog::warn("session {}: goal with a non-finite coordinate ignored", s.id);
+        break;
+      }
+      spdlog::info("session {}: new goal ({}, {}, {})", s.id, g.x(), g.y(), g.z());
+      plans_.post(Job{Job::Goal, s.id, g});
+      break;
+    }
+    case wire::Envelope::kMoveObstacle: onMoveObstacle(s, e.move_obstacle()); break;
+    case wire::Envelope::kSetMethod:
+      s.method = e.set_method().method();
+      plans_.post(Job{Job::Method, s.id, {}, {}, 0, s.method});
+      break;
+    case wire::Envelope::kStats: onStats(s); break;
+    case wire::Envelope::kBye: closeSession(s.id, "bye"); break;
+    default: break;
+  }
+}
+
+void Sessions::onDatagram(std::span<const std::uint8_t> d, wire::PeerId peer) {
+  wire::Envelope e;
+  if (peer == 0) {  // the transport could not name the sender
+    totals_.count(wire::FrameStatus::Forged);
+    return;
+  }
+  if (auto it = by_peer_.find(peer); it != by_peer_.end()) {
+    Session& s = sessions_.at(it->second);
+    const auto st = s.link.unpack(d, e);
+    if (st == wire::FrameStatus::Ok) {
+      onSession(s, e);
+      return;
+    }
+    // A client that restarted on the same port says Hello under the pre-shared key.
+    wire::Envelope h;
+    wire::SecureLink probe;
+    probe.setKey(cfg_.key);
+    if (probe.unpack(d, h, false) == wire::FrameStatus::Ok && h.body_case() == wire::Envelope::kHello) {
+      s.link.counters().forged -= st == wire::FrameStatus::Forged ? 1 : 0;
+      onHello(h, peer);
+      return;
+    }
+    totals_.count(st);
+    return;
+  }
+  const auto st = handshake_.unpack(d, e, false);
+  if (st == wire::FrameStatus::VersionMismatch && e.body_case() == wire::Envelope::kHello) {
+    onHello(e, peer);  // refuses with the reason
+    return;
+  }
+  if (st != wire::FrameStatus::Ok) {
+    totals_.count(st);
+    return;
+  }
+  if (e.body_case() == wire::Envelope::kHello) onHello(e, peer);
+  else totals_.count(wire::FrameStatus::Forged);  // not a session's, not a hello
+}
+
+void Sessions::handle(std::span<const std::uint8_t> d, wire::PeerId peer) {
+  try {
+    onDatagram(d, peer);
+  } catch (const std::exception& ex) {
+    spdlog::error("datagram from {} dropped: {}", transport_.peerName(peer), ex.what());
+    totals_.count(wire::FrameStatus::Malformed);
+  }
+}
+
+void Sessions::housekeeping() {
+  const auto now = Clock::now();
+  std::vector<std::uint64_t> idle;
+  for (auto& [id, s] : sessions_)
+    if (now - s.last_heard > std::chrono::duration<double>(cfg_.session_timeout_s)) idle.push_back(id);
+  for (auto id : idle) closeSession(id, "silent");
+  if (recent_nonces_.size() > 100000) recent_nonces_.clear();
+}
+
+}  // namespace ariadne::server

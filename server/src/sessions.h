@@ -1,0 +1,110 @@
+#pragma once
+// The server's sessions, on the network thread: the handshake (Hello → Welcome or Refused), each
+// session's secure link, poses answered at once, windows of the local channel pushed ahead of the
+// user, requests passed to the plan pool, silent sessions closed. The totals are the only state
+// other threads read (under their mutex).
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "ariadne.pb.h"
+#include "ariadne/guidance/mapping.h"
+#include "ariadne/server/server.h"
+#include "ariadne/wire/link.h"
+#include "ariadne/wire/transport.h"
+#include "plan_pool.h"
+
+namespace ariadne::server {
+
+using Clock = std::chrono::steady_clock;
+
+struct Session {
+  std::uint64_t id = 0;
+  wire::PeerId peer = 0;
+  wire::SecureLink link;
+  wire::Method method = wire::METHOD_CHANNELS;
+  Clock::time_point last_heard;
+  std::int32_t cell = -1;
+  // The window last sent.
+  std::uint64_t window_epoch = 0, window_no = 0;
+  bool window_sent = false;
+  std::vector<std::int32_t> chain;
+  std::vector<std::int32_t> ids;
+  Clock::time_point window_at;
+  std::uint64_t windows = 0;
+  // For the overview page.
+  std::string client_name, address;
+  Clock::time_point opened_at;
+  std::uint64_t poses = 0;
+  std::optional<double> rtt_ms, link_quality;  // as the client reports them
+};
+
+// Counters any thread may read.
+class Totals {
+ public:
+  template <class F>
+  void update(F&& f) {
+    std::lock_guard<std::mutex> l(m_);
+    f(t_);
+  }
+  ServerTotals get() const {
+    std::lock_guard<std::mutex> l(m_);
+    return t_;
+  }
+  void count(wire::FrameStatus st);  // a dropped datagram, by why
+
+ private:
+  mutable std::mutex m_;
+  ServerTotals t_;
+};
+
+class Sessions {
+ public:
+  Sessions(const Scene& scene, const std::string& scene_file, const ServerConfig& cfg, wire::ServerTransport& transport,
+           PlanPool& plans);
+
+  // One datagram: nothing a datagram does may stop the server.
+  void handle(std::span<const std::uint8_t> d, wire::PeerId peer);
+  // Every housekeeping round: silent sessions closed.
+  void housekeeping();
+
+  const std::map<std::uint64_t, Session>& all() const noexcept { return sessions_; }
+  Totals& totals() noexcept { return totals_; }
+  const Totals& totals() const noexcept { return totals_; }
+
+ private:
+  void onDatagram(std::span<const std::uint8_t> d, wire::PeerId peer);
+  void onHello(const wire::Envelope& e, wire::PeerId peer);
+  bool admissible(const wire::Hello& h, wire::PeerId peer, guidance::WorkspaceMapping& mapping);
+  void open(const wire::Hello& h, wire::PeerId peer, const guidance::WorkspaceMapping& mapping);
+  void closeSession(std::uint64_t id, const char* why);
+  void onSession(Session& s, const wire::Envelope& e);
+  void onPose(Session& s, const wire::Pose& p);
+  void onMoveObstacle(Session& s, const wire::MoveObstacle& m);
+  void onStats(Session& s);
+  void makeWindow(Session& s, const Snapshot& snap, std::int32_t cur);
+  void sendWindow(Session& s, const Snapshot& snap, std::int32_t cur, std::int64_t echo);
+  void send(Session& s, wire::Envelope& e, wire::Stream stream);
+  void refuse(wire::PeerId to, wire::RefusalCode code, const std::string& reason);
+  wire::SceneSummary summary(const guidance::WorkspaceMapping& mapping) const;
+
+  Scene scene_;
+  std::string scene_file_, scene_sha_;
+  ServerConfig cfg_;
+  wire::ServerTransport& transport_;
+  PlanPool& plans_;
+  wire::SecureLink handshake_;  // pre-shared key, no replay window: Hello, Welcome, Refused
+  std::map<std::uint64_t, Session> sessions_;
+  std::map<wire::PeerId, std::uint64_t> by_peer_;
+  std::set<std::string> recent_nonces_;
+  std::uint64_t next_id_ = 1;
+  Totals totals_;
+};
+
+}  // namespace ariadne::server

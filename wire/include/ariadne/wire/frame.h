@@ -1,0 +1,79 @@
+#pragma once
+// Datagram framing and authentication: envelope bytes, then an HMAC-SHA256 tag (OpenSSL) under a
+// pre-shared key or the session key derived from it; a sliding replay window per sender. The
+// network threads call these; none of it runs on the 1 kHz loop.
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "ariadne/wire/version.h"
+
+namespace ariadne::wire {
+
+using Key = std::array<std::uint8_t, 32>;
+
+// Reads a key file: the key as hex on one line (`openssl rand -hex 32 > key`), at least 16 bytes.
+// Throws InputError naming the file, line and problem.
+Key loadKeyFile(const std::string& path);
+// Parses hex; std::nullopt when it is not even-length hex of 16 to 64 bytes.
+std::optional<std::vector<std::uint8_t>> parseHex(const std::string& text);
+
+// The session key: HMAC(psk, "ariadne session" ‖ client nonce ‖ server nonce).
+Key sessionKey(const Key& psk, std::span<const std::uint8_t> client_nonce, std::span<const std::uint8_t> server_nonce);
+
+// HMAC-SHA256 under one key, keyed once: OpenSSL's one-shot HMAC() fetches the algorithm and
+// sets the key on every call, which costs more than the hash of a small datagram.
+class Hmac {
+ public:
+  explicit Hmac(const Key& key);
+  ~Hmac();
+  Hmac(Hmac&&) noexcept;
+  Hmac& operator=(Hmac&&) noexcept;
+  std::array<std::uint8_t, kTagBytes> tag(std::span<const std::uint8_t> data) const;
+
+ private:
+  struct Ctx;
+  std::unique_ptr<Ctx> ctx_;
+};
+
+// What became of a received datagram.
+enum class FrameStatus : std::uint8_t { Ok, Oversized, TooShort, Forged, Replayed, Malformed, VersionMismatch };
+const char* toString(FrameStatus s) noexcept;
+
+// Appends the tag of `bytes` under `key` (nullopt / nullptr: insecure mode, no tag).
+void seal(std::vector<std::uint8_t>& datagram, const std::optional<Key>& key);
+void seal(std::vector<std::uint8_t>& datagram, const Hmac* mac);
+// Checks size and tag; on Ok `payload` is the envelope bytes (without the tag).
+FrameStatus open(std::span<const std::uint8_t> datagram, const std::optional<Key>& key,
+                 std::span<const std::uint8_t>& payload);
+FrameStatus open(std::span<const std::uint8_t> datagram, const Hmac* mac, std::span<const std::uint8_t>& payload);
+
+// Accepts each sequence number once, within a window of the 64 below the highest seen
+// (IPsec-style). Older or repeated numbers are replays.
+class ReplayWindow {
+ public:
+  bool accept(std::uint64_t seq) noexcept;
+  std::uint64_t highest() const noexcept { return highest_; }
+  void reset() noexcept { highest_ = 0, bits_ = 0, any_ = false; }
+
+ private:
+  std::uint64_t highest_ = 0, bits_ = 0;
+  bool any_ = false;
+};
+
+// SHA-256 of a file's bytes (OpenSSL), as raw bytes: how a client checks its scene against the
+// server's. Empty when the file cannot be read.
+std::string sha256File(const std::string& path);
+
+// The key a tool runs with: the key file's, or none with --insecure. Throws std::invalid_argument
+// when both or neither are given (the message names --insecure), InputError for a bad file.
+std::optional<Key> keyOption(const std::string& key_file, bool insecure);
+
+// 16 bytes from the operating system's random source (OpenSSL RAND_bytes). Throws on failure.
+std::array<std::uint8_t, kNonceBytes> randomNonce();
+
+}  // namespace ariadne::wire

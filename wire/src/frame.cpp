@@ -1,0 +1,196 @@
+#include "ariadne/wire/frame.h"
+
+#include <openssl/crypto.h>
+#include <openssl/evp.h>
+#include <openssl/core_names.h>
+#include <openssl/hmac.h>
+#include <openssl/params.h>
+#include <openssl/rand.h>
+
+#include <cctype>
+#include <fstream>
+#include <stdexcept>
+
+#include "ariadne/common/error.h"
+
+namespace ariadne::wire {
+
+namespace {
+
+std::array<std::uint8_t, kTagBytes> tag(const std::uint8_t* key, std::size_t keyLen, const std::uint8_t* data,
+                                        std::size_t n) {
+  std::array<std::uint8_t, kTagBytes> out{};
+  unsigned int len = 0;
+  if (!HMAC(EVP_sha256(), key, int(keyLen), data, n, out.data(), &len) || len != kTagBytes)
+    throw std::runtime_error("HMAC-SHA256 failed in OpenSSL");
+  return out;
+}
+
+}  // namespace
+
+std::optional<std::vector<std::uint8_t>> parseHex(const std::string& text) {
+  if (text.size() % 2 != 0 || text.size() < 32 || text.size() > 128) return std::nullopt;
+  std::vector<std::uint8_t> out;
+  for (std::size_t i = 0; i < text.size(); i += 2) {
+    auto nibble = [](char c) -> int {
+      if (c >= '0' && c <= '9') return c - '0';
+      c = char(std::tolower(static_cast<unsigned char>(c)));
+      if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+      return -1;
+    };
+    const int hi = nibble(text[i]), lo = nibble(text[i + 1]);
+    if (hi < 0 || lo < 0) return std::nullopt;
+    out.push_back(std::uint8_t(hi * 16 + lo));
+  }
+  return out;
+}
+
+Key loadKeyFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, 0, "cannot read the key file");
+  std::string line;
+  std::getline(in, line);
+  while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back()))) line.pop_back();
+  const auto bytes = parseHex(line);
+  if (!bytes)
+    throw InputError(path, 1, "expected the key as 32 to 128 hex digits on one line (openssl rand -hex 32 > key)");
+  std::string rest;
+  while (std::getline(in, rest))
+    if (rest.find_first_not_of(" \t\r") != std::string::npos) throw InputError(path, 2, "the key file has more than one line");
+  // Keys of any accepted length are hashed to 32 bytes so that every key has the same shape.
+  Key key{};
+  unsigned int len = 0;
+  EVP_Digest(bytes->data(), bytes->size(), key.data(), &len, EVP_sha256(), nullptr);
+  return key;
+}
+
+Key sessionKey(const Key& psk, std::span<const std::uint8_t> client, std::span<const std::uint8_t> server) {
+  static constexpr char kLabel[] = "ariadne session";
+  std::vector<std::uint8_t> msg(kLabel, kLabel + sizeof(kLabel) - 1);
+  msg.insert(msg.end(), client.begin(), client.end());
+  msg.insert(msg.end(), server.begin(), server.end());
+  return tag(psk.data(), psk.size(), msg.data(), msg.size());
+}
+
+const char* toString(FrameStatus s) noexcept {
+  switch (s) {
+    case FrameStatus::Ok: return "ok";
+    case FrameStatus::Oversized: return "oversized";
+    case FrameStatus::TooShort: return "too short";
+    case FrameStatus::Forged: return "forged";
+    case FrameStatus::Replayed: return "replayed";
+    case FrameStatus::Malformed: return "malformed";
+    case FrameStatus::VersionMismatch: return "version mismatch";
+  }
+  return "?";
+}
+
+struct Hmac::Ctx {
+  EVP_MAC* mac = nullptr;
+  EVP_MAC_CTX* ctx = nullptr;
+  ~Ctx() {
+    EVP_MAC_CTX_free(ctx);
+    EVP_MAC_free(mac);
+  }
+};
+
+Hmac::Hmac(const Key& key) : ctx_(std::make_unique<Ctx>()) {
+  ctx_->mac = EVP_MAC_fetch(nullptr, "HMAC", nullptr);
+  if (ctx_->mac) ctx_->ctx = EVP_MAC_CTX_new(ctx_->mac);
+  char digest[] = "SHA256";
+  const OSSL_PARAM params[] = {OSSL_PARAM_construct_utf8_string(OSSL_MAC_PARAM_DIGEST, digest, 0), OSSL_PARAM_construct_end()};
+  if (!ctx_->ctx || EVP_MAC_init(ctx_->ctx, key.data(), key.size(), params) != 1)
+    throw std::runtime_error("HMAC-SHA256 is not available from OpenSSL");
+}
+Hmac::~Hmac() = default;
+Hmac::Hmac(Hmac&&) noexcept = default;
+Hmac& Hmac::operator=(Hmac&&) noexcept = default;
+
+std::array<std::uint8_t, kTagBytes> Hmac::tag(std::span<const std::uint8_t> data) const {
+  std::array<std::uint8_t, kTagBytes> out{};
+  std::size_t len = 0;
+  // A null key re-initialises with the key set at construction.
+  if (EVP_MAC_init(ctx_->ctx, nullptr, 0, nullptr) != 1 || EVP_MAC_update(ctx_->ctx, data.data(), data.size()) != 1 ||
+      EVP_MAC_final(ctx_->ctx, out.data(), &len, out.size()) != 1 || len != kTagBytes)
+    throw std::runtime_error("HMAC-SHA256 failed in OpenSSL");
+  return out;
+}
+
+void seal(std::vector<std::uint8_t>& d, const Hmac* mac) {
+  if (!mac) return;
+  const auto t = mac->tag(d);
+  d.insert(d.end(), t.begin(), t.end());
+}
+
+void seal(std::vector<std::uint8_t>& d, const std::optional<Key>& key) {
+  if (!key) return;
+  const Hmac mac(*key);
+  seal(d, &mac);
+}
+
+FrameStatus open(std::span<const std::uint8_t> d, const Hmac* mac, std::span<const std::uint8_t>& payload) {
+  if (d.size() > kMaxDatagram) return FrameStatus::Oversized;
+  if (!mac) {
+    payload = d;
+    return FrameStatus::Ok;
+  }
+  if (d.size() < kTagBytes + 1) return FrameStatus::TooShort;
+  const std::size_t n = d.size() - kTagBytes;
+  const auto t = mac->tag(d.first(n));
+  if (CRYPTO_memcmp(t.data(), d.data() + n, kTagBytes) != 0) return FrameStatus::Forged;
+  payload = d.first(n);
+  return FrameStatus::Ok;
+}
+
+FrameStatus open(std::span<const std::uint8_t> d, const std::optional<Key>& key, std::span<const std::uint8_t>& payload) {
+  if (!key) return open(d, static_cast<const Hmac*>(nullptr), payload);
+  const Hmac mac(*key);
+  return open(d, &mac, payload);
+}
+
+bool ReplayWindow::accept(std::uint64_t seq) noexcept {
+  if (!any_) {
+    any_ = true;
+    highest_ = seq;
+    bits_ = 1;
+    return true;
+  }
+  if (seq > highest_) {
+    const std::uint64_t shift = seq - highest_;
+    bits_ = shift >= 64 ? 1 : (bits_ << shift) | 1;
+    highest_ = seq;
+    return true;
+  }
+  const std::uint64_t back = highest_ - seq;
+  if (back >= 64) return false;
+  const std::uint64_t bit = 1ull << back;
+  if (bits_ & bit) return false;
+  bits_ |= bit;
+  return true;
+}
+
+std::string sha256File(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return {};
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  unsigned char md[32];
+  unsigned int n = 0;
+  EVP_Digest(bytes.data(), bytes.size(), md, &n, EVP_sha256(), nullptr);
+  return std::string(reinterpret_cast<char*>(md), n);
+}
+
+std::optional<Key> keyOption(const std::string& key_file, bool insecure) {
+  if (!key_file.empty() && insecure) throw std::invalid_argument("give --key-file or --insecure, not both");
+  if (key_file.empty() && !insecure)
+    throw std::invalid_argument("no --key-file: refusing unauthenticated sessions (give --insecure to allow them)");
+  if (insecure) return std::nullopt;
+  return loadKeyFile(key_file);
+}
+
+std::array<std::uint8_t, kNonceBytes> randomNonce() {
+  std::array<std::uint8_t, kNonceBytes> n{};
+  if (RAND_bytes(n.data(), int(n.size())) != 1) throw std::runtime_error("no random bytes from OpenSSL");
+  return n;
+}
+
+}  // namespace ariadne::wire
