@@ -22,10 +22,9 @@
 
 #include "ariadne.pb.h"
 #include "ariadne/haptic/loop.h"
-#include "ariadne/wire/dds_transport.h"
 #include "ariadne/wire/handshake.h"
 #include "ariadne/wire/link.h"
-#include "ariadne/wire/udp_transport.h"
+#include "ariadne/wire/transport.h"
 #include "ariadne/server/server.h"
 #include "loopback_socket.h"
 
@@ -53,6 +52,67 @@ struct Stats {
     return us[std::min(us.size() - 1, std::size_t(p * double(us.size())))];
   }
 };
+
+// The handshake as every peer makes it (wire/handshake.h), unnamed as the bench always said Hello.
+bool handshake(wire::ClientTransport& t, const std::optional<wire::Key>& key, wire::SecureLink& link) {
+  wire::SecureLink hs;
+  hs.setKey(key);
+  wire::HelloParams hp;
+  hp.client_name.clear();
+  wire::Envelope hello;
+  const wire::Nonce nonce = wire::makeHello(hp, hello);
+  t.send(wire::Stream::Control, hs.pack(hello));
+  std::uint8_t buf[65536];
+  wire::Answer welcome;
+  for (int k = 0; k < 50 && welcome.kind == wire::Answer::Kind::Ignored; ++k)
+    if (t.wait(100))
+      if (const std::size_t n = t.receive(buf)) welcome = wire::acceptWelcome({buf, n}, key, wire::kProtocolVersion, nonce);
+  if (welcome.kind != wire::Answer::Kind::Welcome) return false;
+  link.setKey(welcome.session_key);
+  link.setSession(welcome.session);
+  return true;
+}
+
+// One pose at q, timed until its heartbeat comes back; -1 when none did (lost or too late).
+double poseRoundTrip(wire::ClientTransport& t, wire::SecureLink& link, const Eigen::Vector3d& q) {
+  wire::Envelope e;
+  const std::int64_t t0 = now();
+  auto* p = e.mutable_pose();
+  p->set_device_time_ns(t0);
+  p->mutable_position()->set_x(q.x());
+  p->mutable_position()->set_y(q.y());
+  p->mutable_position()->set_z(q.z());
+  p->set_cell(-1);
+  p->set_has_window(true);  // do not ask for windows: time the answer alone
+  p->set_epoch(1);
+  t.send(wire::Stream::Pose, link.pack(e));
+  std::uint8_t buf[65536];
+  for (int tries = 0; tries < 64; ++tries) {
+    if (!t.wait(100)) break;
+    const std::size_t n = t.receive(buf);
+    if (n == 0) break;
+    wire::Envelope r;
+    if (link.unpack({buf, n}, r) == wire::FrameStatus::Ok && r.has_heartbeat() && r.heartbeat().device_time_ns() == t0)
+      return double(now() - t0) / 1e3;
+  }
+  return -1;
+}
+
+void print(Stats& bare, Stats& ariadneRtt, const std::string& transport, bool dds) {
+  const double b50 = bare.pct(0.5), a50 = ariadneRtt.pct(0.5);
+  if (!dds)
+    std::printf("bare UDP ping-pong (64 B)   : n %zu, p50 %.1f us, p99 %.1f us, max %.1f us\n", bare.us.size(), b50,
+                bare.pct(0.99), bare.us.empty() ? 0 : bare.us.back());
+  std::printf("pose -> answer over %s (server, HMAC): n %zu, p50 %.1f us, p99 %.1f us, max %.1f us\n", transport.c_str(),
+              ariadneRtt.us.size(), a50, ariadneRtt.pct(0.99), ariadneRtt.us.empty() ? 0 : ariadneRtt.us.back());
+  if (!dds) {
+    std::printf("p50 ratio: %.2f (target <= 1.5)\n", b50 > 0 ? a50 / b50 : 0.0);
+    std::printf("{\"bare_p50_us\": %.1f, \"bare_p99_us\": %.1f, \"pose_p50_us\": %.1f, \"pose_p99_us\": %.1f, \"ratio_p50\": %.3f}\n",
+                b50, bare.pct(0.99), a50, ariadneRtt.pct(0.99), b50 > 0 ? a50 / b50 : 0.0);
+  } else {  // the floor is ddsperf's, measured by scripts/bench_dds.sh
+    std::printf("{\"pose_p50_us\": %.1f, \"pose_p99_us\": %.1f}\n", a50, ariadneRtt.pct(0.99));
+  }
+}
 
 }  // namespace
 
@@ -95,35 +155,18 @@ int main(int argc, char** argv) {
   const Scene scene = loadScene(scenePath);
   server::PlanningServer srv(scene, scenePath, cfg);
   std::thread serving([&] { srv.run(stop); });
-  wire::DdsSettings ds;
-  ds.domain = domain;
-  const auto link_t = dds ? wire::makeDdsClient(scene.name, ds) : wire::makeUdpClient("127.0.0.1", srv.port());
+  const auto link_t = wire::makeClientTransport({cfg.transport.kind, "127.0.0.1", srv.port(), scene.name, domain});
   link_t->ready(5000);
   const int fd = loopbackUdpSocket(nullptr);  // the bare ping-pong's side
-  std::uint8_t buf[65536];
-  auto waitLink = [&](std::uint8_t* b, std::size_t cap) -> long {
-    if (!link_t->wait(100)) return -1;
-    return long(link_t->receive(std::span<std::uint8_t>(b, cap)));
-  };
-  // Handshake.
-  wire::SecureLink hs, link;
-  hs.setKey(cfg.key);
-  wire::HelloParams hp;
-  hp.client_name.clear();  // unnamed, as the bench always said Hello
-  wire::Envelope hello;
-  const wire::Nonce nonce = wire::makeHello(hp, hello);
-  link_t->send(wire::Stream::Control, hs.pack(hello));
-  wire::Answer welcome;
-  for (int k = 0; k < 50 && welcome.kind == wire::Answer::Kind::Ignored; ++k) {
-    const long n = waitLink(buf, sizeof buf);
-    if (n > 0) welcome = wire::acceptWelcome({buf, std::size_t(n)}, cfg.key, wire::kProtocolVersion, nonce);
-  }
-  if (welcome.kind != wire::Answer::Kind::Welcome) {
+  std::uint8_t buf[2048];
+  wire::SecureLink link;
+  if (!handshake(*link_t, cfg.key, link)) {
     std::fprintf(stderr, "bench_link: no welcome from the server\n");
+    stop = true;
+    serving.join();
+    echo.join();
     return 1;
   }
-  link.setKey(welcome.session_key);
-  link.setSession(welcome.session);
   std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the session's plan
 
   Stats bare, ariadneRtt;
@@ -144,46 +187,14 @@ int main(int argc, char** argv) {
     }
     for (int k = 0; k < block; ++k) {  // a pose in the start room, answered by a heartbeat
       pace();
-      wire::Envelope e;
-      const std::int64_t t0 = now();
-      auto* p = e.mutable_pose();
-      p->set_device_time_ns(t0);
-      p->mutable_position()->set_x(scene.init.x());
-      p->mutable_position()->set_y(scene.init.y());
-      p->mutable_position()->set_z(scene.init.z());
-      p->set_cell(-1);
-      p->set_has_window(true);  // do not ask for windows: time the answer alone
-      p->set_epoch(1);
-      const auto d = link.pack(e);
-      link_t->send(wire::Stream::Pose, d);
-      for (int tries = 0; tries < 64; ++tries) {
-        const long n = waitLink(buf, sizeof buf);
-        if (n <= 0) break;
-        wire::Envelope r;
-        if (link.unpack({buf, std::size_t(n)}, r) == wire::FrameStatus::Ok && r.has_heartbeat() &&
-            r.heartbeat().device_time_ns() == t0) {
-          ariadneRtt.us.push_back(double(now() - t0) / 1e3);
-          break;
-        }
-      }
+      const double us = poseRoundTrip(*link_t, link, scene.init);
+      if (us >= 0) ariadneRtt.us.push_back(us);
     }
   }
   stop = true;
   serving.join();
   echo.join();
-  const double b50 = bare.pct(0.5), a50 = ariadneRtt.pct(0.5);
-  if (!dds)
-    std::printf("bare UDP ping-pong (64 B)   : n %zu, p50 %.1f us, p99 %.1f us, max %.1f us\n", bare.us.size(), b50,
-                bare.pct(0.99), bare.us.empty() ? 0 : bare.us.back());
-  std::printf("pose -> answer over %s (server, HMAC): n %zu, p50 %.1f us, p99 %.1f us, max %.1f us\n", transport.c_str(),
-              ariadneRtt.us.size(), a50, ariadneRtt.pct(0.99), ariadneRtt.us.empty() ? 0 : ariadneRtt.us.back());
-  if (!dds) {
-    std::printf("p50 ratio: %.2f (target <= 1.5)\n", b50 > 0 ? a50 / b50 : 0.0);
-    std::printf("{\"bare_p50_us\": %.1f, \"bare_p99_us\": %.1f, \"pose_p50_us\": %.1f, \"pose_p99_us\": %.1f, \"ratio_p50\": %.3f}\n",
-                b50, bare.pct(0.99), a50, ariadneRtt.pct(0.99), b50 > 0 ? a50 / b50 : 0.0);
-  } else {  // the floor is ddsperf's, measured by scripts/bench_dds.sh
-    std::printf("{\"pose_p50_us\": %.1f, \"pose_p99_us\": %.1f}\n", a50, ariadneRtt.pct(0.99));
-  }
+  print(bare, ariadneRtt, transport, dds);
   close(fd);
   close(echoFd);
   return 0;
