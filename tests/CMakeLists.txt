@@ -20,6 +20,8 @@ ariadne_test(test_planner test_planner.cpp)
 ariadne_test(test_plan_cli test_plan_cli.cpp)
 ariadne_test(test_guidance test_guidance.cpp)
 ariadne_test(test_guidance_rt test_guidance_rt.cpp)
+ariadne_test(test_contact test_contact.cpp)
+target_link_libraries(test_contact PRIVATE ariadne::haptic)
 add_dependencies(test_plan_cli ariadne-plan)
 
 function(ariadne_haptic_test name)

@@ -49,6 +49,7 @@ Geometry makeGeometry(const Shape& s) {
 }  // namespace
 
 struct CollisionChecker::Impl {
+  fcl::CollisionResultd result;  // reused by every boolean query (see pairCollides)
   struct Part {
     std::unique_ptr<fcl::CollisionObjectd> object;
     Eigen::Isometry3d local;   // shape pose in its body
@@ -159,9 +160,15 @@ double pairDistance(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b) {
   return res.min_distance;  // 0 or negative when they overlap, depending on the pair
 }
 
-bool pairCollides(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b) {
-  fcl::CollisionRequestd req;
-  fcl::CollisionResultd res;
+// FCL's own GJK (not libccd, which allocates on every call), into a result whose contact list
+// keeps its capacity: a boolean query allocates nothing, so the 1 kHz loop may ask it.
+bool pairCollides(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, fcl::CollisionResultd& res) {
+  static const fcl::CollisionRequestd req = [] {
+    fcl::CollisionRequestd r;
+    r.gjk_solver_type = fcl::GST_INDEP;
+    return r;
+  }();
+  res.clear();
   return fcl::collide(a, b, req, res) > 0;
 }
 
@@ -218,6 +225,8 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
     }
     impl_->bodyParts.emplace_back(first, impl_->obstacles.size());
   }
+  // A first hit gives the reused result its contact capacity here, not on the loop's first contact.
+  if (!impl_->robot.empty()) pairCollides(impl_->robot[0].object.get(), impl_->robot[0].object.get(), impl_->result);
 }
 
 CollisionChecker::~CollisionChecker() = default;
@@ -241,7 +250,7 @@ bool CollisionChecker::inCollision(const Eigen::Vector3d& qIn) {
           }
           const auto& o = impl_->obstacles[k];
           // Two unrotated boxes whose bounding boxes touch do collide: no narrow phase needed.
-          return (r.aligned && o.aligned) || pairCollides(r.object.get(), o.object.get());
+          return (r.aligned && o.aligned) || pairCollides(r.object.get(), o.object.get(), impl_->result);
         }))
       return true;
   }
@@ -283,11 +292,11 @@ CollisionChecker::Proximity CollisionChecker::proximity(const Eigen::Vector3d& q
       const auto& part = impl_->obstacles[k];
       auto* o = part.object.get();
       const bool boxes = r.aligned && part.aligned;  // unrotated boxes: their bounding boxes decide
-      if (overlapping && (boxes || pairCollides(r.object.get(), o))) return colliding = true;
+      if (overlapping && (boxes || pairCollides(r.object.get(), o, impl_->result))) return colliding = true;
       // Once one pair is nearer than radius, only a collision can still change the answer.
       if (!near) {
         if (boxes && g.object) near = g.object->getAABB().overlap(o->getAABB());
-        else near = g.object ? pairCollides(g.object.get(), o) : pairDistance(r.object.get(), o) < radius;
+        else near = g.object ? pairCollides(g.object.get(), o, impl_->result) : pairDistance(r.object.get(), o) < radius;
       }
       return false;
     });

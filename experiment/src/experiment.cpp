@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "ariadne/haptic/contact.h"
 #include "ariadne/haptic/hand.h"
 #include "ariadne/haptic/loop.h"
 #include "ariadne/planner/model.h"
@@ -189,6 +190,70 @@ guidance::GuidanceMethod* Experiment::method(Method m) noexcept {
   return nullptr;
 }
 
+namespace {
+// One trial's loop body: the simulated hand on the simulated device, the method's guidance and,
+// with contact on, the proxy that keeps the robot the user sees out of the obstacles. Everything
+// is prepared before the loop; tick() allocates nothing, takes no lock and never throws.
+struct TrialBody {
+  const ExperimentConfig& cfg;
+  const Scene& scene;
+  const guidance::WorkspaceMapping& mapping;
+  CollisionChecker& checker;
+  haptic::SimulatedOperator& person;
+  haptic::SimulatedDevice& device;
+  guidance::GuidanceRenderer& renderer;
+  haptic::ContactRenderer* contact;  // nullptr: contact off, the paper's condition
+  TrialResult& r;
+  double goal_tol;
+  std::vector<Vec3>& inside;  // colliding configurations (contact off), for the penetration depth
+  haptic::ContactEpisodes contacts{cfg.episode_gap_s};
+  double next_log = 0;
+  Vec3 prev = scene.init;
+
+  haptic::TickResult tick(double t, double dt) noexcept {
+    Vec3 p, v;
+    device.position(p);
+    device.velocity(v);
+    const Vec3 qd = mapping.toScene(p), vq = mapping.velocityToScene(v);
+    Vec3 fc = Vec3::Zero();  // contact force, device frame
+    if (contact) fc = contact->update(qd, v, dt);
+    // The robot the user sees: the proxy with contact on, the device's own position without.
+    const Vec3 q = contact ? contact->proxy() : qd;
+    bool colliding;
+    if (contact) {
+      colliding = contact->state() == haptic::ContactState::Touching || checker.inCollision(q);
+      r.max_penetration_m = std::max(r.max_penetration_m, contact->depth());
+    } else {
+      colliding = checker.inCollision(q);
+      // Depths are found after the loop: an exit search costs hundreds of collision checks.
+      if (colliding && inside.size() < inside.capacity()) inside.push_back(q);
+    }
+    if (contacts.update(colliding, dt) && r.collision_marks.size() < kMaxMarks) r.collision_marks.push_back(q);
+    r.collisions = contacts.count();
+    const Vec3 f = mapping.forceToDevice(renderer.render(q, vq, dt, fc / mapping.force_scale));
+    device.setForce(f);
+    r.peak_force_n = std::max(r.peak_force_n, device.motorForce().norm());
+    haptic::stepSimulatedHand(device, person, p, v, colliding, dt, contact ? mapping.toDevice(q) : p);
+
+    r.path_length_m += (q - prev).head(scene.dim).norm();
+    prev = q;
+    if (t >= next_log && r.trajectory.size() + 1 < r.trajectory.capacity()) {
+      r.trajectory.push_back(q);
+      r.forces.push_back(device.motorForce());
+      r.states.push_back(renderer.lastTick().state);
+      next_log += 1.0 / cfg.log_rate_hz;
+    }
+    r.time_s = t;
+    if ((q - scene.goal).head(scene.dim).norm() <= goal_tol) {
+      r.completed = true;
+      r.trajectory.push_back(q);  // the reserve keeps room for this last sample
+      return haptic::TickResult::Stop;
+    }
+    return haptic::TickResult::Continue;
+  }
+};
+}  // namespace
+
 TrialResult Experiment::run(Method m, int trial, Time time) {
   if (m == Method::Path && !have_path_) throw std::logic_error("method path was not prepared");
   if ((m == Method::Balls || m == Method::Channels) && !have_channel_) throw std::logic_error("no channel");
@@ -207,55 +272,26 @@ TrialResult Experiment::run(Method m, int trial, Time time) {
   renderer.select(gm);
   operator_->reset(splitmix(cfg_.seed ^ splitmix(std::uint64_t(trial))));
 
-  const Eigen::AlignedBox3d rb = checker_->robotBox();
-  double radius = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < scene_.dim; ++a) radius = std::min(radius, rb.sizes()[a] / 2);
+  const double radius = robotRadius();
   const double depthStep = radius / 8, depthTol = radius * 1e-3;
-  const double logEvery = 1.0 / cfg_.log_rate_hz;
   const std::size_t logCap = std::size_t(cfg_.time_limit_s * cfg_.log_rate_hz) + 4;
   r.trajectory.reserve(logCap);
   r.forces.reserve(logCap);
   r.states.reserve(logCap);
   r.collision_marks.reserve(kMaxMarks);
-  double nextLog = 0;
-  haptic::ContactEpisodes contacts(cfg_.episode_gap_s);
-  Vec3 prev = scene_.init;
-  const int dim = scene_.dim;
+  haptic::ContactRenderer contact;
+  if (cfg_.contact) {
+    contact.configure(cfg_.device.caps, mapping_, radius, cfg_.contact_params);
+    contact.prepare(*checker_);
+    contact.reset(checker_.get(), scene_.init);
+  }
 
   const auto maxTicks = std::uint64_t(std::ceil(cfg_.time_limit_s * 1e9 / double(cfg_.period_ns)));
-  std::vector<Vec3> inside;  // colliding configurations, for the penetration depth
-  inside.reserve(std::min<std::size_t>(maxTicks, 1u << 16));
-  auto body = [&](std::uint64_t, double t, double dt) {
-    Vec3 p, v;
-    device.position(p);
-    device.velocity(v);
-    const Vec3 q = mapping_.toScene(p), vq = mapping_.velocityToScene(v);
-    const bool colliding = checker_->inCollision(q);
-    // Depths are found after the loop: an exit search costs hundreds of collision checks.
-    if (colliding && inside.size() < inside.capacity()) inside.push_back(q);
-    if (contacts.update(colliding, dt) && r.collision_marks.size() < kMaxMarks) r.collision_marks.push_back(q);
-    r.collisions = contacts.count();
-    const Vec3 f = mapping_.forceToDevice(renderer.render(q, vq, dt));
-    device.setForce(f);
-    r.peak_force_n = std::max(r.peak_force_n, device.motorForce().norm());
-    haptic::stepSimulatedHand(device, *operator_, p, v, colliding, dt);
-
-    r.path_length_m += (q - prev).head(dim).norm();
-    prev = q;
-    if (t >= nextLog && r.trajectory.size() + 1 < r.trajectory.capacity()) {
-      r.trajectory.push_back(q);
-      r.forces.push_back(device.motorForce());
-      r.states.push_back(renderer.lastTick().state);
-      nextLog += logEvery;
-    }
-    r.time_s = t;
-    if ((q - scene_.goal).head(dim).norm() <= goal_tol_) {
-      r.completed = true;
-      r.trajectory.push_back(q);  // the reserve keeps room for this last sample
-      return haptic::TickResult::Stop;
-    }
-    return haptic::TickResult::Continue;
-  };
+  std::vector<Vec3> inside;
+  if (!cfg_.contact) inside.reserve(std::min<std::size_t>(maxTicks, 1u << 16));
+  TrialBody b{cfg_,    scene_, mapping_, *checker_, *operator_, device, renderer, cfg_.contact ? &contact : nullptr,
+              r,       goal_tol_, inside};
+  auto body = [&](std::uint64_t, double t, double dt) { return b.tick(t, dt); };
   if (time == Time::Simulated) {
     haptic::SimClock clock;
     haptic::runDeadlineLoop(clock, cfg_.period_ns, maxTicks, body, r.loop);
@@ -270,6 +306,13 @@ TrialResult Experiment::run(Method m, int trial, Time time) {
   return r;
 }
 
+double Experiment::robotRadius() const {
+  const Eigen::AlignedBox3d rb = checker_->robotBox();
+  double radius = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < scene_.dim; ++a) radius = std::min(radius, rb.sizes()[a] / 2);
+  return radius;
+}
+
 nlohmann::json resultsJson(const Experiment& e, const std::vector<MethodSummary>& rows) {
   nlohmann::json j;
   j["scene"] = e.scene().name;
@@ -277,6 +320,7 @@ nlohmann::json resultsJson(const Experiment& e, const std::vector<MethodSummary>
   j["goal_tolerance_m"] = e.goalTolerance();
   j["workspace_scale"] = e.mapping().scale;
   j["operator_route_found"] = e.op().routeFound();
+  j["contact"] = e.config().contact;
   auto arr = nlohmann::json::array();
   for (const auto& s : rows)
     arr.push_back({{"method", toString(s.method)},

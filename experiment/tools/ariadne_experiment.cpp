@@ -33,6 +33,11 @@ int main(int argc, char** argv) {
   app.add_option("--time-limit", cfg.time_limit_s, "seconds of simulated time a trial may take")
       ->check(CLI::PositiveNumber)->capture_default_str();
   std::string operatorFile;
+  std::string contact = "off";
+  app.add_option("--contact", contact, "contact forces from the obstacles: on (a proxy keeps the robot out of them) or "
+                                       "off (the papers' condition: obstacles are only counted)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
   app.add_option("--operator", operatorFile, "YAML file of simulated-operator parameters (docs/experiment.md)");
   app.add_option("--goal-tolerance", cfg.goal_tolerance, "goal reached within this many scene metres (0: 1 % of the scene)")
       ->check(CLI::NonNegativeNumber)->capture_default_str();
@@ -53,6 +58,7 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   }
   cfg.seed = seed;
+  cfg.contact = contact == "on";
   try {
     if (!operatorFile.empty()) cfg.op = ariadne::haptic::OperatorParams::load(operatorFile, cfg.op);
     const ariadne::Scene scene = ariadne::loadScene(scenePath);

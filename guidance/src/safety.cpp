@@ -35,6 +35,10 @@ void ForceFilter::configure(const DeviceCapabilities& caps, double ramp_s) {
 void ForceFilter::engage() noexcept { since_engage_ = 0; }
 
 Eigen::Vector3d ForceFilter::apply(const Eigen::Vector3d& force, double dt) noexcept {
+  return apply(force, Eigen::Vector3d::Zero(), dt);
+}
+
+Eigen::Vector3d ForceFilter::apply(const Eigen::Vector3d& force, const Eigen::Vector3d& unramped, double dt) noexcept {
   flags_ = kFilterNone;
   if (!(dt > 0) || !std::isfinite(dt)) dt = 0;
   Eigen::Vector3d f = force;
@@ -49,6 +53,8 @@ Eigen::Vector3d ForceFilter::apply(const Eigen::Vector3d& force, double dt) noex
     f *= s * s * (3 - 2 * s);
     flags_ |= kFilterRamping;
   }
+  if (unramped.allFinite()) f += unramped;
+  else flags_ |= kFilterNonFinite;
   const double n = f.norm();
   if (n > max_force_) {
     f *= max_force_ / n;
@@ -98,9 +104,10 @@ void GuidanceRenderer::select(GuidanceMethod* method) noexcept {
   filter_.engage();
 }
 
-Eigen::Vector3d GuidanceRenderer::render(const Eigen::Vector3d& q, const Eigen::Vector3d& v, double dt) noexcept {
+Eigen::Vector3d GuidanceRenderer::render(const Eigen::Vector3d& q, const Eigen::Vector3d& v, double dt,
+                                         const Eigen::Vector3d& contact, double gain) noexcept {
   tick_ = method_ ? method_->tick(q, v) : GuidanceTick{};
-  return filter_.apply(tick_.force, dt);
+  return filter_.apply(tick_.force * gain, contact, dt);
 }
 
 }  // namespace ariadne::guidance

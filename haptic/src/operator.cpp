@@ -387,7 +387,12 @@ void SimulatedOperator::reset(std::uint64_t seed) noexcept {
 }
 
 Vec3 SimulatedOperator::handForce(double dt, const Vec3& p, const Vec3& v, const Vec3& felt, bool colliding) noexcept {
-  if (!(dt > 0) || !std::isfinite(dt) || !p.allFinite() || !v.allFinite()) return Vec3::Zero();
+  return handForce(dt, p, v, felt, colliding, p);
+}
+
+Vec3 SimulatedOperator::handForce(double dt, const Vec3& p, const Vec3& v, const Vec3& felt, bool colliding,
+                                  const Vec3& seen) noexcept {
+  if (!(dt > 0) || !std::isfinite(dt) || !p.allFinite() || !v.allFinite() || !seen.allFinite()) return Vec3::Zero();
   const Vec3 feltOk = felt.allFinite() ? felt : Vec3::Zero();
   // What the person sees: a collision starts caution once the reaction time has passed.
   if (colliding && !was_colliding_) since_collision_ = 0;
@@ -405,8 +410,10 @@ Vec3 SimulatedOperator::handForce(double dt, const Vec3& p, const Vec3& v, const
   const Vec3 toAim = aim - target_;
   const double gap = toAim.norm();
   if (gap > 0) target_ += toAim * (std::min(gap, speed * dt) / gap);
-  const Vec3 leash = target_ - p;
-  if (leash.norm() > p_.lead) target_ = p + leash * (p_.lead / leash.norm());
+  // The leash holds the target near where the person sees the robot (held by a wall, that is
+  // not where the hand has pushed the stylus).
+  const Vec3 leash = target_ - seen;
+  if (leash.norm() > p_.lead) target_ = seen + leash * (p_.lead / leash.norm());
   if (dim_ == 2) target_.z() = 0;
   const Vec3 targetVel = (target_ - before) / dt;
 

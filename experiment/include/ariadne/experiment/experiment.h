@@ -14,6 +14,7 @@
 #include "ariadne/guidance/channel_guidance.h"
 #include "ariadne/guidance/path_guidance.h"
 #include "ariadne/guidance/renderer.h"
+#include "ariadne/haptic/contact.h"
 #include "ariadne/haptic/loop.h"
 #include "ariadne/haptic/operator.h"
 #include "ariadne/haptic/sim_device.h"
@@ -42,6 +43,11 @@ struct ExperimentConfig {
   std::uint64_t seed = 1;
   double prm_time_s = 10;        // budget for method 1's roadmap
   double path_clearance = 0.5;   // method 1's path keeps this many robot radii from obstacles
+  // Contact forces from the virtual environment: a proxy keeps the robot the user sees on the
+  // free side of every surface, and the hand feels the wall. Off: the papers' condition, where
+  // obstacles are only counted.
+  bool contact = false;  // off until the guidance keeps clearance too (docs/guidance.md, Contact)
+  haptic::ContactParams contact_params;
 };
 
 struct TrialResult {
@@ -52,7 +58,9 @@ struct TrialResult {
   double time_s = 0;             // to the goal, or the time limit
   int samples = 0;               // logged trajectory samples until the end of the trial
   double path_length_m = 0;      // scene metres travelled by the robot
-  double max_penetration_m = 0;  // deepest exit depth over the trial, scene metres
+  // Deepest penetration, scene metres: with contact on, how far the device went beyond the
+  // proxy; off, the robot's exit depth from the obstacles.
+  double max_penetration_m = 0;
   double peak_force_n = 0;       // largest force sent to the device, newtons
   std::uint64_t ticks = 0;
   haptic::LoopStats loop;        // deadlines, overruns and lateness (all zero in simulated time)
@@ -107,9 +115,11 @@ class Experiment {
   const guidance::WorkspaceMapping& mapping() const noexcept { return mapping_; }
   const guidance::GuidanceGains& sceneGains() const noexcept { return gains_; }
   double goalTolerance() const noexcept { return goal_tol_; }
+  const ExperimentConfig& config() const noexcept { return cfg_; }
 
  private:
   guidance::GuidanceMethod* method(Method m) noexcept;
+  double robotRadius() const;  // the smallest half-extent of the robot's box, scene metres
 
   Scene scene_;
   ExperimentConfig cfg_;

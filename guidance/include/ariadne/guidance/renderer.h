@@ -19,8 +19,10 @@ class GuidanceRenderer {
   // Real-time safe. The same guidance on new data (a new window of cells): no engage ramp, the
   // rate limit smooths the change. From no method it engages as select() does.
   void replace(GuidanceMethod* method) noexcept;
-  // Real-time safe: tick, then saturate, rate-limit and finite-check.
-  Vec3 render(const Vec3& q, const Vec3& v, double dt) noexcept;
+  // Real-time safe: tick, then saturate, rate-limit and finite-check. The method's force is
+  // scaled by `gain` (the link watchdog's fade) and ramped on engaging; `contact` (scene
+  // newtons, from the virtual environment) adds after the ramp, before the limits.
+  Vec3 render(const Vec3& q, const Vec3& v, double dt, const Vec3& contact = Vec3::Zero(), double gain = 1.0) noexcept;
   const GuidanceTick& lastTick() const noexcept { return tick_; }
   std::uint8_t lastFlags() const noexcept { return filter_.lastFlags(); }
   GuidanceMethod* method() const noexcept { return method_; }

@@ -51,6 +51,9 @@ class ForceFilter {
   // Filters a force for a tick of length dt seconds. Never returns NaN, never exceeds max_force,
   // never changes faster than max_force_rate.
   Eigen::Vector3d apply(const Eigen::Vector3d& force, double dt) noexcept;
+  // The same with a force that bypasses the engage ramp but not the limits: contact with the
+  // virtual environment, which must be felt at once however guidance is engaging.
+  Eigen::Vector3d apply(const Eigen::Vector3d& force, const Eigen::Vector3d& unramped, double dt) noexcept;
   std::uint8_t lastFlags() const noexcept { return flags_; }
   const Eigen::Vector3d& last() const noexcept { return last_; }
 

@@ -30,5 +30,8 @@ class ContactEpisodes {
 // safe: no allocation, no lock, no throw.
 void stepSimulatedHand(SimulatedDevice& device, SimulatedOperator& person, const Vec3& p, const Vec3& v,
                        bool colliding, double dt) noexcept;
+// The same where the person sees the robot at `seen` (device frame): the contact proxy.
+void stepSimulatedHand(SimulatedDevice& device, SimulatedOperator& person, const Vec3& p, const Vec3& v,
+                       bool colliding, double dt, const Vec3& seen) noexcept;
 
 }  // namespace ariadne::haptic

@@ -81,6 +81,9 @@ class SimulatedOperator {
   // the reaction time). Real-time safe: no allocation, no lock, no throw; non-finite inputs give
   // a zero force.
   Vec3 handForce(double dt, const Vec3& p, const Vec3& v, const Vec3& felt, bool colliding) noexcept;
+  // The same where the person sees the robot at `seen` (device frame), not at the stylus: with
+  // contact forces the proxy is held on the free side of a wall the hand pushes into.
+  Vec3 handForce(double dt, const Vec3& p, const Vec3& v, const Vec3& felt, bool colliding, const Vec3& seen) noexcept;
 
   // The route the person would take from init (scene), for pictures.
   const std::vector<Vec3>& routeScene() const noexcept { return route_scene_; }
