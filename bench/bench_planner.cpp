@@ -62,6 +62,36 @@ std::size_t smallestObstacle(CollisionChecker& c, std::size_t n) {
   return best;
 }
 
+// Every harmonic-function method on one decomposition of the scene: time, stalled cells,
+// iterations; `factor_nnz` gets the LDLᵀ factor's size with extended floats.
+nlohmann::json harmonicMethods(const Scene& scene, std::size_t& factor_nnz) {
+  KauthamPlanner p(scene);
+  p.solve();
+  std::vector<std::uint8_t> passable(p.decomposition().leafCount());
+  for (std::size_t i = 0; i < passable.size(); ++i) passable[i] = p.passable(static_cast<std::int32_t>(i));
+  nlohmann::json methods = nlohmann::json::object();
+  for (auto m : {HarmonicMethod::Ldlt, HarmonicMethod::LdltXFloat, HarmonicMethod::LdltLongDouble, HarmonicMethod::LdltDouble,
+                 HarmonicMethod::GaussSeidel, HarmonicMethod::Sor, HarmonicMethod::LogGaussSeidel}) {
+    HarmonicOptions o;
+    o.method = m;
+    o.max_sweeps = 5000;
+    HarmonicFunction hf(o);
+    std::vector<double> U;
+    const auto t0 = std::chrono::steady_clock::now();
+    hf.setup(p.decomposition(), passable);
+    hf.solve(p.goalCell(), U);
+    const double ms = msSince(t0);
+    const auto stalled = HarmonicFunction::stalledCells(p.decomposition(), passable, U, p.goalCell());
+    methods[toString(m)] = {{"ms", ms},
+                            {"stalled_cells", stalled},
+                            {"iterations", hf.stats().iterations},
+                            {"converged", hf.stats().converged},
+                            {"factor_nonzeros", hf.stats().factor_nonzeros}};
+    if (o.method == HarmonicMethod::LdltXFloat) factor_nnz = hf.stats().factor_nonzeros;
+  }
+  return methods;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -88,7 +118,6 @@ int main(int argc, char** argv) {
 
     Sample cold, goalMove, obstacleMove, rrt, prm;
     PlanStats stats;
-    std::size_t factorNnz = 0;
     // The peers run in turn with the Kautham planner, so a noisy spell hits all of them alike.
     RoadmapPlanner rrtPeer(scene, RoadmapKind::RrtConnect), prmPeer(scene, RoadmapKind::Prm);
     for (int r = 0; r < runs; ++r) {
@@ -135,35 +164,9 @@ int main(int argc, char** argv) {
     row["warm_obstacle"] = obstacleMove.json();
 
     // Harmonic function methods on one decomposition.
-    {
-      KauthamPlanner p(scene);
-      p.solve();
-      std::vector<std::uint8_t> passable(p.decomposition().leafCount());
-      for (std::size_t i = 0; i < passable.size(); ++i) passable[i] = p.passable(static_cast<std::int32_t>(i));
-      nlohmann::json methods = nlohmann::json::object();
-      for (auto m : {HarmonicMethod::Ldlt, HarmonicMethod::LdltXFloat, HarmonicMethod::LdltLongDouble, HarmonicMethod::LdltDouble,
-                     HarmonicMethod::GaussSeidel, HarmonicMethod::Sor, HarmonicMethod::LogGaussSeidel}) {
-        HarmonicOptions o;
-        o.method = m;
-        o.max_sweeps = 5000;
-        HarmonicFunction hf(o);
-        std::vector<double> U;
-        const auto t0 = std::chrono::steady_clock::now();
-        hf.setup(p.decomposition(), passable);
-        hf.solve(p.goalCell(), U);
-        const double ms = msSince(t0);
-        const auto stalled = HarmonicFunction::stalledCells(p.decomposition(), passable, U, p.goalCell());
-        methods[toString(m)] = {{"ms", ms},
-                                {"stalled_cells", stalled},
-                                {"iterations", hf.stats().iterations},
-                                {"converged", hf.stats().converged},
-                                {"factor_nonzeros", hf.stats().factor_nonzeros}};
-        // Goal move with the factor kept: one more solve.
-        if (o.method == HarmonicMethod::LdltXFloat) factorNnz = hf.stats().factor_nonzeros;
-      }
-      row["hf_methods"] = methods;
-      row["hf_factor_nonzeros"] = factorNnz;
-    }
+    std::size_t factorNnz = 0;
+    row["hf_methods"] = harmonicMethods(scene, factorNnz);
+    row["hf_factor_nonzeros"] = factorNnz;
 
     row["rrtconnect"] = rrt.json();
     row["prm"] = prm.json();
