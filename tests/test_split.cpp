@@ -45,6 +45,26 @@ TEST_P(SplitSystem, MazeCompletedByTheSimulatedOperatorWithoutCollisions) {
   EXPECT_NE(s.proc->output().find("stopped: sessions 1"), std::string::npos) << s.proc->output();
 }
 
+// Unguided, the simulated person walks into the maze's walls: with contact on the proxy holds the
+// robot on the free side and the hand feels the walls (the only force method none renders);
+// the device never goes far beyond the proxy.
+TEST_P(SplitSystem, WithContactTheWallsHoldTheUnguidedRobotAndTheHandFeelsThem) {
+  Server s(transport(), "contact");
+  ASSERT_TRUE(s.up) << s.proc->output();
+  const std::string report = reportPath("contact");
+  auto argv = clientArgs(s, {"--method", "none", "--contact", "on", "--until-goal", "--seconds", "60", "--json", report});
+  argv[4] = kConfigs + "/operators/hurried.yaml";  // grazes the corners: the hand meets the walls
+  Process c(argv, (tempDir() / ("client-" + s.transport + "-contact.log")).string());
+  ASSERT_EQ(c.wait(90), 0) << c.output();
+  const auto j = readJson(report);
+  EXPECT_TRUE(j["completed"].get<bool>()) << j.dump(2);
+  EXPECT_TRUE(j["contact"].get<bool>());
+  EXPECT_GE(j["collisions"].get<int>(), 1) << "the unguided run touched no wall: the test saw no contact";
+  EXPECT_GT(j["peak_force_n"].get<double>(), 0.1) << "method none with contact: only walls push, and none did";
+  EXPECT_GT(j["max_penetration_m"].get<double>(), 0.0);
+  EXPECT_LT(j["max_penetration_m"].get<double>(), 0.02) << j.dump(2);
+}
+
 TEST_P(SplitSystem, SessionsAtOnceEachWithItsOwnMethod) {
   Server s(transport(), "three");
   ASSERT_TRUE(s.up) << s.proc->output();

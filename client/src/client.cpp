@@ -60,7 +60,7 @@ nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
   haptic::LoopStats stats;
   handoff.loop_start_ns = clock.now();
   handoff.watchdog.heard(handoff.loop_start_ns);  // setup took time; the link was fine at the handshake
-  WorldThread world(scene, mapping, cfg_.op, handoff.worlds);
+  WorldThread world(scene, mapping, cfg_.op, handoff.worlds, loop.contact());
   world.start();  // stopped and joined by its destructor however run() leaves
   std::atomic<bool> netStop{false};
   std::thread net([&] { link_->serve(handoff, world, view_.get(), gains, netStop); });

@@ -1,6 +1,7 @@
 #include "guidance_loop.h"
 
 #include <algorithm>
+#include <limits>
 
 #include "ariadne/guidance/mapping.h"
 
@@ -29,6 +30,14 @@ GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const gu
   checker_ = h_.worlds.front().checker.get();
   op_->reset(cfg.seed);
   renderer_.configure(dp_.caps, gains, 0.5, mapping);
+  if (cfg.contact) {
+    const Eigen::AlignedBox3d rb = checker_->robotBox();
+    double radius = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < scene.dim; ++a) radius = std::min(radius, rb.sizes()[a] / 2);
+    contact_.configure(dp_.caps, mapping, radius, cfg.contact_params);
+    contact_.prepare(*checker_);
+    contact_.reset(checker_, scene.init);
+  }
   h_.watchdog.configure(cfg.watchdog);
   const double longest = guidance::sceneExtent(scene.lo, scene.hi, scene.dim);
   tol_ = cfg.goal_tolerance > 0 ? cfg.goal_tolerance : 0.01 * longest;
@@ -111,14 +120,20 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt) n
     op_ = h_.worlds.front().op.get();
     checker_ = h_.worlds.front().checker.get();
     op_->resume(p, cfg_.seed + bundles_taken_);
+    if (cfg_.contact) contact_.setWorld(checker_);
     ++f_.worlds_taken;
   }
-  const Vec3 q = mapping_.toScene(p), vq = mapping_.velocityToScene(v);
+  const Vec3 qd = mapping_.toScene(p), vq = mapping_.velocityToScene(v);
+  // With contact on, the robot the user sees is the proxy, held on the free side of the walls.
+  const Vec3 fc = cfg_.contact ? contact_.update(qd, v, dt) : Vec3::Zero();
+  const Vec3 q = cfg_.contact ? contact_.proxy() : qd;
+  if (cfg_.contact) f_.max_penetration_m = std::max(f_.max_penetration_m, contact_.depth());
   const double gain = h_.watchdog.update(clock_.now(), dt);
   f_.min_gain = std::min(f_.min_gain, gain);
   // Method none renders nothing, so a quiet link has nothing to fade and adds no damping.
   const double damping = guides_ ? h_.watchdog.damping() : 0.0;
-  Vec3 f = mapping_.forceToDevice(renderer_.render(q, vq, dt)) * gain - damping * v;
+  // Guidance (faded by the watchdog) and contact add before the one filter.
+  Vec3 f = mapping_.forceToDevice(renderer_.render(q, vq, dt, fc / mapping_.force_scale, gain)) - damping * v;
   if (!f.allFinite()) f.setZero();
   const double n = f.norm();
   if (n > dp_.caps.max_force) f *= dp_.caps.max_force / n;
@@ -133,10 +148,11 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt) n
   }
   publishPose(clock_.now(), q, vq);
   // The simulated hand, and the collision check of the report.
-  const bool colliding = checker_->inCollision(q);
+  const bool colliding =
+      (cfg_.contact && contact_.state() == haptic::ContactState::Touching) || checker_->inCollision(q);
   contacts_.update(colliding, dt);
   f_.collisions = contacts_.count();
-  if (!mouse_) haptic::stepSimulatedHand(device_, *op_, p, v, colliding, dt);
+  if (!mouse_) haptic::stepSimulatedHand(device_, *op_, p, v, colliding, dt, mapping_.toDevice(q));
   if (view_ && (tick % 16 == 0)) publishView(tick, t, q, f, gain);
   if (!f_.completed && guidance::sceneNorm(q - f_.goal, scene_.dim) <= tol_) {
     f_.completed = true;

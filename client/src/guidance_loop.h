@@ -7,6 +7,7 @@
 
 #include "ariadne/client/client.h"
 #include "ariadne/guidance/renderer.h"
+#include "ariadne/haptic/contact.h"
 #include "ariadne/haptic/hand.h"
 #include "ariadne/haptic/loop.h"
 #include "ariadne/haptic/sim_device.h"
@@ -19,6 +20,7 @@ namespace ariadne::client {
 struct LoopFigures {
   int collisions = 0;
   bool completed = false;
+  double max_penetration_m = 0;  // contact on: the deepest the device went beyond the proxy (scene m)
   double completed_at_s = 0, peak_force_n = 0, min_gain = 1;
   double max_return_step_n = 0;  // the largest tick-to-tick force change while guidance returns
   std::uint64_t out_of_window_ticks = 0, guided_ticks = 0;  // ticks the user was outside the cached cells
@@ -33,6 +35,8 @@ class GuidanceLoop {
   GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const guidance::WorkspaceMapping& mapping,
                const guidance::GuidanceGains& gains, Handoff& handoff, ClientView* view);
   double maxForce() const noexcept { return dp_.caps.max_force; }
+  // The contact renderer the world thread prepares each new collision world for (nullptr: off).
+  const haptic::ContactRenderer* contact() const noexcept { return cfg_.contact ? &contact_ : nullptr; }
 
   // One tick of the 1 kHz loop. Real-time safe: no allocation, no lock, no throw; a non-finite
   // force becomes zero, the force is clamped at the device's limit, the guidance fades with the
@@ -55,6 +59,7 @@ class GuidanceLoop {
   haptic::SimDeviceParams dp_;
   haptic::SimulatedDevice device_;
   guidance::GuidanceRenderer renderer_;
+  haptic::ContactRenderer contact_;
   haptic::MonotonicClock clock_;
   haptic::SimulatedOperator* op_ = nullptr;
   CollisionChecker* checker_ = nullptr;

@@ -54,6 +54,8 @@ nlohmann::json clientReport(const RunFigures& r) {
                    {"max_return_step_n", f.max_return_step_n},
                    {"min_gain", f.min_gain}};
   j["peak_force_n"] = f.peak_force_n;
+  j["contact"] = r.cfg.contact;
+  if (r.cfg.contact) j["max_penetration_m"] = f.max_penetration_m;  // the device's depth beyond the proxy
   j["goal"] = {f.goal.x(), f.goal.y(), f.goal.z()};
   j["end"] = {f.end.x(), f.end.y(), f.end.z()};
   j["method"] = wire::methodName(r.cfg.method);

@@ -16,8 +16,9 @@ bool sameMoves(const std::vector<wire::MovedObstacle>& a, const std::vector<wire
 }  // namespace
 
 WorldThread::WorldThread(const Scene& scene, const guidance::WorkspaceMapping& mapping,
-                         const haptic::OperatorParams& op, haptic::TripleBuffer<WorldSlot>& worlds)
-    : scene_(scene), mapping_(mapping), op_(op), worlds_(worlds), asked_goal_(scene.goal) {}
+                         const haptic::OperatorParams& op, haptic::TripleBuffer<WorldSlot>& worlds,
+                         const haptic::ContactRenderer* contact)
+    : scene_(scene), mapping_(mapping), op_(op), worlds_(worlds), contact_(contact), asked_goal_(scene.goal) {}
 
 void WorldThread::start() { thread_ = std::thread([this] { body(); }); }
 
@@ -65,6 +66,7 @@ void WorldThread::body() {
         if (m.index < s.obstacles.size()) s.obstacles[m.index].pose = m.pose;
       worlds_.back().op = std::make_unique<haptic::SimulatedOperator>(s, mapping_, op_);
       worlds_.back().checker = std::make_unique<CollisionChecker>(s);
+      if (contact_) contact_->prepare(*worlds_.back().checker);
       worlds_.publish();
       ++built_;
     } catch (const std::exception& ex) {

@@ -13,6 +13,7 @@
 
 #include "ariadne/common/scene.h"
 #include "ariadne/guidance/mapping.h"
+#include "ariadne/haptic/contact.h"
 #include "ariadne/haptic/operator.h"
 #include "ariadne/wire/channel_codec.h"
 #include "handoff.h"
@@ -22,8 +23,9 @@ namespace ariadne::client {
 class WorldThread {
  public:
   // Setup: the scene and mapping of the session, the operator's parameters, where to publish.
+  // `contact`, when the loop renders contact, prepares each new collision world for it.
   WorldThread(const Scene& scene, const guidance::WorkspaceMapping& mapping, const haptic::OperatorParams& op,
-              haptic::TripleBuffer<WorldSlot>& worlds);
+              haptic::TripleBuffer<WorldSlot>& worlds, const haptic::ContactRenderer* contact = nullptr);
   ~WorldThread() { stop(); }
   WorldThread(const WorldThread&) = delete;
   WorldThread& operator=(const WorldThread&) = delete;
@@ -49,6 +51,7 @@ class WorldThread {
   const guidance::WorkspaceMapping& mapping_;
   haptic::OperatorParams op_;
   haptic::TripleBuffer<WorldSlot>& worlds_;
+  const haptic::ContactRenderer* contact_;
   // Network thread only: what was last asked for.
   Vec3 asked_goal_;
   std::vector<wire::MovedObstacle> asked_moved_;

@@ -16,6 +16,7 @@
 
 #include "ariadne.pb.h"
 #include "ariadne/client/watchdog.h"
+#include "ariadne/haptic/contact.h"
 #include "ariadne/haptic/operator.h"
 #include "ariadne/netsim/impair.h"
 #include "ariadne/wire/frame.h"
@@ -67,6 +68,10 @@ struct ClientConfig {
   std::uint32_t protocol_version = wire::kProtocolVersion;  // tests speak others
   std::string view;                   // HOST:PORT of the live view (docs/view.md); "" = none
   DeviceKind device = DeviceKind::Sim;
+  // Contact forces from the cached world: a proxy keeps the robot the user sees out of the
+  // obstacles and the hand feels the walls (docs/guidance.md). Off: obstacles are only counted.
+  bool contact = false;
+  haptic::ContactParams contact_params;
 };
 
 class ClientLink;
