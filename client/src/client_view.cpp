@@ -223,6 +223,7 @@ std::string ClientView::frame(std::uint64_t& cursor) {
   j["t"] = s.t_s;
   j["valid"] = s.valid;
   j["q"] = vec(s.q);
+  if (s.contact) j["d"] = vec(s.device);
   j["f"] = vec(s.force);
   j["gain"] = s.gain;
   j["link"] = linkState(s, quality, rtt, link_timeout_s_);

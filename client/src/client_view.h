@@ -31,7 +31,9 @@ using ViewVec = Eigen::Vector3d;
 struct ViewSample {
   std::uint64_t tick = 0;
   double t_s = 0;
-  ViewVec q = ViewVec::Zero();       // the user, scene frame
+  ViewVec q = ViewVec::Zero();       // the user (with contact on, the proxy), scene frame
+  ViewVec device = ViewVec::Zero();  // with contact on: where the device is, beyond the proxy in a wall
+  bool contact = false;
   ViewVec force = ViewVec::Zero();   // the force rendered (or, with the mouse, that would be), device N
   double gain = 1;                   // the watchdog's
   bool link_up = true;

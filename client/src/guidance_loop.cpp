@@ -79,12 +79,15 @@ void GuidanceLoop::publishPose(std::int64_t now_ns, const Vec3& q, const Vec3& v
 }
 
 // Real-time safe: the view's triple-buffer slot is fixed-size.
-void GuidanceLoop::publishView(std::uint64_t tick, double t, const Vec3& q, const Vec3& f, double gain) noexcept {
+void GuidanceLoop::publishView(std::uint64_t tick, double t, const Vec3& q, const Vec3& qd, const Vec3& f,
+                               double gain) noexcept {
   ViewSample& vs = view_->sample();
   const guidance::GuidanceTick& gt = renderer_.lastTick();
   vs.tick = tick;
   vs.t_s = t;
   vs.q = q;
+  vs.device = qd;
+  vs.contact = cfg_.contact;
   vs.force = f;
   vs.gain = gain;
   vs.link_up = h_.watchdog.linkUp();
@@ -153,7 +156,7 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt) n
   contacts_.update(colliding, dt);
   f_.collisions = contacts_.count();
   if (!mouse_) haptic::stepSimulatedHand(device_, *op_, p, v, colliding, dt, mapping_.toDevice(q));
-  if (view_ && (tick % 16 == 0)) publishView(tick, t, q, f, gain);
+  if (view_ && (tick % 16 == 0)) publishView(tick, t, q, qd, f, gain);
   if (!f_.completed && guidance::sceneNorm(q - f_.goal, scene_.dim) <= tol_) {
     f_.completed = true;
     f_.completed_at_s = t;

@@ -48,7 +48,7 @@ class GuidanceLoop {
  private:
   void readUser(std::uint64_t tick, double dt, Vec3& p, Vec3& v) noexcept;
   void publishPose(std::int64_t now_ns, const Vec3& q, const Vec3& vq) noexcept;
-  void publishView(std::uint64_t tick, double t, const Vec3& q, const Vec3& f, double gain) noexcept;
+  void publishView(std::uint64_t tick, double t, const Vec3& q, const Vec3& qd, const Vec3& f, double gain) noexcept;
 
   const ClientConfig& cfg_;
   const Scene& scene_;

@@ -198,6 +198,11 @@
       if (f.next_centre) this.circle(f.next_centre, 0, '#4fd1ff');
       if (f.local_path.length > 1) this.line(f.local_path, '#f5f5f5', 2.5 * d);
       if (ch) this.circle(ch.goal, 0, null, '#fde725', 3 * d);
+      // With contact on, the device where a wall holds the robot back: a grey ring, tied to it.
+      if (f.d) {
+        this.line([f.q, f.d], '#bbbbbb', 1.5 * d);
+        this.circle(f.d, s.robot_radius / 3, null, '#bbbbbb', 2 * d);
+      }
       // The user and the force (the arrow: 15 % of the scene at the device's largest force).
       this.circle(f.q, s.robot_radius, 'rgba(255,77,77,0.25)', '#ff4d4d', 1.5 * d);  // the robot's reach
       this.circle(f.q, 0, '#ff4d4d', '#ffffff', 1.5 * d);
@@ -305,6 +310,12 @@
         new THREE.MeshLambertMaterial({ color: 0xff4d4d, transparent: true, opacity: 0.9, depthTest: false }));
       this.user.renderOrder = 10;
       this.world.add(this.user);
+      // With contact on, the device beyond the proxy the user sees: a grey wire sphere.
+      this.device = new THREE.Mesh(new THREE.SphereBufferGeometry(s.robot_radius / 3, 12, 8),
+        new THREE.MeshBasicMaterial({ color: 0xbbbbbb, wireframe: true, depthTest: false }));
+      this.device.renderOrder = 11;
+      this.device.visible = false;
+      this.world.add(this.device);
       this.arrow = new THREE.ArrowHelper(new THREE.Vector3(1, 0, 0), new THREE.Vector3(), 1, 0xff4df0);
       this.world.add(this.arrow);
       this.localPath = new THREE.Line(new THREE.BufferGeometry(), new THREE.LineBasicMaterial({ color: 0xf5f5f5 }));
@@ -375,6 +386,8 @@
       this.nextDot.visible = !!f.next_centre;
       if (f.next_centre) this.nextDot.position.set(...f.next_centre);
       this.user.position.set(...f.q);
+      this.device.visible = !!f.d;
+      if (f.d) this.device.position.set(...f.d);
       const F = new THREE.Vector3(...f.f), n = F.length();
       this.arrow.visible = n > 1e-3;
       if (n > 1e-3) {
