@@ -64,3 +64,13 @@ if(ARIADNE_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
 add_subdirectory(bench)
+
+# Style (scripts/check_style.sh; .clang-format, .clang-tidy): `ninja format` applies clang-format,
+# `ninja format-check` reports drift, `ninja tidy-check` runs clang-tidy on this build's compile_commands.json.
+add_custom_target(format COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_style.sh fix
+                  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR} USES_TERMINAL)
+add_custom_target(format-check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_style.sh format
+                  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR} USES_TERMINAL)
+add_custom_target(tidy-check COMMAND ${CMAKE_COMMAND} -E env BUILD_DIR=${CMAKE_BINARY_DIR}
+                  bash ${CMAKE_CURRENT_SOURCE_DIR}/scripts/check_style.sh tidy
+                  WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR} USES_TERMINAL)

@@ -24,6 +24,7 @@ PACKAGES=(
   python3                  # small result parsers in scripts/
   libjs-three              # three.js for the 3-D live view, built into the binaries (docs/view.md)
   chromium                 # headless browser: the view tests open the pages and take screenshots
+  clang-format-14 clang-tidy-14  # style: scripts/check_style.sh (run-clang-tidy-14 comes with clang-tidy-14)
 )
 case "${1:-}" in
   "") ;;

@@ -18,7 +18,7 @@ struct GuidedScene {
   Scene scene;
   std::unique_ptr<planner::KauthamPlanner> planner;
   guidance::CellModel model;
-  std::vector<Eigen::Vector3d> prmPath;   // method 1's solution path
+  std::vector<Eigen::Vector3d> prm_path;   // method 1's solution path
   std::vector<Eigen::Vector3d> centres;   // channel cell centres, init to goal
   guidance::GuidanceGains gains;
   guidance::PathGuidance path;
@@ -34,11 +34,11 @@ struct GuidedScene {
     planner::RoadmapPlanner prm(scene, planner::RoadmapKind::Prm);
     auto r = prm.solve(scene.init, scene.goal, 10.0);
     if (!r.solved) throw std::runtime_error("PRM found no path in " + file);
-    prmPath = prm.simplify(r.path, 1.0);
+    prm_path = prm.simplify(r.path, 1.0);
     for (auto c : planner::channelCells(*planner)) centres.push_back(c.centre);
     centres.front() = scene.init;
     centres.push_back(scene.goal);
-    path.install(prmPath, gains);
+    path.install(prm_path, gains);
     balls.install(planner::channelCells(*planner), scene.goal, scene.dim, gains);
     channels.install(&model, gains);
   }

@@ -62,7 +62,7 @@ TEST_P(GuidedShippedScene, ProbeAlongTheWayFeelsForcesAlongItWithinLimits) {
   struct Case {
     GuidanceMethod* method;
     std::vector<Eigen::Vector3d> way;
-  } cases[] = {{&s.path, test::resample(s.prmPath, 0.00005)}, {&s.balls, test::resample(s.centres, 0.00005)}};
+  } cases[] = {{&s.path, test::resample(s.prm_path, 0.00005)}, {&s.balls, test::resample(s.centres, 0.00005)}};
   for (auto& c : cases) {
     c.method->reset();
     int along = 0, counted = 0, atGoal = 0;

@@ -69,8 +69,8 @@ struct CollisionChecker::Impl {
     double lo[3], hi[3];
   };
   std::vector<Box> boxes;                    // obstacles' world boxes, packed for the scan
-  std::vector<std::uint8_t> sphereExact;     // obstacle is a box or sphere: exact depth with a sphere
-  std::vector<std::pair<size_t, size_t>> bodyParts;  // per body: [first, last) in obstacles
+  std::vector<std::uint8_t> sphere_exact;     // obstacle is a box or sphere: exact depth with a sphere
+  std::vector<std::pair<size_t, size_t>> body_parts;  // per body: [first, last) in obstacles
 
   void packBox(size_t k) {
     const auto& b = obstacles[k].box;
@@ -103,7 +103,7 @@ struct CollisionChecker::Impl {
     }
     return false;
   }
-  std::vector<Shape> robotShapes;
+  std::vector<Shape> robot_shapes;
   int dim = 3;
   // Per radius asked for: each robot part grown to contain its sweep over every translation
   // shorter than the radius (null where no primitive does, e.g. meshes). A collision test of the
@@ -128,7 +128,7 @@ struct CollisionChecker::Impl {
     for (auto& [r, parts] : grown)
       if (r == radius) return parts;
     std::vector<Part> parts;
-    for (const Shape& s : robotShapes) {
+    for (const Shape& s : robot_shapes) {
       // In 2-D translations stay in the x,y plane: an upright part grows sideways only.
       const bool upright = s.pose.linear().col(2).isApprox(Eigen::Vector3d::UnitZ());
       const double grow_z = (dim == 2 && upright) ? 0.0 : radius;
@@ -196,7 +196,7 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
     p.box = Impl::boxOf(*p.object);
     return p;
   };
-  impl_->robotShapes = scene_.robot.shapes;
+  impl_->robot_shapes = scene_.robot.shapes;
   impl_->dim = scene_.dim;
   auto unrotatedBox = [](const Shape& s, const Eigen::Isometry3d& pose) {
     return s.kind == Shape::Kind::Box && pose.linear().isIdentity(1e-12);
@@ -218,12 +218,12 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
       p.object->setTransform(body.pose * s.pose);
       p.object->computeAABB();
       p.box = Impl::boxOf(*p.object);
-      impl_->sphereExact.push_back(s.kind == Shape::Kind::Box || s.kind == Shape::Kind::Sphere);
+      impl_->sphere_exact.push_back(s.kind == Shape::Kind::Box || s.kind == Shape::Kind::Sphere);
       impl_->obstacles.push_back(std::move(p));
       impl_->boxes.emplace_back();
       impl_->packBox(impl_->obstacles.size() - 1);
     }
-    impl_->bodyParts.emplace_back(first, impl_->obstacles.size());
+    impl_->body_parts.emplace_back(first, impl_->obstacles.size());
   }
   // A first hit gives the reused result its contact capacity here, not on the loop's first contact.
   if (!impl_->robot.empty()) pairCollides(impl_->robot[0].object.get(), impl_->robot[0].object.get(), impl_->result);
@@ -324,7 +324,7 @@ double CollisionChecker::penetrationBound(const Eigen::Vector3d& qIn) {
   for (auto& r : impl_->inner) {
     const Eigen::AlignedBox3d rb(r.box.min() + q, r.box.max() + q);
     impl_->forNear(rb, 0.0, [&](size_t k, bool) {
-      if (!impl_->sphereExact[k]) return false;
+      if (!impl_->sphere_exact[k]) return false;
       if (!placedYet) {
         Impl::place(impl_->inner, q);
         placedYet = true;
@@ -338,7 +338,7 @@ double CollisionChecker::penetrationBound(const Eigen::Vector3d& qIn) {
 
 Eigen::AlignedBox3d CollisionChecker::obstacleBox(size_t i) const {
   Eigen::AlignedBox3d box;
-  const auto [first, last] = impl_->bodyParts.at(i);
+  const auto [first, last] = impl_->body_parts.at(i);
   for (size_t k = first; k < last; ++k) box.extend(impl_->obstacles[k].box);
   return box;
 }
@@ -355,9 +355,9 @@ Eigen::AlignedBox3d CollisionChecker::cObstacleBox(size_t i) const {
 }
 
 void CollisionChecker::setObstaclePose(size_t i, const Eigen::Isometry3d& pose) {
-  if (i >= impl_->bodyParts.size()) throw InputError(scene_.file, 0, "no obstacle with index " + std::to_string(i));
+  if (i >= impl_->body_parts.size()) throw InputError(scene_.file, 0, "no obstacle with index " + std::to_string(i));
   scene_.obstacles[i].pose = pose;
-  const auto [first, last] = impl_->bodyParts[i];
+  const auto [first, last] = impl_->body_parts[i];
   for (size_t k = first; k < last; ++k) {
     auto& p = impl_->obstacles[k];
     p.object->setTransform(pose * p.local);

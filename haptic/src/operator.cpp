@@ -156,14 +156,14 @@ double SimulatedOperator::layOutGrid(const Scene& scene) {
   const double h = longest / (dim_ == 2 ? p_.grid_2d : p_.grid_3d);
   for (int a = 0; a < 3; ++a) {
     n_[a] = a < dim_ ? std::max(1, int(std::lround((scene.hi[a] - scene.lo[a]) / h))) : 1;
-    cellSize_[a] = a < dim_ ? (scene.hi[a] - scene.lo[a]) / n_[a] : 1.0;
+    cell_size_[a] = a < dim_ ? (scene.hi[a] - scene.lo[a]) / n_[a] : 1.0;
   }
   for (int dz = (dim_ == 3 ? -1 : 0); dz <= (dim_ == 3 ? 1 : 0); ++dz)
     for (int dy = -1; dy <= 1; ++dy)
       for (int dx = -1; dx <= 1; ++dx)
         if (dx || dy || dz) {
           offsets_.emplace_back(dx, dy, dz);
-          offsetIndex_.push_back(dx + n_[0] * (dy + n_[1] * dz));
+          offset_index_.push_back(dx + n_[0] * (dy + n_[1] * dz));
         }
   return h;
 }
@@ -204,7 +204,7 @@ std::vector<double> SimulatedOperator::clearances(const Scene& scene, const std:
     const Vec3 q = nodePoint(i);
     for (int a = 0; a < dim_; ++a)
       toBlocked[std::size_t(i)] =
-          std::min({toBlocked[std::size_t(i)], q[a] - scene.lo[a] + cellSize_[a] / 2, scene.hi[a] - q[a] + cellSize_[a] / 2});
+          std::min({toBlocked[std::size_t(i)], q[a] - scene.lo[a] + cell_size_[a] / 2, scene.hi[a] - q[a] + cell_size_[a] / 2});
   }
   relax(toBlocked, nullptr, [&](std::int32_t j) { return free[std::size_t(j)] != 0; },
         [](std::int32_t, std::int32_t) { return true; }, [](std::int32_t) { return 1.0; });
@@ -228,13 +228,13 @@ void SimulatedOperator::measureWidths(const std::vector<char>& free, const std::
 }
 
 // Distance to the goal over free nodes whose connecting midpoints are clear too, from the nodes
-// near the goal that see it; next_ leads down it, atGoal_ marks those nodes.
+// near the goal that see it; next_ leads down it, at_goal_ marks those nodes.
 template <class Clear>
 std::vector<double> SimulatedOperator::distancesToGoal(const Scene& scene, const std::vector<char>& free,
                                                        const std::vector<double>& toBlocked, const Clear& clear,
                                                        double margin, double goalMargin, double h) {
   next_.assign(std::size_t(nodeCount()), -1);
-  atGoal_.assign(std::size_t(nodeCount()), 0);
+  at_goal_.assign(std::size_t(nodeCount()), 0);
   std::vector<double> toGoal(std::size_t(nodeCount()), kInf);
   auto visible = [&](const Vec3& a, const Vec3& b, double m) {
     const int n = std::max(1, int(std::ceil((b - a).norm() / (h / 4))));
@@ -249,7 +249,7 @@ std::vector<double> SimulatedOperator::distancesToGoal(const Scene& scene, const
     for (const std::int32_t j : near)
       if (free[std::size_t(j)] && visible(nodePoint(j), scene.goal, goalMargin)) {
         toGoal[std::size_t(j)] = (nodePoint(j) - scene.goal).norm();
-        atGoal_[std::size_t(j)] = 1;
+        at_goal_[std::size_t(j)] = 1;
       }
   }
   // People keep off walls where they can: a way close to one counts as longer.
@@ -263,10 +263,10 @@ std::vector<double> SimulatedOperator::distancesToGoal(const Scene& scene, const
 template <class Clear>
 void SimulatedOperator::linkMap(const std::vector<double>& toGoal, const Clear& clear, double margin) {
   links_.assign(std::size_t(nodeCount()), 0);
-  toGoal_.assign(std::size_t(nodeCount()), std::numeric_limits<float>::infinity());
+  to_goal_.assign(std::size_t(nodeCount()), std::numeric_limits<float>::infinity());
   for (std::int32_t i = 0; i < nodeCount(); ++i) {
     if (!std::isfinite(toGoal[std::size_t(i)])) continue;
-    toGoal_[std::size_t(i)] = float(toGoal[std::size_t(i)]);
+    to_goal_[std::size_t(i)] = float(toGoal[std::size_t(i)]);
     const Eigen::Vector3i ci = coords(i);
     for (std::size_t o = 0; o < offsets_.size(); ++o) {
       const std::int32_t j = nodeAt(ci + offsets_[o]);
@@ -292,8 +292,8 @@ void SimulatedOperator::leadOntoMap(const std::vector<double>& toGoal) {
     for (std::int32_t i = 0; i < nodeCount(); ++i)
       if (!std::isfinite(toGoal[std::size_t(i)])) next_[std::size_t(i)] = escape[std::size_t(i)];
   }
-  toMap_.assign(std::size_t(nodeCount()), 0.f);
-  for (std::int32_t i = 0; i < nodeCount(); ++i) toMap_[std::size_t(i)] = float(toMap[std::size_t(i)]);
+  to_map_.assign(std::size_t(nodeCount()), 0.f);
+  for (std::int32_t i = 0; i < nodeCount(); ++i) to_map_[std::size_t(i)] = float(toMap[std::size_t(i)]);
 }
 
 // The route from init, for pictures; found when init lies on the map.
@@ -302,19 +302,19 @@ void SimulatedOperator::traceRoute(const Scene& scene, const std::vector<double>
   const std::int32_t start = node(scene.init);
   route_found_ = start >= 0 && std::isfinite(toGoal[std::size_t(start)]);
   if (route_found_)
-    for (std::int32_t k = start; k >= 0 && !atGoal_[std::size_t(k)]; k = next_[std::size_t(k)])
+    for (std::int32_t k = start; k >= 0 && !at_goal_[std::size_t(k)]; k = next_[std::size_t(k)])
       route_scene_.push_back(nodePoint(next_[std::size_t(k)]));
   route_scene_.push_back(scene.goal);
   if (!route_found_) {  // no map: aim straight at the goal
     std::fill(next_.begin(), next_.end(), -1);
-    std::fill(atGoal_.begin(), atGoal_.end(), 1);
+    std::fill(at_goal_.begin(), at_goal_.end(), 1);
   }
 }
 
 std::int32_t SimulatedOperator::node(const Vec3& q) const noexcept {
   std::int32_t idx = 0, stride = 1;
   for (int a = 0; a < dim_; ++a) {
-    const int c = std::clamp(int(std::floor((q[a] - lo_[a]) / cellSize_[a])), 0, n_[a] - 1);
+    const int c = std::clamp(int(std::floor((q[a] - lo_[a]) / cell_size_[a])), 0, n_[a] - 1);
     if (!std::isfinite(q[a])) return -1;
     idx += c * stride;
     stride *= n_[a];
@@ -325,7 +325,7 @@ std::int32_t SimulatedOperator::node(const Vec3& q) const noexcept {
 Vec3 SimulatedOperator::nodePoint(std::int32_t i) const noexcept {
   Vec3 q = lo_;
   const int c[3] = {i % n_[0], i / n_[0] % n_[1], i / (n_[0] * n_[1])};
-  for (int a = 0; a < dim_; ++a) q[a] = lo_[a] + (c[a] + 0.5) * cellSize_[a];
+  for (int a = 0; a < dim_; ++a) q[a] = lo_[a] + (c[a] + 0.5) * cell_size_[a];
   return q;
 }
 
@@ -334,7 +334,7 @@ Vec3 SimulatedOperator::ahead(const Vec3& q, double dist, const Vec3& felt, doub
   if (width) *width = k >= 0 ? width_[std::size_t(k)] : 0.0;
   // How much a detour along the felt force is worth, in scene metres per unit of alignment.
   const double fn = guidance::sceneNorm(felt, dim_);
-  const double bias = fn > 0 ? p_.yield_detour * (dim_ == 2 ? std::min(cellSize_.x(), cellSize_.y()) : cellSize_.minCoeff()) * std::min(1.0, fn / p_.yield_force) : 0;
+  const double bias = fn > 0 ? p_.yield_detour * (dim_ == 2 ? std::min(cell_size_.x(), cell_size_.y()) : cell_size_.minCoeff()) * std::min(1.0, fn / p_.yield_force) : 0;
   const Vec3 fdir = fn > 0 ? Vec3(felt / fn) : Vec3::Zero();
   Vec3 cur = q;
   std::int32_t prev = -1;
@@ -347,7 +347,7 @@ Vec3 SimulatedOperator::ahead(const Vec3& q, double dist, const Vec3& felt, doub
       for (std::size_t o = 0; o < offsets_.size(); ++o) {
         const Eigen::Vector3i cj = ck + offsets_[o];
         if (cj[0] < 0 || cj[1] < 0 || cj[2] < 0 || cj[0] >= n_[0] || cj[1] >= n_[1] || cj[2] >= n_[2]) continue;
-        const std::int32_t j = k + offsetIndex_[o];
+        const std::int32_t j = k + offset_index_[o];
         if (j == prev || !usable(o, j)) continue;
         const Vec3 d = nodePoint(j) - nodePoint(k);
         const double len = guidance::sceneNorm(d, dim_);
@@ -358,14 +358,14 @@ Vec3 SimulatedOperator::ahead(const Vec3& q, double dist, const Vec3& felt, doub
         }
       }
     };
-    if (!std::isfinite(toGoal_[std::size_t(k)]) && std::isfinite(toMap_[std::size_t(k)]) && bias > 0) {
+    if (!std::isfinite(to_goal_[std::size_t(k)]) && std::isfinite(to_map_[std::size_t(k)]) && bias > 0) {
       // Off the map (in an obstacle, say): back onto it, the way the felt force says if it says.
-      choose([&](std::size_t, std::int32_t j) { return std::isfinite(toMap_[std::size_t(j)]); }, toMap_);
-    } else if (links_[std::size_t(k)] && !atGoal_[std::size_t(k)]) {
+      choose([&](std::size_t, std::int32_t j) { return std::isfinite(to_map_[std::size_t(j)]); }, to_map_);
+    } else if (links_[std::size_t(k)] && !at_goal_[std::size_t(k)]) {
       // On the map: along the links towards the goal.
-      choose([&](std::size_t o, std::int32_t) { return (links_[std::size_t(k)] >> o & 1u) != 0; }, toGoal_);
+      choose([&](std::size_t o, std::int32_t) { return (links_[std::size_t(k)] >> o & 1u) != 0; }, to_goal_);
     }
-    const Vec3 to = (atGoal_[std::size_t(k)] || nxt < 0) ? goal_ : nodePoint(nxt);
+    const Vec3 to = (at_goal_[std::size_t(k)] || nxt < 0) ? goal_ : nodePoint(nxt);
     const double d = guidance::sceneNorm(to - cur, dim_);
     if (d >= dist || to == goal_) return d > dist ? Vec3(cur + (to - cur) * (dist / d)) : to;
     cur = to;

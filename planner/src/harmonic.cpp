@@ -51,7 +51,7 @@ struct HarmonicFunction::Impl {
   const Decomposition* dec = nullptr;
   const std::vector<std::uint8_t>* passable = nullptr;
   std::vector<double> diag;                 // per leaf: sum of all face conductances + border
-  std::vector<std::int32_t> unknownOf;      // leaf -> position in the factor order, -1 if not passable
+  std::vector<std::int32_t> unknown_of;      // leaf -> position in the factor order, -1 if not passable
   std::variant<SparseLdl<XFloat>, SparseLdl<long double>, SparseLdl<double>> ldl;
 
   template <class S>
@@ -78,8 +78,8 @@ struct HarmonicFunction::Impl {
     Eigen::AMDOrdering<int>()(pattern, order);  // order.indices()[new] = old
     std::vector<std::int32_t> newOf(n);
     for (int k = 0; k < n; ++k) newOf[order.indices()[k]] = k;
-    unknownOf.assign(L, -1);
-    for (int k = 0; k < n; ++k) unknownOf[leafOf[k]] = newOf[k];
+    unknown_of.assign(L, -1);
+    for (int k = 0; k < n; ++k) unknown_of[leafOf[k]] = newOf[k];
 
     SymmetricCsc<S> A;
     A.n = n;
@@ -93,7 +93,7 @@ struct HarmonicFunction::Impl {
       auto nb = dec->neighbours(leaf);
       auto cd = dec->conductances(leaf);
       for (std::size_t e = 0; e < nb.size(); ++e) {
-        const std::int32_t r = unknownOf[nb[e]];
+        const std::int32_t r = unknown_of[nb[e]];
         if (r >= 0 && r < c) {
           A.rows.push_back(r);
           A.values.push_back(S(-cd[e]));
@@ -114,22 +114,22 @@ struct HarmonicFunction::Impl {
     using S = V;
     const auto& f = std::get<SparseLdl<F>>(ldl);
     const std::size_t L = dec->leafCount();
-    std::vector<S> x(stats_n(), S(0.0));
-    x[unknownOf[goal]] = S(1.0);
+    std::vector<S> x(statsN(), S(0.0));
+    x[unknown_of[goal]] = S(1.0);
     f.solve(x);
-    const double top = logOf(x[unknownOf[goal]]);
+    const double top = logOf(x[unknown_of[goal]]);
     potential.assign(L, kInf);
     for (std::size_t i = 0; i < L; ++i) {
-      const std::int32_t k = unknownOf[i];
+      const std::int32_t k = unknown_of[i];
       if (k < 0) continue;
       const double lg = logOf(x[k]);
       potential[i] = std::isfinite(lg) ? top - lg : kInf;  // zero (not reached, or underflow) -> +inf
     }
     potential[goal] = 0.0;
   }
-  std::size_t stats_n() const {
+  std::size_t statsN() const {
     std::size_t n = 0;
-    for (std::int32_t k : unknownOf) n += k >= 0;
+    for (std::int32_t k : unknown_of) n += k >= 0;
     return n;
   }
 

@@ -106,7 +106,7 @@ class SimulatedOperator {
   std::int32_t nodeAt(const Eigen::Vector3i& c) const noexcept;  // -1 outside the grid
   // The nodes within r steps of node i along every axis, into `out`.
   void nodesWithin(std::int32_t i, int r, std::vector<std::int32_t>& out) const;
-  double layOutGrid(const Scene& scene);  // n_, cellSize_, offsets_; returns the grid step
+  double layOutGrid(const Scene& scene);  // n_, cell_size_, offsets_; returns the grid step
   template <class Usable, class EdgeOk, class Weight>
   void relax(std::vector<double>& dist, std::vector<std::int32_t>* parent, const Usable& usable, const EdgeOk& edgeOk,
              const Weight& weight) const;
@@ -124,16 +124,16 @@ class SimulatedOperator {
   OperatorParams p_;
   WorkspaceMapping map_;
   int dim_ = 2;
-  Vec3 lo_ = Vec3::Zero(), cellSize_ = Vec3::Ones(), goal_ = Vec3::Zero();
+  Vec3 lo_ = Vec3::Zero(), cell_size_ = Vec3::Ones(), goal_ = Vec3::Zero();
   int n_[3] = {1, 1, 1};
   std::vector<std::int32_t> next_;  // per node: the next node towards the goal (-1 at the goal or none)
   std::vector<float> width_;        // per node: free width around it (scene metres)
-  std::vector<char> atGoal_;        // per node: the goal is in sight, aim at it directly
-  std::vector<float> toGoal_;       // per node: distance to the goal in the person's view (inf: none)
-  std::vector<float> toMap_;        // per node: distance to the nearest point on the map (0 on it)
+  std::vector<char> at_goal_;        // per node: the goal is in sight, aim at it directly
+  std::vector<float> to_goal_;       // per node: distance to the goal in the person's view (inf: none)
+  std::vector<float> to_map_;        // per node: distance to the nearest point on the map (0 on it)
   std::vector<std::uint32_t> links_;  // per node: bit o set when neighbour offsets_[o] is reachable
   std::vector<Eigen::Vector3i> offsets_;
-  std::vector<std::int32_t> offsetIndex_;  // index delta of each offset
+  std::vector<std::int32_t> offset_index_;  // index delta of each offset
   std::vector<Vec3> route_scene_;
   bool route_found_ = false;
   // Trial state.
