@@ -38,7 +38,8 @@ int main(int argc, char** argv) {
   ForceFilter filter;
   filter.configure(caps, 0.2);
   const auto way = test::resample(s.centres, 0.00005);  // 5 cm/s at 1 kHz
-  std::printf("%s: %zu cells, %zu ticks per pass, %d passes\n", s.scene.name.c_str(), s.model.size(), way.size(), passes);
+  std::printf("%s: %zu cells, %zu ticks per pass, %d passes\n", s.scene.name.c_str(), s.model.size(), way.size(),
+              passes);
   std::printf("%-10s %10s %10s %10s %12s\n", "method", "median ns", "p99 ns", "worst ns", "median/empty");
 
   auto run = [&](GuidanceMethod* m) {
@@ -66,7 +67,8 @@ int main(int argc, char** argv) {
   GuidanceMethod* methods[] = {&s.path, &s.balls, &s.channels};
   for (GuidanceMethod* m : methods) {
     const Stats st = run(m);
-    std::printf("%-10s %10.0f %10.0f %10.0f %12.1f\n", m->name(), st.median, st.p99, st.worst, st.median / empty.median);
+    std::printf("%-10s %10.0f %10.0f %10.0f %12.1f\n", m->name(), st.median, st.p99, st.worst,
+                st.median / empty.median);
   }
   return 0;
 }

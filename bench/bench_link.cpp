@@ -66,7 +66,8 @@ bool handshake(wire::ClientTransport& t, const std::optional<wire::Key>& key, wi
   wire::Answer welcome;
   for (int k = 0; k < 50 && welcome.kind == wire::Answer::Kind::Ignored; ++k)
     if (t.wait(100))
-      if (const std::size_t n = t.receive(buf)) welcome = wire::acceptWelcome({buf, n}, key, wire::kProtocolVersion, nonce);
+      if (const std::size_t n = t.receive(buf))
+        welcome = wire::acceptWelcome({buf, n}, key, wire::kProtocolVersion, nonce);
   if (welcome.kind != wire::Answer::Kind::Welcome) return false;
   link.setKey(welcome.session_key);
   link.setSession(welcome.session);
@@ -103,12 +104,14 @@ void print(Stats& bare, Stats& ariadneRtt, const std::string& transport, bool dd
   if (!dds)
     std::printf("bare UDP ping-pong (64 B)   : n %zu, p50 %.1f us, p99 %.1f us, max %.1f us\n", bare.us.size(), b50,
                 bare.pct(0.99), bare.us.empty() ? 0 : bare.us.back());
-  std::printf("pose -> answer over %s (server, HMAC): n %zu, p50 %.1f us, p99 %.1f us, max %.1f us\n", transport.c_str(),
-              ariadneRtt.us.size(), a50, ariadneRtt.pct(0.99), ariadneRtt.us.empty() ? 0 : ariadneRtt.us.back());
+  std::printf("pose -> answer over %s (server, HMAC): n %zu, p50 %.1f us, p99 %.1f us, max %.1f us\n",
+              transport.c_str(), ariadneRtt.us.size(), a50, ariadneRtt.pct(0.99),
+              ariadneRtt.us.empty() ? 0 : ariadneRtt.us.back());
   if (!dds) {
     std::printf("p50 ratio: %.2f (target <= 1.5)\n", b50 > 0 ? a50 / b50 : 0.0);
-    std::printf("{\"bare_p50_us\": %.1f, \"bare_p99_us\": %.1f, \"pose_p50_us\": %.1f, \"pose_p99_us\": %.1f, \"ratio_p50\": %.3f}\n",
-                b50, bare.pct(0.99), a50, ariadneRtt.pct(0.99), b50 > 0 ? a50 / b50 : 0.0);
+    std::printf(
+        "{\"bare_p50_us\": %.1f, \"bare_p99_us\": %.1f, \"pose_p50_us\": %.1f, \"pose_p99_us\": %.1f, \"ratio_p50\": %.3f}\n",
+        b50, bare.pct(0.99), a50, ariadneRtt.pct(0.99), b50 > 0 ? a50 / b50 : 0.0);
   } else {  // the floor is ddsperf's, measured by scripts/bench_dds.sh
     std::printf("{\"pose_p50_us\": %.1f, \"pose_p99_us\": %.1f}\n", a50, ariadneRtt.pct(0.99));
   }

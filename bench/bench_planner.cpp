@@ -70,8 +70,9 @@ nlohmann::json harmonicMethods(const Scene& scene, std::size_t& factor_nnz) {
   std::vector<std::uint8_t> passable(p.decomposition().leafCount());
   for (std::size_t i = 0; i < passable.size(); ++i) passable[i] = p.passable(static_cast<std::int32_t>(i));
   nlohmann::json methods = nlohmann::json::object();
-  for (auto m : {HarmonicMethod::Ldlt, HarmonicMethod::LdltXFloat, HarmonicMethod::LdltLongDouble, HarmonicMethod::LdltDouble,
-                 HarmonicMethod::GaussSeidel, HarmonicMethod::Sor, HarmonicMethod::LogGaussSeidel}) {
+  for (auto m :
+       {HarmonicMethod::Ldlt, HarmonicMethod::LdltXFloat, HarmonicMethod::LdltLongDouble, HarmonicMethod::LdltDouble,
+        HarmonicMethod::GaussSeidel, HarmonicMethod::Sor, HarmonicMethod::LogGaussSeidel}) {
     HarmonicOptions o;
     o.method = m;
     o.max_sweeps = 5000;
@@ -170,7 +171,8 @@ int main(int argc, char** argv) {
 
     row["rrtconnect"] = rrt.json();
     row["prm"] = prm.json();
-    const double best = std::min(std::isnan(rrt.median()) ? 1e300 : rrt.median(), std::isnan(prm.median()) ? 1e300 : prm.median());
+    const double best = std::min(std::isnan(rrt.median()) ? 1e300 : rrt.median(),
+                                 std::isnan(prm.median()) ? 1e300 : prm.median());
     row["cold_over_best_peer"] = cold.median() / best;
     row["warm_goal_over_cold"] = goalMove.median() / cold.median();
     row["warm_obstacle_over_cold"] = obstacleMove.median() / cold.median();
@@ -181,10 +183,12 @@ int main(int argc, char** argv) {
                 goalMove.median() / cold.median());
     std::printf("  %-16s", "hf methods:");
     for (auto& [name, m] : row["hf_methods"].items())
-      std::printf(" %s %.1f ms (%zu stalled)", name.c_str(), m["ms"].get<double>(), m["stalled_cells"].get<std::size_t>());
-    std::printf("\n  peers: RRTConnect %d/%zu solved (worst %.1f ms), PRM %d/%zu solved (worst %.1f ms); peak RSS %ld MiB\n",
-                static_cast<int>(rrt.ms.size()), rrt.ms.size() + rrt.failures, rrt.worst(),
-                static_cast<int>(prm.ms.size()), prm.ms.size() + prm.failures, prm.worst(), peakRssKb() / 1024);
+      std::printf(" %s %.1f ms (%zu stalled)", name.c_str(), m["ms"].get<double>(),
+                  m["stalled_cells"].get<std::size_t>());
+    std::printf(
+        "\n  peers: RRTConnect %d/%zu solved (worst %.1f ms), PRM %d/%zu solved (worst %.1f ms); peak RSS %ld MiB\n",
+        static_cast<int>(rrt.ms.size()), rrt.ms.size() + rrt.failures, rrt.worst(), static_cast<int>(prm.ms.size()),
+        prm.ms.size() + prm.failures, prm.worst(), peakRssKb() / 1024);
     std::fflush(stdout);
     all.push_back(row);
   }

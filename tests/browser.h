@@ -95,7 +95,8 @@ class Browser {
   }
   // The value of a JavaScript expression (JSON-able); a thrown exception becomes std::runtime_error.
   nlohmann::json eval(const std::string& expression) {
-    const auto r = call("Runtime.evaluate", {{"expression", expression}, {"returnByValue", true}, {"awaitPromise", true}});
+    const auto r = call("Runtime.evaluate",
+                        {{"expression", expression}, {"returnByValue", true}, {"awaitPromise", true}});
     if (r.contains("exceptionDetails"))
       throw std::runtime_error("the page threw on `" + expression + "`: " + r["exceptionDetails"].dump());
     return r["result"].value("value", nlohmann::json());

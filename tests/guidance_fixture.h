@@ -18,7 +18,7 @@ struct GuidedScene {
   Scene scene;
   std::unique_ptr<planner::KauthamPlanner> planner;
   guidance::CellModel model;
-  std::vector<Eigen::Vector3d> prm_path;   // method 1's solution path
+  std::vector<Eigen::Vector3d> prm_path;  // method 1's solution path
   std::vector<Eigen::Vector3d> centres;   // channel cell centres, init to goal
   guidance::GuidanceGains gains;
   guidance::PathGuidance path;

@@ -84,7 +84,8 @@ struct Server {
   }
 };
 
-inline std::vector<std::string> clientArgs(const Server& s, const std::vector<std::string>& extra, bool insecure = false) {
+inline std::vector<std::string> clientArgs(const Server& s, const std::vector<std::string>& extra,
+                                           bool insecure = false) {
   std::vector<std::string> argv{kBin + "/ariadne-client", "--device", "sim", "--operator",
                                 kConfigs + "/operators/careful.yaml"};
   const auto a = s.address();
@@ -96,9 +97,8 @@ inline std::vector<std::string> clientArgs(const Server& s, const std::vector<st
 }
 
 inline Process client(const Server& s, const std::string& tag, const std::vector<std::string>& extra,
-                     bool insecure = false) {
-  return Process(clientArgs(s, extra, insecure),
-                       (tempDir() / ("client-" + s.transport + "-" + tag + ".log")).string());
+                      bool insecure = false) {
+  return Process(clientArgs(s, extra, insecure), (tempDir() / ("client-" + s.transport + "-" + tag + ".log")).string());
 }
 
 // A Hello as a client sends it (the simulated Omni's workspace and force), for scripted peers;
@@ -113,7 +113,9 @@ inline wire::Envelope helloEnvelope(const wire::Nonce& nonce) {
   return hello;
 }
 
-inline std::string reportPath(const std::string& tag) { return (tempDir() / (testName() + "-" + tag + ".json")).string(); }
+inline std::string reportPath(const std::string& tag) {
+  return (tempDir() / (testName() + "-" + tag + ".json")).string();
+}
 
 inline nlohmann::json readJson(const std::string& path) {
   std::ifstream in(path);

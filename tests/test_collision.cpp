@@ -12,8 +12,8 @@ namespace {
 // A 0.1-wide box obstacle centred at (0.5, 0.5); a sphere robot of radius 0.05.
 ariadne::Scene boxScene(int dim = 2) {
   return ariadne::parseScene(
-      std::string("<scene name='c' dim='") + (dim == 2 ? "2'><bounds min='0 0' max='1 1' z='0'/>"
-                                                       : "3'><bounds min='0 0 0' max='1 1 1'/>") +
+      std::string("<scene name='c' dim='") +
+          (dim == 2 ? "2'><bounds min='0 0' max='1 1' z='0'/>" : "3'><bounds min='0 0 0' max='1 1 1'/>") +
           "<robot name='r'><sphere radius='0.05'/></robot>"
           "<obstacle name='b'><box size='0.1 0.1 0.1' xyz='0.5 0.5 0'/></obstacle>" +
           (dim == 2 ? "<query init='0.1 0.1' goal='0.9 0.9'/>" : "<query init='0.1 0.1 0' goal='0.9 0.9 0'/>") +
@@ -93,7 +93,8 @@ TEST(Collision, ProximityAgreesWithClearance) {
       const std::string xml =
           std::string("<scene name='p' dim='") +
           (dim == 2 ? "2'><bounds min='0 0' max='1 1' z='0'/>" : "3'><bounds min='0 0 0' max='1 1 1'/>") +
-          "<robot name='r'>" + robot + "</robot>"
+          "<robot name='r'>" + robot +
+          "</robot>"
           "<obstacle name='a'><box size='0.3 0.1 0.2' xyz='0.4 0.5 0'/></obstacle>"
           "<obstacle name='b'><box size='0.2 0.2 0.2' xyz='0.75 0.25 0' rpy='0 0 0.5'/></obstacle>"
           "<obstacle name='c'><sphere radius='0.1' xyz='0.2 0.2 0'/></obstacle>" +

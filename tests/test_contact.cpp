@@ -21,10 +21,11 @@ namespace {
 
 // A 2-D scene on [0, 1]², a sphere robot of radius 0.02, and the obstacles given as XML.
 Scene scene2d(const std::string& obstacles) {
-  return parseScene("<scene name='c' dim='2'><bounds min='0 0' max='1 1' z='0'/>"
-                    "<robot name='r'><sphere radius='0.02'/></robot>" +
-                        obstacles + "<query init='0.1 0.5' goal='0.9 0.5'/></scene>",
-                    "contact.xml");
+  return parseScene(
+      "<scene name='c' dim='2'><bounds min='0 0' max='1 1' z='0'/>"
+      "<robot name='r'><sphere radius='0.02'/></robot>" +
+          obstacles + "<query init='0.1 0.5' goal='0.9 0.5'/></scene>",
+      "contact.xml");
 }
 
 guidance::WorkspaceMapping unitMapping(int dim = 2) {
@@ -34,7 +35,8 @@ guidance::WorkspaceMapping unitMapping(int dim = 2) {
 }
 
 constexpr double kRadius = 0.02;
-const std::string kWall = "<obstacle name='wall'><box size='0.1 1 0.1' xyz='0.55 0.5 0'/></obstacle>";  // x ∈ [0.5, 0.6]
+const std::string kWall =
+    "<obstacle name='wall'><box size='0.1 1 0.1' xyz='0.55 0.5 0'/></obstacle>";  // x ∈ [0.5, 0.6]
 
 }  // namespace
 
@@ -214,10 +216,11 @@ TEST(Contact, SeededRandomMotionsNeverPutTheProxyInAnObstacle) {
 // grown robots are prepared, FCL's narrow phase is not needed). A narrow-phase hit inside FCL
 // (a cylinder robot touching a wall) still allocates; that is the next step, not claimed here.
 TEST(Contact, TheTickAllocatesNothingAgainstBoxes) {
-  const Scene s = parseScene("<scene name='c' dim='2'><bounds min='0 0' max='1 1' z='0'/>"
-                             "<robot name='r'><box size='0.04 0.04 0.04'/></robot>" +
-                                 kWall + "<query init='0.1 0.5' goal='0.9 0.5'/></scene>",
-                             "boxes.xml");
+  const Scene s = parseScene(
+      "<scene name='c' dim='2'><bounds min='0 0' max='1 1' z='0'/>"
+      "<robot name='r'><box size='0.04 0.04 0.04'/></robot>" +
+          kWall + "<query init='0.1 0.5' goal='0.9 0.5'/></scene>",
+      "boxes.xml");
   CollisionChecker checker(s);
   ContactRenderer c;
   c.configure(DeviceCapabilities{}, unitMapping(), kRadius);

@@ -17,15 +17,16 @@ using ariadne::planner::Termination;
 namespace {
 
 ariadne::Scene makeScene(int dim, int depth, double deltaObstacle = 1.0, int obstacleDepth = -1) {
-  std::string xml =
-      std::string("<scene name='d' dim='") + (dim == 2 ? "2'><bounds min='0 0' max='1 1' z='0.5'/>" : "3'><bounds min='0 0 0' max='1 1 1'/>") +
-      "<robot name='r'><sphere radius='0.03'/></robot>"
-      "<obstacle name='a'><box size='0.3 0.1 0.2' xyz='0.4 0.55 0.5' rpy='0 0 0.3'/></obstacle>"
-      "<obstacle name='b'><sphere radius='0.12' xyz='0.75 0.25 0.5'/></obstacle>" +
-      (dim == 2 ? std::string("<query init='0.1 0.1' goal='0.9 0.9'/>") : std::string("<query init='.1 .1 .1' goal='.9 .9 .9'/>")) +
-      "<planner max-depth='" + std::to_string(depth) + "' obstacle-depth='" +
-      std::to_string(obstacleDepth < 0 ? depth : obstacleDepth) + "' delta-obstacle='" + std::to_string(deltaObstacle) +
-      "'/></scene>";
+  std::string xml = std::string("<scene name='d' dim='") +
+                    (dim == 2 ? "2'><bounds min='0 0' max='1 1' z='0.5'/>" : "3'><bounds min='0 0 0' max='1 1 1'/>") +
+                    "<robot name='r'><sphere radius='0.03'/></robot>"
+                    "<obstacle name='a'><box size='0.3 0.1 0.2' xyz='0.4 0.55 0.5' rpy='0 0 0.3'/></obstacle>"
+                    "<obstacle name='b'><sphere radius='0.12' xyz='0.75 0.25 0.5'/></obstacle>" +
+                    (dim == 2 ? std::string("<query init='0.1 0.1' goal='0.9 0.9'/>")
+                              : std::string("<query init='.1 .1 .1' goal='.9 .9 .9'/>")) +
+                    "<planner max-depth='" + std::to_string(depth) + "' obstacle-depth='" +
+                    std::to_string(obstacleDepth < 0 ? depth : obstacleDepth) + "' delta-obstacle='" +
+                    std::to_string(deltaObstacle) + "'/></scene>";
   return ariadne::parseScene(xml, "d.xml");
 }
 

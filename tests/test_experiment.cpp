@@ -73,7 +73,8 @@ TEST(Experiment, SummaryCountsFailuresAndAveragesCompletedTrials) {
   EXPECT_EQ(s.trials, 3);
   EXPECT_NEAR(s.success_rate, 2.0 / 3.0, 1e-12);
   EXPECT_NEAR(s.collisions.mean, 5.0 / 3.0, 1e-12);
-  EXPECT_NEAR(s.collisions.sd, std::sqrt(((1 - 5.0 / 3) * (1 - 5.0 / 3) * 2 + (3 - 5.0 / 3) * (3 - 5.0 / 3)) / 2), 1e-12);
+  EXPECT_NEAR(s.collisions.sd, std::sqrt(((1 - 5.0 / 3) * (1 - 5.0 / 3) * 2 + (3 - 5.0 / 3) * (3 - 5.0 / 3)) / 2),
+              1e-12);
   EXPECT_EQ(s.time_s.mean, 4.0);  // the failed trial's 60 s is not a completion time
   EXPECT_EQ(s.max_penetration_m, 0.004);
   EXPECT_EQ(s.peak_force_n, 1.5);
@@ -84,7 +85,8 @@ TEST(Experiment, ExitDepthOfAKnownOverlap) {
   const Scene s = parseScene(R"(<scene name='wall' dim='2'><bounds min='0 0' max='1 1' z='0'/>
     <robot name='r'><cylinder radius='0.02' length='0.05'/></robot>
     <obstacle name='w'><box size='0.2 1 0.2' xyz='0.6 0.5 0'/></obstacle>
-    <query init='0.1 0.5' goal='0.9 0.9'/></scene>)", "inline");
+    <query init='0.1 0.5' goal='0.9 0.9'/></scene>)",
+                             "inline");
   CollisionChecker check(s);
   const double d = exitDepth(check, Vec3(0.505, 0.5, 0), exitDirections(2), 0.0025, 1e-6);
   EXPECT_NEAR(d, 0.025, 1e-5);
@@ -100,13 +102,14 @@ TEST(Experiment, RunsOnA3DScene) {
 
 TEST(ExperimentCli, JsonHasTheContractKeysAndSvgDrawsEveryMethod) {
   const std::string svg = (test::tempDir() / "exp.svg").string();
-  const auto r = test::run(kBin + "/ariadne-experiment " + kScenes + "/corridor2d.xml --method all --trials 2 --seed 3 --json - --svg " +
-                           svg + " 2>/dev/null");
+  const auto r = test::run(kBin + "/ariadne-experiment " + kScenes +
+                           "/corridor2d.xml --method all --trials 2 --seed 3 --json - --svg " + svg + " 2>/dev/null");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j["results"].size(), 4u);
-  const char* keys[] = {"method", "trials", "success_rate", "collisions_mean", "time_mean_s", "samples_mean",
-                        "path_length_mean_m", "max_penetration_m", "peak_force_n"};
+  const char* keys[] = {"method",      "trials",       "success_rate",       "collisions_mean",
+                        "time_mean_s", "samples_mean", "path_length_mean_m", "max_penetration_m",
+                        "peak_force_n"};
   for (const auto& row : j["results"]) {
     for (const char* k : keys) EXPECT_TRUE(row.contains(k)) << k;
     EXPECT_EQ(row["trials"], 2);
@@ -132,7 +135,9 @@ TEST(ExperimentCli, BadInputIsExit2WithWhereAndWhat) {
   EXPECT_NE(r.out.find("unknown method 'fastest'"), std::string::npos) << r.out;
   r = test::run(kBin + "/ariadne-experiment " + kScenes + "/maze2d.xml --trials 0");
   EXPECT_EQ(r.exit_code, 2);
-  const std::string bad = test::writeFile("bad_exp.xml", "<scene name='x' dim='2'>\n<bounds min='0 0' max='1'/>\n<robot name='r'><sphere radius='0.1'/></robot>\n<query init='0.2 0.2' goal='0.8 0.8'/>\n</scene>\n");
+  const std::string bad = test::writeFile(
+      "bad_exp.xml",
+      "<scene name='x' dim='2'>\n<bounds min='0 0' max='1'/>\n<robot name='r'><sphere radius='0.1'/></robot>\n<query init='0.2 0.2' goal='0.8 0.8'/>\n</scene>\n");
   r = test::run(kBin + "/ariadne-experiment " + bad);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.out.find("bad_exp.xml:2"), std::string::npos) << r.out;

@@ -60,7 +60,7 @@ TEST_P(Faults, TwoSecondOutageFadesTheForceInTimeAndGuidanceReturnsSmoothly) {
   const auto j = readJson(report);
   const auto& w = j["watchdog"];
   EXPECT_GE(w["fades"].get<int>(), 1) << w.dump(2);
-  EXPECT_EQ(w["min_gain"].get<double>(), 0.0) << w.dump(2);          // all the way to zero
+  EXPECT_EQ(w["min_gain"].get<double>(), 0.0) << w.dump(2);                 // all the way to zero
   EXPECT_LE(w["longest_fade_s"].get<double>(), fade + 0.005) << w.dump(2);  // over the configured time
   // From the last datagram to no guidance: the timeout, then the fade (a tick or two of margin).
   EXPECT_LE(w["silence_to_zero_s"].get<double>(), timeout + fade + 0.02) << w.dump(2);

@@ -54,9 +54,10 @@ TEST(Primitives, SegmentAttractionEq3) {
 
 TEST(Primitives, AttractingBallEq4) {
   const Vec3 c(1, 0, 0);
-  expectVec(attractingBall(Vec3(0.95, 0, 0), c, 0.1, 0.3, 2, 50), Vec3::Zero());       // inside B_i
-  expectVec(attractingBall(Vec3(0.8, 0, 0), c, 0.1, 0.3, 2, 50), Vec3(2, 0, 0));       // between: k_b
-  expectVec(attractingBall(Vec3(0.5, 0, 0), c, 0.1, 0.3, 2, 50), Vec3(2 + 50 * 0.4, 0, 0));  // outside: k_b + k_o(d - r_i)
+  expectVec(attractingBall(Vec3(0.95, 0, 0), c, 0.1, 0.3, 2, 50), Vec3::Zero());  // inside B_i
+  expectVec(attractingBall(Vec3(0.8, 0, 0), c, 0.1, 0.3, 2, 50), Vec3(2, 0, 0));  // between: k_b
+  expectVec(attractingBall(Vec3(0.5, 0, 0), c, 0.1, 0.3, 2, 50),
+            Vec3(2 + 50 * 0.4, 0, 0));  // outside: k_b + k_o(d - r_i)
 }
 
 TEST(Primitives, DampingOpposesVelocity) { expectVec(damping(Vec3(0.1, -0.2, 0), 3), Vec3(-0.3, 0.6, 0)); }
@@ -120,9 +121,9 @@ TEST(LocalSegment, Eqs7To11WithTheNextCellLarger) {
   // c_c 0.1 wide at (0.05, 0.05); c_n 0.2 wide at (0.2, 0.1): v_d = (0.15, 0.05), axis +x.
   const auto s = localSegment(cell(0.05, 0.05, 0.1), cell(0.2, 0.1, 0.2), 2);
   expectVec(s.v_m, Vec3(1, 0, 0));
-  expectVec(s.p_s, Vec3(0.05, 0.05, 0));                      // c_s = c_c (w_n >= w_c)
-  expectVec(s.P_l, Vec3(0.0, 0.05, 0));                       // p_c - w_c/2 v_m
-  expectVec(s.P_h, Vec3(0.05 + 0.15, 0.05, 0));               // p_c + (w_c + w_n)/2 v_m
+  expectVec(s.p_s, Vec3(0.05, 0.05, 0));         // c_s = c_c (w_n >= w_c)
+  expectVec(s.P_l, Vec3(0.0, 0.05, 0));          // p_c - w_c/2 v_m
+  expectVec(s.P_h, Vec3(0.05 + 0.15, 0.05, 0));  // p_c + (w_c + w_n)/2 v_m
 }
 
 TEST(LocalSegment, Eqs7To11WithTheNextCellSmaller) {
@@ -130,8 +131,8 @@ TEST(LocalSegment, Eqs7To11WithTheNextCellSmaller) {
   const auto s = localSegment(cell(0.1, 0.1, 0.2), cell(0.05, -0.05, 0.1), 2);
   expectVec(s.v_m, Vec3(0, -1, 0));
   expectVec(s.p_s, Vec3(0.05, -0.05, 0));
-  expectVec(s.P_l, Vec3(0.05, -0.05 + 0.25, 0));              // p_s - (w_c + w_s/2) v_m
-  expectVec(s.P_h, Vec3(0.05, -0.05, 0));                     // p_s
+  expectVec(s.P_l, Vec3(0.05, -0.05 + 0.25, 0));  // p_s - (w_c + w_s/2) v_m
+  expectVec(s.P_h, Vec3(0.05, -0.05, 0));         // p_s
 }
 
 TEST(LocalPath, EveryJoinCase) {
@@ -158,13 +159,13 @@ TEST(LocalPath, EveryJoinCase) {
   // Coplanar parallel: c1 is large (0.2) and the next cell, small, sits off its centre line.
   {
     const Cell big = cell(0.2, 0.1, 0.2, 0.1, 0.2);
-    const auto prevToBig = localSegment(c0, big, 3);      // p_s = c0 centre (c0 smaller), y = 0.05
+    const auto prevToBig = localSegment(c0, big, 3);                          // p_s = c0 centre (c0 smaller), y = 0.05
     const auto cur = localSegment(big, cell(0.35, 0.15, 0.1, 0.05, 0.1), 3);  // c_s = next, y = 0.15
     const auto p = joinPath(prevToBig, cur, big);
     EXPECT_EQ(p.kind, JoinKind::CoplanarParallel);
     ASSERT_EQ(p.count, 4);
-    expectVec(p.points[1], Vec3(0.2, 0.05, 0.05));        // τ_lo enlarged to c_c's centre along x
-    expectVec(p.points[2], Vec3(0.2, 0.15, 0.05));        // the auxiliary segment along y
+    expectVec(p.points[1], Vec3(0.2, 0.05, 0.05));  // τ_lo enlarged to c_c's centre along x
+    expectVec(p.points[2], Vec3(0.2, 0.15, 0.05));  // the auxiliary segment along y
     expectVec(p.points[3], cur.P_h);
   }
   // Non-coincident parallel: offset in y and z.
@@ -301,7 +302,7 @@ TEST_F(ChannelFsm, EnteringTheNextCellAdvancesAndJoinsThePaths) {
 }
 
 TEST_F(ChannelFsm, StrayingIntoAnotherFreeNeighbourIsPushedBack) {
-  fsm.tick(Vec3(0.25, 0.05, 0), Vec3::Zero());  // acquire cell 2
+  fsm.tick(Vec3(0.25, 0.05, 0), Vec3::Zero());           // acquire cell 2
   auto t = fsm.tick(Vec3(0.25, 0.12, 0), Vec3::Zero());  // into free cell (2,1), 0.02 above c_c
   EXPECT_EQ(t.state, GuidanceState::Straying);
   EXPECT_EQ(fsm.currentCell(), 2);
@@ -310,7 +311,7 @@ TEST_F(ChannelFsm, StrayingIntoAnotherFreeNeighbourIsPushedBack) {
 }
 
 TEST_F(ChannelFsm, IntoAnObstacleCellIsACubicPenalty) {
-  fsm.tick(Vec3(0.15, 0.05, 0), Vec3::Zero());  // cell 1
+  fsm.tick(Vec3(0.15, 0.05, 0), Vec3::Zero());           // cell 1
   auto t = fsm.tick(Vec3(0.15, 0.13, 0), Vec3::Zero());  // into the C_O cell above it
   EXPECT_EQ(t.state, GuidanceState::InObstacle);
   const double d = 0.03, w = 0.1;
@@ -318,7 +319,7 @@ TEST_F(ChannelFsm, IntoAnObstacleCellIsACubicPenalty) {
 }
 
 TEST_F(ChannelFsm, BehindTheLocalPathIsOutOfBounds) {
-  fsm.tick(Vec3(0.15, 0.05, 0), Vec3::Zero());  // acquire cell 1: path from x = 0.1 to 0.3
+  fsm.tick(Vec3(0.15, 0.05, 0), Vec3::Zero());           // acquire cell 1: path from x = 0.1 to 0.3
   auto t = fsm.tick(Vec3(0.07, 0.05, 0), Vec3::Zero());  // back into cell 0, 0.03 behind P_l
   EXPECT_EQ(t.state, GuidanceState::OutOfBounds);
   // F_g + F_c (to P_l) + F_r pushing forward by k_r·0.03.

@@ -82,7 +82,8 @@ TEST_P(GuidedShippedScene, ProbeAlongTheWayFeelsForcesAlongItWithinLimits) {
     }
     EXPECT_LE(peak, caps.max_force + 1e-9) << c.method->name();
     ASSERT_GT(counted, 100) << c.method->name();
-    EXPECT_GT(double(along) / counted, 0.9) << c.method->name() << " on " << GetParam() << ": " << along << "/" << counted;
+    EXPECT_GT(double(along) / counted, 0.9)
+        << c.method->name() << " on " << GetParam() << ": " << along << "/" << counted;
     EXPECT_GT(atGoal, 0) << c.method->name() << " never reached the goal state on " << GetParam();
   }
 }

@@ -55,7 +55,7 @@ TEST(Deadline, SeededRandomCasesKeepTheGridAndCountEveryPassedDeadline) {
     SCOPED_TRACE("deadline " + std::to_string(deadline) + " end " + std::to_string(end) + " period " +
                  std::to_string(period));
     ASSERT_EQ((s.next_ns - deadline) % period, 0);
-    ASSERT_GE(s.next_ns, end);                 // never a deadline in the past
+    ASSERT_GE(s.next_ns, end);                                   // never a deadline in the past
     ASSERT_LT(s.next_ns - period, std::max(end, deadline + 1));  // the one before it had passed
     ASSERT_EQ(std::int64_t(s.missed), (s.next_ns - deadline) / period - 1);
   }
@@ -120,7 +120,8 @@ TEST(Loop, RealClockRunsAtThePeriodWithoutDrift) {
   MonotonicClock clock;
   LoopStats stats;
   const std::int64_t start = clock.now();
-  runDeadlineLoop(clock, kMs, 20, [](std::uint64_t, double, double) { return TickResult::Continue; }, stats);
+  runDeadlineLoop(
+      clock, kMs, 20, [](std::uint64_t, double, double) { return TickResult::Continue; }, stats);
   EXPECT_GE(clock.now() - start, 20 * kMs);
   EXPECT_EQ(stats.ticks, 20u);
 }
@@ -370,7 +371,8 @@ TEST(Operator, ParameterFilesAreCheckedWithFileLineAndField) {
     }
     return std::string("accepted");
   };
-  EXPECT_NE(message("lead: 0.004\nwindow: 3\n").find("op_bad.yaml:2: unknown operator parameter 'window'"), std::string::npos);
+  EXPECT_NE(message("lead: 0.004\nwindow: 3\n").find("op_bad.yaml:2: unknown operator parameter 'window'"),
+            std::string::npos);
   EXPECT_NE(message("steering_tau: fast\n").find("op_bad.yaml:1: steering_tau: expected a number"), std::string::npos);
   EXPECT_NE(message("stiffness: -5\n").find("op_bad.yaml:1:"), std::string::npos);
   EXPECT_NE(message("[1, 2]\n").find("expected a map"), std::string::npos);

@@ -17,7 +17,8 @@ ariadne::Scene smallScene(const std::string& method) {
       "<scene name='h' dim='2'><bounds min='0 0' max='1 1' z='0'/>"
       "<robot name='r'><sphere radius='0.03'/></robot>"
       "<obstacle name='a'><box size='0.6 0.08 0.2' xyz='0.4 0.5 0'/></obstacle>"
-      "<query init='0.2 0.2' goal='0.2 0.8'/><planner max-depth='5' hf-method='" + method + "'/></scene>",
+      "<query init='0.2 0.2' goal='0.2 0.8'/><planner max-depth='5' hf-method='" +
+          method + "'/></scene>",
       "h.xml");
 }
 
@@ -71,13 +72,14 @@ TEST(Harmonic, NoStallOnALongSerpentineCorridor) {
   const double Uinit = p.potentials()[p.initCell()];
   EXPECT_GT(Uinit, 745.0) << "the corridor should be long enough that exp(-U) underflows double";
   // Independent check of the property on the whole component.
-  EXPECT_EQ(HarmonicFunction::stalledCells(p.decomposition(),
-                                           [&] {
-                                             std::vector<std::uint8_t> v(p.decomposition().leafCount());
-                                             for (std::size_t i = 0; i < v.size(); ++i) v[i] = p.passable(i);
-                                             return v;
-                                           }(),
-                                           p.potentials(), p.goalCell()),
+  EXPECT_EQ(HarmonicFunction::stalledCells(
+                p.decomposition(),
+                [&] {
+                  std::vector<std::uint8_t> v(p.decomposition().leafCount());
+                  for (std::size_t i = 0; i < v.size(); ++i) v[i] = p.passable(i);
+                  return v;
+                }(),
+                p.potentials(), p.goalCell()),
             0u);
   // From every free cell connected to the goal, steepest descent reaches the goal.
   std::size_t reached = 0;

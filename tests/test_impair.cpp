@@ -177,8 +177,8 @@ TEST(ImpairOptions, DescribeNamesEveryImpairmentAndTheSeed) {
   imp.seed = 42;
   const std::string d = imp.describe();
   SCOPED_TRACE(d);
-  for (const char* part : {"loss 0.2", "delay 50±20 ms", "reorder 0.1", "duplicate 0.05", "corrupt 0.01",
-                           "outage 2 s at 3 s", "seed 42"})
+  for (const char* part :
+       {"loss 0.2", "delay 50±20 ms", "reorder 0.1", "duplicate 0.05", "corrupt 0.01", "outage 2 s at 3 s", "seed 42"})
     EXPECT_NE(d.find(part), std::string::npos) << "missing '" << part << "'";
 }
 
@@ -198,9 +198,13 @@ TEST(ImpairOptions, ValidateRejectsOutOfRangeValuesNamingTheOption) {
   expectInvalidNaming([&] { with([nan](Impairment& i) { i.duplicate = nan; }).validate(); }, "--duplicate",
                       "duplicate NaN");
   expectInvalidNaming([&] { with([](Impairment& i) { i.corrupt = 1.01; }).validate(); }, "--corrupt", "corrupt 1.01");
-  expectInvalidNaming([&] { with([](Impairment& i) { i.outages.push_back({1, 0}); }).validate(); }, "--outage",
+  expectInvalidNaming([&] { with([](Impairment& i) {
+                              i.outages.push_back({1, 0});
+                            }).validate(); }, "--outage",
                       "outage duration 0");
-  expectInvalidNaming([&] { with([](Impairment& i) { i.outages.push_back({-1, 1}); }).validate(); }, "--outage",
+  expectInvalidNaming([&] { with([](Impairment& i) {
+                              i.outages.push_back({-1, 1});
+                            }).validate(); }, "--outage",
                       "outage start -1");
   // Edges are in range.
   EXPECT_NO_THROW(with([](Impairment& i) {
@@ -242,10 +246,9 @@ TEST(ImpairOptions, CommandLineSetsEveryFieldAndRepeatsOutages) {
   CLI::App app("test");
   ImpairmentOptions o;
   addImpairmentOptions(app, o);
-  const char* argv[] = {"prog",         "--loss",       "0.1", "--delay-ms", "40",      "--jitter-ms",
-                        "5",            "--reorder",    "0.2", "--duplicate", "0.05", "--corrupt",
-                        "0.01",         "--outage",     "3:2", "--outage",   "10:0.5", "--impair-seed",
-                        "99"};
+  const char* argv[] = {"prog",      "--loss",   "0.1",         "--delay-ms",    "40",        "--jitter-ms", "5",
+                        "--reorder", "0.2",      "--duplicate", "0.05",          "--corrupt", "0.01",        "--outage",
+                        "3:2",       "--outage", "10:0.5",      "--impair-seed", "99"};
   ASSERT_NO_THROW(app.parse(int(std::size(argv)), argv));
   const Impairment imp = finishImpairment(o);
   EXPECT_DOUBLE_EQ(imp.loss, 0.1);
@@ -536,8 +539,8 @@ TEST(ImpairReorder, HalfReorderSwapsNeighboursAndLosesNothing) {
   for (std::size_t i = 1; i < n; ++i) inversions += order[i] < order[i - 1];
   EXPECT_GT(inversions, 0) << "nothing arrived out of order";
   for (std::size_t i = 0; i < n; ++i)
-    EXPECT_LE(std::abs(int(order[i]) - int(i)), 1) << "seq " << order[i] << " arrived at " << i
-                                                  << ": held back further than the next datagram";
+    EXPECT_LE(std::abs(int(order[i]) - int(i)), 1)
+        << "seq " << order[i] << " arrived at " << i << ": held back further than the next datagram";
   const auto c = impairCounters(*client);
   EXPECT_GT(c.reordered, 0u);
   EXPECT_EQ(c.passed, n);
@@ -675,7 +678,8 @@ TEST(ImpairOutage, OutageLosesEverythingBothWaysOnlyInsideTheWindow) {
   constexpr double margin = 0.04;
   int inside = 0, outside = 0;
   for (std::uint32_t k = 0; k < 80; ++k) {
-    for (const auto& [name, when, got] : {std::tuple{"up", upSent[k], &upGot}, std::tuple{"down", downSent[k], &downGot}}) {
+    for (const auto& [name, when, got] :
+         {std::tuple{"up", upSent[k], &upGot}, std::tuple{"down", downSent[k], &downGot}}) {
       const bool arrived = got->count(k) > 0;
       if (when < 0.2 - margin || when > 0.5 + margin) {
         ++outside;

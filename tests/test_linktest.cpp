@@ -88,8 +88,9 @@ TEST_P(LinkTest, ReportHasTheIssueKeysAndItsCountsAgree) {
 TEST_P(LinkTest, ImpairedLinkShowsItsLossAndDelayInTheReport) {
   Server s(transport(), "lt-impair");
   ASSERT_TRUE(s.up) << s.proc->output();
-  const auto o = runLinktest(s, "impair", {"--clients", "2", "--rate", "500", "--duration", "2", "--loss", "0.2",
-                                           "--delay-ms", "10", "--impair-seed", "7"});
+  const auto o = runLinktest(s, "impair",
+                             {"--clients", "2", "--rate", "500", "--duration", "2", "--loss", "0.2", "--delay-ms", "10",
+                              "--impair-seed", "7"});
   ASSERT_EQ(o.code, 0) << o.output;
   const auto& j = o.report;
   // 20 % each way: 1 - 0.8² = 36 % of round trips lost (2,000 poses: ±5 sigma is ±5.4 %).
@@ -158,8 +159,9 @@ TEST(LinkTestCli, BadRequirementsAndOptionsAreExitTwoWithTheReason) {
 }
 
 TEST(LinkTestCli, NoServerIsExitOneAfterTheHandshakeTimeout) {
-  const auto r = run(kBin + "/ariadne-linktest --insecure --server 127.0.0.1:9 --clients 2 --duration 1 "
-                            "--handshake-timeout 1");
+  const auto r = run(kBin +
+                     "/ariadne-linktest --insecure --server 127.0.0.1:9 --clients 2 --duration 1 "
+                     "--handshake-timeout 1");
   EXPECT_EQ(r.exit_code, 1) << r.out;
   EXPECT_NE(r.out.find("no session opened"), std::string::npos) << r.out;
 }

@@ -66,7 +66,8 @@ TEST(PlanCli, JsonToStdoutIsParseable) {
 }
 
 TEST(PlanCli, GoalOverride) {
-  const std::string s = writeFile("cli/goal.xml", sceneText(kRobot + kWall + " <query init='0.1 0.1' goal='0.9 0.9'/>\n"));
+  const std::string s = writeFile("cli/goal.xml",
+                                  sceneText(kRobot + kWall + " <query init='0.1 0.1' goal='0.9 0.9'/>\n"));
   auto r = run(kPlan + " " + s + " --goal 0.9 0.1 --json -");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   auto j = nlohmann::json::parse(r.out.substr(r.out.find('{')));
@@ -98,10 +99,13 @@ TEST(PlanCli, EveryBadInputIsAClearErrorWithExitTwo) {
       {"malformed", "<scene name='x' dim='2'>\n<bounds min='0 0' max='1 1'\n</scene>", "malformed XML"},
       {"norobot", sceneText(kWall + q), "no <robot>"},
       {"shape", sceneText(" <robot name='r'><torus radius='1'/></robot>\n" + q), "unknown shape <torus>"},
-      {"number", sceneText(" <robot name='r'><sphere radius='0.0x4'/></robot>\n" + q), "'0.0x4' is not a finite number"},
-      {"mesh", sceneText(kRobot + " <obstacle name='m'><mesh file='missing.stl'/></obstacle>\n" + q), "cannot open mesh file"},
+      {"number", sceneText(" <robot name='r'><sphere radius='0.0x4'/></robot>\n" + q),
+       "'0.0x4' is not a finite number"},
+      {"mesh", sceneText(kRobot + " <obstacle name='m'><mesh file='missing.stl'/></obstacle>\n" + q),
+       "cannot open mesh file"},
       {"outside", sceneText(kRobot + " <query init='0.1 1.1' goal='0.9 0.9'/>\n"), "'init' lies outside"},
-      {"collision", sceneText(kRobot + kWall + " <query init='0.5 0.5' goal='0.9 0.9'/>\n"), "init (0.5, 0.5) is in collision"},
+      {"collision", sceneText(kRobot + kWall + " <query init='0.5 0.5' goal='0.9 0.9'/>\n"),
+       "init (0.5, 0.5) is in collision"},
       {"dim", "<scene name='x' dim='7'>\n</scene>", "unknown dim '7'"},
       {"depth", sceneText(kRobot + q + " <planner max-depth='30'/>\n"), "would not fit in memory"},
   };

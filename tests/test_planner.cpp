@@ -14,13 +14,17 @@ namespace {
 
 ariadne::Scene wallScene(bool blocked = false, int depth = 7) {
   // A wall across the middle with a gap on the right (or none).
-  const std::string wall = blocked ? "<box size='1.0 0.06 0.2' xyz='0.5 0.5 0'/>" : "<box size='0.8 0.06 0.2' xyz='0.4 0.5 0'/>";
+  const std::string wall = blocked ? "<box size='1.0 0.06 0.2' xyz='0.5 0.5 0'/>"
+                                   : "<box size='0.8 0.06 0.2' xyz='0.4 0.5 0'/>";
   return ariadne::parseScene(
       "<scene name='w' dim='2'><bounds min='0 0' max='1 1' z='0'/>"
       "<robot name='r'><cylinder radius='0.03' length='0.05'/></robot>"
-      "<obstacle name='wall'>" + wall + "</obstacle>"
-      "<obstacle name='post'><box size='0.1 0.1 0.2' xyz='0.3 0.25 0'/></obstacle>"
-      "<query init='0.1 0.1' goal='0.15 0.85'/><planner max-depth='" + std::to_string(depth) + "'/></scene>",
+      "<obstacle name='wall'>" +
+          wall +
+          "</obstacle>"
+          "<obstacle name='post'><box size='0.1 0.1 0.2' xyz='0.3 0.25 0'/></obstacle>"
+          "<query init='0.1 0.1' goal='0.15 0.85'/><planner max-depth='" +
+          std::to_string(depth) + "'/></scene>",
       "w.xml");
 }
 
@@ -35,7 +39,8 @@ void expectValidChannel(const KauthamPlanner& p) {
     EXPECT_TRUE(p.passable(ch[k]));
     if (k == 0) continue;
     auto nb = p.decomposition().neighbours(ch[k - 1]);
-    EXPECT_NE(std::find(nb.begin(), nb.end(), ch[k]), nb.end()) << "channel cells " << k - 1 << ", " << k << " not adjacent";
+    EXPECT_NE(std::find(nb.begin(), nb.end(), ch[k]), nb.end())
+        << "channel cells " << k - 1 << ", " << k << " not adjacent";
     EXPECT_LT(p.potentials()[ch[k]], p.potentials()[ch[k - 1]]);
   }
   EXPECT_EQ(p.potentials()[ch.back()], 0.0);
@@ -155,7 +160,8 @@ TEST(Planner, ThreeDimensionalScene) {
   ASSERT_EQ(p.solve(), PlanStatus::Solved) << p.message();
   expectValidChannel(p);
   bool crossed = false;  // through the slot between x = 0.4 and 0.6
-  for (auto c : p.channel()) crossed |= std::fabs(p.cell(c).centre.z() - 0.5) < 0.04 && std::fabs(p.cell(c).centre.x() - 0.5) < 0.1;
+  for (auto c : p.channel())
+    crossed |= std::fabs(p.cell(c).centre.z() - 0.5) < 0.04 && std::fabs(p.cell(c).centre.x() - 0.5) < 0.1;
   EXPECT_TRUE(crossed);
 }
 

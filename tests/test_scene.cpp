@@ -32,13 +32,15 @@ InputError errorOf(const std::string& xml, const std::string& origin = "t.xml") 
 }  // namespace
 
 TEST(Scene, ParsesEveryShapeAndPose) {
-  const std::string obj = ariadne::test::writeFile("scene/tri.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\n");
-  auto s = parseScene(scene(kBounds +
-                                " <robot name='r'><box size='0.1 0.1 0.1'/><sphere radius='0.02' xyz='0.05 0 0'/></robot>\n"
-                                " <obstacle name='a' xyz='0.5 0.5 0'><cylinder radius='0.1' length='0.2' rpy='0 0 1.5'/></obstacle>\n"
-                                " <obstacle name='b'><mesh file='tri.obj' scale='0.5'/></obstacle>\n" +
-                                kQuery + " <planner max-depth='6' min-depth='1' samples-per-cell='8' hf-method='sor'/>\n"),
-                      (ariadne::test::tempDir() / "scene" / "s.xml").string());
+  const std::string obj = ariadne::test::writeFile("scene/tri.obj",
+                                                   "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 2 3\nf 1 2 4\n");
+  auto s = parseScene(
+      scene(kBounds +
+            " <robot name='r'><box size='0.1 0.1 0.1'/><sphere radius='0.02' xyz='0.05 0 0'/></robot>\n"
+            " <obstacle name='a' xyz='0.5 0.5 0'><cylinder radius='0.1' length='0.2' rpy='0 0 1.5'/></obstacle>\n"
+            " <obstacle name='b'><mesh file='tri.obj' scale='0.5'/></obstacle>\n" +
+            kQuery + " <planner max-depth='6' min-depth='1' samples-per-cell='8' hf-method='sor'/>\n"),
+      (ariadne::test::tempDir() / "scene" / "s.xml").string());
   EXPECT_EQ(s.name, "t");
   EXPECT_EQ(s.dim, 2);
   ASSERT_EQ(s.robot.shapes.size(), 2u);
@@ -115,8 +117,8 @@ TEST(Scene, UnknownDim) {
 TEST(Scene, MaxDepthThatWouldNotFit) {
   auto e = errorOf(scene(kBounds + kRobot + kQuery + " <planner max-depth='40'/>\n"));
   EXPECT_NE(e.message().find("would not fit in memory"), std::string::npos) << e.what();
-  auto e3 = errorOf(scene(" <bounds min='0 0 0' max='1 1 1'/>\n" + kRobot + " <query init='.1 .1 .1' goal='.9 .9 .9'/>\n" +
-                              " <planner max-depth='9'/>\n",
+  auto e3 = errorOf(scene(" <bounds min='0 0 0' max='1 1 1'/>\n" + kRobot +
+                              " <query init='.1 .1 .1' goal='.9 .9 .9'/>\n" + " <planner max-depth='9'/>\n",
                           "name='t' dim='3'"));
   EXPECT_NE(e3.message().find("at most 8"), std::string::npos) << e3.what();
 }

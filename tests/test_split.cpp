@@ -39,7 +39,8 @@ TEST_P(SplitSystem, MazeCompletedByTheSimulatedOperatorWithoutCollisions) {
   EXPECT_GT(j["link"]["rtt_p50_us"].get<double>(), 0.0);
   EXPECT_EQ(j["watchdog"]["fades"], 0);
   // Prefetch: the loop almost never finds the user outside its cached window.
-  EXPECT_LT(j["loop"]["out_of_window_ticks"].get<double>(), 0.01 * j["loop"]["guided_ticks"].get<double>()) << j.dump(2);
+  EXPECT_LT(j["loop"]["out_of_window_ticks"].get<double>(), 0.01 * j["loop"]["guided_ticks"].get<double>())
+      << j.dump(2);
   s.proc->signal(SIGTERM);
   EXPECT_EQ(s.proc->wait(10), 0);
   EXPECT_NE(s.proc->output().find("stopped: sessions 1"), std::string::npos) << s.proc->output();
@@ -52,7 +53,8 @@ TEST_P(SplitSystem, WithContactTheWallsHoldTheUnguidedRobotAndTheHandFeelsThem) 
   Server s(transport(), "contact");
   ASSERT_TRUE(s.up) << s.proc->output();
   const std::string report = reportPath("contact");
-  auto argv = clientArgs(s, {"--method", "none", "--contact", "on", "--until-goal", "--seconds", "60", "--json", report});
+  auto argv = clientArgs(s,
+                         {"--method", "none", "--contact", "on", "--until-goal", "--seconds", "60", "--json", report});
   argv[4] = kConfigs + "/operators/hurried.yaml";  // grazes the corners: the hand meets the walls
   Process c(argv, (tempDir() / ("client-" + s.transport + "-contact.log")).string());
   ASSERT_EQ(c.wait(90), 0) << c.output();
@@ -82,7 +84,7 @@ TEST_P(SplitSystem, SessionsAtOnceEachWithItsOwnMethod) {
     EXPECT_TRUE(j["completed"].get<bool>()) << methods[k] << j.dump(2);
     EXPECT_EQ(j["method"], methods[k]);
     if (methods[k] == "none") EXPECT_EQ(j["peak_force_n"].get<double>(), 0.0);  // no guidance, no force
-    else EXPECT_GT(j["peak_force_n"].get<double>(), 0.1) << methods[k];        // guided over the link
+    else EXPECT_GT(j["peak_force_n"].get<double>(), 0.1) << methods[k];         // guided over the link
   }
   s.proc->signal(SIGTERM);
   EXPECT_EQ(s.proc->wait(10), 0);
@@ -100,8 +102,7 @@ TEST_P(SplitSystem, GoalChangeMidRunReachesTheClientWhichCompletesThere) {
   ASSERT_TRUE(s.up) << s.proc->output();
   EXPECT_NE(s.proc->output().find("not authenticated"), std::string::npos);
   const std::string report = reportPath("goal");
-  auto c = client(s, "goal", {"--until-goal", "--seconds", "60", "--goal-at", "1.5:0.05,0.95", "--json", report},
-                  true);
+  auto c = client(s, "goal", {"--until-goal", "--seconds", "60", "--goal-at", "1.5:0.05,0.95", "--json", report}, true);
   ASSERT_EQ(c.wait(90), 0) << c.output();
   const auto j = readJson(report);
   EXPECT_TRUE(j["completed"].get<bool>()) << j.dump(2);
@@ -176,7 +177,7 @@ TEST_P(SplitSystem, KilledServerFadesTheForceAndAServerComingBackResumesGuidance
   ASSERT_EQ(c.wait(90), 0) << c.output();
   const auto j = readJson(report);
   EXPECT_GE(j["watchdog"]["fades"].get<int>(), 1) << j.dump(2);
-  EXPECT_EQ(j["watchdog"]["min_gain"].get<double>(), 0.0);             // faded all the way
+  EXPECT_EQ(j["watchdog"]["min_gain"].get<double>(), 0.0);               // faded all the way
   EXPECT_LE(j["watchdog"]["longest_fade_s"].get<double>(), 0.3 + 0.01);  // within the configured time
   EXPECT_GE(j["link"]["reconnects"].get<int>(), 1);
   EXPECT_TRUE(j["completed"].get<bool>()) << j.dump(2);
@@ -212,7 +213,8 @@ TEST(SplitSystemConfig, ServerSettingsFileErrorsNameFileLineAndField) {
   };
   auto r = run("window_ahead: 8\nresend_ms: 0\n");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.out.find("server_bad.yaml:2: resend_ms: 0.000000 is outside [1.000000, 60000.000000]"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("server_bad.yaml:2: resend_ms: 0.000000 is outside [1.000000, 60000.000000]"), std::string::npos)
+      << r.out;
   r = run("windows: 3\n");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.out.find("server_bad.yaml:1: unknown setting 'windows'"), std::string::npos) << r.out;
@@ -251,7 +253,8 @@ struct Peer {
 };
 
 // Opens a session as a client would; the session's link is returned in `link`.
-bool openSession(Peer& peer, const wire::Key& psk, wire::SecureLink& link, std::vector<std::uint8_t>* helloOut = nullptr) {
+bool openSession(Peer& peer, const wire::Key& psk, wire::SecureLink& link,
+                 std::vector<std::uint8_t>* helloOut = nullptr) {
   wire::SecureLink hs;
   hs.setKey(psk);
   const auto nonce = wire::randomNonce();
@@ -387,7 +390,8 @@ TEST(SplitSystemDds, TwoServersAndThreeClientsOnOneDomain) {
     const Server* server;
     std::string method, tag;
   };
-  const std::vector<Run> runs = {{&maze, "channels", "maze-channels"}, {&maze, "balls", "maze-balls"},
+  const std::vector<Run> runs = {{&maze, "channels", "maze-channels"},
+                                 {&maze, "balls", "maze-balls"},
                                  {&corridor, "channels", "corridor-channels"}};
   std::vector<std::unique_ptr<test::Process>> clients;
   for (const auto& r : runs)

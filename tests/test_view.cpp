@@ -219,8 +219,10 @@ TEST(View, MouseDrivesTheUserWhereThePageDragsItAndTheForceIsShown) {
   ASSERT_TRUE(ready) << "the page got no frame or no window";
   // CSS pixels of scene points, from the page's own transform.
   const auto px = [&](double x, double y) {
-    return b.eval("(() => { const d = ariadneView.draw, r = d.canvas.getBoundingClientRect(), k = devicePixelRatio || 1;"
-                  " return [r.left + d.X(" + std::to_string(x) + ") / k, r.top + d.Y(" + std::to_string(y) + ") / k]; })()");
+    return b.eval(
+        "(() => { const d = ariadneView.draw, r = d.canvas.getBoundingClientRect(), k = devicePixelRatio || 1;"
+        " return [r.left + d.X(" +
+        std::to_string(x) + ") / k, r.top + d.Y(" + std::to_string(y) + ") / k]; })()");
   };
   // From the start (0.5, 0.5) a little way along the corridor, and back.
   const auto p0 = px(0.5, 0.5), p1 = px(0.56, 0.5);

@@ -180,7 +180,8 @@ TEST(ViewServer, AddressesThatAreNotHostPortOrAreTakenAreRefused) {
 TEST(ViewServer, ForeignHostsAndOriginsAreRefused) {
   ViewServer v("127.0.0.1:0");
   v.page("/client.html", "client.html");
-  v.live("/live", 50, [](std::uint64_t&) { return std::string("{}"); }, nullptr);
+  v.live(
+      "/live", 50, [](std::uint64_t&) { return std::string("{}"); }, nullptr);
   v.start();
   const std::string port = std::to_string(v.port());
   EXPECT_EQ(get(v.port(), "/", http::verb::get, "127.0.0.1:" + port).status, 200u);
@@ -197,7 +198,8 @@ TEST(ViewServer, ForeignHostsAndOriginsAreRefused) {
 TEST(ViewServer, OversizedMessagesCloseOnlyTheirOwnStream) {
   ViewServer v("127.0.0.1:0");
   std::atomic<int> got{0};
-  v.live("/live", 50, [](std::uint64_t&) { return std::string("{}"); }, [&got](std::string_view) { ++got; });
+  v.live(
+      "/live", 50, [](std::uint64_t&) { return std::string("{}"); }, [&got](std::string_view) { ++got; });
   v.start();
   Live big(v.port(), "/live"), fine(v.port(), "/live");
   beast::error_code ec;
@@ -274,7 +276,7 @@ TEST(ClientView, FramesCarryTheSampleAndTheWindowOnlyWhenItChanged) {
   EXPECT_EQ(f["located"], 11);  // (0.7, 0.2) lies in the second cell
   EXPECT_EQ(f["cell"], 11);     // balls: the highlighted cell is the located one
   EXPECT_EQ(f["index"], 0);
-  EXPECT_EQ(f["next"], -1);     // the goal cell descends nowhere
+  EXPECT_EQ(f["next"], -1);  // the goal cell descends nowhere
   EXPECT_EQ(f["link"], "fading");
   EXPECT_DOUBLE_EQ(f["q"][0].get<double>(), 0.7);
   // The same window is not sent again; a new one is.

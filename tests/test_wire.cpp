@@ -101,7 +101,8 @@ TEST(Wire, ReplayWindowAcceptsEachSequenceOnceAgainstAReference) {
       std::uint64_t seq = highest + (rng() % 4);
       if (rng() % 5 == 0 && highest > 70) seq = highest - (rng() % 80);
       const bool fresh = !seen.count(seq) && (!any || seq > highest || highest - seq < 64);
-      SCOPED_TRACE("round " + std::to_string(round) + " seq " + std::to_string(seq) + " highest " + std::to_string(highest));
+      SCOPED_TRACE("round " + std::to_string(round) + " seq " + std::to_string(seq) + " highest " +
+                   std::to_string(highest));
       ASSERT_EQ(w.accept(seq), fresh);
       if (fresh) {
         seen.insert(seq);
@@ -135,7 +136,7 @@ TEST(Wire, KeyFilesAreCheckedWithFileAndLine) {
   const std::string two = test::writeFile("key_two", std::string(64, 'b') + "\nextra\n");
   EXPECT_THROW(loadKeyFile(two), InputError);
   EXPECT_THROW(loadKeyFile((test::tempDir() / "missing_key").string()), InputError);
-  EXPECT_FALSE(parseHex("abc").has_value());          // odd length
+  EXPECT_FALSE(parseHex("abc").has_value());                 // odd length
   EXPECT_FALSE(parseHex(std::string(30, 'a')).has_value());  // too short: 15 bytes
 }
 
@@ -247,10 +248,13 @@ TEST(WireWindow, MovedObstaclesAlwaysCarryARotation) {
   const Eigen::Matrix3d halfTurnX = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()).toRotationMatrix();
   const Eigen::Matrix3d quarterZ = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   const std::vector<std::pair<Q, Eigen::Matrix3d>> cases{
-      {{0, 0, 0, inf}, I},           {{inf, 0, 0, 1}, I},
-      {{nan, 0, 0, 1}, I},           {{0, 0, 0, 0}, I},
+      {{0, 0, 0, inf}, I},
+      {{inf, 0, 0, 1}, I},
+      {{nan, 0, 0, 1}, I},
+      {{0, 0, 0, 0}, I},
       {{-1.5057677481385928e-161, 0, 0, 0}, halfTurnX},  // the fuzzer's
-      {{0, 0, 1e-170, 1e-170}, quarterZ}, {{0, 0, 1e200, 1e200}, quarterZ},
+      {{0, 0, 1e-170, 1e-170}, quarterZ},
+      {{0, 0, 1e200, 1e200}, quarterZ},
       {{0, 0, std::sin(0.15), std::cos(0.15)}, Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix()}};
   for (const auto& [q, R] : cases) {
     auto* o = u.add_obstacles();

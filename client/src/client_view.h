@@ -34,11 +34,11 @@ struct ViewSample {
   ViewVec q = ViewVec::Zero();       // the user (with contact on, the proxy), scene frame
   ViewVec device = ViewVec::Zero();  // with contact on: where the device is, beyond the proxy in a wall
   bool contact = false;
-  ViewVec force = ViewVec::Zero();   // the force rendered (or, with the mouse, that would be), device N
-  double gain = 1;                   // the watchdog's
+  ViewVec force = ViewVec::Zero();  // the force rendered (or, with the mouse, that would be), device N
+  double gain = 1;                  // the watchdog's
   bool link_up = true;
-  std::uint8_t state = 0;            // guidance::GuidanceState
-  std::int32_t cell = -1, next = -1; // channels: model cell ids; balls/path: ball or segment index
+  std::uint8_t state = 0;             // guidance::GuidanceState
+  std::int32_t cell = -1, next = -1;  // channels: model cell ids; balls/path: ball or segment index
   std::array<ViewVec, 6> local_path{};
   int local_path_count = 0;
   std::uint64_t epoch = 0, window = 0;  // the window the loop renders from
@@ -59,8 +59,8 @@ struct ViewCell {
 struct ViewChannel {
   std::uint64_t epoch = 0, window = 0;
   std::vector<ViewCell> cells;
-  std::vector<ViewVec> path;                       // method 1: the solution path
-  std::vector<std::pair<ViewVec, double>> balls;   // method 2: ball centres b_i and cell widths w_i
+  std::vector<ViewVec> path;                      // method 1: the solution path
+  std::vector<std::pair<ViewVec, double>> balls;  // method 2: ball centres b_i and cell widths w_i
   ViewVec goal = ViewVec::Zero();
   std::vector<std::pair<std::uint32_t, Eigen::Isometry3d>> moved;  // obstacles away from the scene's pose
 };

@@ -151,8 +151,8 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt) n
   }
   publishPose(clock_.now(), q, vq);
   // The simulated hand, and the collision check of the report.
-  const bool colliding =
-      (cfg_.contact && contact_.state() == haptic::ContactState::Touching) || checker_->inCollision(q);
+  const bool colliding = (cfg_.contact && contact_.state() == haptic::ContactState::Touching) ||
+                         checker_->inCollision(q);
   contacts_.update(colliding, dt);
   f_.collisions = contacts_.count();
   if (!mouse_) haptic::stepSimulatedHand(device_, *op_, p, v, colliding, dt, mapping_.toDevice(q));

@@ -46,8 +46,8 @@ nlohmann::json clientReport(const RunFigures& r) {
   j["link"] = linkJson(r);
   j["channel_updates"] = r.link.windows_complete;
   j["model_epochs"] = r.link.epochs_seen;
-  j["world_updates"] = f.worlds_taken;   // re-planned worlds the loop took (goal or obstacle changes followed)
-  j["worlds_built"] = r.worlds_built;    // re-plans finished, also one that ended after the loop
+  j["world_updates"] = f.worlds_taken;  // re-planned worlds the loop took (goal or obstacle changes followed)
+  j["worlds_built"] = r.worlds_built;   // re-plans finished, also one that ended after the loop
   j["watchdog"] = {{"fades", r.watchdog.fades()},
                    {"longest_fade_s", r.watchdog.longestFade()},
                    {"silence_to_zero_s", r.watchdog.longestSilenceToZero()},

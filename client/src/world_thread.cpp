@@ -20,7 +20,9 @@ WorldThread::WorldThread(const Scene& scene, const guidance::WorkspaceMapping& m
                          const haptic::ContactRenderer* contact)
     : scene_(scene), mapping_(mapping), op_(op), worlds_(worlds), contact_(contact), asked_goal_(scene.goal) {}
 
-void WorldThread::start() { thread_ = std::thread([this] { body(); }); }
+void WorldThread::start() {
+  thread_ = std::thread([this] { body(); });
+}
 
 void WorldThread::stop() {
   if (!thread_.joinable()) return;

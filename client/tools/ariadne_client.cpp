@@ -32,7 +32,8 @@ ariadne::client::GoalChange parseGoalAt(const std::string& s) {
   } catch (const std::exception&) {
     throw std::invalid_argument("--goal-at: not numbers in '" + s + "'");
   }
-  if (v.size() < 2 || v.size() > 3) throw std::invalid_argument("--goal-at: expected 2 or 3 coordinates in '" + s + "'");
+  if (v.size() < 2 || v.size() > 3)
+    throw std::invalid_argument("--goal-at: expected 2 or 3 coordinates in '" + s + "'");
   for (std::size_t a = 0; a < v.size(); ++a) g.goal[long(a)] = v[a];
   return g;
 }
@@ -66,7 +67,9 @@ int main(int argc, char** argv) {
   app.add_option("--server", serverAddr, "HOST:PORT of the planning server (udp)");
   app.add_option("--transport", transport, "udp or dds")->check(CLI::IsMember({"udp", "dds"}))->capture_default_str();
   app.add_option("--scene-name", cfg.transport.scene_name, "the scene whose server to find (dds)");
-  app.add_option("--dds-domain", cfg.transport.dds_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  app.add_option("--dds-domain", cfg.transport.dds_domain, "DDS domain id")
+      ->check(CLI::Range(0, 232))
+      ->capture_default_str();
   app.add_option("--device", device,
                  "the device: sim (the simulated Omni and operator) or mouse (the view's mouse drives the user; "
                  "the force is shown, not felt; needs --view)")
@@ -77,22 +80,27 @@ int main(int argc, char** argv) {
   app.add_flag("--insecure", insecure, "run without authentication");
   app.add_flag("--until-goal", cfg.until_goal, "stop when the goal is reached");
   app.add_option("--json", jsonPath, "write the report to FILE, or - for standard output");
-  app.add_option("--seconds", cfg.max_seconds, "stop after this long")->check(CLI::PositiveNumber)->capture_default_str();
+  app.add_option("--seconds", cfg.max_seconds, "stop after this long")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_option("--scene", cfg.scene_file, "the scene file (default: the one the server names)");
   app.add_option("--goal-at", goalAt, "ask for a new goal T seconds in: T:x,y[,z] (repeatable)");
   app.add_option("--obstacle-at", obstacleAt, "ask for obstacle I to move to x,y[,z] T seconds in: T:I:x,y[,z]");
   std::string contact = "off";
-  app.add_option("--contact", contact, "contact forces from the obstacles: on (a proxy keeps the robot out of them, "
-                                       "the hand feels the walls) or off (obstacles are only counted)")
+  app.add_option("--contact", contact,
+                 "contact forces from the obstacles: on (a proxy keeps the robot out of them, "
+                 "the hand feels the walls) or off (obstacles are only counted)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   std::string operatorFile;
   app.add_option("--operator", operatorFile, "YAML file of simulated-operator parameters");
   app.add_option("--seed", cfg.seed, "the simulated operator's seed")->capture_default_str();
   app.add_option("--fade", cfg.watchdog.fade_s, "seconds over which guidance fades when the link goes quiet")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   app.add_option("--link-timeout", cfg.watchdog.timeout_s, "seconds of silence before the fade starts")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   bool noRealtime = false;
   app.add_flag("--no-realtime", noRealtime, "do not ask for SCHED_FIFO and mlockall");
   app.add_option("--protocol-version", cfg.protocol_version, "speak another protocol version (tests)")->group("");

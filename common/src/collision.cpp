@@ -20,12 +20,9 @@ using Geometry = std::shared_ptr<fcl::CollisionGeometryd>;  // FCL's own ownersh
 
 Geometry makeGeometry(const Shape& s) {
   switch (s.kind) {
-    case Shape::Kind::Box:
-      return std::make_shared<fcl::Boxd>(s.size.x(), s.size.y(), s.size.z());
-    case Shape::Kind::Sphere:
-      return std::make_shared<fcl::Sphered>(s.radius);
-    case Shape::Kind::Cylinder:
-      return std::make_shared<fcl::Cylinderd>(s.radius, s.length);
+    case Shape::Kind::Box: return std::make_shared<fcl::Boxd>(s.size.x(), s.size.y(), s.size.z());
+    case Shape::Kind::Sphere: return std::make_shared<fcl::Sphered>(s.radius);
+    case Shape::Kind::Cylinder: return std::make_shared<fcl::Cylinderd>(s.radius, s.length);
     case Shape::Kind::Mesh: {
       auto m = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
       std::vector<fcl::Triangle> tris;
@@ -52,9 +49,9 @@ struct CollisionChecker::Impl {
   fcl::CollisionResultd result;  // reused by every boolean query (see pairCollides)
   struct Part {
     std::unique_ptr<fcl::CollisionObjectd> object;
-    Eigen::Isometry3d local;   // shape pose in its body
-    Eigen::AlignedBox3d box;   // robot parts: box at q = 0; obstacles: world box
-    bool aligned = false;      // an unrotated box: its bounding box is the shape itself
+    Eigen::Isometry3d local;  // shape pose in its body
+    Eigen::AlignedBox3d box;  // robot parts: box at q = 0; obstacles: world box
+    bool aligned = false;     // an unrotated box: its bounding box is the shape itself
   };
   std::vector<Part> robot;
   // Spheres inscribed in the robot's primitive parts: separating the robot needs separating
@@ -68,8 +65,8 @@ struct CollisionChecker::Impl {
   struct Box {
     double lo[3], hi[3];
   };
-  std::vector<Box> boxes;                    // obstacles' world boxes, packed for the scan
-  std::vector<std::uint8_t> sphere_exact;     // obstacle is a box or sphere: exact depth with a sphere
+  std::vector<Box> boxes;                             // obstacles' world boxes, packed for the scan
+  std::vector<std::uint8_t> sphere_exact;             // obstacle is a box or sphere: exact depth with a sphere
   std::vector<std::pair<size_t, size_t>> body_parts;  // per body: [first, last) in obstacles
 
   void packBox(size_t k) {
@@ -136,7 +133,8 @@ struct CollisionChecker::Impl {
       if (s.kind == Shape::Kind::Sphere) g = std::make_shared<fcl::Sphered>(s.radius + radius);
       if (s.kind == Shape::Kind::Box)
         g = std::make_shared<fcl::Boxd>(s.size.x() + 2 * radius, s.size.y() + 2 * radius, s.size.z() + 2 * grow_z);
-      if (s.kind == Shape::Kind::Cylinder) g = std::make_shared<fcl::Cylinderd>(s.radius + radius, s.length + 2 * grow_z);
+      if (s.kind == Shape::Kind::Cylinder)
+        g = std::make_shared<fcl::Cylinderd>(s.radius + radius, s.length + 2 * grow_z);
       Part p{g ? std::make_unique<fcl::CollisionObjectd>(g) : nullptr, s.pose, {}};
       p.aligned = s.kind == Shape::Kind::Box && s.pose.linear().isIdentity(1e-12);
       parts.push_back(std::move(p));
@@ -296,7 +294,8 @@ CollisionChecker::Proximity CollisionChecker::proximity(const Eigen::Vector3d& q
       // Once one pair is nearer than radius, only a collision can still change the answer.
       if (!near) {
         if (boxes && g.object) near = g.object->getAABB().overlap(o->getAABB());
-        else near = g.object ? pairCollides(g.object.get(), o, impl_->result) : pairDistance(r.object.get(), o) < radius;
+        else
+          near = g.object ? pairCollides(g.object.get(), o, impl_->result) : pairDistance(r.object.get(), o) < radius;
       }
       return false;
     });

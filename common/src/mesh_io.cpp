@@ -22,9 +22,9 @@ Mesh readBinaryStl(const std::string& bytes, const std::string& path, double sca
   uint32_t count = 0;
   std::memcpy(&count, bytes.data() + 80, 4);
   if (bytes.size() != 84 + 50ull * count)
-    throw InputError(path, 0, "binary STL: header says " + std::to_string(count) + " triangles but the file has " +
-                                  std::to_string(bytes.size()) + " bytes (expected " +
-                                  std::to_string(84 + 50ull * count) + ")");
+    throw InputError(path, 0,
+                     "binary STL: header says " + std::to_string(count) + " triangles but the file has " +
+                         std::to_string(bytes.size()) + " bytes (expected " + std::to_string(84 + 50ull * count) + ")");
   Mesh m;
   m.vertices.reserve(3ull * count);
   m.triangles.reserve(count);
@@ -132,7 +132,9 @@ Mesh loadMesh(const std::string& path, double scale) {
       std::memcpy(&count, bytes.data() + 80, 4);
       binary = bytes.size() == 84 + 50ull * count;
     }
-    if (binary) m = readBinaryStl(bytes, path, scale);  // NOLINT(bugprone-branch-clone): the third branch reads a torn file to name its size
+    if (binary)
+      m = readBinaryStl(bytes, path,
+                        scale);  // NOLINT(bugprone-branch-clone): the third branch reads a torn file to name its size
     else if (bytes.compare(0, 5, "solid") == 0) m = readAsciiStl(bytes, path, scale);
     else if (bytes.size() >= 84) m = readBinaryStl(bytes, path, scale);  // reports the size mismatch
     else throw InputError(path, 0, "STL: file too short to be binary and does not start with 'solid'");

@@ -29,8 +29,7 @@ class Reader {
   void allowOnly(const XMLElement* e, std::initializer_list<const char*> names) const {
     std::set<std::string> ok(names.begin(), names.end());
     for (const auto* a = e->FirstAttribute(); a; a = a->Next())
-      if (!ok.count(a->Name()))
-        fail(e, std::string("<") + e->Name() + ">: unknown attribute '" + a->Name() + "'");
+      if (!ok.count(a->Name())) fail(e, std::string("<") + e->Name() + ">: unknown attribute '" + a->Name() + "'");
   }
 
   const char* required(const XMLElement* e, const char* attr) const {
@@ -54,8 +53,8 @@ class Reader {
       if (!token.empty() && token[0] == '+') ++first;  // from_chars rejects a leading '+'
       auto [p, ec] = std::from_chars(first, token.data() + token.size(), v);
       if (ec != std::errc() || p != token.data() + token.size() || !std::isfinite(v))
-        fail(e, std::string("<") + e->Name() + "> attribute '" + attr + "': '" +
-                    std::string(token) + "' is not a finite number");
+        fail(e, std::string("<") + e->Name() + "> attribute '" + attr + "': '" + std::string(token) +
+                    "' is not a finite number");
       out.push_back(v);
       i = j;
     }
@@ -65,8 +64,8 @@ class Reader {
   std::vector<double> vec(const XMLElement* e, const char* attr, size_t n) const {
     auto v = numbers(e, attr, required(e, attr));
     if (v.size() != n)
-      fail(e, std::string("<") + e->Name() + "> attribute '" + attr + "': expected " +
-                  std::to_string(n) + " numbers, got " + std::to_string(v.size()));
+      fail(e, std::string("<") + e->Name() + "> attribute '" + attr + "': expected " + std::to_string(n) +
+                  " numbers, got " + std::to_string(v.size()));
     return v;
   }
 
@@ -176,8 +175,7 @@ Scene parseScene(const std::string& xml, const std::string& origin) {
     throw InputError(origin, doc.ErrorLineNum(), std::string("malformed XML: ") + doc.ErrorStr());
   Reader r(origin);
   const XMLElement* root = doc.RootElement();
-  if (!root || std::string(root->Name()) != "scene")
-    r.fail(root, "the root element must be <scene>");
+  if (!root || std::string(root->Name()) != "scene") r.fail(root, "the root element must be <scene>");
   r.allowOnly(root, {"name", "dim"});
   std::filesystem::path dir = std::filesystem::path(origin).parent_path();
 
@@ -234,18 +232,17 @@ Scene parseScene(const std::string& xml, const std::string& origin) {
   if (!s.inBounds(s.goal)) r.fail(query, "<query> attribute 'goal' lies outside <bounds>");
 
   if (planner) {
-    r.allowOnly(planner, {"max-depth", "min-depth", "obstacle-depth", "samples-per-cell", "delta-obstacle", "delta-acceptance",
-                          "hf-method", "max-cells"});
+    r.allowOnly(planner, {"max-depth", "min-depth", "obstacle-depth", "samples-per-cell", "delta-obstacle",
+                          "delta-acceptance", "hf-method", "max-cells"});
     auto& p = s.planner;
     const int deepest = maxSupportedDepth(s.dim);
     if (planner->Attribute("max-depth")) {
       double v = r.number(planner, "max-depth");
-      if (v != std::floor(v) || v < 1)
-        r.fail(planner, "<planner> attribute 'max-depth': expected a whole number >= 1");
+      if (v != std::floor(v) || v < 1) r.fail(planner, "<planner> attribute 'max-depth': expected a whole number >= 1");
       if (v > deepest)
-        r.fail(planner, "<planner> attribute 'max-depth' = " + std::string(planner->Attribute("max-depth")) +
-                            ": a " + dim + "-D tree that deep would not fit in memory (at most " +
-                            std::to_string(deepest) + ")");
+        r.fail(planner, "<planner> attribute 'max-depth' = " + std::string(planner->Attribute("max-depth")) + ": a " +
+                            dim + "-D tree that deep would not fit in memory (at most " + std::to_string(deepest) +
+                            ")");
       p.max_depth = static_cast<int>(v);
     }
     p.min_depth = r.optInt(planner, "min-depth", std::min(p.min_depth, p.max_depth), 0, p.max_depth);
@@ -258,8 +255,8 @@ Scene parseScene(const std::string& xml, const std::string& origin) {
     if (p.delta_acceptance < p.delta_obstacle || p.delta_acceptance > 1)
       r.fail(planner, "<planner> attribute 'delta-acceptance' must lie in [delta-obstacle, 1]");
     if (const char* m = planner->Attribute("hf-method")) {
-      static const std::set<std::string> methods{"ldlt", "ldlt-xfloat", "ldlt-longdouble", "ldlt-double",
-                                                 "gauss-seidel", "sor", "log-gauss-seidel"};
+      static const std::set<std::string> methods{"ldlt",         "ldlt-xfloat", "ldlt-longdouble", "ldlt-double",
+                                                 "gauss-seidel", "sor",         "log-gauss-seidel"};
       if (!methods.count(m))
         r.fail(planner, std::string("<planner> attribute 'hf-method': unknown method '") + m +
                             "' (expected ldlt, ldlt-xfloat, ldlt-longdouble, ldlt-double, gauss-seidel, sor or "

@@ -289,8 +289,8 @@ TrialResult Experiment::run(Method m, int trial, Time time) {
   const auto maxTicks = std::uint64_t(std::ceil(cfg_.time_limit_s * 1e9 / double(cfg_.period_ns)));
   std::vector<Vec3> inside;
   if (!cfg_.contact) inside.reserve(std::min<std::size_t>(maxTicks, 1u << 16));
-  TrialBody b{cfg_,    scene_, mapping_, *checker_, *operator_, device, renderer, cfg_.contact ? &contact : nullptr,
-              r,       goal_tol_, inside};
+  TrialBody b{cfg_, scene_,    mapping_, *checker_, *operator_, device, renderer, cfg_.contact ? &contact : nullptr,
+              r,    goal_tol_, inside};
   auto body = [&](std::uint64_t, double t, double dt) { return b.tick(t, dt); };
   if (time == Time::Simulated) {
     haptic::SimClock clock;
@@ -349,7 +349,8 @@ std::string resultsTable(const std::vector<MethodSummary>& rows) {
   };
   o << std::left << std::setw(30) << "Guidance Method" << std::setw(8) << "Trials" << std::setw(9) << "Success"
     << std::setw(16) << "Num. Collisions" << std::setw(16) << "Num. Samples" << std::setw(18) << "Time [s]"
-    << std::setw(16) << "Path [m]" << std::setw(15) << "Max pen. [mm]" << "Peak F [N]\n";
+    << std::setw(16) << "Path [m]" << std::setw(15) << "Max pen. [mm]"
+    << "Peak F [N]\n";
   for (const auto& s : rows) {
     std::ostringstream rate, pen, force;
     rate << std::fixed << std::setprecision(0) << 100 * s.success_rate << " %";

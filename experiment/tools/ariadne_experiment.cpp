@@ -31,16 +31,20 @@ int main(int argc, char** argv) {
   app.add_option("--json", jsonPath, "write the results as JSON to FILE, or - for standard output");
   app.add_option("--svg", svgPath, "draw the user paths over the cells and the channel");
   app.add_option("--time-limit", cfg.time_limit_s, "seconds of simulated time a trial may take")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   std::string operatorFile;
   std::string contact = "off";
-  app.add_option("--contact", contact, "contact forces from the obstacles: on (a proxy keeps the robot out of them) or "
-                                       "off (the papers' condition: obstacles are only counted)")
+  app.add_option("--contact", contact,
+                 "contact forces from the obstacles: on (a proxy keeps the robot out of them) or "
+                 "off (the papers' condition: obstacles are only counted)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   app.add_option("--operator", operatorFile, "YAML file of simulated-operator parameters (docs/experiment.md)");
-  app.add_option("--goal-tolerance", cfg.goal_tolerance, "goal reached within this many scene metres (0: 1 % of the scene)")
-      ->check(CLI::NonNegativeNumber)->capture_default_str();
+  app.add_option("--goal-tolerance", cfg.goal_tolerance,
+                 "goal reached within this many scene metres (0: 1 % of the scene)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -18,7 +18,9 @@ int main(int argc, char** argv) {
   app.add_option("scene", scenePath, "scene XML file")->capture_default_str();
   app.add_option("--seconds", seconds, "how long to run")->check(CLI::Range(0.1, 3600.0))->capture_default_str();
   app.add_option("--method", methodWord, "none, path, balls or channels")->capture_default_str();
-  app.add_option("--priority", priority, "SCHED_FIFO priority to ask for")->check(CLI::Range(1, 99))->capture_default_str();
+  app.add_option("--priority", priority, "SCHED_FIFO priority to ask for")
+      ->check(CLI::Range(1, 99))
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -21,8 +21,8 @@ std::int32_t CellModel::locate(const Eigen::Vector3d& q, std::int32_t hint) cons
 std::int32_t CellModel::nextCell(std::int32_t c) const noexcept {
   if (c < 0 || c == goal_cell) return -1;
   return lowestNeighbour(
-      c, neighbours(c), [&](std::int32_t i) { return cells[i].potential; }, [&](std::int32_t i) { return cells[i].cls; },
-      [&](std::int32_t i) { return passable(i); });
+      c, neighbours(c), [&](std::int32_t i) { return cells[i].potential; },
+      [&](std::int32_t i) { return cells[i].cls; }, [&](std::int32_t i) { return passable(i); });
 }
 
 }  // namespace ariadne::guidance

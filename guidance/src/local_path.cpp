@@ -33,18 +33,18 @@ const char* toString(JoinKind k) noexcept {
 
 LocalSegment localSegment(const Cell& cc, const Cell& cn, int dim) noexcept {
   LocalSegment s;
-  const Vec3 v_d = cn.centre - cc.centre;                      // eq. 8
-  const int a = dominantAxis(v_d, dim);                        // eq. 9 (its |v_dy|/|v_dy| typo read as v_dy/|v_dy|)
+  const Vec3 v_d = cn.centre - cc.centre;  // eq. 8
+  const int a = dominantAxis(v_d, dim);    // eq. 9 (its |v_dy|/|v_dy| typo read as v_dy/|v_dy|)
   s.v_m = Vec3::Zero();
   s.v_m[a] = v_d[a] >= 0 ? 1.0 : -1.0;
   s.w_c = cc.size[a];
   s.w_n = cn.size[a];
-  const bool currentIsSmaller = !(s.w_n < s.w_c);              // eq. 7
+  const bool currentIsSmaller = !(s.w_n < s.w_c);  // eq. 7
   s.p_s = currentIsSmaller ? cc.centre : cn.centre;
-  if (currentIsSmaller) {                                      // eqs 10, 11, first cases
+  if (currentIsSmaller) {  // eqs 10, 11, first cases
     s.P_l = cc.centre - 0.5 * s.w_c * s.v_m;
     s.P_h = cc.centre + 0.5 * (s.w_c + s.w_n) * s.v_m;
-  } else {                                                     // second cases
+  } else {  // second cases
     s.P_l = s.p_s - (s.w_c + 0.5 * s.w_n) * s.v_m;
     s.P_h = s.p_s;
   }
@@ -64,35 +64,35 @@ LocalPath joinPath(const LocalSegment& prev, const LocalSegment& cur, const Cell
   LocalPath p;
   p.points[0] = prev.P_l;
   const Vec3 u = prev.v_m, w = cur.v_m;
-  const Vec3 d = cur.p_s - prev.p_s;                          // eq. 14: v_au
+  const Vec3 d = cur.p_s - prev.p_s;  // eq. 14: v_au
   int n = 1;
-  if (std::fabs(std::fabs(u.dot(w)) - 1.0) < kEps) {          // eq. 13: parallel
-    const Vec3 off = d - d.dot(w) * w;                        // what separates the two lines
+  if (std::fabs(std::fabs(u.dot(w)) - 1.0) < kEps) {  // eq. 13: parallel
+    const Vec3 off = d - d.dot(w) * w;                // what separates the two lines
     // τ_lo is enlarged to the point level with c_c's centre, inside c_c.
     const Vec3 t1 = prev.p_s + (cc.centre - prev.p_s).dot(u) * u;
     int axes = 0;
     for (int a = 0; a < 3; ++a) axes += std::fabs(off[a]) > kEps;
     if (axes == 0) {
-      p.kind = JoinKind::CollinearParallel;                   // eq. 16
+      p.kind = JoinKind::CollinearParallel;  // eq. 16
     } else {
       p.points[n++] = t1;
       Vec3 at = t1;
-      for (int a = 0; a < 3; ++a) {                           // one auxiliary segment per offset axis
+      for (int a = 0; a < 3; ++a) {  // one auxiliary segment per offset axis
         if (std::fabs(off[a]) <= kEps) continue;
         at[a] += off[a];
         p.points[n++] = at;
       }
       p.kind = axes == 1 ? JoinKind::CoplanarParallel : JoinKind::NonCoincidentParallel;
     }
-  } else {                                                    // eq. 12: perpendicular
-    const Vec3 corner = prev.p_s + d.dot(u) * u;              // on τ_lo, level with τ_lc
+  } else {                                        // eq. 12: perpendicular
+    const Vec3 corner = prev.p_s + d.dot(u) * u;  // on τ_lo, level with τ_lc
     const Vec3 third = u.cross(w);
     const double skew = d.dot(third);
     p.points[n++] = corner;
     if (std::fabs(skew) <= kEps) {
       p.kind = JoinKind::CoplanarPerpendicular;
     } else {
-      p.points[n++] = corner + skew * third;                  // the auxiliary segment
+      p.points[n++] = corner + skew * third;  // the auxiliary segment
       p.kind = JoinKind::NonCoplanarPerpendicular;
     }
   }

@@ -16,7 +16,8 @@ void checkGains(const GuidanceGains& g, const DeviceCapabilities& caps) {
   for (auto [v, n] : {std::pair{g.k_c, "k_c"}, {g.k_r, "k_r"}, {g.k_f, "k_f"}, {g.k_t, "k_t"}, {g.k_o, "k_o"}})
     atMost(v, caps.max_stiffness, n, "max stiffness");
   atMost(g.k_d, caps.max_damping, "k_d", "max damping");
-  for (auto [v, n] : {std::pair{g.k_g, "k_g"}, {g.k_dir, "k_dir"}, {g.k_b, "k_b"}}) atMost(v, caps.max_force, n, "max force");
+  for (auto [v, n] : {std::pair{g.k_g, "k_g"}, {g.k_dir, "k_dir"}, {g.k_b, "k_b"}})
+    atMost(v, caps.max_force, n, "max force");
   if (!(g.r_f > 0) || !(g.r_t > 0) || !(g.r_snap > 0))
     throw std::invalid_argument("influence radii r_f, r_t and r_snap must be > 0");
 }

@@ -8,8 +8,8 @@
 namespace ariadne::haptic {
 
 namespace {
-constexpr int kMaxSteps = 32;   // conservative-advancement steps a tick (each one distance query at most)
-constexpr int kMaxSlides = 4;   // surfaces met in one tick: a corner of three, and one more
+constexpr int kMaxSteps = 32;  // conservative-advancement steps a tick (each one distance query at most)
+constexpr int kMaxSlides = 4;  // surfaces met in one tick: a corner of three, and one more
 }  // namespace
 
 void ContactRenderer::configure(const DeviceCapabilities& caps, const guidance::WorkspaceMapping& mapping,

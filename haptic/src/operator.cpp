@@ -30,14 +30,16 @@ void check(const OperatorParams& p, bool relations) {
   positive(p.steering_tau, "steering_tau");
   positive(p.max_speed, "max_speed");
   positive(p.min_speed, "min_speed");
-  if (relations && p.min_speed > p.max_speed) throw std::invalid_argument("operator: min_speed must not exceed max_speed");
+  if (relations && p.min_speed > p.max_speed)
+    throw std::invalid_argument("operator: min_speed must not exceed max_speed");
   positive(p.lead, "lead");
   positive(p.look_ahead, "look_ahead");
   nonNegative(p.yield_detour, "yield_detour");
   nonNegative(p.wall_aversion, "wall_aversion");
   positive(p.yield_force, "yield_force");
   nonNegative(p.caution_s, "caution_s");
-  if (!(p.caution_ratio > 0 && p.caution_ratio <= 1)) throw std::invalid_argument("operator: caution_ratio must be in (0, 1]");
+  if (!(p.caution_ratio > 0 && p.caution_ratio <= 1))
+    throw std::invalid_argument("operator: caution_ratio must be in (0, 1]");
   nonNegative(p.reaction_s, "reaction_s");
   nonNegative(p.mass, "mass");
   positive(p.stiffness, "stiffness");
@@ -52,13 +54,24 @@ void check(const OperatorParams& p, bool relations) {
 void OperatorParams::validate() const { check(*this, true); }
 
 OperatorParams OperatorParams::load(const std::string& path, OperatorParams p) {
-  const std::pair<const char*, double*> reals[] = {
-      {"margin", &p.margin}, {"wall_aversion", &p.wall_aversion}, {"steering_tau", &p.steering_tau},
-      {"max_speed", &p.max_speed}, {"min_speed", &p.min_speed}, {"lead", &p.lead}, {"look_ahead", &p.look_ahead},
-      {"caution_s", &p.caution_s}, {"caution_ratio", &p.caution_ratio}, {"reaction_s", &p.reaction_s},
-      {"yield_detour", &p.yield_detour}, {"yield_force", &p.yield_force}, {"mass", &p.mass},
-      {"stiffness", &p.stiffness}, {"damping", &p.damping}, {"noise_base", &p.noise_base},
-      {"noise_per_speed", &p.noise_per_speed}, {"noise_tau", &p.noise_tau}};
+  const std::pair<const char*, double*> reals[] = {{"margin", &p.margin},
+                                                   {"wall_aversion", &p.wall_aversion},
+                                                   {"steering_tau", &p.steering_tau},
+                                                   {"max_speed", &p.max_speed},
+                                                   {"min_speed", &p.min_speed},
+                                                   {"lead", &p.lead},
+                                                   {"look_ahead", &p.look_ahead},
+                                                   {"caution_s", &p.caution_s},
+                                                   {"caution_ratio", &p.caution_ratio},
+                                                   {"reaction_s", &p.reaction_s},
+                                                   {"yield_detour", &p.yield_detour},
+                                                   {"yield_force", &p.yield_force},
+                                                   {"mass", &p.mass},
+                                                   {"stiffness", &p.stiffness},
+                                                   {"damping", &p.damping},
+                                                   {"noise_base", &p.noise_base},
+                                                   {"noise_per_speed", &p.noise_per_speed},
+                                                   {"noise_tau", &p.noise_tau}};
   int speedLine = 0;  // the later of the min_speed and max_speed lines
   forEachYamlNumber(path, "operator", [&](const std::string& field, int line, double value) {
     if (field == "min_speed" || field == "max_speed") speedLine = std::max(speedLine, line);
@@ -90,8 +103,8 @@ OperatorParams OperatorParams::load(const std::string& path, OperatorParams p) {
 
 namespace {
 
-using Heap = std::priority_queue<std::pair<double, std::int32_t>, std::vector<std::pair<double, std::int32_t>>,
-                                 std::greater<>>;
+using Heap =
+    std::priority_queue<std::pair<double, std::int32_t>, std::vector<std::pair<double, std::int32_t>>, std::greater<>>;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
@@ -203,11 +216,12 @@ std::vector<double> SimulatedOperator::clearances(const Scene& scene, const std:
     }
     const Vec3 q = nodePoint(i);
     for (int a = 0; a < dim_; ++a)
-      toBlocked[std::size_t(i)] =
-          std::min({toBlocked[std::size_t(i)], q[a] - scene.lo[a] + cell_size_[a] / 2, scene.hi[a] - q[a] + cell_size_[a] / 2});
+      toBlocked[std::size_t(i)] = std::min(
+          {toBlocked[std::size_t(i)], q[a] - scene.lo[a] + cell_size_[a] / 2, scene.hi[a] - q[a] + cell_size_[a] / 2});
   }
-  relax(toBlocked, nullptr, [&](std::int32_t j) { return free[std::size_t(j)] != 0; },
-        [](std::int32_t, std::int32_t) { return true; }, [](std::int32_t) { return 1.0; });
+  relax(
+      toBlocked, nullptr, [&](std::int32_t j) { return free[std::size_t(j)] != 0; },
+      [](std::int32_t, std::int32_t) { return true; }, [](std::int32_t) { return 1.0; });
   return toBlocked;
 }
 
@@ -253,9 +267,12 @@ std::vector<double> SimulatedOperator::distancesToGoal(const Scene& scene, const
       }
   }
   // People keep off walls where they can: a way close to one counts as longer.
-  auto aversion = [&](std::int32_t j) { return 1.0 + p_.wall_aversion * h / std::max(toBlocked[std::size_t(j)], h / 2); };
-  relax(toGoal, &next_, [&](std::int32_t j) { return free[std::size_t(j)] != 0; },
-        [&](std::int32_t i, std::int32_t j) { return clear((nodePoint(i) + nodePoint(j)) / 2, margin); }, aversion);
+  auto aversion = [&](std::int32_t j) {
+    return 1.0 + p_.wall_aversion * h / std::max(toBlocked[std::size_t(j)], h / 2);
+  };
+  relax(
+      toGoal, &next_, [&](std::int32_t j) { return free[std::size_t(j)] != 0; },
+      [&](std::int32_t i, std::int32_t j) { return clear((nodePoint(i) + nodePoint(j)) / 2, margin); }, aversion);
   return toGoal;
 }
 
@@ -287,8 +304,9 @@ void SimulatedOperator::leadOntoMap(const std::vector<double>& toGoal) {
     }
   if (anyReachable) {
     std::vector<std::int32_t> escape(std::size_t(nodeCount()), -1);
-    relax(toMap, &escape, [&](std::int32_t j) { return !std::isfinite(toGoal[std::size_t(j)]); },
-          [](std::int32_t, std::int32_t) { return true; }, [](std::int32_t) { return 1.0; });
+    relax(
+        toMap, &escape, [&](std::int32_t j) { return !std::isfinite(toGoal[std::size_t(j)]); },
+        [](std::int32_t, std::int32_t) { return true; }, [](std::int32_t) { return 1.0; });
     for (std::int32_t i = 0; i < nodeCount(); ++i)
       if (!std::isfinite(toGoal[std::size_t(i)])) next_[std::size_t(i)] = escape[std::size_t(i)];
   }
@@ -334,7 +352,10 @@ Vec3 SimulatedOperator::ahead(const Vec3& q, double dist, const Vec3& felt, doub
   if (width) *width = k >= 0 ? width_[std::size_t(k)] : 0.0;
   // How much a detour along the felt force is worth, in scene metres per unit of alignment.
   const double fn = guidance::sceneNorm(felt, dim_);
-  const double bias = fn > 0 ? p_.yield_detour * (dim_ == 2 ? std::min(cell_size_.x(), cell_size_.y()) : cell_size_.minCoeff()) * std::min(1.0, fn / p_.yield_force) : 0;
+  const double bias = fn > 0 ? p_.yield_detour *
+                                   (dim_ == 2 ? std::min(cell_size_.x(), cell_size_.y()) : cell_size_.minCoeff()) *
+                                   std::min(1.0, fn / p_.yield_force)
+                             : 0;
   const Vec3 fdir = fn > 0 ? Vec3(felt / fn) : Vec3::Zero();
   Vec3 cur = q;
   std::int32_t prev = -1;

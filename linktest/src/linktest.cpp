@@ -22,11 +22,22 @@ namespace ariadne::linktest {
 // --- requirements ---
 
 const std::vector<std::string>& Requirement::keys() {
-  static const std::vector<std::string> k{"loss",        "rtt_p50_us", "rtt_p90_us",  "rtt_p99_us",
-                                          "rtt_max_us",  "sent",       "received",    "sessions",
-                                          "reordered",   "duplicates", "server_cpu_percent",
-                                          "server_cpu_us_per_pose", "generator_late_sends",
-                                          "server_rss_growth_kb", "linktest_rss_growth_kb", "worst_second_loss"};
+  static const std::vector<std::string> k{"loss",
+                                          "rtt_p50_us",
+                                          "rtt_p90_us",
+                                          "rtt_p99_us",
+                                          "rtt_max_us",
+                                          "sent",
+                                          "received",
+                                          "sessions",
+                                          "reordered",
+                                          "duplicates",
+                                          "server_cpu_percent",
+                                          "server_cpu_us_per_pose",
+                                          "generator_late_sends",
+                                          "server_rss_growth_kb",
+                                          "linktest_rss_growth_kb",
+                                          "worst_second_loss"};
   return k;
 }
 
@@ -239,8 +250,11 @@ std::string noSessionMessage(const LinkTestConfig& cfg, const Totals& t) {
 }
 
 nlohmann::json histogramJson(const LatenessHistogram& h) {
-  return {{"p50", h.percentileUs(0.5)}, {"p90", h.percentileUs(0.9)}, {"p99", h.percentileUs(0.99)},
-          {"max", h.maxUs()},           {"mean", h.meanUs()}};
+  return {{"p50", h.percentileUs(0.5)},
+          {"p90", h.percentileUs(0.9)},
+          {"p99", h.percentileUs(0.99)},
+          {"max", h.maxUs()},
+          {"mean", h.meanUs()}};
 }
 
 // The seconds that had poses: their sums, their worst loss and the report's per_second.
@@ -260,7 +274,10 @@ SecondsSummary summarise(const std::vector<Second>& seconds) {
     sum.rtt.merge(seconds[s].rtt);
     const double loss = 1.0 - double(seconds[s].answered) / double(seconds[s].sent);
     sum.worst_loss = std::max(sum.worst_loss, loss);
-    sum.per.push_back({{"t", s}, {"sent", seconds[s].sent}, {"received", seconds[s].answered}, {"loss", loss},
+    sum.per.push_back({{"t", s},
+                       {"sent", seconds[s].sent},
+                       {"received", seconds[s].answered},
+                       {"loss", loss},
                        {"rtt_us", histogramJson(seconds[s].rtt)}});
   }
   return sum;
@@ -307,9 +324,13 @@ nlohmann::json report(const LinkTestConfig& cfg, int threads, std::size_t sessio
   j["linktest_rss_growth_kb"] = w.self.growth();
   j["threads"] = threads;
   const wire::ImpairCounters& imp = t.impaired;
-  j["impairment"] = {{"applied", cfg.impairment.describe()}, {"passed", imp.passed},   {"lost", imp.lost},
-                     {"outage_lost", imp.outage_lost},       {"duplicated", imp.duplicated},
-                     {"reordered", imp.reordered},           {"corrupted", imp.corrupted}};
+  j["impairment"] = {{"applied", cfg.impairment.describe()},
+                     {"passed", imp.passed},
+                     {"lost", imp.lost},
+                     {"outage_lost", imp.outage_lost},
+                     {"duplicated", imp.duplicated},
+                     {"reordered", imp.reordered},
+                     {"corrupted", imp.corrupted}};
   j["per_second"] = sum.per;
   if (!t.errors.empty()) j["errors"] = t.errors;
   return j;
@@ -332,7 +353,8 @@ nlohmann::json runLinkTest(const LinkTestConfig& cfg, const std::function<void(c
   // Open every session (all threads at once), then start the streams together.
   std::atomic<int> opened{0};
   std::atomic<std::int64_t> t0{0};
-  const std::int64_t drain = std::int64_t(std::max(0.5, 4e-3 * (cfg.impairment.delay_ms + cfg.impairment.jitter_ms)) * 1e9);
+  const std::int64_t drain = std::int64_t(std::max(0.5, 4e-3 * (cfg.impairment.delay_ms + cfg.impairment.jitter_ms)) *
+                                          1e9);
   std::vector<std::thread> pool;
   for (std::size_t t = 0; t < std::size_t(threads); ++t)
     pool.emplace_back([&, t] { senderThread(*senders[t], *results[t], opened, t0, drain, stop); });

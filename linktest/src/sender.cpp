@@ -73,8 +73,10 @@ void Sender::stream(std::int64_t t0, std::int64_t drain_ns, const std::atomic<bo
     if (members_[i].state == Member::State::Open) open.push_back(i);
   const std::size_t total = std::max<std::size_t>(1, cfg_.clients);
   for (std::size_t k = 0; k < open.size(); ++k)
-    members_[open[k]].next_pose = t0 + std::int64_t(double(period_ns_) * double((first_ + open[k]) % total) / double(total));
-  std::sort(open.begin(), open.end(), [&](std::size_t a, std::size_t b) { return members_[a].next_pose < members_[b].next_pose; });
+    members_[open[k]].next_pose = t0 +
+                                  std::int64_t(double(period_ns_) * double((first_ + open[k]) % total) / double(total));
+  std::sort(open.begin(), open.end(),
+            [&](std::size_t a, std::size_t b) { return members_[a].next_pose < members_[b].next_pose; });
   const auto on = [this](std::size_t i, std::span<const std::uint8_t> d) { onDatagram(i, d); };
   std::size_t cursor = 0;
   while (!open.empty()) {

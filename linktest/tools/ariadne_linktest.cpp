@@ -34,20 +34,24 @@ int main(int argc, char** argv) {
   app.add_option("--transport", transport, "udp or dds")->check(CLI::IsMember({"udp", "dds"}))->capture_default_str();
   app.add_option("--dds-domain", cfg.dds_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--clients", cfg.clients, "sessions to open")->required()->check(CLI::Range(1, 100000));
-  app.add_option("--rate", cfg.rate_hz, "poses per second, each session")->check(CLI::Range(0.1, 100000.0))
+  app.add_option("--rate", cfg.rate_hz, "poses per second, each session")
+      ->check(CLI::Range(0.1, 100000.0))
       ->capture_default_str();
-  app.add_option("--duration", cfg.duration_s, "seconds of streaming")->check(CLI::Range(0.1, 86400.0))
+  app.add_option("--duration", cfg.duration_s, "seconds of streaming")
+      ->check(CLI::Range(0.1, 86400.0))
       ->capture_default_str();
   app.add_option("--key-file", keyFile, "pre-shared key: hex on one line");
   app.add_flag("--insecure", insecure, "run without authentication");
   app.add_option("--method", method, "the guidance method each session asks for")
-      ->check(CLI::IsMember({"none", "path", "balls", "channels"}))->capture_default_str();
+      ->check(CLI::IsMember({"none", "path", "balls", "channels"}))
+      ->capture_default_str();
   app.add_option("--json", jsonPath, "write the report to FILE, or - for standard output");
   app.add_option("--require", requires_, "pass/fail criterion KEY OP NUMBER, e.g. 'rtt_p99_us<2000' (repeatable)");
   app.add_option("--threads", cfg.threads, "sender threads")->check(CLI::Range(1, 64))->capture_default_str();
   app.add_option("--server-pid", cfg.server_pid, "the server's pid, for its CPU (found by port over udp)");
   app.add_option("--handshake-timeout", cfg.handshake_timeout_s, "seconds to open every session")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   app.add_flag("--quiet", quiet, "no progress line");
   netsim::ImpairmentOptions impair;
   netsim::addImpairmentOptions(app, impair);
@@ -82,12 +86,13 @@ int main(int argc, char** argv) {
   try {
     if (!cfg.impairment.any()) cfg.impairment.seed = 1;
     if (terminal)
-      std::cerr << "ariadne-linktest: " << cfg.clients << " sessions at " << cfg.rate_hz << " Hz for "
-                << cfg.duration_s << " s over " << wire::toString(cfg.transport)
-                << " (impairment: " << cfg.impairment.describe() << ")\n";
+      std::cerr << "ariadne-linktest: " << cfg.clients << " sessions at " << cfg.rate_hz << " Hz for " << cfg.duration_s
+                << " s over " << wire::toString(cfg.transport) << " (impairment: " << cfg.impairment.describe()
+                << ")\n";
     report = linktest::runLinkTest(
-        cfg, terminal ? std::function<void(const std::string&)>([](const std::string& l) { std::cerr << l << "\n"; })
-                      : std::function<void(const std::string&)>(),
+        cfg,
+        terminal ? std::function<void(const std::string&)>([](const std::string& l) { std::cerr << l << "\n"; })
+                 : std::function<void(const std::string&)>(),
         g_stop);
   } catch (const std::invalid_argument& e) {
     std::cerr << "ariadne-linktest: " << e.what() << "\n";
@@ -102,8 +107,8 @@ int main(int argc, char** argv) {
     const double v = linktest::reportValue(report, r.key);
     const bool held = r.holds(v);
     allHeld = allHeld && held;
-    report["requirements"].push_back({{"require", r.text}, {"measured", std::isfinite(v) ? nlohmann::json(v) : nullptr},
-                                      {"held", held}});
+    report["requirements"].push_back(
+        {{"require", r.text}, {"measured", std::isfinite(v) ? nlohmann::json(v) : nullptr}, {"held", held}});
   }
   const bool allOpened = report["sessions"].get<std::size_t>() == cfg.clients;
   report["passed"] = allHeld && allOpened;

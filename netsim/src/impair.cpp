@@ -27,7 +27,8 @@ bool Impairment::any() const noexcept {
 void Impairment::validate() const {
   auto probability = [](double p, const char* name) {
     if (!(p >= 0 && p <= 1))
-      throw std::invalid_argument(std::string("--") + name + ": " + std::to_string(p) + " is not a probability in [0, 1]");
+      throw std::invalid_argument(std::string("--") + name + ": " + std::to_string(p) +
+                                  " is not a probability in [0, 1]");
   };
   auto millis = [](double v, const char* name) {
     if (!(v >= 0 && v <= 60000))
@@ -230,7 +231,9 @@ class ImpairedServer final : public ServerTransport {
   ImpairedServer(std::unique_ptr<ServerTransport> inner, const Impairment& imp) : inner_(std::move(inner)), l_(imp) {}
 
   void receive(int timeout_ms, const std::function<void(std::span<const std::uint8_t>, PeerId)>& on) override {
-    const auto pull = [this](std::span<const std::uint8_t> d, PeerId p) { l_.in.admit(nowNs(), p, Stream::Control, d); };
+    const auto pull = [this](std::span<const std::uint8_t> d, PeerId p) {
+      l_.in.admit(nowNs(), p, Stream::Control, d);
+    };
     receiveLoop(
         l_, nowNs() + std::int64_t(timeout_ms) * 1'000'000, kMaxDrain, [&](const Held& h) { on(h.bytes, h.who); },
         [this](std::int64_t now) { flush(now); },
@@ -255,7 +258,8 @@ class ImpairedServer final : public ServerTransport {
 
  private:
   void flush(std::int64_t now) {
-    while (l_.out.take(now, l_.out_scratch)) inner_->send(l_.out_scratch.who, l_.out_scratch.stream, l_.out_scratch.bytes);
+    while (l_.out.take(now, l_.out_scratch))
+      inner_->send(l_.out_scratch.who, l_.out_scratch.stream, l_.out_scratch.bytes);
   }
   std::unique_ptr<ServerTransport> inner_;
   Link l_;
@@ -321,8 +325,7 @@ class ImpairedGroup final : public ClientGroup {
  public:
   ImpairedGroup(std::unique_ptr<ClientGroup> inner, const Impairment& imp) : inner_(std::move(inner)), l_(imp) {}
   std::size_t size() const override { return inner_->size(); }
-  void receive(double timeout_ms,
-               const std::function<void(std::size_t, std::span<const std::uint8_t>)>& on) override {
+  void receive(double timeout_ms, const std::function<void(std::size_t, std::span<const std::uint8_t>)>& on) override {
     const auto pull = [this](std::size_t m, std::span<const std::uint8_t> d) {
       l_.in.admit(nowNs(), m, Stream::Control, d);
     };
@@ -342,7 +345,8 @@ class ImpairedGroup final : public ClientGroup {
 
  private:
   void flush(std::int64_t now) {
-    while (l_.out.take(now, l_.out_scratch)) inner_->send(l_.out_scratch.who, l_.out_scratch.stream, l_.out_scratch.bytes);
+    while (l_.out.take(now, l_.out_scratch))
+      inner_->send(l_.out_scratch.who, l_.out_scratch.stream, l_.out_scratch.bytes);
   }
   std::unique_ptr<ClientGroup> inner_;
   Link l_;

@@ -25,8 +25,9 @@ Decomposition::Decomposition(const Scene& scene)
       hi_(scene.hi),
       max_depth_(scene.planner.max_depth),
       min_depth_(std::min(scene.planner.min_depth, scene.planner.max_depth)),
-      obstacle_depth_(scene.planner.obstacle_depth < 0 ? std::max(scene.planner.max_depth - 1, 1)
-                                                       : std::min(scene.planner.obstacle_depth, scene.planner.max_depth)),
+      obstacle_depth_(scene.planner.obstacle_depth < 0
+                          ? std::max(scene.planner.max_depth - 1, 1)
+                          : std::min(scene.planner.obstacle_depth, scene.planner.max_depth)),
       samples_per_cell_(scene.planner.samples_per_cell > 0 ? scene.planner.samples_per_cell : (1 << scene.dim)),
       lattice_level_(scene.planner.max_depth + 3),
       max_cells_(scene.planner.max_cells),
@@ -103,7 +104,7 @@ Decomposition::Fate Decomposition::classify(Node& n, CollisionChecker& checker, 
     for (int j = 0; j < m; ++j) {
       if (n.probed & (std::uint64_t{1} << j)) continue;
       if ((freeCount + (total - known)) / total < delta_obstacle_) break;  // surely C_O
-      if (freeCount / total >= delta_obstacle_) break;                    // surely passable
+      if (freeCount / total >= delta_obstacle_) break;                     // surely passable
       freeCount += sampleFree(n, j, checker, stats) ? 1 : 0;
       ++known;
     }
@@ -240,11 +241,13 @@ PlanStatus Decomposition::grow(std::span<CollisionChecker* const> checkers, cons
   return PlanStatus::Solved;
 }
 
-std::int32_t Decomposition::findNode(std::int32_t from, int level, const std::array<std::uint32_t, 3>& idx) const noexcept {
+std::int32_t Decomposition::findNode(std::int32_t from, int level,
+                                     const std::array<std::uint32_t, 3>& idx) const noexcept {
   // Climb to the first ancestor whose cell contains idx, then descend towards it.
   const Node& start = nodes_[from];
   unsigned differing = 0;
-  for (int a = 0; a < dim_; ++a) differing = std::max(differing, static_cast<unsigned>(std::bit_width(start.idx[a] ^ idx[a])));
+  for (int a = 0; a < dim_; ++a)
+    differing = std::max(differing, static_cast<unsigned>(std::bit_width(start.idx[a] ^ idx[a])));
   std::int32_t n = from;
   for (unsigned k = 0; k < differing; ++k) n = nodes_[n].parent;
   for (int k = level - static_cast<int>(differing); k < level; ++k) {

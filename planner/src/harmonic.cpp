@@ -50,8 +50,8 @@ const char* toString(HarmonicMethod m) noexcept {
 struct HarmonicFunction::Impl {
   const Decomposition* dec = nullptr;
   const std::vector<std::uint8_t>* passable = nullptr;
-  std::vector<double> diag;                 // per leaf: sum of all face conductances + border
-  std::vector<std::int32_t> unknown_of;      // leaf -> position in the factor order, -1 if not passable
+  std::vector<double> diag;              // per leaf: sum of all face conductances + border
+  std::vector<std::int32_t> unknown_of;  // leaf -> position in the factor order, -1 if not passable
   std::variant<SparseLdl<XFloat>, SparseLdl<long double>, SparseLdl<double>> ldl;
 
   template <class S>

@@ -182,8 +182,8 @@ Cell KauthamPlanner::cell(std::int32_t leaf) const {
 std::int32_t KauthamPlanner::nextCell(std::int32_t leaf) const noexcept {
   if (leaf < 0 || leaf == goal_cell_ || potential_.empty()) return Decomposition::kNone;
   return lowestNeighbour(
-      leaf, dec_.neighbours(leaf), [&](std::int32_t i) { return potential_[i]; }, [&](std::int32_t i) { return cls_[i]; },
-      [&](std::int32_t i) { return passable_[i] != 0; });
+      leaf, dec_.neighbours(leaf), [&](std::int32_t i) { return potential_[i]; },
+      [&](std::int32_t i) { return cls_[i]; }, [&](std::int32_t i) { return passable_[i] != 0; });
 }
 
 std::vector<std::int32_t> KauthamPlanner::localChannel(std::int32_t from) const {

@@ -27,10 +27,10 @@ std::string ramp(double t) {
 }
 
 struct View {
-  int ax, ay;        // scene axes drawn as x and y
-  double ox, oy;     // pixel origin of the panel
-  double scale;      // pixels per metre
-  double lx, ly, hy; // scene lo on ax, lo and hi on ay
+  int ax, ay;         // scene axes drawn as x and y
+  double ox, oy;      // pixel origin of the panel
+  double scale;       // pixels per metre
+  double lx, ly, hy;  // scene lo on ax, lo and hi on ay
   double px(double x) const { return ox + (x - lx) * scale; }
   double py(double y) const { return oy + (hy - y) * scale; }
 };
@@ -47,16 +47,17 @@ void drawPanel(std::ostringstream& o, const KauthamPlanner& P, const View& v, co
     << (s.hi[v.ax] - s.lo[v.ax]) * v.scale << "' height='" << (s.hi[v.ay] - s.lo[v.ay]) * v.scale
     << "' fill='#ffffff' stroke='#000'/>\n";
   auto rect = [&](const Cell& c, const std::string& fill, const char* extra) {
-    o << "<rect x='" << v.px(c.centre[v.ax] - 0.5 * c.size[v.ax]) << "' y='" << v.py(c.centre[v.ay] + 0.5 * c.size[v.ay])
-      << "' width='" << c.size[v.ax] * v.scale << "' height='" << c.size[v.ay] * v.scale << "' fill='" << fill << "' "
-      << extra << "/>\n";
+    o << "<rect x='" << v.px(c.centre[v.ax] - 0.5 * c.size[v.ax]) << "' y='"
+      << v.py(c.centre[v.ay] + 0.5 * c.size[v.ay]) << "' width='" << c.size[v.ax] * v.scale << "' height='"
+      << c.size[v.ay] * v.scale << "' fill='" << fill << "' " << extra << "/>\n";
   };
   for (std::int32_t i = 0; i < static_cast<std::int32_t>(dec.leafCount()); ++i) {
     const Cell c = P.cell(i);
     if (c.cls == CellClass::Obstacle) {
       rect(c, "#404040", flat ? "stroke='none'" : "fill-opacity='0.06' stroke='none'");
     } else if (flat) {
-      const std::string fill = std::isfinite(c.potential) ? ramp(maxU > 0 ? std::sqrt(c.potential / maxU) : 0) : "#f0c0c0";
+      const std::string fill = std::isfinite(c.potential) ? ramp(maxU > 0 ? std::sqrt(c.potential / maxU) : 0)
+                                                          : "#f0c0c0";
       rect(c, fill, "stroke='#ffffff' stroke-width='0.3'");
     }
   }
@@ -158,7 +159,8 @@ std::string planSvg(const KauthamPlanner& P, const std::vector<SvgPanel>& panels
       << ": cells by potential (dark = near goal), C_O grey, channel blue</text>\n";
     for (int k = 0; k < n; ++k) {
       title(10 + k * pw, 50, panels.empty() ? "" : panels[k].title);
-      drawPanel(o, P, View{0, 1, 10 + k * pw, 60, scale, s.lo.x(), s.lo.y(), s.hi.y()}, panels.empty() ? SvgPanel{} : panels[k]);
+      drawPanel(o, P, View{0, 1, 10 + k * pw, 60, scale, s.lo.x(), s.lo.y(), s.hi.y()},
+                panels.empty() ? SvgPanel{} : panels[k]);
     }
   } else {
     const double ext = (s.hi - s.lo).maxCoeff();

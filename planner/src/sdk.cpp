@@ -26,7 +26,8 @@ std::vector<std::uint8_t> matrixFor(int d) {
 }  // namespace
 
 SdkSequence::SdkSequence(int d) : d_(d) {
-  if (d < 1 || d > kMaxSdkDim) throw std::invalid_argument("SdkSequence: d must lie in [1, 6], got " + std::to_string(d));
+  if (d < 1 || d > kMaxSdkDim)
+    throw std::invalid_argument("SdkSequence: d must lie in [1, 6], got " + std::to_string(d));
   T_ = matrixFor(d);
   const int digits = 1 << d;
   std::array<bool, 64> seen{};

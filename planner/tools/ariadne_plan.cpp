@@ -41,9 +41,9 @@ int main(int argc, char** argv) {
     ariadne::Scene scene = ariadne::loadScene(scenePath);
     if (!goal.empty()) {
       if (static_cast<int>(goal.size()) != scene.dim)
-        throw ariadne::InputError("--goal", 0, "expected " + std::to_string(scene.dim) + " numbers for a " +
-                                                   std::to_string(scene.dim) + "-D scene, got " +
-                                                   std::to_string(goal.size()));
+        throw ariadne::InputError("--goal", 0,
+                                  "expected " + std::to_string(scene.dim) + " numbers for a " +
+                                      std::to_string(scene.dim) + "-D scene, got " + std::to_string(goal.size()));
       for (int a = 0; a < scene.dim; ++a) scene.goal[a] = goal[a];
     }
     ariadne::planner::KauthamPlanner planner(scene);
@@ -55,12 +55,11 @@ int main(int argc, char** argv) {
     const auto& st = planner.stats();
     human << scene.name << " (" << scene.dim << "-D, max-depth " << scene.planner.max_depth << "): " << st.cells
           << " cells (" << st.cells_free << " free, " << st.cells_mixed << " mixed, " << st.cells_obstacle
-          << " obstacle), " << st.collision_checks << " collision checks, harmonic function "
-          << scene.planner.hf_method << " over " << st.hf_unknowns << " cells, planned in " << st.plan_ms << " ms\n";
+          << " obstacle), " << st.collision_checks << " collision checks, harmonic function " << scene.planner.hf_method
+          << " over " << st.hf_unknowns << " cells, planned in " << st.plan_ms << " ms\n";
     if (status == ariadne::planner::PlanStatus::Solved)
       human << "channel: " << planner.channel().size() << " cells from init to goal\n";
-    else
-      human << "no channel: " << planner.message() << "\n";
+    else human << "no channel: " << planner.message() << "\n";
     if (st.stalled_cells > 0)
       human << "warning: " << st.stalled_cells << " cells connected to the goal have no lower neighbour\n";
     if (!jsonPath.empty() && !ariadne::writeReport(jsonPath, ariadne::planner::planJson(planner).dump(2) + "\n")) {

@@ -8,8 +8,9 @@ ServerConfig ServerConfig::load(const std::string& path, ServerConfig c) {
   forEachYamlNumber(path, "server configuration", [&](const std::string& field, int line, double v) {
     auto number = [&](double lo, double hi) {
       if (!(v >= lo && v <= hi))
-        throw InputError(path, line, field + ": " + std::to_string(v) + " is outside [" + std::to_string(lo) + ", " +
-                                         std::to_string(hi) + "]");
+        throw InputError(path, line,
+                         field + ": " + std::to_string(v) + " is outside [" + std::to_string(lo) + ", " +
+                             std::to_string(hi) + "]");
       return v;
     };
     if (field == "window_ahead") c.window_ahead = int(number(1, 4096));

@@ -48,9 +48,8 @@ void Overview::summarize() {
   j["where"] = transport_.describe();
   j["max_sessions"] = cfg_.max_sessions;
   const ServerTotals t = sessions_.totals().get();
-  j["totals"] = {{"sessions", t.sessions}, {"poses", t.poses},       {"windows", t.windows},
-                 {"refused", t.refused},   {"forged", t.forged},     {"replayed", t.replayed},
-                 {"malformed", t.malformed}};
+  j["totals"] = {{"sessions", t.sessions}, {"poses", t.poses},       {"windows", t.windows},    {"refused", t.refused},
+                 {"forged", t.forged},     {"replayed", t.replayed}, {"malformed", t.malformed}};
   const auto now = Clock::now();
   const auto optional = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
   nlohmann::json list = nlohmann::json::array();

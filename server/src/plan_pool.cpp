@@ -14,7 +14,9 @@ PlanPool::PlanPool(const Scene& scene) : scene_(scene) {
   for (const auto& o : scene.obstacles) original_poses_.push_back(o.pose);
 }
 
-void PlanPool::start() { thread_ = std::thread([this] { worker(); }); }
+void PlanPool::start() {
+  thread_ = std::thread([this] { worker(); });
+}
 
 void PlanPool::stop() {
   if (!thread_.joinable()) return;

@@ -65,7 +65,8 @@ int main(int argc, char** argv) {
     if (!cfg.key) spdlog::warn("--insecure: datagrams are not authenticated");
     const ariadne::Scene scene = ariadne::loadScene(scenePath);
     ariadne::server::PlanningServer server(scene, scenePath, cfg);
-    if (cfg.transport.kind == ariadne::wire::TransportKind::Udp) std::cout << "listening on " << host << ":" << server.port() << std::endl;
+    if (cfg.transport.kind == ariadne::wire::TransportKind::Udp)
+      std::cout << "listening on " << host << ":" << server.port() << std::endl;
     else std::cout << "serving " << scene.name << " on " << server.describe() << std::endl;
     if (!cfg.view.empty()) std::cout << "overview on " << server.viewUrl() << std::endl;
     std::signal(SIGINT, onSignal);

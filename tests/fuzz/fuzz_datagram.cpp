@@ -42,7 +42,7 @@ FrameStatus unpackChecked(SecureLink& link, std::span<const std::uint8_t> d, Env
   const FrameStatus s = link.unpack(d, out, replay);
   const LinkCounters& after = link.counters();
   FUZZ_CHECK(after.received + after.dropped() == before.received + before.dropped() + 1);  // counted once
-  FUZZ_CHECK(count(after, s) == count(before, s) + 1);                                      // under its kind
+  FUZZ_CHECK(count(after, s) == count(before, s) + 1);                                     // under its kind
   FUZZ_CHECK(after.sent == before.sent);
   FUZZ_CHECK((s == FrameStatus::Oversized) == (d.size() > kMaxDatagram));
   if (s == FrameStatus::Ok) {

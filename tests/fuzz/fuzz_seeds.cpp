@@ -88,8 +88,8 @@ int main(int argc, char** argv) {
   const std::int32_t init = model.locate(scene.init, -1);
   std::vector<std::int32_t> chain;
   for (std::int32_t c = init; c >= 0 && chain.size() < 4096; c = model.nextCell(c)) chain.push_back(c);
-  std::printf("maze2d: %zu cells, channel of %zu from the init cell, path of %zu points\n", model.size(),
-              chain.size(), path.size());
+  std::printf("maze2d: %zu cells, channel of %zu from the init cell, path of %zu points\n", model.size(), chain.size(),
+              path.size());
 
   // --- windows ---
   wire::MovedObstacle moved;
@@ -101,7 +101,8 @@ int main(int argc, char** argv) {
     std::vector<wire::MovedObstacle> mv;
     if (withMoved) mv.push_back(moved);
     return wire::encodeWindow(model, ids, wire::WindowInfo{7, epoch, no, cur},
-                              withPath ? std::span<const Eigen::Vector3d>(path) : std::span<const Eigen::Vector3d>(), mv);
+                              withPath ? std::span<const Eigen::Vector3d>(path) : std::span<const Eigen::Vector3d>(),
+                              mv);
   };
   const std::int32_t mid = chain[chain.size() / 2], nearGoal = chain[chain.size() > 3 ? chain.size() - 3 : 0];
   struct Seed {

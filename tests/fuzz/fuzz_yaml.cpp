@@ -22,7 +22,8 @@ namespace {
 const std::string& tempPath() {
   static const std::string path = [] {
     const char* dir = std::getenv("TMPDIR");
-    std::string p = std::string(dir && *dir ? dir : "/tmp") + "/ariadne_fuzz_yaml_" + std::to_string(getpid()) + ".yaml";
+    std::string p = std::string(dir && *dir ? dir : "/tmp") + "/ariadne_fuzz_yaml_" + std::to_string(getpid()) +
+                    ".yaml";
     std::atexit([] { std::remove(tempPath().c_str()); });
     return p;
   }();

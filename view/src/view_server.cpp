@@ -36,9 +36,9 @@ struct Route {
 };
 
 // Bounds on what a browser may send: the pages send a few hundred bytes at a time.
-constexpr std::size_t kMaxMessage = 16 * 1024;   // one WebSocket message
-constexpr std::uint32_t kMaxHeader = 8 * 1024;   // an HTTP request's header
-constexpr std::size_t kMaxConnections = 64;      // beyond this a new connection is closed at once
+constexpr std::size_t kMaxMessage = 16 * 1024;  // one WebSocket message
+constexpr std::uint32_t kMaxHeader = 8 * 1024;  // an HTTP request's header
+constexpr std::size_t kMaxConnections = 64;     // beyond this a new connection is closed at once
 
 // Who may talk to the view. Bound to loopback, only requests naming a loopback host (or the bound
 // one) are answered, so a page elsewhere that rebinds its DNS name to 127.0.0.1 gets nothing; and a
@@ -60,8 +60,8 @@ struct Guard {
 };
 
 struct Stats {
-  std::atomic<std::uint64_t> requests{0}, not_found{0}, live_opened{0}, frames_sent{0}, frames_skipped{0},
-      messages{0}, refused{0};
+  std::atomic<std::uint64_t> requests{0}, not_found{0}, live_opened{0}, frames_sent{0}, frames_skipped{0}, messages{0},
+      refused{0};
 };
 
 // Every connection, so that stop() can close them (the io thread only).
@@ -324,8 +324,7 @@ ViewServer::ViewServer(const std::string& address) : impl_(std::make_unique<Impl
   beast::error_code ec;
   tcp::resolver resolver(I.io);
   const auto found = resolver.resolve(hp.first, std::to_string(hp.second), tcp::resolver::numeric_service, ec);
-  if (ec || found.empty())
-    throw ViewError("--view " + address + ": cannot resolve " + hp.first + ": " + ec.message());
+  if (ec || found.empty()) throw ViewError("--view " + address + ": cannot resolve " + hp.first + ": " + ec.message());
   const tcp::endpoint ep = found.begin()->endpoint();
   I.acceptor.open(ep.protocol(), ec);
   if (!ec) I.acceptor.set_option(net::socket_base::reuse_address(true), ec);
@@ -421,8 +420,8 @@ std::string ViewServer::url() const {
 
 ViewServer::Counters ViewServer::counters() const noexcept {
   const Stats& s = impl_->stats;
-  return {s.requests.load(), s.not_found.load(), s.live_opened.load(), s.frames_sent.load(), s.frames_skipped.load(),
-          s.messages.load(), s.refused.load()};
+  return {s.requests.load(),       s.not_found.load(), s.live_opened.load(), s.frames_sent.load(),
+          s.frames_skipped.load(), s.messages.load(),  s.refused.load()};
 }
 
 }  // namespace ariadne::view

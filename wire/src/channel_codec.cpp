@@ -63,7 +63,8 @@ std::vector<Envelope> encodeWindow(const guidance::CellModel& m, std::span<const
     }
   }
   for (std::int32_t id : ids) {
-    if (id < 0 || std::size_t(id) >= m.size()) throw std::invalid_argument("window cell " + std::to_string(id) + " is not in the model");
+    if (id < 0 || std::size_t(id) >= m.size())
+      throw std::invalid_argument("window cell " + std::to_string(id) + " is not in the model");
     CellRecord r;
     const Cell& c = m.cells[std::size_t(id)];
     r.set_id(id);
@@ -147,7 +148,8 @@ void checkWindow(const std::vector<ChannelUpdate>& parts, int dim) {
       if (!finite(z)) refuse(cell + "size is not finite");
       const double size[3] = {z.x(), z.y(), z.z()};
       for (int a = 0; a < 3; ++a)
-        if (a < dim ? !(size[a] > 0) : size[a] < 0) refuse(cell + "size " + number(size[a]) + " on axis " + std::to_string(a));
+        if (a < dim ? !(size[a] > 0) : size[a] < 0)
+          refuse(cell + "size " + number(size[a]) + " on axis " + std::to_string(a));
       if (std::isnan(r.potential()) || r.potential() == -std::numeric_limits<double>::infinity())
         refuse(cell + "potential " + number(r.potential()));
     }
@@ -223,8 +225,6 @@ std::vector<MovedObstacle> WindowAssembler::movedObstacles() const {
   return out;
 }
 
-std::int32_t WindowAssembler::currentCell() const noexcept {
-  return complete() ? parts_.front().current_cell() : -1;
-}
+std::int32_t WindowAssembler::currentCell() const noexcept { return complete() ? parts_.front().current_cell() : -1; }
 
 }  // namespace ariadne::wire

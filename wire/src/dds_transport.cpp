@@ -259,7 +259,8 @@ class DdsClient final : public ClientTransport {
 
  private:
   void fill() {
-    side_.takeAll([&](std::uint64_t, std::span<const std::uint8_t> bytes) { queue_.emplace_back(bytes.begin(), bytes.end()); });
+    side_.takeAll(
+        [&](std::uint64_t, std::span<const std::uint8_t> bytes) { queue_.emplace_back(bytes.begin(), bytes.end()); });
   }
   std::uint64_t id_;
   DdsSide side_;
@@ -272,7 +273,8 @@ class DdsClient final : public ClientTransport {
 // own client key; one reader per stream takes every member's samples, demultiplexed by key.
 class DdsGroup final : public ClientGroup {
  public:
-  DdsGroup(const std::string& scene, const DdsSettings& s, std::size_t n) : side_(scene, s, false, 0), scene_(scene), cfg_(s) {
+  DdsGroup(const std::string& scene, const DdsSettings& s, std::size_t n)
+      : side_(scene, s, false, 0), scene_(scene), cfg_(s) {
     for (std::size_t i = 0; i < n; ++i) {
       std::uint64_t id = randomClientId();
       while (member_.count(id)) id = randomClientId();
@@ -281,8 +283,7 @@ class DdsGroup final : public ClientGroup {
     }
   }
   std::size_t size() const override { return ids_.size(); }
-  void receive(double timeout_ms,
-               const std::function<void(std::size_t, std::span<const std::uint8_t>)>& on) override {
+  void receive(double timeout_ms, const std::function<void(std::size_t, std::span<const std::uint8_t>)>& on) override {
     if (!side_.wait(timeout_ms)) return;
     side_.takeAll(
         [&](std::uint64_t client, std::span<const std::uint8_t> bytes) {

@@ -56,7 +56,8 @@ Key loadKeyFile(const std::string& path) {
     throw InputError(path, 1, "expected the key as 32 to 128 hex digits on one line (openssl rand -hex 32 > key)");
   std::string rest;
   while (std::getline(in, rest))
-    if (rest.find_first_not_of(" \t\r") != std::string::npos) throw InputError(path, 2, "the key file has more than one line");
+    if (rest.find_first_not_of(" \t\r") != std::string::npos)
+      throw InputError(path, 2, "the key file has more than one line");
   // Keys of any accepted length are hashed to 32 bytes so that every key has the same shape.
   Key key{};
   unsigned int len = 0;
@@ -98,7 +99,8 @@ Hmac::Hmac(const Key& key) : ctx_(std::make_unique<Ctx>()) {
   ctx_->mac = EVP_MAC_fetch(nullptr, "HMAC", nullptr);
   if (ctx_->mac) ctx_->ctx = EVP_MAC_CTX_new(ctx_->mac);
   char digest[] = "SHA256";
-  const OSSL_PARAM params[] = {OSSL_PARAM_construct_utf8_string(OSSL_MAC_PARAM_DIGEST, digest, 0), OSSL_PARAM_construct_end()};
+  const OSSL_PARAM params[] = {OSSL_PARAM_construct_utf8_string(OSSL_MAC_PARAM_DIGEST, digest, 0),
+                               OSSL_PARAM_construct_end()};
   if (!ctx_->ctx || EVP_MAC_init(ctx_->ctx, key.data(), key.size(), params) != 1)
     throw std::runtime_error("HMAC-SHA256 is not available from OpenSSL");
 }
@@ -142,7 +144,8 @@ FrameStatus open(std::span<const std::uint8_t> d, const Hmac* mac, std::span<con
   return FrameStatus::Ok;
 }
 
-FrameStatus open(std::span<const std::uint8_t> d, const std::optional<Key>& key, std::span<const std::uint8_t>& payload) {
+FrameStatus open(std::span<const std::uint8_t> d, const std::optional<Key>& key,
+                 std::span<const std::uint8_t>& payload) {
   if (!key) return open(d, static_cast<const Hmac*>(nullptr), payload);
   const Hmac mac(*key);
   return open(d, &mac, payload);

@@ -42,8 +42,8 @@ DeviceCapabilities capsOf(const Hello& h) {
   return caps;
 }
 
-void makeWelcome(const Hello& hello, std::uint64_t session, const Nonce& server_nonce,
-                 std::uint32_t update_period_us, const SceneSummary& scene, Envelope& out) {
+void makeWelcome(const Hello& hello, std::uint64_t session, const Nonce& server_nonce, std::uint32_t update_period_us,
+                 const SceneSummary& scene, Envelope& out) {
   out.Clear();
   auto* w = out.mutable_welcome();
   w->set_protocol_version(kProtocolVersion);

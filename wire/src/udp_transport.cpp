@@ -183,7 +183,7 @@ class UdpServer final : public ServerTransport {
   std::array<std::array<std::uint8_t, kSlot>, kBatch> in_buf_{}, out_buf_{};
   std::size_t out_count_ = 0;
   std::unordered_map<Source, PeerId, SourceHash> ids_;  // the fast path
-  std::map<udp::endpoint, PeerId> exact_;              // every endpoint seen, exactly
+  std::map<udp::endpoint, PeerId> exact_;               // every endpoint seen, exactly
   std::vector<udp::endpoint> peers_;
   std::atomic<std::uint64_t> oversized_{0};
 };
@@ -263,8 +263,7 @@ class UdpGroup final : public ClientGroup {
     if (epoll_ >= 0) ::close(epoll_);
   }
   std::size_t size() const override { return fds_.size(); }
-  void receive(double timeout_ms,
-               const std::function<void(std::size_t, std::span<const std::uint8_t>)>& on) override {
+  void receive(double timeout_ms, const std::function<void(std::size_t, std::span<const std::uint8_t>)>& on) override {
     const double t = std::max(0.0, timeout_ms);
     timespec ts{time_t(t / 1000), long(std::fmod(t, 1000.0) * 1e6)};
     int n = epoll_pwait2(epoll_, events_.data(), int(events_.size()), &ts, nullptr);

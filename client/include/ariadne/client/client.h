@@ -49,24 +49,24 @@ struct ObstacleMove {
 struct ClientConfig {
   // UDP: the server's host and port; DDS: the scene whose server to find, and the domain.
   wire::TransportConfig transport{wire::TransportKind::Udp, "127.0.0.1", 7700, "", 0};
-  std::optional<wire::Key> key;       // nullopt: insecure
+  std::optional<wire::Key> key;  // nullopt: insecure
   wire::Method method = wire::METHOD_CHANNELS;
-  std::string scene_file;             // "": the file the server names (same machine)
+  std::string scene_file;  // "": the file the server names (same machine)
   bool until_goal = false;
   double max_seconds = 120;
-  double goal_tolerance = 0;          // scene metres; 0 = 1 % of the longest bounds extent
+  double goal_tolerance = 0;  // scene metres; 0 = 1 % of the longest bounds extent
   double pose_rate_hz = 250;
   double handshake_timeout_s = 5;
-  double rehello_s = 0.25;            // while the link is down, say Hello this often
+  double rehello_s = 0.25;  // while the link is down, say Hello this often
   WatchdogConfig watchdog;
   std::uint64_t seed = 1;
   std::vector<GoalChange> goal_changes;
   std::vector<ObstacleMove> obstacle_moves;
-  bool realtime = true;               // ask for SCHED_FIFO and mlockall
-  haptic::OperatorParams op;          // the simulated operator (DeviceKind::Sim)
-  netsim::Impairment impairment;      // a bad network in front of the transport (tests, drills)
+  bool realtime = true;                                     // ask for SCHED_FIFO and mlockall
+  haptic::OperatorParams op;                                // the simulated operator (DeviceKind::Sim)
+  netsim::Impairment impairment;                            // a bad network in front of the transport (tests, drills)
   std::uint32_t protocol_version = wire::kProtocolVersion;  // tests speak others
-  std::string view;                   // HOST:PORT of the live view (docs/view.md); "" = none
+  std::string view;                                         // HOST:PORT of the live view (docs/view.md); "" = none
   DeviceKind device = DeviceKind::Sim;
   // Contact forces from the cached world: a proxy keeps the robot the user sees out of the
   // obstacles and the hand feels the walls (docs/guidance.md). Off: obstacles are only counted.

@@ -19,8 +19,8 @@ const char* toString(CellClass c) noexcept;
 struct Cell {
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   Eigen::Vector3d size = Eigen::Vector3d::Zero();  // edge length per axis
-  double potential = 0.0;       // U: 0 at the goal, rising away from it; +inf where unreachable
-  double transparency = 0.0;    // share of checked samples that are free, in [0, 1]
+  double potential = 0.0;                          // U: 0 at the goal, rising away from it; +inf where unreachable
+  double transparency = 0.0;                       // share of checked samples that are free, in [0, 1]
   CellClass cls = CellClass::Free;
   int level = 0;
 

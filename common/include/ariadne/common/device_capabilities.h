@@ -9,10 +9,10 @@ namespace ariadne {
 struct DeviceCapabilities {
   Eigen::Vector3d workspace_lo = Eigen::Vector3d(-0.08, -0.06, -0.035);  // Phantom Omni-like
   Eigen::Vector3d workspace_hi = Eigen::Vector3d(0.08, 0.06, 0.035);
-  double max_force = 3.3;        // N, continuous-safe peak
-  double max_stiffness = 800.0;  // N/m a spring may have
-  double max_damping = 8.0;      // N·s/m
-  double max_force_rate = 300.0; // N/s: limit on how fast the force may change
+  double max_force = 3.3;         // N, continuous-safe peak
+  double max_stiffness = 800.0;   // N/m a spring may have
+  double max_damping = 8.0;       // N·s/m
+  double max_force_rate = 300.0;  // N/s: limit on how fast the force may change
 };
 
 }  // namespace ariadne

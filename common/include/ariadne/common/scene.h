@@ -16,11 +16,11 @@ struct Mesh {
 struct Shape {
   enum class Kind { Box, Sphere, Cylinder, Mesh };
   Kind kind = Kind::Box;
-  Eigen::Vector3d size = Eigen::Vector3d::Zero();  // box edge lengths
-  double radius = 0.0;                             // sphere, cylinder
-  double length = 0.0;                             // cylinder, along its z axis
-  Mesh mesh;                                       // mesh, already scaled
-  std::string source;                              // mesh file as resolved, for messages
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();          // box edge lengths
+  double radius = 0.0;                                     // sphere, cylinder
+  double length = 0.0;                                     // cylinder, along its z axis
+  Mesh mesh;                                               // mesh, already scaled
+  std::string source;                                      // mesh file as resolved, for messages
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // relative to the body
 };
 
@@ -32,20 +32,20 @@ struct Body {
 
 // Every planner parameter, with the defaults documented in docs/planner.md.
 struct PlannerParams {
-  int max_depth = 8;             // deepest level of the 2^d-tree
-  int min_depth = 2;             // cells shallower than this are always split
-  int obstacle_depth = -1;       // cells with a forbidden centre are not split below this; -1 = max-depth - 1
-  int samples_per_cell = 0;      // samples checked per cell before calling it homogeneous; 0 = 2^d
-  double delta_obstacle = 1.0;   // cells with transparency below this are C_O
-  double delta_acceptance = 1.0; // channel cells with transparency at least this are C_H1
+  int max_depth = 8;               // deepest level of the 2^d-tree
+  int min_depth = 2;               // cells shallower than this are always split
+  int obstacle_depth = -1;         // cells with a forbidden centre are not split below this; -1 = max-depth - 1
+  int samples_per_cell = 0;        // samples checked per cell before calling it homogeneous; 0 = 2^d
+  double delta_obstacle = 1.0;     // cells with transparency below this are C_O
+  double delta_acceptance = 1.0;   // channel cells with transparency at least this are C_H1
   std::string hf_method = "ldlt";  // see HarmonicMethod
-  long max_cells = 4'000'000;    // refuse to grow the tree past this many cells
+  long max_cells = 4'000'000;      // refuse to grow the tree past this many cells
 };
 
 struct Scene {
   std::string name;
-  std::string file;  // where it was loaded from ("" when built in code)
-  int dim = 2;       // 2: x,y at height z; 3: x,y,z
+  std::string file;                              // where it was loaded from ("" when built in code)
+  int dim = 2;                                   // 2: x,y at height z; 3: x,y,z
   Eigen::Vector3d lo = Eigen::Vector3d::Zero();  // C-space bounds (z = height in 2-D)
   Eigen::Vector3d hi = Eigen::Vector3d::Ones();
   Body robot;

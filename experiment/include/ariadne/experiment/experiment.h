@@ -31,18 +31,18 @@ const char* paperName(Method m) noexcept;  // the row label of Table 1
 std::vector<Method> parseMethods(const std::string& word);
 
 struct ExperimentConfig {
-  double time_limit_s = 60;      // a trial that has not reached the goal by then fails
-  double goal_tolerance = 0;     // scene metres; 0 = 1 % of the longest bounds extent
-  double log_rate_hz = 30.3;     // trajectory samples per second (Table 1's samples/time ratio)
-  double episode_gap_s = 0.05;   // a contact episode ends after this long free
+  double time_limit_s = 60;          // a trial that has not reached the goal by then fails
+  double goal_tolerance = 0;         // scene metres; 0 = 1 % of the longest bounds extent
+  double log_rate_hz = 30.3;         // trajectory samples per second (Table 1's samples/time ratio)
+  double episode_gap_s = 0.05;       // a contact episode ends after this long free
   std::int64_t period_ns = 1000000;  // 1 kHz
   double engage_ramp_s = 0.5;
   guidance::GuidanceGains felt_gains;  // as the hand feels them (device units); mapped to the scene
   haptic::OperatorParams op;
   haptic::SimDeviceParams device;
   std::uint64_t seed = 1;
-  double prm_time_s = 10;        // budget for method 1's roadmap
-  double path_clearance = 0.5;   // method 1's path keeps this many robot radii from obstacles
+  double prm_time_s = 10;       // budget for method 1's roadmap
+  double path_clearance = 0.5;  // method 1's path keeps this many robot radii from obstacles
   // Contact forces from the virtual environment: a proxy keeps the robot the user sees on the
   // free side of every surface, and the hand feels the wall. Off: the papers' condition, where
   // obstacles are only counted.
@@ -54,20 +54,20 @@ struct TrialResult {
   Method method = Method::None;
   int trial = 0;
   bool completed = false;
-  int collisions = 0;            // contact episodes
-  double time_s = 0;             // to the goal, or the time limit
-  int samples = 0;               // logged trajectory samples until the end of the trial
-  double path_length_m = 0;      // scene metres travelled by the robot
+  int collisions = 0;        // contact episodes
+  double time_s = 0;         // to the goal, or the time limit
+  int samples = 0;           // logged trajectory samples until the end of the trial
+  double path_length_m = 0;  // scene metres travelled by the robot
   // Deepest penetration, scene metres: with contact on, how far the device went beyond the
   // proxy; off, the robot's exit depth from the obstacles.
   double max_penetration_m = 0;
-  double peak_force_n = 0;       // largest force sent to the device, newtons
+  double peak_force_n = 0;  // largest force sent to the device, newtons
   std::uint64_t ticks = 0;
-  haptic::LoopStats loop;        // deadlines, overruns and lateness (all zero in simulated time)
-  std::vector<Vec3> trajectory;  // the logged samples (scene)
-  std::vector<Vec3> forces;      // device force at each logged sample (N)
+  haptic::LoopStats loop;                       // deadlines, overruns and lateness (all zero in simulated time)
+  std::vector<Vec3> trajectory;                 // the logged samples (scene)
+  std::vector<Vec3> forces;                     // device force at each logged sample (N)
   std::vector<guidance::GuidanceState> states;  // tracker state at each logged sample
-  std::vector<Vec3> collision_marks;  // where each contact episode began
+  std::vector<Vec3> collision_marks;            // where each contact episode began
 };
 
 struct Stat {

@@ -11,11 +11,11 @@
 namespace ariadne::guidance {
 
 struct LocalSegment {
-  Vec3 p_s = Vec3::Zero();  // centre of the smaller cell c_s (eq. 7); the segment passes through it
-  Vec3 v_m = Vec3::UnitX(); // movement axis (eq. 9): ±x, ±y or ±z
-  Vec3 P_l = Vec3::Zero();  // lower bound (eq. 10)
-  Vec3 P_h = Vec3::Zero();  // upper bound (eq. 11)
-  double w_c = 0, w_n = 0;  // sizes of c_c and c_n along v_m
+  Vec3 p_s = Vec3::Zero();   // centre of the smaller cell c_s (eq. 7); the segment passes through it
+  Vec3 v_m = Vec3::UnitX();  // movement axis (eq. 9): ±x, ±y or ±z
+  Vec3 P_l = Vec3::Zero();   // lower bound (eq. 10)
+  Vec3 P_h = Vec3::Zero();   // upper bound (eq. 11)
+  double w_c = 0, w_n = 0;   // sizes of c_c and c_n along v_m
 };
 
 // Eqs 7–11 for a pair of neighbouring cells. Sizes are taken along the movement axis, which is

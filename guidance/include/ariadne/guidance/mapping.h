@@ -24,10 +24,10 @@ inline double sceneExtent(const Vec3& lo, const Vec3& hi, int dim) noexcept {
 // scene's height) and no force is sent along it.
 struct WorkspaceMapping {
   int dim = 3;
-  double scale = 1.0;         // scene metres per device metre
-  double force_scale = 1.0;   // device newtons per scene newton
-  Vec3 offset = Vec3::Zero(); // scene point at the device origin
-  double height = 0.0;        // q.z in 2-D
+  double scale = 1.0;          // scene metres per device metre
+  double force_scale = 1.0;    // device newtons per scene newton
+  Vec3 offset = Vec3::Zero();  // scene point at the device origin
+  double height = 0.0;         // q.z in 2-D
 
   // The largest uniform scale that fits the scene bounds [lo, hi] into the workspace with the
   // two centres together. Throws std::invalid_argument for an empty box or workspace.

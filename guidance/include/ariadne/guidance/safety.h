@@ -17,11 +17,11 @@ struct GuidanceGains {
   double k_r = 600.0;  // N/m, back into the current cell
   double k_d = 2.0;    // N·s/m, damping
   // Method 1 (PRM path), eqs 5–8.
-  double k_f = 300.0;  // N/m, segment attraction
-  double r_f = 0.08;   // m, its influence radius
-  double k_dir = 0.6;  // N, directed force along the segment (the paper's k_d of eq. 8)
-  double k_t = 300.0;  // N/m, point attraction (vertices, goal snap)
-  double r_t = 0.08;   // m
+  double k_f = 300.0;    // N/m, segment attraction
+  double r_f = 0.08;     // m, its influence radius
+  double k_dir = 0.6;    // N, directed force along the segment (the paper's k_d of eq. 8)
+  double k_t = 300.0;    // N/m, point attraction (vertices, goal snap)
+  double r_t = 0.08;     // m
   double r_snap = 0.01;  // m: within this of the goal vertex every method snaps to it
   // Method 2 (attracting balls), eq. 9.
   double k_b = 0.8;    // N, constant pull towards the next ball's centre
@@ -37,7 +37,7 @@ enum FilterFlags : std::uint8_t {
   kFilterNonFinite = 1,  // the method produced NaN/Inf: treated as a zero target
   kFilterSaturated = 2,  // the norm was clamped at max_force
   kFilterRateLimited = 4,
-  kFilterRamping = 8,    // engage ramp in progress
+  kFilterRamping = 8,  // engage ramp in progress
 };
 
 // saturate → rate limit → finite check, with a smooth engage ramp. Real-time safe: apply() does

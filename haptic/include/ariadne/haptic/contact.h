@@ -73,12 +73,12 @@ class ContactRenderer {
   DeviceCapabilities caps_;
   ContactParams p_;
   int dim_ = 3;
-  double skin_ = 1e-4;        // scene metres
+  double skin_ = 1e-4;  // scene metres
   static constexpr int kLadder = 12;
   double ladder_[kLadder] = {};  // certificate radii, skin/4 doubling
   Vec3 proxy_ = Vec3::Zero();
   Vec3 last_proxy_device_ = Vec3::Zero();
-  bool inside_ = false;       // the proxy is in an obstacle: it follows the device until free
+  bool inside_ = false;  // the proxy is in an obstacle: it follows the device until free
   bool have_last_ = false;
   // A lower bound on the clearance at the proxy: the last query's value less how far the proxy
   // has moved since, so that free space costs no query while the proxy is far from everything.

@@ -55,8 +55,8 @@ struct SimClock {
 // deadline's time since the start. Real-time safe when the body is: the loop itself allocates
 // nothing, takes no lock and does not throw.
 template <class Clock, class Body>
-LoopResult runDeadlineLoop(Clock& clock, std::int64_t period_ns, std::uint64_t max_ticks, Body&& body,
-                           LoopStats& stats, const std::atomic<bool>* stop = nullptr) noexcept {
+LoopResult runDeadlineLoop(Clock& clock, std::int64_t period_ns, std::uint64_t max_ticks, Body&& body, LoopStats& stats,
+                           const std::atomic<bool>* stop = nullptr) noexcept {
   const double dt = double(period_ns) * 1e-9;
   const std::int64_t start = clock.now();
   std::int64_t deadline = start + period_ns;

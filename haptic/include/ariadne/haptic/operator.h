@@ -30,29 +30,29 @@ namespace ariadne::haptic {
 
 struct OperatorParams {
   // View.
-  int grid_2d = 96;                // cells along the longest axis of a 2-D scene (visual resolution)
-  int grid_3d = 32;                // the same for 3-D scenes
-  double margin = 0.3;             // clearance kept from obstacles, in units of the robot's radius
-  double wall_aversion = 0.0;      // a step next to a wall counts (1 + this·grid/clearance) long
+  int grid_2d = 96;            // cells along the longest axis of a 2-D scene (visual resolution)
+  int grid_3d = 32;            // the same for 3-D scenes
+  double margin = 0.3;         // clearance kept from obstacles, in units of the robot's radius
+  double wall_aversion = 0.0;  // a step next to a wall counts (1 + this·grid/clearance) long
   // Intention (device metres and seconds).
-  double steering_tau = 0.10;      // s: intended speed = free width / steering_tau
-  double max_speed = 0.08;         // m/s
-  double min_speed = 0.004;        // m/s
-  double lead = 0.004;             // m the target may run ahead of the hand
-  double look_ahead = 0.004;       // m along the route the target aims at
-  double caution_s = 1.0;          // s of slowing after a collision is seen
-  double caution_ratio = 0.5;      // intended speed while cautious, as a share
-  double reaction_s = 0.2;         // s from a collision to the person seeing it
-  double yield_detour = 2.5;       // grid steps of detour per step accepted along the felt force
-  double yield_force = 0.5;        // N of felt force at which that acceptance is full
+  double steering_tau = 0.10;  // s: intended speed = free width / steering_tau
+  double max_speed = 0.08;     // m/s
+  double min_speed = 0.004;    // m/s
+  double lead = 0.004;         // m the target may run ahead of the hand
+  double look_ahead = 0.004;   // m along the route the target aims at
+  double caution_s = 1.0;      // s of slowing after a collision is seen
+  double caution_ratio = 0.5;  // intended speed while cautious, as a share
+  double reaction_s = 0.2;     // s from a collision to the person seeing it
+  double yield_detour = 2.5;   // grid steps of detour per step accepted along the felt force
+  double yield_force = 0.5;    // N of felt force at which that acceptance is full
   // Hand (device units).
-  double mass = 0.10;              // kg riding on the stylus
-  double stiffness = 250.0;        // N/m
-  double damping = 5.0;            // N·s/m
+  double mass = 0.10;        // kg riding on the stylus
+  double stiffness = 250.0;  // N/m
+  double damping = 5.0;      // N·s/m
   // Motor noise.
-  double noise_base = 0.03;        // N, standard deviation at rest
-  double noise_per_speed = 4.0;    // N per m/s of intended speed
-  double noise_tau = 0.08;         // s, correlation time
+  double noise_base = 0.03;      // N, standard deviation at rest
+  double noise_per_speed = 4.0;  // N per m/s of intended speed
+  double noise_tau = 0.08;       // s, correlation time
 
   // Throws std::invalid_argument naming the first bad field.
   void validate() const;
@@ -126,11 +126,11 @@ class SimulatedOperator {
   int dim_ = 2;
   Vec3 lo_ = Vec3::Zero(), cell_size_ = Vec3::Ones(), goal_ = Vec3::Zero();
   int n_[3] = {1, 1, 1};
-  std::vector<std::int32_t> next_;  // per node: the next node towards the goal (-1 at the goal or none)
-  std::vector<float> width_;        // per node: free width around it (scene metres)
-  std::vector<char> at_goal_;        // per node: the goal is in sight, aim at it directly
-  std::vector<float> to_goal_;       // per node: distance to the goal in the person's view (inf: none)
-  std::vector<float> to_map_;        // per node: distance to the nearest point on the map (0 on it)
+  std::vector<std::int32_t> next_;    // per node: the next node towards the goal (-1 at the goal or none)
+  std::vector<float> width_;          // per node: free width around it (scene metres)
+  std::vector<char> at_goal_;         // per node: the goal is in sight, aim at it directly
+  std::vector<float> to_goal_;        // per node: distance to the goal in the person's view (inf: none)
+  std::vector<float> to_map_;         // per node: distance to the nearest point on the map (0 on it)
   std::vector<std::uint32_t> links_;  // per node: bit o set when neighbour offsets_[o] is reachable
   std::vector<Eigen::Vector3i> offsets_;
   std::vector<std::int32_t> offset_index_;  // index delta of each offset

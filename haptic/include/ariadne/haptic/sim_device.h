@@ -33,7 +33,7 @@ class SimulatedDevice final : public HapticDevice {
 
   // Simulation side. Real-time safe: no allocation, no lock, no throw.
   void setHandForce(const Vec3& f) noexcept;  // non-finite → zero
-  void addMass(double kg) noexcept;            // the hand's mass rides on the stylus
+  void addMass(double kg) noexcept;           // the hand's mass rides on the stylus
   void place(const Vec3& p, const Vec3& v = Vec3::Zero()) noexcept;
   void setButtons(std::uint32_t mask) noexcept { buttons_ = mask; }
   // Semi-implicit Euler over dt seconds; Coulomb friction is applied implicitly (it can stop the

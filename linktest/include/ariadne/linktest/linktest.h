@@ -23,18 +23,18 @@ struct LinkTestConfig {
   wire::TransportKind transport = wire::TransportKind::Udp;
   std::string host = "127.0.0.1";
   std::uint16_t port = 7700;
-  std::string scene_name;         // dds: the scene whose server to load
+  std::string scene_name;  // dds: the scene whose server to load
   int dds_domain = 0;
   std::size_t clients = 1;
-  double rate_hz = 1000;          // poses per second, each session
+  double rate_hz = 1000;  // poses per second, each session
   double duration_s = 10;
-  std::optional<wire::Key> key;   // nullopt: insecure
+  std::optional<wire::Key> key;  // nullopt: insecure
   wire::Method method = wire::METHOD_CHANNELS;
   netsim::Impairment impairment;  // applied on this side, both ways
   int threads = 1;                // sessions are split between this many sender threads
   int server_pid = 0;             // whose CPU to report; 0: find the UDP server's process
   double handshake_timeout_s = 20;
-  int max_pending_hellos = 32;    // sessions opening at once
+  int max_pending_hellos = 32;  // sessions opening at once
 };
 
 // One --require: KEY OP NUMBER, e.g. "loss<=0.001", "rtt_p99_us<2000".
@@ -50,10 +50,10 @@ struct Requirement {
 // The exit codes of ariadne-linktest.
 enum ExitCode : int {
   kPassed = 0,
-  kCannotRun = 1,        // no server, no session opened, a setup error
-  kBadInput = 2,         // the command line
+  kCannotRun = 1,  // no server, no session opened, a setup error
+  kBadInput = 2,   // the command line
   kRequirementFailed = 3,
-  kSessionsFailed = 4,   // some sessions never opened (refused or unanswered)
+  kSessionsFailed = 4,  // some sessions never opened (refused or unanswered)
 };
 
 // Runs the test; progress (if set) gets one line per second while it runs. Returns the report:

@@ -36,13 +36,13 @@ class Decomposition {
     std::array<std::uint32_t, 3> idx{};  // per-axis index at this level
     std::int32_t first_child = kNone;    // children are contiguous, 2^d of them
     std::int32_t parent = kNone;
-    std::int32_t leaf = kNone;           // dense leaf id, for leaves
-    std::uint64_t probed = 0;            // bit j: sample j of this cell is known
-    std::uint64_t free = 0;              // bit j: sample j is free
-    std::int8_t centre = -1;             // the centre probe: -1 not checked, 0 collides, 1 free
+    std::int32_t leaf = kNone;  // dense leaf id, for leaves
+    std::uint64_t probed = 0;   // bit j: sample j of this cell is known
+    std::uint64_t free = 0;     // bit j: sample j is free
+    std::int8_t centre = -1;    // the centre probe: -1 not checked, 0 collides, 1 free
     std::uint8_t level = 0;
-    bool certified = false;              // whole cell proven free by clearance
-    bool blocked = false;                // whole cell proven forbidden by penetration depth
+    bool certified = false;  // whole cell proven free by clearance
+    bool blocked = false;    // whole cell proven forbidden by penetration depth
   };
 
   explicit Decomposition(const Scene& scene);
@@ -93,8 +93,8 @@ class Decomposition {
   Eigen::Vector3d nodeCentre(const Node& n) const;
   Eigen::Vector3d nodeSize(int level) const;
   double halfDiagonal(int level) const;
-  PlanStatus grow(std::span<CollisionChecker* const> checkers, const Termination& stop,
-                  const Decomposition* previous, const Eigen::AlignedBox3d* changed);
+  PlanStatus grow(std::span<CollisionChecker* const> checkers, const Termination& stop, const Decomposition* previous,
+                  const Eigen::AlignedBox3d* changed);
   // The deepest node that holds cell (level, idx), searched from `from`'s lowest ancestor that
   // also holds it: neighbours are found in the tree, not by scanning a grid.
   std::int32_t findNode(std::int32_t from, int level, const std::array<std::uint32_t, 3>& idx) const noexcept;

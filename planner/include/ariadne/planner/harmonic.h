@@ -44,12 +44,12 @@ struct HarmonicOptions {
 };
 
 struct HarmonicStats {
-  std::size_t unknowns = 0;          // cells solved for
-  int iterations = 0;                // sweeps (iterative) or 1 (direct)
+  std::size_t unknowns = 0;  // cells solved for
+  int iterations = 0;        // sweeps (iterative) or 1 (direct)
   bool converged = true;
-  std::size_t factor_nonzeros = 0;   // direct methods
-  const char* precision = "";        // direct methods: the scalar of the factor in use
-  std::size_t stalled_cells = 0;     // of the last solve (see stalledCells), checked once per solve
+  std::size_t factor_nonzeros = 0;  // direct methods
+  const char* precision = "";       // direct methods: the scalar of the factor in use
+  std::size_t stalled_cells = 0;    // of the last solve (see stalledCells), checked once per solve
   double setup_ms = 0, solve_ms = 0;
 };
 

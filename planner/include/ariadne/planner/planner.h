@@ -20,12 +20,12 @@ namespace ariadne::planner {
 
 struct PlanStats {
   std::size_t cells = 0, cells_free = 0, cells_mixed = 0, cells_obstacle = 0;  // leaves by transparency 1, (0,1), 0
-  std::uint64_t samples = 0;           // SDK samples checked
+  std::uint64_t samples = 0;                                                   // SDK samples checked
   std::uint64_t collision_checks = 0;  // FCL queries: samples plus centre clearances
   std::uint64_t cells_reused = 0;      // warm rebuilds: cells copied without a query
   int hf_iterations = 0;
   std::size_t hf_unknowns = 0;
-  std::size_t stalled_cells = 0;       // must be 0 (see HarmonicFunction::stalledCells)
+  std::size_t stalled_cells = 0;  // must be 0 (see HarmonicFunction::stalledCells)
   double decompose_ms = 0, hf_ms = 0, channel_ms = 0, plan_ms = 0;
   std::size_t memory_bytes = 0;
 };

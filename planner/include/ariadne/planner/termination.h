@@ -21,11 +21,11 @@ class Termination {
 
 // What a solve ended with. Setup errors throw instead.
 enum class PlanStatus {
-  Solved,          // a channel from init to goal exists
-  NoChannel,       // init and goal are not connected through free cells at max-depth
-  InvalidQuery,    // init or goal outside the bounds or in collision
-  TooManyCells,    // the tree would exceed max-cells
-  Timeout,         // the termination condition fired
+  Solved,        // a channel from init to goal exists
+  NoChannel,     // init and goal are not connected through free cells at max-depth
+  InvalidQuery,  // init or goal outside the bounds or in collision
+  TooManyCells,  // the tree would exceed max-cells
+  Timeout,       // the termination condition fired
 };
 const char* toString(PlanStatus s) noexcept;
 

@@ -21,15 +21,15 @@ struct ServerConfig {
   // UDP: where to bind (port 0: any free one, see PlanningServer::port); DDS: the domain (the
   // scene's name names the topics).
   wire::TransportConfig transport{wire::TransportKind::Udp, "127.0.0.1", 0, "", 0};
-  std::optional<wire::Key> key;        // nullopt: insecure (no tags)
-  int window_ahead = 16;               // cells along the descent in a window
-  int window_refresh = 4;              // a new window once the user is this many cells along
-  double resend_ms = 60;               // re-send a window the client has not completed by then
-  double session_timeout_s = 10;       // forget a session silent this long
+  std::optional<wire::Key> key;   // nullopt: insecure (no tags)
+  int window_ahead = 16;          // cells along the descent in a window
+  int window_refresh = 4;         // a new window once the user is this many cells along
+  double resend_ms = 60;          // re-send a window the client has not completed by then
+  double session_timeout_s = 10;  // forget a session silent this long
   int max_sessions = 64;
   std::uint32_t update_period_us = 4000;  // what the client may expect between answers
-  netsim::Impairment impairment;        // a bad network in front of the transport (tests, drills)
-  std::string view;                    // HOST:PORT of the overview page (docs/view.md); "" = none
+  netsim::Impairment impairment;          // a bad network in front of the transport (tests, drills)
+  std::string view;                       // HOST:PORT of the overview page (docs/view.md); "" = none
 
   // Reads a YAML file of the fields above (except key, host and port). Throws InputError naming
   // the file, line and field for an unknown field or a bad value.
@@ -63,9 +63,9 @@ class PlanningServer {
 
  private:
   std::unique_ptr<wire::ServerTransport> transport_;
-  std::unique_ptr<PlanPool> plans_;        // the worker thread's
-  std::unique_ptr<Sessions> sessions_;     // the network thread's
-  std::unique_ptr<Overview> overview_;     // with a view; stops before what it reads
+  std::unique_ptr<PlanPool> plans_;     // the worker thread's
+  std::unique_ptr<Sessions> sessions_;  // the network thread's
+  std::unique_ptr<Overview> overview_;  // with a view; stops before what it reads
 };
 
 }  // namespace ariadne::server

@@ -36,13 +36,13 @@ class ViewServer {
   using Message = std::function<void(std::string_view)>;
 
   struct Counters {
-    std::uint64_t requests = 0;      // HTTP requests answered
+    std::uint64_t requests = 0;  // HTTP requests answered
     std::uint64_t not_found = 0;
-    std::uint64_t live_opened = 0;   // WebSocket streams opened
+    std::uint64_t live_opened = 0;  // WebSocket streams opened
     std::uint64_t frames_sent = 0;
     std::uint64_t frames_skipped = 0;  // a page still busy with the last frame: freshest wins
-    std::uint64_t messages = 0;      // messages the pages sent
-    std::uint64_t refused = 0;       // a host or origin not the view's own (403), or too many connections
+    std::uint64_t messages = 0;        // messages the pages sent
+    std::uint64_t refused = 0;         // a host or origin not the view's own (403), or too many connections
   };
 
   // Setup: binds HOST:PORT (PORT 0: any free port). Throws std::invalid_argument when it is not

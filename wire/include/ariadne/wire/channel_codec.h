@@ -53,7 +53,7 @@ class WindowAssembler {
   guidance::CellModel build(std::vector<std::int32_t>* ids = nullptr) const;
   // Method 1's path as the window carried it (all chunks, in order), scene frame.
   std::vector<Eigen::Vector3d> path() const;
-  std::int32_t currentCell() const noexcept;  // model id the window was built around
+  std::int32_t currentCell() const noexcept;          // model id the window was built around
   std::vector<MovedObstacle> movedObstacles() const;  // as the window carried them
   std::uint64_t epoch() const noexcept { return epoch_; }
   std::uint64_t window() const noexcept { return window_; }

@@ -35,8 +35,8 @@ void makeHello(const HelloParams& p, const Nonce& nonce, Envelope& out);
 // Server side: the capability record a Hello carries.
 DeviceCapabilities capsOf(const Hello& h);
 // Server side: a Welcome to `hello` for session `session`.
-void makeWelcome(const Hello& hello, std::uint64_t session, const Nonce& server_nonce,
-                 std::uint32_t update_period_us, const SceneSummary& scene, Envelope& out);
+void makeWelcome(const Hello& hello, std::uint64_t session, const Nonce& server_nonce, std::uint32_t update_period_us,
+                 const SceneSummary& scene, Envelope& out);
 // Server side: no session, with the code peers act on and the reason people read.
 void makeRefused(RefusalCode code, const std::string& reason, Envelope& out);
 // Server side: the session key for the Hello's nonce and the server's.

@@ -23,16 +23,16 @@ const char* toString(TransportKind k) noexcept;
 struct TransportConfig {
   TransportKind kind = TransportKind::Udp;
   std::string host = "127.0.0.1";
-  std::uint16_t port = 0;   // UDP; a server binds any free port for 0
-  std::string scene_name;   // DDS: the topics are the scene's (docs/transports.md)
+  std::uint16_t port = 0;  // UDP; a server binds any free port for 0
+  std::string scene_name;  // DDS: the topics are the scene's (docs/transports.md)
   int dds_domain = 0;
 };
 
 // What a datagram fate decorator (netsim) did to the traffic it carried, both ways together.
 struct ImpairCounters {
-  std::uint64_t passed = 0;      // delivered (a duplicate counts once more)
-  std::uint64_t lost = 0;        // lost at random
-  std::uint64_t outage_lost = 0; // lost in an outage
+  std::uint64_t passed = 0;       // delivered (a duplicate counts once more)
+  std::uint64_t lost = 0;         // lost at random
+  std::uint64_t outage_lost = 0;  // lost in an outage
   std::uint64_t duplicated = 0;
   std::uint64_t reordered = 0;
   std::uint64_t corrupted = 0;

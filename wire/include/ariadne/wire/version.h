@@ -10,7 +10,7 @@ inline constexpr std::uint32_t kProtocolVersion = 1;
 // Largest datagram either side sends or accepts: below every path MTU we expect, so no IP
 // fragmentation (docs/protocol.md).
 inline constexpr std::size_t kMaxDatagram = 1200;
-inline constexpr std::size_t kTagBytes = 32;    // HMAC-SHA256
+inline constexpr std::size_t kTagBytes = 32;  // HMAC-SHA256
 inline constexpr std::size_t kNonceBytes = 16;
 
 }  // namespace ariadne::wire
