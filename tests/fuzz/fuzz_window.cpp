@@ -2,7 +2,7 @@
 // "Channel windows"). The input is a sequence of chunks, each a 2-byte little-endian length and that
 // many bytes of a serialized ChannelUpdate, fed in order to a WindowAssembler for maze2d's box.
 // Every time a window completes it is built, and installed on the client's guidance as
-// haptic_client/src/client.cpp buildBundle() does (channels on the model, balls on the chain of
+// client/src/window_guidance.cpp installWindow() does (channels on the model, balls on the chain of
 // eq. 6 cells from the current cell, path on method 1's points), then ticked through the renderer
 // at a few positions. The documented errors are expected: std::invalid_argument from a method's
 // install() and from build() refusing a window with a non-finite or empty field, std::logic_error
