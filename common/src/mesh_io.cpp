@@ -132,11 +132,10 @@ Mesh loadMesh(const std::string& path, double scale) {
       std::memcpy(&count, bytes.data() + 80, 4);
       binary = bytes.size() == 84 + 50ull * count;
     }
-    if (binary)
-      m = readBinaryStl(bytes, path,
-                        scale);  // NOLINT(bugprone-branch-clone): the third branch reads a torn file to name its size
-    else if (bytes.compare(0, 5, "solid") == 0) m = readAsciiStl(bytes, path, scale);
-    else if (bytes.size() >= 84) m = readBinaryStl(bytes, path, scale);  // reports the size mismatch
+    const bool solid = bytes.compare(0, 5, "solid") == 0;
+    // Not ASCII but the wrong size for binary: the binary reader reports the size mismatch.
+    if (binary || (!solid && bytes.size() >= 84)) m = readBinaryStl(bytes, path, scale);
+    else if (solid) m = readAsciiStl(bytes, path, scale);
     else throw InputError(path, 0, "STL: file too short to be binary and does not start with 'solid'");
   } else {
     throw InputError(path, 0, "unknown mesh format (expected .stl or .obj)");
