@@ -1,7 +1,6 @@
 #include "guidance_loop.h"
 
 #include <algorithm>
-#include <limits>
 
 #include "ariadne/guidance/mapping.h"
 
@@ -31,10 +30,7 @@ GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const gu
   op_->reset(cfg.seed);
   renderer_.configure(dp_.caps, gains, 0.5, mapping);
   if (cfg.contact) {
-    const Eigen::AlignedBox3d rb = checker_->robotBox();
-    double radius = std::numeric_limits<double>::infinity();
-    for (int a = 0; a < scene.dim; ++a) radius = std::min(radius, rb.sizes()[a] / 2);
-    contact_.configure(dp_.caps, mapping, radius, cfg.contact_params);
+    contact_.configure(dp_.caps, mapping, checker_->robotRadius(scene.dim), cfg.contact_params);
     contact_.prepare(*checker_);
     contact_.reset(checker_, scene.init);
   }

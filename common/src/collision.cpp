@@ -229,6 +229,13 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
 
 CollisionChecker::~CollisionChecker() = default;
 
+double CollisionChecker::robotRadius(int dim) const {
+  const Eigen::AlignedBox3d rb = robotBox();
+  double radius = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < dim; ++a) radius = std::min(radius, rb.sizes()[a] / 2);
+  return radius;
+}
+
 Eigen::Vector3d CollisionChecker::placed(const Eigen::Vector3d& q) const {
   Eigen::Vector3d p = q;
   if (scene_.dim == 2) p.z() = scene_.lo.z();

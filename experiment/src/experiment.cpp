@@ -272,7 +272,7 @@ TrialResult Experiment::run(Method m, int trial, Time time) {
   renderer.select(gm);
   operator_->reset(splitmix(cfg_.seed ^ splitmix(std::uint64_t(trial))));
 
-  const double radius = robotRadius();
+  const double radius = checker_->robotRadius(scene_.dim);
   const double depthStep = radius / 8, depthTol = radius * 1e-3;
   const std::size_t logCap = std::size_t(cfg_.time_limit_s * cfg_.log_rate_hz) + 4;
   r.trajectory.reserve(logCap);
@@ -304,13 +304,6 @@ TrialResult Experiment::run(Method m, int trial, Time time) {
     r.max_penetration_m = std::max(r.max_penetration_m, exitDepth(*checker_, q, exit_dirs_, depthStep, depthTol));
   r.samples = int(r.trajectory.size());
   return r;
-}
-
-double Experiment::robotRadius() const {
-  const Eigen::AlignedBox3d rb = checker_->robotBox();
-  double radius = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < scene_.dim; ++a) radius = std::min(radius, rb.sizes()[a] / 2);
-  return radius;
 }
 
 nlohmann::json resultsJson(const Experiment& e, const std::vector<MethodSummary>& rows) {

@@ -89,7 +89,7 @@ Vec3 ContactRenderer::normalAt(const Vec3& q) noexcept {
 // Conservative advancement towards target: each step is at most the certified clearance less an
 // eighth of the skin, so the proxy can neither enter an obstacle nor pass through one. False when
 // a surface stopped it.
-bool ContactRenderer::advance(const Vec3& target, double& travelled) noexcept {
+bool ContactRenderer::advance(const Vec3& target) noexcept {
   for (int k = 0; k < kMaxSteps; ++k) {
     Vec3 r = target - proxy_;
     if (dim_ == 2) r.z() = 0;
@@ -101,7 +101,6 @@ bool ContactRenderer::advance(const Vec3& target, double& travelled) noexcept {
     if (s <= skin_ * 1e-3) return false;
     proxy_ += r * (s / len);
     clear_lb_ -= s;
-    travelled += s;
   }
   return true;  // out of steps: the proxy lags this tick and catches up on the next
 }
@@ -113,8 +112,7 @@ void ContactRenderer::move(const Vec3& target) noexcept {
   int met = 0;
   Vec3 goal = target;
   for (int slide = 0; slide < kMaxSlides; ++slide) {
-    double travelled = 0;
-    if (advance(goal, travelled)) return;
+    if (advance(goal)) return;
     const Vec3 n = normalAt(proxy_);
     if (n.isZero()) return;
     // Back out along the normal, so that sliding along the surface has room to step.
@@ -173,7 +171,6 @@ Vec3 ContactRenderer::update(const Vec3& q, const Vec3& v, double dt) noexcept {
     // Passivity observer: the energy the contact has given the hand this episode. More than it
     // took (> 0) is damped away at once, within the device's damping limit.
     energy_ += f.dot(v) * dt;
-    max_energy_ = std::max(max_energy_, energy_);
     const double vv = v.squaredNorm();
     if (energy_ > 0 && vv > 1e-12) {
       const double alpha = std::min(caps_.max_damping, energy_ / (vv * dt));

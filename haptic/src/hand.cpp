@@ -15,11 +15,6 @@ bool ContactEpisodes::update(bool colliding, double dt) noexcept {
 }
 
 void stepSimulatedHand(SimulatedDevice& device, SimulatedOperator& person, const Vec3& p, const Vec3& v, bool colliding,
-                       double dt) noexcept {
-  stepSimulatedHand(device, person, p, v, colliding, dt, p);
-}
-
-void stepSimulatedHand(SimulatedDevice& device, SimulatedOperator& person, const Vec3& p, const Vec3& v, bool colliding,
                        double dt, const Vec3& seen) noexcept {
   device.setHandForce(person.handForce(dt, p, v, device.motorForce(), colliding, seen));
   device.step(dt);

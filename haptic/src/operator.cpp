@@ -108,21 +108,13 @@ using Heap =
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// Half the robot's smallest extent along the scene's axes.
-double robotRadius(const CollisionChecker& checker, int dim) {
-  const Eigen::AlignedBox3d rb = checker.robotBox();
-  double radius = kInf;
-  for (int a = 0; a < dim; ++a) radius = std::min(radius, rb.sizes()[a] / 2);
-  return radius;
-}
-
 }  // namespace
 
 SimulatedOperator::SimulatedOperator(const Scene& scene, const WorkspaceMapping& mapping, const OperatorParams& params)
     : p_(params), map_(mapping), dim_(scene.dim), lo_(scene.lo), goal_(scene.goal) {
   p_.validate();
   CollisionChecker checker(scene);
-  const double margin = p_.margin * robotRadius(checker, dim_);
+  const double margin = p_.margin * checker.robotRadius(dim_);
   const auto clear = [&](const Vec3& q, double m) {
     if (!scene.inBounds(q)) return false;
     return m > 0 ? checker.proximity(q, m) == CollisionChecker::Proximity::Clear : !checker.inCollision(q);

@@ -41,6 +41,8 @@ class CollisionChecker {
   // World bounding box of obstacle i at its current pose, and of the robot at q = 0.
   Eigen::AlignedBox3d obstacleBox(size_t i) const;
   Eigen::AlignedBox3d robotBox() const;
+  // Half the robot's smallest extent along the scene's dim axes, scene metres.
+  double robotRadius(int dim) const;
   // Box of configurations at which the robot's box can meet obstacle i's box: a superset of that
   // obstacle's C-obstacle.
   Eigen::AlignedBox3d cObstacleBox(size_t i) const;

@@ -119,7 +119,6 @@ class Experiment {
 
  private:
   guidance::GuidanceMethod* method(Method m) noexcept;
-  double robotRadius() const;  // the smallest half-extent of the robot's box, scene metres
 
   Scene scene_;
   ExperimentConfig cfg_;

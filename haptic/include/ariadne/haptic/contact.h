@@ -59,13 +59,12 @@ class ContactRenderer {
   // The passivity observer: energy the contact has given the hand since the episode began (J;
   // negative while it holds what the hand pushed in). Damped back to at most 0.
   double observedEnergy() const noexcept { return energy_; }
-  double maxObservedEnergy() const noexcept { return max_energy_; }  // before the damping, over all ticks
   std::uint64_t distanceQueries() const noexcept { return queries_; }
 
  private:
   double certify(const Vec3& q, double need) noexcept;  // a certified lower bound on the clearance
   Vec3 normalAt(const Vec3& q) noexcept;
-  bool advance(const Vec3& target, double& travelled) noexcept;  // false when a surface stopped it
+  bool advance(const Vec3& target) noexcept;  // false when a surface stopped it
   void move(const Vec3& target) noexcept;
 
   CollisionChecker* checker_ = nullptr;
@@ -84,7 +83,7 @@ class ContactRenderer {
   // has moved since, so that free space costs no query while the proxy is far from everything.
   double clear_lb_ = 0;
   ContactState state_ = ContactState::Free;
-  double depth_ = 0, energy_ = 0, max_energy_ = 0;
+  double depth_ = 0, energy_ = 0;
   std::uint64_t queries_ = 0;
 };
 

@@ -26,11 +26,9 @@ class ContactEpisodes {
 };
 
 // One tick of the simulated hand: the operator's force on the stylus, from the stylus state p, v
-// (device frame) and the force the motors push with, then the device's step over dt. Real-time
-// safe: no allocation, no lock, no throw.
-void stepSimulatedHand(SimulatedDevice& device, SimulatedOperator& person, const Vec3& p, const Vec3& v, bool colliding,
-                       double dt) noexcept;
-// The same where the person sees the robot at `seen` (device frame): the contact proxy.
+// (device frame), the force the motors push with and where the person sees the robot (`seen`,
+// device frame: the stylus itself, or the contact proxy held at a wall), then the device's step
+// over dt. Real-time safe: no allocation, no lock, no throw.
 void stepSimulatedHand(SimulatedDevice& device, SimulatedOperator& person, const Vec3& p, const Vec3& v, bool colliding,
                        double dt, const Vec3& seen) noexcept;
 
