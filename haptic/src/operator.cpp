@@ -107,6 +107,8 @@ using Heap =
     std::priority_queue<std::pair<double, std::int32_t>, std::vector<std::pair<double, std::int32_t>>, std::greater<>>;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// How much longer a step counts into a point with no clearance left, against one that keeps the margin.
+constexpr double kTightCost = 8.0;
 
 }  // namespace
 
@@ -114,20 +116,21 @@ SimulatedOperator::SimulatedOperator(const Scene& scene, const WorkspaceMapping&
     : p_(params), map_(mapping), dim_(scene.dim), lo_(scene.lo), goal_(scene.goal) {
   p_.validate();
   CollisionChecker checker(scene);
-  const double margin = p_.margin * checker.robotRadius(dim_);
-  const auto clear = [&](const Vec3& q, double m) {
-    if (!scene.inBounds(q)) return false;
-    return m > 0 ? checker.proximity(q, m) == CollisionChecker::Proximity::Clear : !checker.inCollision(q);
-  };
+  const double radius = checker.robotRadius(dim_);
   const double h = layOutGrid(scene);
-  std::vector<char> free(std::size_t(nodeCount()), 0);
-  for (std::int32_t i = 0; i < nodeCount(); ++i) free[std::size_t(i)] = clear(nodePoint(i), margin);
-  const std::vector<double> toBlocked = clearances(scene, free);
-  measureWidths(free, toBlocked, margin, h);
-  // The goal may lie closer to a wall than the margin: it is still seen from near it.
-  const double goalMargin = std::min(margin, 0.9 * checker.clearance(scene.goal));
-  const std::vector<double> toGoal = distancesToGoal(scene, free, toBlocked, clear, margin, goalMargin, h);
-  linkMap(toGoal, clear, margin);
+  // The person looks at least as closely as the planner's finest cells: a passage the planner
+  // finds passable holds a free cell of that size, so a sample lattice that fine meets it.
+  double finest = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < dim_; ++a)
+    finest = std::min(finest,
+                      (scene.hi[a] - scene.lo[a]) / std::ldexp(1.0, std::clamp(scene.planner.max_depth, 0, 30)));
+  const int per_axis = std::clamp(int(std::ceil(h / finest - 1e-9)), 1, dim_ == 2 ? 16 : 6);
+  lookAtCells(scene, checker, per_axis, h);
+  findWays(checker, std::min(finest, h) / 8);
+  spreadClearances();
+  measureWidths();
+  const std::vector<double> toGoal = distancesToGoal(scene, checker, p_.margin * radius, h);
+  linkMap(toGoal);
   leadOntoMap(toGoal);
   traceRoute(scene, toGoal);
   reset(0);
@@ -173,11 +176,86 @@ double SimulatedOperator::layOutGrid(const Scene& scene) {
   return h;
 }
 
-// Dijkstra from every node with a finite dist: the step to neighbour j costs its length times
-// weight(j) and needs usable(j) and edgeOk(i, j); parent (if set) gets each node's predecessor.
-template <class Usable, class EdgeOk, class Weight>
+// Each grid cell's point: its centre when nothing is within half its diagonal, else the freest
+// of per_axis^dim samples spread over it (none free: the cell is blocked, clearance -1).
+void SimulatedOperator::lookAtCells(const Scene& scene, CollisionChecker& checker, int per_axis, double h) {
+  const double halfDiagonal = 0.5 * h * std::sqrt(double(dim_)) * 1.0001;
+  rep_.assign(std::size_t(nodeCount()), Vec3::Zero());
+  clr_.assign(std::size_t(nodeCount()), -1.f);
+  open_.assign(std::size_t(nodeCount()), 0);
+  const int nz = dim_ == 3 ? per_axis : 1;
+  for (std::int32_t i = 0; i < nodeCount(); ++i) {
+    const Vec3 c = nodePoint(i);
+    rep_[std::size_t(i)] = c;
+    if (checker.proximity(c, halfDiagonal) == CollisionChecker::Proximity::Clear && scene.inBounds(c)) {
+      clr_[std::size_t(i)] = float(halfDiagonal);  // a lower bound; spreadClearances() refines it
+      open_[std::size_t(i)] = 1;
+      continue;
+    }
+    double best = 0;
+    for (int sz = 0; sz < nz; ++sz)
+      for (int sy = 0; sy < per_axis; ++sy)
+        for (int sx = 0; sx < per_axis; ++sx) {
+          Vec3 q = c;
+          const int s[3] = {sx, sy, sz};
+          for (int a = 0; a < dim_; ++a) q[a] += ((s[a] + 0.5) / per_axis - 0.5) * cell_size_[a];
+          if (per_axis == 1) q = c;
+          if (!scene.inBounds(q)) continue;
+          const double d = checker.clearance(q);
+          if (d > best) {
+            best = d;
+            rep_[std::size_t(i)] = q;
+          }
+        }
+    if (best > 0) clr_[std::size_t(i)] = float(best);
+  }
+}
+
+// Whether the robot can move straight from a to b: conservative advancement over certified
+// clearances, never a step below `step` (the resolution the person sees at).
+bool SimulatedOperator::segmentFree(CollisionChecker& checker, const Vec3& a, const Vec3& b, double step) {
+  const double len = (b - a).norm();
+  if (!(len > 0)) return checker.clearance(a) > 0;
+  double t = 0;
+  for (int guard = 0; guard < 100000; ++guard) {
+    const Vec3 q = a + (b - a) * std::min(t, len) / len;
+    const double d = checker.clearance(q);
+    if (!(d > 0)) return false;
+    if (t >= len) return true;
+    t += std::max(d, step);
+  }
+  return false;
+}
+
+// Per node, the neighbours it can move to in a straight line.
+void SimulatedOperator::findWays(CollisionChecker& checker, double step) {
+  ways_.assign(std::size_t(nodeCount()), 0);
+  for (std::int32_t i = 0; i < nodeCount(); ++i) {
+    if (clr_[std::size_t(i)] < 0) continue;
+    const Eigen::Vector3i ci = coords(i);
+    for (std::size_t o = 0; o < offsets_.size(); ++o) {
+      const std::int32_t j = nodeAt(ci + offsets_[o]);
+      if (j < 0 || clr_[std::size_t(j)] < 0) continue;
+      if (j < i) {  // already decided from j's side
+        const auto back = std::size_t(std::find(offsets_.begin(), offsets_.end(), Eigen::Vector3i(-offsets_[o])) -
+                                      offsets_.begin());
+        if (ways_[std::size_t(j)] >> back & 1u) ways_[std::size_t(i)] |= 1u << o;
+        continue;
+      }
+      // Two open cells' centres see each other: each half of the step lies in its own cell's ball.
+      const bool free = (open_[std::size_t(i)] && open_[std::size_t(j)]) ||
+                        segmentFree(checker, rep_[std::size_t(i)], rep_[std::size_t(j)], step);
+      if (free) ways_[std::size_t(i)] |= 1u << o;
+    }
+  }
+}
+
+// Dijkstra from every node with a finite dist, along the ways: the step to neighbour j costs its
+// length times weight(j); parent (if set) gets each node's predecessor. `any_way` relaxes over
+// every neighbour instead (for distances that need no straight way, like a distance transform).
+template <class Usable, class Weight>
 void SimulatedOperator::relax(std::vector<double>& dist, std::vector<std::int32_t>* parent, const Usable& usable,
-                              const EdgeOk& edgeOk, const Weight& weight) const {
+                              const Weight& weight, bool any_way) const {
   Heap open;
   for (std::int32_t i = 0; i < nodeCount(); ++i)
     if (std::isfinite(dist[std::size_t(i)])) open.emplace(dist[std::size_t(i)], i);
@@ -186,11 +264,11 @@ void SimulatedOperator::relax(std::vector<double>& dist, std::vector<std::int32_
     open.pop();
     if (d > dist[std::size_t(i)]) continue;
     const Eigen::Vector3i ci = coords(i);
-    for (const auto& o : offsets_) {
-      const std::int32_t j = nodeAt(ci + o);
-      if (j < 0 || !usable(j)) continue;
-      const double nd = d + (nodePoint(j) - nodePoint(i)).norm() * weight(j);
-      if (nd >= dist[std::size_t(j)] || !edgeOk(i, j)) continue;
+    for (std::size_t o = 0; o < offsets_.size(); ++o) {
+      const std::int32_t j = nodeAt(ci + offsets_[o]);
+      if (j < 0 || !usable(j) || (!any_way && !(ways_[std::size_t(i)] >> o & 1u))) continue;
+      const double nd = d + (rep_[std::size_t(j)] - rep_[std::size_t(i)]).norm() * weight(j);
+      if (nd >= dist[std::size_t(j)]) continue;
       dist[std::size_t(j)] = nd;
       if (parent) (*parent)[std::size_t(j)] = i;
       open.emplace(nd, j);
@@ -198,79 +276,63 @@ void SimulatedOperator::relax(std::vector<double>& dist, std::vector<std::int32_
   }
 }
 
-// Per node: the distance from it to the nearest blocked node or the bounds (0 when blocked).
-std::vector<double> SimulatedOperator::clearances(const Scene& scene, const std::vector<char>& free) const {
-  std::vector<double> toBlocked(std::size_t(nodeCount()), kInf);
-  for (std::int32_t i = 0; i < nodeCount(); ++i) {
-    if (!free[std::size_t(i)]) {
-      toBlocked[std::size_t(i)] = 0;
-      continue;
-    }
-    const Vec3 q = nodePoint(i);
-    for (int a = 0; a < dim_; ++a)
-      toBlocked[std::size_t(i)] = std::min(
-          {toBlocked[std::size_t(i)], q[a] - scene.lo[a] + cell_size_[a] / 2, scene.hi[a] - q[a] + cell_size_[a] / 2});
-  }
+// Clearance is 1-Lipschitz: an open cell's is at most a measured one plus the distance to it.
+void SimulatedOperator::spreadClearances() {
+  std::vector<double> c(std::size_t(nodeCount()), kInf);
+  for (std::int32_t i = 0; i < nodeCount(); ++i)
+    if (!open_[std::size_t(i)]) c[std::size_t(i)] = std::max(0.f, clr_[std::size_t(i)]);
   relax(
-      toBlocked, nullptr, [&](std::int32_t j) { return free[std::size_t(j)] != 0; },
-      [](std::int32_t, std::int32_t) { return true; }, [](std::int32_t) { return 1.0; });
-  return toBlocked;
+      c, nullptr, [&](std::int32_t j) { return open_[std::size_t(j)] != 0; }, [](std::int32_t) { return 1.0; }, true);
+  for (std::int32_t i = 0; i < nodeCount(); ++i)
+    if (open_[std::size_t(i)]) clr_[std::size_t(i)] = float(std::max(double(clr_[std::size_t(i)]), c[std::size_t(i)]));
 }
 
 // The width of the way (what the steering law needs) is that of the corridor the point lies in,
-// not its distance to the nearest wall: the largest clearance within three grid steps.
-void SimulatedOperator::measureWidths(const std::vector<char>& free, const std::vector<double>& toBlocked,
-                                      double margin, double h) {
+// not its distance to the nearest wall: twice the largest clearance within three grid steps.
+void SimulatedOperator::measureWidths() {
   width_.assign(std::size_t(nodeCount()), 0.f);
   std::vector<std::int32_t> near;
   for (std::int32_t i = 0; i < nodeCount(); ++i) {
-    if (!free[std::size_t(i)]) continue;
+    if (clr_[std::size_t(i)] < 0) continue;
     nodesWithin(i, 3, near);
-    double best = 0;
-    for (const std::int32_t j : near)
-      if (free[std::size_t(j)]) best = std::max(best, toBlocked[std::size_t(j)]);
-    width_[std::size_t(i)] = float(2 * (margin + std::max(0.0, best - h / 2)));
+    float best = 0;
+    for (const std::int32_t j : near) best = std::max(best, clr_[std::size_t(j)]);
+    width_[std::size_t(i)] = std::isfinite(best) ? 2 * best : 1e3f;  // no obstacle at all: no limit
   }
 }
 
-// Distance to the goal over free nodes whose connecting midpoints are clear too, from the nodes
-// near the goal that see it; next_ leads down it, at_goal_ marks those nodes.
-template <class Clear>
-std::vector<double> SimulatedOperator::distancesToGoal(const Scene& scene, const std::vector<char>& free,
-                                                       const std::vector<double>& toBlocked, const Clear& clear,
-                                                       double margin, double goalMargin, double h) {
+// Distance to the goal along the ways, from the nodes near the goal that see it; next_ leads
+// down it, at_goal_ marks those nodes. A step into a node that keeps less than `margin` from
+// the obstacles counts as longer (people keep off walls where the way allows, and take a
+// passage narrower than that through its middle), and so, with wall_aversion, does any step
+// near a wall.
+std::vector<double> SimulatedOperator::distancesToGoal(const Scene& scene, CollisionChecker& checker, double margin,
+                                                       double h) {
   next_.assign(std::size_t(nodeCount()), -1);
   at_goal_.assign(std::size_t(nodeCount()), 0);
   std::vector<double> toGoal(std::size_t(nodeCount()), kInf);
-  auto visible = [&](const Vec3& a, const Vec3& b, double m) {
-    const int n = std::max(1, int(std::ceil((b - a).norm() / (h / 4))));
-    for (int k = 0; k <= n; ++k)
-      if (!clear(a + (b - a) * (double(k) / n), m)) return false;
-    return true;
-  };
   const std::int32_t goalNode = node(scene.goal);
   if (goalNode >= 0) {
     std::vector<std::int32_t> near;
     nodesWithin(goalNode, 3, near);
     for (const std::int32_t j : near)
-      if (free[std::size_t(j)] && visible(nodePoint(j), scene.goal, goalMargin)) {
-        toGoal[std::size_t(j)] = (nodePoint(j) - scene.goal).norm();
+      if (clr_[std::size_t(j)] >= 0 && segmentFree(checker, rep_[std::size_t(j)], scene.goal, h / 32)) {
+        toGoal[std::size_t(j)] = (rep_[std::size_t(j)] - scene.goal).norm();
         at_goal_[std::size_t(j)] = 1;
       }
   }
-  // People keep off walls where they can: a way close to one counts as longer.
-  auto aversion = [&](std::int32_t j) {
-    return 1.0 + p_.wall_aversion * h / std::max(toBlocked[std::size_t(j)], h / 2);
+  auto weight = [&](std::int32_t j) {
+    const double c = std::max(0.0, double(clr_[std::size_t(j)]));
+    const double tight = margin > 0 ? std::max(0.0, 1.0 - c / margin) : 0.0;
+    return 1.0 + kTightCost * tight + p_.wall_aversion * h / std::max(c, h / 2);
   };
   relax(
-      toGoal, &next_, [&](std::int32_t j) { return free[std::size_t(j)] != 0; },
-      [&](std::int32_t i, std::int32_t j) { return clear((nodePoint(i) + nodePoint(j)) / 2, margin); }, aversion);
+      toGoal, &next_, [&](std::int32_t j) { return clr_[std::size_t(j)] >= 0; }, weight, false);
   return toGoal;
 }
 
 // Links between nodes on the map (those that reach the goal), for the choice of way at each step.
-template <class Clear>
-void SimulatedOperator::linkMap(const std::vector<double>& toGoal, const Clear& clear, double margin) {
+void SimulatedOperator::linkMap(const std::vector<double>& toGoal) {
   links_.assign(std::size_t(nodeCount()), 0);
   to_goal_.assign(std::size_t(nodeCount()), std::numeric_limits<float>::infinity());
   for (std::int32_t i = 0; i < nodeCount(); ++i) {
@@ -279,7 +341,7 @@ void SimulatedOperator::linkMap(const std::vector<double>& toGoal, const Clear& 
     const Eigen::Vector3i ci = coords(i);
     for (std::size_t o = 0; o < offsets_.size(); ++o) {
       const std::int32_t j = nodeAt(ci + offsets_[o]);
-      if (j >= 0 && std::isfinite(toGoal[std::size_t(j)]) && clear((nodePoint(i) + nodePoint(j)) / 2, margin))
+      if (j >= 0 && std::isfinite(toGoal[std::size_t(j)]) && (ways_[std::size_t(i)] >> o & 1u))
         links_[std::size_t(i)] |= 1u << o;
     }
   }
@@ -298,7 +360,7 @@ void SimulatedOperator::leadOntoMap(const std::vector<double>& toGoal) {
     std::vector<std::int32_t> escape(std::size_t(nodeCount()), -1);
     relax(
         toMap, &escape, [&](std::int32_t j) { return !std::isfinite(toGoal[std::size_t(j)]); },
-        [](std::int32_t, std::int32_t) { return true; }, [](std::int32_t) { return 1.0; });
+        [](std::int32_t) { return 1.0; }, true);
     for (std::int32_t i = 0; i < nodeCount(); ++i)
       if (!std::isfinite(toGoal[std::size_t(i)])) next_[std::size_t(i)] = escape[std::size_t(i)];
   }
@@ -313,12 +375,23 @@ void SimulatedOperator::traceRoute(const Scene& scene, const std::vector<double>
   route_found_ = start >= 0 && std::isfinite(toGoal[std::size_t(start)]);
   if (route_found_)
     for (std::int32_t k = start; k >= 0 && !at_goal_[std::size_t(k)]; k = next_[std::size_t(k)])
-      route_scene_.push_back(nodePoint(next_[std::size_t(k)]));
+      route_scene_.push_back(rep_[std::size_t(next_[std::size_t(k)])]);
   route_scene_.push_back(scene.goal);
-  if (!route_found_) {  // no map: aim straight at the goal
+  if (!route_found_) {  // no way in the person's view: the felt force leads, or else the goal
     std::fill(next_.begin(), next_.end(), -1);
     std::fill(at_goal_.begin(), at_goal_.end(), 1);
   }
+}
+
+double SimulatedOperator::routeTime() const noexcept {
+  double t = 0;
+  for (std::size_t k = 0; k + 1 < route_scene_.size(); ++k) {
+    const std::int32_t i = node(route_scene_[k]);
+    const double width = i >= 0 ? width_[std::size_t(i)] : 0.0;
+    const double speed = std::clamp(width / map_.scale / p_.steering_tau, p_.min_speed, p_.max_speed);
+    t += guidance::sceneNorm(route_scene_[k + 1] - route_scene_[k], dim_) / map_.scale / speed;
+  }
+  return t;
 }
 
 std::int32_t SimulatedOperator::node(const Vec3& q) const noexcept {
@@ -349,6 +422,7 @@ Vec3 SimulatedOperator::ahead(const Vec3& q, double dist, const Vec3& felt, doub
                                    std::min(1.0, fn / p_.yield_force)
                              : 0;
   const Vec3 fdir = fn > 0 ? Vec3(felt / fn) : Vec3::Zero();
+  if (!route_found_ && fn > 0.2 * p_.yield_force) return q + fdir * dist;  // no way of its own: the force leads
   Vec3 cur = q;
   std::int32_t prev = -1;
   for (int step = 0; step < 64 && k >= 0; ++step) {
@@ -362,7 +436,7 @@ Vec3 SimulatedOperator::ahead(const Vec3& q, double dist, const Vec3& felt, doub
         if (cj[0] < 0 || cj[1] < 0 || cj[2] < 0 || cj[0] >= n_[0] || cj[1] >= n_[1] || cj[2] >= n_[2]) continue;
         const std::int32_t j = k + offset_index_[o];
         if (j == prev || !usable(o, j)) continue;
-        const Vec3 d = nodePoint(j) - nodePoint(k);
+        const Vec3 d = rep_[std::size_t(j)] - rep_[std::size_t(k)];
         const double len = guidance::sceneNorm(d, dim_);
         const double cost = remaining[std::size_t(j)] + len - bias * std::max(0.0, fdir.dot(d) / len);
         if (cost < best) {
@@ -378,7 +452,7 @@ Vec3 SimulatedOperator::ahead(const Vec3& q, double dist, const Vec3& felt, doub
       // On the map: along the links towards the goal.
       choose([&](std::size_t o, std::int32_t) { return (links_[std::size_t(k)] >> o & 1u) != 0; }, to_goal_);
     }
-    const Vec3 to = (at_goal_[std::size_t(k)] || nxt < 0) ? goal_ : nodePoint(nxt);
+    const Vec3 to = (at_goal_[std::size_t(k)] || nxt < 0) ? goal_ : rep_[std::size_t(nxt)];
     const double d = guidance::sceneNorm(to - cur, dim_);
     if (d >= dist || to == goal_) return d > dist ? Vec3(cur + (to - cur) * (dist / d)) : to;
     cur = to;

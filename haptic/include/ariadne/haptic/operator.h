@@ -3,11 +3,15 @@
 // a route they chose by looking at the scene. One model, one set of parameters for every guidance
 // method; its parameters, their sources and its limits are in docs/experiment.md.
 //
-//   view      the person's mental map: a grid at their visual resolution of the robot positions
-//             that keep a small margin from what they see, with each free point's distance to the
-//             goal along that grid and its width (how far the nearest blocked point is). It is
-//             the person's own coarse route from wherever the hand is, never the planner's cells
-//             or channel, and it needs no replanning when guidance takes the hand elsewhere;
+//   view      the person's mental map: a grid at their visual resolution whose every cell is
+//             looked at from the scene's exact geometry at least as finely as the planner's
+//             finest cells (its centre when nothing is near, else the freest of samples over
+//             it), so that every passage the planner finds passable is seen. Neighbouring points
+//             the robot can move straight between are linked; each free point holds its distance
+//             to the goal along the links (a step that keeps less than `margin` from the
+//             obstacles counts as longer: a narrow passage is taken through its middle) and its
+//             width. It is the person's own route from wherever the hand is, never the planner's
+//             cells or channel, and it needs no replanning when guidance takes the hand elsewhere;
 //   intention a target point that runs towards the goal down that distance, aiming a look-ahead
 //             along the way, at most `lead` ahead of the hand; where the felt force points along
 //             another free way, the person lets it lead (a detour of up to `yield_detour` grid
@@ -23,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "ariadne/common/collision.h"
 #include "ariadne/common/scene.h"
 #include "ariadne/haptic/device.h"
 
@@ -32,10 +37,10 @@ struct OperatorParams {
   // View.
   int grid_2d = 96;            // cells along the longest axis of a 2-D scene (visual resolution)
   int grid_3d = 32;            // the same for 3-D scenes
-  double margin = 0.3;         // clearance kept from obstacles, in units of the robot's radius
+  double margin = 0.3;         // clearance kept from obstacles where the way allows, in robot radii
   double wall_aversion = 0.0;  // a step next to a wall counts (1 + this·grid/clearance) long
   // Intention (device metres and seconds).
-  double steering_tau = 0.10;  // s: intended speed = free width / steering_tau
+  double steering_tau = 0.17;  // s: intended speed = free width / steering_tau
   double max_speed = 0.08;     // m/s
   double min_speed = 0.004;    // m/s
   double lead = 0.004;         // m the target may run ahead of the hand
@@ -85,10 +90,12 @@ class SimulatedOperator {
   // contact forces the proxy is held on the free side of a wall the hand pushes into.
   Vec3 handForce(double dt, const Vec3& p, const Vec3& v, const Vec3& felt, bool colliding, const Vec3& seen) noexcept;
 
+  // Seconds the person's route from init takes at the intended speed (no caution, no force).
+  double routeTime() const noexcept;
   // The route the person would take from init (scene), for pictures.
   const std::vector<Vec3>& routeScene() const noexcept { return route_scene_; }
-  // False when init cannot reach the goal in the person's view (too narrow for it): the person
-  // then aims straight at the goal.
+  // False when init cannot reach the goal in the person's view: the person then follows the
+  // felt force, or aims straight at the goal when no force is felt.
   bool routeFound() const noexcept { return route_found_; }
   const OperatorParams& params() const noexcept { return p_; }
   const Vec3& target() const noexcept { return target_; }  // device frame
@@ -99,25 +106,23 @@ class SimulatedOperator {
   // Scene point `dist` along the person's route from scene point q, and the width there.
   Vec3 ahead(const Vec3& q, double dist, const Vec3& felt, double* width) const noexcept;
 
-  // The constructor's steps (operator.cpp). `clear(q, m)`: scene point q is in the bounds and
-  // keeps m from every obstacle (m = 0: not in collision).
+  // The constructor's steps (operator.cpp).
   std::int32_t nodeCount() const noexcept { return n_[0] * n_[1] * n_[2]; }
   Eigen::Vector3i coords(std::int32_t i) const noexcept;
   std::int32_t nodeAt(const Eigen::Vector3i& c) const noexcept;  // -1 outside the grid
   // The nodes within r steps of node i along every axis, into `out`.
   void nodesWithin(std::int32_t i, int r, std::vector<std::int32_t>& out) const;
   double layOutGrid(const Scene& scene);  // n_, cell_size_, offsets_; returns the grid step
-  template <class Usable, class EdgeOk, class Weight>
-  void relax(std::vector<double>& dist, std::vector<std::int32_t>* parent, const Usable& usable, const EdgeOk& edgeOk,
-             const Weight& weight) const;
-  std::vector<double> clearances(const Scene& scene, const std::vector<char>& free) const;
-  void measureWidths(const std::vector<char>& free, const std::vector<double>& toBlocked, double margin, double h);
-  template <class Clear>
-  std::vector<double> distancesToGoal(const Scene& scene, const std::vector<char>& free,
-                                      const std::vector<double>& toBlocked, const Clear& clear, double margin,
-                                      double goalMargin, double h);
-  template <class Clear>
-  void linkMap(const std::vector<double>& toGoal, const Clear& clear, double margin);
+  void lookAtCells(const Scene& scene, CollisionChecker& checker, int per_axis, double h);  // rep_, clr_, open_
+  static bool segmentFree(CollisionChecker& checker, const Vec3& a, const Vec3& b, double step);
+  void findWays(CollisionChecker& checker, double step);  // ways_
+  template <class Usable, class Weight>
+  void relax(std::vector<double>& dist, std::vector<std::int32_t>* parent, const Usable& usable, const Weight& weight,
+             bool any_way) const;
+  void spreadClearances();
+  void measureWidths();
+  std::vector<double> distancesToGoal(const Scene& scene, CollisionChecker& checker, double margin, double h);
+  void linkMap(const std::vector<double>& toGoal);
   void leadOntoMap(const std::vector<double>& toGoal);
   void traceRoute(const Scene& scene, const std::vector<double>& toGoal);
 
@@ -131,7 +136,11 @@ class SimulatedOperator {
   std::vector<char> at_goal_;         // per node: the goal is in sight, aim at it directly
   std::vector<float> to_goal_;        // per node: distance to the goal in the person's view (inf: none)
   std::vector<float> to_map_;         // per node: distance to the nearest point on the map (0 on it)
-  std::vector<std::uint32_t> links_;  // per node: bit o set when neighbour offsets_[o] is reachable
+  std::vector<Vec3> rep_;             // per node: the point the person sees of its cell (scene)
+  std::vector<float> clr_;            // per node: clearance at rep_ (scene metres; -1: blocked)
+  std::vector<char> open_;            // per node: nothing within half the cell's diagonal of its centre
+  std::vector<std::uint32_t> ways_;   // per node: bit o set when the robot moves straight to neighbour offsets_[o]
+  std::vector<std::uint32_t> links_;  // per node: ways_ between nodes on the map
   std::vector<Eigen::Vector3i> offsets_;
   std::vector<std::int32_t> offset_index_;  // index delta of each offset
   std::vector<Vec3> route_scene_;
