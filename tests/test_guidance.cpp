@@ -202,6 +202,55 @@ TEST(LocalPath, PastACornerTheNextPieceLeads) {
   EXPECT_LT(project(p, Vec3(0.5, -0.1, 0)).L_first, 1.0);
 }
 
+namespace {
+bool inside(const Cell& c, const Vec3& q, double tol = 1e-12) {
+  for (int a = 0; a < 2; ++a)
+    if (std::fabs(q[a] - c.centre[a]) > 0.5 * c.size[a] + tol) return false;
+  return true;
+}
+}  // namespace
+
+TEST(PortalPath, CrossesEachDoorwayInItsMiddleAndStaysInTheChannel) {
+  // A big cell, a small one at the top edge of its right face, then a big one again: the paper's
+  // path steps sideways twice; the portal path crosses both small faces at their middle.
+  const Cell a = cell(0.1, 0.1, 0.2), b = cell(0.225, 0.175, 0.05), c = cell(0.35, 0.1, 0.2);
+  EXPECT_NEAR((faceMiddle(a, b, 2) - Vec3(0.2, 0.175, 0)).norm(), 0, 1e-12);
+  EXPECT_NEAR((faceMiddle(b, c, 2) - Vec3(0.25, 0.175, 0)).norm(), 0, 1e-12);
+  const LocalPath p = portalPath(&a, b, c, nullptr, 2);
+  ASSERT_GE(p.count, 2);
+  EXPECT_EQ(p.kind, JoinKind::Portal);
+  expectVec(p.points[0], a.centre);
+  expectVec(p.points[std::size_t(p.count - 1)], c.centre);
+  // Every piece lies in one of the three cells (sampled), and the doorways are crossed inside
+  // the small faces.
+  for (int k = 0; k + 1 < p.count; ++k)
+    for (int s = 0; s <= 50; ++s) {
+      const Vec3 q = p.points[std::size_t(k)] + (p.points[std::size_t(k + 1)] - p.points[std::size_t(k)]) * (s / 50.0);
+      EXPECT_TRUE(inside(a, q) || inside(b, q) || inside(c, q)) << "piece " << k << " at " << q.transpose();
+    }
+  double len = 0;
+  for (int k = 0; k + 1 < p.count; ++k) len += (p.points[std::size_t(k + 1)] - p.points[std::size_t(k)]).norm();
+  EXPECT_LT(len, 0.1 + 0.05 + 0.1 + 0.075 + 0.075);  // shorter than stepping up and down again
+}
+
+TEST(PortalPath, PulledTautWhereTheFacesAllowAndNotWhereTheyDoNot) {
+  // Three equal cells in a row: one straight piece from the previous centre to the last face.
+  const Cell a = cell(0.05, 0.05, 0.1), b = cell(0.15, 0.05, 0.1), c = cell(0.25, 0.05, 0.1), d = cell(0.35, 0.05, 0.1);
+  const LocalPath straight = portalPath(&a, b, c, &d, 2);
+  ASSERT_EQ(straight.count, 2);
+  expectVec(straight.points[1], Vec3(0.3, 0.05, 0));
+  // A turn: from a to b, then up into e; the corner point (b's upper face) stays.
+  const Cell e = cell(0.15, 0.15, 0.1);
+  const LocalPath turn = portalPath(&a, b, e, nullptr, 2);
+  ASSERT_GE(turn.count, 3);
+  for (int k = 0; k + 1 < turn.count; ++k)
+    for (int s = 0; s <= 50; ++s) {
+      const Vec3 q = turn.points[std::size_t(k)] +
+                     (turn.points[std::size_t(k + 1)] - turn.points[std::size_t(k)]) * (s / 50.0);
+      EXPECT_TRUE(inside(a, q) || inside(b, q) || inside(e, q)) << "piece " << k << " at " << q.transpose();
+    }
+}
+
 TEST(PathGuidance, SegmentPointAndHandOverEqs5To8) {
   GuidanceGains g;
   g.k_d = 0;
@@ -271,6 +320,7 @@ class ChannelFsm : public ::testing::Test {
     m.goal_cell = id(3, 0);
     m.goal = Vec3(0.37, 0.05, 0);
     g.k_d = 0;
+    g.paper_local_paths = true;  // the paper's FSM on the paper's local paths; portals below
     fsm.install(&m, g);
   }
   CellModel m;

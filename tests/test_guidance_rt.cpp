@@ -3,6 +3,8 @@
 // along it and stay within the device's limits.
 #include <gtest/gtest.h>
 
+#include "ariadne/guidance/clearance.h"
+
 #include "ariadne/guidance/primitives.h"
 #include "ariadne/guidance/safety.h"
 #include "guidance_fixture.h"
@@ -123,8 +125,84 @@ TEST_P(GuidedShippedScene, ProbeWalkingTheLocalChannelsReachesTheGoal) {
   EXPECT_GT(s.channels.transitions(), 3u);
 }
 
+// Guidance keeps clearance: near a wall no method's force points into it. The probe walks what
+// each method guides along and, every centimetre, steps aside in every direction to points
+// within the field's reach of an obstacle; there, once the field has shaped it as the renderer
+// does, the force must not push towards the nearest obstacle, judged by the exact geometry
+// (the gradient of the checker's clearance). Points where two obstacles are about equally near
+// (the gradient, taken over two field steps, is shorter than 0.95: the middle of a passage
+// narrower than twice the reach) have no "into" and are not judged.
+TEST_P(GuidedShippedScene, ProbeNearTheWallsNeverFeelsAPushIntoThem) {
+  test::GuidedScene s(kScenes + "/" + GetParam());
+  CollisionChecker checker(s.scene);
+  const ClearanceField field = guidanceClearance(checker);
+  const double reach = field.reach(), h = 2 * field.step();
+  const int dim = s.scene.dim;
+  auto exactAway = [&](const Eigen::Vector3d& q) {
+    Eigen::Vector3d g = Eigen::Vector3d::Zero();
+    for (int a = 0; a < dim; ++a) {
+      const Eigen::Vector3d e = Eigen::Vector3d::Unit(a) * h;
+      g[a] = (checker.clearance(q + e) - checker.clearance(q - e)) / (2 * h);
+    }
+    return g;
+  };
+  std::vector<Eigen::Vector3d> dirs;
+  for (int x = -1; x <= 1; ++x)
+    for (int y = -1; y <= 1; ++y)
+      for (int z = (dim == 3 ? -1 : 0); z <= (dim == 3 ? 1 : 0); ++z)
+        if (x || y || z) dirs.push_back(Eigen::Vector3d(x, y, z).normalized());
+  struct Case {
+    GuidanceMethod* method;
+    std::vector<Eigen::Vector3d> way;
+  } cases[] = {{&s.path, test::resample(s.prm_path, 0.0005)},
+               {&s.balls, test::resample(s.centres, 0.0005)},
+               {&s.channels, test::resample(s.centres, 0.0005)}};
+  for (auto& c : cases) {
+    c.method->reset();
+    int judged = 0, worst_at = -1;
+    double worst = 1;
+    for (std::size_t i = 0; i < c.way.size(); ++i) {
+      const Eigen::Vector3d& q = c.way[i];
+      const Eigen::Vector3d v = i + 1 < c.way.size() ? Eigen::Vector3d((c.way[i + 1] - q) * 1000.0)
+                                                     : Eigen::Vector3d::Zero();
+      c.method->tick(q, v);
+      if (i % 20) continue;
+      for (const auto& d : dirs)
+        for (double t : {0.25, 0.5, 1.0, 2.0}) {
+          const Eigen::Vector3d p = q + d * (t * reach);
+          if (!s.scene.inBounds(p)) continue;
+          const double cl = checker.clearance(p);
+          if (!(cl > 0) || cl >= reach) continue;
+          const Eigen::Vector3d away = exactAway(p);
+          if (away.norm() < 0.95) continue;
+          std::unique_ptr<GuidanceMethod> probe;
+          if (c.method == &s.path) probe = std::make_unique<PathGuidance>(s.path);
+          else if (c.method == &s.balls) probe = std::make_unique<BallGuidance>(s.balls);
+          else probe = std::make_unique<ChannelGuidance>(s.channels);
+          const GuidanceTick gt = probe->tick(p, v);
+          // Where the method must bring the hand nearer the wall than it is (a ball's centre).
+          if (gt.aim.allFinite() && checker.clearance(gt.aim) < cl) continue;
+          const Eigen::Vector3d f = keepClearance(field, p, gt.force, s.gains.k_w, gt.aim);
+          const double n = f.norm();
+          if (n < 1e-9) continue;
+          ++judged;
+          const double cosine = f.dot(away.normalized()) / n;
+          if (cosine < worst) {
+            worst = cosine;
+            worst_at = int(i);
+          }
+          EXPECT_GE(cosine, -0.15) << c.method->name() << " on " << GetParam() << " pushes into the wall at "
+                                   << p.transpose() << " (clearance " << cl << ", force " << f.transpose() << ")";
+        }
+    }
+    EXPECT_GT(judged, 20) << c.method->name() << " on " << GetParam() << ": too few probes near a wall";
+    (void)worst_at;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Shipped, GuidedShippedScene,
-                         ::testing::Values("corridor2d.xml", "maze2d.xml", "serpentine2d.xml", "hole3d.xml"),
+                         ::testing::Values("corridor2d.xml", "maze2d.xml", "serpentine2d.xml", "hole3d.xml",
+                                           "narrow2d.xml"),
                          [](const auto& info) {
                            std::string n = info.param;
                            return n.substr(0, n.find('.'));

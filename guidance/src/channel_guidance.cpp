@@ -44,7 +44,13 @@ void ChannelGuidance::enter(std::int32_t cell, bool fromPrevious) noexcept {
     return;
   }
   seg_ = localSegment(m.cells[cur_], m.cells[next_], m.dim);
-  path_ = join ? joinPath(previous, seg_, m.cells[cur_]) : firstPath(seg_);
+  if (g_.paper_local_paths) {
+    path_ = join ? joinPath(previous, seg_, m.cells[cur_]) : firstPath(seg_);
+  } else {
+    const std::int32_t after = m.nextCell(next_);
+    path_ = portalPath(prev_ >= 0 ? &m.cells[prev_] : nullptr, m.cells[cur_], m.cells[next_],
+                       after >= 0 ? &m.cells[after] : nullptr, m.dim);
+  }
 }
 
 // Real-time safe.

@@ -27,6 +27,7 @@ const char* toString(JoinKind k) noexcept {
     case JoinKind::NonCoincidentParallel: return "non-coincident-parallel";
     case JoinKind::CoplanarPerpendicular: return "coplanar-perpendicular";
     case JoinKind::NonCoplanarPerpendicular: return "non-coplanar-perpendicular";
+    case JoinKind::Portal: return "portal";
   }
   return "?";
 }
@@ -98,6 +99,78 @@ LocalPath joinPath(const LocalSegment& prev, const LocalSegment& cur, const Cell
   }
   p.points[n++] = cur.P_h;
   p.count = n;
+  return p;
+}
+
+Vec3 faceMiddle(const Cell& a, const Cell& b, int dim) noexcept {
+  Vec3 m = 0.5 * (a.centre + b.centre);
+  for (int k = 0; k < dim; ++k) {
+    const double lo = std::max(a.centre[k] - 0.5 * a.size[k], b.centre[k] - 0.5 * b.size[k]);
+    const double hi = std::min(a.centre[k] + 0.5 * a.size[k], b.centre[k] + 0.5 * b.size[k]);
+    m[k] = 0.5 * (lo + hi);  // the shared plane along the touching axis, the overlap's middle along the others
+  }
+  return m;
+}
+
+namespace {
+
+// Whether the segment a→b crosses the face cells a and b share inside its middle half (the
+// segment's own cells then hold it: each cell is convex).
+bool crossesMiddle(const Vec3& a, const Vec3& b, const Cell& c1, const Cell& c2, int dim) noexcept {
+  int axis = -1;
+  Vec3 lo, hi;
+  for (int k = 0; k < dim; ++k) {
+    lo[k] = std::max(c1.centre[k] - 0.5 * c1.size[k], c2.centre[k] - 0.5 * c2.size[k]);
+    hi[k] = std::min(c1.centre[k] + 0.5 * c1.size[k], c2.centre[k] + 0.5 * c2.size[k]);
+    if (hi[k] - lo[k] <= kEps) axis = k;
+  }
+  if (axis < 0 || std::fabs(b[axis] - a[axis]) <= kEps) return false;
+  const double t = (lo[axis] - a[axis]) / (b[axis] - a[axis]);
+  if (t < 0 || t > 1) return false;
+  const Vec3 x = a + t * (b - a);
+  for (int k = 0; k < dim; ++k) {
+    if (k == axis) continue;
+    const double inset = 0.25 * (hi[k] - lo[k]);
+    if (x[k] < lo[k] + inset - kEps || x[k] > hi[k] - inset + kEps) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+LocalPath portalPath(const Cell* prev, const Cell& cur, const Cell& next, const Cell* after, int dim) noexcept {
+  // The cells in order, and the points: a start, then the middle of each shared face.
+  const Cell* cells[4] = {prev ? prev : &cur, &cur, &next, after};
+  const int first = prev ? 0 : 1;
+  Vec3 pts[4];
+  int m = 0;
+  pts[m++] = cells[first]->centre;
+  for (int k = first; k < 3 && cells[k + 1]; ++k) pts[m++] = faceMiddle(*cells[k], *cells[k + 1], dim);
+  if (!after) pts[m++] = next.centre;
+  // Pulled taut: a point is dropped when the straight way past it still crosses the middle half of
+  // every face in between, so the path is the straightest the channel holds.
+  LocalPath p;
+  int n = 0;
+  p.points[n++] = pts[0];
+  int at = 0;
+  while (at < m - 1) {
+    int to = at + 1;
+    for (int j = m - 1; j > at + 1; --j) {
+      bool ok = true;
+      for (int f = at + 1; f < j && ok; ++f) {  // pts[f] is the face of cells[first + f - 1], cells[first + f]
+        const int c = first + f - 1;
+        ok = c + 1 < 4 && cells[c + 1] && crossesMiddle(pts[at], pts[j], *cells[c], *cells[c + 1], dim);
+      }
+      if (ok) {
+        to = j;
+        break;
+      }
+    }
+    p.points[n++] = pts[to];
+    at = to;
+  }
+  p.count = n;
+  p.kind = prev ? JoinKind::Portal : JoinKind::First;
   return p;
 }
 

@@ -126,6 +126,7 @@ GuidanceTick BallGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
   t.next = static_cast<std::int32_t>(i + 1);
   t.state = GuidanceState::Tracking;
   const Vec3 v_b = centre_[i + 1] - q;
+  t.aim = centre_[i + 1];
   const double d = v_b.norm();
   const double r_home = 0.5 * width_[i + 1];
   const double r_next = width_[i] + 0.5 * width_[i + 1];

@@ -13,7 +13,8 @@ void checkGains(const GuidanceGains& g, const DeviceCapabilities& caps) {
       throw std::invalid_argument(std::string("gain ") + name + " = " + std::to_string(v) + " exceeds the device's " +
                                   what + " " + std::to_string(limit));
   };
-  for (auto [v, n] : {std::pair{g.k_c, "k_c"}, {g.k_r, "k_r"}, {g.k_f, "k_f"}, {g.k_t, "k_t"}, {g.k_o, "k_o"}})
+  for (auto [v, n] :
+       {std::pair{g.k_c, "k_c"}, {g.k_r, "k_r"}, {g.k_f, "k_f"}, {g.k_t, "k_t"}, {g.k_o, "k_o"}, {g.k_w, "k_w"}})
     atMost(v, caps.max_stiffness, n, "max stiffness");
   atMost(g.k_d, caps.max_damping, "k_d", "max damping");
   for (auto [v, n] : {std::pair{g.k_g, "k_g"}, {g.k_dir, "k_dir"}, {g.k_b, "k_b"}})
@@ -97,6 +98,7 @@ void GuidanceRenderer::configure(const DeviceCapabilities& caps, const GuidanceG
   inScene.max_force /= mapping.force_scale;
   inScene.max_force_rate /= mapping.force_scale;
   filter_.configure(inScene, ramp_s);
+  k_w_ = gains.k_w;
 }
 
 void GuidanceRenderer::select(GuidanceMethod* method) noexcept {
@@ -108,6 +110,9 @@ void GuidanceRenderer::select(GuidanceMethod* method) noexcept {
 Eigen::Vector3d GuidanceRenderer::render(const Eigen::Vector3d& q, const Eigen::Vector3d& v, double dt,
                                          const Eigen::Vector3d& contact, double gain) noexcept {
   tick_ = method_ ? method_->tick(q, v) : GuidanceTick{};
+  // At the goal the snap leads to a free configuration the user chose, however near a wall.
+  if (method_ && clearance_ && tick_.state != GuidanceState::AtGoal)
+    tick_.force = keepClearance(*clearance_, q, tick_.force, k_w_, tick_.aim);
   return filter_.apply(tick_.force * gain, contact, dt);
 }
 

@@ -30,6 +30,7 @@ enum class JoinKind : std::uint8_t {
   NonCoincidentParallel,     // offset along two axes: two auxiliary segments
   CoplanarPerpendicular,     // the lines meet: a corner
   NonCoplanarPerpendicular,  // skew lines: one auxiliary segment along the third axis
+  Portal,                    // through the middles of the faces the cells share (portalPath)
 };
 const char* toString(JoinKind k) noexcept;
 
@@ -43,6 +44,15 @@ struct LocalPath {
 
 LocalPath firstPath(const LocalSegment& current) noexcept;
 LocalPath joinPath(const LocalSegment& previous, const LocalSegment& current, const Cell& currentCell) noexcept;
+
+// The middle of the face two neighbouring cells share.
+Vec3 faceMiddle(const Cell& a, const Cell& b, int dim) noexcept;
+// The local path through the middles of the faces the cells of the local channel share: from
+// the previous cell's centre (or the current cell's, without one) through the middle of each
+// shared face on to the face after the next cell (or its centre, when the next is the last).
+// Each piece lies inside one cell of the channel, so the path keeps the clearance the cells
+// have, and it crosses every doorway where the doorway is widest.
+LocalPath portalPath(const Cell* previous, const Cell& current, const Cell& next, const Cell* after, int dim) noexcept;
 
 // Nearest point of the polyline to q, the unit direction of the piece it lies on, and where q
 // projects on the first piece (L < 0: behind the start).

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>  // cross products
 #include <cstdint>
+#include <limits>
 
 namespace ariadne::guidance {
 
@@ -28,6 +29,9 @@ struct GuidanceTick {
   GuidanceState state = GuidanceState::Idle;
   std::int32_t cell = -1;  // current cell, or current segment/ball index for methods 1 and 2
   std::int32_t next = -1;
+  // A point the method must bring the user to before it leads on (the next ball's centre: its
+  // home ball is entered there); NaN for a method that holds the user on a path instead.
+  Vec3 aim = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
 };
 
 class GuidanceMethod {

@@ -16,6 +16,10 @@ struct GuidanceGains {
   double k_c = 300.0;  // N/m, towards the local path
   double k_r = 600.0;  // N/m, back into the current cell
   double k_d = 2.0;    // N·s/m, damping
+  // Local paths through the middles of the faces the channel's cells share, pulled taut
+  // (portalPath); true: the paper's axis-aligned segments and joins (eqs 7–17), which step
+  // sideways wherever the cells change size and lead along walls through small cells.
+  bool paper_local_paths = false;
   // Method 1 (PRM path), eqs 5–8.
   double k_f = 300.0;    // N/m, segment attraction
   double r_f = 0.08;     // m, its influence radius
@@ -26,6 +30,8 @@ struct GuidanceGains {
   // Method 2 (attracting balls), eq. 9.
   double k_b = 0.8;    // N, constant pull towards the next ball's centre
   double k_o = 300.0;  // N/m, spring outside B_next
+  // Every method: the wall penalty within a ClearanceField's reach of an obstacle.
+  double k_w = 600.0;  // N/m
 };
 
 // Throws std::invalid_argument naming the gain that exceeds what the device can render.

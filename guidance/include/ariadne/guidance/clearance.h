@@ -1,0 +1,60 @@
+#pragma once
+// The obstacles' clearance, sampled once per world so the 1 kHz loop can ask how near a wall the
+// robot is and which way is away from it, in a few hundred nanoseconds and without a collision
+// query. Guidance uses it to keep clearance: inside `reach` of an obstacle no method's force may
+// point into it, and a wall penalty pushes back out (GuidanceRenderer).
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "ariadne/common/collision.h"
+#include "ariadne/guidance/method.h"
+
+namespace ariadne::guidance {
+
+class ClearanceField {
+ public:
+  // Setup (allocates; seconds at most for large 3-D scenes): samples checker's clearance over
+  // the scene's bounds on a grid no coarser than `step` (coarser only to stay within max_nodes),
+  // exactly where it is below `reach` plus a grid diagonal and as a bound of at least `reach`
+  // elsewhere. Throws std::invalid_argument for a step or reach that is not positive and finite.
+  void build(CollisionChecker& checker, double reach, double step, std::size_t max_nodes = std::size_t(1) << 21);
+
+  bool empty() const noexcept { return values_.empty(); }
+  double reach() const noexcept { return reach_; }
+  double step() const noexcept { return step_; }
+  double slack() const noexcept { return 1.0 * step_ * std::sqrt(double(dim_)); }  // the interpolation error bound
+
+  // Clearance at q (multilinear between the samples; q is clamped into the bounds) and, if asked,
+  // its gradient: away from the nearest obstacle, of length about 1 beside one obstacle, less
+  // between two (a medial line), 0 where the field is flat (in an obstacle, or far from every
+  // one). Real-time safe: no allocation, no lock, no throw; a non-finite q gives +infinity and a
+  // zero gradient.
+  double at(const Vec3& q, Vec3* gradient = nullptr) const noexcept;
+
+ private:
+  std::size_t index(int x, int y, int z) const noexcept {
+    return std::size_t(x) + std::size_t(n_[0]) * (std::size_t(y) + std::size_t(n_[1]) * std::size_t(z));
+  }
+  int dim_ = 2;
+  double reach_ = 0, step_ = 0;
+  Vec3 lo_ = Vec3::Zero(), hi_ = Vec3::Zero();
+  int n_[3] = {0, 0, 0};
+  std::vector<float> values_;
+};
+
+// The field guidance keeps: reach = `reach_radii` robot radii (0.5 by default: a robot radius
+// would close the mouths of passages narrower than two), sampled at half the smallest of the
+// reach, the robot radius and the planner's finest cell. Setup: allocates, throws std::invalid_argument for reach ≤ 0.
+ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii = 0.5);
+
+// The guiding force kept off the walls: within the field's reach of an obstacle, the part of f
+// that pushes towards it is removed (unless two obstacles are equally near, as in a passage
+// narrower than the reach, where the way on leads between them, or the hand is already nearer
+// the wall than `aim`, a point the method must bring it to) and the wall penalty
+// k_w·(reach − c) pushes away from it. Real-time safe.
+Vec3 keepClearance(const ClearanceField& field, const Vec3& q, const Vec3& f, double k_w,
+                   const Vec3& aim = Vec3::Constant(std::numeric_limits<double>::quiet_NaN())) noexcept;
+
+}  // namespace ariadne::guidance

@@ -1,0 +1,129 @@
+#include "ariadne/guidance/clearance.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace ariadne::guidance {
+namespace {
+constexpr double kOneSided = 0.9;  // clearance slope above which one obstacle is nearest
+}  // namespace
+
+void ClearanceField::build(CollisionChecker& checker, double reach, double step, std::size_t max_nodes) {
+  if (!(reach > 0) || !std::isfinite(reach)) throw std::invalid_argument("clearance field: reach must be > 0");
+  if (!(step > 0) || !std::isfinite(step)) throw std::invalid_argument("clearance field: step must be > 0");
+  const Scene& s = checker.scene();
+  dim_ = s.dim;
+  lo_ = s.lo;
+  hi_ = s.hi;
+  reach_ = reach;
+  for (;;) {  // the finest step within the node budget
+    std::size_t count = 1;
+    for (int a = 0; a < 3; ++a) {
+      n_[a] = a < dim_ ? std::max(2, int(std::ceil((hi_[a] - lo_[a]) / step - 1e-9)) + 1) : 1;
+      count *= std::size_t(n_[a]);
+    }
+    if (count <= max_nodes) break;
+    step *= 1.25;
+  }
+  step_ = step;
+  values_.assign(std::size_t(n_[0]) * std::size_t(n_[1]) * std::size_t(n_[2]), 0.f);
+  auto point = [&](int x, int y, int z) {
+    Vec3 q = lo_;
+    const int c[3] = {x, y, z};
+    for (int a = 0; a < dim_; ++a) q[a] = std::min(hi_[a], lo_[a] + c[a] * step_);
+    return q;
+  };
+  // A coarse pass first: clearance is 1-Lipschitz, so a sample at least reach + the coarse
+  // spacing clear certifies every fine sample within that spacing of it as beyond reach.
+  constexpr int kCoarse = 4;
+  const double coarseDiag = kCoarse * step_ * std::sqrt(double(dim_));
+  const int nz = n_[2];
+  for (int z = 0; z < nz; z += (dim_ == 3 ? kCoarse : 1))
+    for (int y = 0; y < n_[1]; y += kCoarse)
+      for (int x = 0; x < n_[0]; x += kCoarse) values_[index(x, y, z)] = float(checker.clearance(point(x, y, z)));
+  auto coarseClear = [&](int x, int y, int z) {
+    const int cx = x / kCoarse * kCoarse, cy = y / kCoarse * kCoarse, cz = dim_ == 3 ? z / kCoarse * kCoarse : z;
+    const float v = values_[index(cx, cy, cz)];
+    return double(v) - coarseDiag >= 2 * reach_ ? double(v) - coarseDiag : -1.0;
+  };
+  for (int z = 0; z < nz; ++z)
+    for (int y = 0; y < n_[1]; ++y)
+      for (int x = 0; x < n_[0]; ++x) {
+        const bool coarse = x % kCoarse == 0 && y % kCoarse == 0 && (dim_ == 2 || z % kCoarse == 0);
+        if (coarse) continue;
+        const double bound = coarseClear(x, y, z);
+        values_[index(x, y, z)] = bound >= 0 ? float(bound) : float(checker.clearance(point(x, y, z)));
+      }
+  // A coarse sample beyond reach may sit next to exact ones below it: keep it (it is exact).
+  for (float& v : values_)
+    if (!std::isfinite(v)) v = std::numeric_limits<float>::max();
+}
+
+// Real-time safe.
+double ClearanceField::at(const Vec3& qIn, Vec3* gradient) const noexcept {
+  if (gradient) gradient->setZero();
+  if (values_.empty() || !qIn.allFinite()) return std::numeric_limits<double>::infinity();
+  int i[3] = {0, 0, 0};
+  double t[3] = {0, 0, 0};
+  for (int a = 0; a < dim_; ++a) {
+    const double u = std::clamp((qIn[a] - lo_[a]) / step_, 0.0, double(n_[a] - 1));
+    i[a] = std::min(int(u), n_[a] - 2);
+    t[a] = u - i[a];
+  }
+  double c = 0;
+  Vec3 g = Vec3::Zero();
+  const int corners = dim_ == 3 ? 8 : 4;
+  for (int k = 0; k < corners; ++k) {
+    const int b[3] = {k & 1, (k >> 1) & 1, (k >> 2) & 1};
+    double w = 1;
+    double dw[3] = {1, 1, 1};
+    for (int a = 0; a < dim_; ++a) {
+      const double wa = b[a] ? t[a] : 1 - t[a];
+      for (int e = 0; e < dim_; ++e) dw[e] *= (e == a) ? (b[a] ? 1.0 : -1.0) : wa;
+      w *= wa;
+    }
+    const double v = values_[index(i[0] + b[0], i[1] + b[1], dim_ == 3 ? i[2] + b[2] : 0)];
+    c += w * v;
+    for (int a = 0; a < dim_; ++a) g[a] += dw[a] * v / step_;
+  }
+  if (gradient && g.allFinite()) *gradient = g;
+  return c;
+}
+
+ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii) {
+  const Scene& s = checker.scene();
+  const double radius = checker.robotRadius(s.dim);
+  // Half the planner's finest cell at most, so that a passage the planner finds has samples
+  // inside it and its walls' directions are told apart.
+  double finest = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < s.dim; ++a)
+    finest = std::min(finest, (s.hi[a] - s.lo[a]) / std::ldexp(1.0, std::clamp(s.planner.max_depth, 0, 30)));
+  ClearanceField f;
+  f.build(checker, reach_radii * radius, 0.5 * std::min({radius, reach_radii * radius, finest}));
+  return f;
+}
+
+// Real-time safe.
+Vec3 keepClearance(const ClearanceField& field, const Vec3& q, const Vec3& f, double k_w, const Vec3& aim) noexcept {
+  if (field.empty()) return f;
+  Vec3 g;
+  const double c = field.at(q, &g);
+  const double r = field.reach(), slope = g.norm();
+  // Between the samples the field may read up to a grid diagonal high: the removal starts
+  // that much beyond the reach, so that no point truly within it escapes. It stops at the
+  // clearance of a point the method must bring the hand to (a ball's centre): that point is
+  // free, and to hold the hand off it would stall the guidance.
+  const double aimed = aim.allFinite() ? field.at(aim) : std::numeric_limits<double>::infinity();
+  if (!(c < std::min(r + field.slack(), aimed)) || !(slope > 1e-6)) return f;
+  const Vec3 away = g / slope;
+  Vec3 out = f;
+  // Beside one obstacle the slope is 1. Between two (a passage narrower than the reach, its
+  // mouth) it falls towards 0 and no direction is "into" the wall: the way on leads between them.
+  const double into = -out.dot(away);
+  if (into > 0 && slope > kOneSided) out += into * away;
+  return c < r ? Vec3(out + k_w * (r - c) * away) : out;
+}
+
+}  // namespace ariadne::guidance
