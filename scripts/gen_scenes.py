@@ -4,7 +4,7 @@
     python3 scripts/gen_scenes.py [--out DIR]
 
 Writes corridor2d.xml, maze2d.xml, serpentine2d.xml, hole3d.xml (+ plate_with_hole.stl) and
-blocked2d.xml. Standard library only and deterministic: the same script always writes the same
+blocked2d.xml and narrow2d.xml. Standard library only and deterministic: the same script always writes the same
 bytes (the maze comes from a fixed-seed LCG, not from `random`).
 
 Every scene is checked before its summary line is printed: init and goal must be collision free,
@@ -673,7 +673,48 @@ def verify_hole(s):
 # --------------------------------------------------------------------------------------------
 
 
-SCENES = [corridor2d, maze2d, serpentine2d, hole3d, blocked2d]
+# --------------------------------------------------------------------------------------------
+# 6. narrow2d
+
+NARROW_R = 0.02
+NARROW_UP = 0.052      # the two vertical strips: 12 mm wider than the robot (C-free 0.012 m)
+NARROW_ACROSS = 0.048  # the horizontal strip: 8 mm wider (C-free 0.008 m)
+NARROW_BAND = (0.25, 0.75)
+
+
+def narrow2d():
+    s = Scene("narrow2d", 2, """
+narrow2d: narrow passages. A cylinder robot (radius 0.02, length 0.05) goes from a room at the
+bottom to a room at the top through the only way across the solid band y in [0.25, 0.75]: up a
+strip 0.052 m wide at x in [0.2, 0.252], along a strip 0.048 m wide at y in [0.476, 0.524] and
+up a strip 0.052 m wide at x in [0.748, 0.8]. The strips are 12 and 8 mm wider than the robot:
+C-free widths of 0.012 and 0.008 m for its centre, two and one planner cells at max-depth 8.
+""", (0, 0), (1, 1), Robot("cylinder", radius=NARROW_R, length=0.05), (0.5, 0.1), (0.5, 0.9),
+        {"max-depth": 8}, robot_name="puck")
+    y0, y1 = NARROW_BAND
+    ya, yb = 0.5 - NARROW_ACROSS / 2, 0.5 + NARROW_ACROSS / 2
+    xa, xb = 0.2, 0.2 + NARROW_UP
+    xc, xd = 0.8 - NARROW_UP, 0.8
+    s.add_box("west", Box.from_xy(0.0, xa, y0, y1))
+    s.add_box("south-east", Box.from_xy(xb, 1.0, y0, ya))
+    s.add_box("north-west", Box.from_xy(xa, xc, yb, y1))
+    s.add_box("east", Box.from_xy(xd, 1.0, ya, y1))
+    return s, verify_narrow
+
+
+def verify_narrow(s):
+    ci, cg = check_query(s, 0.05)
+    grid = Grid(s, 0.002)
+    path, _ = grid.bfs(s.init, s.goal)
+    require(path is not None, "no BFS path")
+    across = [p[1] for p in path if abs(p[0] - 0.5) < 1e-9 and NARROW_BAND[0] < p[1] < NARROW_BAND[1]]
+    require(across and all(abs(y - 0.5) <= (NARROW_ACROSS / 2 - NARROW_R) + 1e-9 for y in across),
+            "the way across misses the horizontal strip")
+    return ("strips 0.052 / 0.048 / 0.052 m (C-free 0.012 / 0.008 m), clearance init %.3f goal %.3f; "
+            "BFS path %d steps, %.3f m" % (ci, cg, len(path) - 1, path_length(path)))
+
+
+SCENES = [corridor2d, maze2d, serpentine2d, hole3d, blocked2d, narrow2d]
 
 
 def main():
