@@ -19,6 +19,19 @@ Experiment& maze() {
   static Experiment e(loadScene(kScenes + "/maze2d.xml"), ExperimentConfig{}, parseMethods("all"));
   return e;
 }
+
+// The papers' condition: obstacles are counted, not felt.
+Experiment& paperMaze() {
+  static Experiment e(
+      loadScene(kScenes + "/maze2d.xml"),
+      [] {
+        ExperimentConfig c;
+        c.contact = false;
+        return c;
+      }(),
+      parseMethods("none"));
+  return e;
+}
 }  // namespace
 
 TEST(Experiment, GuidedMethodsReachTheGoalOnTheMaze) {
@@ -36,7 +49,7 @@ TEST(Experiment, GuidedMethodsReachTheGoalOnTheMaze) {
 TEST(Experiment, UnguidedOperatorCollidesSometimesAndFeelsNoForce) {
   int collisions = 0;
   for (int k = 0; k < 5; ++k) {
-    const TrialResult r = maze().run(Method::None, k);
+    const TrialResult r = paperMaze().run(Method::None, k);
     collisions += r.collisions;
     EXPECT_EQ(r.peak_force_n, 0.0);
     if (r.collisions > 0) {
@@ -45,6 +58,34 @@ TEST(Experiment, UnguidedOperatorCollidesSometimesAndFeelsNoForce) {
     }
   }
   EXPECT_GT(collisions, 0);
+}
+
+// With contact on (the default) the unguided person meets the walls and feels only them: the
+// proxy never enters an obstacle, and every touch is a collision the table counts.
+TEST(Experiment, UnguidedOperatorWithContactFeelsTheWallsAndStaysOutOfThem) {
+  int collisions = 0;
+  for (int k = 0; k < 5; ++k) {
+    const TrialResult r = maze().run(Method::None, k);
+    collisions += r.collisions;
+    EXPECT_TRUE(r.completed) << "trial " << k;
+    EXPECT_EQ(r.collisions > 0, r.peak_force_n > 0) << "trial " << k;
+    EXPECT_LE(r.peak_force_n, ExperimentConfig{}.device.caps.max_force + 1e-12);
+  }
+  EXPECT_GT(collisions, 0);
+}
+
+// Guidance that keeps clearance, the person who sees every passage and contact on: every guided
+// method reaches the goal without touching a wall, on the maze and through narrow2d's strips
+// (8 and 12 mm wider than the robot). Seeded trials; a failure prints the method and trial.
+TEST(Experiment, GuidedMethodsNeverCollideOnTheMazeOrThroughNarrowPassages) {
+  static Experiment narrow(loadScene(kScenes + "/narrow2d.xml"), ExperimentConfig{}, parseMethods("all"));
+  for (Experiment* e : {&maze(), &narrow})
+    for (Method m : {Method::Path, Method::Balls, Method::Channels})
+      for (int k = 0; k < 4; ++k) {
+        const TrialResult r = e->run(m, k);
+        EXPECT_TRUE(r.completed) << e->scene().name << " " << toString(m) << " trial " << k;
+        EXPECT_EQ(r.collisions, 0) << e->scene().name << " " << toString(m) << " trial " << k;
+      }
 }
 
 TEST(Experiment, SameSeedAndTrialRepeatExactly) {
@@ -134,6 +175,14 @@ TEST(ExperimentCli, BadInputIsExit2WithWhereAndWhat) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.out.find("unknown method 'fastest'"), std::string::npos) << r.out;
   r = test::run(kBin + "/ariadne-experiment " + kScenes + "/maze2d.xml --trials 0");
+  EXPECT_EQ(r.exit_code, 2);
+  r = test::run(kBin + "/ariadne-experiment " + kScenes + "/maze2d.xml --wall-reach -1");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("--wall-reach"), std::string::npos) << r.out;
+  r = test::run(kBin + "/ariadne-experiment " + kScenes + "/maze2d.xml --local-paths sideways");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("--local-paths"), std::string::npos) << r.out;
+  r = test::run(kBin + "/ariadne-experiment " + kScenes + "/maze2d.xml --contact maybe");
   EXPECT_EQ(r.exit_code, 2);
   const std::string bad = test::writeFile(
       "bad_exp.xml",

@@ -1,5 +1,6 @@
 #include "ariadne/client/client.h"
 
+#include <cmath>
 #include <spdlog/spdlog.h>
 
 #include <thread>
@@ -26,6 +27,7 @@ namespace {
 const ClientConfig& checked(const ClientConfig& c) {
   if (!(c.pose_rate_hz > 0 && c.pose_rate_hz <= 1000)) throw std::invalid_argument("pose rate must be in (0, 1000] Hz");
   if (!(c.max_seconds > 0)) throw std::invalid_argument("--seconds must be > 0");
+  if (!(c.wall_reach >= 0) || !std::isfinite(c.wall_reach)) throw std::invalid_argument("--wall-reach must be >= 0");
   if (c.transport.kind == wire::TransportKind::Dds && c.transport.scene_name.empty())
     throw std::invalid_argument("--transport dds needs --scene-name");
   if (c.device == DeviceKind::Mouse && c.view.empty())
@@ -50,7 +52,9 @@ nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
   if (cfg_.realtime) spdlog::info("{}", haptic::tryRealtime(80).line);
   const Scene& scene = link_->scene();
   const guidance::WorkspaceMapping& mapping = link_->mapping();
-  const guidance::GuidanceGains gains = guidance::gainsInScene(guidance::GuidanceGains{}, mapping);
+  guidance::GuidanceGains felt;
+  felt.paper_local_paths = cfg_.paper_local_paths;
+  const guidance::GuidanceGains gains = guidance::gainsInScene(felt, mapping);
   Handoff handoff;
   GuidanceLoop loop(cfg_, scene, mapping, gains, handoff, view_.get());
   if (view_)
@@ -60,7 +64,7 @@ nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
   haptic::LoopStats stats;
   handoff.loop_start_ns = clock.now();
   handoff.watchdog.heard(handoff.loop_start_ns);  // setup took time; the link was fine at the handshake
-  WorldThread world(scene, mapping, cfg_.op, handoff.worlds, loop.contact());
+  WorldThread world(scene, mapping, cfg_.op, handoff.worlds, loop.contact(), cfg_.wall_reach);
   world.start();  // stopped and joined by its destructor however run() leaves
   std::atomic<bool> netStop{false};
   std::thread net([&] { link_->serve(handoff, world, view_.get(), gains, netStop); });

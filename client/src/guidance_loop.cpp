@@ -23,12 +23,15 @@ GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const gu
   device_.place(mapping.toDevice(scene.init));
   h_.worlds.back().op = std::make_unique<haptic::SimulatedOperator>(scene, mapping, cfg.op);
   h_.worlds.back().checker = std::make_unique<CollisionChecker>(scene);
+  if (cfg.wall_reach > 0)
+    h_.worlds.back().clearance = guidance::guidanceClearance(*h_.worlds.back().checker, cfg.wall_reach);
   h_.worlds.publish();
   h_.worlds.update();
   op_ = h_.worlds.front().op.get();
   checker_ = h_.worlds.front().checker.get();
   op_->reset(cfg.seed);
   renderer_.configure(dp_.caps, gains, 0.5, mapping);
+  renderer_.setClearance(h_.worlds.front().clearance.empty() ? nullptr : &h_.worlds.front().clearance);
   if (cfg.contact) {
     contact_.configure(dp_.caps, mapping, checker_->robotRadius(scene.dim), cfg.contact_params);
     contact_.prepare(*checker_);
@@ -120,6 +123,7 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt) n
     checker_ = h_.worlds.front().checker.get();
     op_->resume(p, cfg_.seed + bundles_taken_);
     if (cfg_.contact) contact_.setWorld(checker_);
+    renderer_.setClearance(h_.worlds.front().clearance.empty() ? nullptr : &h_.worlds.front().clearance);
     ++f_.worlds_taken;
   }
   const Vec3 qd = mapping_.toScene(p), vq = mapping_.velocityToScene(v);

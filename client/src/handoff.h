@@ -14,6 +14,7 @@
 #include "ariadne/guidance/cell_model.h"
 #include "ariadne/guidance/channel_guidance.h"
 #include "ariadne/guidance/path_guidance.h"
+#include "ariadne/guidance/clearance.h"
 #include "ariadne/haptic/operator.h"
 #include "ariadne/haptic/triple_buffer.h"
 
@@ -52,6 +53,7 @@ struct PoseSample {
 struct WorldSlot {
   std::unique_ptr<haptic::SimulatedOperator> op;
   std::unique_ptr<CollisionChecker> checker;
+  guidance::ClearanceField clearance;  // empty when guidance keeps no clearance
 };
 
 struct Handoff {

@@ -17,8 +17,14 @@ bool sameMoves(const std::vector<wire::MovedObstacle>& a, const std::vector<wire
 
 WorldThread::WorldThread(const Scene& scene, const guidance::WorkspaceMapping& mapping,
                          const haptic::OperatorParams& op, haptic::TripleBuffer<WorldSlot>& worlds,
-                         const haptic::ContactRenderer* contact)
-    : scene_(scene), mapping_(mapping), op_(op), worlds_(worlds), contact_(contact), asked_goal_(scene.goal) {}
+                         const haptic::ContactRenderer* contact, double wall_reach)
+    : scene_(scene),
+      mapping_(mapping),
+      op_(op),
+      worlds_(worlds),
+      contact_(contact),
+      wall_reach_(wall_reach),
+      asked_goal_(scene.goal) {}
 
 void WorldThread::start() {
   thread_ = std::thread([this] { body(); });
@@ -69,6 +75,8 @@ void WorldThread::body() {
       worlds_.back().op = std::make_unique<haptic::SimulatedOperator>(s, mapping_, op_);
       worlds_.back().checker = std::make_unique<CollisionChecker>(s);
       if (contact_) contact_->prepare(*worlds_.back().checker);
+      worlds_.back().clearance = wall_reach_ > 0 ? guidance::guidanceClearance(*worlds_.back().checker, wall_reach_)
+                                                 : guidance::ClearanceField{};
       worlds_.publish();
       ++built_;
     } catch (const std::exception& ex) {

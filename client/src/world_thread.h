@@ -25,7 +25,8 @@ class WorldThread {
   // Setup: the scene and mapping of the session, the operator's parameters, where to publish.
   // `contact`, when the loop renders contact, prepares each new collision world for it.
   WorldThread(const Scene& scene, const guidance::WorkspaceMapping& mapping, const haptic::OperatorParams& op,
-              haptic::TripleBuffer<WorldSlot>& worlds, const haptic::ContactRenderer* contact = nullptr);
+              haptic::TripleBuffer<WorldSlot>& worlds, const haptic::ContactRenderer* contact = nullptr,
+              double wall_reach = 0);
   ~WorldThread() { stop(); }
   WorldThread(const WorldThread&) = delete;
   WorldThread& operator=(const WorldThread&) = delete;
@@ -52,6 +53,7 @@ class WorldThread {
   haptic::OperatorParams op_;
   haptic::TripleBuffer<WorldSlot>& worlds_;
   const haptic::ContactRenderer* contact_;
+  double wall_reach_;  // robot radii; 0: no clearance field
   // Network thread only: what was last asked for.
   Vec3 asked_goal_;
   std::vector<wire::MovedObstacle> asked_moved_;

@@ -10,6 +10,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "ariadne/guidance/options.h"
 #include "ariadne/common/error.h"
 #include "ariadne/common/output.h"
 #include "ariadne/client/client.h"
@@ -86,12 +87,14 @@ int main(int argc, char** argv) {
   app.add_option("--scene", cfg.scene_file, "the scene file (default: the one the server names)");
   app.add_option("--goal-at", goalAt, "ask for a new goal T seconds in: T:x,y[,z] (repeatable)");
   app.add_option("--obstacle-at", obstacleAt, "ask for obstacle I to move to x,y[,z] T seconds in: T:I:x,y[,z]");
-  std::string contact = "off";
+  std::string contact = "on";
   app.add_option("--contact", contact,
                  "contact forces from the obstacles: on (a proxy keeps the robot out of them, "
                  "the hand feels the walls) or off (obstacles are only counted)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
+  ariadne::guidance::ClearanceOptions clearance;
+  ariadne::guidance::addClearanceOptions(app, clearance);
   std::string operatorFile;
   app.add_option("--operator", operatorFile, "YAML file of simulated-operator parameters");
   app.add_option("--seed", cfg.seed, "the simulated operator's seed")->capture_default_str();
@@ -131,6 +134,8 @@ int main(int argc, char** argv) {
     for (const auto& o : obstacleAt) cfg.obstacle_moves.push_back(parseObstacleAt(o));
     cfg.realtime = !noRealtime;
     cfg.contact = contact == "on";
+    cfg.wall_reach = clearance.wall_reach;
+    cfg.paper_local_paths = clearance.paperLocalPaths();
     if (!operatorFile.empty()) cfg.op = ariadne::haptic::OperatorParams::load(operatorFile, cfg.op);
     cfg.key = ariadne::wire::keyOption(keyFile, insecure);
     cfg.impairment = ariadne::netsim::finishImpairment(impair);

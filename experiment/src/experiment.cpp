@@ -134,11 +134,13 @@ double exitDepth(CollisionChecker& checker, const Vec3& q, const std::vector<Vec
 
 Experiment::Experiment(const Scene& scene, const ExperimentConfig& cfg, const std::vector<Method>& methods)
     : scene_(scene), cfg_(cfg) {
-  if (!(cfg.time_limit_s > 0) || !std::isfinite(cfg.time_limit_s))
-    throw std::invalid_argument("time limit must be > 0 s");
+  if (!(cfg.time_limit_s >= 0) || !std::isfinite(cfg.time_limit_s))
+    throw std::invalid_argument("time limit must be >= 0 s (0: automatic)");
   if (!(cfg.log_rate_hz > 0)) throw std::invalid_argument("log rate must be > 0 Hz");
   if (cfg.period_ns <= 0) throw std::invalid_argument("loop period must be > 0");
   if (!(cfg.goal_tolerance >= 0)) throw std::invalid_argument("goal tolerance must be >= 0");
+  if (!(cfg.wall_reach >= 0) || !std::isfinite(cfg.wall_reach))
+    throw std::invalid_argument("wall reach must be >= 0 robot radii");
   cfg_.op.validate();
   mapping_ = guidance::WorkspaceMapping::fit(scene.lo, scene.hi, scene.dim, cfg.device.caps);
   gains_ = guidance::gainsInScene(cfg.felt_gains, mapping_);
@@ -169,8 +171,11 @@ Experiment::Experiment(const Scene& scene, const ExperimentConfig& cfg, const st
     have_path_ = true;
   }
   operator_ = std::make_unique<haptic::SimulatedOperator>(scene_, mapping_, cfg_.op);
+  // Automatic: a minute, or three times the person's own time along a longer route.
+  if (cfg_.time_limit_s == 0) cfg_.time_limit_s = std::max(60.0, 3 * operator_->routeTime());
   checker_ = std::make_unique<CollisionChecker>(scene_);
   exit_dirs_ = exitDirections(scene_.dim);
+  if (cfg_.wall_reach > 0) clearance_ = guidance::guidanceClearance(*checker_, cfg_.wall_reach);
 }
 
 Experiment::~Experiment() = default;
@@ -270,6 +275,7 @@ TrialResult Experiment::run(Method m, int trial, Time time) {
   guidance::GuidanceMethod* gm = method(m);
   if (gm) gm->reset();
   renderer.select(gm);
+  if (!clearance_.empty()) renderer.setClearance(&clearance_);
   operator_->reset(splitmix(cfg_.seed ^ splitmix(std::uint64_t(trial))));
 
   const double radius = checker_->robotRadius(scene_.dim);

@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "ariadne/guidance/options.h"
 #include "ariadne/common/error.h"
 #include "ariadne/common/output.h"
 #include "ariadne/experiment/experiment.h"
@@ -30,11 +31,16 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "seed of the operator's motor noise")->capture_default_str();
   app.add_option("--json", jsonPath, "write the results as JSON to FILE, or - for standard output");
   app.add_option("--svg", svgPath, "draw the user paths over the cells and the channel");
-  app.add_option("--time-limit", cfg.time_limit_s, "seconds of simulated time a trial may take")
-      ->check(CLI::PositiveNumber)
+  cfg.time_limit_s = 0;
+  app.add_option("--time-limit", cfg.time_limit_s,
+                 "seconds of simulated time a trial may take (0: 60 s, or three times the simulated "
+                 "person's own time on a longer route)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  ariadne::guidance::ClearanceOptions clearance;
+  ariadne::guidance::addClearanceOptions(app, clearance);
   std::string operatorFile;
-  std::string contact = "off";
+  std::string contact = "on";
   app.add_option("--contact", contact,
                  "contact forces from the obstacles: on (a proxy keeps the robot out of them) or "
                  "off (the papers' condition: obstacles are only counted)")
@@ -63,6 +69,8 @@ int main(int argc, char** argv) {
   }
   cfg.seed = seed;
   cfg.contact = contact == "on";
+  cfg.wall_reach = clearance.wall_reach;
+  cfg.felt_gains.paper_local_paths = clearance.paperLocalPaths();
   try {
     if (!operatorFile.empty()) cfg.op = ariadne::haptic::OperatorParams::load(operatorFile, cfg.op);
     const ariadne::Scene scene = ariadne::loadScene(scenePath);
@@ -78,7 +86,7 @@ int main(int argc, char** argv) {
           << e->mapping().scale << " scene m per device m, goal within " << e->goalTolerance() << " m\n";
     if (!e->op().routeFound())
       human << "warning: the operator's view finds no route through " << scene.name
-            << "; the simulated person aims straight at the goal\n";
+            << "; the simulated person follows the felt force, or aims straight at the goal when none is felt\n";
     std::vector<std::vector<ex::TrialResult>> all;
     std::vector<ex::MethodSummary> rows;
     for (ex::Method m : methods) {

@@ -70,8 +70,12 @@ struct ClientConfig {
   DeviceKind device = DeviceKind::Sim;
   // Contact forces from the cached world: a proxy keeps the robot the user sees out of the
   // obstacles and the hand feels the walls (docs/guidance.md). Off: obstacles are only counted.
-  bool contact = false;
+  bool contact = true;
   haptic::ContactParams contact_params;
+  // Guidance keeps clearance: within this many robot radii of an obstacle no guiding force
+  // points into it and a wall penalty pushes back (0: off; docs/guidance.md).
+  double wall_reach = 0.5;
+  bool paper_local_paths = false;  // local channels: the paper's axis-aligned local paths
 };
 
 class ClientLink;

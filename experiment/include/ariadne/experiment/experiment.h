@@ -16,6 +16,7 @@
 #include "ariadne/guidance/renderer.h"
 #include "ariadne/haptic/contact.h"
 #include "ariadne/haptic/loop.h"
+#include "ariadne/guidance/clearance.h"
 #include "ariadne/haptic/operator.h"
 #include "ariadne/haptic/sim_device.h"
 #include "ariadne/planner/planner.h"
@@ -31,7 +32,7 @@ const char* paperName(Method m) noexcept;  // the row label of Table 1
 std::vector<Method> parseMethods(const std::string& word);
 
 struct ExperimentConfig {
-  double time_limit_s = 60;          // a trial that has not reached the goal by then fails
+  double time_limit_s = 60;          // a trial that has not reached the goal by then fails (0: auto, Experiment)
   double goal_tolerance = 0;         // scene metres; 0 = 1 % of the longest bounds extent
   double log_rate_hz = 30.3;         // trajectory samples per second (Table 1's samples/time ratio)
   double episode_gap_s = 0.05;       // a contact episode ends after this long free
@@ -46,8 +47,10 @@ struct ExperimentConfig {
   // Contact forces from the virtual environment: a proxy keeps the robot the user sees on the
   // free side of every surface, and the hand feels the wall. Off: the papers' condition, where
   // obstacles are only counted.
-  bool contact = false;  // off until the guidance keeps clearance too (docs/guidance.md, Contact)
+  bool contact = true;
   haptic::ContactParams contact_params;
+  // Guidance keeps clearance: the wall penalty's reach, in robot radii (0: none).
+  double wall_reach = 0.5;
 };
 
 struct TrialResult {
@@ -132,6 +135,7 @@ class Experiment {
   guidance::ChannelGuidance channels_;
   std::unique_ptr<haptic::SimulatedOperator> operator_;
   std::unique_ptr<CollisionChecker> checker_;
+  guidance::ClearanceField clearance_;
   std::vector<Vec3> exit_dirs_;
   double goal_tol_ = 0.01;
   bool have_path_ = false, have_channel_ = false;
