@@ -3,9 +3,11 @@
 #   scripts/sanitize.sh asan [ctest args...]   AddressSanitizer + UndefinedBehaviorSanitizer + LeakSanitizer
 #   scripts/sanitize.sh tsan [ctest args...]   ThreadSanitizer
 # Builds into build-asan/ or build-tsan/ (BUILD_DIR overrides) with gcc and the flags on the command
-# line (CMakeLists.txt is not touched), then runs ctest there: everything but the soak, fuzz-long and
-# bench labels, or what the ctest arguments select (e.g. `-L unit`, `-R udp -j1`; without a -L/-LE
-# of their own the soak, fuzz-long and bench labels stay excluded).
+# line (CMakeLists.txt is not touched), then runs ctest there: everything but the soak, fuzz-long,
+# bench and guided labels, or what the ctest arguments select (e.g. `-L unit`, `-R udp -j1`;
+# without a -L/-LE of their own those labels stay excluded). "guided" is the long zero-collision
+# runs of every method through the split system, whose client and server paths the system tests
+# already take.
 # Any report fails: the test binaries and every child process they spawn (ariadne-server,
 # -client, -linktest from the same build) inherit the options below, stop at the first report
 # with a non-zero exit code the tests check, and write the report to stderr (into the test's
@@ -124,14 +126,14 @@ export TMPDIR="$RUN_TMP"
 cd "$BUILD"
 rc=0
 if [ $# -gt 0 ]; then
-  exclude=(-LE "soak|fuzz-long|bench")
+  exclude=(-LE "soak|fuzz-long|bench|guided")
   for a in "$@"; do
     case "$a" in -L* | --label*) exclude=() ;; esac
   done
   ctest --output-on-failure --output-log "$RUN_TMP/ctest.log" -j"$(nproc)" "${exclude[@]}" "$@" || rc=$?
 else
   ctest --output-on-failure --output-log "$RUN_TMP/ctest-unit.log" -j"$(nproc)" \
-    -LE "soak|fuzz-long|bench|system|faults|view" || rc=$?
+    -LE "soak|fuzz-long|bench|guided|system|faults|view" || rc=$?
   # A process test that fails on timing gets one more try (SANITIZE_PROCESS_TRIES); a sanitizer
   # report cannot hide behind a retry: every attempt's output (the log below) and every child's
   # log stay under $RUN_TMP, which the safety net scans.

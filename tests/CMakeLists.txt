@@ -45,6 +45,15 @@ target_compile_definitions(test_split PRIVATE ${ARIADNE_TEST_DEFS} ARIADNE_CONFI
 gtest_discover_tests(test_split DISCOVERY_TIMEOUT 60 PROPERTIES LABELS system TIMEOUT 120)
 add_dependencies(test_split ariadne-server ariadne-client)
 
+# Every guided method without a collision through the split system, on the maze and narrow2d
+# (about 30 s of real time per scene and transport). Label "guided": the plain suite runs it;
+# the sanitizer runs leave it out (the same client and server paths run in the system tests).
+add_executable(test_guided test_guided.cpp)
+target_link_libraries(test_guided PRIVATE ariadne::wire GTest::gtest_main nlohmann_json::nlohmann_json ariadne_warnings)
+target_compile_definitions(test_guided PRIVATE ${ARIADNE_TEST_DEFS} ARIADNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
+gtest_discover_tests(test_guided DISCOVERY_TIMEOUT 60 PROPERTIES LABELS guided TIMEOUT 200)
+add_dependencies(test_guided ariadne-server ariadne-client)
+
 ariadne_test(test_client_parts test_client_parts.cpp)
 target_link_libraries(test_client_parts PRIVATE ariadne::client)
 

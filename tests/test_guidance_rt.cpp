@@ -129,9 +129,10 @@ TEST_P(GuidedShippedScene, ProbeWalkingTheLocalChannelsReachesTheGoal) {
 // each method guides along and, every centimetre, steps aside in every direction to points
 // within the field's reach of an obstacle; there, once the field has shaped it as the renderer
 // does, the force must not push towards the nearest obstacle, judged by the exact geometry
-// (the gradient of the checker's clearance). Points where two obstacles are about equally near
-// (the gradient, taken over two field steps, is shorter than 0.95: the middle of a passage
-// narrower than twice the reach) have no "into" and are not judged.
+// (the gradient of the checker's clearance). Points where that gradient, taken by central
+// differences over two field steps, is not of length 1 within 5 % are not judged: there two
+// obstacles are about equally near (the middle of a passage narrower than twice the reach, with
+// no "into"), or the differences straddle a corner's kink and give no direction.
 TEST_P(GuidedShippedScene, ProbeNearTheWallsNeverFeelsAPushIntoThem) {
   test::GuidedScene s(kScenes + "/" + GetParam());
   CollisionChecker checker(s.scene);
@@ -174,7 +175,7 @@ TEST_P(GuidedShippedScene, ProbeNearTheWallsNeverFeelsAPushIntoThem) {
           const double cl = checker.clearance(p);
           if (!(cl > 0) || cl >= reach) continue;
           const Eigen::Vector3d away = exactAway(p);
-          if (away.norm() < 0.95) continue;
+          if (std::fabs(away.norm() - 1) > 0.05) continue;  // between two obstacles, or across a corner's kink
           std::unique_ptr<GuidanceMethod> probe;
           if (c.method == &s.path) probe = std::make_unique<PathGuidance>(s.path);
           else if (c.method == &s.balls) probe = std::make_unique<BallGuidance>(s.balls);
@@ -192,7 +193,7 @@ TEST_P(GuidedShippedScene, ProbeNearTheWallsNeverFeelsAPushIntoThem) {
             worst_at = int(i);
           }
           EXPECT_GE(cosine, -0.15) << c.method->name() << " on " << GetParam() << " pushes into the wall at "
-                                   << p.transpose() << " (clearance " << cl << ", force " << f.transpose() << ")";
+                                   << p.transpose() << " (clearance " << cl << ", force " << f.transpose() << ", away " << away.transpose() << ")";
         }
     }
     EXPECT_GT(judged, 20) << c.method->name() << " on " << GetParam() << ": too few probes near a wall";

@@ -155,7 +155,10 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt) n
                          checker_->inCollision(q);
   contacts_.update(colliding, dt);
   f_.collisions = contacts_.count();
-  if (!mouse_) haptic::stepSimulatedHand(device_, *op_, p, v, colliding, dt, mapping_.toDevice(q));
+  // The simulated person sets off once guidance is there to follow (a guided session's first
+  // window can take a round trip or more to come): before, the hand rests on the stylus.
+  if (!mouse_ && (!guides_ || bundle_))
+    haptic::stepSimulatedHand(device_, *op_, p, v, colliding, dt, mapping_.toDevice(q));
   if (view_ && (tick % 16 == 0)) publishView(tick, t, q, qd, f, gain);
   if (!f_.completed && guidance::sceneNorm(q - f_.goal, scene_.dim) <= tol_) {
     f_.completed = true;

@@ -90,9 +90,16 @@ GuidanceTick ChannelGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
   }
 
   // At the goal: snap to the goal vertex.
-  if (cur_ == m.goal_cell || next_ < 0) {
+  if (cur_ == m.goal_cell) {
     t.state = GuidanceState::AtGoal;
     t.force = pointAttraction(q, m.goal, g_.k_t, INFINITY) + Fd;
+    return t;
+  }
+  // At the end of what the model holds (a window whose last cell is not the goal's, the next
+  // window late): held at the cell's centre until it arrives, never pulled at the far goal.
+  if (next_ < 0) {
+    t.state = GuidanceState::Tracking;
+    t.force = pointAttraction(q, m.cells[cur_].centre, g_.k_c, INFINITY) + Fd;
     return t;
   }
 

@@ -32,6 +32,7 @@ void PathGuidance::install(std::vector<Vec3> path, const GuidanceGains& gains) {
   if (path_.size() < 2) throw std::invalid_argument("path guidance needs two distinct points");
   g_ = gains;
   segment_ = 0;
+  acquired_ = false;
 }
 
 // Real-time safe.
@@ -39,6 +40,17 @@ GuidanceTick PathGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
   GuidanceTick t;
   if (path_.size() < 2) return t;
   const std::size_t last = path_.size() - 2;  // index of the last segment
+  if (!acquired_) {                           // the nearest segment, the later on a tie
+    double best = INFINITY;
+    for (std::size_t k = 0; k <= last; ++k) {
+      const double d = (projectOnSegment(q, path_[k], path_[k + 1]).closest - q).squaredNorm();
+      if (d <= best) {
+        best = d;
+        segment_ = k;
+      }
+    }
+    acquired_ = true;
+  }
   // Hand-over (eqs 5–7): move on to sb when the user is past sa and inside R_sb. At a turn sharper
   // than a right angle, walking along sb makes L_sa shrink again, so sb is also taken when it is
   // the nearer segment; back to the previous one only when behind sa and nearer to it.
@@ -101,6 +113,7 @@ void BallGuidance::install(std::vector<Cell> channel, const Vec3& goal, int dim,
   goal_ = goal;
   g_ = gains;
   current_ = 0;
+  acquired_ = false;
 }
 
 // Real-time safe.
@@ -108,6 +121,15 @@ GuidanceTick BallGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
   GuidanceTick t;
   if (centre_.empty()) return t;
   const std::size_t last = centre_.size() - 1;
+  if (!acquired_) {  // the nearest ball, the later on a tie
+    double best = INFINITY;
+    for (std::size_t j = 0; j <= last; ++j)
+      if ((centre_[j] - q).squaredNorm() <= best) {
+        best = (centre_[j] - q).squaredNorm();
+        current_ = j;
+      }
+    acquired_ = true;
+  }
   // Step 3: entering B_home of a later cell makes it current (a look-ahead of a few cells lets a
   // fast hand skip a small cell without losing the thread).
   for (std::size_t j = std::min(last, current_ + 3); j > current_; --j)

@@ -41,6 +41,7 @@ void check(const OperatorParams& p, bool relations) {
   if (!(p.caution_ratio > 0 && p.caution_ratio <= 1))
     throw std::invalid_argument("operator: caution_ratio must be in (0, 1]");
   nonNegative(p.reaction_s, "reaction_s");
+  nonNegative(p.onset_s, "onset_s");
   nonNegative(p.mass, "mass");
   positive(p.stiffness, "stiffness");
   nonNegative(p.damping, "damping");
@@ -64,6 +65,7 @@ OperatorParams OperatorParams::load(const std::string& path, OperatorParams p) {
                                                    {"caution_s", &p.caution_s},
                                                    {"caution_ratio", &p.caution_ratio},
                                                    {"reaction_s", &p.reaction_s},
+                                                   {"onset_s", &p.onset_s},
                                                    {"yield_detour", &p.yield_detour},
                                                    {"yield_force", &p.yield_force},
                                                    {"mass", &p.mass},
@@ -468,6 +470,7 @@ void SimulatedOperator::reset(std::uint64_t seed) noexcept {
   normal_.reset();
   since_collision_ = 1e9;
   caution_left_ = 0;
+  since_start_ = 0;
   was_colliding_ = false;
   noise_.setZero();
   target_ = map_.toDevice(route_scene_.front());
@@ -494,6 +497,12 @@ Vec3 SimulatedOperator::handForce(double dt, const Vec3& p, const Vec3& v, const
   const Vec3 aim = map_.toDevice(ahead(map_.toScene(target_), p_.look_ahead * map_.scale, feltOk, &width));
   double speed = std::clamp(width / map_.scale / p_.steering_tau, p_.min_speed, p_.max_speed);
   if (caution_left_ > 0) speed *= p_.caution_ratio;
+  // Setting off: the speed rises smoothly from rest (a movement's onset, not a step).
+  since_start_ += dt;
+  if (since_start_ < p_.onset_s) {
+    const double s = since_start_ / p_.onset_s;
+    speed *= s * s * (3 - 2 * s);
+  }
   const Vec3 toAim = aim - target_;
   const double gap = toAim.norm();
   if (gap > 0) target_ += toAim * (std::min(gap, speed * dt) / gap);

@@ -16,7 +16,11 @@ class BallGuidance final : public GuidanceMethod {
   // Setup: throws std::invalid_argument for an empty channel.
   void install(std::vector<Cell> channel, const Vec3& goal, int dim, const GuidanceGains& gains);
   const char* name() const noexcept override { return "balls"; }
-  void reset() noexcept override { current_ = 0; }
+  // The next tick acquires the ball nearest the user (a new window may start behind them).
+  void reset() noexcept override {
+    current_ = 0;
+    acquired_ = false;
+  }
   GuidanceTick tick(const Vec3& q, const Vec3& v) noexcept override;
   std::size_t current() const noexcept { return current_; }
 
@@ -26,6 +30,7 @@ class BallGuidance final : public GuidanceMethod {
   Vec3 goal_ = Vec3::Zero();
   GuidanceGains g_;
   std::size_t current_ = 0;
+  bool acquired_ = false;
 };
 
 }  // namespace ariadne::guidance

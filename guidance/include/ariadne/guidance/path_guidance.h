@@ -15,7 +15,11 @@ class PathGuidance final : public GuidanceMethod {
   // Setup: throws std::invalid_argument for fewer than two points or a non-finite point.
   void install(std::vector<Vec3> path, const GuidanceGains& gains);
   const char* name() const noexcept override { return "path"; }
-  void reset() noexcept override { segment_ = 0; }
+  // The next tick acquires the segment nearest the user (a new window may start behind them).
+  void reset() noexcept override {
+    segment_ = 0;
+    acquired_ = false;
+  }
   GuidanceTick tick(const Vec3& q, const Vec3& v) noexcept override;
   std::size_t segment() const noexcept { return segment_; }
 
@@ -23,6 +27,7 @@ class PathGuidance final : public GuidanceMethod {
   std::vector<Vec3> path_;
   GuidanceGains g_;
   std::size_t segment_ = 0;
+  bool acquired_ = false;
 };
 
 }  // namespace ariadne::guidance

@@ -48,6 +48,7 @@ struct OperatorParams {
   double caution_s = 1.0;      // s of slowing after a collision is seen
   double caution_ratio = 0.5;  // intended speed while cautious, as a share
   double reaction_s = 0.2;     // s from a collision to the person seeing it
+  double onset_s = 0.5;        // s over which the intended speed rises from rest when setting off
   double yield_detour = 2.5;   // grid steps of detour per step accepted along the felt force
   double yield_force = 0.5;    // N of felt force at which that acceptance is full
   // Hand (device units).
@@ -148,7 +149,7 @@ class SimulatedOperator {
   // Trial state.
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
-  double since_collision_ = 1e9, caution_left_ = 0;
+  double since_collision_ = 1e9, caution_left_ = 0, since_start_ = 0;
   bool was_colliding_ = false;
   Vec3 noise_ = Vec3::Zero(), target_ = Vec3::Zero();
 };
