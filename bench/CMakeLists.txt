@@ -4,7 +4,7 @@ target_link_libraries(bench_planner PRIVATE ariadne::planner CLI11::CLI11 ariadn
 add_executable(bench_guidance bench_guidance.cpp)
 target_include_directories(bench_guidance PRIVATE ${PROJECT_SOURCE_DIR}/tests)
 target_compile_definitions(bench_guidance PRIVATE ARIADNE_SCENE_DIR="${PROJECT_SOURCE_DIR}/configs/scenes")
-target_link_libraries(bench_guidance PRIVATE ariadne::planner ariadne_warnings)
+target_link_libraries(bench_guidance PRIVATE ariadne::planner ariadne::haptic ariadne_warnings)
 
 add_executable(bench_link bench_link.cpp)
 target_compile_definitions(bench_link PRIVATE ARIADNE_SCENE_DIR="${PROJECT_SOURCE_DIR}/configs/scenes")

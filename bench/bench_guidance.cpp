@@ -1,12 +1,16 @@
 // Nanoseconds per guidance tick on a shipped scene, for each method, beside an empty tick (the
-// clock's own cost) measured in the same run. Reports median, p99 and worst.
+// clock's own cost) measured in the same run; then a method tick with the clearance it keeps,
+// and the contact tick (the proxy) along the way and with the device pushed aside into the
+// walls. Reports median, p99 and worst.
 //   bench_guidance [SCENE.xml] [--passes N]
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 
+#include "ariadne/guidance/clearance.h"
 #include "ariadne/guidance/safety.h"
+#include "ariadne/haptic/contact.h"
 #include "guidance_fixture.h"
 
 using namespace ariadne;
@@ -69,6 +73,64 @@ int main(int argc, char** argv) {
     const Stats st = run(m);
     std::printf("%-10s %10.0f %10.0f %10.0f %12.1f\n", m->name(), st.median, st.p99, st.worst,
                 st.median / empty.median);
+  }
+  // The renderer's clearance step on top of the channels' tick.
+  CollisionChecker checker(s.scene);
+  const ClearanceField field = guidanceClearance(checker);
+  {
+    std::vector<double> ns;
+    double sink = 0;
+    for (int p = 0; p < passes; ++p) {
+      s.channels.reset();
+      Eigen::Vector3d prev = way.front();
+      for (const auto& q : way) {
+        const Eigen::Vector3d v = (q - prev) * 1000.0;
+        const auto t0 = Clock::now();
+        const auto t = s.channels.tick(q, v);
+        const Eigen::Vector3d f = filter.apply(keepClearance(field, q, t.force, s.gains.k_w, t.aim), 1e-3);
+        const auto t1 = Clock::now();
+        sink += f.x();
+        ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+        prev = q;
+      }
+    }
+    if (sink == 12345.678) std::puts("");
+    const Stats st = summarise(ns);
+    std::printf("%-10s %10.0f %10.0f %10.0f %12.1f\n", "channels+clearance", st.median, st.p99, st.worst,
+                st.median / empty.median);
+  }
+  // The contact tick: the device along the way, then pushed aside by 1.5 robot radii (into a
+  // wall wherever one is that near), with the proxy following.
+  const double radius = checker.robotRadius(s.scene.dim);
+  for (double aside : {0.0, 1.5 * radius}) {
+    haptic::ContactRenderer contact;
+    guidance::WorkspaceMapping unit;
+    unit.dim = s.scene.dim;
+    contact.configure(caps, unit, radius);
+    contact.prepare(checker);
+    std::vector<double> ns;
+    int touching = 0;
+    double sink = 0;
+    for (int p = 0; p < passes; ++p) {
+      contact.reset(&checker, way.front());
+      Eigen::Vector3d prev = way.front();
+      for (const auto& q : way) {
+        const Eigen::Vector3d d = q + Eigen::Vector3d(aside, 0, 0);
+        const Eigen::Vector3d v = (d - prev) * 1000.0;
+        const auto t0 = Clock::now();
+        const Eigen::Vector3d f = contact.update(d, v, 1e-3);
+        const auto t1 = Clock::now();
+        sink += f.x();
+        touching += contact.state() == haptic::ContactState::Touching;
+        ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+        prev = d;
+      }
+    }
+    if (sink == 12345.678) std::puts("");
+    const Stats st = summarise(ns);
+    std::printf("%-10s %10.0f %10.0f %10.0f %12.1f   (%s, touching on %.0f %% of ticks)\n", "contact", st.median,
+                st.p99, st.worst, st.median / empty.median, aside > 0 ? "pushed aside into the walls" : "along the way",
+                100.0 * touching / double(ns.size()));
   }
   return 0;
 }

@@ -119,3 +119,46 @@ TEST(Collision, ProximityAgreesWithClearance) {
     }
   }
 }
+
+// The closed-form tests (sphere, box and upright cylinder robots against rotated boxes and
+// spheres) answer as FCL's distance does: seeded random configurations, each judged collision
+// free exactly when its clearance is positive, except within a hair of touching. A failure
+// prints the shapes, the seed and the configuration. (A cylinder against a tilted box has no
+// closed form here and goes to FCL's GJK, which FCL's own distance contradicts at times: left out.)
+TEST(Collision, ClosedFormOverlapAgreesWithFclDistance) {
+  const char* robots[] = {"<sphere radius='0.03'/>", "<box size='0.06 0.04 0.05'/>",
+                          "<cylinder radius='0.03' length='0.05'/>", "<box size='0.06 0.04 0.05' rpy='0 0 0.4'/>"};
+  const char* obstacles[] = {"<box size='0.2 0.1 0.1' xyz='0.5 0.5 0' rpy='0 0 0.7'/>",
+                             "<box size='0.2 0.1 0.1' xyz='0.5 0.5 0.02' rpy='0.3 0.2 0.7'/>",
+                             "<sphere radius='0.08' xyz='0.5 0.5 0'/>"};
+  for (int dim : {2, 3})
+    for (const char* robot : robots)
+      for (const char* obstacle : obstacles) {
+        if (std::string(robot).find("cylinder") != std::string::npos &&
+            std::string(obstacle).find("0.3 0.2") != std::string::npos)
+          continue;
+        const std::string bounds = dim == 2 ? "<bounds min='0 0' max='1 1' z='0'/>"
+                                            : "<bounds min='0 0 -0.5' max='1 1 0.5'/>";
+        const std::string query = dim == 2 ? "<query init='0.1 0.1' goal='0.9 0.9'/>"
+                                           : "<query init='0.1 0.1 0' goal='0.9 0.9 0'/>";
+        const ariadne::Scene s = ariadne::parseScene("<scene name='p' dim='" + std::to_string(dim) + "'>" + bounds +
+                                                         "<robot name='r'>" + robot + "</robot><obstacle name='o'>" +
+                                                         obstacle + "</obstacle>" + query + "</scene>",
+                                                     "closed_form.xml");
+        ariadne::CollisionChecker checker(s);
+        std::mt19937_64 rng(11);
+        std::uniform_real_distribution<double> u(0.3, 0.7), w(-0.12, 0.12);
+        int hits = 0;
+        for (int k = 0; k < 3000; ++k) {
+          const Eigen::Vector3d q(u(rng), u(rng), dim == 3 ? w(rng) : 0.0);
+          const double c = checker.clearance(q);
+          if (c > 0 && c < 1e-7) continue;  // touching, within FCL's own tolerance
+          const bool hit = checker.inCollision(q);
+          hits += hit;
+          EXPECT_EQ(hit, c <= 0) << robot << " vs " << obstacle << " dim " << dim << " seed 11 sample " << k << " at "
+                                 << q.transpose() << ", clearance " << c;
+          if (hit != (c <= 0)) return;
+        }
+        EXPECT_GT(hits, 100) << robot << " vs " << obstacle;
+      }
+}

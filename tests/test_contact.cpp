@@ -212,35 +212,42 @@ TEST(Contact, SeededRandomMotionsNeverPutTheProxyInAnObstacle) {
   }
 }
 
-// Free space and walls of unrotated boxes against a box robot: no tick allocates (the ladder's
-// grown robots are prepared, FCL's narrow phase is not needed). A narrow-phase hit inside FCL
-// (a cylinder robot touching a wall) still allocates; that is the next step, not claimed here.
-TEST(Contact, TheTickAllocatesNothingAgainstBoxes) {
-  const Scene s = parseScene(
-      "<scene name='c' dim='2'><bounds min='0 0' max='1 1' z='0'/>"
-      "<robot name='r'><box size='0.04 0.04 0.04'/></robot>" +
-          kWall + "<query init='0.1 0.5' goal='0.9 0.5'/></scene>",
-      "boxes.xml");
-  CollisionChecker checker(s);
-  ContactRenderer c;
-  c.configure(DeviceCapabilities{}, unitMapping(), kRadius);
-  c.prepare(checker);
-  c.reset(&checker, {0.3, 0.5, 0});
-  std::mt19937_64 rng(3);
-  std::normal_distribution<double> step(0, 0.003);
-  Vec3 q(0.3, 0.5, 0);
-  int touching = 0;
-  g_allocations = 0;
-  g_counting = true;
-  for (int k = 0; k < 5000; ++k) {
-    q += Vec3(std::abs(step(rng)) * 0.3, step(rng), 0);  // drifting right, into the wall
-    q = q.cwiseMin(Vec3(0.55, 0.9, 0)).cwiseMax(Vec3(0.1, 0.1, 0));
-    c.update(q, Vec3::Zero(), 1e-3);
-    touching += c.state() == ContactState::Touching;
-  }
-  g_counting = false;
-  EXPECT_EQ(g_allocations.load(), 0);
-  EXPECT_GT(touching, 1000) << "the walk never pressed into the wall: the test saw no contact";
+// The tick allocates nothing, in free space and pressing into walls: box, sphere and cylinder
+// robots against unrotated and rotated box walls (the ladder's grown robots are prepared at
+// setup; the checker's exact primitive tests need no FCL narrow phase, which allocates on a hit).
+TEST(Contact, TheTickAllocatesNothingPressingIntoWalls) {
+  const char* robots[] = {"<box size='0.04 0.04 0.04'/>", "<sphere radius='0.02'/>",
+                          "<cylinder radius='0.02' length='0.05'/>"};
+  const char* walls[] = {"<obstacle name='wall'><box size='0.1 1 0.1' xyz='0.55 0.5 0'/></obstacle>",
+                         "<obstacle name='wall'><box size='0.1 1 0.1' xyz='0.55 0.5 0' rpy='0 0 0.3'/></obstacle>"};
+  for (const char* robot : robots)
+    for (const char* wall : walls) {
+      const Scene s = parseScene(std::string("<scene name='c' dim='2'><bounds min='0 0' max='1 1' z='0'/>"
+                                             "<robot name='r'>") +
+                                     robot + "</robot>" + wall + "<query init='0.1 0.5' goal='0.9 0.5'/></scene>",
+                                 "walls.xml");
+      CollisionChecker checker(s);
+      ContactRenderer c;
+      c.configure(DeviceCapabilities{}, unitMapping(), kRadius);
+      c.prepare(checker);
+      c.reset(&checker, {0.3, 0.5, 0});
+      std::mt19937_64 rng(3);
+      std::normal_distribution<double> step(0, 0.003);
+      Vec3 q(0.3, 0.5, 0);
+      int touching = 0;
+      g_allocations = 0;
+      g_counting = true;
+      for (int k = 0; k < 5000; ++k) {
+        q += Vec3(std::abs(step(rng)) * 0.3, step(rng), 0);  // drifting right, into the wall
+        q = q.cwiseMin(Vec3(0.55, 0.9, 0)).cwiseMax(Vec3(0.1, 0.1, 0));
+        c.update(q, Vec3::Zero(), 1e-3);
+        touching += c.state() == ContactState::Touching;
+        (void)checker.inCollision(c.proxy());  // as the loop's own collision count asks
+      }
+      g_counting = false;
+      EXPECT_EQ(g_allocations.load(), 0) << robot << " against " << wall;
+      EXPECT_GT(touching, 1000) << robot << " against " << wall << ": the walk never pressed into the wall";
+    }
 }
 
 TEST(Contact, WhatTheDeviceCannotRenderIsRefusedNamingIt) {

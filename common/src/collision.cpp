@@ -12,11 +12,36 @@
 #include <limits>
 
 #include "ariadne/common/error.h"
+#include "primitive_tests.h"
 
 namespace ariadne {
 namespace {
 
 using Geometry = std::shared_ptr<fcl::CollisionGeometryd>;  // FCL's own ownership model
+
+// A primitive's closed-form description (kind None for meshes), grown by `grow` (and by grow_z
+// along its local z), at pose `pose`.
+primitive::Solid solidOf(const Shape& s, const Eigen::Isometry3d& pose, double grow = 0, double grow_z = 0) {
+  primitive::Solid p;
+  p.pose = pose;
+  switch (s.kind) {
+    case Shape::Kind::Box:
+      p.kind = primitive::Kind::Box;
+      p.half = Eigen::Vector3d(s.size.x() / 2 + grow, s.size.y() / 2 + grow, s.size.z() / 2 + grow_z);
+      break;
+    case Shape::Kind::Sphere:
+      p.kind = primitive::Kind::Sphere;
+      p.r = s.radius + grow;
+      break;
+    case Shape::Kind::Cylinder:
+      p.kind = primitive::Kind::Cylinder;
+      p.r = s.radius + grow;
+      p.half_length = s.length / 2 + grow_z;
+      break;
+    case Shape::Kind::Mesh: break;
+  }
+  return p;
+}
 
 Geometry makeGeometry(const Shape& s) {
   switch (s.kind) {
@@ -52,6 +77,7 @@ struct CollisionChecker::Impl {
     Eigen::Isometry3d local;  // shape pose in its body
     Eigen::AlignedBox3d box;  // robot parts: box at q = 0; obstacles: world box
     bool aligned = false;     // an unrotated box: its bounding box is the shape itself
+    primitive::Solid solid;   // the same shape in closed form, placed as `object` is
   };
   std::vector<Part> robot;
   // Spheres inscribed in the robot's primitive parts: separating the robot needs separating
@@ -118,6 +144,7 @@ struct CollisionChecker::Impl {
       T.translation() += q;
       p.object->setTransform(T);
       p.object->computeAABB();
+      p.solid.pose = T;
     }
   }
 
@@ -137,6 +164,7 @@ struct CollisionChecker::Impl {
         g = std::make_shared<fcl::Cylinderd>(s.radius + radius, s.length + 2 * grow_z);
       Part p{g ? std::make_unique<fcl::CollisionObjectd>(g) : nullptr, s.pose, {}};
       p.aligned = s.kind == Shape::Kind::Box && s.pose.linear().isIdentity(1e-12);
+      if (g) p.solid = solidOf(s, s.pose, radius, grow_z);
       parts.push_back(std::move(p));
     }
     grown.emplace_back(radius, std::move(parts));
@@ -168,6 +196,15 @@ bool pairCollides(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, fcl::Colli
   }();
   res.clear();
   return fcl::collide(a, b, req, res) > 0;
+}
+
+// Closed form where the pair has one (primitive_tests.h), FCL's narrow phase otherwise: FCL
+// allocates on a hit, the closed forms never do.
+template <class Part>
+bool partsCollide(Part& a, Part& b, fcl::CollisionResultd& res) {
+  bool handled = false;
+  const bool hit = primitive::overlap(a.solid, b.solid, handled);
+  return handled ? hit : pairCollides(a.object.get(), b.object.get(), res);
 }
 
 bool exactWithSphere(const fcl::CollisionObjectd* o) {
@@ -202,6 +239,7 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
   for (const auto& s : scene_.robot.shapes) {
     impl_->robot.push_back(robotPart(makeGeometry(s), s.pose));
     impl_->robot.back().aligned = unrotatedBox(s, s.pose);
+    impl_->robot.back().solid = solidOf(s, s.pose);
     double r = 0;
     if (s.kind == Shape::Kind::Sphere) r = s.radius;
     if (s.kind == Shape::Kind::Box) r = 0.5 * s.size.minCoeff();
@@ -213,6 +251,7 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
     for (const auto& s : body.shapes) {
       Impl::Part p{std::make_unique<fcl::CollisionObjectd>(makeGeometry(s)), s.pose, {}};
       p.aligned = unrotatedBox(s, body.pose * s.pose);
+      p.solid = solidOf(s, body.pose * s.pose);
       p.object->setTransform(body.pose * s.pose);
       p.object->computeAABB();
       p.box = Impl::boxOf(*p.object);
@@ -255,7 +294,7 @@ bool CollisionChecker::inCollision(const Eigen::Vector3d& qIn) {
           }
           const auto& o = impl_->obstacles[k];
           // Two unrotated boxes whose bounding boxes touch do collide: no narrow phase needed.
-          return (r.aligned && o.aligned) || pairCollides(r.object.get(), o.object.get(), impl_->result);
+          return (r.aligned && o.aligned) || partsCollide(r, impl_->obstacles[k], impl_->result);
         }))
       return true;
   }
@@ -297,12 +336,13 @@ CollisionChecker::Proximity CollisionChecker::proximity(const Eigen::Vector3d& q
       const auto& part = impl_->obstacles[k];
       auto* o = part.object.get();
       const bool boxes = r.aligned && part.aligned;  // unrotated boxes: their bounding boxes decide
-      if (overlapping && (boxes || pairCollides(r.object.get(), o, impl_->result))) return colliding = true;
+      if (overlapping && (boxes || partsCollide(r, impl_->obstacles[k], impl_->result))) return colliding = true;
       // Once one pair is nearer than radius, only a collision can still change the answer.
       if (!near) {
         if (boxes && g.object) near = g.object->getAABB().overlap(o->getAABB());
         else
-          near = g.object ? pairCollides(g.object.get(), o, impl_->result) : pairDistance(r.object.get(), o) < radius;
+          near = g.object ? partsCollide(g, impl_->obstacles[k], impl_->result)
+                          : pairDistance(r.object.get(), o) < radius;
       }
       return false;
     });
@@ -368,6 +408,7 @@ void CollisionChecker::setObstaclePose(size_t i, const Eigen::Isometry3d& pose) 
     auto& p = impl_->obstacles[k];
     p.object->setTransform(pose * p.local);
     p.object->computeAABB();
+    p.solid.pose = pose * p.local;
     p.box = Impl::boxOf(*p.object);
     p.aligned = p.object->getNodeType() == fcl::GEOM_BOX && (pose * p.local).linear().isIdentity(1e-12);
     impl_->packBox(k);
