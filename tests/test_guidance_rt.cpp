@@ -193,7 +193,8 @@ TEST_P(GuidedShippedScene, ProbeNearTheWallsNeverFeelsAPushIntoThem) {
             worst_at = int(i);
           }
           EXPECT_GE(cosine, -0.15) << c.method->name() << " on " << GetParam() << " pushes into the wall at "
-                                   << p.transpose() << " (clearance " << cl << ", force " << f.transpose() << ", away " << away.transpose() << ")";
+                                   << p.transpose() << " (clearance " << cl << ", force " << f.transpose() << ", away "
+                                   << away.transpose() << ")";
         }
     }
     EXPECT_GT(judged, 20) << c.method->name() << " on " << GetParam() << ": too few probes near a wall";

@@ -34,8 +34,7 @@ TEST_P(GuidedSplit, EveryGuidedMethodReachesTheGoalWithoutACollision) {
     ASSERT_EQ(clients[k]->wait(150), 0) << clients[k]->output();
     const auto j = readJson(reportPath(tag + methods[k]));
     EXPECT_TRUE(j["completed"].get<bool>()) << methods[k] << " on " << tag << " over " << transport() << j.dump(2);
-    EXPECT_EQ(j["collisions"].get<int>(), 0)
-        << methods[k] << " on " << tag << " over " << transport() << j.dump(2);
+    EXPECT_EQ(j["collisions"].get<int>(), 0) << methods[k] << " on " << tag << " over " << transport() << j.dump(2);
     EXPECT_TRUE(j["contact"].get<bool>());
     EXPECT_EQ(j["method"], methods[k]);
   }

@@ -75,7 +75,9 @@ TEST_P(SplitSystem, SessionsAtOnceEachWithItsOwnMethod) {
   for (const auto& m : methods) {
     const std::string report = reportPath(m);
     clients.push_back(std::make_unique<test::Process>(
-        clientArgs(s, {"--method", m, "--until-goal", "--seconds", "60", "--json", report}),
+        // Method none without contact: no guidance, no walls, so no force at all.
+        clientArgs(s, {"--method", m, "--until-goal", "--seconds", "60", "--json", report, "--contact",
+                       m == "none" ? "off" : "on"}),
         (test::tempDir() / ("client-" + transport() + "-three-" + m + ".log")).string()));
   }
   for (std::size_t k = 0; k < methods.size(); ++k) {

@@ -114,13 +114,16 @@ double exitDepth(CollisionChecker& checker, const Vec3& q, const std::vector<Vec
   double best = limit;
   for (const Vec3& d : dirs) {
     // March until free (or beyond the best so far), then bisect the last step.
+    // The last probe is at the best so far itself: a step past it could skip an exit just short of it.
     double inside = 0, outside = -1;
-    for (double t = step; t < best; t += step) {
-      if (!checker.inCollision(q + t * d)) {
-        outside = t;
+    for (double t = step;; t += step) {
+      const double at = std::min(t, best);
+      if (!checker.inCollision(q + at * d)) {
+        outside = at;
         break;
       }
-      inside = t;
+      inside = at;
+      if (at >= best) break;
     }
     if (outside < 0) continue;
     while (outside - inside > tolerance) {
