@@ -132,8 +132,11 @@ if [ $# -gt 0 ]; then
   done
   ctest --output-on-failure --output-log "$RUN_TMP/ctest.log" -j"$(nproc)" "${exclude[@]}" "$@" || rc=$?
 else
+  # The seeded zero-collision trials and the near-wall probes are behaviour, seconds long and
+  # ten times that under a sanitizer; the code they run is the code the other unit tests run.
   ctest --output-on-failure --output-log "$RUN_TMP/ctest-unit.log" -j"$(nproc)" \
-    -LE "soak|fuzz-long|bench|guided|system|faults|view" || rc=$?
+    -LE "soak|fuzz-long|bench|guided|system|faults|view" \
+    -E "${SANITIZE_SKIP:-ProbeNearTheWallsNeverFeelsAPushIntoThem|GuidedMethodsNeverCollide}" || rc=$?
   # A process test that fails on timing gets one more try (SANITIZE_PROCESS_TRIES); a sanitizer
   # report cannot hide behind a retry: every attempt's output (the log below) and every child's
   # log stay under $RUN_TMP, which the safety net scans.
