@@ -6,6 +6,7 @@ add_library(ariadne_haptic
   src/hand.cpp
   src/loop.cpp
   src/operator.cpp
+  src/operator_view.cpp
 )
 add_library(ariadne::haptic ALIAS ariadne_haptic)
 target_include_directories(ariadne_haptic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
