@@ -225,11 +225,11 @@ TEST(PortalPath, CrossesEachDoorwayInItsMiddleAndStaysInTheChannel) {
   // the small faces.
   for (int k = 0; k + 1 < p.count; ++k)
     for (int s = 0; s <= 50; ++s) {
-      const Vec3 q = p.points[std::size_t(k)] + (p.points[std::size_t(k + 1)] - p.points[std::size_t(k)]) * (s / 50.0);
+      const Vec3 q = p.points[std::size_t(k)] + (p.points[std::size_t(k) + 1] - p.points[std::size_t(k)]) * (s / 50.0);
       EXPECT_TRUE(inside(a, q) || inside(b, q) || inside(c, q)) << "piece " << k << " at " << q.transpose();
     }
   double len = 0;
-  for (int k = 0; k + 1 < p.count; ++k) len += (p.points[std::size_t(k + 1)] - p.points[std::size_t(k)]).norm();
+  for (int k = 0; k + 1 < p.count; ++k) len += (p.points[std::size_t(k) + 1] - p.points[std::size_t(k)]).norm();
   EXPECT_LT(len, 0.1 + 0.05 + 0.1 + 0.075 + 0.075);  // shorter than stepping up and down again
 }
 
@@ -246,7 +246,7 @@ TEST(PortalPath, PulledTautWhereTheFacesAllowAndNotWhereTheyDoNot) {
   for (int k = 0; k + 1 < turn.count; ++k)
     for (int s = 0; s <= 50; ++s) {
       const Vec3 q = turn.points[std::size_t(k)] +
-                     (turn.points[std::size_t(k + 1)] - turn.points[std::size_t(k)]) * (s / 50.0);
+                     (turn.points[std::size_t(k) + 1] - turn.points[std::size_t(k)]) * (s / 50.0);
       EXPECT_TRUE(inside(a, q) || inside(b, q) || inside(e, q)) << "piece " << k << " at " << q.transpose();
     }
 }

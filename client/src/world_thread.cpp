@@ -75,8 +75,10 @@ void WorldThread::body() {
       worlds_.back().op = std::make_unique<haptic::SimulatedOperator>(s, mapping_, op_);
       worlds_.back().checker = std::make_unique<CollisionChecker>(s);
       if (contact_) contact_->prepare(*worlds_.back().checker);
-      worlds_.back().clearance = wall_reach_ > 0 ? guidance::guidanceClearance(*worlds_.back().checker, wall_reach_)
-                                                 : guidance::ClearanceField{};
+      worlds_.back().clearance = wall_reach_ > 0
+                                     ? guidance::guidanceClearance(*worlds_.back().checker, wall_reach_,
+                                                                   guidance::kMinWallReachFelt * mapping_.scale)
+                                     : guidance::ClearanceField{};
       worlds_.publish();
       ++built_;
     } catch (const std::exception& ex) {

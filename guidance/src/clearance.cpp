@@ -92,7 +92,7 @@ double ClearanceField::at(const Vec3& qIn, Vec3* gradient) const noexcept {
   return c;
 }
 
-ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii) {
+ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii, double min_reach) {
   const Scene& s = checker.scene();
   const double radius = checker.robotRadius(s.dim);
   // Half the planner's finest cell at most, so that a passage the planner finds has samples
@@ -100,8 +100,9 @@ ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii) 
   double finest = std::numeric_limits<double>::infinity();
   for (int a = 0; a < s.dim; ++a)
     finest = std::min(finest, (s.hi[a] - s.lo[a]) / std::ldexp(1.0, std::clamp(s.planner.max_depth, 0, 30)));
+  const double reach = std::max(reach_radii * radius, min_reach);
   ClearanceField f;
-  f.build(checker, reach_radii * radius, 0.5 * std::min({radius, reach_radii * radius, finest}));
+  f.build(checker, reach, 0.5 * std::min({radius, reach, finest}));
   return f;
 }
 
