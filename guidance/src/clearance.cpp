@@ -35,30 +35,20 @@ void ClearanceField::build(CollisionChecker& checker, double reach, double step,
     for (int a = 0; a < dim_; ++a) q[a] = std::min(hi_[a], lo_[a] + c[a] * step_);
     return q;
   };
-  // A coarse pass first: clearance is 1-Lipschitz, so a sample at least reach + the coarse
-  // spacing clear certifies every fine sample within that spacing of it as beyond reach.
-  constexpr int kCoarse = 4;
-  const double coarseDiag = kCoarse * step_ * std::sqrt(double(dim_));
-  const int nz = n_[2];
-  for (int z = 0; z < nz; z += (dim_ == 3 ? kCoarse : 1))
-    for (int y = 0; y < n_[1]; y += kCoarse)
-      for (int x = 0; x < n_[0]; x += kCoarse) values_[index(x, y, z)] = float(checker.clearance(point(x, y, z)));
-  auto coarseClear = [&](int x, int y, int z) {
-    const int cx = x / kCoarse * kCoarse, cy = y / kCoarse * kCoarse, cz = dim_ == 3 ? z / kCoarse * kCoarse : z;
-    const float v = values_[index(cx, cy, cz)];
-    return double(v) - coarseDiag >= 2 * reach_ ? double(v) - coarseDiag : -1.0;
-  };
-  for (int z = 0; z < nz; ++z)
+  // Only clearances up to the reach plus two grid diagonals matter (the removal ends one
+  // diagonal beyond the reach; the second keeps the interpolation there exact): the cheap
+  // certificate query settles the rest, a sample in an obstacle is 0 (no direction out of it is
+  // needed), and only the band near a surface asks for an exact distance.
+  const double cap = reach_ + 2 * slack();
+  for (int z = 0; z < n_[2]; ++z)
     for (int y = 0; y < n_[1]; ++y)
       for (int x = 0; x < n_[0]; ++x) {
-        const bool coarse = x % kCoarse == 0 && y % kCoarse == 0 && (dim_ == 2 || z % kCoarse == 0);
-        if (coarse) continue;
-        const double bound = coarseClear(x, y, z);
-        values_[index(x, y, z)] = bound >= 0 ? float(bound) : float(checker.clearance(point(x, y, z)));
+        const Vec3 q = point(x, y, z);
+        const auto near = checker.proximity(q, cap);
+        values_[index(x, y, z)] = near == CollisionChecker::Proximity::Clear       ? float(cap)
+                                  : near == CollisionChecker::Proximity::Colliding ? 0.f
+                                                                                   : float(checker.clearance(q));
       }
-  // A coarse sample beyond reach may sit next to exact ones below it: keep it (it is exact).
-  for (float& v : values_)
-    if (!std::isfinite(v)) v = std::numeric_limits<float>::max();
 }
 
 // Real-time safe.

@@ -117,7 +117,7 @@ SimulatedOperator::SimulatedOperator(const Scene& scene, const WorkspaceMapping&
                       (scene.hi[a] - scene.lo[a]) / std::ldexp(1.0, std::clamp(scene.planner.max_depth, 0, 30)));
   const int per_axis = std::clamp(int(std::ceil(h / finest - 1e-9)), 1, dim_ == 2 ? 16 : 6);
   lookAtCells(scene, checker, per_axis, h);
-  findWays(checker, std::min(finest, h) / 8);
+  findWays(checker, std::min(finest, h) / 4);
   spreadClearances();
   measureWidths();
   const std::vector<double> toGoal = distancesToGoal(scene, checker, p_.margin * radius, h);

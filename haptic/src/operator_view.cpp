@@ -62,14 +62,16 @@ double SimulatedOperator::layOutGrid(const Scene& scene) {
   return h;
 }
 
-// Each grid cell's point: its centre when nothing is within half its diagonal, else the freest
-// of per_axis^dim samples spread over it (none free: the cell is blocked, clearance -1).
+// Each grid cell's point: its centre when nothing is within half its diagonal, else the free one
+// of per_axis^dim samples spread over it that lies farthest from the colliding ones (none free:
+// the cell is blocked, clearance -1).
 void SimulatedOperator::lookAtCells(const Scene& scene, CollisionChecker& checker, int per_axis, double h) {
   const double halfDiagonal = 0.5 * h * std::sqrt(double(dim_)) * 1.0001;
   rep_.assign(std::size_t(nodeCount()), Vec3::Zero());
   clr_.assign(std::size_t(nodeCount()), -1.f);
   open_.assign(std::size_t(nodeCount()), 0);
   const int nz = dim_ == 3 ? per_axis : 1;
+  std::vector<std::pair<Vec3, bool>> samples;
   for (std::int32_t i = 0; i < nodeCount(); ++i) {
     const Vec3 c = nodePoint(i);
     rep_[std::size_t(i)] = c;
@@ -78,39 +80,45 @@ void SimulatedOperator::lookAtCells(const Scene& scene, CollisionChecker& checke
       open_[std::size_t(i)] = 1;
       continue;
     }
-    double best = 0;
+    // The samples are checked for collision only (cheap); the cell is seen at the free one
+    // farthest from every colliding one (the middle of a passage through it), and one exact
+    // distance is asked there.
+    samples.clear();
     for (int sz = 0; sz < nz; ++sz)
       for (int sy = 0; sy < per_axis; ++sy)
         for (int sx = 0; sx < per_axis; ++sx) {
           Vec3 q = c;
-          const int s[3] = {sx, sy, sz};
-          for (int a = 0; a < dim_; ++a) q[a] += ((s[a] + 0.5) / per_axis - 0.5) * cell_size_[a];
+          const int sidx[3] = {sx, sy, sz};
+          for (int a = 0; a < dim_; ++a) q[a] += ((sidx[a] + 0.5) / per_axis - 0.5) * cell_size_[a];
           if (per_axis == 1) q = c;
-          if (!scene.inBounds(q)) continue;
-          const double d = checker.clearance(q);
-          if (d > best) {
-            best = d;
-            rep_[std::size_t(i)] = q;
-          }
+          samples.push_back({q, scene.inBounds(q) && !checker.inCollision(q)});
         }
-    if (best > 0) clr_[std::size_t(i)] = float(best);
+    double best = -1;
+    for (const auto& [q, free] : samples) {
+      if (!free) continue;
+      double nearest = std::numeric_limits<double>::infinity();
+      for (const auto& [o, other] : samples)
+        if (!other) nearest = std::min(nearest, (o - q).squaredNorm());
+      if (nearest > best) {
+        best = nearest;
+        rep_[std::size_t(i)] = q;
+      }
+    }
+    if (best >= 0) {
+      const double d = checker.clearance(rep_[std::size_t(i)]);
+      if (d > 0) clr_[std::size_t(i)] = float(d);
+    }
   }
 }
 
-// Whether the robot can move straight from a to b: conservative advancement over certified
-// clearances, never a step below `step` (the resolution the person sees at).
+// Whether the robot can move straight from a to b: collision checks every `step` along it (the
+// resolution the person sees at; the callers certify what two clearance balls hold first).
 bool SimulatedOperator::segmentFree(CollisionChecker& checker, const Vec3& a, const Vec3& b, double step) {
   const double len = (b - a).norm();
-  if (!(len > 0)) return checker.clearance(a) > 0;
-  double t = 0;
-  for (int guard = 0; guard < 100000; ++guard) {
-    const Vec3 q = a + (b - a) * std::min(t, len) / len;
-    const double d = checker.clearance(q);
-    if (!(d > 0)) return false;
-    if (t >= len) return true;
-    t += std::max(d, step);
-  }
-  return false;
+  const int n = std::max(1, int(std::ceil(len / step)));
+  for (int k = 0; k <= n; ++k)
+    if (checker.inCollision(a + (b - a) * (double(k) / n))) return false;
+  return true;
 }
 
 // Per node, the neighbours it can move to in a straight line.
@@ -128,8 +136,10 @@ void SimulatedOperator::findWays(CollisionChecker& checker, double step) {
         if (ways_[std::size_t(j)] >> back & 1u) ways_[std::size_t(i)] |= 1u << o;
         continue;
       }
-      // Two open cells' centres see each other: each half of the step lies in its own cell's ball.
-      const bool free = (open_[std::size_t(i)] && open_[std::size_t(j)]) ||
+      // Two clearance balls that together span the step hold it (an open cell's is half its
+      // diagonal); only the rest ask the checker.
+      const double len = (rep_[std::size_t(i)] - rep_[std::size_t(j)]).norm();
+      const bool free = double(clr_[std::size_t(i)]) + double(clr_[std::size_t(j)]) >= len ||
                         segmentFree(checker, rep_[std::size_t(i)], rep_[std::size_t(j)], step);
       if (free) ways_[std::size_t(i)] |= 1u << o;
     }
