@@ -2,6 +2,9 @@
 
 #include <pthread.h>
 #include <sched.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
 #include <spdlog/spdlog.h>
 
 namespace ariadne::client {
@@ -58,6 +61,9 @@ void WorldThread::follow(const Vec3& goal, const std::vector<wire::MovedObstacle
 void WorldThread::body() {
   sched_param normal{};  // created by the SCHED_FIFO loop thread: not real-time itself
   pthread_setschedparam(pthread_self(), SCHED_OTHER, &normal);
+  // Below the network thread too: a re-plan (hundreds of milliseconds in 3-D) must never keep
+  // datagrams waiting on a busy machine. Best effort: a refusal leaves it at the default.
+  (void)setpriority(PRIO_PROCESS, pid_t(syscall(SYS_gettid)), 10);
   for (;;) {
     Request r;
     {

@@ -92,7 +92,8 @@ ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii, 
     finest = std::min(finest, (s.hi[a] - s.lo[a]) / std::ldexp(1.0, std::clamp(s.planner.max_depth, 0, 30)));
   const double reach = std::max(reach_radii * radius, min_reach);
   ClearanceField f;
-  f.build(checker, reach, 0.5 * std::min({radius, reach, finest}));
+  f.build(checker, reach, 0.5 * std::min({radius, reach, finest}),
+          s.dim == 3 ? std::size_t(1) << 18 : std::size_t(1) << 20);
   return f;
 }
 

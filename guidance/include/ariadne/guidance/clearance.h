@@ -19,7 +19,7 @@ class ClearanceField {
   // the scene's bounds on a grid no coarser than `step` (coarser only to stay within max_nodes),
   // exactly where it is below `reach` plus two grid diagonals, as that bound where it is more, and as 0 inside
   // an obstacle. Throws std::invalid_argument for a step or reach that is not positive and finite.
-  void build(CollisionChecker& checker, double reach, double step, std::size_t max_nodes = std::size_t(1) << 18);
+  void build(CollisionChecker& checker, double reach, double step, std::size_t max_nodes = std::size_t(1) << 20);
 
   bool empty() const noexcept { return values_.empty(); }
   double reach() const noexcept { return reach_; }
