@@ -41,7 +41,12 @@ inline std::string keyFile() {
   std::string hex;
   std::size_t h = std::hash<std::string>{}(testName());
   for (int k = 0; k < 64; ++k) hex += "0123456789abcdef"[((h >> (4 * (k % 16))) & 15) ^ std::size_t(k / 16)];
-  return writeFile(testName() + ".key", hex + "\n");
+  // Written beside and renamed into place: a client started a moment ago may be reading it, and
+  // must never see it truncated (three clients started in a row did, and refused the key).
+  const std::string tmp = writeFile(testName() + ".key.tmp", hex + "\n");
+  const std::string path = (tempDir() / (testName() + ".key")).string();
+  std::filesystem::rename(tmp, path);
+  return path;
 }
 
 inline std::string sceneName(const std::string& file) { return file.substr(0, file.rfind('.')); }

@@ -60,9 +60,9 @@ TEST(Experiment, UnguidedOperatorCollidesSometimesAndFeelsNoForce) {
   EXPECT_GT(collisions, 0);
 }
 
-// With contact on (the default) the unguided person meets the walls and feels only them: the
-// proxy never enters an obstacle, and every touch is a collision the table counts.
-TEST(Experiment, UnguidedOperatorWithContactFeelsTheWallsAndStaysOutOfThem) {
+// With contact on (the default) the unguided person meets the walls and feels only them: a force
+// is felt in exactly the trials that touch a wall, never beyond the device's limit.
+TEST(Experiment, UnguidedOperatorWithContactTouchesTheWallsAndFeelsOnlyThem) {
   int collisions = 0;
   for (int k = 0; k < 5; ++k) {
     const TrialResult r = maze().run(Method::None, k);

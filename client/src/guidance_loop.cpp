@@ -24,8 +24,7 @@ GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const gu
   h_.worlds.back().op = std::make_unique<haptic::SimulatedOperator>(scene, mapping, cfg.op);
   h_.worlds.back().checker = std::make_unique<CollisionChecker>(scene);
   if (cfg.wall_reach > 0)
-    h_.worlds.back().clearance = guidance::guidanceClearance(*h_.worlds.back().checker, cfg.wall_reach,
-                                                             guidance::kMinWallReachFelt * mapping.scale);
+    h_.worlds.back().clearance = guidance::guidanceClearance(*h_.worlds.back().checker, cfg.wall_reach, mapping);
   h_.worlds.publish();
   h_.worlds.update();
   op_ = h_.worlds.front().op.get();

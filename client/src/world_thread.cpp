@@ -82,8 +82,7 @@ void WorldThread::body() {
       worlds_.back().checker = std::make_unique<CollisionChecker>(s);
       if (contact_) contact_->prepare(*worlds_.back().checker);
       worlds_.back().clearance = wall_reach_ > 0
-                                     ? guidance::guidanceClearance(*worlds_.back().checker, wall_reach_,
-                                                                   guidance::kMinWallReachFelt * mapping_.scale)
+                                     ? guidance::guidanceClearance(*worlds_.back().checker, wall_reach_, mapping_)
                                      : guidance::ClearanceField{};
       worlds_.publish();
       ++built_;

@@ -5,6 +5,7 @@
 #include <tinyxml2.h>
 
 #include <charconv>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -165,6 +166,10 @@ bool Scene::inBounds(const Eigen::Vector3d& q) const {
   for (int a = 0; a < dim; ++a)
     if (!(q[a] >= lo[a] && q[a] <= hi[a])) return false;
   return true;
+}
+
+double Scene::finestCell() const {
+  return (hi - lo).head(dim).minCoeff() / std::ldexp(1.0, std::clamp(planner.max_depth, 0, 30));
 }
 
 int maxSupportedDepth(int dim) { return dim == 2 ? 12 : 8; }  // 2^(d*depth) <= 2^24 leaves

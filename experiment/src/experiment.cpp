@@ -178,8 +178,7 @@ Experiment::Experiment(const Scene& scene, const ExperimentConfig& cfg, const st
   if (cfg_.time_limit_s == 0) cfg_.time_limit_s = std::max(60.0, 3 * operator_->routeTime());
   checker_ = std::make_unique<CollisionChecker>(scene_);
   exit_dirs_ = exitDirections(scene_.dim);
-  if (cfg_.wall_reach > 0)
-    clearance_ = guidance::guidanceClearance(*checker_, cfg_.wall_reach, guidance::kMinWallReachFelt * mapping_.scale);
+  if (cfg_.wall_reach > 0) clearance_ = guidance::guidanceClearance(*checker_, cfg_.wall_reach, mapping_);
 }
 
 Experiment::~Experiment() = default;

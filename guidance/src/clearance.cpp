@@ -87,14 +87,16 @@ ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii, 
   const double radius = checker.robotRadius(s.dim);
   // Half the planner's finest cell at most, so that a passage the planner finds has samples
   // inside it and its walls' directions are told apart.
-  double finest = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < s.dim; ++a)
-    finest = std::min(finest, (s.hi[a] - s.lo[a]) / std::ldexp(1.0, std::clamp(s.planner.max_depth, 0, 30)));
+  const double finest = s.finestCell();
   const double reach = std::max(reach_radii * radius, min_reach);
   ClearanceField f;
   f.build(checker, reach, 0.5 * std::min({radius, reach, finest}),
           s.dim == 3 ? std::size_t(1) << 18 : std::size_t(1) << 20);
   return f;
+}
+
+ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii, const WorkspaceMapping& mapping) {
+  return guidanceClearance(checker, reach_radii, kMinWallReachFelt * mapping.scale);
 }
 
 // Real-time safe.

@@ -123,11 +123,13 @@ GuidanceTick BallGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
   const std::size_t last = centre_.size() - 1;
   if (!acquired_) {  // the nearest ball, the later on a tie
     double best = INFINITY;
-    for (std::size_t j = 0; j <= last; ++j)
-      if ((centre_[j] - q).squaredNorm() <= best) {
-        best = (centre_[j] - q).squaredNorm();
+    for (std::size_t j = 0; j <= last; ++j) {
+      const double d = (centre_[j] - q).squaredNorm();
+      if (d <= best) {
+        best = d;
         current_ = j;
       }
+    }
     acquired_ = true;
   }
   // Step 3: entering B_home of a later cell makes it current (a look-ahead of a few cells lets a

@@ -111,10 +111,7 @@ SimulatedOperator::SimulatedOperator(const Scene& scene, const WorkspaceMapping&
   const double h = layOutGrid(scene);
   // The person looks at least as closely as the planner's finest cells: a passage the planner
   // finds passable holds a free cell of that size, so a sample lattice that fine meets it.
-  double finest = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < dim_; ++a)
-    finest = std::min(finest,
-                      (scene.hi[a] - scene.lo[a]) / std::ldexp(1.0, std::clamp(scene.planner.max_depth, 0, 30)));
+  const double finest = scene.finestCell();
   const int per_axis = std::clamp(int(std::ceil(h / finest - 1e-9)), 1, dim_ == 2 ? 16 : 6);
   lookAtCells(scene, checker, per_axis, h);
   findWays(checker, std::min(finest, h) / 4);

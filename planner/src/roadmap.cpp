@@ -56,8 +56,7 @@ RoadmapPlanner::RoadmapPlanner(const Scene& scene, RoadmapKind kind, double reso
   });
   const double extent = I.space->getMaximumExtent();
   if (resolution <= 0) {
-    double finest = (scene.hi - scene.lo).head(scene.dim).minCoeff() / std::ldexp(1.0, scene.planner.max_depth);
-    resolution = 0.5 * finest;
+    resolution = 0.5 * scene.finestCell();
   }
   I.setup->getSpaceInformation()->setStateValidityCheckingResolution(resolution / extent);
   if (kind == RoadmapKind::Prm) I.setup->setPlanner(std::make_shared<og::PRM>(I.setup->getSpaceInformation()));

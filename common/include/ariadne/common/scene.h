@@ -57,6 +57,8 @@ struct Scene {
 
   // True when q lies inside the C-space bounds (closed box, axes < dim only).
   bool inBounds(const Eigen::Vector3d& q) const;
+  // Side of the planner's deepest cells along the shortest axis: the finest passage it resolves.
+  double finestCell() const;
 };
 
 // Parses a scene file. Throws InputError naming the file, the line and the problem.

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "ariadne/common/collision.h"
+#include "ariadne/guidance/mapping.h"
 #include "ariadne/guidance/method.h"
 
 namespace ariadne::guidance {
@@ -46,12 +47,14 @@ class ClearanceField {
 
 // The field guidance keeps: reach = `reach_radii` robot radii (0.5 by default: a robot radius
 // would close the mouths of passages narrower than two), but at least `min_reach` scene metres
-// (the client and the experiment ask for kMinWallReachFelt at the device: a cushion thinner than
+// (the client and the experiment ask for kMinWallReachFelt at the device, the overload below: a cushion thinner than
 // the hand's tremor is not felt before the wall), sampled at half the smallest of the reach, the
 // robot radius and the planner's finest cell. Setup: allocates, throws std::invalid_argument for
 // reach ≤ 0.
 ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii = 0.5, double min_reach = 0);
 constexpr double kMinWallReachFelt = 0.001;  // device metres
+// The same with min_reach = kMinWallReachFelt at the device through `mapping`.
+ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii, const WorkspaceMapping& mapping);
 
 // The guiding force kept off the walls: within the field's reach of an obstacle, the part of f
 // that pushes towards it is removed (unless two obstacles are equally near, as in a passage
