@@ -5,8 +5,10 @@ add_library(ariadne_common
   src/cell.cpp
   src/collision.cpp
   src/histogram.cpp
+  src/input_file.cpp
   src/mesh_io.cpp
   src/scene.cpp
+  src/yaml_numbers.cpp
 )
 add_library(ariadne::common ALIAS ariadne_common)
 target_include_directories(ariadne_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -13,7 +13,7 @@ SECS=${1:-5}
 bash scripts/build.sh >/dev/null
 out=build/capacity
 rm -rf "$out" && mkdir -p "$out"
-openssl rand -hex 32 > "$out/key"
+(umask 077 && openssl rand -hex 32 > "$out/key")
 export CYCLONEDDS_URI="file://$PWD/configs/dds/loopback.xml"
 trap 'kill $(jobs -p) 2>/dev/null || true' EXIT
 

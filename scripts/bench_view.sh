@@ -19,7 +19,7 @@ cleanup() {
   rm -rf "$out"
 }
 trap cleanup EXIT
-openssl rand -hex 32 >"$out/key"
+(umask 077 && openssl rand -hex 32 >"$out/key")
 build/bin/ariadne-server --scene configs/scenes/maze2d.xml --listen 127.0.0.1:0 --key-file "$out/key" \
   >"$out/server.log" 2>&1 &
 pids+=($!)

@@ -13,7 +13,9 @@ SCENE=${1:-configs/scenes/maze2d.xml}
 TRIALS=${2:-20}
 name=$(basename "$SCENE" .xml)
 mkdir -p build
-[ -s build/demo.key ] || openssl rand -hex 32 > build/demo.key
+# Mode 0600: the tools refuse a key that group or others can read (as ssh does).
+[ -s build/demo.key ] || (umask 077 && openssl rand -hex 32 > build/demo.key)
+chmod 600 build/demo.key  # one made before that rule
 
 echo "== the split system: server and simulated client over loopback =="
 build/bin/ariadne-server --scene "$SCENE" --listen 127.0.0.1:0 --key-file build/demo.key > build/demo-server.log 2>&1 &

@@ -18,7 +18,7 @@ PACKAGES=(
   libboost-dev             # Boost.Asio: the UDP transport
   libyaml-cpp-dev          # runtime configuration files
   cyclonedds-dev cyclonedds-tools  # the DDS transport; idlc generates its type, ddsperf is its benchmark peer
-  openssl                  # `openssl rand -hex 32 > key` makes a session key (scripts/demo.sh)
+  openssl                  # `(umask 077; openssl rand -hex 32 > key)` makes a session key (scripts/demo.sh)
   libssl-dev               # HMAC-SHA256 and random nonces (OpenSSL), never hand-rolled crypto
   rt-tests                 # cyclictest: the OS's timing floor beside the 1 kHz loop (scripts/bench_loop.sh)
   python3                  # small result parsers in scripts/

@@ -16,7 +16,7 @@ GROWTH_KB=${SOAK_GROWTH_KB:-2048}  # resident growth allowed after the warm-up, 
 BIN=$BUILD/bin
 out=$BUILD/soak-$TRANSPORT-$SECS
 rm -rf "$out" && mkdir -p "$out"
-openssl rand -hex 32 > "$out/key"
+(umask 077 && openssl rand -hex 32 > "$out/key")
 export CYCLONEDDS_URI="file://$PWD/configs/dds/loopback.xml"
 trap 'kill $(jobs -p) 2>/dev/null || true' EXIT
 

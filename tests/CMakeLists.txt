@@ -22,7 +22,7 @@ ariadne_test(test_guidance test_guidance.cpp)
 ariadne_test(test_guidance_rt test_guidance_rt.cpp)
 ariadne_test(test_contact test_contact.cpp)
 target_link_libraries(test_contact PRIVATE ariadne::haptic)
-add_dependencies(test_plan_cli ariadne-plan)
+add_dependencies(test_plan_cli ariadne-plan ariadne-server)
 
 function(ariadne_haptic_test name)
   ariadne_test(${name} ${ARGN})

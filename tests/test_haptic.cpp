@@ -421,6 +421,35 @@ TEST(Operator, ParameterFilesWithOddKeysOrHugeGridsAreInputErrors) {
   for (const char* text : {"? :\n", "[1]: 2\n", "? {a: 1}\n: 2\n", "lead: 0.004\n{x: 1}: 2\n"})
     EXPECT_NE(message(text).find("expected a setting name as each key"), std::string::npos) << text;
   EXPECT_NE(message("lead: 0.004\n[1]: 2\n").find("op_odd.yaml:2:"), std::string::npos);
+  // Not integers: refused as such (a count is never cut from a real); huge integers by their range.
   for (const char* text : {"grid_2d: 1e300\n", "grid_3d: .nan\n", "grid_2d: -1e12\n", "grid_3d: .inf\n"})
+    EXPECT_NE(message(text).find("op_odd.yaml:1: grid_"), std::string::npos) << text;
+  for (const char* text : {"grid_2d: -1000000000000\n", "grid_3d: 99999999\n"})
     EXPECT_NE(message(text).find("op_odd.yaml:1: operator: grid_"), std::string::npos) << text;
+  EXPECT_NE(message("grid_2d: 99999999999999999999999\n")
+                .find("op_odd.yaml:1: grid_2d: 99999999999999999999999 is out of range"),
+            std::string::npos);
+}
+
+// yaml-cpp keeps both entries of a key given twice (a lookup sees the first); a count given as
+// 4.9 was cut to 4. Both are refused with file, line and field.
+TEST(Operator, ParameterFilesRefuseDuplicateKeysAndFractionalCounts) {
+  auto message = [](const std::string& text) {
+    try {
+      OperatorParams::load(test::writeFile("op_strict.yaml", text), OperatorParams{});
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(message("lead: 0.004\nmargin: 0.5\nlead: 0.005\n")
+                .find("op_strict.yaml:3: duplicate key 'lead' (first given at line 1)"),
+            std::string::npos);
+  EXPECT_NE(message("lead: 0.004\n'lead': 0.005\n").find("op_strict.yaml:2: duplicate key 'lead'"), std::string::npos);
+  EXPECT_NE(message("margin: 0.5\ngrid_2d: 64.9\n").find("op_strict.yaml:2: grid_2d: expected an integer, not '64.9'"),
+            std::string::npos);
+  for (const char* text : {"grid_3d: 32.0\n", "grid_3d: 3e1\n", "grid_3d: 0x20\n", "grid_3d: +-32\n", "grid_3d: ''\n"})
+    EXPECT_NE(message(text).find("op_strict.yaml:1: grid_3d: expected "), std::string::npos) << text << message(text);
+  EXPECT_EQ(OperatorParams::load(test::writeFile("op_ints.yaml", "grid_2d: +64\ngrid_3d: \"32\"\n"), {}).grid_2d, 64);
+  EXPECT_EQ(message("grid_3d: 32\nlead: 0.004\n"), "accepted");
 }

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <filesystem>
 #include <fstream>
 
 #include "test_support.h"
@@ -108,6 +109,8 @@ TEST(PlanCli, EveryBadInputIsAClearErrorWithExitTwo) {
        "init (0.5, 0.5) is in collision"},
       {"dim", "<scene name='x' dim='7'>\n</scene>", "unknown dim '7'"},
       {"depth", sceneText(kRobot + q + " <planner max-depth='30'/>\n"), "would not fit in memory"},
+      {"device", sceneText(kRobot + " <obstacle name='m'><mesh file='/dev/zero'/></obstacle>\n" + q),
+       "/dev/zero: not a regular file (a character device)"},
   };
   for (const auto& c : cases) {
     const std::string path = writeFile(std::string("cli/bad-") + c.name + ".xml", c.xml);
@@ -122,4 +125,44 @@ TEST(PlanCli, EveryBadInputIsAClearErrorWithExitTwo) {
   EXPECT_NE(missing.out.find("cannot open scene file"), std::string::npos) << missing.out;
   auto usage = run(kPlan);
   EXPECT_EQ(usage.exit_code, 2) << usage.out;
+  const std::string dir = (ariadne::test::tempDir() / "cli" / "dir.xml").string();
+  std::filesystem::create_directories(dir);
+  auto directory = run(kPlan + " " + dir);
+  EXPECT_EQ(directory.exit_code, 2);
+  EXPECT_NE(directory.out.find(dir + ": not a regular file (a directory)"), std::string::npos) << directory.out;
+}
+
+// The server's own inputs, refused before it binds anything: settings, key and scene.
+TEST(ServerCli, SettingsKeyAndSceneFilesAreStrict) {
+  // `timeout`: a server that accepted one of these would otherwise serve on.
+  const std::string bin = "timeout 20 " + std::string(ARIADNE_BIN_DIR) + "/ariadne-server ";
+  const std::string server = bin + "--scene " + kScenes + "/maze2d.xml ";
+  auto config = [&](const std::string& text) {
+    return run(server + "--insecure --config " + writeFile("cli/server_strict.yaml", text));
+  };
+  auto r = config("window_ahead: 8\nresend_ms: 30\nwindow_ahead: 4\n");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("server_strict.yaml:3: duplicate key 'window_ahead' (first given at line 1)"), std::string::npos)
+      << r.out;
+  r = config("resend_ms: 30\nwindow_ahead: 4.9\n");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("server_strict.yaml:2: window_ahead: expected an integer, not '4.9'"), std::string::npos)
+      << r.out;
+  r = config("max_sessions: 4.0\n");
+  EXPECT_NE(r.out.find("server_strict.yaml:1: max_sessions: expected an integer, not '4.0'"), std::string::npos)
+      << r.out;
+  r = config("window_ahead: 0\n");
+  EXPECT_NE(r.out.find("server_strict.yaml:1: window_ahead: 0 is outside [1, 4096]"), std::string::npos) << r.out;
+  r = run(server + "--insecure --config /dev/zero");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("/dev/zero: not a regular file"), std::string::npos) << r.out;
+  const std::string key = writeFile("cli/open.key", std::string(64, 'e') + "\n");
+  std::filesystem::permissions(key, std::filesystem::perms(0644));
+  r = run(server + "--key-file " + key);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find(key + ": permissions 0644 are too open"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("chmod 600 " + key), std::string::npos) << r.out;
+  r = run(bin + "--insecure --scene " + ariadne::test::tempDir().string());
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("not a regular file (a directory)"), std::string::npos) << r.out;
 }

@@ -1,8 +1,14 @@
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
+#include <chrono>
 #include <cstring>
+#include <fstream>
+#include <functional>
 
 #include "ariadne/common/error.h"
+#include "ariadne/common/input_file.h"
 #include "ariadne/common/scene.h"
 #include "test_support.h"
 
@@ -169,4 +175,78 @@ TEST(Mesh, BadFilesNameTheProblem) {
   }
   EXPECT_THROW(ariadne::loadMesh(ariadne::test::writeFile("mesh/x.ply", "ply"), 1), InputError);
   (void)truncated;
+}
+
+// --- input files: regular files within their kind's limit, read no further than it ---
+
+namespace {
+std::string messageOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+}  // namespace
+
+TEST(InputFile, ADeviceAsMeshIsRefusedAtOnceNamingSceneAndMesh) {
+  const std::string path = ariadne::test::writeFile(
+      "input/dev.xml", scene(kBounds + kRobot + " <obstacle name='m'><mesh file='/dev/zero'/></obstacle>\n" + kQuery));
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string m = messageOf([&] { ariadne::loadScene(path); });
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(1));  // it once read 2.1 GB
+  EXPECT_NE(m.find(path + ":4: <mesh file=\"/dev/zero\">: /dev/zero: not a regular file (a character device)"),
+            std::string::npos)
+      << m;
+  const std::string fifo = (ariadne::test::tempDir() / "input" / "mesh.fifo").string();
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const std::string f = messageOf([&] { ariadne::loadMesh(fifo, 1); });  // no writer: must not block
+  EXPECT_NE(f.find(fifo + ": not a regular file (a FIFO)"), std::string::npos) << f;
+}
+
+TEST(InputFile, ADirectoryAsSceneOrMeshIsNotARegularFile) {
+  const std::string dir = (ariadne::test::tempDir() / "input" / "a_dir.stl").string();
+  std::filesystem::create_directories(dir);
+  for (const std::string& m :
+       {messageOf([&] { ariadne::loadScene(dir); }), messageOf([&] { ariadne::loadMesh(dir, 1); })})
+    EXPECT_EQ(m, dir + ": not a regular file (a directory)");
+  EXPECT_NE(messageOf([] { ariadne::loadScene("/nonexistent/s.xml"); }).find("cannot open scene file"),
+            std::string::npos);
+}
+
+TEST(InputFile, FilesOverTheirLimitAreRefusedBeforeReading) {
+  // Sparse: the size is there, the blocks are not; reading them would take seconds and memory.
+  const std::string big = ariadne::test::writeFile("input/big.xml", "<scene/>");
+  std::filesystem::resize_file(big, ariadne::kMaxSceneBytes + 1);
+  EXPECT_EQ(messageOf([&] { ariadne::loadScene(big); }),
+            big + ": is 16777217 bytes, the limit for scene files is 16777216 bytes (16 MiB)");
+  const std::string mesh = ariadne::test::writeFile("input/big.stl", "solid x\n");
+  std::filesystem::resize_file(mesh, ariadne::kMaxMeshBytes + 1);
+  EXPECT_NE(
+      messageOf([&] { ariadne::loadMesh(mesh, 1); }).find("the limit for mesh files is 268435456 bytes (256 MiB)"),
+      std::string::npos);
+  const std::string ok = ariadne::test::writeFile("input/ok.txt", "0123456789");
+  EXPECT_EQ(ariadne::readInputFile(ok, 10, "test"), "0123456789");
+  EXPECT_EQ(ariadne::checkInputFile(ok, 10, "test").size, 10u);
+  EXPECT_EQ(ariadne::checkInputFile(ok, 10, "test").permissions, 0600u);
+  EXPECT_NE(
+      messageOf([&] { ariadne::readInputFile(ok, 9, "test"); }).find("is 10 bytes, the limit for test files is 9"),
+      std::string::npos);
+}
+
+TEST(InputFile, AFileThatGrowsWhileReadStopsAtTheLimit) {
+  const std::string path = ariadne::test::writeFile("input/grows.txt", std::string(50, 'a'));
+  std::size_t got = 0;
+  const std::string m = messageOf([&] {
+    ariadne::streamInputFile(
+        path, 100, "test",
+        [&](const char*, std::size_t n) {
+          if (got == 0) std::ofstream(path, std::ios::app) << std::string(1000, 'b');
+          got += n;
+        },
+        16);
+  });
+  EXPECT_EQ(m, path + ": grew past the limit for test files (100 bytes) while being read");
+  EXPECT_LE(got, 100u);
 }

@@ -20,10 +20,12 @@ inline std::filesystem::path tempDir() {
   return dir;
 }
 
+// Mode 0600 whatever the umask: a key file others may read is refused (wire::loadKeyFile).
 inline std::string writeFile(const std::string& name, const std::string& text) {
   auto p = tempDir() / name;
   std::filesystem::create_directories(p.parent_path());
   std::ofstream(p, std::ios::binary) << text;
+  std::filesystem::permissions(p, std::filesystem::perms::owner_read | std::filesystem::perms::owner_write);
   return p.string();
 }
 

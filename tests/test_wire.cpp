@@ -13,6 +13,7 @@
 
 #include "ariadne.pb.h"
 #include "ariadne/common/error.h"
+#include "ariadne/common/input_file.h"
 #include "ariadne/planner/model.h"
 #include "ariadne/planner/planner.h"
 #include "ariadne/wire/channel_codec.h"
@@ -138,6 +139,67 @@ TEST(Wire, KeyFilesAreCheckedWithFileAndLine) {
   EXPECT_THROW(loadKeyFile((test::tempDir() / "missing_key").string()), InputError);
   EXPECT_FALSE(parseHex("abc").has_value());                 // odd length
   EXPECT_FALSE(parseHex(std::string(30, 'a')).has_value());  // too short: 15 bytes
+}
+
+TEST(Wire, KeyFilesOthersCanReadAreRefusedWithTheFix) {
+  namespace fs = std::filesystem;
+  const std::string key = test::writeFile("key_mode", std::string(64, 'c') + "\n");
+  EXPECT_NO_THROW(loadKeyFile(key));  // 0600
+  for (const fs::perms p : {fs::perms::group_read, fs::perms::others_read, fs::perms::others_write}) {
+    fs::permissions(key, fs::perms::owner_read | fs::perms::owner_write | p);
+    try {
+      loadKeyFile(key);
+      ADD_FAILURE() << "accepted a key file of mode " << std::oct << unsigned(fs::status(key).permissions());
+    } catch (const InputError& e) {
+      EXPECT_NE(e.message().find("are too open"), std::string::npos) << e.what();
+      EXPECT_NE(e.message().find("chmod 600 " + key), std::string::npos) << e.what();
+    }
+  }
+  fs::permissions(key, fs::perms(0666));
+  try {
+    loadKeyFile(key);
+    ADD_FAILURE() << "accepted a key file of mode 0666";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()),
+              key + ": permissions 0666 are too open (group or others may read or change the key); chmod 600 " + key);
+  }
+  fs::permissions(key, fs::perms(0400));
+  EXPECT_NO_THROW(loadKeyFile(key));
+}
+
+TEST(Wire, KeyFilesMustBeSmallRegularFiles) {
+  const std::string dir = (test::tempDir() / "key_dir").string();
+  std::filesystem::create_directories(dir);
+  try {
+    loadKeyFile(dir);
+    ADD_FAILURE() << "accepted a directory as key file";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), dir + ": not a regular file (a directory)");
+  }
+  EXPECT_THROW(loadKeyFile("/dev/zero"), InputError);
+  const std::string big = test::writeFile("key_big", std::string(64, 'd') + "\n" + std::string(5000, ' '));
+  try {
+    loadKeyFile(big);
+    ADD_FAILURE() << "accepted a 5 kB key file";
+  } catch (const InputError& e) {
+    EXPECT_NE(e.message().find("the limit for key files is 4096 bytes"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Wire, SceneHashIsStreamedAndBounded) {
+  // SHA-256 of "abc" (FIPS 180-2), and of a file larger than one read.
+  const std::string abc = test::writeFile("hash_abc", "abc");
+  const std::string h = sha256File(abc);
+  ASSERT_EQ(h.size(), 32u);
+  EXPECT_EQ(static_cast<unsigned char>(h[0]), 0xbau);
+  EXPECT_EQ(static_cast<unsigned char>(h[31]), 0xadu);
+  const std::string big = test::writeFile("hash_big", std::string(200000, 'x'));
+  EXPECT_EQ(sha256File(big), sha256File(big));
+  EXPECT_NE(sha256File(big), h);
+  EXPECT_THROW(sha256File(test::tempDir().string()), InputError);
+  EXPECT_THROW(sha256File((test::tempDir() / "missing_scene.xml").string()), InputError);
+  std::filesystem::resize_file(big, kMaxSceneBytes + 1);
+  EXPECT_THROW(sha256File(big), InputError);
 }
 
 // --- channel windows on the wire ---

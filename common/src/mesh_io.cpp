@@ -3,10 +3,10 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <fstream>
 #include <sstream>
 
 #include "ariadne/common/error.h"
+#include "ariadne/common/input_file.h"
 #include "ariadne/common/scene.h"
 
 namespace ariadne {
@@ -114,11 +114,7 @@ Mesh readObj(const std::string& text, const std::string& path, double scale) {
 }  // namespace
 
 Mesh loadMesh(const std::string& path, double scale) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "cannot open mesh file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string bytes = ss.str();
+  const std::string bytes = readInputFile(path, kMaxMeshBytes, "mesh");
   std::string ext = path.size() >= 4 ? path.substr(path.size() - 4) : "";
   for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   Mesh m;

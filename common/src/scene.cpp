@@ -8,11 +8,10 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <set>
-#include <sstream>
 
 #include "ariadne/common/error.h"
+#include "ariadne/common/input_file.h"
 
 namespace ariadne {
 namespace {
@@ -278,12 +277,6 @@ Scene parseScene(const std::string& xml, const std::string& origin) {
   return s;
 }
 
-Scene loadScene(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError(path, 0, "cannot open scene file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parseScene(ss.str(), path);
-}
+Scene loadScene(const std::string& path) { return parseScene(readInputFile(path, kMaxSceneBytes, "scene"), path); }
 
 }  // namespace ariadne

@@ -75,17 +75,18 @@ OperatorParams OperatorParams::load(const std::string& path, OperatorParams p) {
                                                    {"noise_per_speed", &p.noise_per_speed},
                                                    {"noise_tau", &p.noise_tau}};
   int speedLine = 0;  // the later of the min_speed and max_speed lines
-  forEachYamlNumber(path, "operator", [&](const std::string& field, int line, double value) {
+  forEachYamlNumber(path, "operator", [&](const std::string& field, int line, const YamlNumber& value) {
     if (field == "min_speed" || field == "max_speed") speedLine = std::max(speedLine, line);
     bool known = false;
     for (const auto& [name, slot] : reals)
       if (field == name) {
-        *slot = value;
+        *slot = value.real();
         known = true;
       }
     if (field == "grid_2d" || field == "grid_3d") {
-      // Beyond int's range, or NaN, int(value) is undefined (UBSan in tests/fuzz/fuzz_yaml); -1 fails validate().
-      (field == "grid_2d" ? p.grid_2d : p.grid_3d) = std::abs(value) < 1e6 ? int(value) : -1;
+      // Beyond int's range int(n) is undefined (UBSan in tests/fuzz/fuzz_yaml); -1 fails validate().
+      const long long n = value.integer();
+      (field == "grid_2d" ? p.grid_2d : p.grid_3d) = n > -1000000 && n < 1000000 ? int(n) : -1;
       known = true;
     }
     if (!known) throw InputError(path, line, "unknown operator parameter '" + field + "'");

@@ -5,20 +5,29 @@
 namespace ariadne::server {
 
 ServerConfig ServerConfig::load(const std::string& path, ServerConfig c) {
-  forEachYamlNumber(path, "server configuration", [&](const std::string& field, int line, double v) {
+  forEachYamlNumber(path, "server configuration", [&](const std::string& field, int line, const YamlNumber& n) {
     auto number = [&](double lo, double hi) {
+      const double v = n.real();
       if (!(v >= lo && v <= hi))
         throw InputError(path, line,
                          field + ": " + std::to_string(v) + " is outside [" + std::to_string(lo) + ", " +
                              std::to_string(hi) + "]");
       return v;
     };
-    if (field == "window_ahead") c.window_ahead = int(number(1, 4096));
-    else if (field == "window_refresh") c.window_refresh = int(number(1, 4096));
+    auto integer = [&](long long lo, long long hi) {  // counts: 4.9 is refused, not cut to 4
+      const long long v = n.integer();
+      if (v < lo || v > hi)
+        throw InputError(path, line,
+                         field + ": " + std::to_string(v) + " is outside [" + std::to_string(lo) + ", " +
+                             std::to_string(hi) + "]");
+      return v;
+    };
+    if (field == "window_ahead") c.window_ahead = int(integer(1, 4096));
+    else if (field == "window_refresh") c.window_refresh = int(integer(1, 4096));
     else if (field == "resend_ms") c.resend_ms = number(1, 60000);
     else if (field == "session_timeout_s") c.session_timeout_s = number(0.1, 86400);
-    else if (field == "max_sessions") c.max_sessions = int(number(1, 100000));
-    else if (field == "update_period_us") c.update_period_us = std::uint32_t(number(100, 1e7));
+    else if (field == "max_sessions") c.max_sessions = int(integer(1, 100000));
+    else if (field == "update_period_us") c.update_period_us = std::uint32_t(integer(100, 10'000'000));
     else throw InputError(path, line, "unknown setting '" + field + "'");
   });
   if (c.window_refresh > c.window_ahead) throw InputError(path, 0, "window_refresh must not exceed window_ahead");

@@ -8,10 +8,13 @@
 #include <openssl/rand.h>
 
 #include <cctype>
-#include <fstream>
+#include <cstdio>
+#include <memory>
+#include <sstream>
 #include <stdexcept>
 
 #include "ariadne/common/error.h"
+#include "ariadne/common/input_file.h"
 
 namespace ariadne::wire {
 
@@ -46,14 +49,24 @@ std::optional<std::vector<std::uint8_t>> parseHex(const std::string& text) {
 }
 
 Key loadKeyFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, 0, "cannot read the key file");
+  InputFileInfo info;
+  const std::string text = readInputFile(path, kMaxKeyBytes, "key", &info);
+  // As ssh does with private keys: a key others can read or replace is no secret.
+  if (info.permissions & 077) {
+    char mode[8];
+    std::snprintf(mode, sizeof mode, "%04o", info.permissions);
+    throw InputError(path, 0,
+                     std::string("permissions ") + mode +
+                         " are too open (group or others may read or change the key); chmod 600 " + path);
+  }
+  std::istringstream in(text);
   std::string line;
   std::getline(in, line);
   while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back()))) line.pop_back();
   const auto bytes = parseHex(line);
   if (!bytes)
-    throw InputError(path, 1, "expected the key as 32 to 128 hex digits on one line (openssl rand -hex 32 > key)");
+    throw InputError(path, 1,
+                     "expected the key as 32 to 128 hex digits on one line (umask 077; openssl rand -hex 32 > key)");
   std::string rest;
   while (std::getline(in, rest))
     if (rest.find_first_not_of(" \t\r") != std::string::npos)
@@ -173,12 +186,15 @@ bool ReplayWindow::accept(std::uint64_t seq) noexcept {
 }
 
 std::string sha256File(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return {};
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::unique_ptr<EVP_MD_CTX, decltype(&EVP_MD_CTX_free)> ctx(EVP_MD_CTX_new(), &EVP_MD_CTX_free);
+  if (!ctx || EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr) != 1)
+    throw std::runtime_error("SHA-256 failed in OpenSSL");
+  streamInputFile(path, kMaxSceneBytes, "scene", [&](const char* p, std::size_t n) {
+    if (EVP_DigestUpdate(ctx.get(), p, n) != 1) throw std::runtime_error("SHA-256 failed in OpenSSL");
+  });
   unsigned char md[32];
   unsigned int n = 0;
-  EVP_Digest(bytes.data(), bytes.size(), md, &n, EVP_sha256(), nullptr);
+  if (EVP_DigestFinal_ex(ctx.get(), md, &n) != 1) throw std::runtime_error("SHA-256 failed in OpenSSL");
   return std::string(reinterpret_cast<char*>(md), n);
 }
 

@@ -9,19 +9,32 @@
 
 namespace ariadne {
 
-// Calls on(field, line, value) for each entry of the map in `path`. Throws InputError naming the
-// file (and line) when it cannot be read, is not YAML, is not a map, or a value is not a number;
-// `on` throws InputError itself for an unknown field or a bad value.
+// Every YAML file the tools read comes through here: a regular file of at most kMaxConfigBytes
+// (input_file.h), parsed, with no key given twice in any map (yaml-cpp keeps both silently, and
+// lookups see the first). Throws InputError naming the file, and the line where there is one.
+YAML::Node loadYamlFile(const std::string& path, const std::string& what);
+
+// One setting's value: a number. Fields that count take integer(), which takes an integer literal
+// only and refuses 4.9, 4.0 and 1e3, so a fraction is never cut off silently.
+class YamlNumber {
+ public:
+  YamlNumber(const std::string& path, const std::string& field, int line, const YAML::Node& value);
+  double real() const noexcept { return real_; }
+  long long integer() const;
+
+ private:
+  std::string path_, field_;
+  int line_;
+  std::string text_;
+  double real_;
+};
+
+// Calls on(field, line, const YamlNumber&) for each entry of the map in `path`. Throws InputError
+// naming the file (and line) when it cannot be read, is not YAML, is not a map, has a key twice or
+// a value is not a number; `on` throws InputError itself for an unknown field or a bad value.
 template <class On>
 void forEachYamlNumber(const std::string& path, const std::string& what, On&& on) {
-  YAML::Node root;
-  try {
-    root = YAML::LoadFile(path);
-  } catch (const YAML::BadFile&) {
-    throw InputError(path, 0, "cannot read the " + what + " file");
-  } catch (const YAML::Exception& e) {
-    throw InputError(path, e.mark.line + 1, "not YAML: " + e.msg);
-  }
+  const YAML::Node root = loadYamlFile(path, what);
   if (!root.IsMap()) throw InputError(path, 1, "expected a map of " + what + " settings");
   for (const auto& kv : root) {
     const int line = kv.first.Mark().line + 1;
@@ -29,13 +42,7 @@ void forEachYamlNumber(const std::string& path, const std::string& what, On&& on
     // threw YAML::TypedBadConversion past the caller for the first three (found by tests/fuzz/fuzz_yaml).
     if (!kv.first.IsScalar()) throw InputError(path, line, "expected a setting name as each key");
     const std::string field = kv.first.Scalar();
-    double value;
-    try {
-      value = kv.second.as<double>();
-    } catch (const YAML::Exception&) {
-      throw InputError(path, line, field + ": expected a number");
-    }
-    on(field, line, value);
+    on(field, line, YamlNumber(path, field, line, kv.second));
   }
 }
 

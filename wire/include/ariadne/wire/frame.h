@@ -16,8 +16,9 @@ namespace ariadne::wire {
 
 using Key = std::array<std::uint8_t, 32>;
 
-// Reads a key file: the key as hex on one line (`openssl rand -hex 32 > key`), at least 16 bytes.
-// Throws InputError naming the file, line and problem.
+// Reads a key file: the key as hex on one line (`(umask 077; openssl rand -hex 32 > key)`), at
+// least 16 bytes, in a regular file of at most kMaxKeyBytes that only its owner may read or write
+// (as ssh asks of private keys). Throws InputError naming the file, line and problem.
 Key loadKeyFile(const std::string& path);
 // Parses hex; std::nullopt when it is not even-length hex of 16 to 64 bytes.
 std::optional<std::vector<std::uint8_t>> parseHex(const std::string& text);
@@ -65,8 +66,9 @@ class ReplayWindow {
   bool any_ = false;
 };
 
-// SHA-256 of a file's bytes (OpenSSL), as raw bytes: how a client checks its scene against the
-// server's. Empty when the file cannot be read.
+// SHA-256 of a scene file's bytes (OpenSSL), as raw bytes: how a client checks its scene against
+// the server's. Streamed, and bounded like loadScene (kMaxSceneBytes); throws InputError when the
+// file cannot be read, is not a regular file or is over the limit.
 std::string sha256File(const std::string& path);
 
 // The key a tool runs with: the key file's, or none with --insecure. Throws std::invalid_argument
