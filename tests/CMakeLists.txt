@@ -88,6 +88,10 @@ ariadne_test(test_view_server test_view_server.cpp)
 target_link_libraries(test_view_server PRIVATE ariadne::client ariadne::view nlohmann_json::nlohmann_json)
 target_include_directories(test_view_server PRIVATE ${PROJECT_SOURCE_DIR}/client/src)
 target_compile_definitions(test_view_server PRIVATE ARIADNE_THREE_DIR="${ARIADNE_THREE_DIR}")
+# Who may open the view: Host, Origin and token on loopback sockets, and the tools' --view-token.
+ariadne_test(test_view_access test_view_access.cpp)
+target_link_libraries(test_view_access PRIVATE ariadne::view)
+add_dependencies(test_view_access ariadne-server ariadne-client)
 add_executable(test_view test_view.cpp)
 target_link_libraries(test_view PRIVATE ariadne::wire GTest::gtest_main nlohmann_json::nlohmann_json OpenSSL::Crypto
                                         Threads::Threads ariadne_warnings)

@@ -32,6 +32,7 @@ const ClientConfig& checked(const ClientConfig& c) {
     throw std::invalid_argument("--transport dds needs --scene-name");
   if (c.device == DeviceKind::Mouse && c.view.empty())
     throw std::invalid_argument("--device mouse needs --view HOST:PORT: the page's mouse drives the user");
+  if (!c.view_token.empty() && c.view.empty()) throw std::invalid_argument("--view-token needs --view HOST:PORT");
   if (!wire::Method_IsValid(c.method)) throw std::invalid_argument("unknown method " + std::to_string(int(c.method)));
   return c;
 }
@@ -39,7 +40,7 @@ const ClientConfig& checked(const ClientConfig& c) {
 
 HapticClient::HapticClient(const ClientConfig& cfg) : cfg_(checked(cfg)) {
   link_ = std::make_unique<ClientLink>(cfg_);
-  if (!cfg_.view.empty()) view_ = std::make_unique<ClientView>(cfg_.view);
+  if (!cfg_.view.empty()) view_ = std::make_unique<ClientView>(cfg_.view, cfg_.view_token);
 }
 
 HapticClient::~HapticClient() = default;

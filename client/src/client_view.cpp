@@ -93,7 +93,7 @@ bool finitePoint(const json& a, int dim) {
 
 }  // namespace
 
-ClientView::ClientView(const std::string& address) : server_(address) {}
+ClientView::ClientView(const std::string& address, const std::string& token) : server_(address, token) {}
 
 void ClientView::start(const Scene& scene, const guidance::WorkspaceMapping& mapping, const std::string& method,
                        const std::string& device, double max_force, double link_timeout_s) {
@@ -305,7 +305,8 @@ void ClientView::takeRendered(const json& m) {
 
 nlohmann::json ClientView::report() const {
   const auto c = server_.counters();
-  return {{"url", server_.url()},
+  return {{"url", server_.address()},  // never the token: reports are kept and shared
+          {"token", server_.needsToken()},
           {"device", device_},
           {"requests", c.requests},
           {"live_streams", c.live_opened},

@@ -68,7 +68,8 @@ struct ViewChannel {
 class ClientView {
  public:
   // Setup: binds the address (throws view::ViewError), so a bad --view fails before the handshake.
-  explicit ClientView(const std::string& address);
+  // `token`: see view::ViewServer.
+  explicit ClientView(const std::string& address, const std::string& token = "");
   ~ClientView() { stop(); }  // the view thread reads the members below: it ends first
   ClientView(const ClientView&) = delete;
   ClientView& operator=(const ClientView&) = delete;

@@ -1,5 +1,5 @@
 // ariadne-client (--server HOST:PORT | --transport dds --scene-name NAME [--dds-domain N])
-//                --device sim|mouse [--view HOST:PORT] [--method channels] [--key-file K | --insecure]
+//                --device sim|mouse [--view HOST:PORT [--view-token T]] [--method channels] [--key-file K | --insecure]
 //                [--until-goal] [--json report.json] [--seconds S] [--scene S.xml] [--goal-at T:x,y[,z]]
 // The haptic client (docs/protocol.md): the simulated device and operator in the 1 kHz loop,
 // guidance from the server's channel windows. Exit 0 done, 2 bad input or refused, 1 no server.
@@ -76,6 +76,9 @@ int main(int argc, char** argv) {
                  "the force is shown, not felt; needs --view)")
       ->capture_default_str();
   app.add_option("--view", cfg.view, "serve the live view on HOST:PORT (e.g. 127.0.0.1:8080; docs/view.md)");
+  const auto* viewToken = app.add_option("--view-token", cfg.view_token,
+                                         "the token the view's pages must carry (16-256 of A-Z a-z 0-9 - . _ ~); "
+                                         "off loopback a random one when not given");
   app.add_option("--method", method, "none, path, balls or channels")->capture_default_str();
   app.add_option("--key-file", keyFile, "pre-shared key: hex on one line");
   app.add_flag("--insecure", insecure, "run without authentication");
@@ -121,6 +124,7 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::from_str(level));
   spdlog::set_pattern("[%H:%M:%S.%e] [client] [%l] %v");
   try {
+    if (viewToken->count() > 0 && cfg.view_token.empty()) throw std::invalid_argument("--view-token: empty");
     cfg.device = ariadne::client::deviceKindOf(device);
     cfg.method = ariadne::wire::methodOf(method);
     cfg.transport.kind = ariadne::wire::transportKindOf(transport);

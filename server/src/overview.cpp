@@ -11,7 +11,7 @@ namespace ariadne::server {
 Overview::Overview(const ServerConfig& cfg, const std::string& scene_name, const wire::ServerTransport& transport,
                    const Sessions& sessions, const PlanPool& plans)
     : cfg_(cfg), scene_name_(scene_name), transport_(transport), sessions_(sessions), plans_(plans) {
-  view_ = std::make_unique<view::ViewServer>(cfg.view);
+  view_ = std::make_unique<view::ViewServer>(cfg.view, cfg.view_token);
   view_->page("/server.html", "server.html");
   view_->page("/view.css", "view.css");
   view_->document("/sessions.json", [this] {

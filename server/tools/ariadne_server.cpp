@@ -1,5 +1,5 @@
 // ariadne-server --scene S.xml [--transport udp|dds] [--listen HOST:PORT] [--dds-domain N]
-//                [--key-file K | --insecure] [--config C.yaml] [--view HOST:PORT]
+//                [--key-file K | --insecure] [--config C.yaml] [--view HOST:PORT [--view-token T]]
 // The planning server (docs/protocol.md, docs/transports.md). Over UDP port 0 picks a free port
 // and the first line on stdout says which; over DDS clients find it by the scene's name. Exits
 // cleanly on SIGINT/SIGTERM with a summary line. Exit 2: bad input.
@@ -37,6 +37,11 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 100000));
   std::string viewAddr;
   app.add_option("--view", viewAddr, "serve the overview page of all sessions on HOST:PORT (docs/view.md)");
+  std::string viewToken;
+  const auto* viewTokenOption =
+      app.add_option("--view-token", viewToken,
+                     "the token the overview's pages must carry (16-256 of A-Z a-z 0-9 - . _ ~); "
+                     "off loopback a random one when not given");
   app.add_option("--log-level", level, "trace, debug, info, warn, error")->capture_default_str();
   ariadne::netsim::ImpairmentOptions impair;
   ariadne::netsim::addImpairmentOptions(app, impair);
@@ -60,6 +65,9 @@ int main(int argc, char** argv) {
     if (!configFile.empty()) cfg = ariadne::server::ServerConfig::load(configFile, cfg);
     if (maxSessions > 0) cfg.max_sessions = maxSessions;
     cfg.view = viewAddr;
+    if (viewTokenOption->count() > 0 && viewToken.empty()) throw std::invalid_argument("--view-token: empty");
+    if (!viewToken.empty() && viewAddr.empty()) throw std::invalid_argument("--view-token needs --view HOST:PORT");
+    cfg.view_token = viewToken;
     cfg.key = ariadne::wire::keyOption(keyFile, insecure);
     cfg.impairment = ariadne::netsim::finishImpairment(impair);
     if (!cfg.key) spdlog::warn("--insecure: datagrams are not authenticated");

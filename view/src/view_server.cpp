@@ -14,6 +14,7 @@
 #include <optional>
 #include <thread>
 
+#include "access.h"
 #include "ariadne/common/address.h"
 
 namespace ariadne::view {
@@ -40,25 +41,6 @@ constexpr std::size_t kMaxMessage = 16 * 1024;  // one WebSocket message
 constexpr std::uint32_t kMaxHeader = 8 * 1024;  // an HTTP request's header
 constexpr std::size_t kMaxConnections = 64;     // beyond this a new connection is closed at once
 
-// Who may talk to the view. Bound to loopback, only requests naming a loopback host (or the bound
-// one) are answered, so a page elsewhere that rebinds its DNS name to 127.0.0.1 gets nothing; and a
-// live stream opened from a page must come from the view's own origin, so another site open in the
-// same browser cannot read the stream or drive the user.
-struct Guard {
-  bool loopback = true;
-  std::string host;  // as bound
-  bool hostAllowed(std::string_view h) const {
-    if (!loopback) return true;
-    std::string name(h);
-    if (!name.empty() && name.front() == '[') name = name.substr(1, name.find(']') - 1);
-    else if (const auto c = name.rfind(':'); c != std::string::npos) name = name.substr(0, c);
-    return name == "localhost" || name == "127.0.0.1" || name == "::1" || name == host;
-  }
-  bool originAllowed(std::string_view origin, std::string_view h) const {
-    return origin.empty() || origin == "http://" + std::string(h);
-  }
-};
-
 struct Stats {
   std::atomic<std::uint64_t> requests{0}, not_found{0}, live_opened{0}, frames_sent{0}, frames_skipped{0}, messages{0},
       refused{0};
@@ -79,6 +61,18 @@ void enrol(Registry& r, const std::shared_ptr<Connection>& c) {
 std::string pathOf(std::string_view target) {
   const auto q = target.find('?');
   return std::string(target.substr(0, q));
+}
+
+AccessRequest accessOf(const http::request<http::string_body>& req) {
+  const auto view = [](beast::string_view v) { return std::string_view(v.data(), v.size()); };
+  AccessRequest r;
+  if (req.count(http::field::host) == 1) r.host = view(req[http::field::host]);  // two Hosts: none
+  if (const auto n = req.count(http::field::origin); n > 0)                      // two Origins: one never matches
+    r.origin = n == 1 ? view(req[http::field::origin]) : std::string_view();
+  r.upgrade = websocket::is_upgrade(req);
+  r.target = view(req.target());
+  for (auto [c, end] = req.equal_range(http::field::cookie); c != end; ++c) r.cookies.push_back(view(c->value()));
+  return r;
 }
 
 // One page's live stream: a frame every 1/hz s, skipped while the page has not taken the last
@@ -174,8 +168,8 @@ class LiveSession : public Connection, public std::enable_shared_from_this<LiveS
 // One browser connection: HTTP/1.1 keep-alive requests, or an upgrade to a live stream.
 class HttpSession : public Connection, public std::enable_shared_from_this<HttpSession> {
  public:
-  HttpSession(tcp::socket&& s, const std::map<std::string, Route>& routes, Stats& st, Registry& reg, const Guard& g)
-      : stream_(std::move(s)), routes_(routes), stats_(st), registry_(reg), guard_(g) {}
+  HttpSession(tcp::socket&& s, const std::map<std::string, Route>& routes, Stats& st, Registry& reg, const Access& a)
+      : stream_(std::move(s)), routes_(routes), stats_(st), registry_(reg), access_(a) {}
   void close() override {
     beast::error_code ignored;
     stream_.socket().shutdown(tcp::socket::shutdown_both, ignored);
@@ -198,11 +192,8 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
   void answer() {
     const std::string path = pathOf(std::string_view(req_.target().data(), req_.target().size()));
     const auto it = routes_.find(path);
-    const auto host = req_[http::field::host];
-    const auto origin = req_[http::field::origin];
-    const std::string_view hostView(host.data(), host.size()), originView(origin.data(), origin.size());
-    const bool allowed = guard_.hostAllowed(hostView) &&
-                         (!websocket::is_upgrade(req_) || guard_.originAllowed(originView, hostView));
+    const AccessVerdict verdict = access_.check(accessOf(req_));
+    const bool allowed = verdict.status == 0;
     if (allowed && websocket::is_upgrade(req_)) {
       if (it != routes_.end() && it->second.kind == Route::Kind::Live) {
         auto live = std::make_shared<LiveSession>(stream_.release_socket(), it->second, stats_);
@@ -215,12 +206,13 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
     res->version(req_.version());
     res->keep_alive(req_.keep_alive());
     res->set(http::field::server, "ariadne-view");
+    res->set("Referrer-Policy", "no-referrer");  // an address with the token stays here
     ++stats_.requests;
     if (!allowed) {
       ++stats_.refused;
-      res->result(http::status::forbidden);
+      res->result(http::status(verdict.status));
       res->set(http::field::content_type, "text/plain");
-      res->body() = "the view answers its own pages on loopback only\n";
+      res->body() = verdict.reason;
     } else if (req_.method() != http::verb::get && req_.method() != http::verb::head) {
       res->result(http::status::method_not_allowed);
       res->set(http::field::content_type, "text/plain");
@@ -247,6 +239,7 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
         res->body() = std::string(e.what()) + "\n";
       }
     }
+    if (verdict.set_cookie) res->set(http::field::set_cookie, access_.cookie());
     if (req_.method() == http::verb::head) {
       res->content_length(res->body().size());
       res->body().clear();
@@ -271,7 +264,7 @@ class HttpSession : public Connection, public std::enable_shared_from_this<HttpS
   const std::map<std::string, Route>& routes_;
   Stats& stats_;
   Registry& registry_;
-  const Guard& guard_;
+  const Access& access_;
 };
 
 }  // namespace
@@ -284,7 +277,7 @@ struct ViewServer::Impl {
   std::map<std::string, Route> routes;
   std::string root;
   Stats stats;
-  Guard guard;
+  Access access;
   Registry connections;
   net::steady_timer backoff{io};
   std::thread thread;
@@ -308,7 +301,7 @@ struct ViewServer::Impl {
         beast::error_code ignored;
         s.close(ignored);
       } else {
-        auto http = std::make_shared<HttpSession>(std::move(s), routes, stats, connections, guard);
+        auto http = std::make_shared<HttpSession>(std::move(s), routes, stats, connections, access);
         enrol(connections, http);
         http->read();
       }
@@ -317,8 +310,9 @@ struct ViewServer::Impl {
   }
 };
 
-ViewServer::ViewServer(const std::string& address) : impl_(std::make_unique<Impl>()) {
+ViewServer::ViewServer(const std::string& address, const std::string& token) : impl_(std::make_unique<Impl>()) {
   const auto hp = splitHostPort("--view", address, true);  // std::invalid_argument: not HOST:PORT
+  if (!token.empty()) checkToken(token);
   Impl& I = *impl_;
   I.host = hp.first;
   beast::error_code ec;
@@ -332,10 +326,16 @@ ViewServer::ViewServer(const std::string& address) : impl_(std::make_unique<Impl
   if (!ec) I.acceptor.listen(net::socket_base::max_listen_connections, ec);
   if (ec) throw ViewError("--view " + address + ": cannot listen: " + ec.message());
   I.port = I.acceptor.local_endpoint().port();
-  I.guard.loopback = ep.address().is_loopback();
-  I.guard.host = ep.address().to_string();
-  if (!ep.address().is_loopback())
-    spdlog::warn("view on {}: not a loopback address, and the view has no authentication", address);
+  const bool loopback = ep.address().is_loopback();
+  // Off loopback anyone on the network reaches the view: never without a token.
+  std::string secret = token;
+  try {
+    if (secret.empty() && !loopback) secret = newToken();
+  } catch (const std::runtime_error& e) {
+    throw ViewError("--view " + address + ": " + e.what());
+  }
+  I.access = Access(loopback, hp.first, ep.address().to_string(), I.port, secret);
+  if (!loopback) spdlog::info("view on {}: not a loopback address: open it with its token: {}", address, url());
 }
 
 ViewServer::~ViewServer() { stop(); }
@@ -413,10 +413,17 @@ void ViewServer::stop() {
 
 std::uint16_t ViewServer::port() const noexcept { return impl_->port; }
 
-std::string ViewServer::url() const {
+std::string ViewServer::address() const {
   const bool v6 = impl_->host.find(':') != std::string::npos;
   return "http://" + (v6 ? "[" + impl_->host + "]" : impl_->host) + ":" + std::to_string(impl_->port) + "/";
 }
+
+std::string ViewServer::url() const {
+  const std::string& t = impl_->access.token();
+  return t.empty() ? address() : address() + "?token=" + t;
+}
+
+bool ViewServer::needsToken() const noexcept { return !impl_->access.token().empty(); }
 
 ViewServer::Counters ViewServer::counters() const noexcept {
   const Stats& s = impl_->stats;

@@ -67,6 +67,7 @@ struct ClientConfig {
   netsim::Impairment impairment;                            // a bad network in front of the transport (tests, drills)
   std::uint32_t protocol_version = wire::kProtocolVersion;  // tests speak others
   std::string view;                                         // HOST:PORT of the live view (docs/view.md); "" = none
+  std::string view_token;  // what the view's pages must carry; "" = none on loopback, a random one off it
   DeviceKind device = DeviceKind::Sim;
   // Contact forces from the cached world: a proxy keeps the robot the user sees out of the
   // obstacles and the hand feels the walls (docs/guidance.md). Off: obstacles are only counted.

@@ -30,6 +30,7 @@ struct ServerConfig {
   std::uint32_t update_period_us = 4000;  // what the client may expect between answers
   netsim::Impairment impairment;          // a bad network in front of the transport (tests, drills)
   std::string view;                       // HOST:PORT of the overview page (docs/view.md); "" = none
+  std::string view_token;                 // what its pages must carry; "" = none on loopback, a random one off it
 
   // Reads a YAML file of the fields above (except key, host and port). Throws InputError naming
   // the file, line and field for an unknown field or a bad value.

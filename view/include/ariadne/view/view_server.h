@@ -42,12 +42,14 @@ class ViewServer {
     std::uint64_t frames_sent = 0;
     std::uint64_t frames_skipped = 0;  // a page still busy with the last frame: freshest wins
     std::uint64_t messages = 0;        // messages the pages sent
-    std::uint64_t refused = 0;         // a host or origin not the view's own (403), or too many connections
+    std::uint64_t refused = 0;  // a host or origin not the view's own (403), no token (401), too many connections
   };
 
-  // Setup: binds HOST:PORT (PORT 0: any free port). Throws std::invalid_argument when it is not
-  // HOST:PORT, ViewError naming the address when it cannot be bound.
-  explicit ViewServer(const std::string& address);
+  // Setup: binds HOST:PORT (PORT 0: any free port). `token`: what a request must carry (query
+  // `token=` or the cookie the first page load sets); "" for none on loopback, a new random one
+  // off loopback. Throws std::invalid_argument when the address is not HOST:PORT or the token is
+  // unfit (--view-token), ViewError naming the address when it cannot be bound.
+  explicit ViewServer(const std::string& address, const std::string& token = "");
   ~ViewServer();
   ViewServer(const ViewServer&) = delete;
   ViewServer& operator=(const ViewServer&) = delete;
@@ -61,7 +63,9 @@ class ViewServer {
   void stop();   // closes every connection and joins; also done by the destructor
 
   std::uint16_t port() const noexcept;
-  std::string url() const;  // http://HOST:PORT/
+  std::string url() const;      // http://HOST:PORT/, and ?token=... when the view needs one
+  std::string address() const;  // http://HOST:PORT/ alone: for reports, which must not carry the token
+  bool needsToken() const noexcept;
   Counters counters() const noexcept;
 
  private:
