@@ -55,19 +55,10 @@ struct Stats {
 
 // The handshake as every peer makes it (wire/handshake.h), unnamed as the bench always said Hello.
 bool handshake(wire::ClientTransport& t, const std::optional<wire::Key>& key, wire::SecureLink& link) {
-  wire::SecureLink hs;
-  hs.setKey(key);
   wire::HelloParams hp;
   hp.client_name.clear();
-  wire::Envelope hello;
-  const wire::Nonce nonce = wire::makeHello(hp, hello);
-  t.send(wire::Stream::Control, hs.pack(hello));
-  std::uint8_t buf[65536];
-  wire::Answer welcome;
-  for (int k = 0; k < 50 && welcome.kind == wire::Answer::Kind::Ignored; ++k)
-    if (t.wait(100))
-      if (const std::size_t n = t.receive(buf))
-        welcome = wire::acceptWelcome({buf, n}, key, wire::kProtocolVersion, nonce);
+  wire::HelloAttempt attempt(hp, key);
+  const wire::Answer welcome = wire::runAttempt(t, attempt, 5.0);
   if (welcome.kind != wire::Answer::Kind::Welcome) return false;
   link.setKey(welcome.session_key);
   link.setSession(welcome.session);

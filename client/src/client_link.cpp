@@ -15,29 +15,41 @@ namespace {
 std::int64_t monotonicNs() { return haptic::MonotonicClock{}.now(); }
 }  // namespace
 
+namespace {
+wire::HelloParams helloParams(const ClientConfig& cfg) {
+  wire::HelloParams p;
+  p.protocol_version = cfg.protocol_version;
+  p.method = cfg.method;
+  return p;
+}
+}  // namespace
+
 ClientLink::ClientLink(const ClientConfig& cfg)
-    : cfg_(cfg), transport_(netsim::makeClientTransport(cfg.transport, cfg.impairment)) {
+    : cfg_(cfg),
+      transport_(netsim::makeClientTransport(cfg.transport, cfg.impairment)),
+      attempt_(helloParams(cfg), cfg.key) {
   link_.setVersion(cfg.protocol_version);
 }
 
-wire::Nonce ClientLink::sayHello(wire::SecureLink& hs) {
-  wire::HelloParams p;
-  p.protocol_version = cfg_.protocol_version;
-  p.method = cfg_.method;
-  wire::Envelope e;
-  const auto nonce = wire::makeHello(p, e);
-  transport_->send(wire::Stream::Control, hs.pack(e));
-  return nonce;
+void ClientLink::sayHelloIfDue(std::int64_t now) {
+  if (attempt_.due(now)) transport_->send(wire::Stream::Control, attempt_.copy(now));
 }
 
-bool ClientLink::takeWelcome(std::span<const std::uint8_t> d, const wire::Nonce& nonce) {
-  const wire::Answer a = wire::acceptWelcome(d, cfg_.key, cfg_.protocol_version, nonce);
+bool ClientLink::takeWelcome(std::span<const std::uint8_t> d, std::int64_t now) {
+  const wire::Answer a = attempt_.take(d, now);
   switch (a.kind) {
-    case wire::Answer::Kind::Ignored: return false;
+    case wire::Answer::Kind::Ignored:
+    case wire::Answer::Kind::Challenge: return false;
     case wire::Answer::Kind::VersionMismatch:
       throw ClientRefused("the server speaks protocol version " + std::to_string(a.server_version) + ", this client " +
                           std::to_string(cfg_.protocol_version));
-    case wire::Answer::Kind::Refused: throw ClientRefused("the server refused the session: " + a.reason);
+    case wire::Answer::Kind::Refused:
+      if (a.code == wire::REFUSAL_BUSY) {
+        spdlog::warn("the server is busy ({}); asking again in {} s", a.reason, kBusyRetryS);
+        attempt_.retryAt(now + std::int64_t(kBusyRetryS * 1e9));
+        return false;
+      }
+      throw ClientRefused("the server refused the session: " + a.reason);
     case wire::Answer::Kind::Welcome: break;
   }
   session_ = a.session;
@@ -68,23 +80,19 @@ bool ClientLink::takeWelcome(std::span<const std::uint8_t> d, const wire::Nonce&
 void ClientLink::connect() {
   if (!transport_->ready(cfg_.handshake_timeout_s * 1000))
     spdlog::warn("no server heard from on {} yet; saying Hello anyway", transport_->describe());
-  wire::SecureLink hs;
-  hs.setKey(cfg_.key);
-  hs.setVersion(cfg_.protocol_version);
   const auto deadline = monotonicNs() + std::int64_t(cfg_.handshake_timeout_s * 1e9);
-  while (monotonicNs() < deadline) {
-    const auto nonce = sayHello(hs);
-    const auto until = monotonicNs() + std::int64_t(cfg_.rehello_s * 1e9);
-    while (monotonicNs() < until) {
-      if (!transport_->wait(double(until - monotonicNs()) / 1e6)) break;
-      while (const std::size_t n = transport_->receive(rx_))
-        if (takeWelcome({rx_.data(), n}, nonce)) {
-          last_heard_ = monotonicNs();
-          spdlog::info("session {} with {} on {} ({})", session_, transport_->describe(), scene_.name,
-                       wire::methodName(cfg_.method));
-          return;
-        }
-    }
+  attempt_.begin(monotonicNs());
+  for (std::int64_t now = monotonicNs(); now < deadline; now = monotonicNs()) {
+    sayHelloIfDue(now);
+    if (!transport_->wait(double(std::min(attempt_.nextDue(), deadline) - monotonicNs()) / 1e6)) continue;
+    while (const std::size_t n = transport_->receive(rx_))
+      if (takeWelcome({rx_.data(), n}, monotonicNs())) {
+        last_heard_ = monotonicNs();
+        spdlog::info("session {} with {} on {} ({}; {} Hello{}, round trip {:.0f} ms)", session_,
+                     transport_->describe(), scene_.name, wire::methodName(cfg_.method), attempt_.copies(),
+                     attempt_.copies() == 1 ? "" : "s", attempt_.rttS() * 1e3);
+        return;
+      }
   }
   throw std::runtime_error("no answer from " + transport_->describe() + " within " +
                            std::to_string(cfg_.handshake_timeout_s) + " s");
@@ -105,14 +113,11 @@ void ClientLink::serve(Handoff& handoff, WorldThread& world, ClientView* view, c
   assembler_.emplace(scene_.dim, scene_.lo, scene_.hi);
   next_pose_ = monotonicNs();
   last_heard_ = next_pose_;
-  wire::SecureLink hs;
-  hs.setKey(cfg_.key);
-  hs.setVersion(cfg_.protocol_version);
   const std::int64_t period = std::int64_t(1e9 / cfg_.pose_rate_hz);
   while (!stop.load(std::memory_order_relaxed)) {
     const std::int64_t now = monotonicNs();
     sendRequestsDue(now);
-    watchSilence(now, hs);
+    watchSilence(now);
     if (now >= next_pose_) {
       next_pose_ += period;
       if (next_pose_ < now) next_pose_ = now + period;
@@ -149,18 +154,18 @@ void ClientLink::sendRequestsDue(std::int64_t now) {
 }
 
 // The fade starts at the watchdog's timeout; a new session is sought only after a longer
-// silence, and poses keep going meanwhile, so a server that was only slow is not abandoned.
-void ClientLink::watchSilence(std::int64_t now, wire::SecureLink& hs) {
+// silence, and poses keep going meanwhile, so a server that was only slow is not abandoned: the
+// Hellos name the session, which a server that still holds it keeps.
+void ClientLink::watchSilence(std::int64_t now) {
   const std::int64_t quiet = std::int64_t(std::max(0.5, 5 * cfg_.watchdog.timeout_s) * 1e9);
   if (!link_down_ && now - last_heard_ > quiet) {
     link_down_ = true;
-    next_hello_ = now;
-    spdlog::warn("link lost: guidance fading; saying Hello every {} s", cfg_.rehello_s);
+    attempt_.hintRtt(f_.last_rtt_ms * 1e-3);
+    attempt_.begin(now, session_);
+    spdlog::warn("link lost: guidance fading; saying Hello (backoff {}–{} s)", wire::HelloAttempt::kMinTimeoutS,
+                 wire::HelloAttempt::kMaxTimeoutS);
   }
-  if (link_down_ && now >= next_hello_) {
-    hello_nonce_ = sayHello(hs);
-    next_hello_ = now + std::int64_t(cfg_.rehello_s * 1e9);
-  }
+  if (link_down_) sayHelloIfDue(now);
 }
 
 void ClientLink::sendPoseIfDue(std::int64_t now) {
@@ -191,11 +196,11 @@ void ClientLink::sendPoseIfDue(std::int64_t now) {
   ring_pos_ = (ring_pos_ + 1) % sent_ring_.size();
 }
 
-// While the link is down: a Welcome to the newest Hello opens the new session. False when the
+// While the link is down: a Welcome to the attempt opens the new session. False when the
 // datagram was not one (perhaps the old session's server was only slow, and answers again).
 bool ClientLink::takeReconnect(std::span<const std::uint8_t> d) {
   try {
-    if (!takeWelcome(d, hello_nonce_)) return false;
+    if (!takeWelcome(d, monotonicNs())) return false;
   } catch (const ClientRefused& e) {
     spdlog::error("{}", e.what());
     return false;

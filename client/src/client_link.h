@@ -58,14 +58,17 @@ class ClientLink {
   LinkFigures figures() const;
 
  private:
-  wire::Nonce sayHello(wire::SecureLink& hs);
-  // Takes a Welcome to `nonce` (throws ClientRefused for a refusal or another version); false for
-  // anything else.
-  bool takeWelcome(std::span<const std::uint8_t> d, const wire::Nonce& nonce);
+  // Sends the attempt's next copy when one is due.
+  void sayHelloIfDue(std::int64_t now);
+  // Takes an answer to the attempt: true for a Welcome, whose session is now this link's; false
+  // for anything else (a Challenge has made the next copy due). A busy server is asked again
+  // after kBusyRetryS; other refusals and another version throw ClientRefused.
+  bool takeWelcome(std::span<const std::uint8_t> d, std::int64_t now);
+  static constexpr double kBusyRetryS = 0.5;
   void send(wire::Envelope& e, wire::Stream stream = wire::Stream::Control);
   // serve()'s steps.
   void sendRequestsDue(std::int64_t now);
-  void watchSilence(std::int64_t now, wire::SecureLink& hs);
+  void watchSilence(std::int64_t now);
   void sendPoseIfDue(std::int64_t now);
   void onDatagram(std::span<const std::uint8_t> d);
   bool takeReconnect(std::span<const std::uint8_t> d);
@@ -88,10 +91,10 @@ class ClientLink {
   ClientView* view_ = nullptr;
   guidance::GuidanceGains gains_;
   std::optional<wire::WindowAssembler> assembler_;
-  std::int64_t next_pose_ = 0, next_hello_ = 0, last_heard_ = 0;
+  wire::HelloAttempt attempt_;
+  std::int64_t next_pose_ = 0, last_heard_ = 0;
   std::size_t next_goal_change_ = 0, next_obstacle_move_ = 0;
   bool link_down_ = false, have_window_ = false;
-  wire::Nonce hello_nonce_{};
   std::uint64_t have_epoch_ = 0, have_window_no_ = 0, last_epoch_ = 0;
   // Figures.
   LinkFigures f_;

@@ -87,6 +87,9 @@ int main(int argc, char** argv) {
   app.add_option("--seconds", cfg.max_seconds, "stop after this long")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  app.add_option("--handshake-timeout", cfg.handshake_timeout_s, "seconds for the first session to open")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->capture_default_str();
   app.add_option("--scene", cfg.scene_file, "the scene file (default: the one the server names)");
   app.add_option("--goal-at", goalAt, "ask for a new goal T seconds in: T:x,y[,z] (repeatable)");
   app.add_option("--obstacle-at", obstacleAt, "ask for obstacle I to move to x,y[,z] T seconds in: T:I:x,y[,z]");

@@ -20,7 +20,6 @@ Sender::Sender(const LinkTestConfig& cfg, std::size_t first, std::size_t count, 
   netsim::Impairment imp = cfg.impairment;
   imp.seed += std::uint64_t(index) * 7919;  // each thread its own stream
   group_ = netsim::makeClientGroup(tc, count, imp);
-  handshake_.setKey(cfg.key);
   period_ns_ = std::int64_t(1e9 / cfg.rate_hz);
   const std::size_t ring = std::size_t(std::clamp(cfg.rate_hz * 4, 64.0, 16384.0));
   for (auto& m : members_) {
@@ -40,8 +39,9 @@ void Sender::open() {
     const std::int64_t now = nowNs();
     int pending = 0;
     std::size_t done = 0;
-    for (auto& m : members_) {
-      if (m.state == Member::State::Hello && now - m.hello_at > 1'000'000'000) m.state = Member::State::Waiting;
+    for (std::size_t i = 0; i < members_.size(); ++i) {
+      Member& m = members_[i];
+      if (m.state == Member::State::Hello && m.attempt->due(now)) sendHello(i, now);  // a copy, same nonce
       pending += m.state == Member::State::Hello;
       done += m.state == Member::State::Open || m.state == Member::State::Failed;
     }
@@ -49,7 +49,7 @@ void Sender::open() {
     for (std::size_t i = 0; i < members_.size() && pending < maxPending; ++i) {
       Member& m = members_[i];
       if (m.state != Member::State::Waiting || now < m.retry_at) continue;
-      sendHello(i);
+      sendHello(i, now);
       ++pending;
     }
     group_->receive(5, [this](std::size_t i, std::span<const std::uint8_t> d) { onDatagram(i, d); });
@@ -139,16 +139,17 @@ void Sender::sendEnvelope(std::size_t i, wire::SecureLink& l, wire::Envelope& e,
   group_->send(i, s, d);
 }
 
-void Sender::sendHello(std::size_t i) {
+void Sender::sendHello(std::size_t i, std::int64_t now) {
   Member& m = members_[i];
-  wire::HelloParams p;
-  p.method = cfg_.method;
-  p.client_name = "ariadne-linktest";
-  wire::Envelope e;
-  m.nonce = wire::makeHello(p, e);
-  sendEnvelope(i, handshake_, e, wire::Stream::Control);
+  if (!m.attempt) {
+    wire::HelloParams p;
+    p.method = cfg_.method;
+    p.client_name = "ariadne-linktest";
+    m.attempt.emplace(p, cfg_.key);
+    m.attempt->begin(now);
+  }
+  group_->send(i, wire::Stream::Control, m.attempt->copy(now));
   m.state = Member::State::Hello;
-  m.hello_at = nowNs();
 }
 
 void Sender::sendPose(std::size_t i, std::int64_t now) {
@@ -207,10 +208,10 @@ void Sender::onAnswer(Member& m, std::int64_t echo, std::int64_t now) {
 
 void Sender::onHandshake(Member& m, std::span<const std::uint8_t> d, std::int64_t now) {
   // A server of another version is not answered: its Hellos time out as "no answer".
-  const wire::Answer a = wire::acceptWelcome(d, cfg_.key, wire::kProtocolVersion, m.nonce);
+  const wire::Answer a = m.attempt->take(d, now);
   if (a.kind == wire::Answer::Kind::Refused) {
     m.refused = a.reason;
-    if (a.code == wire::REFUSAL_BUSY) {  // planning is behind: ask again soon
+    if (a.code == wire::REFUSAL_BUSY) {  // planning is behind: ask again soon, the same attempt
       m.state = Member::State::Waiting;
       m.retry_at = now + 200'000'000;
     } else {

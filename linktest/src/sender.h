@@ -67,8 +67,8 @@ class Sender {
   struct Member {
     enum class State : std::uint8_t { Waiting, Hello, Open, Failed } state = State::Waiting;
     wire::SecureLink link;
-    wire::Nonce nonce{};
-    std::int64_t hello_at = 0, retry_at = 0;
+    std::optional<wire::HelloAttempt> attempt;  // one per session, its Hello resent with backoff
+    std::int64_t retry_at = 0;
     std::uint64_t session = 0;
     std::string refused;
     std::int64_t next_pose = 0;
@@ -85,7 +85,7 @@ class Sender {
   };
 
   void sendEnvelope(std::size_t i, wire::SecureLink& l, wire::Envelope& e, wire::Stream s);
-  void sendHello(std::size_t i);
+  void sendHello(std::size_t i, std::int64_t now);
   void sendPose(std::size_t i, std::int64_t now);
   std::size_t secondOf(std::int64_t t) const;
   void onAnswer(Member& m, std::int64_t echo, std::int64_t now);
@@ -97,7 +97,6 @@ class Sender {
   ThreadResult& out_;
   std::vector<Member> members_;
   std::unique_ptr<wire::ClientGroup> group_;
-  wire::SecureLink handshake_;
   std::int64_t period_ns_ = 1'000'000, t0_ = 0;
 };
 

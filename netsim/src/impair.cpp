@@ -252,6 +252,7 @@ class ImpairedServer final : public ServerTransport {
   std::string peerName(PeerId peer) const override { return inner_->peerName(peer); }
   std::string describe() const override { return inner_->describe(); }
   void forget(PeerId peer) override { inner_->forget(peer); }
+  PeerId adopt(PeerId peer) override { return inner_->adopt(peer); }
   std::uint64_t oversized() const noexcept override { return inner_->oversized(); }
   std::uint16_t port() const noexcept override { return inner_->port(); }
   TransportStats stats() const override { return withCounters(inner_->stats(), l_.counters); }

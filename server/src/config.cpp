@@ -27,6 +27,7 @@ ServerConfig ServerConfig::load(const std::string& path, ServerConfig c) {
     else if (field == "resend_ms") c.resend_ms = number(1, 60000);
     else if (field == "session_timeout_s") c.session_timeout_s = number(0.1, 86400);
     else if (field == "max_sessions") c.max_sessions = int(integer(1, 100000));
+    else if (field == "max_sessions_per_source") c.max_sessions_per_source = int(integer(1, 100000));
     else if (field == "update_period_us") c.update_period_us = std::uint32_t(integer(100, 10'000'000));
     else throw InputError(path, line, "unknown setting '" + field + "'");
   });

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
+#include <utility>
 
 #include "ariadne/planner/model.h"
 #include "ariadne/planner/roadmap.h"
@@ -86,24 +88,30 @@ void PlanPool::leave(std::uint64_t session) {
 }
 
 // Moves `session` to the plan for (goal, with_path): an existing one, or a new one planned now.
-void PlanPool::join(std::uint64_t session, const Eigen::Vector3d& goal, bool with_path) {
-  leave(session);
+// With must_solve, a goal no plan reaches leaves the session where it was and returns false.
+bool PlanPool::join(std::uint64_t session, const Eigen::Vector3d& goal, bool with_path, bool must_solve) {
   for (auto& [id, pl] : plans_) {
     if (pl.with_path != with_path || (pl.planner->goal() - goal).norm() > 1e-12) continue;
+    if (must_solve && !(pl.data && pl.data->solved)) return false;
+    if (plan_of_.count(session) && plan_of_.at(session) == id) return true;
+    leave(session);
     pl.sessions.insert(session);
     plan_of_[session] = id;
     republish(session, pl.data);
-    return;
+    return true;
   }
   Plan pl;
   pl.planner = std::make_unique<planner::KauthamPlanner>(scene_, 1);
   pl.planner->solve();
   if ((pl.planner->goal() - goal).norm() > 1e-12) pl.planner->setGoal(goal);
+  if (must_solve && pl.planner->status() != planner::PlanStatus::Solved) return false;
+  leave(session);
   pl.with_path = with_path;
   pl.sessions.insert(session);
   const std::uint64_t id = next_plan_++;
   plan_of_[session] = id;
   publish(plans_.emplace(id, std::move(pl)).first->second);
+  return true;
 }
 
 void PlanPool::worker() {
@@ -135,18 +143,52 @@ PlanPool::Plan* PlanPool::planOf(std::uint64_t session) {
   return it == plan_of_.end() ? nullptr : &plans_.at(it->second);
 }
 
+std::vector<PlanPool::Notice> PlanPool::takeNotices() {
+  std::lock_guard<std::mutex> l(snap_mutex_);
+  return std::exchange(notices_, {});
+}
+
+void PlanPool::notice(std::uint64_t session, std::string reason) {
+  spdlog::warn("session {}: {}", session, reason);
+  std::lock_guard<std::mutex> l(snap_mutex_);
+  if (notices_.size() < kMaxJobs) notices_.push_back({session, std::move(reason)});
+}
+
+// Why `goal` cannot be planned for, or "" when it can be tried.
+std::string PlanPool::goalProblem(Plan& pl, const Eigen::Vector3d& goal) {
+  for (int k = 0; k < scene_.dim; ++k)
+    if (goal[k] < scene_.lo[k] || goal[k] > scene_.hi[k]) return "goal outside the scene's bounds";
+  if (pl.planner->checker().inCollision(goal)) return "goal inside an obstacle";
+  return {};
+}
+
+// A goal is checked before any plan changes: one the robot cannot be at, or that no path
+// reaches, is refused to its sender and leaves every plan, shared or not, as it was.
 void PlanPool::onGoal(const Job& j) {
   Plan* pl = planOf(j.session);
   if (!pl) return;
+  char at[96];
+  std::snprintf(at, sizeof at, " (%g, %g, %g)", j.v.x(), j.v.y(), j.v.z());
+  if (const std::string why = goalProblem(*pl, j.v); !why.empty()) {
+    notice(j.session, "goal refused: " + why + at);
+    return;
+  }
   const bool shared = pl->sessions.size() != 1 || std::any_of(plans_.begin(), plans_.end(), [&](const auto& kv) {
                         return kv.second.with_path == pl->with_path &&
                                (kv.second.planner->goal() - j.v).norm() <= 1e-12;
                       });
   if (shared) {
-    join(j.session, j.v, pl->with_path);
+    if (!join(j.session, j.v, pl->with_path, true))
+      notice(j.session, std::string("goal refused: no path reaches it") + at);
     return;
   }
-  pl->planner->setGoal(j.v);  // its own plan: one triangular solve re-targets it
+  const Eigen::Vector3d old = pl->planner->goal();
+  if (pl->planner->setGoal(j.v) != planner::PlanStatus::Solved) {  // its own plan: one triangular solve re-targets it
+    const std::string why = pl->planner->message();
+    pl->planner->setGoal(old);
+    notice(j.session, "goal refused: " + why + at);
+    return;
+  }
   publish(*pl);
 }
 

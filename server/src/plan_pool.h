@@ -68,6 +68,12 @@ class PlanPool {
   bool full() const;  // kMaxJobs waiting: planning is behind
   // Any thread: the session's snapshot now (empty before its first plan).
   Snapshot snapshot(std::uint64_t session) const;
+  // A request the worker refused, for the network thread to tell its sender.
+  struct Notice {
+    std::uint64_t session = 0;
+    std::string reason;
+  };
+  std::vector<Notice> takeNotices();
 
  private:
   // A planner and the sessions that share it (worker only).
@@ -81,7 +87,9 @@ class PlanPool {
   void runJob(const Job& j);
   void publish(Plan& pl);
   void leave(std::uint64_t session);
-  void join(std::uint64_t session, const Eigen::Vector3d& goal, bool with_path);
+  bool join(std::uint64_t session, const Eigen::Vector3d& goal, bool with_path, bool must_solve = false);
+  std::string goalProblem(Plan& pl, const Eigen::Vector3d& goal);
+  void notice(std::uint64_t session, std::string reason);
   void republish(std::uint64_t session, const std::shared_ptr<const PlanData>& data);  // takes snap_mutex_
   Plan* planOf(std::uint64_t session);
   void onGoal(const Job& j);
@@ -96,6 +104,7 @@ class PlanPool {
   bool stopping_ = false;
   mutable std::mutex snap_mutex_;
   std::map<std::uint64_t, Snapshot> snapshots_;
+  std::vector<Notice> notices_;  // under snap_mutex_
   // Worker only.
   std::map<std::uint64_t, Plan> plans_;
   std::map<std::uint64_t, std::uint64_t> plan_of_;  // session → plan

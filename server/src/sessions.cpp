@@ -73,34 +73,66 @@ wire::SceneSummary Sessions::summary(const guidance::WorkspaceMapping& mapping) 
   return sum;
 }
 
-// The checks before a session opens; refuses (or drops a replay) and returns false when one fails.
-// `mapping` fits the scene into this client's device.
-bool Sessions::admissible(const wire::Hello& h, wire::PeerId peer, guidance::WorkspaceMapping& mapping) {
-  if (h.protocol_version() != wire::kProtocolVersion) {
-    spdlog::warn("refused {}: protocol version {}, this server speaks {}", transport_.peerName(peer),
-                 h.protocol_version(), wire::kProtocolVersion);
-    refuse(peer, wire::REFUSAL_VERSION,
-           "protocol version " + std::to_string(h.protocol_version()) + " is not this server's version " +
-               std::to_string(wire::kProtocolVersion));
+namespace {
+std::int64_t steadyNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+}
+// "10.0.0.1:7700" → "10.0.0.1"; a DDS client's name stays whole.
+std::string hostOf(const std::string& name) {
+  const auto colon = name.rfind(':');
+  return colon == std::string::npos || name.rfind("dds ", 0) == 0 ? name : name.substr(0, colon);
+}
+}  // namespace
+
+// Whether a Hello with a valid cookie may open a session: not a copy or a replay of an attempt
+// that opened one (a copy gets its Welcome again), not older than the source's live session.
+bool Sessions::fresh(const wire::Hello& h, wire::PeerId peer, std::int64_t now_ns) {
+  if (const auto opened = hellos_.find(h.client_nonce(), now_ns)) {
+    auto it = sessions_.find(*opened);
+    if (it != sessions_.end() && it->second.peer == peer) {  // a copy: the same answer, idempotent
+      it->second.welcome.mutable_welcome()->set_echo_ns(h.echo_ns());
+      transport_.send(peer, wire::Stream::Control, handshake_.pack(it->second.welcome));
+    } else {
+      totals_.update([](ServerTotals& t) { ++t.replayed; });
+    }
     return false;
   }
-  if (h.client_nonce().size() != wire::kNonceBytes) {
-    refuse(peer, wire::REFUSAL_BAD_HELLO, "hello without a 16-byte nonce");
-    return false;
-  }
-  if (!recent_nonces_.insert(h.client_nonce()).second) {  // a replayed hello opens nothing
+  const auto live = by_peer_.find(peer);
+  if (live == by_peer_.end()) return true;
+  Session& s = sessions_.at(live->second);
+  if (h.attempt_time_us() <= s.attempt_us) {  // older than the session, or reordered: it opens nothing
     totals_.update([](ServerTotals& t) { ++t.replayed; });
+    spdlog::debug("session {}: an older Hello from {} ignored", s.id, s.address);
     return false;
   }
+  if (h.resume_session() == s.id) {  // the client lost the link for a while; the session is still here
+    s.last_heard = Clock::now();
+    return false;
+  }
+  closeSession(s.id, "replaced by the client's newer Hello", true);  // the source stays, for the new one
+  return true;
+}
+
+// The checks before a session opens; refuses and returns false when one fails. `mapping` fits
+// the scene into this client's device.
+bool Sessions::admissible(const wire::Hello& h, wire::PeerId peer, guidance::WorkspaceMapping& mapping) {
   try {
     mapping = guidance::WorkspaceMapping::fit(scene_.lo, scene_.hi, scene_.dim, wire::capsOf(h));
   } catch (const std::invalid_argument& ex) {
     refuse(peer, wire::REFUSAL_DEVICE, std::string("device capabilities: ") + ex.what());
     return false;
   }
-  if (auto old = by_peer_.find(peer); old != by_peer_.end()) closeSession(old->second, "reopened");
   if (int(sessions_.size()) >= cfg_.max_sessions) {
     refuse(peer, wire::REFUSAL_FULL, "server full (" + std::to_string(cfg_.max_sessions) + " sessions)");
+    return false;
+  }
+  const std::string host = hostOf(transport_.peerName(peer));
+  const auto same = std::count_if(sessions_.begin(), sessions_.end(),
+                                  [&](const auto& kv) { return kv.second.host == host; });
+  if (same >= cfg_.max_sessions_per_source) {
+    spdlog::warn("refused {}: {} sessions from {} already", transport_.peerName(peer), same, host);
+    refuse(peer, wire::REFUSAL_LIMIT,
+           "this source holds " + std::to_string(same) + " sessions, the limit per source (max_sessions_per_source)");
     return false;
   }
   if (plans_.full()) {  // planning is behind: say so rather than queue without bound
@@ -110,41 +142,78 @@ bool Sessions::admissible(const wire::Hello& h, wire::PeerId peer, guidance::Wor
   return true;
 }
 
+// Nothing is kept for a Hello before it brings back a cookie for its source: a flood from any
+// number of sources costs a tag check each and, for a Hello under the key, a Challenge.
 void Sessions::onHello(const wire::Envelope& e, wire::PeerId peer) {
   const auto& h = e.hello();
+  if (h.protocol_version() != wire::kProtocolVersion) {
+    spdlog::warn("refused {}: protocol version {}, this server speaks {}", transport_.peerName(peer),
+                 h.protocol_version(), wire::kProtocolVersion);
+    refuse(peer, wire::REFUSAL_VERSION,
+           "protocol version " + std::to_string(h.protocol_version()) + " is not this server's version " +
+               std::to_string(wire::kProtocolVersion));
+    return;
+  }
+  if (h.client_nonce().size() != wire::kNonceBytes) {
+    refuse(peer, wire::REFUSAL_BAD_HELLO, "hello without a 16-byte nonce");
+    return;
+  }
+  const std::int64_t now = steadyNs();
+  const std::string source = transport_.peerName(peer);
+  if (!cookies_.valid(h.cookie(), source, now)) {
+    wire::Envelope c;
+    wire::makeChallenge(h, cookies_.make(source, now), c);
+    transport_.send(peer, wire::Stream::Control, handshake_.pack(c));
+    totals_.update([](ServerTotals& t) { ++t.challenges; });
+    return;
+  }
+  if (!fresh(h, peer, now)) return;
   guidance::WorkspaceMapping mapping;
-  if (admissible(h, peer, mapping)) open(h, peer, mapping);
+  if (admissible(h, peer, mapping)) open(h, peer, mapping, now);
 }
 
-void Sessions::open(const wire::Hello& h, wire::PeerId peer, const guidance::WorkspaceMapping& mapping) {
+void Sessions::open(const wire::Hello& h, wire::PeerId passing, const guidance::WorkspaceMapping& mapping,
+                    std::int64_t now_ns) {
+  const wire::PeerId peer = transport_.adopt(passing);
+  if (peer == 0) {
+    refuse(passing, wire::REFUSAL_FULL, "the transport holds no more sources");
+    return;
+  }
+  const std::uint64_t id = next_id_;
+  if (!hellos_.remember(h.client_nonce(), id, now_ns)) {
+    transport_.forget(peer);
+    refuse(passing, wire::REFUSAL_BUSY, "too many new sessions in the last two minutes, try again");
+    return;
+  }
+  ++next_id_;
   Session s;
-  s.id = next_id_++;
+  s.id = id;
   s.peer = peer;
   s.method = h.method();
   s.last_heard = Clock::now();
   s.opened_at = s.last_heard;
   s.client_name = utf8Prefix(h.client_name(), 64);
   s.address = transport_.peerName(peer);
+  s.host = hostOf(s.address);
+  s.attempt_us = h.attempt_time_us();
   const wire::Nonce server_nonce = wire::randomNonce();
   if (cfg_.key) s.link.setKey(wire::serverSessionKey(*cfg_.key, h, server_nonce));
   s.link.setSession(s.id);
-  wire::Envelope w;
-  wire::makeWelcome(h, s.id, server_nonce, cfg_.update_period_us, summary(mapping), w);
-  transport_.send(peer, wire::Stream::Control, handshake_.pack(w));
-  spdlog::info("session {} opened for {} ({}, method {})", s.id, transport_.peerName(peer), h.client_name(),
-               wire::Method_Name(s.method));
+  wire::makeWelcome(h, s.id, server_nonce, cfg_.update_period_us, summary(mapping), s.welcome);
+  transport_.send(peer, wire::Stream::Control, handshake_.pack(s.welcome));
+  spdlog::info("session {} opened for {} ({}, method {})", s.id, s.address, s.client_name, wire::Method_Name(s.method));
   by_peer_[peer] = s.id;
   plans_.post(Job{Job::Open, s.id, {}, {}, 0, s.method});
   sessions_.emplace(s.id, std::move(s));
   totals_.update([](ServerTotals& t) { ++t.sessions; });
 }
 
-void Sessions::closeSession(std::uint64_t id, const char* why) {
+void Sessions::closeSession(std::uint64_t id, const char* why, bool keep_source) {
   auto it = sessions_.find(id);
   if (it == sessions_.end()) return;
   spdlog::info("session {} closed: {}", id, why);
   by_peer_.erase(it->second.peer);
-  transport_.forget(it->second.peer);
+  if (!keep_source) transport_.forget(it->second.peer);
   sessions_.erase(it);
   plans_.post(Job{Job::Close, id});
 }
@@ -214,11 +283,12 @@ void Sessions::onPose(Session& s, const wire::Pose& p) {
 
 void Sessions::onMoveObstacle(Session& s, const wire::MoveObstacle& m) {
   if (!fromWire(m.xyz()).allFinite() || !fromWire(m.rpy()).allFinite()) {
-    spdlog::warn("session {}: obstacle pose with a non-finite number ignored", s.id);
+    refuseRequest(s, "obstacle move with a non-finite number");
     return;
   }
   if (m.obstacle() >= scene_.obstacles.size()) {
-    spdlog::warn("session {}: no obstacle {}", s.id, m.obstacle());
+    refuseRequest(s, "no obstacle " + std::to_string(m.obstacle()) + " (the scene has " +
+                         std::to_string(scene_.obstacles.size()) + ")");
     return;
   }
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
@@ -254,7 +324,7 @@ void Sessions::onSession(Session& s, const wire::Envelope& e) {
     case wire::Envelope::kSetGoal: {
       const Eigen::Vector3d g = fromWire(e.set_goal().goal());
       if (!g.allFinite()) {
-        spdlog::warn("session {}: goal with a non-finite coordinate ignored", s.id);
+        refuseRequest(s, "goal with a non-finite coordinate");
         break;
       }
       spdlog::info("session {}: new goal ({}, {}, {})", s.id, g.x(), g.y(), g.z());
@@ -319,13 +389,27 @@ void Sessions::handle(std::span<const std::uint8_t> d, wire::PeerId peer) {
   }
 }
 
+void Sessions::refuseRequest(Session& s, const std::string& reason) {
+  spdlog::warn("session {}: request refused: {}", s.id, reason);
+  wire::Envelope e;
+  wire::makeRefused(wire::REFUSAL_REQUEST, reason, e);
+  send(s, e, wire::Stream::Control);
+}
+
 void Sessions::housekeeping() {
   const auto now = Clock::now();
+  // A round long overdue means this thread did not run (a stall, a debugger, a suspended VM):
+  // nobody could be heard meanwhile, so that time does not count as their silence.
+  const auto gap = now - last_round_;
+  last_round_ = now;
+  if (gap > std::chrono::milliseconds(500))
+    for (auto& [id, s] : sessions_) s.last_heard += gap;
   std::vector<std::uint64_t> idle;
   for (auto& [id, s] : sessions_)
     if (now - s.last_heard > std::chrono::duration<double>(cfg_.session_timeout_s)) idle.push_back(id);
   for (auto id : idle) closeSession(id, "silent");
-  if (recent_nonces_.size() > 100000) recent_nonces_.clear();
+  for (auto& n : plans_.takeNotices())
+    if (auto it = sessions_.find(n.session); it != sessions_.end()) refuseRequest(it->second, n.reason);
 }
 
 }  // namespace ariadne::server

@@ -16,6 +16,7 @@
 #include "ariadne.pb.h"
 #include "ariadne/guidance/mapping.h"
 #include "ariadne/server/server.h"
+#include "ariadne/wire/handshake.h"
 #include "ariadne/wire/link.h"
 #include "ariadne/wire/transport.h"
 #include "plan_pool.h"
@@ -30,6 +31,11 @@ struct Session {
   wire::SecureLink link;
   wire::Method method = wire::METHOD_CHANNELS;
   Clock::time_point last_heard;
+  // The attempt that opened it: a copy of its Hello gets this Welcome again; only a Hello of a
+  // later attempt may replace the session.
+  std::uint64_t attempt_us = 0;
+  wire::Envelope welcome;
+  std::string host;  // the source address without the port, for the per-source limit
   std::int32_t cell = -1;
   // The window last sent.
   std::uint64_t window_epoch = 0, window_no = 0;
@@ -71,7 +77,7 @@ class Sessions {
 
   // One datagram: nothing a datagram does may stop the server.
   void handle(std::span<const std::uint8_t> d, wire::PeerId peer);
-  // Every housekeeping round: silent sessions closed.
+  // Every housekeeping round: silent sessions closed, the planner's refusals passed on.
   void housekeeping();
 
   const std::map<std::uint64_t, Session>& all() const noexcept { return sessions_; }
@@ -81,9 +87,11 @@ class Sessions {
  private:
   void onDatagram(std::span<const std::uint8_t> d, wire::PeerId peer);
   void onHello(const wire::Envelope& e, wire::PeerId peer);
+  bool fresh(const wire::Hello& h, wire::PeerId peer, std::int64_t now_ns);
   bool admissible(const wire::Hello& h, wire::PeerId peer, guidance::WorkspaceMapping& mapping);
-  void open(const wire::Hello& h, wire::PeerId peer, const guidance::WorkspaceMapping& mapping);
-  void closeSession(std::uint64_t id, const char* why);
+  void open(const wire::Hello& h, wire::PeerId peer, const guidance::WorkspaceMapping& mapping, std::int64_t now_ns);
+  void refuseRequest(Session& s, const std::string& reason);
+  void closeSession(std::uint64_t id, const char* why, bool keep_source = false);
   void onSession(Session& s, const wire::Envelope& e);
   void onPose(Session& s, const wire::Pose& p);
   void onMoveObstacle(Session& s, const wire::MoveObstacle& m);
@@ -99,10 +107,12 @@ class Sessions {
   ServerConfig cfg_;
   wire::ServerTransport& transport_;
   PlanPool& plans_;
-  wire::SecureLink handshake_;  // pre-shared key, no replay window: Hello, Welcome, Refused
+  wire::SecureLink handshake_;  // pre-shared key, no replay window: Hello, Challenge, Welcome, Refused
+  wire::CookieJar cookies_;
+  wire::RecentHellos hellos_;
   std::map<std::uint64_t, Session> sessions_;
   std::map<wire::PeerId, std::uint64_t> by_peer_;
-  std::set<std::string> recent_nonces_;
+  Clock::time_point last_round_ = Clock::now();
   std::uint64_t next_id_ = 1;
   Totals totals_;
 };

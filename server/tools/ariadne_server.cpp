@@ -29,11 +29,16 @@ int main(int argc, char** argv) {
   app.add_option("--transport", transport, "udp or dds")->check(CLI::IsMember({"udp", "dds"}))->capture_default_str();
   app.add_option("--dds-domain", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--listen", listen, "HOST:PORT to bind (port 0: any free one)")->capture_default_str();
-  app.add_option("--key-file", keyFile, "pre-shared key: hex on one line (openssl rand -hex 32 > key)");
+  app.add_option("--key-file", keyFile,
+                 "pre-shared key: hex on one line, mode 0600 ((umask 077; openssl rand -hex 32 > key))");
   app.add_flag("--insecure", insecure, "run without authentication (no key file)");
   app.add_option("--config", configFile, "YAML settings (docs/protocol.md)");
   int maxSessions = 0;
   app.add_option("--max-sessions", maxSessions, "sessions at once (overrides the settings file; default 64)")
+      ->check(CLI::Range(1, 100000));
+  int maxPerSource = 0;
+  app.add_option("--max-sessions-per-source", maxPerSource,
+                 "sessions at once from one address or DDS client (overrides the settings file; default 16)")
       ->check(CLI::Range(1, 100000));
   std::string viewAddr;
   app.add_option("--view", viewAddr, "serve the overview page of all sessions on HOST:PORT (docs/view.md)");
@@ -64,6 +69,7 @@ int main(int argc, char** argv) {
     cfg.transport.dds_domain = domain;
     if (!configFile.empty()) cfg = ariadne::server::ServerConfig::load(configFile, cfg);
     if (maxSessions > 0) cfg.max_sessions = maxSessions;
+    if (maxPerSource > 0) cfg.max_sessions_per_source = maxPerSource;
     cfg.view = viewAddr;
     if (viewTokenOption->count() > 0 && viewToken.empty()) throw std::invalid_argument("--view-token: empty");
     if (!viewToken.empty() && viewAddr.empty()) throw std::invalid_argument("--view-token needs --view HOST:PORT");
@@ -83,7 +89,8 @@ int main(int argc, char** argv) {
     const auto t = server.totals();
     std::cout << "stopped: sessions " << t.sessions << ", poses " << t.poses << ", windows " << t.windows
               << ", dropped forged " << t.forged << " replayed " << t.replayed << " malformed " << t.malformed
-              << " oversized " << t.oversized << ", refused " << t.refused << std::endl;
+              << " oversized " << t.oversized << ", refused " << t.refused << ", challenged " << t.challenges
+              << std::endl;
   } catch (const ariadne::InputError& e) {
     std::cerr << e.what() << "\n";
     return 2;

@@ -7,6 +7,7 @@
 #include <deque>
 #include <stdexcept>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "ariadne/wire/frame.h"
@@ -206,12 +207,26 @@ class DdsServer final : public ServerTransport {
  public:
   DdsServer(const std::string& scene, const DdsSettings& s) : side_(scene, s, true, 0), scene_(scene), cfg_(s) {}
   void receive(int timeout_ms, const std::function<void(std::span<const std::uint8_t>, PeerId)>& on) override {
+    releasePassing(false);
     if (!side_.wait(timeout_ms)) return;
     side_.takeAll([&](std::uint64_t client, std::span<const std::uint8_t> bytes) { on(bytes, client); },
                   std::size_t(kMaxDrain));
   }
-  void forget(PeerId peer) override { side_.unregister(peer); }
-  void send(PeerId peer, Stream stream, std::span<const std::uint8_t> d) override { side_.write(stream, peer, d); }
+  PeerId adopt(PeerId peer) override {
+    adopted_.insert(peer);
+    return peer;
+  }
+  void forget(PeerId peer) override {
+    adopted_.erase(peer);
+    side_.unregister(peer);
+  }
+  void send(PeerId peer, Stream stream, std::span<const std::uint8_t> d) override {
+    if (!adopted_.count(peer)) {  // an answer to a client without a session: its instance goes later
+      passing_.emplace_back(dds_time(), peer);
+      if (passing_.size() > kMaxPassing) releasePassing(true);
+    }
+    side_.write(stream, peer, d);
+  }
   std::string peerName(PeerId peer) const override {
     char b[32];
     std::snprintf(b, sizeof b, "dds client %016llx", static_cast<unsigned long long>(peer));
@@ -221,9 +236,23 @@ class DdsServer final : public ServerTransport {
   TransportStats stats() const override { return {0, side_.deadlineMisses(), {}}; }
 
  private:
+  // Instances written for clients without a session are unregistered a few seconds later (the
+  // reliable answer has long been delivered by then), or at once beyond kMaxPassing of them, so
+  // that Hellos from any number of client keys leave no history behind.
+  void releasePassing(bool oldest) {
+    const dds_time_t now = dds_time();
+    while (!passing_.empty() && (oldest || now - passing_.front().first > DDS_SECS(5))) {
+      if (!adopted_.count(passing_.front().second)) side_.unregister(passing_.front().second);
+      passing_.pop_front();
+      oldest = false;
+    }
+  }
+  static constexpr std::size_t kMaxPassing = 1024;
   DdsSide side_;
   std::string scene_;
   DdsSettings cfg_;
+  std::unordered_set<PeerId> adopted_;
+  std::deque<std::pair<dds_time_t, PeerId>> passing_;
 };
 
 std::uint64_t randomClientId() {

@@ -87,12 +87,12 @@ class UdpServer final : public ServerTransport {
   }
 
   void send(PeerId peer, Stream, std::span<const std::uint8_t> d) override {
-    if (peer == 0 || peer > peers_.size() || d.size() > kSlot) return;
+    const udp::endpoint* found = endpointOf(peer);
+    if (!found || d.size() > kSlot) return;
+    const udp::endpoint to = *found;  // copied: the flush below may not keep the table as it is
     if (out_count_ == kBatch) flush();
     const std::size_t k = out_count_++;
     std::copy(d.begin(), d.end(), out_buf_[k].begin());
-    // The address is copied: a new peer later in the same batch may grow peers_ and move it.
-    const auto& to = peers_[peer - 1];
     std::memcpy(&out_to_[k], to.data(), to.size());
     out_iov_[k] = {out_buf_[k].data(), d.size()};
     out_[k] = {};
@@ -114,9 +114,33 @@ class UdpServer final : public ServerTransport {
   }
 
   std::string peerName(PeerId peer) const override {
-    if (peer == 0 || peer > peers_.size()) return "?";
-    const auto& e = peers_[peer - 1];
-    return e.address().to_string() + ":" + std::to_string(e.port());
+    const udp::endpoint* e = endpointOf(peer);
+    if (!e) return "?";
+    return e->address().to_string() + ":" + std::to_string(e->port());
+  }
+  PeerId adopt(PeerId peer) override {
+    if (!(peer & kPassing)) return peer;
+    const udp::endpoint* e = endpointOf(peer);
+    if (!e) return 0;
+    const udp::endpoint copy = *e;
+    if (auto it = exact_.find(copy); it != exact_.end()) return it->second;
+    if (lasting_.size() >= kMaxLasting) return 0;
+    const PeerId id = next_id_++;
+    lasting_.emplace(id, copy);
+    exact_.emplace(copy, id);
+    sockaddr_storage ss{};
+    std::memcpy(&ss, copy.data(), copy.size());
+    ids_.try_emplace(sourceOf(ss), id);
+    return id;
+  }
+  void forget(PeerId peer) override {
+    const auto it = lasting_.find(peer);
+    if (it == lasting_.end()) return;
+    sockaddr_storage ss{};
+    std::memcpy(&ss, it->second.data(), it->second.size());
+    if (auto f = ids_.find(sourceOf(ss)); f != ids_.end() && f->second == peer) ids_.erase(f);
+    exact_.erase(it->second);
+    lasting_.erase(it);
   }
   std::string describe() const override {
     const auto e = socket_.local_endpoint();
@@ -153,26 +177,39 @@ class UdpServer final : public ServerTransport {
     }
     return k;
   }
+  // A source with a session has its lasting id; any other gets a passing one, a slot of the
+  // ring below that the next kRing unknown datagrams reuse: nothing grows for them.
   PeerId idOf(const sockaddr_storage& from, socklen_t len) {
     udp::endpoint e;
     if (len > e.capacity()) return 0;
-    const Source k = sourceOf(from);
-    if (auto it = ids_.find(k); it != ids_.end()) {
-      const auto& known = peers_[it->second - 1];
-      if (known.size() == len && std::memcmp(known.data(), &from, len) == 0) return it->second;
+    if (!lasting_.empty()) {
+      const Source k = sourceOf(from);
+      if (auto it = ids_.find(k); it != ids_.end()) {
+        const auto& known = lasting_.at(it->second);
+        if (known.size() == len && std::memcmp(known.data(), &from, len) == 0) return it->second;
+      }
     }
     std::memcpy(e.data(), &from, len);
     e.resize(len);
-    if (auto it = exact_.find(e); it != exact_.end()) return it->second;  // a rare hash collision
-    if (peers_.size() >= kMaxPeers) return 0;  // a flood of spoofed sources cannot grow the table
-    peers_.push_back(e);
-    const PeerId id = peers_.size();
-    exact_[e] = id;
-    ids_.try_emplace(k, id);
+    if (!lasting_.empty())
+      if (auto it = exact_.find(e); it != exact_.end()) return it->second;  // a rare hash collision
+    const std::uint64_t n = passing_next_++;
+    const PeerId id = kPassing | (n & ~kPassing);  // the slot in the low bits, its round above
+    ring_[n % kRing] = {id, e};
     return id;
   }
+  const udp::endpoint* endpointOf(PeerId peer) const {
+    if (peer & kPassing) {
+      const auto& slot = ring_[(peer & (kRing - 1))];
+      return slot.first == peer ? &slot.second : nullptr;
+    }
+    const auto it = lasting_.find(peer);
+    return it == lasting_.end() ? nullptr : &it->second;
+  }
 
-  static constexpr std::size_t kMaxPeers = 1u << 16;
+  static constexpr PeerId kPassing = 1ull << 63;
+  static constexpr std::size_t kRing = 4096;  // a power of two
+  static constexpr std::size_t kMaxLasting = 1u << 16;
   static constexpr std::size_t kBatch = 64;
   static constexpr std::size_t kSlot = 2048;  // larger than any datagram of the protocol (kMaxDatagram)
   asio::io_context io_;
@@ -182,9 +219,12 @@ class UdpServer final : public ServerTransport {
   std::array<sockaddr_storage, kBatch> in_from_{}, out_to_{};
   std::array<std::array<std::uint8_t, kSlot>, kBatch> in_buf_{}, out_buf_{};
   std::size_t out_count_ = 0;
-  std::unordered_map<Source, PeerId, SourceHash> ids_;  // the fast path
-  std::map<udp::endpoint, PeerId> exact_;               // every endpoint seen, exactly
-  std::vector<udp::endpoint> peers_;
+  std::unordered_map<Source, PeerId, SourceHash> ids_;  // the fast path, lasting sources only
+  std::map<udp::endpoint, PeerId> exact_;               // every lasting source, exactly
+  std::unordered_map<PeerId, udp::endpoint> lasting_;
+  PeerId next_id_ = 1;
+  std::array<std::pair<PeerId, udp::endpoint>, kRing> ring_{};
+  std::uint64_t passing_next_ = 0;
   std::atomic<std::uint64_t> oversized_{0};
 };
 

@@ -56,8 +56,9 @@ struct ClientConfig {
   double max_seconds = 120;
   double goal_tolerance = 0;  // scene metres; 0 = 1 % of the longest bounds extent
   double pose_rate_hz = 250;
-  double handshake_timeout_s = 5;
-  double rehello_s = 0.25;  // while the link is down, say Hello this often
+  // The first session must open within this; an attempt's Hello is resent with backoff (0.2–1 s,
+  // following the round trip), so a 2 s round trip at 30 % loss connects well within it.
+  double handshake_timeout_s = 15;
   WatchdogConfig watchdog;
   std::uint64_t seed = 1;
   std::vector<GoalChange> goal_changes;

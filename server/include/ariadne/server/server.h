@@ -21,12 +21,13 @@ struct ServerConfig {
   // UDP: where to bind (port 0: any free one, see PlanningServer::port); DDS: the domain (the
   // scene's name names the topics).
   wire::TransportConfig transport{wire::TransportKind::Udp, "127.0.0.1", 0, "", 0};
-  std::optional<wire::Key> key;   // nullopt: insecure (no tags)
-  int window_ahead = 16;          // cells along the descent in a window
-  int window_refresh = 4;         // a new window once the user is this many cells along
-  double resend_ms = 60;          // re-send a window the client has not completed by then
-  double session_timeout_s = 10;  // forget a session silent this long
+  std::optional<wire::Key> key;  // nullopt: insecure (no tags)
+  int window_ahead = 16;         // cells along the descent in a window
+  int window_refresh = 4;        // a new window once the user is this many cells along
+  double resend_ms = 60;         // re-send a window the client has not completed by then
+  double session_timeout_s = 2;  // forget a session silent this long (a client sends 250 poses/s)
   int max_sessions = 64;
+  int max_sessions_per_source = 16;       // from one address (UDP) or client key (DDS)
   std::uint32_t update_period_us = 4000;  // what the client may expect between answers
   netsim::Impairment impairment;          // a bad network in front of the transport (tests, drills)
   std::string view;                       // HOST:PORT of the overview page (docs/view.md); "" = none
@@ -40,6 +41,7 @@ struct ServerConfig {
 struct ServerTotals {
   std::uint64_t sessions = 0, poses = 0, windows = 0, datagrams_out = 0;
   std::uint64_t forged = 0, replayed = 0, malformed = 0, oversized = 0, refused = 0;
+  std::uint64_t challenges = 0;  // Hellos answered with a cookie to bring back
 };
 
 class PlanPool;

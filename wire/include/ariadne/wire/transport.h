@@ -66,6 +66,11 @@ class ServerTransport {
   virtual std::string describe() const = 0;             // e.g. "127.0.0.1:7700"
   // What send() may have queued goes out now (UDP batches sends within a receive()).
   virtual void flush() {}
+  // A source the transport has kept nothing for is handed over under a passing id, valid for
+  // answers while a few thousand other unknown datagrams come in (UDP: a fixed ring), so that
+  // unauthenticated traffic costs no memory. adopt() makes a source lasting once it has a
+  // session and returns its lasting id (the same id where every id lasts); forget() ends it.
+  virtual PeerId adopt(PeerId peer) { return peer; }
   // The session of `peer` ended: drop what the transport keeps for it (DDS: its instances).
   virtual void forget(PeerId peer) {}
   // Datagrams the transport itself refused (larger than its buffer, ...), counted as oversized.

@@ -6,7 +6,7 @@
 namespace ariadne::wire {
 
 // Bump when a change to ariadne.proto would be misread by an older peer.
-inline constexpr std::uint32_t kProtocolVersion = 1;
+inline constexpr std::uint32_t kProtocolVersion = 2;  // 2: stateless cookies, attempts with resent Hellos
 // Largest datagram either side sends or accepts: below every path MTU we expect, so no IP
 // fragmentation (docs/protocol.md).
 inline constexpr std::size_t kMaxDatagram = 1200;
