@@ -63,7 +63,11 @@ add_subdirectory(tests)
 if(ARIADNE_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
-add_subdirectory(bench)
+# The benchmarks (bench/): scripts/sanitize.sh leaves them out, as no test runs them.
+option(ARIADNE_BENCH "Build the benchmarks in bench/" ON)
+if(ARIADNE_BENCH)
+  add_subdirectory(bench)
+endif()
 
 # Style (scripts/check_style.sh; .clang-format, .clang-tidy): `ninja format` applies clang-format,
 # `ninja format-check` reports drift, `ninja tidy-check` runs clang-tidy on this build's compile_commands.json.

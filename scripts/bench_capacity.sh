@@ -71,7 +71,7 @@ PY
 echo "== UDP: one server, 1 kHz per session"
 PORT=$((22000 + $$ % 5000))
 build/bin/ariadne-server --scene configs/scenes/maze2d.xml --listen "127.0.0.1:$PORT" --key-file "$out/key" \
-  --max-sessions 4096 --log-level warn > "$out/server-udp.log" 2>&1 &
+  --max-sessions 4096 --max-sessions-per-source 4096 --log-level warn > "$out/server-udp.log" 2>&1 &
 SPID=$!
 sleep 1
 sweep udp 2 64 96 128 144 160 192 224 256
@@ -82,7 +82,7 @@ kill "$SPID"; wait "$SPID" 2>/dev/null || true
 echo "== DDS: one server, 1 kHz per session"
 DOMAIN=$((120 + $$ % 60))
 build/bin/ariadne-server --scene configs/scenes/maze2d.xml --transport dds --dds-domain "$DOMAIN" \
-  --key-file "$out/key" --max-sessions 4096 --log-level warn > "$out/server-dds.log" 2>&1 &
+  --key-file "$out/key" --max-sessions 4096 --max-sessions-per-source 4096 --log-level warn > "$out/server-dds.log" 2>&1 &
 SPID=$!
 sleep 1
 sweep dds 1 8 16 24 32 40 48 64

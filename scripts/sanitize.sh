@@ -14,7 +14,7 @@
 # output, or into the child's log file, which the tests print on failure). As a safety net for
 # children whose exit code a test does not check, every child log is kept under the run's own
 # TMPDIR and scanned afterwards; a report found there fails the run too.
-# Process tests (labels system, faults, view) run one at a time after the rest (SANITIZE_PROCESS_JOBS,
+# Process tests (labels system, faults, view; SANITIZE_PROCESS_LABELS) run one at a time after the rest (SANITIZE_PROCESS_JOBS,
 # default 1), a failed one tried once more (SANITIZE_PROCESS_TRIES, default 2): they start real servers and 1 kHz SCHED_FIFO clients, assert on link silence (the
 # watchdog's 0.1 s), round trips and session counts, and under a sanitizer two of them side by side
 # on 2 cores are timing-flaky; alone they pass.
@@ -100,7 +100,7 @@ OPT="-O2 -g1 -DNDEBUG"
 # ARIADNE_SANITIZE (CMakeLists.txt's own switch) stays empty: the flags come from here alone.
 cmake -S . -B "$BUILD" -G Ninja \
   -DCMAKE_C_COMPILER="$CC_PATH" -DCMAKE_CXX_COMPILER="$CXX_PATH" \
-  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DARIADNE_SANITIZE= \
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DARIADNE_SANITIZE= -DARIADNE_BENCH=OFF \
   -DCMAKE_C_FLAGS_RELWITHDEBINFO="$OPT" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$OPT" \
   -DCMAKE_C_FLAGS="$FLAGS" -DCMAKE_CXX_FLAGS="$FLAGS" \
   -DCMAKE_EXE_LINKER_FLAGS="$LINK" -DCMAKE_SHARED_LINKER_FLAGS="$LINK" >/dev/null
@@ -140,8 +140,11 @@ else
   # A process test that fails on timing gets one more try (SANITIZE_PROCESS_TRIES); a sanitizer
   # report cannot hide behind a retry: every attempt's output (the log below) and every child's
   # log stay under $RUN_TMP, which the safety net scans.
+  # The flood test asserts the server's RSS, which a sanitizer's own allocator (ASan's quarantine)
+  # decides; the paths it takes are the forged-datagram tests'.
   ctest --output-on-failure --output-log "$RUN_TMP/ctest-process.log" -j"${SANITIZE_PROCESS_JOBS:-1}" \
-    --repeat until-pass:"${SANITIZE_PROCESS_TRIES:-2}" -L "system|faults|view" -LE "soak|fuzz-long|bench" || rc=$?
+    --repeat until-pass:"${SANITIZE_PROCESS_TRIES:-2}" -L "${SANITIZE_PROCESS_LABELS:-system|faults|view}" \
+    -LE "soak|fuzz-long|bench" -E "${SANITIZE_PROCESS_SKIP:-FloodFromManySources}" || rc=$?
   retried=$(grep -E '\*\*\*(Failed|Timeout|Exception)' "$RUN_TMP/ctest-process.log" | sed -E 's/.*Test +#[0-9]+: ([^ ]+).*/\1/' | sort -u || true)
   [ -z "$retried" ] || printf 'sanitize.sh: failed at least once (retried): %s\n' $retried
 fi

@@ -35,6 +35,8 @@ add_dependencies(test_experiment ariadne-experiment)
 
 ariadne_test(test_wire test_wire.cpp)
 target_link_libraries(test_wire PRIVATE ariadne::wire OpenSSL::Crypto)
+ariadne_test(test_handshake test_handshake.cpp)
+target_link_libraries(test_handshake PRIVATE ariadne::wire)
 ariadne_test(test_impair test_impair.cpp)
 target_link_libraries(test_impair PRIVATE ariadne::netsim CLI11::CLI11)
 
@@ -44,6 +46,12 @@ target_link_libraries(test_split PRIVATE ariadne::wire GTest::gtest_main nlohman
 target_compile_definitions(test_split PRIVATE ${ARIADNE_TEST_DEFS} ARIADNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
 gtest_discover_tests(test_split DISCOVERY_TIMEOUT 60 PROPERTIES LABELS system TIMEOUT 120)
 add_dependencies(test_split ariadne-server ariadne-client)
+
+add_executable(test_security test_security.cpp)
+target_link_libraries(test_security PRIVATE ariadne::wire GTest::gtest_main nlohmann_json::nlohmann_json ariadne_warnings)
+target_compile_definitions(test_security PRIVATE ${ARIADNE_TEST_DEFS} ARIADNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
+gtest_discover_tests(test_security DISCOVERY_TIMEOUT 60 PROPERTIES LABELS system TIMEOUT 120)
+add_dependencies(test_security ariadne-server ariadne-client)
 
 # Every guided method without a collision through the split system, on the maze and narrow2d
 # (about 30 s of real time per scene and transport). Label "guided": the plain suite runs it;

@@ -40,6 +40,7 @@ class Process {
     }
   }
   bool started() const { return pid_ > 0; }
+  pid_t pid() const { return pid_; }
   std::string output() const {
     std::ifstream in(output_);
     return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -1,4 +1,5 @@
 #pragma once
+#include <chrono>
 // What the process tests of the split system share: the server as a process on UDP or DDS (DDS
 // confined to loopback, a domain per test process), a key per test, the client's command line.
 #include <gtest/gtest.h>
@@ -108,14 +109,17 @@ inline Process client(const Server& s, const std::string& tag, const std::vector
 
 // A Hello as a client sends it (the simulated Omni's workspace and force), for scripted peers;
 // the method, name and gain limits stay unset, as these peers have always sent it.
-inline wire::Envelope helloEnvelope(const wire::Nonce& nonce) {
+inline std::int64_t nowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+inline wire::HelloParams scriptedHello() {
   wire::HelloParams p;
   p.method = wire::METHOD_NONE;
   p.client_name.clear();
   p.caps.max_stiffness = p.caps.max_damping = p.caps.max_force_rate = 0;
-  wire::Envelope hello;
-  wire::makeHello(p, nonce, hello);
-  return hello;
+  return p;
 }
 
 inline std::string reportPath(const std::string& tag) {

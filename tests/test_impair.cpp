@@ -759,9 +759,11 @@ TEST(ImpairGroup, MembersStayDistinctPeersAndEchoesReturnToTheirMemberAfterBothD
   std::map<std::size_t, std::vector<std::uint32_t>> back;
   std::map<std::uint32_t, std::set<PeerId>> peersOfMember;
   std::vector<double> rtts;
+  // As a server does for a source with a session: its passing id made lasting.
   const auto echo = [&](const Arrival& a) {
-    peersOfMember[seqOf(a.bytes) / 100].insert(a.peer);
-    server.t->send(a.peer, Stream::Pose, a.bytes);
+    const PeerId lasting = server.t->adopt(a.peer);
+    peersOfMember[seqOf(a.bytes) / 100].insert(lasting);
+    server.t->send(lasting, Stream::Pose, a.bytes);
   };
   const auto onGroup = [&](std::size_t m, std::span<const std::uint8_t> d) {
     const std::uint32_t s = seqOf(d);
@@ -786,7 +788,7 @@ TEST(ImpairGroup, MembersStayDistinctPeersAndEchoesReturnToTheirMemberAfterBothD
   }
   ASSERT_EQ(server.got.size(), 4u * rounds);
   std::set<PeerId> peers;
-  for (const auto& a : server.got) peers.insert(a.peer);
+  for (const auto& [m, ids] : peersOfMember) peers.insert(ids.begin(), ids.end());
   EXPECT_EQ(peers.size(), 4u) << "the server did not see four distinct peers";
   for (std::uint32_t m = 0; m < 4; ++m) {
     EXPECT_EQ(peersOfMember[m].size(), 1u) << "member " << m << " appeared as several peers";

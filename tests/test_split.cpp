@@ -190,7 +190,10 @@ TEST_P(SplitSystem, VersionMismatchIsRefusedWithAClearError) {
   ASSERT_TRUE(s.up) << s.proc->output();
   auto c = client(s, "version", {"--protocol-version", "99"});
   EXPECT_EQ(c.wait(20), 2) << c.output();
-  EXPECT_NE(c.output().find("protocol version 99 is not this server's version 1"), std::string::npos) << c.output();
+  EXPECT_NE(
+      c.output().find("protocol version 99 is not this server's version " + std::to_string(wire::kProtocolVersion)),
+      std::string::npos)
+      << c.output();
   EXPECT_FALSE(s.proc->waitFor("refused", 5).empty()) << s.proc->output();
 }
 
@@ -254,22 +257,29 @@ struct Peer {
   }
 };
 
-// Opens a session as a client would; the session's link is returned in `link`.
+// Opens a session as a client would (a Hello, the Challenge, the Hello with its cookie); the
+// session's link is returned in `link`, the last Hello copy sent in `helloOut`.
 bool openSession(Peer& peer, const wire::Key& psk, wire::SecureLink& link,
                  std::vector<std::uint8_t>* helloOut = nullptr) {
-  wire::SecureLink hs;
-  hs.setKey(psk);
-  const auto nonce = wire::randomNonce();
-  wire::Envelope hello = helloEnvelope(nonce);
-  const auto helloBytes = hs.pack(hello);
-  if (helloOut) *helloOut = helloBytes;
-  peer.send(helloBytes);
-  wire::Envelope w;
-  if (!peer.expect(hs, wire::Envelope::kWelcome, w, 5000, false)) return false;
-  const std::string sn = w.welcome().server_nonce();
-  link.setKey(wire::sessionKey(psk, nonce, std::vector<std::uint8_t>(sn.begin(), sn.end())));
-  link.setSession(w.welcome().session_id());
-  return true;
+  wire::HelloAttempt attempt(scriptedHello(), psk);
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  attempt.begin(test::nowNs());
+  while (std::chrono::steady_clock::now() < until) {
+    if (attempt.due(test::nowNs())) {
+      const auto copy = attempt.copy(test::nowNs());
+      if (helloOut) *helloOut = copy;
+      peer.send(copy);
+    }
+    const auto d = peer.receive(20);
+    if (d.empty()) continue;
+    const wire::Answer a = attempt.take(d, test::nowNs());
+    if (a.kind == wire::Answer::Kind::Refused || a.kind == wire::Answer::Kind::VersionMismatch) return false;
+    if (a.kind != wire::Answer::Kind::Welcome) continue;
+    link.setKey(a.session_key);
+    link.setSession(a.session);
+    return true;
+  }
+  return false;
 }
 }  // namespace
 
@@ -355,7 +365,7 @@ TEST_P(SplitSystem, ForgedReplayedOversizedAndMalformedDatagramsAreCountedAndIgn
     wire::seal(junk, link.key());
     peer.send(junk);
   }
-  peer.send(helloBytes);  // a replayed hello opens nothing
+  peer.send(helloBytes);  // a copy of the hello opens nothing new: its Welcome comes again
   // Still served: a fresh pose is answered, then the counts.
   peer.send(pose(777));
   wire::Envelope answer;
@@ -374,8 +384,9 @@ TEST_P(SplitSystem, ForgedReplayedOversizedAndMalformedDatagramsAreCountedAndIgn
   EXPECT_EQ(stats.stats().dropped_malformed(), 2u);
   s.proc->signal(SIGTERM);
   EXPECT_EQ(s.proc->wait(10), 0);
-  // The server's totals: the session's drops and the replayed hello.
-  EXPECT_NE(s.proc->output().find("dropped forged 4 replayed 6 malformed 2 oversized 3"), std::string::npos)
+  // The server's totals: the session's drops; the hello's copy was answered, not counted.
+  EXPECT_NE(s.proc->output().find("stopped: sessions 1,"), std::string::npos) << s.proc->output();
+  EXPECT_NE(s.proc->output().find("dropped forged 4 replayed 5 malformed 2 oversized 3"), std::string::npos)
       << s.proc->output();
 }
 

@@ -274,11 +274,10 @@ TEST(View, OverviewSurvivesAClientNameCutInsideACharacter) {
   };
   get();  // a page looks: the server keeps the overview current from now on
   auto peer = s.peer();
-  wire::SecureLink hs;  // insecure: no key
-  const auto nonce = wire::randomNonce();
-  wire::Envelope hello = helloEnvelope(nonce);
-  hello.mutable_hello()->set_client_name(std::string(63, 'a') + "\xc3\xa9" + "tail");  // byte 64 is inside the é
-  peer->send(wire::Stream::Control, hs.pack(hello));
+  wire::HelloParams p = scriptedHello();
+  p.client_name = std::string(63, 'a') + "\xc3\xa9" + "tail";  // byte 64 is inside the é
+  wire::HelloAttempt attempt(p, std::nullopt);                 // insecure: no key
+  ASSERT_EQ(wire::runAttempt(*peer, attempt, 5).kind, wire::Answer::Kind::Welcome);
   nlohmann::json j;
   for (int k = 0; k < 50; ++k) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));

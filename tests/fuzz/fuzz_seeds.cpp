@@ -178,6 +178,9 @@ int main(int argc, char** argv) {
   wire::Envelope hello;  // the client's own: the default HelloParams
   wire::makeHello(wire::HelloParams{}, nonce, hello);
   datagram("hello", hello, true);
+  wire::Envelope challenge;  // the server's answer to it, the cookie to bring back
+  wire::makeChallenge(hello.hello(), std::string(16, '\x33'), challenge);
+  datagram("challenge", challenge, true);
   {
     wire::SceneSummary s;
     s.set_name("maze2d");
