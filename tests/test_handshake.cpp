@@ -82,7 +82,7 @@ TEST(CookieJar, ValidForItsSourceInItsMinuteAndTheNextOnly) {
   EXPECT_TRUE(jar.valid(c, "127.0.0.1:5000", t));
   EXPECT_TRUE(jar.valid(c, "127.0.0.1:5000", t + CookieJar::kPeriodNs));
   EXPECT_FALSE(jar.valid(c, "127.0.0.1:5000", t + 2 * CookieJar::kPeriodNs));
-  EXPECT_FALSE(jar.valid(c, "127.0.0.1:5001", t));  // another source
+  EXPECT_FALSE(jar.valid(c, "127.0.0.1:5001", t));    // another source
   EXPECT_FALSE(other.valid(c, "127.0.0.1:5000", t));  // another server run
   EXPECT_FALSE(jar.valid("", "127.0.0.1:5000", t));
   EXPECT_FALSE(jar.valid(c.substr(1), "127.0.0.1:5000", t));

@@ -329,8 +329,9 @@ TEST(LongLink, OneSecondEachWayAndThirtyPercentLossConnectsWithinTenSeconds) {
   Server s("udp", "rtt2000");
   ASSERT_TRUE(s.up) << s.proc->output();
   for (const char* seed : {"1", "2", "3"}) {
-    const double t = connectSeconds(s, std::string("rtt2000-") + seed,
-                                    {"--delay-ms", "1000", "--jitter-ms", "200", "--loss", "0.3", "--impair-seed", seed});
+    const double t =
+        connectSeconds(s, std::string("rtt2000-") + seed,
+                       {"--delay-ms", "1000", "--jitter-ms", "200", "--loss", "0.3", "--impair-seed", seed});
     std::printf("2 s round trip, 30 %% loss, seed %s: connected in %.2f s\n", seed, t);
     EXPECT_LT(t, 10.0) << "seed " << seed;
   }

@@ -357,9 +357,7 @@ void Sessions::onDatagram(std::span<const std::uint8_t> d, wire::PeerId peer) {
     }
     // A client that restarted on the same port says Hello under the pre-shared key.
     wire::Envelope h;
-    wire::SecureLink probe;
-    probe.setKey(cfg_.key);
-    if (probe.unpack(d, h, false) == wire::FrameStatus::Ok && h.body_case() == wire::Envelope::kHello) {
+    if (handshake_.unpack(d, h, false) == wire::FrameStatus::Ok && h.body_case() == wire::Envelope::kHello) {
       s.link.counters().forged -= st == wire::FrameStatus::Forged ? 1 : 0;
       onHello(h, peer);
       return;
