@@ -19,6 +19,16 @@ using namespace ariadne::haptic;
 namespace {
 const std::string kScenes = ARIADNE_SCENE_DIR;
 constexpr std::int64_t kMs = 1000000;
+
+// What loading `text` as the operator file `file` says: the InputError's message, or "accepted".
+std::string loadMessage(const std::string& file, const std::string& text) {
+  try {
+    OperatorParams::load(test::writeFile(file, text), OperatorParams{});
+  } catch (const InputError& e) {
+    return std::string(e.what());
+  }
+  return std::string("accepted");
+}
 }  // namespace
 
 // --- deadline arithmetic ---
@@ -363,14 +373,7 @@ TEST(Operator, ParameterFilesAreCheckedWithFileLineAndField) {
   EXPECT_EQ(p.steering_tau, 0.2);
   EXPECT_EQ(p.wall_aversion, 1.0);
   EXPECT_EQ(p.stiffness, OperatorParams{}.stiffness);  // what the file does not name stays
-  auto message = [](const std::string& text) {
-    try {
-      OperatorParams::load(test::writeFile("op_bad.yaml", text), OperatorParams{});
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
+  auto message = [](const std::string& text) { return loadMessage("op_bad.yaml", text); };
   EXPECT_NE(message("lead: 0.004\nwindow: 3\n").find("op_bad.yaml:2: unknown operator parameter 'window'"),
             std::string::npos);
   EXPECT_NE(message("steering_tau: fast\n").find("op_bad.yaml:1: steering_tau: expected a number"), std::string::npos);
@@ -389,14 +392,7 @@ TEST(Operator, ParameterFilesAreJudgedWholeWhateverTheFieldOrder) {
     EXPECT_EQ(p.min_speed, 0.1) << text;
     EXPECT_EQ(p.max_speed, 0.2) << text;
   }
-  auto message = [&](const std::string& text) {
-    try {
-      load(text);
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
+  auto message = [](const std::string& text) { return loadMessage("op_order.yaml", text); };
   EXPECT_NE(message("min_speed: 0.1\n").find("op_order.yaml:1: operator: min_speed must not exceed max_speed"),
             std::string::npos);
   EXPECT_NE(message("lead: 0.01\nmax_speed: 0.001\n").find("op_order.yaml:2: operator: min_speed must not exceed"),
@@ -410,14 +406,7 @@ TEST(Operator, ParameterFilesAreJudgedWholeWhateverTheFieldOrder) {
 // Found by tests/fuzz/fuzz_yaml: a key that is not a name escaped as YAML::TypedBadConversion, and a
 // grid beyond int's range (or NaN) was converted with undefined behaviour. Both are InputErrors now.
 TEST(Operator, ParameterFilesWithOddKeysOrHugeGridsAreInputErrors) {
-  auto message = [](const std::string& text) {
-    try {
-      OperatorParams::load(test::writeFile("op_odd.yaml", text), OperatorParams{});
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
+  auto message = [](const std::string& text) { return loadMessage("op_odd.yaml", text); };
   for (const char* text : {"? :\n", "[1]: 2\n", "? {a: 1}\n: 2\n", "lead: 0.004\n{x: 1}: 2\n"})
     EXPECT_NE(message(text).find("expected a setting name as each key"), std::string::npos) << text;
   EXPECT_NE(message("lead: 0.004\n[1]: 2\n").find("op_odd.yaml:2:"), std::string::npos);
@@ -434,14 +423,7 @@ TEST(Operator, ParameterFilesWithOddKeysOrHugeGridsAreInputErrors) {
 // yaml-cpp keeps both entries of a key given twice (a lookup sees the first); a count given as
 // 4.9 was cut to 4. Both are refused with file, line and field.
 TEST(Operator, ParameterFilesRefuseDuplicateKeysAndFractionalCounts) {
-  auto message = [](const std::string& text) {
-    try {
-      OperatorParams::load(test::writeFile("op_strict.yaml", text), OperatorParams{});
-    } catch (const InputError& e) {
-      return std::string(e.what());
-    }
-    return std::string("accepted");
-  };
+  auto message = [](const std::string& text) { return loadMessage("op_strict.yaml", text); };
   EXPECT_NE(message("lead: 0.004\nmargin: 0.5\nlead: 0.005\n")
                 .find("op_strict.yaml:3: duplicate key 'lead' (first given at line 1)"),
             std::string::npos);

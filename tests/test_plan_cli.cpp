@@ -132,28 +132,13 @@ TEST(PlanCli, EveryBadInputIsAClearErrorWithExitTwo) {
   EXPECT_NE(directory.out.find(dir + ": not a regular file (a directory)"), std::string::npos) << directory.out;
 }
 
-// The server's own inputs, refused before it binds anything: settings, key and scene.
+// The server's own files, refused before it binds anything: a settings file that is no file, key and scene.
 TEST(ServerCli, SettingsKeyAndSceneFilesAreStrict) {
   // `timeout`: a server that accepted one of these would otherwise serve on.
   const std::string bin = "timeout 20 " + std::string(ARIADNE_BIN_DIR) + "/ariadne-server ";
   const std::string server = bin + "--scene " + kScenes + "/maze2d.xml ";
-  auto config = [&](const std::string& text) {
-    return run(server + "--insecure --config " + writeFile("cli/server_strict.yaml", text));
-  };
-  auto r = config("window_ahead: 8\nresend_ms: 30\nwindow_ahead: 4\n");
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.out.find("server_strict.yaml:3: duplicate key 'window_ahead' (first given at line 1)"), std::string::npos)
-      << r.out;
-  r = config("resend_ms: 30\nwindow_ahead: 4.9\n");
-  EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.out.find("server_strict.yaml:2: window_ahead: expected an integer, not '4.9'"), std::string::npos)
-      << r.out;
-  r = config("max_sessions: 4.0\n");
-  EXPECT_NE(r.out.find("server_strict.yaml:1: max_sessions: expected an integer, not '4.0'"), std::string::npos)
-      << r.out;
-  r = config("window_ahead: 0\n");
-  EXPECT_NE(r.out.find("server_strict.yaml:1: window_ahead: 0 is outside [1, 4096]"), std::string::npos) << r.out;
-  r = run(server + "--insecure --config /dev/zero");
+  // The settings file's own rules (keys twice, counts, ranges): SplitSystemConfig.*.
+  auto r = run(server + "--insecure --config /dev/zero");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.out.find("/dev/zero: not a regular file"), std::string::npos) << r.out;
   const std::string key = writeFile("cli/open.key", std::string(64, 'e') + "\n");

@@ -40,21 +40,9 @@ struct Scripted {
     d.resize(t->receive(d));
     return d;
   }
-  // Runs the attempt begun by the caller (or begins one) until an answer of `want` or `seconds`.
-  wire::Answer run(double seconds, bool begin = true, wire::Answer::Kind want = wire::Answer::Kind::Welcome) {
-    if (begin) attempt.begin(nowNs());
-    const std::int64_t until = nowNs() + std::int64_t(seconds * 1e9);
-    wire::Answer last;
-    while (nowNs() < until) {
-      if (attempt.due(nowNs())) {
-        last_copy = attempt.copy(nowNs());
-        t->send(wire::Stream::Control, last_copy);
-      }
-      const auto d = receive(10);
-      if (d.empty()) continue;
-      last = attempt.take(d, nowNs());
-      if (last.kind == want || last.kind == wire::Answer::Kind::Refused) break;
-    }
+  // A new attempt until its Welcome or a refusal, or `seconds`.
+  wire::Answer run(double seconds) {
+    const wire::Answer last = wire::runAttempt(*t, attempt, seconds, &last_copy);
     if (last.kind == wire::Answer::Kind::Welcome) {
       link.setKey(last.session_key);
       link.setSession(last.session);

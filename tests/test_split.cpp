@@ -214,7 +214,9 @@ TEST_P(SplitSystem, BothSidesRefuseToStartWithoutAKeyUnlessInsecure) {
 TEST(SplitSystemConfig, ServerSettingsFileErrorsNameFileLineAndField) {
   auto run = [](const std::string& text) {
     const std::string f = test::writeFile("server_bad.yaml", text);
-    return test::run(kBin + "/ariadne-server --scene " + kScenes + "/maze2d.xml --insecure --config " + f);
+    // `timeout`: a server that accepted one of these would otherwise serve on.
+    return test::run("timeout 20 " + kBin + "/ariadne-server --scene " + kScenes + "/maze2d.xml --insecure --config " +
+                     f);
   };
   auto r = run("window_ahead: 8\nresend_ms: 0\n");
   EXPECT_EQ(r.exit_code, 2);
@@ -229,6 +231,17 @@ TEST(SplitSystemConfig, ServerSettingsFileErrorsNameFileLineAndField) {
   r = run("window_ahead: 8\n[1]: 2\n");  // escaped as YAML::TypedBadConversion before (tests/fuzz/fuzz_yaml)
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.out.find("server_bad.yaml:2: expected a setting name as each key"), std::string::npos) << r.out;
+  r = run("window_ahead: 8\nresend_ms: 30\nwindow_ahead: 4\n");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("server_bad.yaml:3: duplicate key 'window_ahead' (first given at line 1)"), std::string::npos)
+      << r.out;
+  r = run("resend_ms: 30\nwindow_ahead: 4.9\n");  // a count is never cut from a real
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("server_bad.yaml:2: window_ahead: expected an integer, not '4.9'"), std::string::npos) << r.out;
+  r = run("max_sessions: 4.0\n");
+  EXPECT_NE(r.out.find("server_bad.yaml:1: max_sessions: expected an integer, not '4.0'"), std::string::npos) << r.out;
+  r = run("window_ahead: 0\n");
+  EXPECT_NE(r.out.find("server_bad.yaml:1: window_ahead: 0 is outside [1, 4096]"), std::string::npos) << r.out;
 }
 
 // --- a scripted peer against the real server ---
@@ -262,24 +275,11 @@ struct Peer {
 bool openSession(Peer& peer, const wire::Key& psk, wire::SecureLink& link,
                  std::vector<std::uint8_t>* helloOut = nullptr) {
   wire::HelloAttempt attempt(scriptedHello(), psk);
-  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-  attempt.begin(test::nowNs());
-  while (std::chrono::steady_clock::now() < until) {
-    if (attempt.due(test::nowNs())) {
-      const auto copy = attempt.copy(test::nowNs());
-      if (helloOut) *helloOut = copy;
-      peer.send(copy);
-    }
-    const auto d = peer.receive(20);
-    if (d.empty()) continue;
-    const wire::Answer a = attempt.take(d, test::nowNs());
-    if (a.kind == wire::Answer::Kind::Refused || a.kind == wire::Answer::Kind::VersionMismatch) return false;
-    if (a.kind != wire::Answer::Kind::Welcome) continue;
-    link.setKey(a.session_key);
-    link.setSession(a.session);
-    return true;
-  }
-  return false;
+  const wire::Answer a = wire::runAttempt(*peer.t, attempt, 5, helloOut);
+  if (a.kind != wire::Answer::Kind::Welcome) return false;
+  link.setKey(a.session_key);
+  link.setSession(a.session);
+  return true;
 }
 }  // namespace
 

@@ -160,7 +160,6 @@ void ClientLink::watchSilence(std::int64_t now) {
   const std::int64_t quiet = std::int64_t(std::max(0.5, 5 * cfg_.watchdog.timeout_s) * 1e9);
   if (!link_down_ && now - last_heard_ > quiet) {
     link_down_ = true;
-    attempt_.hintRtt(f_.last_rtt_ms * 1e-3);
     attempt_.begin(now, session_);
     spdlog::warn("link lost: guidance fading; saying Hello (backoff {}–{} s)", wire::HelloAttempt::kMinTimeoutS,
                  wire::HelloAttempt::kMaxTimeoutS);

@@ -128,7 +128,7 @@ bool Sessions::admissible(const wire::Hello& h, wire::PeerId peer, guidance::Wor
   }
   const std::string host = hostOf(transport_.peerName(peer));
   const auto same = std::count_if(sessions_.begin(), sessions_.end(),
-                                  [&](const auto& kv) { return kv.second.host == host; });
+                                  [&](const auto& kv) { return hostOf(kv.second.address) == host; });
   if (same >= cfg_.max_sessions_per_source) {
     spdlog::warn("refused {}: {} sessions from {} already", transport_.peerName(peer), same, host);
     refuse(peer, wire::REFUSAL_LIMIT,
@@ -194,7 +194,6 @@ void Sessions::open(const wire::Hello& h, wire::PeerId passing, const guidance::
   s.opened_at = s.last_heard;
   s.client_name = utf8Prefix(h.client_name(), 64);
   s.address = transport_.peerName(peer);
-  s.host = hostOf(s.address);
   s.attempt_us = h.attempt_time_us();
   const wire::Nonce server_nonce = wire::randomNonce();
   if (cfg_.key) s.link.setKey(wire::serverSessionKey(*cfg_.key, h, server_nonce));

@@ -35,7 +35,6 @@ struct Session {
   // later attempt may replace the session.
   std::uint64_t attempt_us = 0;
   wire::Envelope welcome;
-  std::string host;  // the source address without the port, for the per-source limit
   std::int32_t cell = -1;
   // The window last sent.
   std::uint64_t window_epoch = 0, window_no = 0;

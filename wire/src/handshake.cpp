@@ -130,10 +130,6 @@ HelloAttempt::HelloAttempt(const HelloParams& p, const std::optional<Key>& psk) 
   hs_.setVersion(p.protocol_version);
 }
 
-void HelloAttempt::hintRtt(double s) noexcept {
-  if (s > 0 && s < 60) srtt_s_ = srtt_s_ > 0 ? srtt_s_ : s;
-}
-
 double HelloAttempt::firstTimeoutS() const noexcept {
   if (srtt_s_ <= 0) return kFirstTimeoutS;
   return std::clamp(1.5 * srtt_s_, kMinTimeoutS, kMaxTimeoutS);
@@ -176,7 +172,7 @@ Answer HelloAttempt::take(std::span<const std::uint8_t> datagram, std::int64_t n
   return a;
 }
 
-Answer runAttempt(ClientTransport& t, HelloAttempt& attempt, double timeout_s) {
+Answer runAttempt(ClientTransport& t, HelloAttempt& attempt, double timeout_s, std::vector<std::uint8_t>* last_copy) {
   const auto clock = [] {
     return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch())
         .count();
@@ -186,7 +182,11 @@ Answer runAttempt(ClientTransport& t, HelloAttempt& attempt, double timeout_s) {
   std::array<std::uint8_t, 65536> buf{};
   Answer last;
   for (std::int64_t now = clock(); now < deadline; now = clock()) {
-    if (attempt.due(now)) t.send(Stream::Control, attempt.copy(now));
+    if (attempt.due(now)) {
+      const auto copy = attempt.copy(now);
+      t.send(Stream::Control, copy);
+      if (last_copy) *last_copy = copy;
+    }
     if (!t.wait(double(std::min(attempt.nextDue(), deadline) - clock()) / 1e6)) continue;
     while (const std::size_t n = t.receive(buf)) {
       Answer a = attempt.take({buf.data(), n}, clock());

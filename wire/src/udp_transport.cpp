@@ -128,17 +128,13 @@ class UdpServer final : public ServerTransport {
     const PeerId id = next_id_++;
     lasting_.emplace(id, copy);
     exact_.emplace(copy, id);
-    sockaddr_storage ss{};
-    std::memcpy(&ss, copy.data(), copy.size());
-    ids_.try_emplace(sourceOf(ss), id);
+    ids_.try_emplace(sourceOf(copy), id);
     return id;
   }
   void forget(PeerId peer) override {
     const auto it = lasting_.find(peer);
     if (it == lasting_.end()) return;
-    sockaddr_storage ss{};
-    std::memcpy(&ss, it->second.data(), it->second.size());
-    if (auto f = ids_.find(sourceOf(ss)); f != ids_.end() && f->second == peer) ids_.erase(f);
+    if (auto f = ids_.find(sourceOf(it->second)); f != ids_.end() && f->second == peer) ids_.erase(f);
     exact_.erase(it->second);
     lasting_.erase(it);
   }
@@ -162,6 +158,11 @@ class UdpServer final : public ServerTransport {
   struct SourceHash {
     std::size_t operator()(const Source& k) const noexcept { return std::size_t(k.hi * 0x9E3779B97F4A7C15ull ^ k.lo); }
   };
+  static Source sourceOf(const udp::endpoint& e) {
+    sockaddr_storage ss{};
+    std::memcpy(&ss, e.data(), e.size());
+    return sourceOf(ss);
+  }
   static Source sourceOf(const sockaddr_storage& from) {
     Source k;
     if (from.ss_family == AF_INET) {

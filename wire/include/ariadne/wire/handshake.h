@@ -98,9 +98,7 @@ class HelloAttempt {
   Answer take(std::span<const std::uint8_t> datagram, std::int64_t now_ns);
   const Nonce& nonce() const noexcept { return nonce_; }
   int copies() const noexcept { return copies_; }
-  double rttS() const noexcept { return srtt_s_; }  // 0 before any echo
-  // A round trip known from elsewhere (the last session's): the first timeout follows it.
-  void hintRtt(double s) noexcept;
+  double rttS() const noexcept { return srtt_s_; }  // 0 before any echo; kept for the next attempt
 
   static constexpr double kFirstTimeoutS = 0.25, kMinTimeoutS = 0.2, kMaxTimeoutS = 1.0;
 
@@ -118,8 +116,10 @@ class HelloAttempt {
 };
 
 // Setup, benchmarks and tests: runs `attempt` over `t` (begun here) until a Welcome, a refusal
-// or `timeout_s`; returns the last answer (Kind::Ignored when none came).
-Answer runAttempt(ClientTransport& t, HelloAttempt& attempt, double timeout_s);
+// or `timeout_s`; returns the last answer (Kind::Ignored when none came). `last_copy`, when
+// given, receives the last Hello copy sent (tests replay it).
+Answer runAttempt(ClientTransport& t, HelloAttempt& attempt, double timeout_s,
+                  std::vector<std::uint8_t>* last_copy = nullptr);
 
 // Server side: stateless cookies under a random secret of this server run. A cookie proves that
 // its holder receives at `source` (an address, a DDS client key); it is valid in the period it was
