@@ -110,7 +110,10 @@ if [ "$(cached CMAKE_CXX_FLAGS)" != "$FLAGS" ] || [ "$(cached CMAKE_C_FLAGS)" !=
 fi
 cmake --build "$BUILD" -j"$(nproc)"
 runtime=$([ "$kind" = asan ] && echo libasan || echo libtsan)
-if ! ldd "$BUILD/bin/ariadne-server" | grep -q "$runtime"; then
+# Not `ldd | grep -q`: grep leaving at the first match can kill ldd with SIGPIPE, which pipefail
+# turns into a failed check (it failed CI's ASan step so, before any test ran).
+libs=$(ldd "$BUILD/bin/ariadne-server")
+if ! grep -q "$runtime" <<<"$libs"; then
   echo "sanitize.sh: $BUILD/bin/ariadne-server is not linked with $runtime" >&2
   exit 1
 fi
