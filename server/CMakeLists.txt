@@ -2,9 +2,11 @@
 # the network thread, the overview page (docs/protocol.md).
 add_library(ariadne_server
   src/config.cpp
+  src/lookahead.cpp
   src/overview.cpp
   src/plan_pool.cpp
   src/server.cpp
+  src/session_windows.cpp
   src/sessions.cpp
 )
 add_library(ariadne::server ALIAS ariadne_server)

@@ -62,6 +62,14 @@ target_compile_definitions(test_guided PRIVATE ${ARIADNE_TEST_DEFS} ARIADNE_CONF
 gtest_discover_tests(test_guided DISCOVERY_TIMEOUT 60 PROPERTIES LABELS guided TIMEOUT 200)
 add_dependencies(test_guided ariadne-server ariadne-client)
 
+# Guidance over long and lossy links (label wan, its own CI step; about 4 minutes): one run after
+# the other, so that the table's figures are the link's, not the machine's load.
+add_executable(test_wan test_wan.cpp)
+target_link_libraries(test_wan PRIVATE ariadne::wire GTest::gtest_main nlohmann_json::nlohmann_json ariadne_warnings)
+target_compile_definitions(test_wan PRIVATE ${ARIADNE_TEST_DEFS} ARIADNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
+gtest_discover_tests(test_wan DISCOVERY_TIMEOUT 60 PROPERTIES LABELS wan TIMEOUT 150 RUN_SERIAL TRUE)
+add_dependencies(test_wan ariadne-server ariadne-client)
+
 ariadne_test(test_client_parts test_client_parts.cpp)
 target_link_libraries(test_client_parts PRIVATE ariadne::client)
 

@@ -125,6 +125,63 @@ TEST(Watchdog, FadeKeepsToTheClockWhenTicksAreSkipped) {
   EXPECT_LE(w.longestSilenceToZero(), 0.1 + 0.3 + 0.021);
 }
 
+// A static world: a cached window stays true however long the link is silent, so the guidance
+// goes on while the user is inside it, fades (reason out-of-cache) once the user leaves it, and
+// returns when the user is back in it, the link still silent.
+TEST(Watchdog, StaticWorldFadesOnlyWhenTheUserLeavesTheCache) {
+  LinkWatchdog w;
+  WatchdogConfig c;
+  c.timeout_s = 0.1;
+  c.fade_s = 0.2;
+  c.return_s = 0.1;
+  w.configure(c);
+  w.setStaticWorld(true);
+  const std::int64_t ms = 1000000;
+  std::int64_t t = 1000 * ms;
+  w.heard(t);
+  for (int k = 0; k < 3000; ++k) w.update(t += ms, 1e-3, true);  // 3 s of silence inside the cache
+  EXPECT_EQ(w.gain(), 1.0);
+  EXPECT_FALSE(w.linkUp());
+  EXPECT_EQ(w.fades(), 0u);
+  EXPECT_EQ(w.reason(), FadeReason::None);
+  for (int k = 0; k < 100; ++k) w.update(t += ms, 1e-3, false);  // left it: 0.1 s of fade
+  EXPECT_NEAR(w.gain(), 0.5, 0.01);
+  EXPECT_EQ(w.reason(), FadeReason::OutOfCache);
+  EXPECT_EQ(w.fades(FadeReason::OutOfCache), 1u);
+  EXPECT_EQ(w.fades(FadeReason::StaleModel), 0u);
+  for (int k = 0; k < 100; ++k) w.update(t += ms, 1e-3, true);  // back in it
+  EXPECT_DOUBLE_EQ(w.gain(), 1.0);
+  EXPECT_EQ(w.reason(), FadeReason::None);
+  // With the link up, leaving the cache fades nothing: the next window is on its way.
+  w.heard(t);
+  for (int k = 0; k < 50; ++k) w.update(t += ms, 1e-3, false);
+  EXPECT_EQ(w.gain(), 1.0);
+  EXPECT_EQ(w.fades(), 1u);
+}
+
+// A world that may move: the model's age is the silence plus half the round trip, so a far
+// server's window goes stale sooner after the last datagram; leaving the cache alone fades
+// nothing while the model is fresh.
+TEST(Watchdog, MovingWorldCountsHalfTheRoundTripIntoTheModelsAge) {
+  LinkWatchdog w;
+  WatchdogConfig c;
+  c.timeout_s = 0.1;
+  c.fade_s = 0.3;
+  w.configure(c);
+  w.setRoundTrip(0.12);  // the model was 60 ms old when it came
+  const std::int64_t ms = 1000000;
+  std::int64_t t = 1000 * ms;
+  w.heard(t);
+  int ticks = 0;
+  while (w.gain() == 1.0 && ticks < 1000) {
+    w.update(t += ms, 1e-3, false);
+    ++ticks;
+  }
+  EXPECT_NEAR(ticks, 41, 1) << "stale once silence + 60 ms passed 100 ms";
+  EXPECT_EQ(w.reason(), FadeReason::StaleModel);
+  EXPECT_EQ(w.fades(FadeReason::StaleModel), 1u);
+}
+
 TEST(Watchdog, NeverHeardMeansNoGuidance) {
   LinkWatchdog w;
   w.configure(WatchdogConfig{});

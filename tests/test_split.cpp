@@ -242,6 +242,16 @@ TEST(SplitSystemConfig, ServerSettingsFileErrorsNameFileLineAndField) {
   EXPECT_NE(r.out.find("server_bad.yaml:1: max_sessions: expected an integer, not '4.0'"), std::string::npos) << r.out;
   r = run("window_ahead: 0\n");
   EXPECT_NE(r.out.find("server_bad.yaml:1: window_ahead: 0 is outside [1, 4096]"), std::string::npos) << r.out;
+  r = run("static_world: yes\n");  // YAML 1.2's true and false only
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.out.find("server_bad.yaml:1: static_world: expected true or false, not 'yes'"), std::string::npos)
+      << r.out;
+  r = run("static_world: 1\n");
+  EXPECT_NE(r.out.find("server_bad.yaml:1: static_world: expected true or false, not '1'"), std::string::npos) << r.out;
+  r = run("window_margin: true\n");
+  EXPECT_NE(r.out.find("server_bad.yaml:1: window_margin: expected a number"), std::string::npos) << r.out;
+  r = run("window_ahead: 32\nwindow_max_cells: 16\n");
+  EXPECT_NE(r.out.find("window_max_cells must not be below window_ahead"), std::string::npos) << r.out;
 }
 
 // --- a scripted peer against the real server ---

@@ -281,7 +281,10 @@ TEST(WireWindow, StaleNewerAndMalformedChunks) {
   EXPECT_EQ(a.add(u), WindowAssembler::Result::Added);
   ChannelUpdate old = u;
   old.set_window(4);
-  EXPECT_EQ(a.add(old), WindowAssembler::Result::Stale);
+  EXPECT_EQ(a.add(old), WindowAssembler::Result::Added);  // reordered: collected beside the newer one
+  ChannelUpdate older = u;
+  older.set_window(3);
+  EXPECT_EQ(a.add(older), WindowAssembler::Result::Stale);  // two newer ones in collection
   ChannelUpdate bad = u;
   bad.set_chunk(2);
   EXPECT_EQ(a.add(bad), WindowAssembler::Result::Malformed);
@@ -290,9 +293,44 @@ TEST(WireWindow, StaleNewerAndMalformedChunks) {
   next.set_epoch(3);
   next.set_window(0);
   next.set_chunks(1);
-  EXPECT_EQ(a.add(next), WindowAssembler::Result::Complete);  // a newer epoch restarts
+  EXPECT_EQ(a.add(next), WindowAssembler::Result::Complete);  // a newer epoch takes the older slot
   EXPECT_EQ(a.epoch(), 3u);
-  EXPECT_EQ(a.add(u), WindowAssembler::Result::Stale);
+  EXPECT_EQ(a.add(u), WindowAssembler::Result::Stale);  // older than the window completed
+  EXPECT_EQ(a.add(next), WindowAssembler::Result::Duplicate);
+}
+
+// On a link with jitter the chunks of consecutive windows arrive interleaved: both complete, in
+// whichever order their last chunks come, and an older one completing after a newer is stale.
+TEST(WireWindow, InterleavedChunksOfTwoWindowsBothComplete) {
+  WindowAssembler a(2, Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones());
+  auto chunk = [](std::uint64_t window, std::uint32_t k) {
+    ChannelUpdate u;
+    u.set_epoch(1);
+    u.set_window(window);
+    u.set_chunks(3);
+    u.set_chunk(k);
+    u.set_current_cell(std::int32_t(window));
+    return u;
+  };
+  using R = WindowAssembler::Result;
+  EXPECT_EQ(a.add(chunk(7, 0)), R::Added);
+  EXPECT_EQ(a.add(chunk(8, 0)), R::Added);
+  EXPECT_EQ(a.add(chunk(7, 1)), R::Added);
+  EXPECT_EQ(a.add(chunk(8, 1)), R::Added);
+  EXPECT_EQ(a.add(chunk(7, 2)), R::Complete);
+  EXPECT_EQ(a.window(), 7u);
+  EXPECT_EQ(a.currentCell(), 7);
+  EXPECT_EQ(a.add(chunk(8, 2)), R::Complete);
+  EXPECT_EQ(a.window(), 8u);
+  EXPECT_EQ(a.currentCell(), 8);
+  EXPECT_EQ(a.add(chunk(7, 0)), R::Stale);
+  // The newer one first: the older, still missing a chunk, is then of no use.
+  EXPECT_EQ(a.add(chunk(9, 0)), R::Added);
+  EXPECT_EQ(a.add(chunk(10, 0)), R::Added);
+  EXPECT_EQ(a.add(chunk(10, 1)), R::Added);
+  EXPECT_EQ(a.add(chunk(10, 2)), R::Complete);
+  EXPECT_EQ(a.add(chunk(9, 1)), R::Stale);
+  EXPECT_EQ(a.window(), 10u);
 }
 
 // Found with tests/fuzz/fuzz_window: an obstacle pose whose quaternion had an infinite component

@@ -2,6 +2,8 @@
 
 #include <pthread.h>
 #include <sched.h>
+
+#include <algorithm>
 #include <spdlog/spdlog.h>
 
 #include "ariadne/common/error.h"
@@ -20,6 +22,8 @@ wire::HelloParams helloParams(const ClientConfig& cfg) {
   wire::HelloParams p;
   p.protocol_version = cfg.protocol_version;
   p.method = cfg.method;
+  // The simulated hand's top speed is its operator's: the server sizes the first windows for it.
+  if (cfg.device == DeviceKind::Sim) p.caps.max_speed = cfg.op.max_speed;
   return p;
 }
 }  // namespace
@@ -54,6 +58,8 @@ bool ClientLink::takeWelcome(std::span<const std::uint8_t> d, std::int64_t now) 
   }
   session_ = a.session;
   update_period_us_ = a.update_period_us;
+  static_world_ = a.static_world;
+  if (handoff_) handoff_->watchdog.setStaticWorld(static_world_);  // a server that came back may differ
   if (a.session_key) link_.setKey(*a.session_key);
   link_.setSession(session_);
   const auto& sum = a.scene;
@@ -88,9 +94,9 @@ void ClientLink::connect() {
     while (const std::size_t n = transport_->receive(rx_))
       if (takeWelcome({rx_.data(), n}, monotonicNs())) {
         last_heard_ = monotonicNs();
-        spdlog::info("session {} with {} on {} ({}; {} Hello{}, round trip {:.0f} ms)", session_,
+        spdlog::info("session {} with {} on {} ({}; {} Hello{}, round trip {:.0f} ms; {} world)", session_,
                      transport_->describe(), scene_.name, wire::methodName(cfg_.method), attempt_.copies(),
-                     attempt_.copies() == 1 ? "" : "s", attempt_.rttS() * 1e3);
+                     attempt_.copies() == 1 ? "" : "s", attempt_.rttS() * 1e3, static_world_ ? "static" : "moving");
         return;
       }
   }
@@ -110,6 +116,8 @@ void ClientLink::serve(Handoff& handoff, WorldThread& world, ClientView* view, c
   world_ = &world;
   view_ = view;
   gains_ = gains;
+  handoff.watchdog.setStaticWorld(static_world_);
+  handoff.watchdog.setRoundTrip(attempt_.rttS());
   assembler_.emplace(scene_.dim, scene_.lo, scene_.hi);
   next_pose_ = monotonicNs();
   last_heard_ = next_pose_;
@@ -153,11 +161,13 @@ void ClientLink::sendRequestsDue(std::int64_t now) {
   }
 }
 
-// The fade starts at the watchdog's timeout; a new session is sought only after a longer
-// silence, and poses keep going meanwhile, so a server that was only slow is not abandoned: the
-// Hellos name the session, which a server that still holds it keeps.
+// A new session is sought only after a longer silence than the watchdog's, at least two round
+// trips (the first answers to a session's poses take one), and poses keep going meanwhile, so a
+// server that was only slow or far is not abandoned: the Hellos name the session, which a server
+// that still holds it keeps.
 void ClientLink::watchSilence(std::int64_t now) {
-  const std::int64_t quiet = std::int64_t(std::max(0.5, 5 * cfg_.watchdog.timeout_s) * 1e9);
+  const double rtt = std::max(attempt_.rttS(), f_.last_rtt_ms * 1e-3);
+  const std::int64_t quiet = std::int64_t(std::max({0.5, 5 * cfg_.watchdog.timeout_s, 2 * rtt}) * 1e9);
   if (!link_down_ && now - last_heard_ > quiet) {
     link_down_ = true;
     attempt_.begin(now, session_);
@@ -180,7 +190,9 @@ void ClientLink::sendPoseIfDue(std::int64_t now) {
   p->set_epoch(have_epoch_);
   p->set_window(have_window_no_);
   p->set_has_window(have_window_);
+  // Before the first answer, the handshake's round trip: the first windows are sized by it.
   if (f_.answers > 0) p->set_link_rtt_ms(f_.last_rtt_ms);
+  else if (attempt_.rttS() > 0) p->set_link_rtt_ms(attempt_.rttS() * 1e3);
   if (f_.poses_sent > 100) p->set_link_quality(f_.quality_now);
   send(e, wire::Stream::Pose);
   ++f_.poses_sent;
@@ -240,6 +252,13 @@ void ClientLink::onAnswer(std::int64_t echo, std::int64_t now) {
   f_.rtt.record(now - echo);
   ++f_.answers;
   f_.last_rtt_ms = double(now - echo) * 1e-6;
+  // The watchdog ages the model by half the link's own round trip: the least of the last 32, so
+  // that a late answer (queueing, a busy host) is not counted twice, once as silence.
+  recent_rtt_ms_[rtt_pos_++ % recent_rtt_ms_.size()] = f_.last_rtt_ms;
+  double floor = f_.last_rtt_ms;
+  for (std::size_t k = 0; k < std::min<std::size_t>(rtt_pos_, recent_rtt_ms_.size()); ++k)
+    floor = std::min(floor, recent_rtt_ms_[k]);
+  handoff_->watchdog.setRoundTrip(floor * 1e-3);
   if (view_) view_->linkFigures(f_.last_rtt_ms, f_.quality_now);
   for (std::size_t k = 0; k < sent_ring_.size(); ++k)
     if (sent_ring_[k] == echo) acked_ring_[k] = 1;

@@ -85,6 +85,7 @@ class ClientLink {
   guidance::WorkspaceMapping mapping_;
   std::uint64_t session_ = 0;
   std::uint32_t update_period_us_ = 4000;
+  bool static_world_ = false;
   // While serve() runs.
   Handoff* handoff_ = nullptr;
   WorldThread* world_ = nullptr;
@@ -101,6 +102,8 @@ class ClientLink {
   std::array<std::int64_t, 100> sent_ring_{};
   std::array<char, 100> acked_ring_{};
   std::size_t ring_pos_ = 0;
+  std::array<double, 32> recent_rtt_ms_{};
+  std::size_t rtt_pos_ = 0;
 };
 
 }  // namespace ariadne::client

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "ariadne/common/cell.h"
+#include "ariadne/client/watchdog.h"
 #include "ariadne/guidance/method.h"
 
 namespace ariadne::client {
@@ -227,6 +228,7 @@ std::string ClientView::frame(std::uint64_t& cursor) {
   j["f"] = vec(s.force);
   j["gain"] = s.gain;
   j["link"] = linkState(s, quality, rtt, link_timeout_s_);
+  j["fade"] = toString(FadeReason(s.fade));
   j["rtt_ms"] = rtt;
   j["quality"] = quality;
   j["state"] = guidance::toString(guidance::GuidanceState(s.state));

@@ -37,6 +37,7 @@ struct ViewSample {
   ViewVec force = ViewVec::Zero();  // the force rendered (or, with the mouse, that would be), device N
   double gain = 1;                  // the watchdog's
   bool link_up = true;
+  std::uint8_t fade = 0;              // client::FadeReason: why the gain is below 1
   std::uint8_t state = 0;             // guidance::GuidanceState
   std::int32_t cell = -1, next = -1;  // channels: model cell ids; balls/path: ball or segment index
   std::array<ViewVec, 6> local_path{};

@@ -90,6 +90,7 @@ void GuidanceLoop::publishView(std::uint64_t tick, double t, const Vec3& q, cons
   vs.force = f;
   vs.gain = gain;
   vs.link_up = h_.watchdog.linkUp();
+  vs.fade = std::uint8_t(h_.watchdog.reason());
   vs.state = std::uint8_t(gt.state);
   vs.cell = gt.cell;
   vs.next = gt.next;
@@ -131,7 +132,10 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt) n
   const Vec3 fc = cfg_.contact ? contact_.update(qd, v, dt) : Vec3::Zero();
   const Vec3 q = cfg_.contact ? contact_.proxy() : qd;
   if (cfg_.contact) f_.max_penetration_m = std::max(f_.max_penetration_m, contact_.depth());
-  const double gain = h_.watchdog.update(clock_.now(), dt);
+  // Inside the cached window (the previous tick's state) a static world's guidance stays true.
+  const guidance::GuidanceState was = renderer_.lastTick().state;
+  const bool inCache = was != guidance::GuidanceState::OutOfModel && was != guidance::GuidanceState::AtWindowEnd;
+  const double gain = h_.watchdog.update(clock_.now(), dt, inCache);
   f_.min_gain = std::min(f_.min_gain, gain);
   // Method none renders nothing, so a quiet link has nothing to fade and adds no damping.
   const double damping = guides_ ? h_.watchdog.damping() : 0.0;
@@ -148,6 +152,7 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt) n
   if (bundle_ && cfg_.method == wire::METHOD_CHANNELS) {
     ++f_.guided_ticks;
     f_.out_of_window_ticks += renderer_.lastTick().state == guidance::GuidanceState::OutOfModel;
+    f_.window_end_ticks += renderer_.lastTick().state == guidance::GuidanceState::AtWindowEnd;
   }
   publishPose(clock_.now(), q, vq);
   // The simulated hand, and the collision check of the report.

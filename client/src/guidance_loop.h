@@ -24,6 +24,7 @@ struct LoopFigures {
   double completed_at_s = 0, peak_force_n = 0, min_gain = 1;
   double max_return_step_n = 0;  // the largest tick-to-tick force change while guidance returns
   std::uint64_t out_of_window_ticks = 0, guided_ticks = 0;  // ticks the user was outside the cached cells
+  std::uint64_t window_end_ticks = 0;  // ticks held at the window's last cell, the next window late
   std::uint64_t worlds_taken = 0;
   Vec3 goal = Vec3::Zero(), end = Vec3::Zero();  // scene frame
 };

@@ -42,6 +42,7 @@ nlohmann::json clientReport(const RunFigures& r) {
                {"lateness_max_us", r.stats.lateness.maxUs()},
                {"out_of_window_ticks", f.out_of_window_ticks},
                {"guided_ticks", f.guided_ticks},
+               {"window_end_ticks", f.window_end_ticks},
                {"ended", haptic::toString(r.result)}};
   j["link"] = linkJson(r);
   j["channel_updates"] = r.link.windows_complete;
@@ -49,6 +50,9 @@ nlohmann::json clientReport(const RunFigures& r) {
   j["world_updates"] = f.worlds_taken;  // re-planned worlds the loop took (goal or obstacle changes followed)
   j["worlds_built"] = r.worlds_built;   // re-plans finished, also one that ended after the loop
   j["watchdog"] = {{"fades", r.watchdog.fades()},
+                   {"fades_stale_model", r.watchdog.fades(FadeReason::StaleModel)},
+                   {"fades_out_of_cache", r.watchdog.fades(FadeReason::OutOfCache)},
+                   {"static_world", r.watchdog.staticWorld()},
                    {"longest_fade_s", r.watchdog.longestFade()},
                    {"silence_to_zero_s", r.watchdog.longestSilenceToZero()},
                    {"max_return_step_n", f.max_return_step_n},

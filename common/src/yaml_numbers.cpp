@@ -57,12 +57,26 @@ YAML::Node loadYamlFile(const std::string& path, const std::string& what) {
 
 YamlNumber::YamlNumber(const std::string& path, const std::string& field, int line, const YAML::Node& value)
     : path_(path), field_(field), line_(line) {
+  text_ = value.IsScalar() ? value.Scalar() : std::string();
+  // What the field is read as decides what is wrong with it: real() and integer() refuse what
+  // is no number, flag() what is not true or false.
+  if (text_ == "true" || text_ == "false") return;
   try {
     real_ = value.as<double>();
+    numeric_ = true;
   } catch (const YAML::Exception&) {
-    throw InputError(path, line, field + ": expected a number");
   }
-  text_ = value.Scalar();
+}
+
+double YamlNumber::real() const {
+  if (!numeric_) throw InputError(path_, line_, field_ + ": expected a number");
+  return real_;
+}
+
+bool YamlNumber::flag() const {
+  if (text_ == "true") return true;
+  if (text_ == "false") return false;
+  throw InputError(path_, line_, field_ + ": expected true or false, not '" + text_ + "'");
 }
 
 long long YamlNumber::integer() const {

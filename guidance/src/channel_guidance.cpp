@@ -98,7 +98,7 @@ GuidanceTick ChannelGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
   // At the end of what the model holds (a window whose last cell is not the goal's, the next
   // window late): held at the cell's centre until it arrives, never pulled at the far goal.
   if (next_ < 0) {
-    t.state = GuidanceState::Tracking;
+    t.state = GuidanceState::AtWindowEnd;
     t.force = pointAttraction(q, m.cells[cur_].centre, g_.k_c, INFINITY) + Fd;
     return t;
   }

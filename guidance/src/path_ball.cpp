@@ -17,6 +17,7 @@ const char* toString(GuidanceState s) noexcept {
     case GuidanceState::OutOfBounds: return "out-of-bounds";
     case GuidanceState::OutOfModel: return "out-of-model";
     case GuidanceState::AtGoal: return "at-goal";
+    case GuidanceState::AtWindowEnd: return "at-window-end";
   }
   return "?";
 }

@@ -24,6 +24,9 @@ ServerConfig ServerConfig::load(const std::string& path, ServerConfig c) {
     };
     if (field == "window_ahead") c.window_ahead = int(integer(1, 4096));
     else if (field == "window_refresh") c.window_refresh = int(integer(1, 4096));
+    else if (field == "window_margin") c.window_margin = number(1, 100);
+    else if (field == "window_max_cells") c.window_max_cells = int(integer(1, 4096));
+    else if (field == "static_world") c.static_world = n.flag();
     else if (field == "resend_ms") c.resend_ms = number(1, 60000);
     else if (field == "session_timeout_s") c.session_timeout_s = number(0.1, 86400);
     else if (field == "max_sessions") c.max_sessions = int(integer(1, 100000));
@@ -32,6 +35,7 @@ ServerConfig ServerConfig::load(const std::string& path, ServerConfig c) {
     else throw InputError(path, line, "unknown setting '" + field + "'");
   });
   if (c.window_refresh > c.window_ahead) throw InputError(path, 0, "window_refresh must not exceed window_ahead");
+  if (c.window_max_cells < c.window_ahead) throw InputError(path, 0, "window_max_cells must not be below window_ahead");
   return c;
 }
 

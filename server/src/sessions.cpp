@@ -190,6 +190,10 @@ void Sessions::open(const wire::Hello& h, wire::PeerId passing, const guidance::
   s.id = id;
   s.peer = peer;
   s.method = h.method();
+  // The hand's top speed as the client says it (m/s at the device), in scene m/s; a figure no
+  // hand reaches is not taken.
+  const double top = h.caps().max_speed();
+  s.ahead = Lookahead(cfg_.resend_ms * 1e-3, std::isfinite(top) && top > 0 && top <= 10 ? top * mapping.scale : 0);
   s.last_heard = Clock::now();
   s.opened_at = s.last_heard;
   s.client_name = utf8Prefix(h.client_name(), 64);
@@ -199,6 +203,7 @@ void Sessions::open(const wire::Hello& h, wire::PeerId passing, const guidance::
   if (cfg_.key) s.link.setKey(wire::serverSessionKey(*cfg_.key, h, server_nonce));
   s.link.setSession(s.id);
   wire::makeWelcome(h, s.id, server_nonce, cfg_.update_period_us, summary(mapping), s.welcome);
+  s.welcome.mutable_welcome()->set_static_world(cfg_.static_world);
   transport_.send(peer, wire::Stream::Control, handshake_.pack(s.welcome));
   spdlog::info("session {} opened for {} ({}, method {})", s.id, s.address, s.client_name, wire::Method_Name(s.method));
   by_peer_[peer] = s.id;
@@ -217,41 +222,13 @@ void Sessions::closeSession(std::uint64_t id, const char* why, bool keep_source)
   plans_.post(Job{Job::Close, id});
 }
 
-// The cells ahead of the user along the descent, with every neighbour of them.
-void Sessions::makeWindow(Session& s, const Snapshot& snap, std::int32_t cur) {
-  s.chain.clear();
-  std::set<std::int32_t> ids;
-  const auto& model = snap->model;
-  for (std::int32_t c = cur, k = 0; c >= 0 && k <= cfg_.window_ahead; c = model.nextCell(c), ++k) {
-    s.chain.push_back(c);
-    ids.insert(c);
-    for (std::int32_t j : model.neighbours(c)) ids.insert(j);
-    if (c == model.goal_cell) break;
-  }
-  s.ids.assign(ids.begin(), ids.end());
-  s.window_no = s.window_epoch == snap.epoch && s.window_sent ? s.window_no + 1 : 0;
-  s.window_epoch = snap.epoch;
-  s.window_sent = true;
-}
-
-void Sessions::sendWindow(Session& s, const Snapshot& snap, std::int32_t cur, std::int64_t echo) {
-  auto chunks = wire::encodeWindow(snap->model, s.ids, wire::WindowInfo{s.id, s.window_epoch, s.window_no, cur},
-                                   s.method == wire::METHOD_PATH ? std::span<const Eigen::Vector3d>(snap->path)
-                                                                 : std::span<const Eigen::Vector3d>(),
-                                   snap->moved);
-  for (auto& e : chunks) {
-    e.mutable_channel()->set_echo_device_time_ns(echo);
-    send(s, e, wire::Stream::Channel);
-  }
-  s.window_at = Clock::now();
-  ++s.windows;
-  totals_.update([](ServerTotals& t) { ++t.windows; });
-}
-
 void Sessions::onPose(Session& s, const wire::Pose& p) {
   totals_.update([](ServerTotals& t) { ++t.poses; });
   ++s.poses;
   if (p.has_link_rtt_ms() && std::isfinite(p.link_rtt_ms()) && p.link_rtt_ms() >= 0) s.rtt_ms = p.link_rtt_ms();
+  s.ahead.onPose(guidance::sceneNorm(fromWire(p.velocity()), scene_.dim),
+                 p.has_link_rtt_ms() ? std::optional<double>(p.link_rtt_ms()) : std::nullopt, p.device_time_ns(),
+                 Clock::now());
   if (p.has_link_quality() && p.link_quality() >= 0 && p.link_quality() <= 1) s.link_quality = p.link_quality();
   const auto snap = plans_.snapshot(s.id);
   wire::Envelope hb;
@@ -264,23 +241,21 @@ void Sessions::onPose(Session& s, const wire::Pose& p) {
   const std::int32_t cur = snap->model.locate(q, hint);
   if (cur < 0) return;
   s.cell = cur;
-  const bool newEpoch = !s.window_sent || s.window_epoch != snap.epoch;
-  bool advanced = false;
-  if (!newEpoch) {
-    const auto it = std::find(s.chain.begin(), s.chain.end(), cur);
-    advanced = it == s.chain.end() || int(it - s.chain.begin()) >= cfg_.window_refresh;
-  }
-  if (newEpoch || advanced) {
+  const bool clientHas = p.has_window() && p.epoch() == s.window_epoch && p.window() == s.window_no;
+  if (windowDue(s, snap, cur, clientHas)) {
     makeWindow(s, snap, cur);
     sendWindow(s, snap, cur, p.device_time_ns());
     return;
   }
-  const bool clientHas = p.has_window() && p.epoch() == s.window_epoch && p.window() == s.window_no;
-  if (!clientHas && Clock::now() - s.window_at > std::chrono::duration<double, std::milli>(cfg_.resend_ms))
+  if (!clientHas && Clock::now() - s.window_at > std::chrono::duration<double>(s.ahead.resendS()))
     sendWindow(s, snap, s.chain.empty() ? cur : s.chain.front(), p.device_time_ns());
 }
 
 void Sessions::onMoveObstacle(Session& s, const wire::MoveObstacle& m) {
+  if (cfg_.static_world) {  // the clients were promised a world that does not move
+    refuseRequest(s, "this server's world is static (static_world): no obstacle moves");
+    return;
+  }
   if (!fromWire(m.xyz()).allFinite() || !fromWire(m.rpy()).allFinite()) {
     refuseRequest(s, "obstacle move with a non-finite number");
     return;

@@ -19,6 +19,7 @@
 #include "ariadne/wire/handshake.h"
 #include "ariadne/wire/link.h"
 #include "ariadne/wire/transport.h"
+#include "lookahead.h"
 #include "plan_pool.h"
 
 namespace ariadne::server {
@@ -40,8 +41,11 @@ struct Session {
   std::uint64_t window_epoch = 0, window_no = 0;
   bool window_sent = false;
   std::vector<std::int32_t> chain;
+  std::vector<double> reach;   // along the chain from its first cell's centre to each cell's, scene m
+  bool sized_by_cells = true;  // the window_ahead minimum, not the link, set its length
   std::vector<std::int32_t> ids;
-  Clock::time_point window_at;
+  Lookahead ahead;
+  Clock::time_point window_at, window_made;  // last sent, last made
   std::uint64_t windows = 0;
   // For the overview page.
   std::string client_name, address;
@@ -96,6 +100,7 @@ class Sessions {
   void onMoveObstacle(Session& s, const wire::MoveObstacle& m);
   void onStats(Session& s);
   void makeWindow(Session& s, const Snapshot& snap, std::int32_t cur);
+  bool windowDue(const Session& s, const Snapshot& snap, std::int32_t cur, bool client_has) const;
   void sendWindow(Session& s, const Snapshot& snap, std::int32_t cur, std::int64_t echo);
   void send(Session& s, wire::Envelope& e, wire::Stream stream);
   void refuse(wire::PeerId to, wire::RefusalCode code, const std::string& reason);

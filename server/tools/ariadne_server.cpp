@@ -40,6 +40,10 @@ int main(int argc, char** argv) {
   app.add_option("--max-sessions-per-source", maxPerSource,
                  "sessions at once from one address or DDS client (overrides the settings file; default 16)")
       ->check(CLI::Range(1, 100000));
+  bool staticWorld = false;
+  app.add_flag("--static-world", staticWorld,
+               "promise that no obstacle moves (obstacle moves are refused): clients keep guiding from their "
+               "cached window over a silent link (docs/protocol.md)");
   std::string viewAddr;
   app.add_option("--view", viewAddr, "serve the overview page of all sessions on HOST:PORT (docs/view.md)");
   std::string viewToken;
@@ -70,6 +74,7 @@ int main(int argc, char** argv) {
     if (!configFile.empty()) cfg = ariadne::server::ServerConfig::load(configFile, cfg);
     if (maxSessions > 0) cfg.max_sessions = maxSessions;
     if (maxPerSource > 0) cfg.max_sessions_per_source = maxPerSource;
+    if (staticWorld) cfg.static_world = true;
     cfg.view = viewAddr;
     if (viewTokenOption->count() > 0 && viewToken.empty()) throw std::invalid_argument("--view-token: empty");
     if (!viewToken.empty() && viewAddr.empty()) throw std::invalid_argument("--view-token needs --view HOST:PORT");

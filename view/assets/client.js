@@ -446,7 +446,9 @@
   function panel(f) {
     const link = view.connected ? f.link : 'offline';
     const b = $('link');
-    b.textContent = view.connected ? `link ${link}` : 'view offline';
+    // Why the guidance fades: a stale model (a world that may move) or the user outside the cache.
+    const why = f.fade && f.fade !== 'none' ? ` (${f.fade})` : '';
+    b.textContent = view.connected ? `link ${link}${why}` : 'view offline';
     b.className = `badge ${link}`;
     $('state').textContent = f.state;
     $('cell').textContent = f.cell >= 0 ? (f.index >= 0 ? `${f.cell} (${view.scene.method === 'balls' ? 'ball' : 'segment'} ${f.index})` : f.cell) : '-';

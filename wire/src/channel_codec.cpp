@@ -96,25 +96,58 @@ WindowAssembler::WindowAssembler(int dim, const Eigen::Vector3d& lo, const Eigen
 
 WindowAssembler::Result WindowAssembler::add(const ChannelUpdate& u) {
   if (u.chunks() == 0 || u.chunk() >= u.chunks() || u.chunks() > 4096) return Result::Malformed;
-  const bool newer = !started_ || u.epoch() > epoch_ || (u.epoch() == epoch_ && u.window() > window_);
-  const bool same = started_ && u.epoch() == epoch_ && u.window() == window_;
-  if (!newer && !same) return Result::Stale;
-  if (newer) {
-    started_ = true;
-    epoch_ = u.epoch();
-    window_ = u.window();
-    chunks_ = u.chunks();
-    received_ = 0;
-    have_.assign(chunks_, 0);
-    parts_.assign(chunks_, ChannelUpdate{});
-  } else if (u.chunks() != chunks_) {
+  const std::uint64_t e = u.epoch(), w = u.window();
+  if (any_done_ && !before(done_epoch_, done_window_, e, w))
+    return e == done_epoch_ && w == done_window_ ? Result::Duplicate : Result::Stale;
+  Slot* slot = nullptr;
+  for (Slot& s : slots_)
+    if (s.used && s.epoch == e && s.window == w) slot = &s;
+  if (!slot) {
+    // An unused slot, else the older of the two if this window is newer than it.
+    Slot& older = !slots_[0].used                                                                ? slots_[0]
+                  : !slots_[1].used                                                              ? slots_[1]
+                  : before(slots_[0].epoch, slots_[0].window, slots_[1].epoch, slots_[1].window) ? slots_[0]
+                                                                                                 : slots_[1];
+    if (older.used && before(e, w, older.epoch, older.window)) return Result::Stale;
+    if (done_ >= 0 && &older == &slots_[done_]) done_ = -1;
+    older = Slot{true, e, w, u.chunks(), 0, std::vector<char>(u.chunks(), 0), std::vector<ChannelUpdate>(u.chunks())};
+    slot = &older;
+  } else if (u.chunks() != slot->chunks) {
     return Result::Malformed;
   }
-  if (have_[u.chunk()]) return Result::Duplicate;
-  have_[u.chunk()] = 1;
-  parts_[u.chunk()] = u;
-  ++received_;
-  return complete() ? Result::Complete : Result::Added;
+  if (slot->have[u.chunk()]) return Result::Duplicate;
+  slot->have[u.chunk()] = 1;
+  slot->parts[u.chunk()] = u;
+  if (++slot->received < slot->chunks) return Result::Added;
+  // Complete: the other slot, older, is of no more use; a newer one in collection stays.
+  done_ = int(slot - slots_);
+  any_done_ = true;
+  done_epoch_ = e;
+  done_window_ = w;
+  Slot& other = slots_[1 - done_];
+  if (other.used && before(other.epoch, other.window, e, w)) other = Slot{};
+  return Result::Complete;
+}
+
+const WindowAssembler::Slot& WindowAssembler::ready() const {
+  if (done_ < 0) throw std::logic_error("window is not complete");
+  return slots_[done_];
+}
+
+std::uint64_t WindowAssembler::epoch() const noexcept {
+  if (done_ >= 0) return slots_[done_].epoch;
+  const Slot& a = slots_[0];
+  const Slot& b = slots_[1];
+  if (!a.used || !b.used) return a.used ? a.epoch : b.epoch;
+  return before(a.epoch, a.window, b.epoch, b.window) ? b.epoch : a.epoch;
+}
+
+std::uint64_t WindowAssembler::window() const noexcept {
+  if (done_ >= 0) return slots_[done_].window;
+  const Slot& a = slots_[0];
+  const Slot& b = slots_[1];
+  if (!a.used || !b.used) return a.used ? a.window : b.window;
+  return before(a.epoch, a.window, b.epoch, b.window) ? b.window : a.window;
 }
 
 namespace {
@@ -159,18 +192,18 @@ void checkWindow(const std::vector<ChannelUpdate>& parts, int dim) {
 }  // namespace
 
 guidance::CellModel WindowAssembler::build(std::vector<std::int32_t>* ids) const {
-  if (!complete()) throw std::logic_error("window is not complete");
-  checkWindow(parts_, dim_);
+  const std::vector<ChannelUpdate>& parts = ready().parts;
+  checkWindow(parts, dim_);
   guidance::CellModel m;
   m.dim = dim_;
   m.lo = lo_;
   m.hi = hi_;
   std::unordered_map<std::int32_t, std::int32_t> local;
   std::vector<const CellRecord*> records;
-  for (const auto& p : parts_)
+  for (const auto& p : parts)
     for (const auto& r : p.cells())
       if (local.emplace(r.id(), std::int32_t(records.size())).second) records.push_back(&r);
-  const ChannelUpdate& first = parts_.front();
+  const ChannelUpdate& first = parts.front();
   m.goal = fromWire(first.goal());
   for (const CellRecord* r : records) {
     Cell c;
@@ -201,7 +234,7 @@ namespace ariadne::wire {
 std::vector<Eigen::Vector3d> WindowAssembler::path() const {
   std::vector<Eigen::Vector3d> out;
   if (!complete()) return out;
-  for (const auto& part : parts_)
+  for (const auto& part : ready().parts)
     for (const auto& p : part.path()) out.emplace_back(p.x(), p.y(), p.z());
   return out;
 }
@@ -209,7 +242,7 @@ std::vector<Eigen::Vector3d> WindowAssembler::path() const {
 std::vector<MovedObstacle> WindowAssembler::movedObstacles() const {
   std::vector<MovedObstacle> out;
   if (!complete()) return out;
-  for (const auto& o : parts_.front().obstacles()) {
+  for (const auto& o : ready().parts.front().obstacles()) {
     MovedObstacle m;
     m.index = o.index();
     Eigen::Quaterniond q(o.qw(), o.qx(), o.qy(), o.qz());
@@ -225,6 +258,8 @@ std::vector<MovedObstacle> WindowAssembler::movedObstacles() const {
   return out;
 }
 
-std::int32_t WindowAssembler::currentCell() const noexcept { return complete() ? parts_.front().current_cell() : -1; }
+std::int32_t WindowAssembler::currentCell() const noexcept {
+  return complete() ? slots_[done_].parts.front().current_cell() : -1;
+}
 
 }  // namespace ariadne::wire

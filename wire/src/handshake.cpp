@@ -35,6 +35,7 @@ void makeHello(const HelloParams& p, const Nonce& nonce, Envelope& out) {
   c->set_max_stiffness(p.caps.max_stiffness);
   c->set_max_damping(p.caps.max_damping);
   c->set_max_force_rate(p.caps.max_force_rate);
+  c->set_max_speed(p.caps.max_speed);
 }
 
 DeviceCapabilities capsOf(const Hello& h) {
@@ -45,6 +46,7 @@ DeviceCapabilities capsOf(const Hello& h) {
   caps.max_stiffness = h.caps().max_stiffness();
   caps.max_damping = h.caps().max_damping();
   caps.max_force_rate = h.caps().max_force_rate();
+  caps.max_speed = h.caps().max_speed();
   return caps;
 }
 
@@ -118,6 +120,7 @@ Answer acceptAnswer(std::span<const std::uint8_t> datagram, const std::optional<
   a.kind = Answer::Kind::Welcome;
   a.session = w.session_id();
   a.update_period_us = w.update_period_us();
+  a.static_world = w.static_world();
   a.server_version = w.protocol_version();
   a.echo_ns = w.echo_ns();
   if (psk) a.session_key = sessionKey(*psk, nonce, span(w.server_nonce()));

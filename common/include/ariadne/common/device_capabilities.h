@@ -13,6 +13,7 @@ struct DeviceCapabilities {
   double max_stiffness = 800.0;   // N/m a spring may have
   double max_damping = 8.0;       // N·s/m
   double max_force_rate = 300.0;  // N/s: limit on how fast the force may change
+  double max_speed = 0.5;         // m/s: the fastest a hand is expected to move it (windows are sized for it at first)
 };
 
 }  // namespace ariadne

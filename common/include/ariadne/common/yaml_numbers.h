@@ -14,19 +14,22 @@ namespace ariadne {
 // lookups see the first). Throws InputError naming the file, and the line where there is one.
 YAML::Node loadYamlFile(const std::string& path, const std::string& what);
 
-// One setting's value: a number. Fields that count take integer(), which takes an integer literal
-// only and refuses 4.9, 4.0 and 1e3, so a fraction is never cut off silently.
+// One setting's value: a number (or, for flag(), true or false). Fields that count take integer(), which takes an
+// integer literal only and refuses 4.9, 4.0 and 1e3, so a fraction is never cut off silently.
 class YamlNumber {
  public:
   YamlNumber(const std::string& path, const std::string& field, int line, const YAML::Node& value);
-  double real() const noexcept { return real_; }
-  long long integer() const;
+  double real() const;        // throws InputError for true or false
+  long long integer() const;  // throws InputError for what is not an integer literal
+  // A yes-or-no setting: true or false (YAML 1.2's spellings only), nothing else.
+  bool flag() const;
 
  private:
   std::string path_, field_;
   int line_;
   std::string text_;
-  double real_;
+  double real_ = 0;
+  bool numeric_ = false;
 };
 
 // Calls on(field, line, const YamlNumber&) for each entry of the map in `path`. Throws InputError

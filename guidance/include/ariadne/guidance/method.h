@@ -21,6 +21,7 @@ enum class GuidanceState : std::uint8_t {
   OutOfBounds,  // behind the start of the local path: pushed forward
   OutOfModel,   // outside the C-space bounds or the cached cells: pushed back in
   AtGoal,       // in the goal cell: snapped to the goal vertex
+  AtWindowEnd,  // in the last cell the cached window holds (not the goal's): held at its centre
 };
 const char* toString(GuidanceState s) noexcept;
 

@@ -22,8 +22,11 @@ struct ServerConfig {
   // scene's name names the topics).
   wire::TransportConfig transport{wire::TransportKind::Udp, "127.0.0.1", 0, "", 0};
   std::optional<wire::Key> key;  // nullopt: insecure (no tags)
-  int window_ahead = 16;         // cells along the descent in a window
-  int window_refresh = 4;        // a new window once the user is this many cells along
+  int window_ahead = 16;         // cells along the descent in a window, at least
+  int window_refresh = 4;        // a new window once the user is this many cells along (a window of window_ahead)
+  double window_margin = 2;      // a window reaches this many times what the link needs ahead (speed × delay)
+  int window_max_cells = 512;    // cells along the descent in a window, at most
+  bool static_world = false;     // no obstacle moves: clients keep guiding from their cache over a silent link
   double resend_ms = 60;         // re-send a window the client has not completed by then
   double session_timeout_s = 2;  // forget a session silent this long (a client sends 250 poses/s)
   int max_sessions = 64;

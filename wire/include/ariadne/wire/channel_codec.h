@@ -34,38 +34,55 @@ std::vector<Envelope> encodeWindow(const guidance::CellModel& model, std::span<c
                                    const WindowInfo& info, std::span<const Eigen::Vector3d> path = {},
                                    std::span<const MovedObstacle> moved = {});
 
-// Collects one window's chunks.
+// Collects the chunks of the two newest windows at once: on a link with jitter the chunks of
+// consecutive windows arrive interleaved, and a window that restarted collection at the first
+// chunk of the next would complete only when the server paused.
 class WindowAssembler {
  public:
   // What a chunk did.
   enum class Result : std::uint8_t { Added, Duplicate, Complete, Stale, Malformed };
   // dim and bounds come from the handshake's scene summary.
   WindowAssembler(int dim, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi);
-  // Chunks of an older (epoch, window) than the one in progress are stale; a newer one restarts.
+  // Chunks of the window completed last or an older one are stale (duplicates of that window:
+  // Duplicate); a window newer than both in collection takes the older one's place.
   Result add(const ChannelUpdate& chunk);
-  bool complete() const noexcept { return received_ == chunks_ && chunks_ > 0; }
-  // The window as a model with local indices (neighbours outside the window dropped), and the
-  // model id of each local cell. Only when complete(); throws std::logic_error otherwise, and
-  // std::invalid_argument (naming the field) for a window the guidance and the collision world
-  // cannot take: a goal, cell centre or size, path point or moved obstacle's position that is
-  // not finite, a cell of no extent, a potential that is NaN or -inf. Once build() succeeded,
+  // A window completed, and nothing newer has completed since: build() and the accessors
+  // below read it.
+  bool complete() const noexcept { return done_ >= 0; }
+  // The completed window as a model with local indices (neighbours outside the window dropped),
+  // and the model id of each local cell. Only when complete(); throws std::logic_error otherwise,
+  // and std::invalid_argument (naming the field) for a window the guidance and the collision
+  // world cannot take: a goal, cell centre or size, path point or moved obstacle's position that
+  // is not finite, a cell of no extent, a potential that is NaN or -inf. Once build() succeeded,
   // path() and movedObstacles() hold finite values only.
   guidance::CellModel build(std::vector<std::int32_t>* ids = nullptr) const;
   // Method 1's path as the window carried it (all chunks, in order), scene frame.
   std::vector<Eigen::Vector3d> path() const;
   std::int32_t currentCell() const noexcept;          // model id the window was built around
   std::vector<MovedObstacle> movedObstacles() const;  // as the window carried them
-  std::uint64_t epoch() const noexcept { return epoch_; }
-  std::uint64_t window() const noexcept { return window_; }
+  // The completed window's (epoch, window); before any, the newest in collection.
+  std::uint64_t epoch() const noexcept;
+  std::uint64_t window() const noexcept;
 
  private:
+  struct Slot {
+    bool used = false;
+    std::uint64_t epoch = 0, window = 0;
+    std::uint32_t chunks = 0, received = 0;
+    std::vector<char> have;
+    std::vector<ChannelUpdate> parts;
+  };
+  static bool before(std::uint64_t e1, std::uint64_t w1, std::uint64_t e2, std::uint64_t w2) noexcept {
+    return e1 < e2 || (e1 == e2 && w1 < w2);
+  }
+  const Slot& ready() const;  // the completed slot; throws std::logic_error when none
+
   int dim_;
   Eigen::Vector3d lo_, hi_;
-  std::uint64_t epoch_ = 0, window_ = 0;
-  bool started_ = false;
-  std::uint32_t chunks_ = 0, received_ = 0;
-  std::vector<char> have_;
-  std::vector<ChannelUpdate> parts_;
+  Slot slots_[2];
+  int done_ = -1;                                   // the completed slot, -1 for none
+  bool any_done_ = false;                           // a window completed at some time
+  std::uint64_t done_epoch_ = 0, done_window_ = 0;  // the newest window completed
 };
 
 }  // namespace ariadne::wire

@@ -60,6 +60,7 @@ struct Answer {
   } kind = Kind::Ignored;
   std::uint64_t session = 0;
   std::uint32_t update_period_us = 0;
+  bool static_world = false;       // the server moves no obstacle
   std::optional<Key> session_key;  // with a pre-shared key
   SceneSummary scene;
   RefusalCode code = REFUSAL_UNSPECIFIED;
