@@ -109,3 +109,12 @@ target_compile_definitions(test_view PRIVATE ${ARIADNE_TEST_DEFS} ARIADNE_CONFIG
 # assert on link silence.
 gtest_discover_tests(test_view DISCOVERY_TIMEOUT 60 PROPERTIES LABELS view TIMEOUT 120 RUN_SERIAL TRUE)
 add_dependencies(test_view ariadne-server ariadne-client)
+
+# Two network stacks (scripts/netns_test.sh): server and client in network namespaces of their own
+# joined by a veth, 25 ± 5 ms each way and 5 % loss on it (about 20 s per transport). Needs root
+# (CI is); where namespaces cannot be made it prints why and exits 77: skipped.
+foreach(transport udp dds)
+  add_test(NAME netns_${transport} COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/netns_test.sh ${transport})
+  set_tests_properties(netns_${transport} PROPERTIES LABELS netns TIMEOUT 90 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
+                       ENVIRONMENT BUILD_DIR=${CMAKE_BINARY_DIR})
+endforeach()
