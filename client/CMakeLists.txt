@@ -6,6 +6,7 @@ add_library(ariadne_client
   src/client_link.cpp
   src/client_view.cpp
   src/guidance_loop.cpp
+  src/pose_coder.cpp
   src/report.cpp
   src/watchdog.cpp
   src/window_guidance.cpp

@@ -64,6 +64,8 @@ add_dependencies(test_guided ariadne-server ariadne-client)
 
 ariadne_test(test_client_parts test_client_parts.cpp)
 target_link_libraries(test_client_parts PRIVATE ariadne::client)
+ariadne_test(test_pose_coder test_pose_coder.cpp)
+target_link_libraries(test_pose_coder PRIVATE ariadne::client)
 
 # The link load test and the fault tests: real processes on loopback, impaired in user space.
 foreach(t test_linktest test_faults)
