@@ -46,6 +46,26 @@ TEST_P(SplitSystem, MazeCompletedByTheSimulatedOperatorWithoutCollisions) {
   EXPECT_NE(s.proc->output().find("stopped: sessions 1"), std::string::npos) << s.proc->output();
 }
 
+// Deadband pose coding (docs/protocol.md, "Pose coding"): the same maze run with at most a fifth
+// of the poses the 250 Hz rate would send, every pose held counted, and the goal reached.
+TEST_P(SplitSystem, DeadbandPoseCodingSendsAtMostAFifthOfThePosesAndCompletes) {
+  Server s(transport(), "deadband");
+  ASSERT_TRUE(s.up) << s.proc->output();
+  const std::string report = reportPath("deadband");
+  auto c = client(s, "deadband", {"--until-goal", "--seconds", "60", "--pose-coding", "deadband", "--json", report});
+  ASSERT_EQ(c.wait(90), 0) << c.output();
+  const auto j = readJson(report);
+  EXPECT_TRUE(j["completed"].get<bool>()) << j.dump(2);
+  EXPECT_EQ(j["collisions"], 0) << j.dump(2);
+  const auto& l = j["link"];
+  const double offered = j["loop"]["ticks"].get<double>() / 4;  // one pose offered every 4 ms
+  EXPECT_LE(l["poses_sent"].get<double>(), 0.2 * offered) << l.dump(2);
+  EXPECT_GE(l["poses_sent"].get<double>() + l["poses_suppressed"].get<double>(), 0.95 * offered) << l.dump(2);
+  EXPECT_EQ(l["pose_coding"]["mode"], "deadband") << l.dump(2);
+  EXPECT_GT(l["pose_coding"]["sent_for"]["keepalive"].get<int>(), 0) << l.dump(2);
+  EXPECT_GT(j["channel_updates"].get<int>(), 5) << j.dump(2);
+}
+
 // Unguided, the simulated person walks into the maze's walls: with contact on the proxy holds the
 // robot on the free side and the hand feels the walls (the only force method none renders);
 // the device never goes far beyond the proxy.
@@ -209,6 +229,22 @@ TEST_P(SplitSystem, BothSidesRefuseToStartWithoutAKeyUnlessInsecure) {
   r = test::run(kBin + "/ariadne-server --scene " + kScenes + "/maze2d.xml --listen 127.0.0.1:0 --key-file " + bad);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.out.find("bad.key:1"), std::string::npos) << r.out;
+}
+
+TEST(SplitSystemConfig, BadPoseCodingOptionsAreRefusedByName) {
+  const std::string base = kBin + "/ariadne-client --device sim --server 127.0.0.1:9 --insecure ";
+  for (const auto& [args, flag] :
+       std::vector<std::pair<std::string, std::string>>{{"--pose-coding sometimes", "--pose-coding"},
+                                                        {"--pose-coding deadband --keepalive-ms 0", "--keepalive-ms"},
+                                                        {"--keepalive-ms 5000", "--keepalive-ms"},
+                                                        {"--deadband-weber -1", "--deadband-weber"},
+                                                        {"--deadband-floor -0.1", "--deadband-floor"},
+                                                        {"--deadband-drift inf", "--deadband-drift"},
+                                                        {"--deadband-weber fast", "--deadband-weber"}}) {
+    const auto r = test::run(base + args);
+    EXPECT_EQ(r.exit_code, 2) << args << ": " << r.out;
+    EXPECT_NE(r.out.find(flag), std::string::npos) << args << ": " << r.out;
+  }
 }
 
 TEST(SplitSystemConfig, ServerSettingsFileErrorsNameFileLineAndField) {

@@ -33,6 +33,7 @@ const ClientConfig& checked(const ClientConfig& c) {
   if (c.device == DeviceKind::Mouse && c.view.empty())
     throw std::invalid_argument("--device mouse needs --view HOST:PORT: the page's mouse drives the user");
   if (!c.view_token.empty() && c.view.empty()) throw std::invalid_argument("--view-token needs --view HOST:PORT");
+  c.pose_coding.check();
   if (!wire::Method_IsValid(c.method)) throw std::invalid_argument("unknown method " + std::to_string(int(c.method)));
   return c;
 }

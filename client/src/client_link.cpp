@@ -29,6 +29,7 @@ ClientLink::ClientLink(const ClientConfig& cfg)
       transport_(netsim::makeClientTransport(cfg.transport, cfg.impairment)),
       attempt_(helloParams(cfg), cfg.key) {
   link_.setVersion(cfg.protocol_version);
+  f_.coder = PoseCoder(cfg.pose_coding);
 }
 
 void ClientLink::sayHelloIfDue(std::int64_t now) {
@@ -167,10 +168,15 @@ void ClientLink::watchSilence(std::int64_t now) {
   if (link_down_) sayHelloIfDue(now);
 }
 
+bool ClientLink::answerOverdue(std::int64_t now) const noexcept {
+  return double(now - last_heard_) * 1e-9 > kOverdueKeepalives * cfg_.pose_coding.keepalive_s;
+}
+
 void ClientLink::sendPoseIfDue(std::int64_t now) {
   handoff_->poses.update();
   const PoseSample& ps = handoff_->poses.front();
   if (!ps.valid) return;
+  if (f_.coder.offer(now, ps.t_ns, ps.q, ps.v, ps.cell, answerOverdue(now)) == PoseCoder::Why::Held) return;
   wire::Envelope e;
   auto* p = e.mutable_pose();
   p->set_device_time_ns(now);

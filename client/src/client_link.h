@@ -27,6 +27,7 @@ namespace ariadne::client {
 // The link's figures for the report (read after the network thread ended).
 struct LinkFigures {
   LatenessHistogram rtt;
+  PoseCoder coder;  // which poses went out, and why
   std::uint64_t poses_sent = 0, answers = 0, windows_complete = 0, reconnects = 0, session_changes = 0;
   std::uint64_t epochs_seen = 0;  // model epochs the client received windows of (over all sessions)
   double quality_min = 1.0, quality_now = 1.0, last_rtt_ms = 0;
@@ -70,6 +71,10 @@ class ClientLink {
   void sendRequestsDue(std::int64_t now);
   void watchSilence(std::int64_t now);
   void sendPoseIfDue(std::int64_t now);
+  // Every pose while an answer is overdue (a keep-alive or its answer lost, the link down): the
+  // watchdog lives on the answers, and 250 Hz of tries is what the link had without the coding.
+  bool answerOverdue(std::int64_t now) const noexcept;
+  static constexpr double kOverdueKeepalives = 1.5;  // an answer is overdue after this many keep-alives
   void onDatagram(std::span<const std::uint8_t> d);
   bool takeReconnect(std::span<const std::uint8_t> d);
   void onAnswer(std::int64_t echo, std::int64_t now);

@@ -5,6 +5,21 @@
 namespace ariadne::client {
 
 namespace {
+// The rule's parameters and how many poses went out for each of its reasons.
+nlohmann::json poseCodingJson(const PoseCodingConfig& c, const PoseCoder& coder) {
+  nlohmann::json why = nlohmann::json::object();
+  for (std::size_t k = 1; k < PoseCoder::kWhys; ++k) {
+    const auto w = PoseCoder::Why(k);
+    if (coder.count(w) > 0) why[PoseCoder::toString(w)] = coder.count(w);
+  }
+  return {{"mode", toString(c.coding)},
+          {"weber", c.weber},
+          {"velocity_floor_mps", c.velocity_floor},
+          {"drift_m", c.drift},
+          {"keepalive_ms", c.keepalive_s * 1e3},
+          {"sent_for", why}};
+}
+
 nlohmann::json linkJson(const RunFigures& r) {
   const LinkFigures& l = r.link;
   nlohmann::json j = {{"rtt_p50_us", l.rtt.percentileUs(0.5)},
@@ -12,12 +27,14 @@ nlohmann::json linkJson(const RunFigures& r) {
                       {"received", l.counters.received},
                       {"lost", l.poses_sent >= l.answers ? l.poses_sent - l.answers : 0},
                       {"poses_sent", l.poses_sent},
+                      {"poses_suppressed", l.coder.count(PoseCoder::Why::Held)},
                       {"dropped", l.counters.dropped()},
                       {"quality_min", l.quality_min},
                       {"longest_silence_s", l.longest_silence_s},
                       {"reconnects", l.reconnects},
                       {"transport", wire::toString(r.cfg.transport.kind)},
                       {"deadline_misses", l.transport.deadline_misses}};
+  j["pose_coding"] = poseCodingJson(r.cfg.pose_coding, l.coder);
   const auto& ic = l.transport.impaired;
   j["impairment"] = {{"applied", r.cfg.impairment.describe()},
                      {"passed", ic.passed},

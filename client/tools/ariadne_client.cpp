@@ -1,6 +1,7 @@
 // ariadne-client (--server HOST:PORT | --transport dds --scene-name NAME [--dds-domain N])
 //                --device sim|mouse [--view HOST:PORT [--view-token T]] [--method channels] [--key-file K | --insecure]
 //                [--until-goal] [--json report.json] [--seconds S] [--scene S.xml] [--goal-at T:x,y[,z]]
+//                [--pose-coding every|deadband [--deadband-weber K] [--keepalive-ms MS]]
 // The haptic client (docs/protocol.md): the simulated device and operator in the 1 kHz loop,
 // guidance from the server's channel windows. Exit 0 done, 2 bad input or refused, 1 no server.
 #include <spdlog/spdlog.h>
@@ -110,6 +111,20 @@ int main(int argc, char** argv) {
   app.add_option("--link-timeout", cfg.watchdog.timeout_s, "seconds of silence before the fade starts")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  std::string poseCoding = ariadne::client::toString(cfg.pose_coding.coding);
+  double keepaliveMs = cfg.pose_coding.keepalive_s * 1e3;
+  app.add_option("--pose-coding", poseCoding,
+                 "every (a pose each 4 ms) or deadband (a pose when the hand leaves the perceptual deadband, "
+                 "and a keep-alive; docs/protocol.md)")
+      ->capture_default_str();
+  app.add_option("--deadband-weber", cfg.pose_coding.weber, "velocity deadband as a share of the last sent speed")
+      ->capture_default_str();
+  app.add_option("--deadband-floor", cfg.pose_coding.velocity_floor, "least velocity deadband, scene m/s")
+      ->capture_default_str();
+  app.add_option("--deadband-drift", cfg.pose_coding.drift, "scene metres the hand may stray from the extrapolation")
+      ->capture_default_str();
+  app.add_option("--keepalive-ms", keepaliveMs, "the longest gap between poses with deadband coding")
+      ->capture_default_str();
   bool noRealtime = false;
   app.add_flag("--no-realtime", noRealtime, "do not ask for SCHED_FIFO and mlockall");
   app.add_option("--protocol-version", cfg.protocol_version, "speak another protocol version (tests)")->group("");
@@ -130,6 +145,8 @@ int main(int argc, char** argv) {
     if (viewToken->count() > 0 && cfg.view_token.empty()) throw std::invalid_argument("--view-token: empty");
     cfg.device = ariadne::client::deviceKindOf(device);
     cfg.method = ariadne::wire::methodOf(method);
+    cfg.pose_coding.coding = ariadne::client::poseCodingOf(poseCoding);
+    cfg.pose_coding.keepalive_s = keepaliveMs * 1e-3;
     cfg.transport.kind = ariadne::wire::transportKindOf(transport);
     if (cfg.transport.kind == ariadne::wire::TransportKind::Udp) {
       if (serverAddr.empty()) throw std::invalid_argument("--server HOST:PORT is required over udp");

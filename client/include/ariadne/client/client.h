@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "ariadne.pb.h"
+#include "ariadne/client/pose_coder.h"
 #include "ariadne/client/watchdog.h"
 #include "ariadne/haptic/contact.h"
 #include "ariadne/haptic/operator.h"
@@ -55,7 +56,8 @@ struct ClientConfig {
   bool until_goal = false;
   double max_seconds = 120;
   double goal_tolerance = 0;  // scene metres; 0 = 1 % of the longest bounds extent
-  double pose_rate_hz = 250;
+  double pose_rate_hz = 250;  // poses are offered at this rate; the coding picks which go out
+  PoseCodingConfig pose_coding;
   // The first session must open within this; an attempt's Hello is resent with backoff (0.2–1 s,
   // following the round trip), so a 2 s round trip at 30 % loss connects well within it.
   double handshake_timeout_s = 15;
