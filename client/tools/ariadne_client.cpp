@@ -57,6 +57,31 @@ ariadne::client::ObstacleMove parseObstacleAt(const std::string& s) {
   m.xyz = parseGoalAt(s.substr(0, c1) + ":" + s.substr(c2 + 1)).goal;
   return m;
 }
+// The options of docs/protocol.md, Pose coding; the settings are checked by HapticClient.
+struct PoseCodingOptions {
+  std::string coding;
+  double keepalive_ms = 0;
+  void finish(ariadne::client::PoseCodingConfig& c) const {
+    c.coding = ariadne::client::poseCodingOf(coding);
+    c.keepalive_s = keepalive_ms * 1e-3;
+  }
+};
+
+void addPoseCodingOptions(CLI::App& app, ariadne::client::PoseCodingConfig& c, PoseCodingOptions& o) {
+  o.coding = ariadne::client::toString(c.coding);
+  o.keepalive_ms = c.keepalive_s * 1e3;
+  app.add_option("--pose-coding", o.coding,
+                 "every (a pose each 4 ms) or deadband (a pose when the hand leaves the perceptual deadband, "
+                 "and a keep-alive; docs/protocol.md)")
+      ->capture_default_str();
+  app.add_option("--deadband-weber", c.weber, "velocity deadband as a share of the last sent speed")
+      ->capture_default_str();
+  app.add_option("--deadband-floor", c.velocity_floor, "least velocity deadband, scene m/s")->capture_default_str();
+  app.add_option("--deadband-drift", c.drift, "scene metres the hand may stray from the extrapolation")
+      ->capture_default_str();
+  app.add_option("--keepalive-ms", o.keepalive_ms, "the longest gap between poses with deadband coding")
+      ->capture_default_str();
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -111,20 +136,8 @@ int main(int argc, char** argv) {
   app.add_option("--link-timeout", cfg.watchdog.timeout_s, "seconds of silence before the fade starts")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  std::string poseCoding = ariadne::client::toString(cfg.pose_coding.coding);
-  double keepaliveMs = cfg.pose_coding.keepalive_s * 1e3;
-  app.add_option("--pose-coding", poseCoding,
-                 "every (a pose each 4 ms) or deadband (a pose when the hand leaves the perceptual deadband, "
-                 "and a keep-alive; docs/protocol.md)")
-      ->capture_default_str();
-  app.add_option("--deadband-weber", cfg.pose_coding.weber, "velocity deadband as a share of the last sent speed")
-      ->capture_default_str();
-  app.add_option("--deadband-floor", cfg.pose_coding.velocity_floor, "least velocity deadband, scene m/s")
-      ->capture_default_str();
-  app.add_option("--deadband-drift", cfg.pose_coding.drift, "scene metres the hand may stray from the extrapolation")
-      ->capture_default_str();
-  app.add_option("--keepalive-ms", keepaliveMs, "the longest gap between poses with deadband coding")
-      ->capture_default_str();
+  PoseCodingOptions poseCoding;
+  addPoseCodingOptions(app, cfg.pose_coding, poseCoding);
   bool noRealtime = false;
   app.add_flag("--no-realtime", noRealtime, "do not ask for SCHED_FIFO and mlockall");
   app.add_option("--protocol-version", cfg.protocol_version, "speak another protocol version (tests)")->group("");
@@ -145,8 +158,7 @@ int main(int argc, char** argv) {
     if (viewToken->count() > 0 && cfg.view_token.empty()) throw std::invalid_argument("--view-token: empty");
     cfg.device = ariadne::client::deviceKindOf(device);
     cfg.method = ariadne::wire::methodOf(method);
-    cfg.pose_coding.coding = ariadne::client::poseCodingOf(poseCoding);
-    cfg.pose_coding.keepalive_s = keepaliveMs * 1e-3;
+    poseCoding.finish(cfg.pose_coding);
     cfg.transport.kind = ariadne::wire::transportKindOf(transport);
     if (cfg.transport.kind == ariadne::wire::TransportKind::Udp) {
       if (serverAddr.empty()) throw std::invalid_argument("--server HOST:PORT is required over udp");
