@@ -4,10 +4,11 @@
 #   scripts/sanitize.sh tsan [ctest args...]   ThreadSanitizer
 # Builds into build-asan/ or build-tsan/ (BUILD_DIR overrides) with gcc and the flags on the command
 # line (CMakeLists.txt is not touched), then runs ctest there: everything but the soak, fuzz-long,
-# bench, guided and netns labels, or what the ctest arguments select (e.g. `-L unit`, `-R udp -j1`;
+# bench, guided, netns and wan labels, or what the ctest arguments select (e.g. `-L unit`, `-R udp -j1`;
 # without a -L/-LE of their own those labels stay excluded). "guided" is the long zero-collision
 # runs of every method through the split system, whose client and server paths the system tests
-# already take; "netns" tests the network between them (its logs are outside the safety net).
+# already take; "netns" tests the network between them (its logs are outside the safety net);
+# "wan" is the same guided runs over long links, minutes long.
 # Any report fails: the test binaries and every child process they spawn (ariadne-server,
 # -client, -linktest from the same build) inherit the options below, stop at the first report
 # with a non-zero exit code the tests check, and write the report to stderr (into the test's
@@ -129,7 +130,7 @@ export TMPDIR="$RUN_TMP"
 cd "$BUILD"
 rc=0
 if [ $# -gt 0 ]; then
-  exclude=(-LE "soak|fuzz-long|bench|guided|netns")
+  exclude=(-LE "soak|fuzz-long|bench|guided|netns|wan")
   for a in "$@"; do
     case "$a" in -L* | --label*) exclude=() ;; esac
   done
@@ -138,7 +139,7 @@ else
   # The seeded zero-collision trials and the near-wall probes are behaviour, seconds long and
   # ten times that under a sanitizer; the code they run is the code the other unit tests run.
   ctest --output-on-failure --output-log "$RUN_TMP/ctest-unit.log" -j"$(nproc)" \
-    -LE "soak|fuzz-long|bench|guided|system|faults|view|netns" \
+    -LE "soak|fuzz-long|bench|guided|system|faults|view|netns|wan" \
     -E "${SANITIZE_SKIP:-ProbeNearTheWallsNeverFeelsAPushIntoThem|GuidedMethodsNeverCollide}" || rc=$?
   # A process test that fails on timing gets one more try (SANITIZE_PROCESS_TRIES); a sanitizer
   # report cannot hide behind a retry: every attempt's output (the log below) and every child's
