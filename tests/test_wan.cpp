@@ -79,9 +79,8 @@ class Wan : public ::testing::TestWithParam<Link> {};
 TEST_P(Wan, ChannelsOnTheMazeConnectCompleteAndStayInTheCachedWindow) {
   const Link l = GetParam();
   const std::string what = std::to_string(l.delay_ms) + " ms, " + std::to_string(int(l.loss * 100 + 0.5)) + " %";
-  expectGuidedThrough(guided("wan-" + std::to_string(l.delay_ms) + "-" + std::to_string(int(l.loss * 100)),
-                             l.delay_ms, l.loss),
-                      what);
+  expectGuidedThrough(
+      guided("wan-" + std::to_string(l.delay_ms) + "-" + std::to_string(int(l.loss * 100)), l.delay_ms, l.loss), what);
 }
 
 std::vector<Link> table() {

@@ -37,7 +37,9 @@ void Lookahead::onPose(double speed, std::optional<double> rtt_ms, std::int64_t 
   }
 }
 
-double Lookahead::resendS() const noexcept { return std::clamp(srtt_s_ / 8, resend_floor_s_, std::max(0.25, resend_floor_s_)); }
+double Lookahead::resendS() const noexcept {
+  return std::clamp(srtt_s_ / 8, resend_floor_s_, std::max(0.25, resend_floor_s_));
+}
 
 double Lookahead::need() const noexcept {
   // A lost chunk costs up to two more copies at 20–30 % loss before the window is whole.

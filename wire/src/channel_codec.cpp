@@ -134,21 +134,18 @@ const WindowAssembler::Slot& WindowAssembler::ready() const {
   return slots_[done_];
 }
 
-std::uint64_t WindowAssembler::epoch() const noexcept {
-  if (done_ >= 0) return slots_[done_].epoch;
+// The completed slot, else the newer of those in collection (nullptr before any chunk).
+const WindowAssembler::Slot* WindowAssembler::shown() const noexcept {
+  if (done_ >= 0) return &slots_[done_];
   const Slot& a = slots_[0];
   const Slot& b = slots_[1];
-  if (!a.used || !b.used) return a.used ? a.epoch : b.epoch;
-  return before(a.epoch, a.window, b.epoch, b.window) ? b.epoch : a.epoch;
+  if (!a.used || !b.used) return a.used ? &a : b.used ? &b : nullptr;
+  return before(a.epoch, a.window, b.epoch, b.window) ? &b : &a;
 }
 
-std::uint64_t WindowAssembler::window() const noexcept {
-  if (done_ >= 0) return slots_[done_].window;
-  const Slot& a = slots_[0];
-  const Slot& b = slots_[1];
-  if (!a.used || !b.used) return a.used ? a.window : b.window;
-  return before(a.epoch, a.window, b.epoch, b.window) ? b.window : a.window;
-}
+std::uint64_t WindowAssembler::epoch() const noexcept { return shown() ? shown()->epoch : 0; }
+
+std::uint64_t WindowAssembler::window() const noexcept { return shown() ? shown()->window : 0; }
 
 namespace {
 

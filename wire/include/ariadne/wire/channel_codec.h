@@ -76,6 +76,7 @@ class WindowAssembler {
     return e1 < e2 || (e1 == e2 && w1 < w2);
   }
   const Slot& ready() const;  // the completed slot; throws std::logic_error when none
+  const Slot* shown() const noexcept;
 
   int dim_;
   Eigen::Vector3d lo_, hi_;
