@@ -11,8 +11,9 @@ namespace {
 constexpr double kSpeedMemoryS = 3.0;
 }  // namespace
 
-void Lookahead::onPose(double speed, std::optional<double> rtt_ms, std::int64_t device_time_ns,
-                       Clock::time_point arrival) {
+void Lookahead::onPose(double speed, std::optional<double> rtt_ms, std::optional<double> quality,
+                       std::int64_t device_time_ns, Clock::time_point arrival) {
+  if (quality && *quality >= 0 && *quality <= 1) lossless_ = *quality >= 0.99;
   if (have_pose_) {
     const double dt = std::chrono::duration<double>(arrival - last_arrival_).count();
     const double sent = double(device_time_ns - last_sent_ns_) * 1e-9;
@@ -42,8 +43,9 @@ double Lookahead::resendS() const noexcept {
 }
 
 double Lookahead::need() const noexcept {
-  // A lost chunk costs up to two more copies at 20–30 % loss before the window is whole.
-  return speed_ * (srtt_s_ + 4 * jitter_s_ + 2 * resendS() + gap_s_);
+  // A lost chunk costs up to two more copies at 20–30 % loss before the window is whole; until
+  // the client has said its link loses nothing, it may.
+  return speed_ * (srtt_s_ + 4 * jitter_s_ + (lossless_ ? 0 : 2 * resendS()) + gap_s_);
 }
 
 }  // namespace ariadne::server

@@ -19,9 +19,11 @@ class Lookahead {
   // `prior_speed`: the user's expected top speed (scene m/s) until poses show how fast it goes.
   explicit Lookahead(double resend_s = 0.06, double prior_speed = 0) : resend_floor_s_(resend_s), speed_(prior_speed) {}
 
-  // A pose: the user's speed (scene m/s), the round trip the client reports (if any), the
-  // client's send time and the arrival here. Bad figures (non-finite, negative) are ignored.
-  void onPose(double speed, std::optional<double> rtt_ms, std::int64_t device_time_ns, Clock::time_point arrival);
+  // A pose: the user's speed (scene m/s), the round trip and link quality the client reports (if
+  // any), the client's send time and the arrival here. Bad figures (non-finite, out of range)
+  // are ignored.
+  void onPose(double speed, std::optional<double> rtt_ms, std::optional<double> quality, std::int64_t device_time_ns,
+              Clock::time_point arrival);
 
   // Seconds between copies of a window the client has not reported complete: an eighth of the
   // round trip, at least the server's floor and at most 0.25 s (a lost chunk then costs little
@@ -38,6 +40,7 @@ class Lookahead {
   double resend_floor_s_;
   double speed_, srtt_s_ = 0, jitter_s_ = 0, gap_s_ = 0;
   bool have_rtt_ = false, have_pose_ = false;
+  bool lossless_ = false;  // the client reports every recent pose answered: no re-sends to wait for
   std::int64_t last_sent_ns_ = 0;
   Clock::time_point last_arrival_{};
 };

@@ -1,5 +1,7 @@
 // The windows of the local channel a session is sent: what they hold, when a new one is due,
 // and the sending (docs/protocol.md, Windows). Network thread.
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <set>
 
@@ -77,6 +79,8 @@ void Sessions::sendWindow(Session& s, const Snapshot& snap, std::int32_t cur, st
     e.mutable_channel()->set_echo_device_time_ns(echo);
     send(s, e, wire::Stream::Channel);
   }
+  spdlog::debug("session {}: window {} of epoch {}, {} cells in {} chunks (need {:.3f} m ahead)", s.id, s.window_no,
+                s.window_epoch, s.ids.size(), chunks.size(), s.ahead.need());
   s.window_at = Clock::now();
   ++s.windows;
   totals_.update([](ServerTotals& t) { ++t.windows; });

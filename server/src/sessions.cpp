@@ -227,7 +227,8 @@ void Sessions::onPose(Session& s, const wire::Pose& p) {
   ++s.poses;
   if (p.has_link_rtt_ms() && std::isfinite(p.link_rtt_ms()) && p.link_rtt_ms() >= 0) s.rtt_ms = p.link_rtt_ms();
   s.ahead.onPose(guidance::sceneNorm(fromWire(p.velocity()), scene_.dim),
-                 p.has_link_rtt_ms() ? std::optional<double>(p.link_rtt_ms()) : std::nullopt, p.device_time_ns(),
+                 p.has_link_rtt_ms() ? std::optional<double>(p.link_rtt_ms()) : std::nullopt,
+                 p.has_link_quality() ? std::optional<double>(p.link_quality()) : std::nullopt, p.device_time_ns(),
                  Clock::now());
   if (p.has_link_quality() && p.link_quality() >= 0 && p.link_quality() <= 1) s.link_quality = p.link_quality();
   const auto snap = plans_.snapshot(s.id);
