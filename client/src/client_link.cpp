@@ -2,9 +2,9 @@
 
 #include <pthread.h>
 #include <sched.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <spdlog/spdlog.h>
 
 #include "ariadne/common/error.h"
 #include "ariadne/haptic/loop.h"
@@ -167,7 +167,7 @@ void ClientLink::sendRequestsDue(std::int64_t now) {
 // server that was only slow or far is not abandoned: the Hellos name the session, which a server
 // that still holds it keeps.
 void ClientLink::watchSilence(std::int64_t now) {
-  const double rtt = std::max(attempt_.rttS(), f_.last_rtt_ms * 1e-3);
+  const double rtt = rttS();
   const std::int64_t quiet = std::int64_t(std::max({0.5, 5 * cfg_.watchdog.timeout_s, 2 * rtt}) * 1e9);
   if (!link_down_ && now - last_heard_ > quiet) {
     link_down_ = true;
@@ -181,7 +181,7 @@ void ClientLink::watchSilence(std::int64_t now) {
 // Overdue: later than 1.5 keep-alives after the round trip (a far server's answers come a round
 // trip after the poses they answer, which alone must not undo the coding).
 bool ClientLink::answerOverdue(std::int64_t now) const noexcept {
-  const double rtt = std::max(attempt_.rttS(), f_.last_rtt_ms * 1e-3);
+  const double rtt = rttS();
   return double(now - last_heard_) * 1e-9 > kOverdueKeepalives * cfg_.pose_coding.keepalive_s + rtt;
 }
 

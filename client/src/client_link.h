@@ -2,6 +2,7 @@
 // The client's side of the link, on the network thread: the transport, the session's secure link,
 // the handshake and reconnects, poses out at the pose rate, answers and window chunks in, the
 // watchdog fed. It owns every figure of the link; the loop never waits on it.
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cstdint>
@@ -74,6 +75,8 @@ class ClientLink {
   // Every pose while an answer is overdue (a keep-alive or its answer lost, the link down): the
   // watchdog lives on the answers, and 250 Hz of tries is what the link had without the coding.
   bool answerOverdue(std::int64_t now) const noexcept;
+  // The link's round trip as last measured: the newest answer's, or the handshake's before any.
+  double rttS() const noexcept { return std::max(attempt_.rttS(), f_.last_rtt_ms * 1e-3); }
   static constexpr double kOverdueKeepalives = 1.5;  // an answer is overdue after this many keep-alives
   void onDatagram(std::span<const std::uint8_t> d);
   bool takeReconnect(std::span<const std::uint8_t> d);

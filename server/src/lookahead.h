@@ -31,10 +31,7 @@ class Lookahead {
   double resendS() const noexcept;
   // Scene metres the user may cover before a window decided now is in use.
   double need() const noexcept;
-  double speed() const noexcept { return speed_; }  // the decaying peak
   double rttS() const noexcept { return srtt_s_; }
-  double jitterS() const noexcept { return jitter_s_; }
-  double poseGapS() const noexcept { return gap_s_; }
 
  private:
   double resend_floor_s_;
