@@ -6,8 +6,11 @@
 // its row of the table.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
+#include <ostream>
 #include <string>
+#include <vector>
 
 #include "split_support.h"
 
@@ -64,7 +67,9 @@ void expectGuidedThrough(const Run& r, const std::string& what) {
   // A static world: no model goes stale; a fade only where the cache ran out.
   EXPECT_EQ(w["fades_stale_model"].get<int>(), 0) << what;
   EXPECT_EQ(w["fades"].get<int>(), w["fades_out_of_cache"].get<int>()) << what;
-  if (w["fades"].get<int>() > 0) EXPECT_GT(j["loop"]["window_end_ticks"].get<int>(), 0) << what << "\n" << j.dump(2);
+  if (w["fades"].get<int>() > 0) {
+    EXPECT_GT(j["loop"]["window_end_ticks"].get<int>(), 0) << what << "\n" << j.dump(2);
+  }
 }
 
 struct Link {
@@ -72,15 +77,17 @@ struct Link {
   double loss;
 };
 
-void PrintTo(const Link& l, std::ostream* os) { *os << l.delay_ms << " ms one way, loss " << l.loss; }
+// How gtest prints a row of the table.
+std::ostream& operator<<(std::ostream& os, const Link& l) { return os << l.delay_ms << " ms one way, loss " << l.loss; }
 
 class Wan : public ::testing::TestWithParam<Link> {};
 
 TEST_P(Wan, ChannelsOnTheMazeConnectCompleteAndStayInTheCachedWindow) {
   const Link l = GetParam();
-  const std::string what = std::to_string(l.delay_ms) + " ms, " + std::to_string(int(l.loss * 100 + 0.5)) + " %";
-  expectGuidedThrough(
-      guided("wan-" + std::to_string(l.delay_ms) + "-" + std::to_string(int(l.loss * 100)), l.delay_ms, l.loss), what);
+  const std::string what = std::to_string(l.delay_ms) + " ms, " + std::to_string(std::lround(l.loss * 100)) + " %";
+  expectGuidedThrough(guided("wan-" + std::to_string(l.delay_ms) + "-" + std::to_string(std::lround(l.loss * 100)),
+                             l.delay_ms, l.loss),
+                      what);
 }
 
 std::vector<Link> table() {
@@ -91,7 +98,7 @@ std::vector<Link> table() {
 }
 
 INSTANTIATE_TEST_SUITE_P(Table, Wan, ::testing::ValuesIn(table()), [](const auto& info) {
-  return std::to_string(info.param.delay_ms) + "ms_" + std::to_string(int(info.param.loss * 100 + 0.5)) + "pct";
+  return std::to_string(info.param.delay_ms) + "ms_" + std::to_string(std::lround(info.param.loss * 100)) + "pct";
 });
 
 // A satellite link and then some: 1 s each way, 30 % loss. The handshake has 15 s.
