@@ -8,6 +8,15 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+# RelWithDebInfo with line tables only (-g1): what a failing test's or a crash's stack needs
+# (function, file:line), and a quarter less compile time than -g. For variables in a debugger:
+# -DARIADNE_FULL_DEBUG_INFO=ON, or a Debug build. Flags given on the command line are kept.
+option(ARIADNE_FULL_DEBUG_INFO "RelWithDebInfo with -g (full debug info) instead of -g1" OFF)
+foreach(lang C CXX)
+  if(NOT ARIADNE_FULL_DEBUG_INFO AND CMAKE_${lang}_FLAGS_RELWITHDEBINFO STREQUAL "-O2 -g -DNDEBUG")
+    set(CMAKE_${lang}_FLAGS_RELWITHDEBINFO "-O2 -g1 -DNDEBUG")
+  endif()
+endforeach()
 
 set(ARIADNE_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined or thread")
 if(ARIADNE_SANITIZE)

@@ -128,9 +128,10 @@ int main(int argc, char** argv) {
     }
     if (sink == 12345.678) std::puts("");
     const Stats st = summarise(ns);
-    std::printf("%-10s %10.0f %10.0f %10.0f %12.1f   (%s, touching on %.0f %% of ticks)\n", "contact", st.median,
-                st.p99, st.worst, st.median / empty.median, aside > 0 ? "pushed aside into the walls" : "along the way",
-                100.0 * touching / double(ns.size()));
+    std::printf("%-10s %10.0f %10.0f %10.0f %12.1f   (%s, touching on %.0f %% of ticks, %.1f queries a tick)\n",
+                "contact", st.median, st.p99, st.worst, st.median / empty.median,
+                aside > 0 ? "pushed aside into the walls" : "along the way", 100.0 * touching / double(ns.size()),
+                double(contact.distanceQueries()) / double(ns.size()));
   }
   return 0;
 }

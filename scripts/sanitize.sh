@@ -15,6 +15,7 @@
 # output, or into the child's log file, which the tests print on failure). As a safety net for
 # children whose exit code a test does not check, every child log is kept under the run's own
 # TMPDIR and scanned afterwards; a report found there fails the run too.
+# SANITIZE_LEAVE_OUT names binaries not to build (default: test_guided test_wan); their tests are skipped.
 # Process tests (labels system, faults, view; SANITIZE_PROCESS_LABELS) run one at a time after the rest (SANITIZE_PROCESS_JOBS,
 # default 1), a failed one tried once more (SANITIZE_PROCESS_TRIES, default 2): they start real servers and 1 kHz SCHED_FIFO clients, assert on link silence (the
 # watchdog's 0.1 s), round trips and session counts, and under a sanitizer two of them side by side
@@ -95,6 +96,11 @@ if [ -f "$BUILD/CMakeCache.txt" ] &&
   rm -rf "$BUILD/CMakeCache.txt" "$BUILD/CMakeFiles"
 fi
 t0=$(date +%s)
+# Binaries not built (SANITIZE_LEAVE_OUT, separated by spaces): by default the guided and
+# long-link runs, whose labels every run here leaves out. Their tests show as <name>_NOT_BUILT,
+# excluded below.
+read -ra leave_out <<<"${SANITIZE_LEAVE_OUT-test_guided test_wan}"
+LEAVE_OUT=$(IFS=';'; echo "${leave_out[*]}")
 # -O2 as the main build (the process tests are timing-sensitive), but -g1: line tables only, which
 # is all a report's stack needs (function, file:line), and a third less compile time than -g.
 OPT="-O2 -g1 -DNDEBUG"
@@ -104,7 +110,8 @@ cmake -S . -B "$BUILD" -G Ninja \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DARIADNE_SANITIZE= -DARIADNE_BENCH=OFF \
   -DCMAKE_C_FLAGS_RELWITHDEBINFO="$OPT" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$OPT" \
   -DCMAKE_C_FLAGS="$FLAGS" -DCMAKE_CXX_FLAGS="$FLAGS" \
-  -DCMAKE_EXE_LINKER_FLAGS="$LINK" -DCMAKE_SHARED_LINKER_FLAGS="$LINK" >/dev/null
+  -DCMAKE_EXE_LINKER_FLAGS="$LINK" -DCMAKE_SHARED_LINKER_FLAGS="$LINK" \
+  -DARIADNE_LEAVE_OUT="$LEAVE_OUT" >/dev/null
 if [ "$(cached CMAKE_CXX_FLAGS)" != "$FLAGS" ] || [ "$(cached CMAKE_C_FLAGS)" != "$FLAGS" ]; then
   echo "sanitize.sh: $BUILD/CMakeCache.txt does not hold the $kind flags; refusing to run an unsanitized build" >&2
   exit 1
@@ -134,13 +141,13 @@ if [ $# -gt 0 ]; then
   for a in "$@"; do
     case "$a" in -L* | --label*) exclude=() ;; esac
   done
-  ctest --output-on-failure --output-log "$RUN_TMP/ctest.log" -j"$(nproc)" "${exclude[@]}" "$@" || rc=$?
+  ctest --output-on-failure --output-log "$RUN_TMP/ctest.log" -j"$(nproc)" "${exclude[@]}" -E '_NOT_BUILT$' "$@" || rc=$?
 else
   # The seeded zero-collision trials and the near-wall probes are behaviour, seconds long and
   # ten times that under a sanitizer; the code they run is the code the other unit tests run.
   ctest --output-on-failure --output-log "$RUN_TMP/ctest-unit.log" -j"$(nproc)" \
     -LE "soak|fuzz-long|bench|guided|system|faults|view|netns|wan" \
-    -E "${SANITIZE_SKIP:-ProbeNearTheWallsNeverFeelsAPushIntoThem|GuidedMethodsNeverCollide}" || rc=$?
+    -E "${SANITIZE_SKIP:-ProbeNearTheWallsNeverFeelsAPushIntoThem|GuidedMethodsNeverCollide}|_NOT_BUILT\$" || rc=$?
   # A process test that fails on timing gets one more try (SANITIZE_PROCESS_TRIES); a sanitizer
   # report cannot hide behind a retry: every attempt's output (the log below) and every child's
   # log stay under $RUN_TMP, which the safety net scans.
@@ -148,7 +155,7 @@ else
   # decides; the paths it takes are the forged-datagram tests'.
   ctest --output-on-failure --output-log "$RUN_TMP/ctest-process.log" -j"${SANITIZE_PROCESS_JOBS:-1}" \
     --repeat until-pass:"${SANITIZE_PROCESS_TRIES:-2}" -L "${SANITIZE_PROCESS_LABELS:-system|faults|view}" \
-    -LE "soak|fuzz-long|bench" -E "${SANITIZE_PROCESS_SKIP:-FloodFromManySources}" || rc=$?
+    -LE "soak|fuzz-long|bench" -E "${SANITIZE_PROCESS_SKIP:-FloodFromManySources}|_NOT_BUILT\$" || rc=$?
   retried=$(grep -E '\*\*\*(Failed|Timeout|Exception)' "$RUN_TMP/ctest-process.log" | sed -E 's/.*Test +#[0-9]+: ([^ ]+).*/\1/' | sort -u || true)
   [ -z "$retried" ] || printf 'sanitize.sh: failed at least once (retried): %s\n' $retried
 fi

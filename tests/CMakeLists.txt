@@ -128,3 +128,13 @@ foreach(transport udp dds)
   set_tests_properties(netns_${transport} PROPERTIES LABELS netns TIMEOUT 90 RUN_SERIAL TRUE SKIP_RETURN_CODE 77
                        ENVIRONMENT BUILD_DIR=${CMAKE_BINARY_DIR})
 endforeach()
+
+# Targets a build leaves out of `all` (scripts/sanitize.sh names those whose tests its runs do not
+# take): each unbuilt test binary shows in ctest as <name>_NOT_BUILT, which the script excludes.
+set(ARIADNE_LEAVE_OUT "" CACHE STRING "Targets (test binaries, tools) not built by 'all'")
+foreach(t IN LISTS ARIADNE_LEAVE_OUT)
+  if(NOT TARGET ${t})
+    message(FATAL_ERROR "ARIADNE_LEAVE_OUT: there is no target '${t}'")
+  endif()
+  set_target_properties(${t} PROPERTIES EXCLUDE_FROM_ALL TRUE)
+endforeach()

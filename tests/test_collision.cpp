@@ -113,8 +113,12 @@ TEST(Collision, ProximityAgreesWithClearance) {
                                           << " clearance " << d);
         EXPECT_EQ(hit, d == 0.0);
         EXPECT_EQ(p == CollisionChecker::Proximity::Colliding, hit);
-        if (p == CollisionChecker::Proximity::Clear) EXPECT_GE(d, r - 1e-9);
-        if (d >= r * 1.5 + 0.05) EXPECT_EQ(p, CollisionChecker::Proximity::Clear);  // grown boxes are a superset
+        if (p == CollisionChecker::Proximity::Clear) {
+          EXPECT_GE(d, r - 1e-9);
+        }
+        if (d >= r * 1.5 + 0.05) {  // grown boxes are a superset
+          EXPECT_EQ(p, CollisionChecker::Proximity::Clear);
+        }
       }
     }
   }

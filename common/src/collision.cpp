@@ -23,7 +23,7 @@ using Geometry = std::shared_ptr<fcl::CollisionGeometryd>;  // FCL's own ownersh
 // along its local z), at pose `pose`.
 primitive::Solid solidOf(const Shape& s, const Eigen::Isometry3d& pose, double grow = 0, double grow_z = 0) {
   primitive::Solid p;
-  p.pose = pose;
+  p.setPose(pose);
   switch (s.kind) {
     case Shape::Kind::Box:
       p.kind = primitive::Kind::Box;
@@ -77,7 +77,18 @@ struct CollisionChecker::Impl {
     Eigen::Isometry3d local;  // shape pose in its body
     Eigen::AlignedBox3d box;  // robot parts: box at q = 0; obstacles: world box
     bool aligned = false;     // an unrotated box: its bounding box is the shape itself
-    primitive::Solid solid;   // the same shape in closed form, placed as `object` is
+    primitive::Solid solid;   // the same shape in closed form, at the part's current pose
+    bool fcl_placed = true;   // `object` is at solid.pose too (robot parts are placed lazily)
+
+    // FCL's object moved to the closed form's pose, for a query only FCL can answer.
+    fcl::CollisionObjectd* fcl() {
+      if (!fcl_placed && object) {
+        object->setTransform(solid.pose);
+        object->computeAABB();
+        fcl_placed = true;
+      }
+      return object.get();
+    }
   };
   std::vector<Part> robot;
   // Spheres inscribed in the robot's primitive parts: separating the robot needs separating
@@ -104,12 +115,16 @@ struct CollisionChecker::Impl {
   }
   // Calls f(k, overlapping) for each obstacle whose box lies nearer than `reach` to [lo, hi]
   // (reach 0: boxes that touch or overlap). The scan avoids square roots and temporaries.
+  // Within the focus (focus()), only the focused obstacles are looked at.
   template <class F>
   bool forNear(const Eigen::AlignedBox3d& b, double reach, F&& f) const {
     const double r2 = reach * reach;
     const double* lo = b.min().data();
     const double* hi = b.max().data();
-    for (size_t k = 0; k < boxes.size(); ++k) {
+    const bool focused = focus_valid && focusHolds(b, reach);
+    const size_t n = focused ? focus_count : boxes.size();
+    for (size_t i = 0; i < n; ++i) {
+      const size_t k = focused ? focus[i] : i;
       const Box& o = boxes[k];
       double d2 = 0;
       bool out = false;
@@ -126,6 +141,32 @@ struct CollisionChecker::Impl {
     }
     return false;
   }
+  // The focus: the obstacles whose boxes meet focus_box, for queries that stay inside it. Sized
+  // at construction, so that focusing allocates nothing.
+  std::vector<std::uint32_t> focus;
+  size_t focus_count = 0;
+  Box focus_box{};
+  bool focus_valid = false;
+  bool focusHolds(const Eigen::AlignedBox3d& b, double reach) const {
+    for (int a = 0; a < 3; ++a)
+      if (b.min()[a] - reach < focus_box.lo[a] || b.max()[a] + reach > focus_box.hi[a]) return false;
+    return true;
+  }
+  void setFocus(const Eigen::AlignedBox3d& b) {
+    for (int a = 0; a < 3; ++a) {
+      focus_box.lo[a] = b.min()[a];
+      focus_box.hi[a] = b.max()[a];
+    }
+    focus_count = 0;
+    for (size_t k = 0; k < boxes.size(); ++k) {
+      bool meets = true;
+      for (int a = 0; a < 3 && meets; ++a)
+        meets = boxes[k].lo[a] <= focus_box.hi[a] && focus_box.lo[a] <= boxes[k].hi[a];
+      if (meets) focus[focus_count++] = static_cast<std::uint32_t>(k);
+    }
+    focus_valid = true;
+  }
+
   std::vector<Shape> robot_shapes;
   int dim = 3;
   // Per radius asked for: each robot part grown to contain its sweep over every translation
@@ -137,20 +178,26 @@ struct CollisionChecker::Impl {
     const fcl::AABBd& b = o.getAABB();
     return Eigen::AlignedBox3d(b.min_, b.max_);
   }
+  // Moves the parts' closed forms to q; FCL's objects follow when a query needs them (fcl()).
   static void place(std::vector<Part>& parts, const Eigen::Vector3d& q) {
     for (auto& p : parts) {
       if (!p.object) continue;
-      Eigen::Isometry3d T = p.local;
-      T.translation() += q;
-      p.object->setTransform(T);
-      p.object->computeAABB();
-      p.solid.pose = T;
+      p.solid.moveTo(p.local.translation() + q);
+      p.fcl_placed = false;
     }
+  }
+  static void placeFcl(std::vector<Part>& parts, const Eigen::Vector3d& q) {
+    place(parts, q);
+    for (auto& p : parts) p.fcl();
   }
 
   std::vector<Part>& grownParts(double radius) {
-    for (auto& [r, parts] : grown)
-      if (r == radius) return parts;
+    if (last_grown < grown.size() && grown[last_grown].first == radius) return grown[last_grown].second;
+    for (size_t i = 0; i < grown.size(); ++i)
+      if (grown[i].first == radius) {
+        last_grown = i;
+        return grown[i].second;
+      }
     std::vector<Part> parts;
     for (const Shape& s : robot_shapes) {
       // In 2-D translations stay in the x,y plane: an upright part grows sideways only.
@@ -162,14 +209,18 @@ struct CollisionChecker::Impl {
         g = std::make_shared<fcl::Boxd>(s.size.x() + 2 * radius, s.size.y() + 2 * radius, s.size.z() + 2 * grow_z);
       if (s.kind == Shape::Kind::Cylinder)
         g = std::make_shared<fcl::Cylinderd>(s.radius + radius, s.length + 2 * grow_z);
-      Part p{g ? std::make_unique<fcl::CollisionObjectd>(g) : nullptr, s.pose, {}};
+      Part p;
+      p.object = g ? std::make_unique<fcl::CollisionObjectd>(g) : nullptr;
+      p.local = s.pose;
       p.aligned = s.kind == Shape::Kind::Box && s.pose.linear().isIdentity(1e-12);
       if (g) p.solid = solidOf(s, s.pose, radius, grow_z);
       parts.push_back(std::move(p));
     }
     grown.emplace_back(radius, std::move(parts));
+    last_grown = grown.size() - 1;
     return grown.back().second;
   }
+  size_t last_grown = 0;  // the radius asked for last: a tick asks the same few again and again
 };
 
 namespace {
@@ -204,12 +255,13 @@ template <class Part>
 bool partsCollide(Part& a, Part& b, fcl::CollisionResultd& res) {
   bool handled = false;
   const bool hit = primitive::overlap(a.solid, b.solid, handled);
-  return handled ? hit : pairCollides(a.object.get(), b.object.get(), res);
+  return handled ? hit : pairCollides(a.fcl(), b.fcl(), res);
 }
 
-bool exactWithSphere(const fcl::CollisionObjectd* o) {
-  const auto t = o->getNodeType();
-  return t == fcl::GEOM_BOX || t == fcl::GEOM_SPHERE;
+// An unrotated box's world box, from its closed form.
+Eigen::AlignedBox3d alignedBox(const primitive::Solid& b) {
+  const Eigen::Vector3d c = b.pose.translation();
+  return Eigen::AlignedBox3d(c - b.half, c + b.half);
 }
 
 double deepestContact(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, size_t contacts) {
@@ -225,7 +277,10 @@ double deepestContact(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, size_t
 
 CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(std::make_unique<Impl>()) {
   auto robotPart = [](std::shared_ptr<fcl::CollisionGeometryd> g, const Eigen::Isometry3d& local) {
-    Impl::Part p{std::make_unique<fcl::CollisionObjectd>(std::move(g)), local, {}};
+    Impl::Part p;
+    p.object = std::make_unique<fcl::CollisionObjectd>(std::move(g));
+    p.local = local;
+    p.solid.setPose(local);
     p.object->setTransform(local);
     p.object->computeAABB();
     p.box = Impl::boxOf(*p.object);
@@ -249,7 +304,9 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
   for (const auto& body : scene_.obstacles) {
     const size_t first = impl_->obstacles.size();
     for (const auto& s : body.shapes) {
-      Impl::Part p{std::make_unique<fcl::CollisionObjectd>(makeGeometry(s)), s.pose, {}};
+      Impl::Part p;
+      p.object = std::make_unique<fcl::CollisionObjectd>(makeGeometry(s));
+      p.local = s.pose;
       p.aligned = unrotatedBox(s, body.pose * s.pose);
       p.solid = solidOf(s, body.pose * s.pose);
       p.object->setTransform(body.pose * s.pose);
@@ -262,6 +319,7 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
     }
     impl_->body_parts.emplace_back(first, impl_->obstacles.size());
   }
+  impl_->focus.resize(impl_->obstacles.size());
   // A first hit gives the reused result its contact capacity here, not on the loop's first contact.
   if (!impl_->robot.empty()) pairCollides(impl_->robot[0].object.get(), impl_->robot[0].object.get(), impl_->result);
 }
@@ -304,7 +362,7 @@ bool CollisionChecker::inCollision(const Eigen::Vector3d& qIn) {
 double CollisionChecker::clearance(const Eigen::Vector3d& qIn) {
   ++distance_queries_;
   const Eigen::Vector3d q = placed(qIn);
-  Impl::place(impl_->robot, q);
+  Impl::placeFcl(impl_->robot, q);
   double best = std::numeric_limits<double>::infinity();
   for (auto& r : impl_->robot) {
     const Eigen::AlignedBox3d rb(r.box.min() + q, r.box.max() + q);
@@ -339,10 +397,8 @@ CollisionChecker::Proximity CollisionChecker::proximity(const Eigen::Vector3d& q
       if (overlapping && (boxes || partsCollide(r, impl_->obstacles[k], impl_->result))) return colliding = true;
       // Once one pair is nearer than radius, only a collision can still change the answer.
       if (!near) {
-        if (boxes && g.object) near = g.object->getAABB().overlap(o->getAABB());
-        else
-          near = g.object ? partsCollide(g, impl_->obstacles[k], impl_->result)
-                          : pairDistance(r.object.get(), o) < radius;
+        if (boxes && g.object) near = alignedBox(g.solid).intersects(part.box);
+        else near = g.object ? partsCollide(g, impl_->obstacles[k], impl_->result) : pairDistance(r.fcl(), o) < radius;
       }
       return false;
     });
@@ -353,7 +409,7 @@ CollisionChecker::Proximity CollisionChecker::proximity(const Eigen::Vector3d& q
 double CollisionChecker::penetration(const Eigen::Vector3d& qIn) {
   ++collision_queries_;
   const Eigen::Vector3d q = placed(qIn);
-  Impl::place(impl_->robot, q);
+  Impl::placeFcl(impl_->robot, q);
   double deepest = 0;
   for (auto& r : impl_->robot)
     for (auto& o : impl_->obstacles)
@@ -372,7 +428,7 @@ double CollisionChecker::penetrationBound(const Eigen::Vector3d& qIn) {
     impl_->forNear(rb, 0.0, [&](size_t k, bool) {
       if (!impl_->sphere_exact[k]) return false;
       if (!placedYet) {
-        Impl::place(impl_->inner, q);
+        Impl::placeFcl(impl_->inner, q);
         placedYet = true;
       }
       deepest = std::max(deepest, deepestContact(r.object.get(), impl_->obstacles[k].object.get(), 1));
@@ -408,11 +464,20 @@ void CollisionChecker::setObstaclePose(size_t i, const Eigen::Isometry3d& pose) 
     auto& p = impl_->obstacles[k];
     p.object->setTransform(pose * p.local);
     p.object->computeAABB();
-    p.solid.pose = pose * p.local;
+    p.solid.setPose(pose * p.local);
     p.box = Impl::boxOf(*p.object);
     p.aligned = p.object->getNodeType() == fcl::GEOM_BOX && (pose * p.local).linear().isIdentity(1e-12);
     impl_->packBox(k);
   }
+  impl_->focus_valid = false;  // the boxes it was made of moved
+}
+
+void CollisionChecker::focus(const Eigen::Vector3d& q, double reach) noexcept {
+  const Eigen::Vector3d at = placed(q);
+  Eigen::AlignedBox3d b = robotBox();
+  b = Eigen::AlignedBox3d(b.min() + at - Eigen::Vector3d::Constant(reach),
+                          b.max() + at + Eigen::Vector3d::Constant(reach));
+  impl_->setFocus(b);
 }
 
 }  // namespace ariadne

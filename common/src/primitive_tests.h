@@ -16,13 +16,25 @@ enum class Kind { None, Sphere, Box, Cylinder };
 struct Solid {
   Kind kind = Kind::None;
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d inverse = Eigen::Isometry3d::Identity();  // of pose: kept with it by setPose
   Eigen::Vector3d half = Eigen::Vector3d::Zero();
   double r = 0, half_length = 0;
+
+  void setPose(const Eigen::Isometry3d& T) noexcept {
+    pose = T;
+    inverse = T.inverse(Eigen::Isometry);
+  }
+  // The same orientation at another position: what placing a robot part does, per query.
+  void moveTo(const Eigen::Vector3d& t) noexcept {
+    pose.translation() = t;
+    inverse.translation().noalias() = -(inverse.linear() * t);
+  }
+  Eigen::Vector3d toLocal(const Eigen::Vector3d& p) const noexcept { return inverse * p; }
 };
 
 // The box's point nearest to world point p, and its squared distance.
 inline double boxPointDistance2(const Solid& box, const Eigen::Vector3d& p) noexcept {
-  const Eigen::Vector3d local = box.pose.inverse() * p;
+  const Eigen::Vector3d local = box.toLocal(p);
   const Eigen::Vector3d clamped = local.cwiseMax(-box.half).cwiseMin(box.half);
   return (local - clamped).squaredNorm();
 }
@@ -67,7 +79,7 @@ inline bool uprightCylinderBox(const Solid& c, const Solid& box, bool& handled) 
   handled = std::fabs(std::fabs(cz.z()) - 1) < 1e-12 && std::fabs(std::fabs(bz.z()) - 1) < 1e-12;
   if (!handled) return false;
   if (std::fabs(c.pose.translation().z() - box.pose.translation().z()) > c.half_length + box.half.z()) return false;
-  const Eigen::Vector3d local = box.pose.inverse() * c.pose.translation();
+  const Eigen::Vector3d local = box.toLocal(c.pose.translation());
   const double dx = local.x() - std::clamp(local.x(), -box.half.x(), box.half.x());
   const double dy = local.y() - std::clamp(local.y(), -box.half.y(), box.half.y());
   return dx * dx + dy * dy <= c.r * c.r;

@@ -31,23 +31,40 @@ void ContactRenderer::configure(const DeviceCapabilities& caps, const guidance::
   dim_ = mapping.dim;
   skin_ = p.skin * robot_radius;
   for (int k = 0; k < kLadder; ++k) ladder_[k] = skin_ / 4 * std::ldexp(1.0, k);
+  // The probe directions: 32 round the circle in 2-D, the 26 neighbours of a cube's centre in 3-D.
+  probe_count_ = 0;
+  if (dim_ == 2) {
+    for (int k = 0; k < 32; ++k) probes_[probe_count_++] = Vec3(std::cos(k * M_PI / 16), std::sin(k * M_PI / 16), 0);
+  } else {
+    for (int x = -1; x <= 1; ++x)
+      for (int y = -1; y <= 1; ++y)
+        for (int z = -1; z <= 1; ++z)
+          if (x || y || z) probes_[probe_count_++] = Vec3(x, y, z).normalized();
+  }
 }
 
 void ContactRenderer::prepare(CollisionChecker& checker) const {
   for (double r : ladder_) checker.proximity(checker.scene().init, r);
 }
 
-// The largest ladder radius that FCL certifies free around q, trying from the smallest one that
-// covers `need` downwards; 0 when not even the smallest is (q is within a quarter skin of a
-// surface, or in collision).
+// The largest ladder radius that FCL certifies free around q, up to the smallest one that covers
+// `need`; 0 when not even the smallest is (q is within a quarter skin of a surface, or in
+// collision). That one first (free space: one query), then a bisection below it (a radius is
+// clear whenever a larger one is): four queries at most where a scan down took up to twelve.
 double ContactRenderer::certify(const Vec3& q, double need) noexcept {
-  int k = 0;
-  while (k + 1 < kLadder && ladder_[k] < need) ++k;
-  for (; k >= 0; --k) {
+  int top = 0;
+  while (top + 1 < kLadder && ladder_[top] < need) ++top;
+  const auto clear = [&](int k) {
     ++queries_;
-    if (checker_->proximity(q, ladder_[k]) == CollisionChecker::Proximity::Clear) return ladder_[k];
+    return checker_->proximity(q, ladder_[k]) == CollisionChecker::Proximity::Clear;
+  };
+  if (clear(top)) return ladder_[top];
+  int lo = -1, hi = top;  // ladder_[lo] is clear (or lo = -1), ladder_[hi] is not
+  while (hi - lo > 1) {
+    const int mid = (lo + hi) / 2;
+    (clear(mid) ? lo : hi) = mid;
   }
-  return 0;
+  return lo >= 0 ? ladder_[lo] : 0.0;
 }
 
 void ContactRenderer::reset(CollisionChecker* checker, const Vec3& q) noexcept {
@@ -70,17 +87,9 @@ void ContactRenderer::setWorld(CollisionChecker* checker) noexcept {
 // away, that collide. Zero when no probe does.
 Vec3 ContactRenderer::normalAt(const Vec3& q) noexcept {
   Vec3 n = Vec3::Zero();
-  const auto probe = [&](const Vec3& d) {
+  for (int k = 0; k < probe_count_; ++k) {
     ++queries_;
-    if (checker_->inCollision(q + skin_ * d)) n -= d;
-  };
-  if (dim_ == 2) {
-    for (int k = 0; k < 32; ++k) probe(Vec3(std::cos(k * M_PI / 16), std::sin(k * M_PI / 16), 0));
-  } else {
-    for (int x = -1; x <= 1; ++x)
-      for (int y = -1; y <= 1; ++y)
-        for (int z = -1; z <= 1; ++z)
-          if (x || y || z) probe(Vec3(x, y, z).normalized());
+    if (checker_->inCollision(q + skin_ * probes_[k])) n -= probes_[k];
   }
   const double len = n.norm();
   return len > 1e-9 ? Vec3(n / len) : Vec3::Zero();
@@ -148,6 +157,9 @@ Vec3 ContactRenderer::update(const Vec3& q, const Vec3& v, double dt) noexcept {
   }
   Vec3 target = q;
   if (dim_ == 2) target.z() = proxy_.z();
+  // Every question this tick is about the way from the proxy to the device: the probes a skin
+  // around it, the certificates as far as the step.
+  checker_->focus(proxy_, (target - proxy_).norm() + 2 * skin_);
   if (inside_) {  // nothing to push against from inside: follow the device until free
     proxy_ = target;
     ++queries_;

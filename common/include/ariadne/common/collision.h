@@ -38,6 +38,12 @@ class CollisionChecker {
   // mesh is a surface to FCL). Any translation shorter than this stays in collision.
   double penetrationBound(const Eigen::Vector3d& q);
 
+  // Real-time safe (no allocation): until the next focus() or setObstaclePose(), queries whose
+  // robot box, grown by their radius, stays within `reach` of the robot's box at q look only at
+  // the obstacles near it instead of scanning all. Answers never change, only their cost: the
+  // contact tick asks dozens of questions about one neighbourhood.
+  void focus(const Eigen::Vector3d& q, double reach) noexcept;
+
   // World bounding box of obstacle i at its current pose, and of the robot at q = 0.
   Eigen::AlignedBox3d obstacleBox(size_t i) const;
   Eigen::AlignedBox3d robotBox() const;

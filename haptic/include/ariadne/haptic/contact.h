@@ -75,6 +75,9 @@ class ContactRenderer {
   double skin_ = 1e-4;  // scene metres
   static constexpr int kLadder = 12;
   double ladder_[kLadder] = {};  // certificate radii, skin/4 doubling
+  static constexpr int kMaxProbes = 32;
+  Vec3 probes_[kMaxProbes];  // unit directions normalAt() looks along
+  int probe_count_ = 0;
   Vec3 proxy_ = Vec3::Zero();
   Vec3 last_proxy_device_ = Vec3::Zero();
   bool inside_ = false;  // the proxy is in an obstacle: it follows the device until free
