@@ -128,7 +128,7 @@ TEST(Collision, ProximityAgreesWithClearance) {
 // spheres) answer as FCL's distance does: seeded random configurations, each judged collision
 // free exactly when its clearance is positive, except within a hair of touching. A failure
 // prints the shapes, the seed and the configuration. (A cylinder against a tilted box has no
-// closed form here and goes to FCL's GJK, which FCL's own distance contradicts at times: left out.)
+// closed form and goes to GJK.)
 TEST(Collision, ClosedFormOverlapAgreesWithFclDistance) {
   const char* robots[] = {"<sphere radius='0.03'/>", "<box size='0.06 0.04 0.05'/>",
                           "<cylinder radius='0.03' length='0.05'/>", "<box size='0.06 0.04 0.05' rpy='0 0 0.4'/>"};
@@ -138,9 +138,6 @@ TEST(Collision, ClosedFormOverlapAgreesWithFclDistance) {
   for (int dim : {2, 3})
     for (const char* robot : robots)
       for (const char* obstacle : obstacles) {
-        if (std::string(robot).find("cylinder") != std::string::npos &&
-            std::string(obstacle).find("0.3 0.2") != std::string::npos)
-          continue;
         const std::string bounds = dim == 2 ? "<bounds min='0 0' max='1 1' z='0'/>"
                                             : "<bounds min='0 0 -0.5' max='1 1 0.5'/>";
         const std::string query = dim == 2 ? "<query init='0.1 0.1' goal='0.9 0.9'/>"
@@ -165,4 +162,49 @@ TEST(Collision, ClosedFormOverlapAgreesWithFclDistance) {
         }
         EXPECT_GT(hits, 100) << robot << " vs " << obstacle;
       }
+}
+
+// The pairs without a closed form go to GJK (and a mesh's triangles under their tree): tilted
+// cylinders, cylinder obstacles, a triangle mesh, against every robot shape. Seeded random
+// configurations, each judged as FCL's distance judges it, except within a micrometre of touching.
+TEST(Collision, GjkOverlapAgreesWithFclDistanceForEveryOtherPair) {
+  const char* robots[] = {"<sphere radius='0.03'/>", "<box size='0.06 0.04 0.05' rpy='0.2 0.1 0.4'/>",
+                          "<cylinder radius='0.03' length='0.05'/>",
+                          "<cylinder radius='0.03' length='0.05' rpy='0.5 0.3 0'/>"};
+  const std::string mesh = std::string(ARIADNE_SCENE_DIR) + "/plate_with_hole.stl";
+  const std::string obstacles[] = {"<box size='0.2 0.1 0.1' xyz='0.5 0.5 0.02' rpy='0.3 0.2 0.7'/>",
+                                   "<cylinder radius='0.08' length='0.1' xyz='0.5 0.5 0'/>",
+                                   "<cylinder radius='0.08' length='0.1' xyz='0.5 0.5 0' rpy='0.6 0.2 0.1'/>",
+                                   "<mesh file='" + mesh + "' scale='0.5' xyz='0.5 0.5 0' rpy='0.1 0.2 0'/>"};
+  for (const char* robot : robots)
+    for (const std::string& obstacle : obstacles) {
+      const ariadne::Scene s = ariadne::parseScene(
+          std::string("<scene name='p' dim='3'><bounds min='0 0 -0.5' max='1 1 0.5'/><robot name='r'>") + robot +
+              "</robot><obstacle name='o'>" + obstacle +
+              "</obstacle><query init='0.1 0.1 0' goal='0.9 0.9 0'/></scene>",
+          "gjk.xml");
+      ariadne::CollisionChecker checker(s);
+      std::mt19937_64 rng(13);
+      std::uniform_real_distribution<double> u(0.2, 0.8), w(-0.12, 0.12);
+      int hits = 0, misses = 0;
+      for (int k = 0; k < 3000; ++k) {
+        if (k == 1500) {  // the second half with the obstacle moved and turned (a mesh's tree refitted)
+          Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+          pose.translation() = Eigen::Vector3d(0.05, -0.04, 0.02);
+          pose.linear() = Eigen::AngleAxisd(0.5, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+          checker.setObstaclePose(0, pose * s.obstacles[0].pose);
+        }
+        const Eigen::Vector3d q(u(rng), u(rng), w(rng));
+        const double c = checker.clearance(q);
+        if (c > 0 && c < 1e-6) continue;  // touching, within FCL's own tolerance
+        const bool hit = checker.inCollision(q);
+        hits += hit;
+        misses += !hit;
+        EXPECT_EQ(hit, c <= 0) << robot << " vs " << obstacle << " seed 13 sample " << k << " at " << q.transpose()
+                               << ", clearance " << c;
+        if (hit != (c <= 0)) break;
+      }
+      EXPECT_GT(hits, 100) << robot << " vs " << obstacle;
+      EXPECT_GT(misses, 100) << robot << " vs " << obstacle;
+    }
 }

@@ -250,6 +250,52 @@ TEST(Contact, TheTickAllocatesNothingPressingIntoWalls) {
     }
 }
 
+// The same in 3-D against every kind of shape a scene may hold, in any pose: box, sphere and
+// cylinder robots (one of them tilted) against tilted boxes, spheres, upright and tilted
+// cylinders and a triangle mesh, the device pressing into each and sliding along it.
+TEST(Contact, TheTickAllocatesNothingAgainstAnyShapeInAnyPose) {
+  const char* robots[] = {"<box size='0.04 0.04 0.04'/>", "<sphere radius='0.02'/>",
+                          "<cylinder radius='0.02' length='0.05'/>",
+                          "<cylinder radius='0.02' length='0.05' rpy='0.5 0.3 0'/>"};
+  const std::string mesh = std::string(ARIADNE_SCENE_DIR) + "/plate_with_hole.stl";
+  const std::string walls[] = {
+      "<box size='0.1 1 1' xyz='0.55 0.5 0.5' rpy='0.2 0.3 0.1'/>", "<sphere radius='0.3' xyz='0.8 0.5 0.5'/>",
+      "<cylinder radius='0.3' length='1' xyz='0.8 0.5 0.5'/>",
+      "<cylinder radius='0.3' length='1' xyz='0.8 0.5 0.5' rpy='0.4 0 0.2'/>",
+      // The plate (x, y in [-0.5, 0.5] about its centre, 0.04 thick) stood up: its face at x = 0.48.
+      "<mesh file='" + mesh + "' scale='1' xyz='0.5 0.5 0.5' rpy='0 1.5707963 0'/>"};
+  for (const char* robot : robots)
+    for (const std::string& wall : walls) {
+      const Scene s = parseScene(std::string("<scene name='c' dim='3'><bounds min='0 0 0' max='1 1 1'/>"
+                                             "<robot name='r'>") +
+                                     robot + "</robot><obstacle name='wall'>" + wall +
+                                     "</obstacle><query init='0.1 0.5 0.5' goal='0.9 0.5 0.5'/></scene>",
+                                 "shapes.xml");
+      CollisionChecker checker(s);
+      ContactRenderer c;
+      c.configure(DeviceCapabilities{}, unitMapping(3), kRadius);
+      c.prepare(checker);
+      c.reset(&checker, {0.3, 0.3, 0.5});
+      std::mt19937_64 rng(5);
+      std::normal_distribution<double> step(0, 0.003);
+      Vec3 q(0.3, 0.3, 0.5);  // beside the plate's hole, which spans y and z in [0.4, 0.6]
+      int touching = 0;
+      g_allocations = 0;
+      g_counting = true;
+      for (int k = 0; k < 2000; ++k) {
+        q += Vec3(std::abs(step(rng)) * 0.3, step(rng), step(rng));  // drifting right, into the wall
+        q = q.cwiseMin(Vec3(0.62, 0.34, 0.8)).cwiseMax(Vec3(0.1, 0.2, 0.2));
+        c.update(q, Vec3::Zero(), 1e-3);
+        touching += c.state() == ContactState::Touching;
+        (void)checker.inCollision(c.proxy());
+      }
+      g_counting = false;
+      EXPECT_EQ(g_allocations.load(), 0) << robot << " against " << wall;
+      EXPECT_GT(touching, 300) << robot << " against " << wall << ": the walk never pressed into the wall";
+      EXPECT_FALSE(checker.inCollision(c.proxy())) << robot << " against " << wall;
+    }
+}
+
 TEST(Contact, WhatTheDeviceCannotRenderIsRefusedNamingIt) {
   ContactRenderer c;
   haptic::ContactParams p;

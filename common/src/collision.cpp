@@ -12,7 +12,9 @@
 #include <limits>
 
 #include "ariadne/common/error.h"
+#include "gjk.h"
 #include "primitive_tests.h"
+#include "triangle_tree.h"
 
 namespace ariadne {
 namespace {
@@ -74,11 +76,12 @@ struct CollisionChecker::Impl {
   fcl::CollisionResultd result;  // reused by every boolean query (see pairCollides)
   struct Part {
     std::unique_ptr<fcl::CollisionObjectd> object;
-    Eigen::Isometry3d local;  // shape pose in its body
-    Eigen::AlignedBox3d box;  // robot parts: box at q = 0; obstacles: world box
-    bool aligned = false;     // an unrotated box: its bounding box is the shape itself
-    primitive::Solid solid;   // the same shape in closed form, at the part's current pose
-    bool fcl_placed = true;   // `object` is at solid.pose too (robot parts are placed lazily)
+    Eigen::Isometry3d local;             // shape pose in its body
+    Eigen::AlignedBox3d box;             // robot parts: box at q = 0; obstacles: world box
+    bool aligned = false;                // an unrotated box: its bounding box is the shape itself
+    primitive::Solid solid;              // the same shape in closed form, at the part's current pose
+    bool fcl_placed = true;              // `object` is at solid.pose too (robot parts are placed lazily)
+    std::unique_ptr<TriangleTree> mesh;  // a mesh obstacle's triangles, for the closed-form path
 
     // FCL's object moved to the closed form's pose, for a query only FCL can answer.
     fcl::CollisionObjectd* fcl() {
@@ -251,11 +254,56 @@ bool pairCollides(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, fcl::Colli
 
 // Closed form where the pair has one (primitive_tests.h), FCL's narrow phase otherwise: FCL
 // allocates on a hit, the closed forms never do.
+// A placed primitive's world bounding box (exact for spheres, boxes and cylinders).
+Eigen::AlignedBox3d solidBox(const primitive::Solid& s) {
+  const Eigen::Vector3d c = s.pose.translation();
+  Eigen::Vector3d e = Eigen::Vector3d::Constant(s.r);
+  if (s.kind == primitive::Kind::Box) e = s.pose.linear().cwiseAbs() * s.half;
+  if (s.kind == primitive::Kind::Cylinder) {
+    const Eigen::Vector3d axis = s.pose.linear().col(2);
+    for (int i = 0; i < 3; ++i)
+      e[i] = s.half_length * std::fabs(axis[i]) + s.r * std::sqrt(std::max(0.0, 1 - axis[i] * axis[i]));
+  }
+  return Eigen::AlignedBox3d(c - e, c + e);
+}
+
+// Robot part a against obstacle part b: a closed form where the pair has one
+// (primitive_tests.h), GJK for any other pair of primitives and for a primitive against a mesh's
+// triangles (gjk.h), FCL's narrow phase only for a mesh robot. FCL allocates on every call; the
+// others never do, so the 1 kHz loop may ask about any scene whose robot is made of primitives.
 template <class Part>
 bool partsCollide(Part& a, Part& b, fcl::CollisionResultd& res) {
   bool handled = false;
   const bool hit = primitive::overlap(a.solid, b.solid, handled);
-  return handled ? hit : pairCollides(a.fcl(), b.fcl(), res);
+  if (handled) return hit;
+  if (a.solid.kind != primitive::Kind::None) {
+    gjk::Convex ca;
+    ca.solid = &a.solid;
+    if (b.solid.kind != primitive::Kind::None) {
+      gjk::Convex cb;
+      cb.solid = &b.solid;
+      return gjk::overlap(ca, cb);
+    }
+    if (b.mesh && a.solid.kind == primitive::Kind::Sphere) {
+      const Eigen::Vector3d c = a.solid.pose.translation();
+      const double r2 = a.solid.r * a.solid.r;
+      return b.mesh->any(solidBox(a.solid),
+                         [&](const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& r) {
+                           return primitive::pointTriangleDistance2(c, p, q, r) <= r2;
+                         });
+    }
+    if (b.mesh) {
+      return b.mesh->any(solidBox(a.solid),
+                         [&](const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& r) {
+                           gjk::Convex t;
+                           t.tri[0] = p;
+                           t.tri[1] = q;
+                           t.tri[2] = r;
+                           return gjk::overlap(ca, t);
+                         });
+    }
+  }
+  return pairCollides(a.fcl(), b.fcl(), res);
 }
 
 // An unrotated box's world box, from its closed form.
@@ -312,6 +360,10 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
       p.object->setTransform(body.pose * s.pose);
       p.object->computeAABB();
       p.box = Impl::boxOf(*p.object);
+      if (s.kind == Shape::Kind::Mesh) {
+        p.mesh = std::make_unique<TriangleTree>();
+        p.mesh->build(s.mesh.vertices, s.mesh.triangles, body.pose * s.pose);
+      }
       impl_->sphere_exact.push_back(s.kind == Shape::Kind::Box || s.kind == Shape::Kind::Sphere);
       impl_->obstacles.push_back(std::move(p));
       impl_->boxes.emplace_back();
@@ -465,6 +517,7 @@ void CollisionChecker::setObstaclePose(size_t i, const Eigen::Isometry3d& pose) 
     p.object->setTransform(pose * p.local);
     p.object->computeAABB();
     p.solid.setPose(pose * p.local);
+    if (p.mesh) p.mesh->setPose(pose * p.local);
     p.box = Impl::boxOf(*p.object);
     p.aligned = p.object->getNodeType() == fcl::GEOM_BOX && (pose * p.local).linear().isIdentity(1e-12);
     impl_->packBox(k);

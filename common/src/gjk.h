@@ -1,0 +1,165 @@
+#pragma once
+// Whether two convex solids overlap, by GJK on their support functions: spheres, boxes and
+// cylinders in any pose, and triangles (a mesh's, in world coordinates). FCL's narrow phase
+// answers the same for the pairs the closed forms of primitive_tests.h do not cover, but
+// allocates on every call; this allocates nothing and never throws, so the 1 kHz loop may ask.
+// Touching counts as overlapping, as in FCL; so does a pair GJK has not separated within its
+// iterations (their distance is then below 1e-9 of their size): a contact proxy stops a
+// nanometre early, never late.
+#include <Eigen/Geometry>
+#include <cmath>
+
+#include "primitive_tests.h"
+
+namespace ariadne::gjk {
+
+// A convex shape as GJK sees it: a placed primitive, or a triangle.
+struct Convex {
+  const primitive::Solid* solid = nullptr;  // or, with solid null, the triangle below
+  Eigen::Vector3d tri[3];
+
+  Eigen::Vector3d centre() const noexcept {
+    return solid ? Eigen::Vector3d(solid->pose.translation()) : Eigen::Vector3d((tri[0] + tri[1] + tri[2]) / 3);
+  }
+  // The shape's point farthest along d (d need not be unit).
+  Eigen::Vector3d support(const Eigen::Vector3d& d) const noexcept {
+    if (!solid) {
+      const double a = tri[0].dot(d), b = tri[1].dot(d), c = tri[2].dot(d);
+      return a >= b && a >= c ? tri[0] : b >= c ? tri[1] : tri[2];
+    }
+    const primitive::Solid& s = *solid;
+    const Eigen::Vector3d c = s.pose.translation();
+    switch (s.kind) {
+      case primitive::Kind::Sphere: {
+        const double n = d.norm();
+        return n > 0 ? Eigen::Vector3d(c + d * (s.r / n)) : c;
+      }
+      case primitive::Kind::Box: {
+        const Eigen::Vector3d l = s.inverse.linear() * d;
+        const Eigen::Vector3d corner(l.x() >= 0 ? s.half.x() : -s.half.x(), l.y() >= 0 ? s.half.y() : -s.half.y(),
+                                     l.z() >= 0 ? s.half.z() : -s.half.z());
+        return c + s.pose.linear() * corner;
+      }
+      case primitive::Kind::Cylinder: {  // axis along its local z
+        const Eigen::Vector3d l = s.inverse.linear() * d;
+        const double radial = std::hypot(l.x(), l.y());
+        Eigen::Vector3d p(0, 0, l.z() >= 0 ? s.half_length : -s.half_length);
+        if (radial > 0) {
+          p.x() = l.x() * s.r / radial;
+          p.y() = l.y() * s.r / radial;
+        }
+        return c + s.pose.linear() * p;
+      }
+      case primitive::Kind::None: break;
+    }
+    return c;
+  }
+};
+
+namespace detail {
+
+// The simplex's nearest feature to the origin: drops the points not on it and sets d towards the
+// origin from it. True when the origin is inside (or on) the simplex.
+inline bool line(Eigen::Vector3d* s, int& n, Eigen::Vector3d& d) noexcept {
+  const Eigen::Vector3d a = s[1], b = s[0];  // a: the newest point
+  const Eigen::Vector3d ab = b - a, ao = -a;
+  if (ab.dot(ao) > 0) {
+    d = ab.cross(ao).cross(ab);
+    if (d.squaredNorm() <= 1e-30 * ab.squaredNorm() * ao.squaredNorm()) return true;  // the origin on the segment
+  } else {
+    s[0] = a;
+    n = 1;
+    d = ao;
+  }
+  return false;
+}
+
+inline bool triangle(Eigen::Vector3d* s, int& n, Eigen::Vector3d& d) noexcept {
+  const Eigen::Vector3d a = s[2], b = s[1], c = s[0];
+  const Eigen::Vector3d ab = b - a, ac = c - a, ao = -a;
+  const Eigen::Vector3d abc = ab.cross(ac);
+  if (abc.cross(ac).dot(ao) > 0) {
+    if (ac.dot(ao) > 0) {
+      s[0] = c;
+      s[1] = a;
+      n = 2;
+      d = ac.cross(ao).cross(ac);
+      return d.squaredNorm() <= 1e-30 * ac.squaredNorm() * ao.squaredNorm();
+    }
+    s[0] = b;
+    s[1] = a;
+    n = 2;
+    return line(s, n, d);
+  }
+  if (ab.cross(abc).dot(ao) > 0) {
+    s[0] = b;
+    s[1] = a;
+    n = 2;
+    return line(s, n, d);
+  }
+  const double side = abc.dot(ao);
+  if (std::fabs(side) <= 1e-15 * abc.norm() * (a.norm() + 1e-300)) return true;  // the origin in the triangle
+  if (side > 0) {
+    d = abc;
+  } else {  // keep the winding so that the newest face's normal points at the origin
+    s[0] = b;
+    s[1] = c;
+    d = -abc;
+  }
+  return false;
+}
+
+inline bool tetrahedron(Eigen::Vector3d* s, int& n, Eigen::Vector3d& d) noexcept {
+  const Eigen::Vector3d a = s[3], b = s[2], c = s[1], e = s[0];
+  const Eigen::Vector3d ao = -a;
+  const Eigen::Vector3d abc = (b - a).cross(c - a), ace = (c - a).cross(e - a), aeb = (e - a).cross(b - a);
+  if (abc.dot(ao) > 0) {
+    s[0] = c;
+    s[1] = b;
+    s[2] = a;
+    n = 3;
+    return triangle(s, n, d);
+  }
+  if (ace.dot(ao) > 0) {
+    s[0] = e;
+    s[1] = c;
+    s[2] = a;
+    n = 3;
+    return triangle(s, n, d);
+  }
+  if (aeb.dot(ao) > 0) {
+    s[0] = b;
+    s[1] = e;
+    s[2] = a;
+    n = 3;
+    return triangle(s, n, d);
+  }
+  return true;  // behind all three faces that meet at a: inside
+}
+
+}  // namespace detail
+
+inline bool overlap(const Convex& a, const Convex& b) noexcept {
+  constexpr int kIterations = 48;
+  const auto support = [&](const Eigen::Vector3d& d) { return Eigen::Vector3d(a.support(d) - b.support(-d)); };
+  Eigen::Vector3d d = b.centre() - a.centre();
+  if (d.squaredNorm() <= 0) d = Eigen::Vector3d::UnitX();
+  Eigen::Vector3d s[4];
+  int n = 0;
+  s[n++] = support(d);
+  d = -s[0];
+  for (int it = 0; it < kIterations; ++it) {
+    if (d.squaredNorm() <= 0) return true;  // the origin on the simplex: touching
+    const Eigen::Vector3d w = support(d);
+    if (w.dot(d) < 0) return false;  // the difference ends before the origin: separated
+    s[n++] = w;
+    bool inside = false;
+    if (n == 2) inside = detail::line(s, n, d);
+    else if (n == 3) inside = detail::triangle(s, n, d);
+    else inside = detail::tetrahedron(s, n, d);
+    if (inside) return true;
+  }
+  return true;  // not separated within the iterations: nearer than GJK can tell apart
+}
+
+}  // namespace ariadne::gjk

@@ -1,0 +1,112 @@
+#pragma once
+// A mesh obstacle's triangles in world coordinates under a tree of bounding boxes, for the
+// collision queries of the 1 kHz loop: built at setup, moved with its obstacle without
+// allocating, and searched with a fixed stack. Like FCL, it treats a mesh as a surface.
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <vector>
+
+namespace ariadne {
+
+class TriangleTree {
+ public:
+  // Setup: allocates. Triangles must index existing vertices (the caller has checked).
+  void build(const std::vector<Eigen::Vector3d>& vertices, const std::vector<std::array<int, 3>>& triangles,
+             const Eigen::Isometry3d& pose) {
+    local_ = vertices;
+    world_.resize(vertices.size());
+    tris_ = triangles;
+    nodes_.clear();
+    nodes_.reserve(2 * tris_.size() + 1);
+    for (size_t k = 0; k < local_.size(); ++k) world_[k] = pose * local_[k];
+    if (!tris_.empty()) {
+      nodes_.emplace_back();
+      split(0, 0, static_cast<int>(tris_.size()), 0);
+    }
+    refit();
+  }
+  // Real-time safe: the obstacle moved.
+  void setPose(const Eigen::Isometry3d& pose) noexcept {
+    for (size_t k = 0; k < local_.size(); ++k) world_[k] = pose * local_[k];
+    refit();
+  }
+  // Calls f(a, b, c) for each triangle whose box meets `box`, until f returns true (then true).
+  // Real-time safe.
+  template <class F>
+  bool any(const Eigen::AlignedBox3d& box, F&& f) const noexcept {
+    if (nodes_.empty()) return false;
+    int stack[kMaxDepth + 2];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& n = nodes_[stack[--top]];
+      if (!n.box.intersects(box)) continue;
+      if (n.count > 0) {
+        for (int t = n.first; t < n.first + n.count; ++t) {
+          const auto& tri = tris_[t];
+          if (f(world_[tri[0]], world_[tri[1]], world_[tri[2]])) return true;
+        }
+      } else {
+        stack[top++] = n.left;
+        stack[top++] = n.left + 1;
+      }
+    }
+    return false;
+  }
+
+ private:
+  static constexpr int kLeaf = 4;
+  static constexpr int kMaxDepth = 60;  // a leaf is made there whatever its size
+  struct Node {
+    Eigen::AlignedBox3d box;
+    int left = -1;  // children at left and left + 1
+    int first = 0, count = 0;
+  };
+
+  Eigen::Vector3d centroid(const std::array<int, 3>& t) const {
+    return (local_[t[0]] + local_[t[1]] + local_[t[2]]) / 3;
+  }
+  // Makes node `id` the root of the triangles [first, last): a leaf, or two children appended
+  // after it, split at the median of the centroids along their widest axis.
+  void split(int id, int first, int last, int depth) {
+    if (last - first <= kLeaf || depth >= kMaxDepth) {
+      nodes_[id].first = first;
+      nodes_[id].count = last - first;
+      return;
+    }
+    Eigen::AlignedBox3d c;
+    for (int t = first; t < last; ++t) c.extend(centroid(tris_[t]));
+    int axis = 0;
+    c.sizes().maxCoeff(&axis);
+    const int mid = (first + last) / 2;
+    std::nth_element(tris_.begin() + first, tris_.begin() + mid, tris_.begin() + last,
+                     [&](const auto& a, const auto& b) { return centroid(a)[axis] < centroid(b)[axis]; });
+    const int left = static_cast<int>(nodes_.size());
+    nodes_.emplace_back();
+    nodes_.emplace_back();
+    nodes_[id].left = left;
+    split(left, first, mid, depth + 1);
+    split(left + 1, mid, last, depth + 1);
+  }
+  // Children always come after their parent: boxes from the last node back to the root.
+  void refit() noexcept {
+    for (int i = static_cast<int>(nodes_.size()) - 1; i >= 0; --i) {
+      Node& n = nodes_[i];
+      n.box.setEmpty();
+      if (n.count > 0) {
+        for (int t = n.first; t < n.first + n.count; ++t)
+          for (int v : tris_[t]) n.box.extend(world_[v]);
+      } else {
+        n.box.extend(nodes_[n.left].box);
+        n.box.extend(nodes_[n.left + 1].box);
+      }
+    }
+  }
+
+  std::vector<Eigen::Vector3d> local_, world_;
+  std::vector<std::array<int, 3>> tris_;
+  std::vector<Node> nodes_;
+};
+
+}  // namespace ariadne
