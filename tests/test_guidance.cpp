@@ -234,11 +234,16 @@ TEST(PortalPath, CrossesEachDoorwayInItsMiddleAndStaysInTheChannel) {
 }
 
 TEST(PortalPath, PulledTautWhereTheFacesAllowAndNotWhereTheyDoNot) {
-  // Three equal cells in a row: one straight piece from the previous centre to the last face.
+  // Equal cells in a row: one straight piece from the previous centre to the last face (or, when
+  // the channel ends, to the last cell's centre).
   const Cell a = cell(0.05, 0.05, 0.1), b = cell(0.15, 0.05, 0.1), c = cell(0.25, 0.05, 0.1), d = cell(0.35, 0.05, 0.1);
-  const LocalPath straight = portalPath(&a, b, c, &d, 2);
+  const Cell d2 = cell(0.45, 0.05, 0.1);
+  const LocalPath straight = portalPath(&a, b, c, &d, 2, &d2);
   ASSERT_EQ(straight.count, 2);
-  expectVec(straight.points[1], Vec3(0.3, 0.05, 0));
+  expectVec(straight.points[1], Vec3(0.4, 0.05, 0));
+  const LocalPath ending = portalPath(&a, b, c, &d, 2);
+  ASSERT_EQ(ending.count, 2);
+  expectVec(ending.points[1], d.centre);
   // A turn: from a to b, then up into e; the corner point (b's upper face) stays.
   const Cell e = cell(0.15, 0.15, 0.1);
   const LocalPath turn = portalPath(&a, b, e, nullptr, 2);
@@ -249,6 +254,34 @@ TEST(PortalPath, PulledTautWhereTheFacesAllowAndNotWhereTheyDoNot) {
                      (turn.points[std::size_t(k) + 1] - turn.points[std::size_t(k)]) * (s / 50.0);
       EXPECT_TRUE(inside(a, q) || inside(b, q) || inside(e, q)) << "piece " << k << " at " << q.transpose();
     }
+}
+
+TEST(PortalPath, ATurnIsCutAsCloseAsTheFacesAllow) {
+  // Up from a into b, then right through c and d, cells of 0.1. The straight way from a's centre
+  // misses the faces' middle halves, so the path bends; through the face middles it bends at
+  // them (22 % longer than straight), crossing each face at the edge of its middle half nearest
+  // the straight way it bends less (under 10 %).
+  const Cell a = cell(0.05, 0.05, 0.1), b = cell(0.05, 0.15, 0.1), c = cell(0.15, 0.15, 0.1), d = cell(0.25, 0.15, 0.1);
+  const LocalPath p = portalPath(&a, b, c, &d, 2);
+  ASSERT_GE(p.count, 3);
+  double len = 0;
+  for (int k = 0; k + 1 < p.count; ++k) len += (p.points[std::size_t(k) + 1] - p.points[std::size_t(k)]).norm();
+  const double straight = (p.points[std::size_t(p.count - 1)] - p.points[0]).norm();
+  EXPECT_LT(len, 1.1 * straight);
+  for (int k = 0; k + 1 < p.count; ++k)
+    for (int s = 0; s <= 50; ++s) {
+      const Vec3 q = p.points[std::size_t(k)] + (p.points[std::size_t(k) + 1] - p.points[std::size_t(k)]) * (s / 50.0);
+      EXPECT_TRUE(inside(a, q) || inside(b, q) || inside(c, q) || inside(d, q))
+          << "piece " << k << " at " << q.transpose();
+    }
+  // The doorway from a into b is crossed within the middle half of its face.
+  for (int k = 0; k + 1 < p.count; ++k) {
+    const Vec3 &u = p.points[std::size_t(k)], &v = p.points[std::size_t(k) + 1];
+    if ((u.y() - 0.1) * (v.y() - 0.1) > 0 || u.y() == v.y()) continue;
+    const double x = u.x() + (0.1 - u.y()) / (v.y() - u.y()) * (v.x() - u.x());
+    EXPECT_GE(x, 0.025 - 1e-12);
+    EXPECT_LE(x, 0.075 + 1e-12);
+  }
 }
 
 TEST(PathGuidance, SegmentPointAndHandOverEqs5To8) {

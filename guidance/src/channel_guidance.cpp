@@ -48,8 +48,9 @@ void ChannelGuidance::enter(std::int32_t cell, bool fromPrevious) noexcept {
     path_ = join ? joinPath(previous, seg_, m.cells[cur_]) : firstPath(seg_);
   } else {
     const std::int32_t after = m.nextCell(next_);
+    const std::int32_t beyond = after >= 0 ? m.nextCell(after) : -1;
     path_ = portalPath(prev_ >= 0 ? &m.cells[prev_] : nullptr, m.cells[cur_], m.cells[next_],
-                       after >= 0 ? &m.cells[after] : nullptr, m.dim);
+                       after >= 0 ? &m.cells[after] : nullptr, m.dim, beyond >= 0 ? &m.cells[beyond] : nullptr);
   }
 }
 

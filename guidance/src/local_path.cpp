@@ -136,17 +136,65 @@ bool crossesMiddle(const Vec3& a, const Vec3& b, const Cell& c1, const Cell& c2,
   return true;
 }
 
+// The window of the face cells a and b share that a crossing may use: its middle half along
+// every axis but the touching one (axis), which is the shared plane.
+struct Window {
+  int axis = -1;
+  Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
+};
+Window crossingWindow(const Cell& c1, const Cell& c2, int dim) noexcept {
+  Window w;
+  for (int k = 0; k < dim; ++k) {
+    const double lo = std::max(c1.centre[k] - 0.5 * c1.size[k], c2.centre[k] - 0.5 * c2.size[k]);
+    const double hi = std::min(c1.centre[k] + 0.5 * c1.size[k], c2.centre[k] + 0.5 * c2.size[k]);
+    if (hi - lo <= kEps) {
+      w.axis = k;
+      w.lo[k] = w.hi[k] = lo;
+    } else {
+      w.lo[k] = lo + 0.25 * (hi - lo);
+      w.hi[k] = hi - 0.25 * (hi - lo);
+    }
+  }
+  for (int k = dim; k < 3; ++k) w.lo[k] = w.hi[k] = c1.centre[k];
+  return w;
+}
+
+// Where the way from a to b crosses the window's plane, held inside the window: the shortest
+// crossing for that pair of neighbours (a face middle where the way does not cross the plane).
+Vec3 crossingBetween(const Window& w, const Vec3& a, const Vec3& b, const Vec3& middle) noexcept {
+  if (w.axis < 0) return middle;
+  const double da = a[w.axis] - w.lo[w.axis], db = b[w.axis] - w.lo[w.axis];
+  if (da * db > 0 || std::fabs(da - db) <= kEps) return middle;
+  const Vec3 x = a + (da / (da - db)) * (b - a);
+  return x.cwiseMax(w.lo).cwiseMin(w.hi);
+}
+
 }  // namespace
 
-LocalPath portalPath(const Cell* prev, const Cell& cur, const Cell& next, const Cell* after, int dim) noexcept {
-  // The cells in order, and the points: a start, then the middle of each shared face.
-  const Cell* cells[4] = {prev ? prev : &cur, &cur, &next, after};
+LocalPath portalPath(const Cell* prev, const Cell& cur, const Cell& next, const Cell* after, int dim,
+                     const Cell* beyond) noexcept {
+  // The cells in order (up to the first missing one), and the points: a start, the middle of each
+  // shared face, and the last cell's centre when the channel ends there.
+  constexpr int kCells = 5;
+  const Cell* cells[kCells] = {prev ? prev : &cur, &cur, &next, after, after ? beyond : nullptr};
   const int first = prev ? 0 : 1;
-  Vec3 pts[4];
+  int last = 2;  // the last cell present
+  while (last + 1 < kCells && cells[last + 1]) ++last;
+  Vec3 pts[kCells + 1];
+  Window windows[kCells + 1];
   int m = 0;
   pts[m++] = cells[first]->centre;
-  for (int k = first; k < 3 && cells[k + 1]; ++k) pts[m++] = faceMiddle(*cells[k], *cells[k + 1], dim);
-  if (!after) pts[m++] = next.centre;
+  for (int k = first; k < last; ++k) {
+    windows[m] = crossingWindow(*cells[k], *cells[k + 1], dim);
+    pts[m++] = faceMiddle(*cells[k], *cells[k + 1], dim);
+  }
+  if (last + 1 < kCells) pts[m++] = cells[last]->centre;  // no cell after it: the channel ends there
+  // Each inner crossing moved to where the way between its neighbours crosses its face, within
+  // the face's middle half: a staircase of large cells becomes nearly the straight way through
+  // them (a few rounds settle it), and every crossing still keeps a quarter of its face clear.
+  for (int round = 0; round < 4; ++round)
+    for (int f = 1; f + 1 < m; ++f)
+      if (windows[f].axis >= 0) pts[f] = crossingBetween(windows[f], pts[f - 1], pts[f + 1], pts[f]);
   // Pulled taut: a point is dropped when the straight way past it still crosses the middle half of
   // every face in between, so the path is the straightest the channel holds.
   LocalPath p;
@@ -159,7 +207,7 @@ LocalPath portalPath(const Cell* prev, const Cell& cur, const Cell& next, const 
       bool ok = true;
       for (int f = at + 1; f < j && ok; ++f) {  // pts[f] is the face of cells[first + f - 1], cells[first + f]
         const int c = first + f - 1;
-        ok = c + 1 < 4 && cells[c + 1] && crossesMiddle(pts[at], pts[j], *cells[c], *cells[c + 1], dim);
+        ok = crossesMiddle(pts[at], pts[j], *cells[c], *cells[c + 1], dim);
       }
       if (ok) {
         to = j;

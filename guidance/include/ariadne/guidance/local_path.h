@@ -47,12 +47,15 @@ LocalPath joinPath(const LocalSegment& previous, const LocalSegment& current, co
 
 // The middle of the face two neighbouring cells share.
 Vec3 faceMiddle(const Cell& a, const Cell& b, int dim) noexcept;
-// The local path through the middles of the faces the cells of the local channel share: from
-// the previous cell's centre (or the current cell's, without one) through the middle of each
-// shared face on to the face after the next cell (or its centre, when the next is the last).
-// Each piece lies inside one cell of the channel, so the path keeps the clearance the cells
-// have, and it crosses every doorway where the doorway is widest.
-LocalPath portalPath(const Cell* previous, const Cell& current, const Cell& next, const Cell* after, int dim) noexcept;
+// The local path through the faces the cells of the local channel share: from the previous
+// cell's centre (or the current cell's, without one) across each shared face on to the face
+// after the last cell given (after, or beyond it), or to the centre of the channel's last cell.
+// Each face is crossed within its middle half, where the way between its neighbours crosses it
+// (at the face's middle where that way does not), so a staircase of cells is crossed nearly
+// straight; each piece lies inside one cell of the channel, so the path keeps the clearance the
+// cells have.
+LocalPath portalPath(const Cell* previous, const Cell& current, const Cell& next, const Cell* after, int dim,
+                     const Cell* beyond = nullptr) noexcept;
 
 // Nearest point of the polyline to q, the unit direction of the piece it lies on, and where q
 // projects on the first piece (L < 0: behind the start).
