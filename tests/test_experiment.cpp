@@ -74,6 +74,21 @@ TEST(Experiment, UnguidedOperatorWithContactTouchesTheWallsAndFeelsOnlyThem) {
   EXPECT_GT(collisions, 0);
 }
 
+// serpentine2d's twenty lanes, joined round the ends of thin walls: the person, unguided and
+// held at a wall by contact, rounds each wall's end instead of pulling at the next lane through
+// it, and completes. (Its target used to cut the corner into the wall, or run on in the next
+// lane a wall's thickness away, and hold the hand against the wall until the time ran out.)
+TEST(Experiment, UnguidedOperatorRoundsTheEndsOfThinWalls) {
+  ExperimentConfig c;
+  c.time_limit_s = 0;  // three times the person's own time along its route, as the command line's default
+  Experiment e(loadScene(kScenes + "/serpentine2d.xml"), c, parseMethods("none"));
+  for (int k = 0; k < 2; ++k) {
+    const TrialResult r = e.run(Method::None, k);
+    EXPECT_TRUE(r.completed) << "trial " << k << " of " << e.config().time_limit_s << " s";
+    EXPECT_GT(r.path_length_m, 19.0) << "trial " << k;  // the route is 19.5 m
+  }
+}
+
 // Guidance that keeps clearance, the person who sees every passage and contact on: every guided
 // method reaches the goal without touching a wall, on the maze and through narrow2d's strips
 // (8 and 12 mm wider than the robot). Seeded trials; a failure prints the method and trial.

@@ -147,6 +147,24 @@ std::int32_t SimulatedOperator::node(const Vec3& q) const noexcept {
   return idx;
 }
 
+bool SimulatedOperator::onMap(const Vec3& device) const noexcept {
+  const std::int32_t k = node(map_.toScene(device));
+  return k >= 0 && std::isfinite(to_goal_[std::size_t(k)]);
+}
+
+// Whether the straight way between two device points stays on the map, sampled at half a node.
+bool SimulatedOperator::inSight(const Vec3& from, const Vec3& to) const noexcept {
+  const Vec3 a = map_.toScene(from), d = map_.toScene(to) - a;
+  const double len = guidance::sceneNorm(d, dim_);
+  const double step = 0.5 * (dim_ == 2 ? std::min(cell_size_.x(), cell_size_.y()) : cell_size_.minCoeff());
+  const int n = std::min(128, int(std::ceil(len / step)));
+  for (int i = 1; i <= n; ++i) {
+    const std::int32_t k = node(a + d * (double(i) / n));
+    if (k < 0 || !std::isfinite(to_goal_[std::size_t(k)])) return false;
+  }
+  return true;
+}
+
 Vec3 SimulatedOperator::nodePoint(std::int32_t i) const noexcept {
   Vec3 q = lo_;
   const int c[3] = {i % n_[0], i / n_[0] % n_[1], i / (n_[0] * n_[1])};
@@ -245,13 +263,32 @@ Vec3 SimulatedOperator::handForce(double dt, const Vec3& p, const Vec3& v, const
   }
   const Vec3 toAim = aim - target_;
   const double gap = toAim.norm();
-  if (gap > 0) target_ += toAim * (std::min(gap, speed * dt) / gap);
+  if (gap > 0) {
+    const Vec3 step = toAim * (std::min(gap, speed * dt) / gap);
+    // Straight at the aim the target cuts the route's corners; where that would take it off the
+    // map (into an obstacle: round a thin wall's end, say) it follows the route instead. From in
+    // there the nearest ways out can lie on both sides of the wall, and it would flip between them
+    // with the hand held against the wall for good.
+    if (onMap(target_) && !onMap(target_ + step))
+      target_ = map_.toDevice(ahead(map_.toScene(target_), step.norm() * map_.scale, feltOk, nullptr));
+    else target_ += step;
+  }
   // The leash holds the target near where the person sees the robot (held by a wall, that is
-  // not where the hand has pushed the stylus).
+  // not where the hand has pushed the stylus), and in sight of it: across a thin wall the next
+  // lane is near in a straight line, but a target there is a lane ahead, and the hand pulled at it
+  // through the wall would stay against the wall. Such a target starts again along the route from
+  // the robot; its velocity stays the running one (a jump is where the person looks, not a push).
+  Vec3 targetVel = (target_ - before) / dt;
   const Vec3 leash = target_ - seen;
-  if (leash.norm() > p_.lead) target_ = seen + leash * (p_.lead / leash.norm());
+  if (onMap(seen) && !inSight(seen, target_)) {  // (from a robot off the map nothing is in sight)
+    target_ = map_.toDevice(ahead(map_.toScene(seen), std::min(leash.norm(), p_.lead) * map_.scale, feltOk, nullptr));
+    const Vec3 held = target_ - seen;
+    if (held.norm() > p_.lead) target_ = seen + held * (p_.lead / held.norm());
+  } else if (leash.norm() > p_.lead) {
+    target_ = seen + leash * (p_.lead / leash.norm());
+    targetVel = (target_ - before) / dt;
+  }
   if (dim_ == 2) target_.z() = 0;
-  const Vec3 targetVel = (target_ - before) / dt;
 
   // Ornstein–Uhlenbeck motor noise, its size growing with the intended speed.
   const double sigma = p_.noise_base + p_.noise_per_speed * speed;

@@ -102,8 +102,10 @@ class SimulatedOperator {
   const Vec3& target() const noexcept { return target_; }  // device frame
 
  private:
-  std::int32_t node(const Vec3& q) const noexcept;  // grid node holding scene point q, or -1
-  Vec3 nodePoint(std::int32_t i) const noexcept;    // scene
+  std::int32_t node(const Vec3& q) const noexcept;                // grid node holding scene point q, or -1
+  bool onMap(const Vec3& device) const noexcept;                  // its node has a way to the goal
+  bool inSight(const Vec3& from, const Vec3& to) const noexcept;  // device points, the way between on the map
+  Vec3 nodePoint(std::int32_t i) const noexcept;                  // scene
   // Scene point `dist` along the person's route from scene point q, and the width there.
   Vec3 ahead(const Vec3& q, double dist, const Vec3& felt, double* width) const noexcept;
 
