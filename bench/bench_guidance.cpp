@@ -108,7 +108,7 @@ int main(int argc, char** argv) {
     unit.dim = s.scene.dim;
     contact.configure(caps, unit, radius);
     contact.prepare(checker);
-    std::vector<double> ns;
+    std::vector<double> ns, touching_ns;
     int touching = 0;
     double sink = 0;
     for (int p = 0; p < passes; ++p) {
@@ -121,8 +121,10 @@ int main(int argc, char** argv) {
         const Eigen::Vector3d f = contact.update(d, v, 1e-3);
         const auto t1 = Clock::now();
         sink += f.x();
-        touching += contact.state() == haptic::ContactState::Touching;
+        const bool touches = contact.state() == haptic::ContactState::Touching;
+        touching += touches;
         ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+        if (touches) touching_ns.push_back(ns.back());
         prev = d;
       }
     }
@@ -132,6 +134,11 @@ int main(int argc, char** argv) {
                 "contact", st.median, st.p99, st.worst, st.median / empty.median,
                 aside > 0 ? "pushed aside into the walls" : "along the way", 100.0 * touching / double(ns.size()),
                 double(contact.distanceQueries()) / double(ns.size()));
+    if (!touching_ns.empty()) {
+      const Stats tt = summarise(touching_ns);
+      std::printf("%-10s %10.0f %10.0f %10.0f %12.1f   (the touching ticks alone)\n", "  touching", tt.median, tt.p99,
+                  tt.worst, tt.median / empty.median);
+    }
   }
   return 0;
 }
