@@ -83,7 +83,11 @@ foreach(t test_linktest test_faults)
   add_dependencies(${t} ariadne-server ariadne-client ariadne-linktest)
 endforeach()
 gtest_discover_tests(test_linktest DISCOVERY_TIMEOUT 60 PROPERTIES LABELS system TIMEOUT 120)
-gtest_discover_tests(test_faults DISCOVERY_TIMEOUT 60 PROPERTIES LABELS faults TIMEOUT 150)
+# The floods of forged datagrams run alone: two at once (UDP's and DDS's are neighbours) saturate
+# both cores, and the legitimate session they assert on sees silences of 0.14 s from CPU alone.
+gtest_discover_tests(test_faults DISCOVERY_TIMEOUT 60 TEST_FILTER "-*Flood*" PROPERTIES LABELS faults TIMEOUT 150)
+gtest_discover_tests(test_faults DISCOVERY_TIMEOUT 60 TEST_FILTER "*Flood*" PROPERTIES LABELS faults TIMEOUT 150
+                     RUN_SERIAL TRUE)
 
 # The soak (scripts/soak.sh): 60 s each transport in CI (label soak60, its own CI step), 10 minutes
 # by hand (label soak). scripts/test.sh runs neither.
