@@ -12,87 +12,13 @@
 #include <limits>
 
 #include "ariadne/common/error.h"
-#include "gjk.h"
-#include "primitive_tests.h"
-#include "triangle_tree.h"
+#include "collision_parts.h"
 
 namespace ariadne {
-namespace {
-
-using Geometry = std::shared_ptr<fcl::CollisionGeometryd>;  // FCL's own ownership model
-
-// A primitive's closed-form description (kind None for meshes), grown by `grow` (and by grow_z
-// along its local z), at pose `pose`.
-primitive::Solid solidOf(const Shape& s, const Eigen::Isometry3d& pose, double grow = 0, double grow_z = 0) {
-  primitive::Solid p;
-  p.setPose(pose);
-  switch (s.kind) {
-    case Shape::Kind::Box:
-      p.kind = primitive::Kind::Box;
-      p.half = Eigen::Vector3d(s.size.x() / 2 + grow, s.size.y() / 2 + grow, s.size.z() / 2 + grow_z);
-      break;
-    case Shape::Kind::Sphere:
-      p.kind = primitive::Kind::Sphere;
-      p.r = s.radius + grow;
-      break;
-    case Shape::Kind::Cylinder:
-      p.kind = primitive::Kind::Cylinder;
-      p.r = s.radius + grow;
-      p.half_length = s.length / 2 + grow_z;
-      break;
-    case Shape::Kind::Mesh: break;
-  }
-  return p;
-}
-
-Geometry makeGeometry(const Shape& s) {
-  switch (s.kind) {
-    case Shape::Kind::Box: return std::make_shared<fcl::Boxd>(s.size.x(), s.size.y(), s.size.z());
-    case Shape::Kind::Sphere: return std::make_shared<fcl::Sphered>(s.radius);
-    case Shape::Kind::Cylinder: return std::make_shared<fcl::Cylinderd>(s.radius, s.length);
-    case Shape::Kind::Mesh: {
-      auto m = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
-      std::vector<fcl::Triangle> tris;
-      tris.reserve(s.mesh.triangles.size());
-      const int n = static_cast<int>(s.mesh.vertices.size());
-      for (const auto& t : s.mesh.triangles) {
-        for (int k : t)
-          if (k < 0 || k >= n) throw InputError(s.source, 0, "mesh triangle refers to a missing vertex");
-        tris.emplace_back(t[0], t[1], t[2]);
-      }
-      if (m->beginModel() != fcl::BVH_OK || m->addSubModel(s.mesh.vertices, tris) != fcl::BVH_OK ||
-          m->endModel() != fcl::BVH_OK)
-        throw InputError(s.source, 0, "FCL could not build a BVH model of the mesh");
-      m->computeLocalAABB();
-      return m;
-    }
-  }
-  return nullptr;
-}
-
-}  // namespace
 
 struct CollisionChecker::Impl {
   fcl::CollisionResultd result;  // reused by every boolean query (see pairCollides)
-  struct Part {
-    std::unique_ptr<fcl::CollisionObjectd> object;
-    Eigen::Isometry3d local;             // shape pose in its body
-    Eigen::AlignedBox3d box;             // robot parts: box at q = 0; obstacles: world box
-    bool aligned = false;                // an unrotated box: its bounding box is the shape itself
-    primitive::Solid solid;              // the same shape in closed form, at the part's current pose
-    bool fcl_placed = true;              // `object` is at solid.pose too (robot parts are placed lazily)
-    std::unique_ptr<TriangleTree> mesh;  // a mesh obstacle's triangles, for the closed-form path
-
-    // FCL's object moved to the closed form's pose, for a query only FCL can answer.
-    fcl::CollisionObjectd* fcl() {
-      if (!fcl_placed && object) {
-        object->setTransform(solid.pose);
-        object->computeAABB();
-        fcl_placed = true;
-      }
-      return object.get();
-    }
-  };
+  using Part = CollisionPart;
   std::vector<Part> robot;
   // Spheres inscribed in the robot's primitive parts: separating the robot needs separating
   // them, so their penetration depth bounds the robot's from below, and FCL computes it exactly
@@ -225,103 +151,6 @@ struct CollisionChecker::Impl {
   }
   size_t last_grown = 0;  // the radius asked for last: a tick asks the same few again and again
 };
-
-namespace {
-
-// Distance between two boxes (0 when they overlap).
-double boxDistance(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b) {
-  return (a.min() - b.max()).cwiseMax(b.min() - a.max()).cwiseMax(0.0).norm();
-}
-
-double pairDistance(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b) {
-  fcl::DistanceRequestd req;
-  fcl::DistanceResultd res;
-  fcl::distance(a, b, req, res);
-  return res.min_distance;  // 0 or negative when they overlap, depending on the pair
-}
-
-// FCL's own GJK (not libccd, which allocates on every call), into a result whose contact list
-// keeps its capacity: a boolean query allocates nothing, so the 1 kHz loop may ask it.
-bool pairCollides(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, fcl::CollisionResultd& res) {
-  static const fcl::CollisionRequestd req = [] {
-    fcl::CollisionRequestd r;
-    r.gjk_solver_type = fcl::GST_INDEP;
-    return r;
-  }();
-  res.clear();
-  return fcl::collide(a, b, req, res) > 0;
-}
-
-// Closed form where the pair has one (primitive_tests.h), FCL's narrow phase otherwise: FCL
-// allocates on a hit, the closed forms never do.
-// A placed primitive's world bounding box (exact for spheres, boxes and cylinders).
-Eigen::AlignedBox3d solidBox(const primitive::Solid& s) {
-  const Eigen::Vector3d c = s.pose.translation();
-  Eigen::Vector3d e = Eigen::Vector3d::Constant(s.r);
-  if (s.kind == primitive::Kind::Box) e = s.pose.linear().cwiseAbs() * s.half;
-  if (s.kind == primitive::Kind::Cylinder) {
-    const Eigen::Vector3d axis = s.pose.linear().col(2);
-    for (int i = 0; i < 3; ++i)
-      e[i] = s.half_length * std::fabs(axis[i]) + s.r * std::sqrt(std::max(0.0, 1 - axis[i] * axis[i]));
-  }
-  return Eigen::AlignedBox3d(c - e, c + e);
-}
-
-// Robot part a against obstacle part b: a closed form where the pair has one
-// (primitive_tests.h), GJK for any other pair of primitives and for a primitive against a mesh's
-// triangles (gjk.h), FCL's narrow phase only for a mesh robot. FCL allocates on every call; the
-// others never do, so the 1 kHz loop may ask about any scene whose robot is made of primitives.
-template <class Part>
-bool partsCollide(Part& a, Part& b, fcl::CollisionResultd& res) {
-  bool handled = false;
-  const bool hit = primitive::overlap(a.solid, b.solid, handled);
-  if (handled) return hit;
-  if (a.solid.kind != primitive::Kind::None) {
-    gjk::Convex ca;
-    ca.solid = &a.solid;
-    if (b.solid.kind != primitive::Kind::None) {
-      gjk::Convex cb;
-      cb.solid = &b.solid;
-      return gjk::overlap(ca, cb);
-    }
-    if (b.mesh && a.solid.kind == primitive::Kind::Sphere) {
-      const Eigen::Vector3d c = a.solid.pose.translation();
-      const double r2 = a.solid.r * a.solid.r;
-      return b.mesh->any(solidBox(a.solid),
-                         [&](const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& r) {
-                           return primitive::pointTriangleDistance2(c, p, q, r) <= r2;
-                         });
-    }
-    if (b.mesh) {
-      return b.mesh->any(solidBox(a.solid),
-                         [&](const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& r) {
-                           gjk::Convex t;
-                           t.tri[0] = p;
-                           t.tri[1] = q;
-                           t.tri[2] = r;
-                           return gjk::overlap(ca, t);
-                         });
-    }
-  }
-  return pairCollides(a.fcl(), b.fcl(), res);
-}
-
-// An unrotated box's world box, from its closed form.
-Eigen::AlignedBox3d alignedBox(const primitive::Solid& b) {
-  const Eigen::Vector3d c = b.pose.translation();
-  return Eigen::AlignedBox3d(c - b.half, c + b.half);
-}
-
-double deepestContact(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, size_t contacts) {
-  fcl::CollisionRequestd req(contacts, true);
-  fcl::CollisionResultd res;
-  fcl::collide(a, b, req, res);
-  double deepest = 0;
-  for (size_t i = 0; i < res.numContacts(); ++i) deepest = std::max(deepest, res.getContact(i).penetration_depth);
-  return std::isfinite(deepest) ? deepest : 0.0;
-}
-
-}  // namespace
 
 CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(std::make_unique<Impl>()) {
   auto robotPart = [](std::shared_ptr<fcl::CollisionGeometryd> g, const Eigen::Isometry3d& local) {

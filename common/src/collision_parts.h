@@ -1,0 +1,56 @@
+#pragma once
+// The pieces CollisionChecker is made of: a robot or obstacle part (FCL's object beside its
+// closed form and, for a mesh obstacle, its triangles), and the narrow phase between two parts,
+// which hands FCL only what no closed form or GJK answers (a mesh robot). Private to common/.
+#include <fcl/narrowphase/collision.h>
+
+#include <Eigen/Geometry>
+#include <cstddef>
+#include <memory>
+
+#include "ariadne/common/scene.h"
+#include "primitive_tests.h"
+#include "triangle_tree.h"
+
+namespace ariadne {
+
+struct CollisionPart {
+  std::unique_ptr<fcl::CollisionObjectd> object;
+  Eigen::Isometry3d local;             // shape pose in its body
+  Eigen::AlignedBox3d box;             // robot parts: box at q = 0; obstacles: world box
+  bool aligned = false;                // an unrotated box: its bounding box is the shape itself
+  primitive::Solid solid;              // the same shape in closed form, at the part's current pose
+  bool fcl_placed = true;              // `object` is at solid.pose too (robot parts are placed lazily)
+  std::unique_ptr<TriangleTree> mesh;  // a mesh obstacle's triangles, for the closed-form path
+
+  // FCL's object moved to the closed form's pose, for a query only FCL can answer.
+  fcl::CollisionObjectd* fcl() {
+    if (!fcl_placed && object) {
+      object->setTransform(solid.pose);
+      object->computeAABB();
+      fcl_placed = true;
+    }
+    return object.get();
+  }
+};
+
+// A primitive's closed-form description (kind None for meshes), grown by `grow` (and by grow_z
+// along its local z), at pose `pose`.
+primitive::Solid solidOf(const Shape& s, const Eigen::Isometry3d& pose, double grow = 0, double grow_z = 0);
+// FCL's geometry of a shape. Throws InputError for a mesh FCL cannot build.
+std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& s);
+
+// Distance between two boxes (0 when they overlap).
+double boxDistance(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b);
+// FCL's distance between two placed objects: 0 or negative when they overlap.
+double pairDistance(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b);
+// FCL's boolean collision with its own GJK, into a result that keeps its contacts' capacity.
+bool pairCollides(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, fcl::CollisionResultd& res);
+// Whether robot part a meets obstacle part b. Allocation-free unless a is a mesh (FCL).
+bool partsCollide(CollisionPart& a, CollisionPart& b, fcl::CollisionResultd& res);
+// An unrotated box's world box, from its closed form.
+Eigen::AlignedBox3d alignedBox(const primitive::Solid& b);
+// The deepest of FCL's contacts between two placed objects (up to `contacts`), 0 when none.
+double deepestContact(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, std::size_t contacts);
+
+}  // namespace ariadne
