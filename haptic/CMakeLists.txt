@@ -2,6 +2,7 @@
 # 1 kHz deadline loop and the triple buffer that feeds it (docs/experiment.md).
 add_library(ariadne_haptic
   src/device.cpp
+  src/fault_device.cpp
   src/contact.cpp
   src/hand.cpp
   src/loop.cpp

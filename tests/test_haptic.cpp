@@ -10,6 +10,7 @@
 #include "ariadne/guidance/renderer.h"
 #include "ariadne/haptic/loop.h"
 #include "ariadne/haptic/operator.h"
+#include "ariadne/haptic/fault_device.h"
 #include "ariadne/haptic/sim_device.h"
 #include "test_support.h"
 
@@ -233,6 +234,62 @@ TEST(SimDevice, WorkspaceWallsPushBackInside) {
 }
 
 // --- mapping ---
+
+TEST(FaultDevice, FailsAsPlannedAtTheReadsNamedAndReturns) {
+  SimulatedDevice sim;
+  ASSERT_EQ(sim.open(), DeviceStatus::Ok);
+  FaultInjectingDevice d(sim, FaultPlan::parse("fault@3,return@5,nan@6,range@7,disconnect@8"));
+  Vec3 p, v;
+  const Vec3 at = (DeviceCapabilities{}.workspace_lo + DeviceCapabilities{}.workspace_hi) / 2;
+  for (int read = 1; read <= 9; ++read) {
+    SCOPED_TRACE(read);
+    const DeviceStatus ps = d.position(p), vs = d.velocity(v);
+    const DeviceStatus fs = d.setForce(Vec3(1, 0, 0));
+    if (read < 3 || read == 5) {
+      EXPECT_EQ(ps, DeviceStatus::Ok);
+      EXPECT_EQ(vs, DeviceStatus::Ok);
+      EXPECT_EQ(fs, DeviceStatus::Ok);
+      EXPECT_TRUE(p.isApprox(at));
+      EXPECT_EQ(sim.motorForce().x(), 1.0);
+    } else if (read < 5) {
+      EXPECT_EQ(ps, DeviceStatus::Fault);
+      EXPECT_EQ(fs, DeviceStatus::Fault);
+      EXPECT_EQ(sim.motorForce().norm(), 0.0);  // a faulted amplifier holds nothing
+    } else if (read == 6) {
+      EXPECT_EQ(ps, DeviceStatus::Ok);  // it lies
+      EXPECT_FALSE(p.allFinite());
+      EXPECT_FALSE(v.allFinite());
+    } else if (read == 7) {
+      EXPECT_EQ(ps, DeviceStatus::Ok);
+      EXPECT_TRUE(p.isApprox(at + Vec3::Constant(1.0)));
+    } else {
+      EXPECT_EQ(ps, DeviceStatus::Unavailable);
+      EXPECT_EQ(vs, DeviceStatus::Unavailable);
+      EXPECT_EQ(fs, DeviceStatus::Unavailable);
+      EXPECT_EQ(sim.motorForce().norm(), 0.0);
+    }
+  }
+  EXPECT_EQ(d.current(), DeviceFault::Disconnect);
+}
+
+TEST(FaultDevice, PlansAreParsedWholeAndBadOnesNamed) {
+  const FaultPlan p = FaultPlan::parse("disconnect@2000,return@3500");
+  EXPECT_EQ(p.count, 2);
+  EXPECT_EQ(p.at(1999), DeviceFault::None);
+  EXPECT_EQ(p.at(2000), DeviceFault::Disconnect);
+  EXPECT_EQ(p.at(3499), DeviceFault::Disconnect);
+  EXPECT_EQ(p.at(3500), DeviceFault::None);
+  const char* nine = "fault@1,nan@2,range@3,return@4,fault@5,nan@6,range@7,return@8,fault@9";
+  for (const char* bad : {"", "fault", "fault@", "fault@-1", "fault@1.5", "fault@99999999999999999999", "melt@3",
+                          "fault@3,,nan@4", "fault@3,nan@3", nine}) {
+    try {
+      (void)FaultPlan::parse(bad);
+      ADD_FAILURE() << "accepted '" << bad << "'";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("--device-faults item"), std::string::npos) << e.what();
+    }
+  }
+}
 
 TEST(Mapping, FitsTheSceneInTheWorkspaceAndRoundTrips) {
   DeviceCapabilities caps;

@@ -1,8 +1,9 @@
 #include "ariadne/client/client.h"
 
-#include <cmath>
 #include <spdlog/spdlog.h>
 
+#include <chrono>
+#include <cmath>
 #include <thread>
 
 #include "ariadne/wire/convert.h"
@@ -23,6 +24,14 @@ DeviceKind deviceKindOf(const std::string& name) {
 
 const char* toString(DeviceKind d) noexcept { return d == DeviceKind::Mouse ? "mouse" : "sim"; }
 
+DeviceFaultPolicy deviceFaultPolicyOf(const std::string& name) {
+  if (name == "exit") return DeviceFaultPolicy::Exit;
+  if (name == "wait") return DeviceFaultPolicy::Wait;
+  throw std::invalid_argument("--on-device-fault: 'exit' or 'wait' (got '" + name + "')");
+}
+
+const char* toString(DeviceFaultPolicy p) noexcept { return p == DeviceFaultPolicy::Wait ? "wait" : "exit"; }
+
 namespace {
 const ClientConfig& checked(const ClientConfig& c) {
   if (!(c.pose_rate_hz > 0 && c.pose_rate_hz <= 1000)) throw std::invalid_argument("pose rate must be in (0, 1000] Hz");
@@ -30,6 +39,10 @@ const ClientConfig& checked(const ClientConfig& c) {
   if (!(c.wall_reach >= 0) || !std::isfinite(c.wall_reach)) throw std::invalid_argument("--wall-reach must be >= 0");
   if (c.transport.kind == wire::TransportKind::Dds && c.transport.scene_name.empty())
     throw std::invalid_argument("--transport dds needs --scene-name");
+  if (!c.device_faults.empty()) {
+    if (c.device != DeviceKind::Sim) throw std::invalid_argument("--device-faults needs --device sim");
+    (void)haptic::FaultPlan::parse(c.device_faults);  // names the item that is wrong
+  }
   if (c.device == DeviceKind::Mouse && c.view.empty())
     throw std::invalid_argument("--device mouse needs --view HOST:PORT: the page's mouse drives the user");
   if (!c.view_token.empty() && c.view.empty()) throw std::invalid_argument("--view-token needs --view HOST:PORT");
@@ -70,11 +83,28 @@ nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
   world.start();  // stopped and joined by its destructor however run() leaves
   std::atomic<bool> netStop{false};
   std::thread net([&] { link_->serve(handoff, world, view_.get(), gains, netStop); });
+  // One line for each episode of a failing device, off the loop's thread.
+  int logged = 0;
+  const auto logDevice = [&] {
+    for (const int n = loop.deviceFaults(); logged < n; logged = n)
+      spdlog::error("device {}: {} at tick {}: force zeroed; {}", loop.deviceName(), loop.deviceFault(),
+                    loop.deviceFaultTick(),
+                    cfg_.on_device_fault == DeviceFaultPolicy::Exit ? "the run ends (--on-device-fault exit)"
+                                                                    : "waiting for it (--on-device-fault wait)");
+  };
+  std::thread deviceLog([&] {
+    while (!netStop.load()) {
+      logDevice();
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  });
   const auto result = haptic::runDeadlineLoop(
       clock, 1000000, std::uint64_t(cfg_.max_seconds * 1000),
       [&](std::uint64_t tick, double t, double dt) { return loop.tick(tick, t, dt); }, stats, &stop);
   netStop = true;
   net.join();
+  deviceLog.join();
+  logDevice();
   world.stop();  // the network thread asks no more; built() is read below
   if (view_) view_->stop();
   link_->bye();

@@ -1,6 +1,8 @@
 #include "guidance_loop.h"
 
 #include <algorithm>
+#include <stdexcept>
+#include <string>
 
 #include "ariadne/guidance/mapping.h"
 
@@ -19,8 +21,12 @@ GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const gu
       mouse_q_(scene.init),
       mouse_p_(mapping.toDevice(scene.init)) {
   device_.addMass(cfg.op.mass);
-  device_.open();
+  if (!cfg.device_faults.empty()) faulty_.emplace(device_, haptic::FaultPlan::parse(cfg.device_faults));
+  dev_ = faulty_ ? static_cast<haptic::HapticDevice*>(&*faulty_) : &device_;
+  if (const haptic::DeviceStatus s = dev_->open(); s != haptic::DeviceStatus::Ok)
+    throw std::runtime_error(std::string("device ") + dev_->name() + " cannot be opened: " + haptic::toString(s));
   device_.place(mapping.toDevice(scene.init));
+  last_q_ = scene.init;
   h_.worlds.back().op = std::make_unique<haptic::SimulatedOperator>(scene, mapping, cfg.op);
   h_.worlds.back().checker = std::make_unique<CollisionChecker>(scene);
   if (cfg.wall_reach > 0)
@@ -45,12 +51,20 @@ GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const gu
 
 // The user's position and velocity, device frame: the device's, or the page's mouse. The mouse's
 // velocity is the step over the time since the last position (held between them), zero when the
-// mouse rests. Real-time safe.
-void GuidanceLoop::readUser(std::uint64_t tick, double dt, Vec3& p, Vec3& v) noexcept {
+// mouse rests. The device's reading is judged: a status other than Ok, a non-finite value, or a
+// position a workspace's size outside its workspace is a failing device, named in the return
+// (nullptr: none). Real-time safe.
+const char* GuidanceLoop::readUser(std::uint64_t tick, double dt, Vec3& p, Vec3& v) noexcept {
   if (!mouse_) {
-    device_.position(p);
-    device_.velocity(v);
-    return;
+    const haptic::DeviceStatus ps = dev_->position(p), vs = dev_->velocity(v);
+    if (ps != haptic::DeviceStatus::Ok) return haptic::toString(ps);
+    if (vs != haptic::DeviceStatus::Ok) return haptic::toString(vs);
+    if (!p.allFinite() || !v.allFinite()) return "nan";
+    const DeviceCapabilities& c = dev_->capabilities();
+    const Vec3 span = c.workspace_hi - c.workspace_lo;
+    if ((p.array() < (c.workspace_lo - span).array()).any() || (p.array() > (c.workspace_hi + span).array()).any())
+      return "out-of-range";
+    return nullptr;
   }
   if (view_->takeMouse(mouse_q_)) {
     const Vec3 np = mapping_.toDevice(mouse_q_);
@@ -63,6 +77,32 @@ void GuidanceLoop::readUser(std::uint64_t tick, double dt, Vec3& p, Vec3& v) noe
   }
   p = mouse_p_;
   v = mouse_v_.allFinite() ? mouse_v_ : Vec3::Zero();
+  return nullptr;
+}
+
+// A tick the device read badly: zero force now, one episode counted (the client logs it off this
+// thread), the last good pose kept going out so that the session stays open; then the run ends
+// or the loop waits (DeviceFaultPolicy). Real-time safe.
+haptic::TickResult GuidanceLoop::deviceFailing(std::uint64_t tick, const char* problem) noexcept {
+  if (!mouse_) dev_->setForce(Vec3::Zero());
+  f_.device_force_in_fault_n = std::max(f_.device_force_in_fault_n, device_.motorForce().norm());
+  ++f_.device_fault_ticks;
+  if (!device_failing_) {
+    device_failing_ = true;
+    if (++f_.device_faults == 1) {
+      f_.device_first_fault = problem;
+      f_.device_first_fault_tick = tick;
+    }
+    device_fault_.store(problem, std::memory_order_relaxed);
+    device_fault_tick_.store(tick, std::memory_order_relaxed);
+    device_faults_.fetch_add(1, std::memory_order_release);
+  }
+  publishPose(clock_.now(), last_q_, Vec3::Zero());
+  if (cfg_.on_device_fault == DeviceFaultPolicy::Exit) {
+    f_.device_ended_run = true;
+    return haptic::TickResult::Stop;
+  }
+  return haptic::TickResult::Continue;
 }
 
 // Real-time safe: a triple-buffer slot, no allocation, no lock.
@@ -118,7 +158,13 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt) n
     ++bundles_taken_;
   }
   Vec3 p, v;
-  readUser(tick, dt, p, v);
+  if (const char* problem = readUser(tick, dt, p, v)) return deviceFailing(tick, problem);
+  if (device_failing_) {  // back: the proxy and the person start again where the hand is, the force ramps in
+    device_failing_ = false;
+    resume_ = 0;
+    if (cfg_.contact) contact_.reset(checker_, mapping_.toScene(p));
+    op_->resume(p, cfg_.seed + bundles_taken_);
+  }
   if (h_.worlds.update()) {
     op_ = h_.worlds.front().op.get();
     checker_ = h_.worlds.front().checker.get();
@@ -131,6 +177,7 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt) n
   // With contact on, the robot the user sees is the proxy, held on the free side of the walls.
   const Vec3 fc = cfg_.contact ? contact_.update(qd, v, dt) : Vec3::Zero();
   const Vec3 q = cfg_.contact ? contact_.proxy() : qd;
+  last_q_ = q;
   if (cfg_.contact) f_.max_penetration_m = std::max(f_.max_penetration_m, contact_.depth());
   // Inside the cached window (the previous tick's state) a static world's guidance stays true.
   const guidance::GuidanceState was = renderer_.lastTick().state;
@@ -144,7 +191,11 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt) n
   if (!f.allFinite()) f.setZero();
   const double n = f.norm();
   if (n > dp_.caps.max_force) f *= dp_.caps.max_force / n;
-  if (!mouse_) device_.setForce(f);
+  if (resume_ < 1) {  // half a second back to full force after the device failed
+    resume_ = std::min(1.0, resume_ + dt / 0.5);
+    f *= resume_;
+  }
+  if (!mouse_) dev_->setForce(f);
   f_.peak_force_n = std::max(f_.peak_force_n, mouse_ ? f.norm() : device_.motorForce().norm());
   if (gain > last_gain_ && gain < 1) f_.max_return_step_n = std::max(f_.max_return_step_n, (f - last_f_).norm());
   last_gain_ = gain;

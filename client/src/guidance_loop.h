@@ -3,9 +3,12 @@
 // the method's guidance, fades it with the watchdog, commands the device, publishes the pose for
 // the network thread and, every 16th tick, a sample for the live view. Everything it touches is
 // prepared in the constructor; tick() allocates nothing, takes no lock and never throws.
+#include <atomic>
 #include <cstdint>
+#include <optional>
 
 #include "ariadne/client/client.h"
+#include "ariadne/haptic/fault_device.h"
 #include "ariadne/guidance/renderer.h"
 #include "ariadne/haptic/contact.h"
 #include "ariadne/haptic/hand.h"
@@ -27,6 +30,13 @@ struct LoopFigures {
   std::uint64_t window_end_ticks = 0;  // ticks held at the window's last cell, the next window late
   std::uint64_t worlds_taken = 0;
   Vec3 goal = Vec3::Zero(), end = Vec3::Zero();  // scene frame
+  // The device failing (DeviceFaultPolicy): ticks it read badly, episodes of that, the first
+  // problem and its tick, the largest force its motors held on such a tick, whether it ended the run.
+  std::uint64_t device_fault_ticks = 0, device_first_fault_tick = 0;
+  int device_faults = 0;
+  const char* device_first_fault = "none";
+  double device_force_in_fault_n = 0;
+  bool device_ended_run = false;
 };
 
 class GuidanceLoop {
@@ -45,9 +55,17 @@ class GuidanceLoop {
   haptic::TickResult tick(std::uint64_t tick, double t, double dt) noexcept;
   // After the loop.
   LoopFigures figures() const;
+  // Any thread: episodes of a failing device so far, and the newest one's problem and tick (for
+  // the one line the client logs of each, off the loop's thread).
+  int deviceFaults() const noexcept { return device_faults_.load(std::memory_order_acquire); }
+  const char* deviceFault() const noexcept { return device_fault_.load(std::memory_order_relaxed); }
+  std::uint64_t deviceFaultTick() const noexcept { return device_fault_tick_.load(std::memory_order_relaxed); }
+  const char* deviceName() const noexcept { return dev_->name(); }
 
  private:
-  void readUser(std::uint64_t tick, double dt, Vec3& p, Vec3& v) noexcept;
+  // The user's position and velocity; the device's problem (nullptr: none).
+  const char* readUser(std::uint64_t tick, double dt, Vec3& p, Vec3& v) noexcept;
+  haptic::TickResult deviceFailing(std::uint64_t tick, const char* problem) noexcept;
   void publishPose(std::int64_t now_ns, const Vec3& q, const Vec3& vq) noexcept;
   void publishView(std::uint64_t tick, double t, const Vec3& q, const Vec3& qd, const Vec3& f, double gain) noexcept;
 
@@ -59,6 +77,14 @@ class GuidanceLoop {
   const bool mouse_, guides_;  // guides_: a method that renders (not none)
   haptic::SimDeviceParams dp_;
   haptic::SimulatedDevice device_;
+  std::optional<haptic::FaultInjectingDevice> faulty_;  // with cfg.device_faults, wrapping device_
+  haptic::HapticDevice* dev_ = nullptr;                 // what the loop reads and commands
+  bool device_failing_ = false;
+  double resume_ = 1;  // after a failure (DeviceFaultPolicy::Wait): the force's ramp back in
+  Vec3 last_q_ = Vec3::Zero();
+  std::atomic<int> device_faults_{0};
+  std::atomic<const char*> device_fault_{"none"};
+  std::atomic<std::uint64_t> device_fault_tick_{0};
   guidance::GuidanceRenderer renderer_;
   haptic::ContactRenderer contact_;
   haptic::MonotonicClock clock_;

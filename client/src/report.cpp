@@ -81,6 +81,13 @@ nlohmann::json clientReport(const RunFigures& r) {
   j["end"] = {f.end.x(), f.end.y(), f.end.z()};
   j["method"] = wire::methodName(r.cfg.method);
   j["device"] = toString(r.cfg.device);
+  j["device_faults"] = {{"episodes", f.device_faults},
+                        {"ticks", f.device_fault_ticks},
+                        {"first", f.device_first_fault},
+                        {"first_tick", f.device_first_fault_tick},
+                        {"max_force_n", f.device_force_in_fault_n},
+                        {"policy", toString(r.cfg.on_device_fault)},
+                        {"ended_run", f.device_ended_run}};
   j["scene"] = r.scene_name;
   return j;
 }

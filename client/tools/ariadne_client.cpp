@@ -1,9 +1,11 @@
 // ariadne-client (--server HOST:PORT | --transport dds --scene-name NAME [--dds-domain N])
-//                --device sim|mouse [--view HOST:PORT [--view-token T]] [--method channels] [--key-file K | --insecure]
+//                --device sim|mouse [--device-faults PLAN] [--on-device-fault exit|wait]
+//                [--view HOST:PORT [--view-token T]] [--method channels] [--key-file K | --insecure]
 //                [--until-goal] [--json report.json] [--seconds S] [--scene S.xml] [--goal-at T:x,y[,z]]
 //                [--pose-coding every|deadband [--deadband-weber K] [--keepalive-ms MS]]
 // The haptic client (docs/protocol.md): the simulated device and operator in the 1 kHz loop,
-// guidance from the server's channel windows. Exit 0 done, 2 bad input or refused, 1 no server.
+// guidance from the server's channel windows. Exit 0 done, 2 bad input or refused, 1 no server,
+// 5 the device failed (--on-device-fault exit).
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
@@ -82,11 +84,34 @@ void addPoseCodingOptions(CLI::App& app, ariadne::client::PoseCodingConfig& c, P
   app.add_option("--keepalive-ms", o.keepalive_ms, "the longest gap between poses with deadband coding")
       ->capture_default_str();
 }
+
+// The device and what to do when it fails (docs/devices.md); checked by HapticClient.
+struct DeviceOptions {
+  std::string device = "sim", on_fault = "exit";
+  void finish(ariadne::client::ClientConfig& c) const {
+    c.device = ariadne::client::deviceKindOf(device);
+    c.on_device_fault = ariadne::client::deviceFaultPolicyOf(on_fault);
+  }
+};
+
+void addDeviceOptions(CLI::App& app, ariadne::client::ClientConfig& c, DeviceOptions& o) {
+  app.add_option("--device", o.device,
+                 "the device: sim (the simulated Omni and operator) or mouse (the view's mouse drives the user; "
+                 "the force is shown, not felt; needs --view)")
+      ->capture_default_str();
+  app.add_option("--device-faults", c.device_faults,
+                 "faults the simulated device injects (tests, drills): KIND@TICK[,...] with KIND fault, "
+                 "disconnect, nan, range or return (docs/devices.md)");
+  app.add_option("--on-device-fault", o.on_fault,
+                 "when the device fails (the force is zeroed at once): exit (the run ends, exit code 5) or wait "
+                 "(zero force until it reads well again, then guidance fades back in)")
+      ->capture_default_str();
+}
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"Ariadne haptic client: the 1 kHz guidance loop fed by the planning server."};
-  std::string serverAddr, device = "sim", keyFile, jsonPath, level = "info";
+  std::string serverAddr, keyFile, jsonPath, level = "info";
   std::vector<std::string> goalAt, obstacleAt;
   bool insecure = false;
   ariadne::client::ClientConfig cfg;
@@ -97,10 +122,8 @@ int main(int argc, char** argv) {
   app.add_option("--dds-domain", cfg.transport.dds_domain, "DDS domain id")
       ->check(CLI::Range(0, 232))
       ->capture_default_str();
-  app.add_option("--device", device,
-                 "the device: sim (the simulated Omni and operator) or mouse (the view's mouse drives the user; "
-                 "the force is shown, not felt; needs --view)")
-      ->capture_default_str();
+  DeviceOptions deviceOptions;
+  addDeviceOptions(app, cfg, deviceOptions);
   app.add_option("--view", cfg.view, "serve the live view on HOST:PORT (e.g. 127.0.0.1:8080; docs/view.md)");
   const auto* viewToken = app.add_option("--view-token", cfg.view_token,
                                          "the token the view's pages must carry (16-256 of A-Z a-z 0-9 - . _ ~); "
@@ -156,7 +179,7 @@ int main(int argc, char** argv) {
   spdlog::set_pattern("[%H:%M:%S.%e] [client] [%l] %v");
   try {
     if (viewToken->count() > 0 && cfg.view_token.empty()) throw std::invalid_argument("--view-token: empty");
-    cfg.device = ariadne::client::deviceKindOf(device);
+    deviceOptions.finish(cfg);
     cfg.method = ariadne::wire::methodOf(method);
     poseCoding.finish(cfg.pose_coding);
     cfg.transport.kind = ariadne::wire::transportKindOf(transport);
@@ -190,6 +213,7 @@ int main(int argc, char** argv) {
       std::cerr << "ariadne-client: cannot write " << jsonPath << "\n";
       return 2;
     }
+    if (report["device_faults"]["ended_run"].get<bool>()) return 5;  // the device failed (--on-device-fault exit)
   } catch (const ariadne::client::ClientRefused& e) {
     std::cerr << "ariadne-client: " << e.what() << "\n";
     return 2;

@@ -36,6 +36,15 @@ enum class DeviceKind : std::uint8_t { Sim, Mouse };
 DeviceKind deviceKindOf(const std::string& name);
 const char* toString(DeviceKind d) noexcept;
 
+// What the loop does when the device fails (a status other than Ok, a non-finite or impossible
+// position): the force is zeroed in that tick either way; then the run ends (the tool exits 5)
+// or the loop waits, holding zero force, and resumes with guidance faded back in when the
+// device reads well again.
+enum class DeviceFaultPolicy : std::uint8_t { Exit, Wait };
+// Setup: "exit" or "wait"; throws std::invalid_argument naming --on-device-fault otherwise.
+DeviceFaultPolicy deviceFaultPolicyOf(const std::string& name);
+const char* toString(DeviceFaultPolicy p) noexcept;
+
 struct GoalChange {
   double at_s = 0;  // since the loop started
   Eigen::Vector3d goal = Eigen::Vector3d::Zero();
@@ -72,6 +81,10 @@ struct ClientConfig {
   std::string view;                                         // HOST:PORT of the live view (docs/view.md); "" = none
   std::string view_token;  // what the view's pages must carry; "" = none on loopback, a random one off it
   DeviceKind device = DeviceKind::Sim;
+  // Faults the simulated device injects on schedule (haptic::FaultPlan, e.g. "fault@3000";
+  // tests and drills); "" = none.
+  std::string device_faults;
+  DeviceFaultPolicy on_device_fault = DeviceFaultPolicy::Exit;
   // Contact forces from the cached world: a proxy keeps the robot the user sees out of the
   // obstacles and the hand feels the walls (docs/guidance.md). Off: obstacles are only counted.
   bool contact = true;

@@ -1,0 +1,102 @@
+#include "ariadne/haptic/fault_device.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <stdexcept>
+
+namespace ariadne::haptic {
+
+const char* toString(DeviceFault f) noexcept {
+  switch (f) {
+    case DeviceFault::None: return "none";
+    case DeviceFault::Fault: return "fault";
+    case DeviceFault::Disconnect: return "disconnect";
+    case DeviceFault::NaN: return "nan";
+    case DeviceFault::OutOfRange: return "out-of-range";
+  }
+  return "?";
+}
+
+FaultPlan FaultPlan::parse(const std::string& spec) {
+  FaultPlan plan;
+  std::size_t at = 0;
+  std::int64_t last = 0;
+  while (at <= spec.size()) {
+    const std::size_t end = std::min(spec.find(',', at), spec.size());
+    const std::string item = spec.substr(at, end - at);
+    const std::string where = "--device-faults item '" + item + "'";
+    const std::size_t sign = item.find('@');
+    if (sign == std::string::npos) throw std::invalid_argument(where + ": expected KIND@TICK");
+    const std::string kind = item.substr(0, sign), number = item.substr(sign + 1);
+    Step s;
+    if (kind == "fault") s.fault = DeviceFault::Fault;
+    else if (kind == "disconnect") s.fault = DeviceFault::Disconnect;
+    else if (kind == "nan") s.fault = DeviceFault::NaN;
+    else if (kind == "range") s.fault = DeviceFault::OutOfRange;
+    else if (kind == "return") s.fault = DeviceFault::None;
+    else throw std::invalid_argument(where + ": KIND is fault, disconnect, nan, range or return");
+    char* tail = nullptr;
+    errno = 0;
+    const long long tick = std::strtoll(number.c_str(), &tail, 10);
+    if (number.empty() || *tail != '\0' || errno == ERANGE || tick < 1)
+      throw std::invalid_argument(where + ": TICK must be a whole number >= 1");
+    if (tick <= last) throw std::invalid_argument(where + ": ticks must increase");
+    if (plan.count == kMaxSteps) throw std::invalid_argument(where + ": at most 8 items");
+    s.tick = tick;
+    last = tick;
+    plan.steps[std::size_t(plan.count++)] = s;
+    at = end + 1;
+  }
+  return plan;
+}
+
+DeviceFault FaultPlan::at(std::int64_t tick) const noexcept {
+  DeviceFault f = DeviceFault::None;
+  for (int k = 0; k < count && steps[std::size_t(k)].tick <= tick; ++k) f = steps[std::size_t(k)].fault;
+  return f;
+}
+
+DeviceStatus FaultInjectingDevice::position(Vec3& p) const noexcept {
+  now_ = plan_.at(++reads_);
+  switch (now_) {
+    case DeviceFault::Fault: return DeviceStatus::Fault;
+    case DeviceFault::Disconnect: return DeviceStatus::Unavailable;
+    case DeviceFault::NaN: p = Vec3::Constant(std::numeric_limits<double>::quiet_NaN()); return DeviceStatus::Ok;
+    case DeviceFault::OutOfRange: {
+      const DeviceStatus s = inner_.position(p);
+      p += Vec3::Constant(1.0);
+      return s;
+    }
+    case DeviceFault::None: break;
+  }
+  return inner_.position(p);
+}
+
+DeviceStatus FaultInjectingDevice::velocity(Vec3& v) const noexcept {
+  switch (now_) {
+    case DeviceFault::Fault: return DeviceStatus::Fault;
+    case DeviceFault::Disconnect: return DeviceStatus::Unavailable;
+    case DeviceFault::NaN: v = Vec3::Constant(std::numeric_limits<double>::quiet_NaN()); return DeviceStatus::Ok;
+    case DeviceFault::OutOfRange:
+    case DeviceFault::None: break;
+  }
+  return inner_.velocity(v);
+}
+
+DeviceStatus FaultInjectingDevice::buttons(std::uint32_t& mask) const noexcept {
+  if (now_ == DeviceFault::Fault) return DeviceStatus::Fault;
+  if (now_ == DeviceFault::Disconnect) return DeviceStatus::Unavailable;
+  return inner_.buttons(mask);
+}
+
+DeviceStatus FaultInjectingDevice::setForce(const Vec3& f) noexcept {
+  if (now_ == DeviceFault::Fault || now_ == DeviceFault::Disconnect) {
+    inner_.setForce(Vec3::Zero());
+    return now_ == DeviceFault::Fault ? DeviceStatus::Fault : DeviceStatus::Unavailable;
+  }
+  return inner_.setForce(f);
+}
+
+}  // namespace ariadne::haptic

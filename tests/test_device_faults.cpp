@@ -1,0 +1,98 @@
+// A device that fails, in the real client against a real server on loopback: the fault-injection
+// backend wraps the simulated device and fails on schedule. Each kind of failure zeroes the
+// force in the tick that sees it, is logged once, and ends the run with exit code 5
+// (--on-device-fault exit), or is waited out and guidance resumes (--on-device-fault wait).
+#include "split_support.h"
+
+using namespace ariadne;
+using namespace ariadne::test;
+
+namespace {
+
+int count(const std::string& text, const std::string& what) {
+  int n = 0;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
+}  // namespace
+
+TEST(DeviceFaults, EachFailureZeroesTheForceAtOnceIsLoggedOnceAndEndsTheRunWithExitFive) {
+  Server s("udp", "device-exit");
+  ASSERT_TRUE(s.up) << s.proc->output();
+  const struct {
+    const char* plan;
+    const char* seen;  // what the report and the log call it
+  } cases[] = {
+      {"fault@1500", "fault"}, {"disconnect@1500", "unavailable"}, {"nan@1500", "nan"}, {"range@1500", "out-of-range"}};
+  for (const auto& k : cases) {
+    SCOPED_TRACE(k.plan);
+    const std::string tag = std::string("device-exit-") + k.seen, report = reportPath(tag);
+    auto c = client(s, tag, {"--seconds", "20", "--device-faults", k.plan, "--json", report});
+    ASSERT_EQ(c.wait(40), 5) << c.output();
+    const auto j = readJson(report);
+    const auto& d = j["device_faults"];
+    EXPECT_EQ(d["first"], k.seen) << d.dump(2);
+    EXPECT_EQ(d["first_tick"], 1499) << d.dump(2);  // the 1500th read is the loop's tick 1499
+    EXPECT_EQ(d["ticks"], 1) << d.dump(2);          // the run ended in the tick that saw it
+    EXPECT_EQ(d["episodes"], 1) << d.dump(2);
+    EXPECT_EQ(d["max_force_n"].get<double>(), 0.0) << d.dump(2);  // the motors held nothing on that tick
+    EXPECT_TRUE(d["ended_run"].get<bool>()) << d.dump(2);
+    EXPECT_EQ(j["loop"]["ticks"], 1500) << j["loop"].dump(2);
+    EXPECT_GT(j["peak_force_n"].get<double>(), 0.0) << "guidance was felt before the failure";
+    EXPECT_EQ(count(c.output(), "device fault-injection: " + std::string(k.seen) + " at tick 1499: force zeroed"), 1)
+        << c.output();
+  }
+  // Nothing was left behind: the server saw each session end and stops cleanly.
+  s.proc->signal(SIGTERM);
+  ASSERT_EQ(s.proc->wait(10), 0) << s.proc->output();
+  const std::string line = s.proc->waitFor("stopped:", 1);
+  EXPECT_NE(line.find("sessions 4"), std::string::npos) << line;
+}
+
+TEST(DeviceFaults, ADeviceThatReturnsIsWaitedForAndGuidanceResumesToTheGoal) {
+  Server s("udp", "device-wait");
+  ASSERT_TRUE(s.up) << s.proc->output();
+  const std::string report = reportPath("device-wait");
+  auto c = client(s, "device-wait",
+                  {"--until-goal", "--seconds", "60", "--device-faults", "disconnect@2000,return@3500",
+                   "--on-device-fault", "wait", "--json", report});
+  ASSERT_EQ(c.wait(90), 0) << c.output();
+  const auto j = readJson(report);
+  const auto& d = j["device_faults"];
+  EXPECT_TRUE(j["completed"].get<bool>()) << j.dump(2);
+  EXPECT_EQ(j["collisions"], 0) << j.dump(2);
+  EXPECT_EQ(d["episodes"], 1) << d.dump(2);
+  EXPECT_EQ(d["ticks"], 1500) << d.dump(2);  // reads 2000 to 3499
+  EXPECT_EQ(d["first"], "unavailable") << d.dump(2);
+  EXPECT_EQ(d["max_force_n"].get<double>(), 0.0) << d.dump(2);
+  EXPECT_FALSE(d["ended_run"].get<bool>()) << d.dump(2);
+  EXPECT_EQ(d["policy"], "wait");
+  // The session stayed open through it: the last good pose kept going out.
+  EXPECT_EQ(j["link"]["reconnects"], 0) << j["link"].dump(2);
+  EXPECT_EQ(j["watchdog"]["fades"], 0) << j["watchdog"].dump(2);
+  EXPECT_EQ(count(c.output(), "device fault-injection: unavailable at tick 1999: force zeroed; waiting for it"), 1)
+      << c.output();
+}
+
+TEST(DeviceFaults, BadPlansAndPoliciesAreRefusedNamingWhat) {
+  Server s("udp", "device-bad");
+  ASSERT_TRUE(s.up) << s.proc->output();
+  const struct {
+    std::vector<std::string> args;
+    const char* says;
+  } cases[] = {
+      {{"--device-faults", "boom@3"}, "item 'boom@3': KIND is fault, disconnect, nan, range or return"},
+      {{"--device-faults", "fault@0"}, "item 'fault@0': TICK must be a whole number >= 1"},
+      {{"--device-faults", "fault@x"}, "item 'fault@x': TICK must be a whole number >= 1"},
+      {{"--device-faults", "fault@5,nan@3"}, "item 'nan@3': ticks must increase"},
+      {{"--device-faults", "fault"}, "item 'fault': expected KIND@TICK"},
+      {{"--on-device-fault", "maybe"}, "--on-device-fault: 'exit' or 'wait' (got 'maybe')"},
+  };
+  for (const auto& k : cases) {
+    SCOPED_TRACE(k.says);
+    auto c = client(s, "device-bad", k.args);
+    EXPECT_EQ(c.wait(20), 2) << c.output();
+    EXPECT_NE(c.output().find(k.says), std::string::npos) << c.output();
+  }
+}
