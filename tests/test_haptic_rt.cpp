@@ -4,6 +4,7 @@
 
 #include "alloc_counter.h"  // replaces operator new for this binary
 #include "ariadne/guidance/renderer.h"
+#include "ariadne/haptic/fault_device.h"
 #include "ariadne/haptic/loop.h"
 #include "ariadne/haptic/operator.h"
 #include "ariadne/haptic/sim_device.h"
@@ -49,4 +50,29 @@ TEST(HapticLoopBody, NoHeapAllocationOverAGuidedTrial) {
   Eigen::Vector3d p;
   dev.position(p);
   EXPECT_GT((map.toScene(p) - s.scene.init).norm(), 0.1);  // it did move along
+}
+
+// The fault-injection device's every call, through each planned failure and back, allocates
+// nothing either.
+TEST(HapticLoopBody, TheFaultInjectingDeviceAllocatesNothing) {
+  haptic::SimulatedDevice sim;
+  sim.open();
+  const haptic::FaultPlan plan = haptic::FaultPlan::parse("fault@100,return@200,nan@300,range@400,disconnect@500");
+  haptic::FaultInjectingDevice dev(sim, plan);
+  int bad = 0;
+  g_allocations = 0;
+  g_counting = true;
+  for (int k = 0; k < 1000; ++k) {
+    Eigen::Vector3d p, v;
+    std::uint32_t buttons = 0;
+    const haptic::DeviceStatus s = dev.position(p);
+    dev.velocity(v);
+    dev.buttons(buttons);
+    dev.setForce(Eigen::Vector3d(0.5, 0, 0));
+    bad += s != haptic::DeviceStatus::Ok || !p.allFinite();
+    sim.step(1e-3);
+  }
+  g_counting = false;
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(bad, 100 + 100 + 501);  // faulted, NaN, then unplugged from the 500th read on
 }
