@@ -55,7 +55,7 @@ TEST(DeviceFaults, ADeviceThatReturnsIsWaitedForAndGuidanceResumesToTheGoal) {
   ASSERT_TRUE(s.up) << s.proc->output();
   const std::string report = reportPath("device-wait");
   auto c = client(s, "device-wait",
-                  {"--until-goal", "--seconds", "60", "--device-faults", "disconnect@2000,return@3500",
+                  {"--until-goal", "--seconds", "60", "--device-faults", "disconnect@2000,return@5000",
                    "--on-device-fault", "wait", "--json", report});
   ASSERT_EQ(c.wait(90), 0) << c.output();
   const auto j = readJson(report);
@@ -63,14 +63,15 @@ TEST(DeviceFaults, ADeviceThatReturnsIsWaitedForAndGuidanceResumesToTheGoal) {
   EXPECT_TRUE(j["completed"].get<bool>()) << j.dump(2);
   EXPECT_EQ(j["collisions"], 0) << j.dump(2);
   EXPECT_EQ(d["episodes"], 1) << d.dump(2);
-  EXPECT_EQ(d["ticks"], 1500) << d.dump(2);  // reads 2000 to 3499
+  EXPECT_EQ(d["ticks"], 3000) << d.dump(2);  // reads 2000 to 4999
   EXPECT_EQ(d["first"], "unavailable") << d.dump(2);
   EXPECT_EQ(d["max_force_n"].get<double>(), 0.0) << d.dump(2);
   EXPECT_FALSE(d["ended_run"].get<bool>()) << d.dump(2);
   EXPECT_EQ(d["policy"], "wait");
-  // The session stayed open through it: the last good pose kept going out.
+  // The session stayed open through 3 s without poses, longer than the 2 s in which the server
+  // closes a silent session: the link's keep-alives held it, and its answers kept coming.
   EXPECT_EQ(j["link"]["reconnects"], 0) << j["link"].dump(2);
-  EXPECT_EQ(j["watchdog"]["fades"], 0) << j["watchdog"].dump(2);
+  EXPECT_LT(j["link"]["longest_silence_s"].get<double>(), 0.5) << j["link"].dump(2);
   EXPECT_EQ(count(c.output(), "device fault-injection: unavailable at tick 1999: force zeroed; waiting for it"), 1)
       << c.output();
 }

@@ -26,7 +26,6 @@ GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const gu
   if (const haptic::DeviceStatus s = dev_->open(); s != haptic::DeviceStatus::Ok)
     throw std::runtime_error(std::string("device ") + dev_->name() + " cannot be opened: " + haptic::toString(s));
   device_.place(mapping.toDevice(scene.init));
-  last_q_ = scene.init;
   h_.worlds.back().op = std::make_unique<haptic::SimulatedOperator>(scene, mapping, cfg.op);
   h_.worlds.back().checker = std::make_unique<CollisionChecker>(scene);
   if (cfg.wall_reach > 0)
@@ -81,8 +80,8 @@ const char* GuidanceLoop::readUser(std::uint64_t tick, double dt, Vec3& p, Vec3&
 }
 
 // A tick the device read badly: zero force now, one episode counted (the client logs it off this
-// thread), the last good pose kept going out so that the session stays open; then the run ends
-// or the loop waits (DeviceFaultPolicy). Real-time safe.
+// thread), no pose published (the server keeps the last good one; the link's keep-alives hold
+// the session); then the run ends or the loop waits (DeviceFaultPolicy). Real-time safe.
 haptic::TickResult GuidanceLoop::deviceFailing(std::uint64_t tick, const char* problem) noexcept {
   if (!mouse_) dev_->setForce(Vec3::Zero());
   f_.device_force_in_fault_n = std::max(f_.device_force_in_fault_n, device_.motorForce().norm());
@@ -97,7 +96,6 @@ haptic::TickResult GuidanceLoop::deviceFailing(std::uint64_t tick, const char* p
     device_fault_tick_.store(tick, std::memory_order_relaxed);
     device_faults_.fetch_add(1, std::memory_order_release);
   }
-  publishPose(clock_.now(), last_q_, Vec3::Zero());
   if (cfg_.on_device_fault == DeviceFaultPolicy::Exit) {
     f_.device_ended_run = true;
     return haptic::TickResult::Stop;
@@ -177,7 +175,6 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt) n
   // With contact on, the robot the user sees is the proxy, held on the free side of the walls.
   const Vec3 fc = cfg_.contact ? contact_.update(qd, v, dt) : Vec3::Zero();
   const Vec3 q = cfg_.contact ? contact_.proxy() : qd;
-  last_q_ = q;
   if (cfg_.contact) f_.max_penetration_m = std::max(f_.max_penetration_m, contact_.depth());
   // Inside the cached window (the previous tick's state) a static world's guidance stays true.
   const guidance::GuidanceState was = renderer_.lastTick().state;

@@ -81,7 +81,6 @@ class GuidanceLoop {
   haptic::HapticDevice* dev_ = nullptr;                 // what the loop reads and commands
   bool device_failing_ = false;
   double resume_ = 1;  // after a failure (DeviceFaultPolicy::Wait): the force's ramp back in
-  Vec3 last_q_ = Vec3::Zero();
   std::atomic<int> device_faults_{0};
   std::atomic<const char*> device_fault_{"none"};
   std::atomic<std::uint64_t> device_fault_tick_{0};
