@@ -82,6 +82,7 @@ foreach(t test_linktest test_faults test_device_faults)
   target_compile_definitions(${t} PRIVATE ${ARIADNE_TEST_DEFS} ARIADNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
   add_dependencies(${t} ariadne-server ariadne-client ariadne-linktest)
 endforeach()
+add_dependencies(test_device_faults ariadne-devicecheck)
 gtest_discover_tests(test_linktest DISCOVERY_TIMEOUT 60 PROPERTIES LABELS system TIMEOUT 120)
 # The floods of forged datagrams run alone: two at once (UDP's and DDS's are neighbours) saturate
 # both cores, and the legitimate session they assert on sees silences of 0.14 s from CPU alone.

@@ -97,3 +97,55 @@ TEST(DeviceFaults, BadPlansAndPoliciesAreRefusedNamingWhat) {
     EXPECT_NE(c.output().find(k.says), std::string::npos) << c.output();
   }
 }
+
+// ariadne-devicecheck: the capability record, 1 kHz timing with zero force, and the force test
+// only with consent; a failing device is exit 5 naming what failed.
+TEST(DeviceCheck, PrintsTheCapabilitiesAndTimingAndPushesNothingWithoutConsent) {
+  const std::string out = (tempDir() / "devicecheck.json").string();
+  Process p({kBin + "/ariadne-devicecheck", "--device", "sim", "--seconds", "0.3", "--json", out},
+            (tempDir() / "devicecheck.log").string());
+  ASSERT_EQ(p.wait(20), 0) << p.output();
+  const auto j = readJson(out);
+  EXPECT_EQ(j["device"], "sim");
+  EXPECT_EQ(j["capabilities"]["max_force_n"].get<double>(), DeviceCapabilities{}.max_force);
+  EXPECT_EQ(j["capabilities"]["workspace_hi_m"][0].get<double>(), DeviceCapabilities{}.workspace_hi.x());
+  EXPECT_EQ(j["timing"]["ticks"], 300) << j.dump(2);
+  EXPECT_GE(j["timing"]["lateness_p99_us"].get<double>(), 0.0);
+  EXPECT_FALSE(j["force_test"]["run"].get<bool>());
+  EXPECT_TRUE(j["failure"].is_null()) << j.dump(2);
+  EXPECT_NE(p.output().find("force test: not run (--force-test"), std::string::npos) << p.output();
+  EXPECT_NE(p.output().find("device sim: workspace"), std::string::npos) << p.output();
+}
+
+TEST(DeviceCheck, TheForceTestWithConsentMovesTheFreeStylusAlongEachAxis) {
+  const std::string out = (tempDir() / "devicecheck-force.json").string();
+  Process p({kBin + "/ariadne-devicecheck", "--seconds", "0.1", "--force-test", "--json", out},
+            (tempDir() / "devicecheck-force.log").string());
+  ASSERT_EQ(p.wait(20), 0) << p.output();
+  const auto j = readJson(out);
+  const auto& ft = j["force_test"];
+  EXPECT_TRUE(ft["passed"].get<bool>()) << ft.dump(2);
+  EXPECT_LE(ft["peak_n"].get<double>(), 0.5);
+  for (int a = 0; a < 3; ++a) EXPECT_GT(ft["moved_mm"][a].get<double>(), 0.5) << "axis " << a << ": " << ft.dump(2);
+}
+
+TEST(DeviceCheck, AFailingDeviceIsExitFiveNamingTheFaultAndBadOptionsExitTwo) {
+  Process failing({kBin + "/ariadne-devicecheck", "--seconds", "1", "--device-faults", "fault@100", "--json", "-"},
+                  (tempDir() / "devicecheck-fault.log").string());
+  ASSERT_EQ(failing.wait(20), 5) << failing.output();
+  EXPECT_NE(failing.output().find("device fault-injection: fault at tick 99: force zeroed"), std::string::npos)
+      << failing.output();
+  const struct {
+    std::vector<std::string> args;
+    const char* says;
+  } bad[] = {{{"--device", "falcon"}, "unknown device 'falcon' (built in: sim)"},
+             {{"--seconds", "0"}, "--seconds"},
+             {{"--device-faults", "melt@3"}, "item 'melt@3'"}};
+  for (const auto& b : bad) {
+    std::vector<std::string> argv{kBin + "/ariadne-devicecheck"};
+    argv.insert(argv.end(), b.args.begin(), b.args.end());
+    Process p(argv, (tempDir() / "devicecheck-bad.log").string());
+    EXPECT_EQ(p.wait(20), 2) << p.output();
+    EXPECT_NE(p.output().find(b.says), std::string::npos) << p.output();
+  }
+}

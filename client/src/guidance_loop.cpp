@@ -50,20 +50,12 @@ GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const gu
 
 // The user's position and velocity, device frame: the device's, or the page's mouse. The mouse's
 // velocity is the step over the time since the last position (held between them), zero when the
-// mouse rests. The device's reading is judged: a status other than Ok, a non-finite value, or a
-// position a workspace's size outside its workspace is a failing device, named in the return
-// (nullptr: none). Real-time safe.
+// mouse rests. The device's reading is judged (haptic::readingProblem): a failing device is
+// named in the return (nullptr: none). Real-time safe.
 const char* GuidanceLoop::readUser(std::uint64_t tick, double dt, Vec3& p, Vec3& v) noexcept {
   if (!mouse_) {
     const haptic::DeviceStatus ps = dev_->position(p), vs = dev_->velocity(v);
-    if (ps != haptic::DeviceStatus::Ok) return haptic::toString(ps);
-    if (vs != haptic::DeviceStatus::Ok) return haptic::toString(vs);
-    if (!p.allFinite() || !v.allFinite()) return "nan";
-    const DeviceCapabilities& c = dev_->capabilities();
-    const Vec3 span = c.workspace_hi - c.workspace_lo;
-    if ((p.array() < (c.workspace_lo - span).array()).any() || (p.array() > (c.workspace_hi + span).array()).any())
-      return "out-of-range";
-    return nullptr;
+    return haptic::readingProblem(dev_->capabilities(), ps, vs, p, v);
   }
   if (view_->takeMouse(mouse_q_)) {
     const Vec3 np = mapping_.toDevice(mouse_q_);

@@ -16,6 +16,17 @@ const char* toString(DeviceStatus s) noexcept {
   return "?";
 }
 
+const char* readingProblem(const DeviceCapabilities& caps, DeviceStatus position, DeviceStatus velocity, const Vec3& p,
+                           const Vec3& v) noexcept {
+  if (position != DeviceStatus::Ok) return toString(position);
+  if (velocity != DeviceStatus::Ok) return toString(velocity);
+  if (!p.allFinite() || !v.allFinite()) return "nan";
+  const Vec3 span = caps.workspace_hi - caps.workspace_lo;
+  if ((p.array() < (caps.workspace_lo - span).array()).any() || (p.array() > (caps.workspace_hi + span).array()).any())
+    return "out-of-range";
+  return nullptr;
+}
+
 // --- simulated device ---
 
 SimulatedDevice::SimulatedDevice(const SimDeviceParams& p) : p_(p), mass_(p.mass) {

@@ -37,4 +37,10 @@ class HapticDevice {
   virtual DeviceStatus setForce(const Vec3& f) noexcept = 0;
 };
 
+// What is wrong with a reading (nullptr: nothing): a status other than Ok (named as toString
+// names it), a non-finite position or velocity ("nan"), a position further outside the
+// workspace than the workspace is wide ("out-of-range"). Real-time safe.
+const char* readingProblem(const DeviceCapabilities& caps, DeviceStatus position, DeviceStatus velocity, const Vec3& p,
+                           const Vec3& v) noexcept;
+
 }  // namespace ariadne::haptic
