@@ -3,10 +3,10 @@
 // cylinders in any pose, and triangles (a mesh's, in world coordinates). FCL's narrow phase
 // answers the same for the pairs the closed forms of primitive_tests.h do not cover, but
 // allocates on every call; this allocates nothing and never throws, so the 1 kHz loop may ask.
-// Touching counts as overlapping, as in FCL; so does a pair GJK has not separated within its
-// iterations (their distance is then below 1e-9 of their size): a contact proxy stops a
-// nanometre early, never late.
+// Touching counts as overlapping, as in FCL (within 1e-9 of the shapes' size), and so does a
+// pair GJK has not separated within its iterations: a contact proxy may stop early, never late.
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 
 #include "primitive_tests.h"
@@ -137,6 +137,26 @@ inline bool tetrahedron(Eigen::Vector3d* s, int& n, Eigen::Vector3d& d) noexcept
   return true;  // behind all three faces that meet at a: inside
 }
 
+// True unless descent proves the origin outside the difference (a positive lower bound on the
+// distance) within its iterations.
+template <class Support>
+bool nearerThanDescentCanTell(const Support& support, Eigen::Vector3d x) noexcept {
+  const double scale = std::max(x.norm(), 1e-12);
+  for (int it = 0; it < 256; ++it) {
+    const double len = x.norm();
+    if (len <= 1e-9 * scale) return true;  // the origin is in (or on) the difference
+    const Eigen::Vector3d s = support(-x);
+    // s is the difference's point least far along x, so every point y of it has |y| >= y·x/|x| >= this.
+    const double lower = s.dot(x) / len;
+    if (lower > 1e-9 * scale) return false;
+    const Eigen::Vector3d step = s - x;
+    const double gap = -x.dot(step), step2 = step.squaredNorm();
+    if (gap <= 0 || step2 <= 0) return len <= 1e-9 * scale;  // x is the nearest point
+    x += std::min(1.0, gap / step2) * step;
+  }
+  return true;
+}
+
 }  // namespace detail
 
 inline bool overlap(const Convex& a, const Convex& b) noexcept {
@@ -152,6 +172,13 @@ inline bool overlap(const Convex& a, const Convex& b) noexcept {
     if (d.squaredNorm() <= 0) return true;  // the origin on the simplex: touching
     const Eigen::Vector3d w = support(d);
     if (w.dot(d) < 0) return false;  // the difference ends before the origin: separated
+    // No progress along d: the simplex's feature is the difference's nearest to the origin (d is
+    // perpendicular to it), and how far it lies from the origin decides. Without this, a pair a
+    // fraction of a millimetre apart could cycle until the iterations ran out.
+    const double dn = d.norm();
+    const double feature = s[0].dot(d) / dn;  // minus the origin's distance from that feature
+    if (w.dot(d) / dn - feature <= 1e-9 * std::max({w.norm(), s[0].norm(), 1e-12}))
+      return -feature <= 1e-9 * std::max({w.norm(), s[0].norm(), 1e-12});
     s[n++] = w;
     bool inside = false;
     if (n == 2) inside = detail::line(s, n, d);
@@ -159,7 +186,11 @@ inline bool overlap(const Convex& a, const Convex& b) noexcept {
     else inside = detail::tetrahedron(s, n, d);
     if (inside) return true;
   }
-  return true;  // not separated within the iterations: nearer than GJK can tell apart
+  // The boolean simplex can cycle when the pair is a fraction of a millimetre apart: settle it
+  // by descent on the difference instead (Frank–Wolfe with exact line search), whose every step
+  // keeps x in the difference (|x| bounds the distance from above) and whose support point against
+  // x bounds it from below.
+  return detail::nearerThanDescentCanTell(support, s[0]);
 }
 
 }  // namespace ariadne::gjk

@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <cstddef>
 #include <vector>
 
 namespace ariadne {
@@ -15,8 +16,9 @@ class TriangleTree {
   void build(const std::vector<Eigen::Vector3d>& vertices, const std::vector<std::array<int, 3>>& triangles,
              const Eigen::Isometry3d& pose) {
     local_ = vertices;
-    world_.resize(vertices.size());
-    tris_ = triangles;
+    tris_.clear();
+    subdivide(triangles);
+    world_.resize(local_.size());
     nodes_.clear();
     nodes_.reserve(2 * tris_.size() + 1);
     for (size_t k = 0; k < local_.size(); ++k) world_[k] = pose * local_[k];
@@ -64,6 +66,36 @@ class TriangleTree {
     int first = 0, count = 0;
   };
 
+  // Long triangles have boxes that overlap every query near them (hole3d's plate is 48
+  // triangles a metre long): each is cut at its edges' midpoints into four, the same surface,
+  // until its longest edge is at most a sixteenth of the mesh's extent, within a budget of 4096
+  // triangles (or the mesh's own count, if more) in all.
+  void subdivide(const std::vector<std::array<int, 3>>& triangles) {
+    Eigen::AlignedBox3d box;
+    for (const auto& v : local_) box.extend(v);
+    const double target = box.isEmpty() ? 0.0 : box.diagonal().norm() / 16;
+    const std::size_t budget = std::max<std::size_t>(4096, triangles.size());
+    int levels = 0;  // the deepest cut the budget allows for every triangle
+    while (triangles.size() << (2 * (levels + 1)) <= budget && levels < 6) ++levels;
+    for (const auto& t : triangles) cut(t, levels, target);
+  }
+  void cut(const std::array<int, 3>& t, int levels, double target) {
+    const Eigen::Vector3d a = local_[std::size_t(t[0])], b = local_[std::size_t(t[1])], c = local_[std::size_t(t[2])];
+    const double longest = std::max({(b - a).norm(), (c - b).norm(), (a - c).norm()});
+    if (levels == 0 || !(longest > target)) {
+      tris_.push_back(t);
+      return;
+    }
+    const int ab = vertex((a + b) / 2), bc = vertex((b + c) / 2), ca = vertex((c + a) / 2);
+    cut({t[0], ab, ca}, levels - 1, target);
+    cut({ab, t[1], bc}, levels - 1, target);
+    cut({ca, bc, t[2]}, levels - 1, target);
+    cut({ab, bc, ca}, levels - 1, target);
+  }
+  int vertex(const Eigen::Vector3d& p) {
+    local_.push_back(p);
+    return static_cast<int>(local_.size() - 1);
+  }
   Eigen::Vector3d centroid(const std::array<int, 3>& t) const {
     return (local_[t[0]] + local_[t[1]] + local_[t[2]]) / 3;
   }
