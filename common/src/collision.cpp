@@ -82,16 +82,15 @@ struct CollisionChecker::Impl {
     return true;
   }
   void setFocus(const Eigen::AlignedBox3d& b) {
+    focus_valid = false;  // the scan below looks at every obstacle
+    focus_count = 0;
+    forNear(b, 0.0, [&](size_t k, bool) {
+      focus[focus_count++] = static_cast<std::uint32_t>(k);
+      return false;
+    });
     for (int a = 0; a < 3; ++a) {
       focus_box.lo[a] = b.min()[a];
       focus_box.hi[a] = b.max()[a];
-    }
-    focus_count = 0;
-    for (size_t k = 0; k < boxes.size(); ++k) {
-      bool meets = true;
-      for (int a = 0; a < 3 && meets; ++a)
-        meets = boxes[k].lo[a] <= focus_box.hi[a] && focus_box.lo[a] <= boxes[k].hi[a];
-      if (meets) focus[focus_count++] = static_cast<std::uint32_t>(k);
     }
     focus_valid = true;
   }

@@ -112,29 +112,19 @@ inline bool triangle(Eigen::Vector3d* s, int& n, Eigen::Vector3d& d) noexcept {
 inline bool tetrahedron(Eigen::Vector3d* s, int& n, Eigen::Vector3d& d) noexcept {
   const Eigen::Vector3d a = s[3], b = s[2], c = s[1], e = s[0];
   const Eigen::Vector3d ao = -a;
-  const Eigen::Vector3d abc = (b - a).cross(c - a), ace = (c - a).cross(e - a), aeb = (e - a).cross(b - a);
-  if (abc.dot(ao) > 0) {
-    s[0] = c;
-    s[1] = b;
+  // The face a, p, q (normal (p - a) × (q - a), outward), when the origin lies in front of it.
+  const auto face = [&](const Eigen::Vector3d& p, const Eigen::Vector3d& q, bool& inside) {
+    if ((p - a).cross(q - a).dot(ao) <= 0) return false;
+    s[0] = q;
+    s[1] = p;
     s[2] = a;
     n = 3;
-    return triangle(s, n, d);
-  }
-  if (ace.dot(ao) > 0) {
-    s[0] = e;
-    s[1] = c;
-    s[2] = a;
-    n = 3;
-    return triangle(s, n, d);
-  }
-  if (aeb.dot(ao) > 0) {
-    s[0] = b;
-    s[1] = e;
-    s[2] = a;
-    n = 3;
-    return triangle(s, n, d);
-  }
-  return true;  // behind all three faces that meet at a: inside
+    inside = triangle(s, n, d);
+    return true;
+  };
+  bool inside = true;  // behind all three faces that meet at a
+  if (!face(b, c, inside) && !face(c, e, inside)) face(e, b, inside);
+  return inside;
 }
 
 // True unless descent proves the origin outside the difference (a positive lower bound on the
@@ -177,8 +167,8 @@ inline bool overlap(const Convex& a, const Convex& b) noexcept {
     // fraction of a millimetre apart could cycle until the iterations ran out.
     const double dn = d.norm();
     const double feature = s[0].dot(d) / dn;  // minus the origin's distance from that feature
-    if (w.dot(d) / dn - feature <= 1e-9 * std::max({w.norm(), s[0].norm(), 1e-12}))
-      return -feature <= 1e-9 * std::max({w.norm(), s[0].norm(), 1e-12});
+    const double tolerance = 1e-9 * std::max({w.norm(), s[0].norm(), 1e-12});
+    if (w.dot(d) / dn - feature <= tolerance) return -feature <= tolerance;
     s[n++] = w;
     bool inside = false;
     if (n == 2) inside = detail::line(s, n, d);

@@ -47,7 +47,7 @@ void ContactRenderer::prepare(CollisionChecker& checker) const {
   for (double r : ladder_) checker.proximity(checker.scene().init, r);
 }
 
-// The largest ladder radius that FCL certifies free around q, up to the smallest one that covers
+// The largest ladder radius that the checker certifies free around q, up to the smallest one that covers
 // `need`; 0 when not even the smallest is (q is within a quarter skin of a surface, or in
 // collision). That one first (free space: one query), then a bisection below it (a radius is
 // clear whenever a larger one is): four queries at most where a scan down took up to twelve.

@@ -2,12 +2,12 @@
 // Contact with the virtual environment: a proxy (god-object) robot that follows the device but
 // stays on the free side of the obstacles' surfaces, and the spring–damper between proxy and
 // device that the hand feels as the wall. The proxy moves by conservative advancement (a step
-// never longer than a clearance FCL certifies, so no obstacle thinner than a step is jumped: the
-// certificates are collision checks of the robot grown by a ladder of radii, which allocate
-// nothing once prepared) and slides along the surfaces it meets (the motion into each contact
-// normal, found by probing around the proxy, is removed). A
-// passivity observer watches the energy the contact gives the hand and damps what it returns
-// beyond what it took. docs/guidance.md has the energy argument.
+// never longer than a clearance the checker certifies, so no obstacle thinner than a step is
+// jumped: the certificates are collision checks of the robot grown by a ladder of radii, which
+// allocate nothing once prepared) and slides along the surfaces it meets (the motion into each
+// contact normal, found by probing around the proxy, is removed). A passivity observer watches
+// the energy the contact gives the hand and damps what it returns beyond what it took. docs/guidance.md has the energy
+// argument.
 #include <cstdint>
 
 #include "ariadne/common/collision.h"
