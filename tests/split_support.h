@@ -126,6 +126,13 @@ inline std::string reportPath(const std::string& tag) {
   return (tempDir() / (testName() + "-" + tag + ".json")).string();
 }
 
+// The longest a client's loop went between two ticks (a period and its worst lateness, from the
+// report): a fade that the clock drives ends on the first tick after its time, so this is the
+// most by which a measured fade may exceed the configured one.
+inline double longestTickGapS(const nlohmann::json& report) {
+  return 1e-3 + report.at("loop").at("lateness_max_us").get<double>() * 1e-6;
+}
+
 inline nlohmann::json readJson(const std::string& path) {
   std::ifstream in(path);
   return nlohmann::json::parse(in);

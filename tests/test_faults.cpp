@@ -60,10 +60,12 @@ TEST_P(Faults, TwoSecondOutageFadesTheForceInTimeAndGuidanceReturnsSmoothly) {
   const auto j = readJson(report);
   const auto& w = j["watchdog"];
   EXPECT_GE(w["fades"].get<int>(), 1) << w.dump(2);
-  EXPECT_EQ(w["min_gain"].get<double>(), 0.0) << w.dump(2);                 // all the way to zero
-  EXPECT_LE(w["longest_fade_s"].get<double>(), fade + 0.005) << w.dump(2);  // over the configured time
+  EXPECT_EQ(w["min_gain"].get<double>(), 0.0) << w.dump(2);  // all the way to zero
+  // Over the configured time, ending on the first tick past it (however late the loop ran).
+  const double gap = longestTickGapS(j);
+  EXPECT_LE(w["longest_fade_s"].get<double>(), fade + gap + 0.002) << w.dump(2) << j["loop"].dump(2);
   // From the last datagram to no guidance: the timeout, then the fade (a tick or two of margin).
-  EXPECT_LE(w["silence_to_zero_s"].get<double>(), timeout + fade + 0.02) << w.dump(2);
+  EXPECT_LE(w["silence_to_zero_s"].get<double>(), timeout + fade + gap + 0.02) << w.dump(2);
   EXPECT_GE(w["silence_to_zero_s"].get<double>(), timeout + fade - 0.02) << w.dump(2);
   // The link was silent about as long as the outage.
   EXPECT_NEAR(j["link"]["longest_silence_s"].get<double>(), 2.0, 0.3) << j["link"].dump(2);

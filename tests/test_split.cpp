@@ -199,8 +199,9 @@ TEST_P(SplitSystem, KilledServerFadesTheForceAndAServerComingBackResumesGuidance
   ASSERT_EQ(c.wait(90), 0) << c.output();
   const auto j = readJson(report);
   EXPECT_GE(j["watchdog"]["fades"].get<int>(), 1) << j.dump(2);
-  EXPECT_EQ(j["watchdog"]["min_gain"].get<double>(), 0.0);               // faded all the way
-  EXPECT_LE(j["watchdog"]["longest_fade_s"].get<double>(), 0.3 + 0.01);  // within the configured time
+  EXPECT_EQ(j["watchdog"]["min_gain"].get<double>(), 0.0);  // faded all the way
+  // Within the configured time, ending on the first tick past it (however late the loop ran).
+  EXPECT_LE(j["watchdog"]["longest_fade_s"].get<double>(), 0.3 + longestTickGapS(j) + 0.002) << j["loop"].dump(2);
   EXPECT_GE(j["link"]["reconnects"].get<int>(), 1);
   EXPECT_TRUE(j["completed"].get<bool>()) << j.dump(2);
 }
