@@ -144,3 +144,29 @@ foreach(t IN LISTS ARIADNE_LEAVE_OUT)
   endif()
   set_target_properties(${t} PROPERTIES EXCLUDE_FROM_ALL TRUE)
 endforeach()
+
+# The device plug-in ABI: the loader's refusals (a plug-in per way of being wrong, built from one
+# C file), the simulated device through it, the device-clocked loop; and, as processes, the
+# client on plug-ins and a plug-in built from docs/devices.md against the installed header.
+foreach(bad NONE NO_ENTRY ABI SIZE NO_SET_FORCE REFUSES_HOST CAPS PACED)
+  string(TOLOWER ${bad} lower)
+  add_library(ariadne_device_bad_${lower} MODULE plugins/bad_plugin.c)
+  target_include_directories(ariadne_device_bad_${lower} PRIVATE ${PROJECT_SOURCE_DIR}/haptic/include)
+  target_compile_definitions(ariadne_device_bad_${lower} PRIVATE BAD_${bad})
+  set_target_properties(ariadne_device_bad_${lower} PROPERTIES C_VISIBILITY_PRESET hidden
+    LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests/plugins)
+  list(APPEND ariadne_bad_plugins ariadne_device_bad_${lower})
+endforeach()
+ariadne_test(test_device_plugin test_device_plugin.cpp)
+target_link_libraries(test_device_plugin PRIVATE ariadne::haptic)
+target_compile_definitions(test_device_plugin PRIVATE ARIADNE_BAD_PLUGIN_DIR="${CMAKE_BINARY_DIR}/tests/plugins")
+add_dependencies(test_device_plugin ${ariadne_bad_plugins})
+
+add_executable(test_device_plugin_run test_device_plugin_run.cpp)
+target_link_libraries(test_device_plugin_run PRIVATE ariadne::wire GTest::gtest_main nlohmann_json::nlohmann_json
+  ariadne_warnings)
+target_compile_definitions(test_device_plugin_run PRIVATE ${ARIADNE_TEST_DEFS}
+  ARIADNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs" ARIADNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  ARIADNE_BUILD_DIR="${CMAKE_BINARY_DIR}" ARIADNE_C_COMPILER="${CMAKE_C_COMPILER}")
+add_dependencies(test_device_plugin_run ariadne-server ariadne-client)
+gtest_discover_tests(test_device_plugin_run DISCOVERY_TIMEOUT 60 PROPERTIES LABELS faults TIMEOUT 150)

@@ -83,7 +83,7 @@ TEST(DeviceFaults, BadPlansAndPoliciesAreRefusedNamingWhat) {
     std::vector<std::string> args;
     const char* says;
   } cases[] = {
-      {{"--device-faults", "boom@3"}, "item 'boom@3': KIND is fault, disconnect, nan, range or return"},
+      {{"--device-faults", "boom@3"}, "item 'boom@3': KIND is fault, disconnect, nan, range, stall or return"},
       {{"--device-faults", "fault@0"}, "item 'fault@0': TICK must be a whole number >= 1"},
       {{"--device-faults", "fault@x"}, "item 'fault@x': TICK must be a whole number >= 1"},
       {{"--device-faults", "fault@5,nan@3"}, "item 'nan@3': ticks must increase"},
@@ -138,7 +138,7 @@ TEST(DeviceCheck, AFailingDeviceIsExitFiveNamingTheFaultAndBadOptionsExitTwo) {
   const struct {
     std::vector<std::string> args;
     const char* says;
-  } bad[] = {{{"--device", "falcon"}, "unknown device 'falcon' (built in: sim)"},
+  } bad[] = {{{"--device", "falcon"}, "--device falcon: no libariadne_device_falcon.so in "},
              {{"--seconds", "0"}, "--seconds"},
              {{"--device-faults", "melt@3"}, "item 'melt@3'"}};
   for (const auto& b : bad) {

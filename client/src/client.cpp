@@ -6,6 +6,7 @@
 #include <cmath>
 #include <thread>
 
+#include "ariadne/haptic/device_loop.h"
 #include "ariadne/wire/convert.h"
 #include "client_link.h"
 #include "client_view.h"
@@ -19,10 +20,20 @@ namespace ariadne::client {
 DeviceKind deviceKindOf(const std::string& name) {
   if (name == "sim") return DeviceKind::Sim;
   if (name == "mouse") return DeviceKind::Mouse;
-  throw std::invalid_argument("--device: 'sim' or 'mouse' (got '" + name + "')");
+  if (!haptic::isDevicePluginName(name))
+    throw std::invalid_argument("--device: sim, mouse or a device plug-in's name, 1 to 32 of a-z 0-9 _ - (got '" +
+                                name + "')");
+  return DeviceKind::Plugin;
 }
 
-const char* toString(DeviceKind d) noexcept { return d == DeviceKind::Mouse ? "mouse" : "sim"; }
+const char* toString(DeviceKind d) noexcept {
+  switch (d) {
+    case DeviceKind::Sim: return "sim";
+    case DeviceKind::Mouse: return "mouse";
+    case DeviceKind::Plugin: return "plugin";
+  }
+  return "?";
+}
 
 DeviceFaultPolicy deviceFaultPolicyOf(const std::string& name) {
   if (name == "exit") return DeviceFaultPolicy::Exit;
@@ -40,9 +51,15 @@ const ClientConfig& checked(const ClientConfig& c) {
   if (c.transport.kind == wire::TransportKind::Dds && c.transport.scene_name.empty())
     throw std::invalid_argument("--transport dds needs --scene-name");
   if (!c.device_faults.empty()) {
-    if (c.device != DeviceKind::Sim) throw std::invalid_argument("--device-faults needs --device sim");
+    if (c.device == DeviceKind::Mouse) throw std::invalid_argument("--device-faults needs a device, not the mouse");
     (void)haptic::FaultPlan::parse(c.device_faults);  // names the item that is wrong
   }
+  if (c.device == DeviceKind::Plugin && c.device_name.empty() == c.device_plugin.empty())
+    throw std::invalid_argument("a device plug-in by name (--device NAME) or by file (--device-plugin PATH), not both");
+  if (c.device != DeviceKind::Plugin && !c.device_plugin.empty())
+    throw std::invalid_argument("--device-plugin PATH and --device " + std::string(toString(c.device)) + ": give one");
+  if (c.device == DeviceKind::Mouse && !c.device_options.empty())
+    throw std::invalid_argument("--device-options are a device plug-in's; the mouse takes none");
   if (c.device == DeviceKind::Mouse && c.view.empty())
     throw std::invalid_argument("--device mouse needs --view HOST:PORT: the page's mouse drives the user");
   if (!c.view_token.empty() && c.view.empty()) throw std::invalid_argument("--view-token needs --view HOST:PORT");
@@ -52,8 +69,32 @@ const ClientConfig& checked(const ClientConfig& c) {
 }
 }  // namespace
 
-HapticClient::HapticClient(const ClientConfig& cfg) : cfg_(checked(cfg)) {
-  link_ = std::make_unique<ClientLink>(cfg_);
+namespace {
+// The device the loop drives, opened (nullptr: the view's mouse). Setup; throws.
+std::unique_ptr<haptic::PluginDevice> openDevice(const ClientConfig& c) {
+  if (c.device == DeviceKind::Mouse) return nullptr;
+  const std::string path = !c.device_plugin.empty()      ? c.device_plugin
+                           : c.device == DeviceKind::Sim ? haptic::findDevicePlugin("sim")
+                                                         : haptic::findDevicePlugin(c.device_name);
+  auto dev = haptic::PluginDevice::load(path, c.device_options);
+  if (!c.device_faults.empty() && haptic::FaultPlan::parse(c.device_faults).has(haptic::DeviceFault::Stall) &&
+      !dev->pacesLoop())
+    throw std::invalid_argument("--device-faults stall@...: device " + std::string(dev->name()) +
+                                " does not pace the loop (the sim device does with --device-options paced)");
+  if (const haptic::DeviceStatus s = dev->open(); s != haptic::DeviceStatus::Ok)
+    throw haptic::DeviceError("device " + std::string(dev->name()) + " (" + path +
+                              ") cannot be opened: " + haptic::toString(s));
+  spdlog::info("device {}: plug-in {} (device ABI {}){}", dev->name(), path, ARIADNE_DEVICE_ABI_VERSION,
+               dev->pacesLoop() ? ", its servo clock paces the loop" : "");
+  return dev;
+}
+}  // namespace
+
+HapticClient::HapticClient(const ClientConfig& cfg) : cfg_(checked(cfg)), device_(openDevice(cfg_)) {
+  DeviceCapabilities caps = device_ ? device_->capabilities() : DeviceCapabilities{};
+  // The simulated hand's top speed is its operator's: the server sizes the first windows for it.
+  if (device_ && device_->stylus()) caps.max_speed = cfg_.op.max_speed;
+  link_ = std::make_unique<ClientLink>(cfg_, caps);
   if (!cfg_.view.empty()) view_ = std::make_unique<ClientView>(cfg_.view, cfg_.view_token);
 }
 
@@ -71,9 +112,10 @@ nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
   felt.paper_local_paths = cfg_.paper_local_paths;
   const guidance::GuidanceGains gains = guidance::gainsInScene(felt, mapping);
   Handoff handoff;
-  GuidanceLoop loop(cfg_, scene, mapping, gains, handoff, view_.get());
+  GuidanceLoop loop(cfg_, scene, mapping, gains, handoff, view_.get(), device_.get(),
+                    device_ ? device_->stylus() : nullptr);
   if (view_)
-    view_->start(scene, mapping, wire::methodName(cfg_.method), toString(cfg_.device), loop.maxForce(),
+    view_->start(scene, mapping, wire::methodName(cfg_.method), device_ ? device_->name() : "mouse", loop.maxForce(),
                  cfg_.watchdog.timeout_s);
   haptic::MonotonicClock clock;
   haptic::LoopStats stats;
@@ -98,9 +140,21 @@ nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
   });
-  const auto result = haptic::runDeadlineLoop(
-      clock, 1000000, std::uint64_t(cfg_.max_seconds * 1000),
-      [&](std::uint64_t tick, double t, double dt) { return loop.tick(tick, t, dt); }, stats, &stop);
+  // The device's servo clock, when it paces the loop; else the client's timer at the device's rate.
+  const double rate = device_ ? device_->capabilities().rate_hz : 1000.0;
+  const auto period = std::int64_t(std::llround(1e9 / rate));
+  const auto ticks = std::uint64_t(cfg_.max_seconds * rate);
+  const auto result = device_ && device_->pacesLoop()
+                          ? haptic::runDeviceClockedLoop(
+                                loop.device(), period, 5 * period, ticks,
+                                [&](std::uint64_t tick, double t, double dt, bool ticked) {
+                                  return loop.tick(tick, t, dt, ticked ? nullptr : "stalled");
+                                },
+                                stats, &stop)
+                          : haptic::runDeadlineLoop(
+                                clock, period, ticks,
+                                [&](std::uint64_t tick, double t, double dt) { return loop.tick(tick, t, dt); }, stats,
+                                &stop);
   netStop = true;
   net.join();
   deviceLog.join();
@@ -112,6 +166,11 @@ nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
   const LinkFigures nf = link_->figures();
   nlohmann::json j = clientReport({cfg_, scene.name, stats, result, lf, nf, handoff.watchdog, world.built()});
   if (view_) j["view"] = view_->report();
+  if (device_) {
+    j["device"] = device_->name();
+    j["device_plugin"] = device_->path();
+    j["device_paces_loop"] = device_->pacesLoop();
+  }
   return j;
 }
 

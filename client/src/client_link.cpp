@@ -18,20 +18,19 @@ std::int64_t monotonicNs() { return haptic::MonotonicClock{}.now(); }
 }  // namespace
 
 namespace {
-wire::HelloParams helloParams(const ClientConfig& cfg) {
+wire::HelloParams helloParams(const ClientConfig& cfg, const DeviceCapabilities& caps) {
   wire::HelloParams p;
   p.protocol_version = cfg.protocol_version;
   p.method = cfg.method;
-  // The simulated hand's top speed is its operator's: the server sizes the first windows for it.
-  if (cfg.device == DeviceKind::Sim) p.caps.max_speed = cfg.op.max_speed;
+  p.caps = caps;  // the server fits its workspace mapping to the device's
   return p;
 }
 }  // namespace
 
-ClientLink::ClientLink(const ClientConfig& cfg)
+ClientLink::ClientLink(const ClientConfig& cfg, const DeviceCapabilities& caps)
     : cfg_(cfg),
       transport_(netsim::makeClientTransport(cfg.transport, cfg.impairment)),
-      attempt_(helloParams(cfg), cfg.key) {
+      attempt_(helloParams(cfg, caps), cfg.key) {
   link_.setVersion(cfg.protocol_version);
   f_.coder = PoseCoder(cfg.pose_coding);
 }

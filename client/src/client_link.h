@@ -41,7 +41,8 @@ class ClientLink {
  public:
   // Setup: opens the transport (impaired when the configuration says so). Throws as
   // netsim::makeClientTransport does.
-  explicit ClientLink(const ClientConfig& cfg);
+  // caps: the device's, sent in the Hello.
+  ClientLink(const ClientConfig& cfg, const DeviceCapabilities& caps);
 
   // Setup: the handshake (ClientConfig's contract: ClientRefused, std::runtime_error, InputError).
   void connect();

@@ -9,7 +9,8 @@
 namespace ariadne::client {
 
 GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const guidance::WorkspaceMapping& mapping,
-                           const guidance::GuidanceGains& gains, Handoff& handoff, ClientView* view)
+                           const guidance::GuidanceGains& gains, Handoff& handoff, ClientView* view,
+                           haptic::HapticDevice* device, haptic::SimulatedStylus* stylus)
     : cfg_(cfg),
       scene_(scene),
       mapping_(mapping),
@@ -17,15 +18,18 @@ GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const gu
       view_(view),
       mouse_(cfg.device == DeviceKind::Mouse),
       guides_(cfg.method != wire::METHOD_NONE),
-      device_(dp_),
+      device_(device),
+      stylus_(device ? stylus : nullptr),
+      caps_(device ? device->capabilities() : DeviceCapabilities{}),
       mouse_q_(scene.init),
       mouse_p_(mapping.toDevice(scene.init)) {
-  device_.addMass(cfg.op.mass);
-  if (!cfg.device_faults.empty()) faulty_.emplace(device_, haptic::FaultPlan::parse(cfg.device_faults));
-  dev_ = faulty_ ? static_cast<haptic::HapticDevice*>(&*faulty_) : &device_;
-  if (const haptic::DeviceStatus s = dev_->open(); s != haptic::DeviceStatus::Ok)
-    throw std::runtime_error(std::string("device ") + dev_->name() + " cannot be opened: " + haptic::toString(s));
-  device_.place(mapping.toDevice(scene.init));
+  if (!mouse_ && !device_) throw std::invalid_argument("the guidance loop needs a device or the view's mouse");
+  if (device_ && !cfg.device_faults.empty()) faulty_.emplace(*device_, haptic::FaultPlan::parse(cfg.device_faults));
+  dev_ = faulty_ ? static_cast<haptic::HapticDevice*>(&*faulty_) : device_;
+  if (stylus_) {
+    stylus_->addMass(cfg.op.mass);
+    stylus_->place(mapping.toDevice(scene.init), Vec3::Zero());
+  }
   h_.worlds.back().op = std::make_unique<haptic::SimulatedOperator>(scene, mapping, cfg.op);
   h_.worlds.back().checker = std::make_unique<CollisionChecker>(scene);
   if (cfg.wall_reach > 0)
@@ -35,10 +39,10 @@ GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const gu
   op_ = h_.worlds.front().op.get();
   checker_ = h_.worlds.front().checker.get();
   op_->reset(cfg.seed);
-  renderer_.configure(dp_.caps, gains, 0.5, mapping);
+  renderer_.configure(caps_, gains, 0.5, mapping);
   renderer_.setClearance(h_.worlds.front().clearance.empty() ? nullptr : &h_.worlds.front().clearance);
   if (cfg.contact) {
-    contact_.configure(dp_.caps, mapping, checker_->robotRadius(scene.dim), cfg.contact_params);
+    contact_.configure(caps_, mapping, checker_->robotRadius(scene.dim), cfg.contact_params);
     contact_.prepare(*checker_);
     contact_.reset(checker_, scene.init);
   }
@@ -76,7 +80,7 @@ const char* GuidanceLoop::readUser(std::uint64_t tick, double dt, Vec3& p, Vec3&
 // the session); then the run ends or the loop waits (DeviceFaultPolicy). Real-time safe.
 haptic::TickResult GuidanceLoop::deviceFailing(std::uint64_t tick, const char* problem) noexcept {
   if (!mouse_) dev_->setForce(Vec3::Zero());
-  f_.device_force_in_fault_n = std::max(f_.device_force_in_fault_n, device_.motorForce().norm());
+  if (stylus_) f_.device_force_in_fault_n = std::max(f_.device_force_in_fault_n, stylus_->motorForce().norm());
   ++f_.device_fault_ticks;
   if (!device_failing_) {
     device_failing_ = true;
@@ -140,13 +144,14 @@ void GuidanceLoop::publishView(std::uint64_t tick, double t, const Vec3& q, cons
   view_->publish();
 }
 
-haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt) noexcept {
+haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt, const char* clock_problem) noexcept {
   if (h_.bundles.update()) {
     bundle_ = &h_.bundles.front();
     renderer_.replace(guides_ ? bundle_->method : nullptr);
     f_.goal = bundle_->goal;
     ++bundles_taken_;
   }
+  if (clock_problem) return deviceFailing(tick, clock_problem);
   Vec3 p, v;
   if (const char* problem = readUser(tick, dt, p, v)) return deviceFailing(tick, problem);
   if (device_failing_) {  // back: the proxy and the person start again where the hand is, the force ramps in
@@ -179,13 +184,13 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt) n
   Vec3 f = mapping_.forceToDevice(renderer_.render(q, vq, dt, fc / mapping_.force_scale, gain)) - damping * v;
   if (!f.allFinite()) f.setZero();
   const double n = f.norm();
-  if (n > dp_.caps.max_force) f *= dp_.caps.max_force / n;
+  if (n > caps_.max_force) f *= caps_.max_force / n;
   if (resume_ < 1) {  // half a second back to full force after the device failed
     resume_ = std::min(1.0, resume_ + dt / 0.5);
     f *= resume_;
   }
   if (!mouse_) dev_->setForce(f);
-  f_.peak_force_n = std::max(f_.peak_force_n, mouse_ ? f.norm() : device_.motorForce().norm());
+  f_.peak_force_n = std::max(f_.peak_force_n, stylus_ ? stylus_->motorForce().norm() : f.norm());
   if (gain > last_gain_ && gain < 1) f_.max_return_step_n = std::max(f_.max_return_step_n, (f - last_f_).norm());
   last_gain_ = gain;
   last_f_ = f;
@@ -202,8 +207,8 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt) n
   f_.collisions = contacts_.count();
   // The simulated person sets off once guidance is there to follow (a guided session's first
   // window can take a round trip or more to come): before, the hand rests on the stylus.
-  if (!mouse_ && (!guides_ || bundle_))
-    haptic::stepSimulatedHand(device_, *op_, p, v, colliding, dt, mapping_.toDevice(q));
+  if (stylus_ && (!guides_ || bundle_))
+    haptic::stepSimulatedHand(*stylus_, *op_, p, v, colliding, dt, mapping_.toDevice(q));
   if (view_ && (tick % 16 == 0)) publishView(tick, t, q, qd, f, gain);
   if (!f_.completed && guidance::sceneNorm(q - f_.goal, scene_.dim) <= tol_) {
     f_.completed = true;
@@ -215,9 +220,9 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt) n
 
 LoopFigures GuidanceLoop::figures() const {
   LoopFigures f = f_;
-  Vec3 end;
-  device_.position(end);
-  f.end = mapping_.toScene(mouse_ ? mapping_.toDevice(mouse_q_) : end);
+  Vec3 end = mapping_.toDevice(mouse_q_);
+  if (device_) device_->position(end);
+  f.end = mapping_.toScene(end);
   return f;
 }
 

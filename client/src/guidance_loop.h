@@ -13,7 +13,6 @@
 #include "ariadne/haptic/contact.h"
 #include "ariadne/haptic/hand.h"
 #include "ariadne/haptic/loop.h"
-#include "ariadne/haptic/sim_device.h"
 #include "client_view.h"
 #include "handoff.h"
 
@@ -41,18 +40,24 @@ struct LoopFigures {
 
 class GuidanceLoop {
  public:
-  // Setup: the device placed at the scene's start, the first world made and taken, the renderer
-  // and watchdog configured. Throws std::invalid_argument for bad parameters.
+  // Setup: the first world made and taken, the renderer and watchdog configured for the device's
+  // capabilities; a simulated stylus (stylus: the device's simulation hooks, nullptr for a real
+  // device) is placed at the scene's start. device: opened, nullptr with the view's mouse.
+  // Throws std::invalid_argument for bad parameters.
   GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const guidance::WorkspaceMapping& mapping,
-               const guidance::GuidanceGains& gains, Handoff& handoff, ClientView* view);
-  double maxForce() const noexcept { return dp_.caps.max_force; }
+               const guidance::GuidanceGains& gains, Handoff& handoff, ClientView* view, haptic::HapticDevice* device,
+               haptic::SimulatedStylus* stylus);
+  double maxForce() const noexcept { return caps_.max_force; }
+  // What the loop reads and commands (the fault injector, when planned); not with the mouse.
+  haptic::HapticDevice& device() noexcept { return *dev_; }
   // The contact renderer the world thread prepares each new collision world for (nullptr: off).
   const haptic::ContactRenderer* contact() const noexcept { return cfg_.contact ? &contact_ : nullptr; }
 
   // One tick of the 1 kHz loop. Real-time safe: no allocation, no lock, no throw; a non-finite
   // force becomes zero, the force is clamped at the device's limit, the guidance fades with the
-  // watchdog when the link is stale.
-  haptic::TickResult tick(std::uint64_t tick, double t, double dt) noexcept;
+  // watchdog when the link is stale. clock_problem: the device's clock failed this tick
+  // ("stalled"; nullptr: it did not), which is handled as a failing device.
+  haptic::TickResult tick(std::uint64_t tick, double t, double dt, const char* clock_problem = nullptr) noexcept;
   // After the loop.
   LoopFigures figures() const;
   // Any thread: episodes of a failing device so far, and the newest one's problem and tick (for
@@ -74,9 +79,10 @@ class GuidanceLoop {
   const guidance::WorkspaceMapping& mapping_;
   Handoff& h_;
   ClientView* view_;
-  const bool mouse_, guides_;  // guides_: a method that renders (not none)
-  haptic::SimDeviceParams dp_;
-  haptic::SimulatedDevice device_;
+  const bool mouse_, guides_;                           // guides_: a method that renders (not none)
+  haptic::HapticDevice* device_;                        // the device itself (nullptr: the mouse)
+  haptic::SimulatedStylus* stylus_;                     // its simulation hooks (nullptr: a real device)
+  DeviceCapabilities caps_;                             // the device's (the mouse: the defaults)
   std::optional<haptic::FaultInjectingDevice> faulty_;  // with cfg.device_faults, wrapping device_
   haptic::HapticDevice* dev_ = nullptr;                 // what the loop reads and commands
   bool device_failing_ = false;

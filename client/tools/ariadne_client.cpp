@@ -1,11 +1,13 @@
 // ariadne-client (--server HOST:PORT | --transport dds --scene-name NAME [--dds-domain N])
-//                --device sim|mouse [--device-faults PLAN] [--on-device-fault exit|wait]
+//                --device sim|mouse|NAME | --device-plugin PATH [--device-options TEXT]
+//                [--device-faults PLAN] [--on-device-fault exit|wait]
 //                [--view HOST:PORT [--view-token T]] [--method channels] [--key-file K | --insecure]
 //                [--until-goal] [--json report.json] [--seconds S] [--scene S.xml] [--goal-at T:x,y[,z]]
 //                [--pose-coding every|deadband [--deadband-weber K] [--keepalive-ms MS]]
 // The haptic client (docs/protocol.md): the simulated device and operator in the 1 kHz loop,
-// guidance from the server's channel windows. Exit 0 done, 2 bad input or refused, 1 no server,
-// 5 the device failed (--on-device-fault exit).
+// guidance from the server's channel windows. Exit 0 done, 2 bad input or refused (a device
+// plug-in not found or refused included), 1 no server, 5 the device failed (cannot be opened, or
+// failed in the run with --on-device-fault exit).
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
@@ -88,25 +90,49 @@ void addPoseCodingOptions(CLI::App& app, ariadne::client::PoseCodingConfig& c, P
 // The device and what to do when it fails (docs/devices.md); checked by HapticClient.
 struct DeviceOptions {
   std::string device = "sim", on_fault = "exit";
+  CLI::Option* device_given = nullptr;
   void finish(ariadne::client::ClientConfig& c) const {
-    c.device = ariadne::client::deviceKindOf(device);
+    if (!c.device_plugin.empty() && device_given->count() == 0) {
+      c.device = ariadne::client::DeviceKind::Plugin;
+    } else {
+      c.device = ariadne::client::deviceKindOf(device);
+      if (c.device == ariadne::client::DeviceKind::Plugin) c.device_name = device;
+    }
     c.on_device_fault = ariadne::client::deviceFaultPolicyOf(on_fault);
   }
 };
 
 void addDeviceOptions(CLI::App& app, ariadne::client::ClientConfig& c, DeviceOptions& o) {
-  app.add_option("--device", o.device,
-                 "the device: sim (the simulated Omni and operator) or mouse (the view's mouse drives the user; "
-                 "the force is shown, not felt; needs --view)")
-      ->capture_default_str();
+  o.device_given = app.add_option("--device", o.device,
+                                  "the device: sim (the simulated Omni and operator, a plug-in), mouse (the view's "
+                                  "mouse drives the user; the force is shown, not felt; needs --view) or the name of "
+                                  "a device plug-in, libariadne_device_NAME.so on ARIADNE_DEVICE_PATH or in "
+                                  "lib/ariadne/devices (docs/devices.md)")
+                       ->capture_default_str();
+  app.add_option("--device-plugin", c.device_plugin, "a device plug-in's file, instead of --device NAME");
+  app.add_option("--device-options", c.device_options,
+                 "the plug-in's own options (sim: paced, mass=KG; comma-separated)");
   app.add_option("--device-faults", c.device_faults,
-                 "faults the simulated device injects (tests, drills): KIND@TICK[,...] with KIND fault, "
-                 "disconnect, nan, range or return (docs/devices.md)");
+                 "faults the device injects (tests, drills): KIND@TICK[,...] with KIND fault, disconnect, nan, "
+                 "range, stall (a device that paces the loop) or return (docs/devices.md)");
   app.add_option("--on-device-fault", o.on_fault,
                  "when the device fails (the force is zeroed at once): exit (the run ends, exit code 5) or wait "
                  "(zero force until it reads well again, then guidance fades back in)")
       ->capture_default_str();
 }
+// The run's one line and its report; the exit code.
+int finish(const nlohmann::json& report, const std::string& jsonPath) {
+  std::ostream& human = jsonPath == "-" ? std::cerr : std::cout;
+  human << "completed " << report["completed"] << ", collisions " << report["collisions"] << ", time "
+        << report["time_s"] << " s, rtt p50 " << report["link"]["rtt_p50_us"] << " us, channel updates "
+        << report["channel_updates"] << "\n";
+  if (!jsonPath.empty() && !ariadne::writeReport(jsonPath, report.dump(2) + "\n")) {
+    std::cerr << "ariadne-client: cannot write " << jsonPath << "\n";
+    return 2;
+  }
+  return report["device_faults"]["ended_run"].get<bool>() ? 5 : 0;  // 5: the device failed (--on-device-fault exit)
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -204,19 +230,16 @@ int main(int argc, char** argv) {
     client.connect();
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
-    const auto report = client.run(g_stop);
-    std::ostream& human = jsonPath == "-" ? std::cerr : std::cout;
-    human << "completed " << report["completed"] << ", collisions " << report["collisions"] << ", time "
-          << report["time_s"] << " s, rtt p50 " << report["link"]["rtt_p50_us"] << " us, channel updates "
-          << report["channel_updates"] << "\n";
-    if (!jsonPath.empty() && !ariadne::writeReport(jsonPath, report.dump(2) + "\n")) {
-      std::cerr << "ariadne-client: cannot write " << jsonPath << "\n";
-      return 2;
-    }
-    if (report["device_faults"]["ended_run"].get<bool>()) return 5;  // the device failed (--on-device-fault exit)
+    return finish(client.run(g_stop), jsonPath);
   } catch (const ariadne::client::ClientRefused& e) {
     std::cerr << "ariadne-client: " << e.what() << "\n";
     return 2;
+  } catch (const ariadne::haptic::DevicePluginError& e) {
+    std::cerr << "ariadne-client: " << e.what() << "\n";
+    return 2;
+  } catch (const ariadne::haptic::DeviceError& e) {
+    std::cerr << "ariadne-client: " << e.what() << "\n";
+    return 5;
   } catch (const ariadne::InputError& e) {
     std::cerr << e.what() << "\n";
     return 2;

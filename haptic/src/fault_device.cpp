@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <ctime>
 #include <limits>
 #include <stdexcept>
 
@@ -15,6 +16,7 @@ const char* toString(DeviceFault f) noexcept {
     case DeviceFault::Disconnect: return "disconnect";
     case DeviceFault::NaN: return "nan";
     case DeviceFault::OutOfRange: return "out-of-range";
+    case DeviceFault::Stall: return "stall";
   }
   return "?";
 }
@@ -35,8 +37,9 @@ FaultPlan FaultPlan::parse(const std::string& spec) {
     else if (kind == "disconnect") s.fault = DeviceFault::Disconnect;
     else if (kind == "nan") s.fault = DeviceFault::NaN;
     else if (kind == "range") s.fault = DeviceFault::OutOfRange;
+    else if (kind == "stall") s.fault = DeviceFault::Stall;
     else if (kind == "return") s.fault = DeviceFault::None;
-    else throw std::invalid_argument(where + ": KIND is fault, disconnect, nan, range or return");
+    else throw std::invalid_argument(where + ": KIND is fault, disconnect, nan, range, stall or return");
     char* tail = nullptr;
     errno = 0;
     const long long tick = std::strtoll(number.c_str(), &tail, 10);
@@ -58,8 +61,26 @@ DeviceFault FaultPlan::at(std::int64_t tick) const noexcept {
   return f;
 }
 
-DeviceStatus FaultInjectingDevice::position(Vec3& p) const noexcept {
+bool FaultPlan::has(DeviceFault f) const noexcept {
+  for (int k = 0; k < count; ++k)
+    if (steps[std::size_t(k)].fault == f) return true;
+  return false;
+}
+
+DeviceStatus FaultInjectingDevice::waitTick(std::int64_t timeout_ns) noexcept {
+  if (!inner_.pacesLoop()) return DeviceStatus::Ok;
   now_ = plan_.at(++reads_);
+  if (now_ != DeviceFault::Stall) return inner_.waitTick(timeout_ns);
+  timespec wait{};  // the tick that does not come: the whole timeout passes
+  wait.tv_sec = time_t(timeout_ns / 1000000000);
+  wait.tv_nsec = long(timeout_ns % 1000000000);
+  while (nanosleep(&wait, &wait) == -1 && errno == EINTR) {
+  }
+  return DeviceStatus::Stalled;
+}
+
+DeviceStatus FaultInjectingDevice::position(Vec3& p) const noexcept {
+  if (!inner_.pacesLoop()) now_ = plan_.at(++reads_);
   switch (now_) {
     case DeviceFault::Fault: return DeviceStatus::Fault;
     case DeviceFault::Disconnect: return DeviceStatus::Unavailable;
@@ -69,6 +90,7 @@ DeviceStatus FaultInjectingDevice::position(Vec3& p) const noexcept {
       p += Vec3::Constant(1.0);
       return s;
     }
+    case DeviceFault::Stall:
     case DeviceFault::None: break;
   }
   return inner_.position(p);
@@ -80,6 +102,7 @@ DeviceStatus FaultInjectingDevice::velocity(Vec3& v) const noexcept {
     case DeviceFault::Disconnect: return DeviceStatus::Unavailable;
     case DeviceFault::NaN: v = Vec3::Constant(std::numeric_limits<double>::quiet_NaN()); return DeviceStatus::Ok;
     case DeviceFault::OutOfRange:
+    case DeviceFault::Stall:
     case DeviceFault::None: break;
   }
   return inner_.velocity(v);

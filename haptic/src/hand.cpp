@@ -14,7 +14,7 @@ bool ContactEpisodes::update(bool colliding, double dt) noexcept {
   return false;
 }
 
-void stepSimulatedHand(SimulatedDevice& device, SimulatedOperator& person, const Vec3& p, const Vec3& v, bool colliding,
+void stepSimulatedHand(SimulatedStylus& device, SimulatedOperator& person, const Vec3& p, const Vec3& v, bool colliding,
                        double dt, const Vec3& seen) noexcept {
   device.setHandForce(person.handForce(dt, p, v, device.motorForce(), colliding, seen));
   device.step(dt);

@@ -1,5 +1,7 @@
-// ariadne-devicecheck [--device sim] [--device-faults PLAN] [--seconds S] [--force-test] [--json FILE|-]
-// Opens a device, prints its capability record, reads it at 1 kHz on absolute deadlines for S
+// ariadne-devicecheck [--device sim|NAME | --device-plugin PATH] [--device-options TEXT]
+//                     [--device-faults PLAN] [--seconds S] [--force-test] [--json FILE|-]
+// Opens a device plug-in, prints its capability record, reads it at 1 kHz (on its own servo
+// clock when it paces the loop, else on absolute deadlines) for S
 // seconds with zero force (the loop's lateness and how long a reading takes), and, only with the
 // user's consent (--force-test), pushes gently along each axis: 0.5 N at most, ramped up and
 // down over 0.75 s, reporting how far the stylus went. Every reading is judged as the client
@@ -12,24 +14,30 @@
 #include <optional>
 
 #include "ariadne/common/output.h"
+#include "ariadne/haptic/device_loop.h"
 #include "ariadne/haptic/fault_device.h"
-#include "ariadne/haptic/loop.h"
-#include "ariadne/haptic/sim_device.h"
+#include "ariadne/haptic/plugin_device.h"
 
 using namespace ariadne;
 using namespace ariadne::haptic;
 
 namespace {
 
-// The device the check runs against: the built-in ones by name (all simulated, so far).
+// The device the check runs against: a plug-in by name or by file, with the fault injector
+// around it when faults are planned.
 struct Devices {
-  SimulatedDevice sim;
+  std::unique_ptr<PluginDevice> plugin;
   std::optional<FaultInjectingDevice> faulty;
-  SimulatedDevice* simulated() { return &sim; }  // the physics to step each tick, nullptr for a real device
-  HapticDevice* open(const std::string& name, const std::string& faults) {
-    if (name != "sim") throw std::invalid_argument("--device: unknown device '" + name + "' (built in: sim)");
-    if (!faults.empty()) faulty.emplace(sim, FaultPlan::parse(faults));
-    return faulty ? static_cast<HapticDevice*>(&*faulty) : &sim;
+  SimulatedStylus* simulated() { return plugin->stylus(); }  // the physics to step each tick, nullptr for a real device
+  HapticDevice* open(const std::string& name, const std::string& path, const std::string& options,
+                     const std::string& faults) {
+    const FaultPlan plan = faults.empty() ? FaultPlan{} : FaultPlan::parse(faults);
+    plugin = PluginDevice::load(path.empty() ? findDevicePlugin(name) : path, options);
+    if (plan.has(DeviceFault::Stall) && !plugin->pacesLoop())
+      throw std::invalid_argument("--device-faults stall@...: device " + std::string(plugin->name()) +
+                                  " does not pace the loop");
+    if (!faults.empty()) faulty.emplace(*plugin, plan);
+    return faulty ? static_cast<HapticDevice*>(&*faulty) : plugin.get();
   }
 };
 
@@ -46,12 +54,17 @@ nlohmann::json capsJson(const DeviceCapabilities& c) {
           {"max_stiffness_n_per_m", c.max_stiffness},
           {"max_damping_ns_per_m", c.max_damping},
           {"max_force_rate_n_per_s", c.max_force_rate},
-          {"max_speed_m_per_s", c.max_speed}};
+          {"max_speed_m_per_s", c.max_speed},
+          {"rate_hz", c.rate_hz},
+          {"dof_in", c.dof_in},
+          {"dof_out", c.dof_out},
+          {"buttons", c.buttons},
+          {"orientation", c.orientation}};
 }
 
 // One tick against the device: read, judge, command f (zero on a bad reading), step a simulated
 // device. Real-time safe.
-bool tickDevice(HapticDevice& dev, SimulatedDevice* sim, const Vec3& f, std::uint64_t tick, Failure& failed,
+bool tickDevice(HapticDevice& dev, SimulatedStylus* sim, const Vec3& f, std::uint64_t tick, Failure& failed,
                 LatenessHistogram& reads, Vec3* at = nullptr) {
   Vec3 p, v;
   const auto t0 = std::chrono::steady_clock::now();
@@ -68,19 +81,96 @@ bool tickDevice(HapticDevice& dev, SimulatedDevice* sim, const Vec3& f, std::uin
   return true;
 }
 
+// Waits for the next tick: the device's own, or one period on the timer (the force test's pace).
+void nextTick(HapticDevice& dev, MonotonicClock& clock, std::int64_t& deadline) {
+  if (dev.pacesLoop()) {
+    dev.waitTick(5000000);
+    return;
+  }
+  deadline += 1000000;
+  clock.sleepUntil(deadline);
+}
+
+// Zero force for `seconds`, every tick read and judged.
+LoopStats timeDevice(HapticDevice& dev, SimulatedStylus* sim, double seconds, Failure& failed,
+                     LatenessHistogram& reads) {
+  LoopStats stats;
+  const auto ticks = std::uint64_t(seconds * 1000);
+  if (dev.pacesLoop()) {
+    runDeviceClockedLoop(
+        dev, 1000000, 5000000, ticks,
+        [&](std::uint64_t tick, double, double, bool ticked) {
+          if (!ticked) {
+            dev.setForce(Vec3::Zero());
+            failed = {"stalled", tick};
+            return TickResult::Stop;
+          }
+          return tickDevice(dev, sim, Vec3::Zero(), tick, failed, reads) ? TickResult::Continue : TickResult::Stop;
+        },
+        stats);
+    return stats;
+  }
+  MonotonicClock clock;
+  runDeadlineLoop(
+      clock, 1000000, ticks,
+      [&](std::uint64_t tick, double, double) {
+        return tickDevice(dev, sim, Vec3::Zero(), tick, failed, reads) ? TickResult::Continue : TickResult::Stop;
+      },
+      stats);
+  return stats;
+}
+
+// Per axis 0.25 s up to 0.5 N (half the device's limit at most), 0.25 s held, 0.25 s down, only
+// with consent; how far the stylus went along each.
+nlohmann::json forceTest(HapticDevice& dev, SimulatedStylus* sim, bool consent, std::uint64_t tick, Failure& failed,
+                         LatenessHistogram& reads) {
+  nlohmann::json ft{{"run", consent && !failed.problem}};
+  if (consent && !failed.problem) {
+    const double peak = std::min(0.5, 0.5 * dev.capabilities().max_force);
+    nlohmann::json moved = nlohmann::json::array();
+    MonotonicClock clock;
+    std::int64_t deadline = clock.now();
+    for (int a = 0; a < 3 && !failed.problem; ++a) {
+      Vec3 start = Vec3::Zero(), at = Vec3::Zero();
+      tickDevice(dev, sim, Vec3::Zero(), tick++, failed, reads, &start);
+      for (int k = 0; k < 750 && !failed.problem; ++k) {
+        const double s = k < 250 ? k / 250.0 : k < 500 ? 1.0 : (750 - k) / 250.0;
+        nextTick(dev, clock, deadline);
+        tickDevice(dev, sim, Vec3::Unit(a) * (peak * s), tick++, failed, reads, &at);
+      }
+      moved.push_back(1e3 * (at - start)[a]);
+    }
+    dev.setForce(Vec3::Zero());
+    ft["peak_n"] = peak;
+    ft["moved_mm"] = moved;
+    if (!failed.problem)
+      std::printf("force test: %.2f N along x, y, z moved the stylus %.1f, %.1f, %.1f mm\n", peak,
+                  moved[0].get<double>(), moved[1].get<double>(), moved[2].get<double>());
+  } else if (!consent) {
+    std::printf("force test: not run (--force-test, with the stylus held lightly)\n");
+  }
+  ft["passed"] = ft["run"].get<bool>() && !failed.problem;
+  return ft;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"Ariadne device check: capabilities, 1 kHz timing and a gentle force self-test."};
-  std::string device = "sim", faults, jsonPath;
+  std::string device = "sim", plugin, options, faults, jsonPath;
   double seconds = 2;
-  bool forceTest = false;
-  app.add_option("--device", device, "the device to open (built in: sim)")->capture_default_str();
-  app.add_option("--device-faults", faults, "faults the simulated device injects: KIND@TICK[,...] (docs/devices.md)");
+  bool consent = false;
+  auto* named = app.add_option("--device", device,
+                               "the device plug-in to open by name: sim or NAME (libariadne_device_NAME.so "
+                               "on ARIADNE_DEVICE_PATH or in lib/ariadne/devices)")
+                    ->capture_default_str();
+  app.add_option("--device-plugin", plugin, "a device plug-in's file, instead of --device NAME")->excludes(named);
+  app.add_option("--device-options", options, "the plug-in's own options (sim: paced, mass=KG)");
+  app.add_option("--device-faults", faults, "faults the device injects: KIND@TICK[,...] (docs/devices.md)");
   app.add_option("--seconds", seconds, "how long to read the device at 1 kHz")
       ->check(CLI::Range(0.01, 3600.0))
       ->capture_default_str();
-  app.add_flag("--force-test", forceTest,
+  app.add_flag("--force-test", consent,
                "I hold the stylus lightly: push 0.5 N at most along each axis in turn (never without this flag)");
   app.add_option("--json", jsonPath, "write the results as JSON to FILE, or - for standard output");
   try {
@@ -94,8 +184,8 @@ int main(int argc, char** argv) {
   Devices devices;
   HapticDevice* dev = nullptr;
   try {
-    dev = devices.open(device, faults);
-  } catch (const std::invalid_argument& e) {
+    dev = devices.open(device, plugin, options, faults);
+  } catch (const std::exception& e) {  // a bad plan or option, a plug-in not found or refused
     std::cerr << "ariadne-devicecheck: " << e.what() << "\n";
     return 2;
   }
@@ -107,63 +197,34 @@ int main(int argc, char** argv) {
   nlohmann::json j{{"device", dev->name()}, {"capabilities", capsJson(caps)}};
   std::printf(
       "device %s: workspace [%.3f %.3f %.3f] .. [%.3f %.3f %.3f] m, max force %.2f N, stiffness %.0f N/m, "
-      "damping %.1f N·s/m, force rate %.0f N/s\n",
+      "damping %.1f N·s/m, force rate %.0f N/s, %.0f Hz, %d/%d dof in/out, %d buttons, orientation %s\n",
       dev->name(), caps.workspace_lo.x(), caps.workspace_lo.y(), caps.workspace_lo.z(), caps.workspace_hi.x(),
       caps.workspace_hi.y(), caps.workspace_hi.z(), caps.max_force, caps.max_stiffness, caps.max_damping,
-      caps.max_force_rate);
+      caps.max_force_rate, caps.rate_hz, caps.dof_in, caps.dof_out, caps.buttons, caps.orientation ? "yes" : "no");
+  std::printf("plug-in %s (device ABI %u)\n", devices.plugin->path().c_str(), ARIADNE_DEVICE_ABI_VERSION);
+  j["plugin"] = devices.plugin->path();
 
-  // Timing: zero force, reading every tick on absolute deadlines.
+  // Timing: zero force, reading every tick on the device's clock or on absolute deadlines.
   std::printf("%s\n", tryRealtime(80).line.c_str());
   Failure failed;
   LatenessHistogram reads;
-  MonotonicClock clock;
-  LoopStats stats;
-  runDeadlineLoop(
-      clock, 1000000, std::uint64_t(seconds * 1000),
-      [&](std::uint64_t tick, double, double) {
-        return tickDevice(*dev, devices.simulated(), Vec3::Zero(), tick, failed, reads) ? TickResult::Continue
-                                                                                        : TickResult::Stop;
-      },
-      stats);
+  const LoopStats stats = timeDevice(*dev, devices.simulated(), seconds, failed, reads);
   j["timing"] = {{"ticks", stats.ticks},
+                 {"clock", dev->pacesLoop() ? "device" : "timer"},
                  {"overruns", stats.overruns},
                  {"lateness_p50_us", stats.lateness.percentileUs(0.5)},
                  {"lateness_p99_us", stats.lateness.percentileUs(0.99)},
                  {"lateness_max_us", stats.lateness.maxUs()},
                  {"read_p50_us", reads.percentileUs(0.5)},
                  {"read_max_us", reads.maxUs()}};
-  std::printf("timing: %llu ticks, %llu overruns, lateness p50 %.0f / p99 %.0f / max %.0f us, a reading p50 %.0f us\n",
-              static_cast<unsigned long long>(stats.ticks), static_cast<unsigned long long>(stats.overruns),
-              stats.lateness.percentileUs(0.5), stats.lateness.percentileUs(0.99), stats.lateness.maxUs(),
-              reads.percentileUs(0.5));
+  std::printf(
+      "timing (%s clock): %llu ticks, %llu overruns, lateness p50 %.0f / p99 %.0f / max %.0f us, a reading "
+      "p50 %.0f us\n",
+      dev->pacesLoop() ? "the device's" : "the timer's", static_cast<unsigned long long>(stats.ticks),
+      static_cast<unsigned long long>(stats.overruns), stats.lateness.percentileUs(0.5),
+      stats.lateness.percentileUs(0.99), stats.lateness.maxUs(), reads.percentileUs(0.5));
 
-  // The force test: per axis 0.25 s up to 0.5 N, 0.25 s held, 0.25 s down, only with consent.
-  nlohmann::json ft{{"run", forceTest && !failed.problem}};
-  if (forceTest && !failed.problem) {
-    const double peak = std::min(0.5, 0.5 * caps.max_force);
-    nlohmann::json moved = nlohmann::json::array();
-    std::uint64_t tick = stats.ticks;
-    for (int a = 0; a < 3 && !failed.problem; ++a) {
-      Vec3 start = Vec3::Zero(), at = Vec3::Zero();
-      tickDevice(*dev, devices.simulated(), Vec3::Zero(), tick++, failed, reads, &start);
-      for (int k = 0; k < 750 && !failed.problem; ++k) {
-        const double s = k < 250 ? k / 250.0 : k < 500 ? 1.0 : (750 - k) / 250.0;
-        tickDevice(*dev, devices.simulated(), Vec3::Unit(a) * (peak * s), tick++, failed, reads, &at);
-        clock.sleepUntil(clock.now() + 1000000);
-      }
-      moved.push_back(1e3 * (at - start)[a]);
-    }
-    dev->setForce(Vec3::Zero());
-    ft["peak_n"] = peak;
-    ft["moved_mm"] = moved;
-    if (!failed.problem)
-      std::printf("force test: %.2f N along x, y, z moved the stylus %.1f, %.1f, %.1f mm\n", peak,
-                  moved[0].get<double>(), moved[1].get<double>(), moved[2].get<double>());
-  } else if (!forceTest) {
-    std::printf("force test: not run (--force-test, with the stylus held lightly)\n");
-  }
-  ft["passed"] = ft["run"].get<bool>() && !failed.problem;
-  j["force_test"] = ft;
+  j["force_test"] = forceTest(*dev, devices.simulated(), consent, stats.ticks, failed, reads);
   j["failure"] = failed.problem ? nlohmann::json{{"problem", failed.problem}, {"tick", failed.tick}} : nlohmann::json();
   dev->close();
   if (failed.problem)

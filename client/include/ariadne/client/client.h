@@ -19,6 +19,7 @@
 #include "ariadne/client/watchdog.h"
 #include "ariadne/haptic/contact.h"
 #include "ariadne/haptic/operator.h"
+#include "ariadne/haptic/plugin_device.h"
 #include "ariadne/netsim/impair.h"
 #include "ariadne/wire/frame.h"
 #include "ariadne/wire/transport.h"
@@ -30,11 +31,13 @@ struct ClientRefused : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// What moves the user: the simulated device and operator, or the live view's mouse.
-enum class DeviceKind : std::uint8_t { Sim, Mouse };
-// Setup: "sim" or "mouse"; throws std::invalid_argument naming --device for anything else.
+// What moves the user: the simulated device (the "sim" plug-in) and operator, the live view's
+// mouse, or another device plug-in (by name or by file; docs/devices.md).
+enum class DeviceKind : std::uint8_t { Sim, Mouse, Plugin };
+// Setup: "sim", "mouse" or another plug-in's name (Plugin); throws std::invalid_argument naming
+// --device for a name that cannot be a plug-in's.
 DeviceKind deviceKindOf(const std::string& name);
-const char* toString(DeviceKind d) noexcept;
+const char* toString(DeviceKind d) noexcept;  // "sim", "mouse", "plugin"
 
 // What the loop does when the device fails (a status other than Ok, a non-finite or impossible
 // position): the force is zeroed in that tick either way; then the run ends (the tool exits 5)
@@ -81,7 +84,10 @@ struct ClientConfig {
   std::string view;                                         // HOST:PORT of the live view (docs/view.md); "" = none
   std::string view_token;  // what the view's pages must carry; "" = none on loopback, a random one off it
   DeviceKind device = DeviceKind::Sim;
-  // Faults the simulated device injects on schedule (haptic::FaultPlan, e.g. "fault@3000";
+  std::string device_name;     // DeviceKind::Plugin: the plug-in found by name (--device NAME) ...
+  std::string device_plugin;   // ... or its file (--device-plugin PATH)
+  std::string device_options;  // the plug-in's own options (--device-options), "" = none
+  // Faults the device injects on schedule (haptic::FaultPlan, e.g. "fault@3000";
   // tests and drills); "" = none.
   std::string device_faults;
   DeviceFaultPolicy on_device_fault = DeviceFaultPolicy::Exit;
@@ -100,8 +106,10 @@ class ClientView;
 
 class HapticClient {
  public:
-  // Setup: opens the socket (and binds the view's address). Throws std::invalid_argument for a
-  // bad configuration, view::ViewError for a view address that cannot be bound.
+  // Setup: loads and opens the device (its capabilities go in the Hello), opens the socket (and
+  // binds the view's address). Throws std::invalid_argument for a bad configuration,
+  // haptic::DevicePluginError for a plug-in not found or refused, haptic::DeviceError for a
+  // device that cannot be opened, view::ViewError for a view address that cannot be bound.
   explicit HapticClient(const ClientConfig& cfg);
   ~HapticClient();
   HapticClient(const HapticClient&) = delete;
@@ -120,8 +128,9 @@ class HapticClient {
 
  private:
   ClientConfig cfg_;
-  std::unique_ptr<ClientLink> link_;  // the network side
-  std::unique_ptr<ClientView> view_;  // with a view
+  std::unique_ptr<haptic::PluginDevice> device_;  // nullptr with the mouse
+  std::unique_ptr<ClientLink> link_;              // the network side
+  std::unique_ptr<ClientView> view_;              // with a view
 };
 
 }  // namespace ariadne::client

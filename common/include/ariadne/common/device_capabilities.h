@@ -14,6 +14,10 @@ struct DeviceCapabilities {
   double max_damping = 8.0;       // N·s/m
   double max_force_rate = 300.0;  // N/s: limit on how fast the force may change
   double max_speed = 0.5;         // m/s: the fastest a hand is expected to move it (windows are sized for it at first)
+  double rate_hz = 1000.0;        // the servo rate the device is made for
+  int dof_in = 3, dof_out = 3;    // sensed and actuated degrees of freedom
+  int buttons = 2;
+  bool orientation = false;  // the device senses the stylus's orientation
 };
 
 }  // namespace ariadne

@@ -4,6 +4,7 @@
 // none throws, so the 1 kHz loop can call them directly.
 #include <Eigen/Core>
 #include <cstdint>
+#include <stdexcept>
 
 #include "ariadne/guidance/mapping.h"
 
@@ -18,8 +19,15 @@ enum class DeviceStatus : std::uint8_t {
   Unavailable,  // the hardware (or its driver) is not there
   BadValue,     // a non-finite or out-of-range argument was refused
   Fault,        // the device reported an error (amplifier, encoder, ...)
+  Stalled,      // waitTick: the device's servo clock did not tick in time
 };
 const char* toString(DeviceStatus s) noexcept;
+
+// Setup: a device that cannot be opened or fails its checks; what() says which and why.
+class DeviceError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 class HapticDevice {
  public:
@@ -35,6 +43,24 @@ class HapticDevice {
   // Newtons in the device frame. Devices clamp at their own limit; Ariadne's ForceFilter has
   // already clamped and rate-limited before this call.
   virtual DeviceStatus setForce(const Vec3& f) noexcept = 0;
+  // A device that paces its own servo loop (OpenHaptics' scheduler, DHD's) says so, and then
+  // clocks the client's loop: waitTick blocks until its next tick, at most timeout_ns, and says
+  // Stalled when none came. Others keep these defaults and the client's timer clocks the loop.
+  virtual bool pacesLoop() const noexcept { return false; }
+  virtual DeviceStatus waitTick(std::int64_t /*timeout_ns*/) noexcept { return DeviceStatus::Ok; }
+};
+
+// What a simulated hand pushes on: a device whose physics the loop steps (the simulated device,
+// or a plug-in that offers device_plugin.h's simulation hooks). Real-time safe: no allocation,
+// no lock, no throw; non-finite arguments are ignored or read as zero.
+class SimulatedStylus {
+ public:
+  virtual ~SimulatedStylus() = default;
+  virtual void setHandForce(const Vec3& f) noexcept = 0;
+  virtual void addMass(double kg) noexcept = 0;  // the hand's mass rides on the stylus
+  virtual void place(const Vec3& p, const Vec3& v) noexcept = 0;
+  virtual void step(double dt) noexcept = 0;
+  virtual Vec3 motorForce() const noexcept = 0;  // what the motors hold now
 };
 
 // What is wrong with a reading (nullptr: nothing): a status other than Ok (named as toString

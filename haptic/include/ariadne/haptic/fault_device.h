@@ -1,11 +1,14 @@
 #pragma once
 // A device that fails on schedule, for tests and drills: every call goes to the device it wraps
 // until a planned fault is due, from then on the fault is what the loop sees, until a planned
-// return. Its clock is the loop's: each position() read is one tick.
+// return. Its clock is the loop's: each tick is one waitTick() of a device that paces the loop,
+// else one position() read.
 //   "fault@3000"                  the amplifier faults at the 3000th read (DeviceStatus::Fault)
 //   "disconnect@2000,return@4000" unplugged at 2000 (Unavailable), back at 4000
 //   "nan@1500"                    the encoders read NaN (the device says Ok: it lies)
 //   "range@1500"                  positions a metre outside the workspace (Ok, and wrong)
+//   "stall@1500,return@1600"      the servo clock of a device that paces the loop stops: each
+//                                 waitTick() sleeps its whole timeout and says Stalled
 #include <array>
 #include <cstdint>
 #include <string>
@@ -14,8 +17,9 @@
 
 namespace ariadne::haptic {
 
-enum class DeviceFault : std::uint8_t { None, Fault, Disconnect, NaN, OutOfRange };
-const char* toString(DeviceFault f) noexcept;  // "none", "fault", "disconnect", "nan", "out-of-range"
+enum class DeviceFault : std::uint8_t { None, Fault, Disconnect, NaN, OutOfRange, Stall };
+// "none", "fault", "disconnect", "nan", "out-of-range", "stall"
+const char* toString(DeviceFault f) noexcept;
 
 struct FaultPlan {
   struct Step {
@@ -25,11 +29,12 @@ struct FaultPlan {
   static constexpr int kMaxSteps = 8;
   std::array<Step, kMaxSteps> steps{};
   int count = 0;
-  // Setup: "KIND@TICK[,KIND@TICK...]" with KIND fault, disconnect, nan, range or return, ticks
+  // Setup: "KIND@TICK[,KIND@TICK...]" with KIND fault, disconnect, nan, range, stall or return, ticks
   // increasing. Throws std::invalid_argument naming the item that is wrong.
   static FaultPlan parse(const std::string& spec);
   // Real-time safe: what is planned for that read.
   DeviceFault at(std::int64_t tick) const noexcept;
+  bool has(DeviceFault f) const noexcept;
 };
 
 class FaultInjectingDevice final : public HapticDevice {
@@ -46,6 +51,9 @@ class FaultInjectingDevice final : public HapticDevice {
   DeviceStatus buttons(std::uint32_t& mask) const noexcept override;
   // A faulted or unplugged device takes no force: its motors are off (the wrapped one gets zero).
   DeviceStatus setForce(const Vec3& f) noexcept override;
+  bool pacesLoop() const noexcept override { return inner_.pacesLoop(); }
+  // Sleeps (the whole timeout) only in a planned stall, which is what it imitates.
+  DeviceStatus waitTick(std::int64_t timeout_ns) noexcept override;
 
   DeviceFault current() const noexcept { return now_; }
 

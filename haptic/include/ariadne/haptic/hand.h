@@ -29,7 +29,7 @@ class ContactEpisodes {
 // (device frame), the force the motors push with and where the person sees the robot (`seen`,
 // device frame: the stylus itself, or the contact proxy held at a wall), then the device's step
 // over dt. Real-time safe: no allocation, no lock, no throw.
-void stepSimulatedHand(SimulatedDevice& device, SimulatedOperator& person, const Vec3& p, const Vec3& v, bool colliding,
+void stepSimulatedHand(SimulatedStylus& device, SimulatedOperator& person, const Vec3& p, const Vec3& v, bool colliding,
                        double dt, const Vec3& seen) noexcept;
 
 }  // namespace ariadne::haptic

@@ -16,7 +16,7 @@ struct SimDeviceParams {
   double wall_damping = 10;      // N·s/m beyond the workspace box
 };
 
-class SimulatedDevice final : public HapticDevice {
+class SimulatedDevice final : public HapticDevice, public SimulatedStylus {
  public:
   // Setup: throws std::invalid_argument for a non-positive mass or a negative friction.
   explicit SimulatedDevice(const SimDeviceParams& p = {});
@@ -32,14 +32,15 @@ class SimulatedDevice final : public HapticDevice {
   DeviceStatus setForce(const Vec3& f) noexcept override;
 
   // Simulation side. Real-time safe: no allocation, no lock, no throw.
-  void setHandForce(const Vec3& f) noexcept;  // non-finite → zero
-  void addMass(double kg) noexcept;           // the hand's mass rides on the stylus
-  void place(const Vec3& p, const Vec3& v = Vec3::Zero()) noexcept;
+  void setHandForce(const Vec3& f) noexcept override;  // non-finite → zero
+  void addMass(double kg) noexcept override;           // the hand's mass rides on the stylus
+  void place(const Vec3& p, const Vec3& v) noexcept override;
+  void place(const Vec3& p) noexcept { place(p, Vec3::Zero()); }
   void setButtons(std::uint32_t mask) noexcept { buttons_ = mask; }
   // Semi-implicit Euler over dt seconds; Coulomb friction is applied implicitly (it can stop the
   // stylus within a tick but never reverses it), so it is stable at any dt.
-  void step(double dt) noexcept;
-  const Vec3& motorForce() const noexcept { return motor_; }
+  void step(double dt) noexcept override;
+  Vec3 motorForce() const noexcept override { return motor_; }
   double totalMass() const noexcept { return mass_; }
 
  private:

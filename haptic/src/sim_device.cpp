@@ -1,0 +1,81 @@
+#include "ariadne/haptic/sim_device.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace ariadne::haptic {
+
+SimulatedDevice::SimulatedDevice(const SimDeviceParams& p) : p_(p), mass_(p.mass) {
+  if (!(p.mass > 0)) throw std::invalid_argument("simulated device: mass must be > 0");
+  if (!(p.coulomb >= 0) || !(p.viscous >= 0) || !(p.wall_stiffness >= 0) || !(p.wall_damping >= 0))
+    throw std::invalid_argument("simulated device: friction and wall figures must be >= 0");
+  if (!(p.caps.max_force > 0)) throw std::invalid_argument("simulated device: max force must be > 0");
+  pos_ = (p.caps.workspace_lo + p.caps.workspace_hi) / 2;
+}
+
+DeviceStatus SimulatedDevice::open() noexcept {
+  open_ = true;
+  motor_.setZero();
+  return DeviceStatus::Ok;
+}
+DeviceStatus SimulatedDevice::close() noexcept {
+  if (!open_) return DeviceStatus::NotOpen;
+  open_ = false;
+  motor_.setZero();
+  return DeviceStatus::Ok;
+}
+DeviceStatus SimulatedDevice::position(Vec3& p) const noexcept {
+  if (!open_) return DeviceStatus::NotOpen;
+  p = pos_;
+  return DeviceStatus::Ok;
+}
+DeviceStatus SimulatedDevice::velocity(Vec3& v) const noexcept {
+  if (!open_) return DeviceStatus::NotOpen;
+  v = vel_;
+  return DeviceStatus::Ok;
+}
+DeviceStatus SimulatedDevice::buttons(std::uint32_t& mask) const noexcept {
+  if (!open_) return DeviceStatus::NotOpen;
+  mask = buttons_;
+  return DeviceStatus::Ok;
+}
+DeviceStatus SimulatedDevice::setForce(const Vec3& f) noexcept {
+  if (!open_) return DeviceStatus::NotOpen;
+  if (!f.allFinite()) {
+    motor_.setZero();
+    return DeviceStatus::BadValue;
+  }
+  const double n = f.norm();
+  motor_ = n > p_.caps.max_force ? Vec3(f * (p_.caps.max_force / n)) : f;
+  return DeviceStatus::Ok;
+}
+
+void SimulatedDevice::setHandForce(const Vec3& f) noexcept { hand_ = f.allFinite() ? f : Vec3::Zero(); }
+void SimulatedDevice::addMass(double kg) noexcept {
+  if (kg > 0 && std::isfinite(kg)) mass_ += kg;
+}
+void SimulatedDevice::place(const Vec3& p, const Vec3& v) noexcept {
+  if (p.allFinite()) pos_ = p;
+  vel_ = v.allFinite() ? v : Vec3::Zero();
+}
+
+void SimulatedDevice::step(double dt) noexcept {
+  if (!(dt > 0) || !std::isfinite(dt)) return;
+  Vec3 f = hand_ + (open_ ? motor_ : Vec3::Zero()) - p_.viscous * vel_;
+  for (int a = 0; a < 3; ++a) {
+    const double below = p_.caps.workspace_lo[a] - pos_[a], above = pos_[a] - p_.caps.workspace_hi[a];
+    if (below > 0) f[a] += p_.wall_stiffness * below - p_.wall_damping * std::min(0.0, vel_[a]);
+    if (above > 0) f[a] -= p_.wall_stiffness * above + p_.wall_damping * std::max(0.0, vel_[a]);
+  }
+  const Vec3 free = vel_ + (dt / mass_) * f;
+  const double stop = (dt / mass_) * p_.coulomb, speed = free.norm();
+  vel_ = speed <= stop ? Vec3::Zero() : Vec3(free * (1 - stop / speed));
+  pos_ += dt * vel_;
+  if (!pos_.allFinite() || !vel_.allFinite()) {  // cannot happen with finite inputs; stay safe
+    pos_ = (p_.caps.workspace_lo + p_.caps.workspace_hi) / 2;
+    vel_.setZero();
+  }
+}
+
+}  // namespace ariadne::haptic

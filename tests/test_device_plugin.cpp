@@ -1,0 +1,170 @@
+// The device plug-in ABI in-process: the simulated device loaded through it behaves as the
+// simulated device does, every way a library can be wrong is refused with its reason, names are
+// found on the search path, and a device that paces the loop clocks it and is seen to stall.
+#include <gtest/gtest.h>
+#include <stdlib.h>
+
+#include <filesystem>
+
+#include "ariadne/haptic/device_loop.h"
+#include "ariadne/haptic/fault_device.h"
+#include "ariadne/haptic/hand.h"
+#include "ariadne/haptic/plugin_device.h"
+#include "ariadne/haptic/sim_device.h"
+#include "test_support.h"
+
+using namespace ariadne;
+using namespace ariadne::haptic;
+using ariadne::test::tempDir;
+
+namespace {
+
+const std::string kBad = ARIADNE_BAD_PLUGIN_DIR;
+
+std::string badPlugin(const std::string& kind) { return kBad + "/libariadne_device_bad_" + kind + ".so"; }
+
+// What loading `path` says; "" when it loads.
+std::string refusal(const std::string& path, const std::string& options = "") {
+  try {
+    PluginDevice::load(path, options);
+  } catch (const DevicePluginError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(DevicePlugin, TheSimulatedDeviceThroughTheAbiMovesAsTheBuiltInOneDoes) {
+  auto dev = PluginDevice::load(findDevicePlugin("sim"));
+  EXPECT_STREQ(dev->name(), "sim");
+  const SimDeviceParams params;
+  const DeviceCapabilities& c = dev->capabilities();
+  EXPECT_EQ(c.workspace_lo, params.caps.workspace_lo);
+  EXPECT_EQ(c.workspace_hi, params.caps.workspace_hi);
+  EXPECT_EQ(c.max_force, params.caps.max_force);
+  EXPECT_EQ(c.max_stiffness, params.caps.max_stiffness);
+  EXPECT_EQ(c.rate_hz, 1000.0);
+  EXPECT_EQ(c.dof_in, 3);
+  EXPECT_FALSE(dev->pacesLoop());
+  ASSERT_NE(dev->stylus(), nullptr);
+  Vec3 p;
+  EXPECT_EQ(dev->position(p), DeviceStatus::NotOpen);
+  ASSERT_EQ(dev->open(), DeviceStatus::Ok);
+
+  // The same pushes on the plug-in and on a SimulatedDevice: the same path, to the last bit.
+  SimulatedDevice local(params);
+  local.open();
+  SimulatedStylus& a = *dev->stylus();
+  SimulatedStylus& b = local;
+  for (SimulatedStylus* s : {&a, &b}) {
+    s->addMass(0.2);
+    s->place(Vec3(0.01, -0.02, 0), Vec3::Zero());
+  }
+  for (int k = 0; k < 500; ++k) {
+    const Vec3 hand(1.0 * std::sin(k * 0.01), 0.5, -0.2), motor(0.3, -4.0, 0.1);  // -4 N: above the limit
+    EXPECT_EQ(dev->setForce(motor), DeviceStatus::Ok);
+    local.setForce(motor);
+    a.setHandForce(hand);
+    b.setHandForce(hand);
+    a.step(1e-3);
+    b.step(1e-3);
+  }
+  Vec3 pl, v, vl;
+  ASSERT_EQ(dev->position(p), DeviceStatus::Ok);
+  ASSERT_EQ(dev->velocity(v), DeviceStatus::Ok);
+  local.position(pl);
+  local.velocity(vl);
+  EXPECT_EQ(p, pl);
+  EXPECT_EQ(v, vl);
+  EXPECT_NEAR(a.motorForce().norm(), params.caps.max_force, 1e-12);  // clamped by the device
+  // A non-finite force never reaches the plug-in: its motors go to zero.
+  EXPECT_EQ(dev->setForce(Vec3(std::nan(""), 0, 0)), DeviceStatus::BadValue);
+  EXPECT_EQ(a.motorForce(), Vec3::Zero());
+  EXPECT_EQ(dev->close(), DeviceStatus::Ok);
+}
+
+TEST(DevicePlugin, EveryWayALibraryIsWrongIsRefusedWithItsReason) {
+  const std::string text = ariadne::test::writeFile("not-a-library.so", "this is text\n");
+  const struct {
+    std::string path, options, says;
+  } cases[] = {
+      {(tempDir() / "absent.so").string(), "", "absent.so: no such file"},
+      {text, "", "not-a-library.so: cannot be loaded: "},
+      {badPlugin("no_entry"), "", "has no ariadne_device_plugin symbol: not an Ariadne device plug-in"},
+      {badPlugin("abi"), "", "it was built for device ABI version 99; this host speaks version 1"},
+      {badPlugin("size"), "", "its function table is 16 bytes, ABI version 1's is "},
+      {badPlugin("no_set_force"), "", "its table has no set_force function"},
+      {badPlugin("refuses_host"), "", "its entry refused this host (device ABI version 1)"},
+      {badPlugin("none"), "", "refused to start: no device on USB (is it plugged in and powered?)"},
+      {badPlugin("caps"), "", "capabilities: workspace_lo[1] must be finite and below workspace_hi[1]"},
+      {badPlugin("paced"), "", "capabilities: paces_loop is 1 but its table has no wait_tick function"},
+      {findDevicePlugin("sim"), "paced,mass=-1", "option 'mass=-1': mass must be a number of kg in (0, 10)"},
+      {findDevicePlugin("sim"), "turbo", "unknown option 'turbo' (sim knows: paced, mass=KG)"},
+  };
+  for (const auto& k : cases) {
+    const std::string said = refusal(k.path, k.options);
+    EXPECT_NE(said.find(k.says), std::string::npos) << k.path << " [" << k.options << "]: " << said;
+    EXPECT_EQ(said.rfind("device plug-in " + k.path + ": ", 0), 0u) << said;  // names the library first
+  }
+}
+
+TEST(DevicePlugin, NamesAreFoundOnTheSearchPathAndOthersRefusedNamingWhereItLooked) {
+  const auto dir = tempDir() / "devices";
+  std::filesystem::create_directories(dir);
+  std::filesystem::copy_file(findDevicePlugin("sim"), dir / "libariadne_device_copy.so",
+                             std::filesystem::copy_options::overwrite_existing);
+  ASSERT_EQ(setenv("ARIADNE_DEVICE_PATH", ("/nonexistent:" + dir.string()).c_str(), 1), 0);
+  EXPECT_EQ(findDevicePlugin("copy"), (dir / "libariadne_device_copy.so").string());
+  EXPECT_STREQ(PluginDevice::load(findDevicePlugin("copy"))->name(), "sim");
+  std::string said;
+  try {
+    findDevicePlugin("falcon");
+  } catch (const DevicePluginError& e) {
+    said = e.what();
+  }
+  EXPECT_NE(said.find("no libariadne_device_falcon.so in /nonexistent, " + dir.string() + ", "), std::string::npos)
+      << said;
+  for (const char* bad : {"../sim", "", "Sim", "a/b", "x y"}) {
+    said.clear();
+    try {
+      findDevicePlugin(bad);
+    } catch (const DevicePluginError& e) {
+      said = e.what();
+    }
+    EXPECT_NE(said.find("a device name is 1 to 32 of a-z 0-9 _ -"), std::string::npos) << bad << ": " << said;
+  }
+  unsetenv("ARIADNE_DEVICE_PATH");
+}
+
+TEST(DeviceClockedLoop, APacedDeviceClocksEveryTickAndAStallIsSeenOnEachTickItLasts) {
+  auto dev = PluginDevice::load(findDevicePlugin("sim"), "paced");
+  ASSERT_TRUE(dev->pacesLoop());
+  ASSERT_EQ(dev->open(), DeviceStatus::Ok);
+  FaultInjectingDevice faulty(*dev, FaultPlan::parse("stall@40,return@45"));
+  ASSERT_TRUE(faulty.pacesLoop());
+  LoopStats stats;
+  std::vector<std::uint64_t> stalled;
+  stalled.reserve(16);
+  int reads = 0;
+  const LoopResult r = runDeviceClockedLoop(
+      faulty, 1000000, 2000000, 100,
+      [&](std::uint64_t tick, double, double dt, bool ticked) {
+        EXPECT_EQ(dt, 1e-3);
+        if (!ticked) {
+          stalled.push_back(tick);
+          return TickResult::Continue;
+        }
+        Vec3 p;
+        reads += faulty.position(p) == DeviceStatus::Ok;
+        return TickResult::Continue;
+      },
+      stats);
+  EXPECT_EQ(r, LoopResult::TickLimit);
+  EXPECT_EQ(stats.ticks, 100u);
+  // Ticks 40 to 44 of the device's clock (the loop's 39 to 43) stalled; every other tick read well.
+  EXPECT_EQ(stalled, (std::vector<std::uint64_t>{39, 40, 41, 42, 43}));
+  EXPECT_EQ(reads, 95);
+  // A stall of 2 ms on a 1 ms clock is an interval that skipped at least one period.
+  EXPECT_GE(stats.overruns, 5u);
+}
