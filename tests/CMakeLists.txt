@@ -135,16 +135,6 @@ foreach(transport udp dds)
                        ENVIRONMENT BUILD_DIR=${CMAKE_BINARY_DIR})
 endforeach()
 
-# Targets a build leaves out of `all` (scripts/sanitize.sh names those whose tests its runs do not
-# take): each unbuilt test binary shows in ctest as <name>_NOT_BUILT, which the script excludes.
-set(ARIADNE_LEAVE_OUT "" CACHE STRING "Targets (test binaries, tools) not built by 'all'")
-foreach(t IN LISTS ARIADNE_LEAVE_OUT)
-  if(NOT TARGET ${t})
-    message(FATAL_ERROR "ARIADNE_LEAVE_OUT: there is no target '${t}'")
-  endif()
-  set_target_properties(${t} PROPERTIES EXCLUDE_FROM_ALL TRUE)
-endforeach()
-
 # The device plug-in ABI: the loader's refusals (a plug-in per way of being wrong, built from one
 # C file), the simulated device through it, the device-clocked loop; and, as processes, the
 # client on plug-ins and a plug-in built from docs/devices.md against the installed header.
@@ -170,3 +160,13 @@ target_compile_definitions(test_device_plugin_run PRIVATE ${ARIADNE_TEST_DEFS}
   ARIADNE_BUILD_DIR="${CMAKE_BINARY_DIR}" ARIADNE_C_COMPILER="${CMAKE_C_COMPILER}")
 add_dependencies(test_device_plugin_run ariadne-server ariadne-client)
 gtest_discover_tests(test_device_plugin_run DISCOVERY_TIMEOUT 60 PROPERTIES LABELS faults TIMEOUT 150)
+
+# Targets a build leaves out of `all` (scripts/sanitize.sh names those whose tests its runs do not
+# take): each unbuilt test binary shows in ctest as <name>_NOT_BUILT, which the script excludes.
+set(ARIADNE_LEAVE_OUT "" CACHE STRING "Targets (test binaries, tools) not built by 'all'")
+foreach(t IN LISTS ARIADNE_LEAVE_OUT)
+  if(NOT TARGET ${t})
+    message(FATAL_ERROR "ARIADNE_LEAVE_OUT: there is no target '${t}'")
+  endif()
+  set_target_properties(${t} PROPERTIES EXCLUDE_FROM_ALL TRUE)
+endforeach()

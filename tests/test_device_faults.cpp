@@ -23,11 +23,15 @@ TEST(DeviceFaults, EachFailureZeroesTheForceAtOnceIsLoggedOnceAndEndsTheRunWithE
   const struct {
     const char* plan;
     const char* seen;  // what the report and the log call it
-  } cases[] = {
-      {"fault@1500", "fault"}, {"disconnect@1500", "unavailable"}, {"nan@1500", "nan"}, {"range@1500", "out-of-range"}};
+  } cases[] = {{"fault@1500", "fault"},
+               {"disconnect@1500", "unavailable"},
+               {"nan@1500", "nan"},
+               {"range@1500", "out-of-range"},
+               {"motor@1500", "fault"}};  // motor: the reads are fine, the force is refused
   for (const auto& k : cases) {
     SCOPED_TRACE(k.plan);
-    const std::string tag = std::string("device-exit-") + k.seen, report = reportPath(tag);
+    const std::string tag = "device-exit-" + std::string(k.plan).substr(0, std::string(k.plan).find('@')),
+                      report = reportPath(tag);
     auto c = client(s, tag, {"--seconds", "20", "--device-faults", k.plan, "--json", report});
     ASSERT_EQ(c.wait(40), 5) << c.output();
     const auto j = readJson(report);
@@ -47,7 +51,7 @@ TEST(DeviceFaults, EachFailureZeroesTheForceAtOnceIsLoggedOnceAndEndsTheRunWithE
   s.proc->signal(SIGTERM);
   ASSERT_EQ(s.proc->wait(10), 0) << s.proc->output();
   const std::string line = s.proc->waitFor("stopped:", 1);
-  EXPECT_NE(line.find("sessions 4"), std::string::npos) << line;
+  EXPECT_NE(line.find("sessions 5"), std::string::npos) << line;
 }
 
 TEST(DeviceFaults, ADeviceThatReturnsIsWaitedForAndGuidanceResumesToTheGoal) {
@@ -83,7 +87,7 @@ TEST(DeviceFaults, BadPlansAndPoliciesAreRefusedNamingWhat) {
     std::vector<std::string> args;
     const char* says;
   } cases[] = {
-      {{"--device-faults", "boom@3"}, "item 'boom@3': KIND is fault, disconnect, nan, range, stall or return"},
+      {{"--device-faults", "boom@3"}, "item 'boom@3': KIND is fault, disconnect, nan, range, stall, motor or return"},
       {{"--device-faults", "fault@0"}, "item 'fault@0': TICK must be a whole number >= 1"},
       {{"--device-faults", "fault@x"}, "item 'fault@x': TICK must be a whole number >= 1"},
       {{"--device-faults", "fault@5,nan@3"}, "item 'nan@3': ticks must increase"},

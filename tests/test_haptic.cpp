@@ -238,10 +238,10 @@ TEST(SimDevice, WorkspaceWallsPushBackInside) {
 TEST(FaultDevice, FailsAsPlannedAtTheReadsNamedAndReturns) {
   SimulatedDevice sim;
   ASSERT_EQ(sim.open(), DeviceStatus::Ok);
-  FaultInjectingDevice d(sim, FaultPlan::parse("fault@3,return@5,nan@6,range@7,disconnect@8"));
+  FaultInjectingDevice d(sim, FaultPlan::parse("fault@3,return@5,nan@6,range@7,motor@8,disconnect@9"));
   Vec3 p, v;
   const Vec3 at = (DeviceCapabilities{}.workspace_lo + DeviceCapabilities{}.workspace_hi) / 2;
-  for (int read = 1; read <= 9; ++read) {
+  for (int read = 1; read <= 10; ++read) {
     SCOPED_TRACE(read);
     const DeviceStatus ps = d.position(p), vs = d.velocity(v);
     const DeviceStatus fs = d.setForce(Vec3(1, 0, 0));
@@ -262,6 +262,12 @@ TEST(FaultDevice, FailsAsPlannedAtTheReadsNamedAndReturns) {
     } else if (read == 7) {
       EXPECT_EQ(ps, DeviceStatus::Ok);
       EXPECT_TRUE(p.isApprox(at + Vec3::Constant(1.0)));
+    } else if (read == 8) {  // the encoders read well, the amplifier refuses
+      EXPECT_EQ(ps, DeviceStatus::Ok);
+      EXPECT_EQ(vs, DeviceStatus::Ok);
+      EXPECT_TRUE(p.isApprox(at));
+      EXPECT_EQ(fs, DeviceStatus::Fault);
+      EXPECT_EQ(sim.motorForce().norm(), 0.0);
     } else {
       EXPECT_EQ(ps, DeviceStatus::Unavailable);
       EXPECT_EQ(vs, DeviceStatus::Unavailable);

@@ -154,8 +154,9 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt, c
   if (clock_problem) return deviceFailing(tick, clock_problem);
   Vec3 p, v;
   if (const char* problem = readUser(tick, dt, p, v)) return deviceFailing(tick, problem);
-  if (device_failing_) {  // back: the proxy and the person start again where the hand is, the force ramps in
-    device_failing_ = false;
+  // Back (the episode ends once the force is taken too): the proxy and the person start again
+  // where the hand is, the force ramps in.
+  if (device_failing_) {
     resume_ = 0;
     if (cfg_.contact) contact_.reset(checker_, mapping_.toScene(p));
     op_->resume(p, cfg_.seed + bundles_taken_);
@@ -189,7 +190,11 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt, c
     resume_ = std::min(1.0, resume_ + dt / 0.5);
     f *= resume_;
   }
-  if (!mouse_) dev_->setForce(f);
+  // A device that refuses the force (an amplifier fault its encoders do not show) is failing too.
+  if (!mouse_)
+    if (const haptic::DeviceStatus s = dev_->setForce(f); s != haptic::DeviceStatus::Ok)
+      return deviceFailing(tick, haptic::toString(s));
+  device_failing_ = false;
   f_.peak_force_n = std::max(f_.peak_force_n, stylus_ ? stylus_->motorForce().norm() : f.norm());
   if (gain > last_gain_ && gain < 1) f_.max_return_step_n = std::max(f_.max_return_step_n, (f - last_f_).norm());
   last_gain_ = gain;

@@ -114,7 +114,7 @@ void addDeviceOptions(CLI::App& app, ariadne::client::ClientConfig& c, DeviceOpt
                  "the plug-in's own options (sim: paced, mass=KG; comma-separated)");
   app.add_option("--device-faults", c.device_faults,
                  "faults the device injects (tests, drills): KIND@TICK[,...] with KIND fault, disconnect, nan, "
-                 "range, stall (a device that paces the loop) or return (docs/devices.md)");
+                 "range, motor (the force refused), stall (a device that paces the loop) or return (docs/devices.md)");
   app.add_option("--on-device-fault", o.on_fault,
                  "when the device fails (the force is zeroed at once): exit (the run ends, exit code 5) or wait "
                  "(zero force until it reads well again, then guidance fades back in)")

@@ -17,6 +17,7 @@ const char* toString(DeviceFault f) noexcept {
     case DeviceFault::NaN: return "nan";
     case DeviceFault::OutOfRange: return "out-of-range";
     case DeviceFault::Stall: return "stall";
+    case DeviceFault::Motor: return "motor";
   }
   return "?";
 }
@@ -38,8 +39,9 @@ FaultPlan FaultPlan::parse(const std::string& spec) {
     else if (kind == "nan") s.fault = DeviceFault::NaN;
     else if (kind == "range") s.fault = DeviceFault::OutOfRange;
     else if (kind == "stall") s.fault = DeviceFault::Stall;
+    else if (kind == "motor") s.fault = DeviceFault::Motor;
     else if (kind == "return") s.fault = DeviceFault::None;
-    else throw std::invalid_argument(where + ": KIND is fault, disconnect, nan, range, stall or return");
+    else throw std::invalid_argument(where + ": KIND is fault, disconnect, nan, range, stall, motor or return");
     char* tail = nullptr;
     errno = 0;
     const long long tick = std::strtoll(number.c_str(), &tail, 10);
@@ -91,6 +93,7 @@ DeviceStatus FaultInjectingDevice::position(Vec3& p) const noexcept {
       return s;
     }
     case DeviceFault::Stall:
+    case DeviceFault::Motor:
     case DeviceFault::None: break;
   }
   return inner_.position(p);
@@ -103,6 +106,7 @@ DeviceStatus FaultInjectingDevice::velocity(Vec3& v) const noexcept {
     case DeviceFault::NaN: v = Vec3::Constant(std::numeric_limits<double>::quiet_NaN()); return DeviceStatus::Ok;
     case DeviceFault::OutOfRange:
     case DeviceFault::Stall:
+    case DeviceFault::Motor:
     case DeviceFault::None: break;
   }
   return inner_.velocity(v);
@@ -115,9 +119,9 @@ DeviceStatus FaultInjectingDevice::buttons(std::uint32_t& mask) const noexcept {
 }
 
 DeviceStatus FaultInjectingDevice::setForce(const Vec3& f) noexcept {
-  if (now_ == DeviceFault::Fault || now_ == DeviceFault::Disconnect) {
+  if (now_ == DeviceFault::Fault || now_ == DeviceFault::Disconnect || now_ == DeviceFault::Motor) {
     inner_.setForce(Vec3::Zero());
-    return now_ == DeviceFault::Fault ? DeviceStatus::Fault : DeviceStatus::Unavailable;
+    return now_ == DeviceFault::Disconnect ? DeviceStatus::Unavailable : DeviceStatus::Fault;
   }
   return inner_.setForce(f);
 }

@@ -7,6 +7,8 @@
 //   "disconnect@2000,return@4000" unplugged at 2000 (Unavailable), back at 4000
 //   "nan@1500"                    the encoders read NaN (the device says Ok: it lies)
 //   "range@1500"                  positions a metre outside the workspace (Ok, and wrong)
+//   "motor@1500"                  the amplifier faults with the encoders still reading well:
+//                                 only setForce() says Fault
 //   "stall@1500,return@1600"      the servo clock of a device that paces the loop stops: each
 //                                 waitTick() sleeps its whole timeout and says Stalled
 #include <array>
@@ -17,8 +19,8 @@
 
 namespace ariadne::haptic {
 
-enum class DeviceFault : std::uint8_t { None, Fault, Disconnect, NaN, OutOfRange, Stall };
-// "none", "fault", "disconnect", "nan", "out-of-range", "stall"
+enum class DeviceFault : std::uint8_t { None, Fault, Disconnect, NaN, OutOfRange, Stall, Motor };
+// "none", "fault", "disconnect", "nan", "out-of-range", "stall", "motor"
 const char* toString(DeviceFault f) noexcept;
 
 struct FaultPlan {
@@ -29,7 +31,7 @@ struct FaultPlan {
   static constexpr int kMaxSteps = 8;
   std::array<Step, kMaxSteps> steps{};
   int count = 0;
-  // Setup: "KIND@TICK[,KIND@TICK...]" with KIND fault, disconnect, nan, range, stall or return, ticks
+  // Setup: "KIND@TICK[,KIND@TICK...]" with KIND fault, disconnect, nan, range, stall, motor or return, ticks
   // increasing. Throws std::invalid_argument naming the item that is wrong.
   static FaultPlan parse(const std::string& spec);
   // Real-time safe: what is planned for that read.
