@@ -465,3 +465,59 @@ TEST(Renderer, SwitchingMethodsRampsInsteadOfStepping) {
   tooStiff.k_c = 1e6;
   EXPECT_THROW(r.configure(caps, tooStiff, 0.1), std::invalid_argument);
 }
+
+TEST_F(ChannelFsm, APortalPathStartsAtTheUserAndUsesTheFaceUpToSidesThatBorderOnlyFreeCells) {
+  // Cells (2,0) → (3,0): their face x = 0.3, y in [0, 0.1]. Above it (2,1) and (3,1) are wholly
+  // free; below it is the model's edge. Aimed from high in (2,0) to high beyond, the crossing may
+  // rise above the face's middle half (y 0.075) towards the free side, never towards the edge.
+  const Vec3 start(0.22, 0.098, 0);
+  Cell beyond = m.cells[3];
+  beyond.centre = Vec3(0.45, 0.095, 0);  // a cell past the model's bounds: the path aims high
+  const LocalPath without = portalPath(nullptr, m.cells[2], m.cells[3], &beyond, 2, nullptr, {&start, nullptr, -1});
+  const LocalPath with = portalPath(nullptr, m.cells[2], m.cells[3], &beyond, 2, nullptr, {&start, &m, 2});
+  for (const LocalPath* p : {&without, &with}) {
+    ASSERT_GE(p->count, 2);
+    EXPECT_EQ(p->points[0], start);  // from where the user is
+  }
+  const auto crossing = [](const LocalPath& p) {
+    for (int k = 0; k + 1 < p.count; ++k) {
+      const Vec3 &a = p.points[std::size_t(k)], &b = p.points[std::size_t(k) + 1];
+      if ((a.x() - 0.3) * (b.x() - 0.3) <= 0 && a.x() != b.x())
+        return a.y() + (0.3 - a.x()) / (b.x() - a.x()) * (b.y() - a.y());
+    }
+    return -1.0;
+  };
+  EXPECT_LE(crossing(without), 0.075 + 1e-9);  // no model: the middle half
+  EXPECT_GT(crossing(with), 0.09);             // the free side: up to its edge
+  // Beside the obstacle cell (1,1) the face of (0,0) and (1,0) keeps its margin on that side.
+  const Vec3 low(0.02, 0.098, 0);
+  const LocalPath nearWall = portalPath(nullptr, m.cells[0], m.cells[1], &m.cells[2], 2, nullptr, {&low, &m, 0});
+  for (int k = 0; k + 1 < nearWall.count; ++k) {
+    const Vec3 &a = nearWall.points[std::size_t(k)], &b = nearWall.points[std::size_t(k) + 1];
+    if ((a.x() - 0.1) * (b.x() - 0.1) <= 0 && a.x() != b.x()) {
+      EXPECT_LE(a.y() + (0.1 - a.x()) / (b.x() - a.x()) * (b.y() - a.y()), 0.075 + 1e-9);
+    }
+  }
+}
+
+TEST_F(ChannelFsm, OnPortalPathsAWhollyFreeCellLetsTheHandStrayAQuarterWidthBeforeFcPulls) {
+  GuidanceGains portal = g;
+  portal.paper_local_paths = false;
+  ChannelGuidance f;
+  f.install(&m, portal);
+  // Cell 0 (0.1 wide, wholly free): its path runs along y = 0.05 towards cell 1.
+  auto t = f.tick(Vec3(0.05, 0.05, 0), Vec3::Zero());
+  ASSERT_EQ(t.state, GuidanceState::Tracking);
+  t = f.tick(Vec3(0.06, 0.07, 0), Vec3::Zero());  // 0.02 off the path: inside the band of 0.025
+  EXPECT_NEAR(t.force.y(), 0.0, 1e-9) << t.force.transpose();
+  t = f.tick(Vec3(0.07, 0.09, 0), Vec3::Zero());  // 0.04 off: pulled back by k_c·(0.04 - 0.025)
+  EXPECT_LT(t.force.y(), 0.0);
+  EXPECT_NEAR(t.force.y(), -portal.k_c * (0.04 - 0.025), 0.02 * portal.k_c * 0.015) << t.force.transpose();
+  // A cell that holds a wall is followed exactly: eq. 23's pull from the first millimetre.
+  m.cells[0].transparency = 0.9;
+  ChannelGuidance tight;
+  tight.install(&m, portal);
+  tight.tick(Vec3(0.05, 0.05, 0), Vec3::Zero());
+  t = tight.tick(Vec3(0.06, 0.07, 0), Vec3::Zero());
+  EXPECT_LT(t.force.y(), -0.5 * portal.k_c * 0.02) << t.force.transpose();
+}

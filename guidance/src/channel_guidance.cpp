@@ -31,7 +31,7 @@ void ChannelGuidance::reset() noexcept {
   path_ = LocalPath{};
 }
 
-void ChannelGuidance::enter(std::int32_t cell, bool fromPrevious) noexcept {
+void ChannelGuidance::enter(std::int32_t cell, bool fromPrevious, const Vec3& q) noexcept {
   const CellModel& m = *model_;
   const LocalSegment previous = seg_;
   const bool join = fromPrevious && cur_ >= 0 && next_ == cell;
@@ -49,8 +49,11 @@ void ChannelGuidance::enter(std::int32_t cell, bool fromPrevious) noexcept {
   } else {
     const std::int32_t after = m.nextCell(next_);
     const std::int32_t beyond = after >= 0 ? m.nextCell(after) : -1;
+    // From where the user is: from the previous cell's centre the path would first pull the
+    // hand sideways, back to a line it has already left.
     path_ = portalPath(prev_ >= 0 ? &m.cells[prev_] : nullptr, m.cells[cur_], m.cells[next_],
-                       after >= 0 ? &m.cells[after] : nullptr, m.dim, beyond >= 0 ? &m.cells[beyond] : nullptr);
+                       after >= 0 ? &m.cells[after] : nullptr, m.dim, beyond >= 0 ? &m.cells[beyond] : nullptr,
+                       PortalContext{&q, &m, cur_});
   }
 }
 
@@ -76,11 +79,11 @@ GuidanceTick ChannelGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
 
   // Transitions of the FSM.
   if (cur_ < 0) {
-    if (m.passable(at)) enter(at, false);  // acquire
+    if (m.passable(at)) enter(at, false, q);  // acquire
   } else if (at == next_) {
-    enter(at, true);  // entering the next cell: c_o <- c_c, c_c <- c_n
+    enter(at, true, q);  // entering the next cell: c_o <- c_c, c_c <- c_n
   } else if (at != cur_ && at != prev_ && m.passable(at) && !m.adjacent(cur_, at)) {
-    enter(at, false);  // somewhere else entirely (a jump, a reconnection): re-acquire there
+    enter(at, false, q);  // somewhere else entirely (a jump, a reconnection): re-acquire there
   }
   t.cell = cur_;
   t.next = next_;
@@ -107,10 +110,16 @@ GuidanceTick ChannelGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
   // F_g and F_c from the local path.
   const PathProjection pr = project(path_, q);
   const Vec3 Fg = g_.k_g * pr.direction;
-  const Vec3 Fc = g_.k_c * (pr.closest - q);
   Vec3 Fr = Vec3::Zero();
   const Cell& cc = m.cells[cur_];
   const double w = cc.width(m.dim);
+  // Portal paths: in a wholly free cell the hand may stray a quarter of the cell's width from the
+  // local path before F_c pulls (any point of the cell is free, and a pull across open space
+  // only slows the hand); in a cell that holds a wall, and on the paper's paths, F_c is eq. 23's.
+  const Vec3 off = pr.closest - q;
+  const bool loose = !g_.paper_local_paths && cc.transparency >= 1.0;
+  const double band = loose ? 0.25 * w : 0.0, dOff = off.norm();
+  const Vec3 Fc = dOff > band ? Vec3(g_.k_c * ((dOff - band) / dOff) * off) : Vec3::Zero();
   if (at == cur_ || (at == prev_ && pr.L_first >= 0)) {
     t.state = GuidanceState::Tracking;  // on the local path through c_o into c_c
   } else if (pr.L_first < 0 && pr.piece == 0) {

@@ -114,49 +114,64 @@ Vec3 faceMiddle(const Cell& a, const Cell& b, int dim) noexcept {
 
 namespace {
 
-// Whether the segment a→b crosses the face cells a and b share inside its middle half (the
-// segment's own cells then hold it: each cell is convex).
-bool crossesMiddle(const Vec3& a, const Vec3& b, const Cell& c1, const Cell& c2, int dim) noexcept {
-  int axis = -1;
-  Vec3 lo, hi;
-  for (int k = 0; k < dim; ++k) {
-    lo[k] = std::max(c1.centre[k] - 0.5 * c1.size[k], c2.centre[k] - 0.5 * c2.size[k]);
-    hi[k] = std::min(c1.centre[k] + 0.5 * c1.size[k], c2.centre[k] + 0.5 * c2.size[k]);
-    if (hi[k] - lo[k] <= kEps) axis = k;
-  }
-  if (axis < 0 || std::fabs(b[axis] - a[axis]) <= kEps) return false;
-  const double t = (lo[axis] - a[axis]) / (b[axis] - a[axis]);
-  if (t < 0 || t > 1) return false;
-  const Vec3 x = a + t * (b - a);
-  for (int k = 0; k < dim; ++k) {
-    if (k == axis) continue;
-    const double inset = 0.25 * (hi[k] - lo[k]);
-    if (x[k] < lo[k] + inset - kEps || x[k] > hi[k] - inset + kEps) return false;
-  }
-  return true;
-}
-
-// The window of the face cells a and b share that a crossing may use: its middle half along
-// every axis but the touching one (axis), which is the shared plane.
+// The window of the face cells c1 and c2 share that a crossing may use: the face less a quarter
+// of its extent on each side that may border an obstacle, along every axis but the touching one
+// (axis), which is the shared plane. With a model, a side whose neighbouring cells just beyond
+// the face's edge (probed on both sides of the plane, at the edge's ends and middle) are all
+// wholly free needs no such margin, and a crossing may use the face up to that edge.
 struct Window {
   int axis = -1;
   Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
 };
-Window crossingWindow(const Cell& c1, const Cell& c2, int dim) noexcept {
-  Window w;
-  for (int k = 0; k < dim; ++k) {
-    const double lo = std::max(c1.centre[k] - 0.5 * c1.size[k], c2.centre[k] - 0.5 * c2.size[k]);
-    const double hi = std::min(c1.centre[k] + 0.5 * c1.size[k], c2.centre[k] + 0.5 * c2.size[k]);
-    if (hi - lo <= kEps) {
-      w.axis = k;
-      w.lo[k] = w.hi[k] = lo;
-    } else {
-      w.lo[k] = lo + 0.25 * (hi - lo);
-      w.hi[k] = hi - 0.25 * (hi - lo);
+
+// Whether the cells just beyond one side of a face are all wholly free. Real-time safe.
+bool sideFree(const CellModel& m, const Window& face, int axis, int k, bool high, std::int32_t hint,
+              double eps) noexcept {
+  const int other = 3 - axis - k;  // 3-D: the face's remaining axis (the edge runs along it)
+  for (int across = -1; across <= 1; across += 2) {
+    for (int along = 0; along < (m.dim == 3 ? 3 : 1); ++along) {
+      Vec3 x = face.lo;
+      x[axis] = face.lo[axis] + across * eps;
+      x[k] = high ? face.hi[k] + eps : face.lo[k] - eps;
+      if (m.dim == 3) x[other] = face.lo[other] + eps + along * 0.5 * (face.hi[other] - face.lo[other] - 2 * eps);
+      const std::int32_t c = m.locate(x, hint);
+      if (c < 0 || m.cells[std::size_t(c)].transparency < 1.0) return false;
     }
   }
-  for (int k = dim; k < 3; ++k) w.lo[k] = w.hi[k] = c1.centre[k];
+  return true;
+}
+
+Window crossingWindow(const Cell& c1, const Cell& c2, int dim, const CellModel* model, std::int32_t hint) noexcept {
+  Window face;
+  for (int k = 0; k < dim; ++k) {
+    face.lo[k] = std::max(c1.centre[k] - 0.5 * c1.size[k], c2.centre[k] - 0.5 * c2.size[k]);
+    face.hi[k] = std::min(c1.centre[k] + 0.5 * c1.size[k], c2.centre[k] + 0.5 * c2.size[k]);
+    if (face.hi[k] - face.lo[k] <= kEps) face.axis = k;
+  }
+  for (int k = dim; k < 3; ++k) face.lo[k] = face.hi[k] = c1.centre[k];
+  Window w = face;
+  if (face.axis < 0) return w;
+  w.hi[face.axis] = w.lo[face.axis];
+  const double eps = 1e-3 * std::min(c1.width(dim), c2.width(dim));
+  for (int k = 0; k < dim; ++k) {
+    if (k == face.axis) continue;
+    const double inset = 0.25 * (face.hi[k] - face.lo[k]);
+    if (!model || !sideFree(*model, face, face.axis, k, false, hint, eps)) w.lo[k] += inset;
+    if (!model || !sideFree(*model, face, face.axis, k, true, hint, eps)) w.hi[k] -= inset;
+  }
   return w;
+}
+
+// Whether the segment a→b crosses the face's plane inside its window (the segment's own cells
+// then hold it: each cell is convex).
+bool crossesWindow(const Vec3& a, const Vec3& b, const Window& w, int dim) noexcept {
+  if (w.axis < 0 || std::fabs(b[w.axis] - a[w.axis]) <= kEps) return false;
+  const double t = (w.lo[w.axis] - a[w.axis]) / (b[w.axis] - a[w.axis]);
+  if (t < 0 || t > 1) return false;
+  const Vec3 x = a + t * (b - a);
+  for (int k = 0; k < dim; ++k)
+    if (k != w.axis && (x[k] < w.lo[k] - kEps || x[k] > w.hi[k] + kEps)) return false;
+  return true;
 }
 
 // Where the way from a to b crosses the window's plane, held inside the window: the shortest
@@ -172,30 +187,30 @@ Vec3 crossingBetween(const Window& w, const Vec3& a, const Vec3& b, const Vec3& 
 }  // namespace
 
 LocalPath portalPath(const Cell* prev, const Cell& cur, const Cell& next, const Cell* after, int dim,
-                     const Cell* beyond) noexcept {
+                     const Cell* beyond, const PortalContext& context) noexcept {
   // The cells in order (up to the first missing one), and the points: a start, the middle of each
   // shared face, and the last cell's centre when the channel ends there.
   constexpr int kCells = 5;
   const Cell* cells[kCells] = {prev ? prev : &cur, &cur, &next, after, after ? beyond : nullptr};
-  const int first = prev ? 0 : 1;
+  const int first = prev && !context.start ? 0 : 1;
   int last = 2;  // the last cell present
   while (last + 1 < kCells && cells[last + 1]) ++last;
   Vec3 pts[kCells + 1];
   Window windows[kCells + 1];
   int m = 0;
-  pts[m++] = cells[first]->centre;
+  pts[m++] = context.start ? *context.start : cells[first]->centre;
   for (int k = first; k < last; ++k) {
-    windows[m] = crossingWindow(*cells[k], *cells[k + 1], dim);
+    windows[m] = crossingWindow(*cells[k], *cells[k + 1], dim, context.model, context.hint);
     pts[m++] = faceMiddle(*cells[k], *cells[k + 1], dim);
   }
   if (last + 1 < kCells) pts[m++] = cells[last]->centre;  // no cell after it: the channel ends there
   // Each inner crossing moved to where the way between its neighbours crosses its face, within
-  // the face's middle half: a staircase of large cells becomes nearly the straight way through
-  // them (a few rounds settle it), and every crossing still keeps a quarter of its face clear.
+  // its window: a staircase of large cells becomes nearly the straight way through them (a few
+  // rounds settle it), and every crossing keeps a quarter of its face clear where a wall may be.
   for (int round = 0; round < 4; ++round)
     for (int f = 1; f + 1 < m; ++f)
       if (windows[f].axis >= 0) pts[f] = crossingBetween(windows[f], pts[f - 1], pts[f + 1], pts[f]);
-  // Pulled taut: a point is dropped when the straight way past it still crosses the middle half of
+  // Pulled taut: a point is dropped when the straight way past it still crosses the window of
   // every face in between, so the path is the straightest the channel holds.
   LocalPath p;
   int n = 0;
@@ -205,10 +220,7 @@ LocalPath portalPath(const Cell* prev, const Cell& cur, const Cell& next, const 
     int to = at + 1;
     for (int j = m - 1; j > at + 1; --j) {
       bool ok = true;
-      for (int f = at + 1; f < j && ok; ++f) {  // pts[f] is the face of cells[first + f - 1], cells[first + f]
-        const int c = first + f - 1;
-        ok = crossesMiddle(pts[at], pts[j], *cells[c], *cells[c + 1], dim);
-      }
+      for (int f = at + 1; f < j && ok; ++f) ok = crossesWindow(pts[at], pts[j], windows[f], dim);
       if (ok) {
         to = j;
         break;

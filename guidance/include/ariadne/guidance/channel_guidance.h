@@ -29,7 +29,7 @@ class ChannelGuidance final : public GuidanceMethod {
   std::uint64_t transitions() const noexcept { return transitions_; }
 
  private:
-  void enter(std::int32_t cell, bool fromPrevious) noexcept;
+  void enter(std::int32_t cell, bool fromPrevious, const Vec3& q) noexcept;  // q: the user
 
   const CellModel* model_ = nullptr;
   GuidanceGains g_;

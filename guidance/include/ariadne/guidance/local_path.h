@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "ariadne/common/cell.h"
+#include "ariadne/guidance/cell_model.h"
 #include "ariadne/guidance/method.h"
 
 namespace ariadne::guidance {
@@ -47,15 +48,25 @@ LocalPath joinPath(const LocalSegment& previous, const LocalSegment& current, co
 
 // The middle of the face two neighbouring cells share.
 Vec3 faceMiddle(const Cell& a, const Cell& b, int dim) noexcept;
+// What a portal path may know beyond its cells: where the user is (the path then starts there,
+// inside the current cell, instead of at the previous cell's centre), and the model the cells
+// come from (a face's side that borders only wholly free cells then needs no margin).
+struct PortalContext {
+  const Vec3* start = nullptr;
+  const CellModel* model = nullptr;
+  std::int32_t hint = -1;  // a cell near the faces, for the model's searches
+};
+
 // The local path through the faces the cells of the local channel share: from the previous
-// cell's centre (or the current cell's, without one) across each shared face on to the face
-// after the last cell given (after, or beyond it), or to the centre of the channel's last cell.
-// Each face is crossed within its middle half, where the way between its neighbours crosses it
-// (at the face's middle where that way does not), so a staircase of cells is crossed nearly
+// cell's centre (or the current cell's without one, or the user's position given in context)
+// across each shared face on to the face after the last cell given (after, or beyond it), or to
+// the centre of the channel's last cell. Each face is crossed where the way between its
+// neighbours crosses it (at the face's middle where that way does not), keeping a quarter of the
+// face clear on each side that may border an obstacle, so a staircase of cells is crossed nearly
 // straight; each piece lies inside one cell of the channel, so the path keeps the clearance the
-// cells have.
+// cells have. Real-time safe.
 LocalPath portalPath(const Cell* previous, const Cell& current, const Cell& next, const Cell* after, int dim,
-                     const Cell* beyond = nullptr) noexcept;
+                     const Cell* beyond = nullptr, const PortalContext& context = {}) noexcept;
 
 // Nearest point of the polyline to q, the unit direction of the piece it lies on, and where q
 // projects on the first piece (L < 0: behind the start).
