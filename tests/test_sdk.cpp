@@ -17,6 +17,23 @@ TEST(Sdk, MatricesAreThePapers) {
     for (int j = 0; j < 4; ++j) EXPECT_EQ(t4[i * 4 + j], t2[(i / 2) * 2 + j / 2] & t2[(i % 2) * 2 + j % 2]);
 }
 
+TEST(Sdk, MatricesForFiveAndSixDimensionsAreKauthamsAndSquare) {
+  const std::vector<std::uint8_t> t2{1, 0, 1, 1}, t3{1, 0, 0, 0, 1, 0, 1, 1, 1};
+  // T_6 = T_2 ⊗ T_3.
+  const SdkSequence s6(6), s5(5);
+  const auto& t6 = s6.matrix();
+  ASSERT_EQ(t6.size(), 36u);
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j)
+      EXPECT_EQ(t6[i * 6 + j], t2[(i / 3) * 2 + j / 3] & t3[(i % 3) * 3 + j % 3]) << i << "," << j;
+  // T_5 = the top-left 5×5 of T_6.
+  const auto& t5 = s5.matrix();
+  ASSERT_EQ(t5.size(), 25u);
+  for (int i = 0; i < 5; ++i)
+    for (int j = 0; j < 5; ++j) EXPECT_EQ(t5[i * 5 + j], t6[i * 6 + j]) << i << "," << j;
+  for (int d = 1; d <= 6; ++d) EXPECT_EQ(SdkSequence(d).matrix().size(), std::size_t(d * d)) << "d=" << d;
+}
+
 TEST(Sdk, FirstEightSamplesIn2DAtLevel2) {
   SdkSequence s(2);
   const double expected[8][2] = {{.125, .125}, {.625, .625}, {.125, .625}, {.625, .125},
@@ -51,13 +68,17 @@ void checkPrefix(int d, int maxLevel) {
   }
 }
 
+TEST(Sdk, PrefixPropertyIn1D) { checkPrefix(1, 10); }
 TEST(Sdk, PrefixPropertyIn2D) { checkPrefix(2, 6); }
 TEST(Sdk, PrefixPropertyIn3D) { checkPrefix(3, 4); }
+TEST(Sdk, PrefixPropertyIn4D) { checkPrefix(4, 3); }
+TEST(Sdk, PrefixPropertyIn5D) { checkPrefix(5, 2); }
+TEST(Sdk, PrefixPropertyIn6D) { checkPrefix(6, 2); }
 
 TEST(Sdk, FirstSampleInvertsCellIndex) {
-  for (int d : {2, 3}) {
+  for (int d = 1; d <= 6; ++d) {
     SdkSequence s(d);
-    const int level = 4;
+    const int level = d <= 3 ? 4 : 2;
     for (std::uint64_t k = 0; k < (std::uint64_t{1} << (d * level)); k += 7) {
       const auto idx = s.cellIndex(k, level);
       EXPECT_EQ(s.firstSample(idx, level), k) << "d=" << d << " k=" << k;

@@ -16,11 +16,26 @@ std::vector<std::uint8_t> kron(const std::vector<std::uint8_t>& A, int na, const
   return K;
 }
 
+// The top-left m×m block of the n×n matrix A.
+std::vector<std::uint8_t> topLeft(const std::vector<std::uint8_t>& A, int n, int m) {
+  std::vector<std::uint8_t> B(static_cast<size_t>(m * m));
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < m; ++j) B[i * m + j] = A[i * n + j];
+  return B;
+}
+
+// Kautham's rule: T_1, T_2 and T_3 are the paper's; a composite d is the Kronecker product of
+// its prime factors' matrices, smallest first (T_4 = T_2 ⊗ T_2, T_6 = T_2 ⊗ T_3); a prime p > 3
+// is the top-left p×p block of T_(p+1) (T_5 of T_6), which stays invertible mod 2 because T_6 is
+// block lower triangular with invertible diagonal blocks.
 std::vector<std::uint8_t> matrixFor(int d) {
   if (d == 1) return {1};
   if (d == 2) return {1, 0, 1, 1};
   if (d == 3) return {1, 0, 0, 0, 1, 0, 1, 1, 1};
-  return kron(matrixFor(2), 2, matrixFor(d - 2), d - 2);
+  int p = 2;
+  while (d % p != 0) ++p;
+  if (p == d) return topLeft(matrixFor(d + 1), d + 1, d);
+  return kron(matrixFor(p), p, matrixFor(d / p), d / p);
 }
 
 }  // namespace

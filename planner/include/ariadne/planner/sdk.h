@@ -14,7 +14,9 @@ using CellIndex = std::array<std::uint32_t, kMaxSdkDim>;
 
 class SdkSequence {
  public:
-  // d in [1, 6]: T_1 = [1], T_2, T_3 as in the paper, larger d as Kronecker products T_2 ⊗ T_(d-2).
+  // d in [1, 6]: T_1 = [1], T_2, T_3 as in the paper; a composite d the Kronecker product of its
+  // prime factors' matrices (T_4 = T_2 ⊗ T_2, T_6 = T_2 ⊗ T_3); a prime p > 3 the top-left p×p of
+  // T_(p+1) (T_5 of T_6), as Kautham's sampler builds them. Throws std::invalid_argument otherwise.
   explicit SdkSequence(int d);
 
   int dim() const noexcept { return d_; }
