@@ -473,8 +473,9 @@ TEST_F(ChannelFsm, APortalPathStartsAtTheUserAndUsesTheFaceUpToSidesThatBorderOn
   const Vec3 start(0.22, 0.098, 0);
   Cell beyond = m.cells[3];
   beyond.centre = Vec3(0.45, 0.095, 0);  // a cell past the model's bounds: the path aims high
-  const LocalPath without = portalPath(nullptr, m.cells[2], m.cells[3], &beyond, 2, nullptr, {&start, nullptr, -1});
-  const LocalPath with = portalPath(nullptr, m.cells[2], m.cells[3], &beyond, 2, nullptr, {&start, &m, 2});
+  const LocalPath without = portalPath(nullptr, m.cells[2], m.cells[3], &beyond, 2, nullptr, {&start, nullptr, {}});
+  const LocalPath with = portalPath(nullptr, m.cells[2], m.cells[3], &beyond, 2, nullptr,
+                                    {&start, &m, {2, 2, 3, -1, -1}});
   for (const LocalPath* p : {&without, &with}) {
     ASSERT_GE(p->count, 2);
     EXPECT_EQ(p->points[0], start);  // from where the user is
@@ -491,7 +492,8 @@ TEST_F(ChannelFsm, APortalPathStartsAtTheUserAndUsesTheFaceUpToSidesThatBorderOn
   EXPECT_GT(crossing(with), 0.09);             // the free side: up to its edge
   // Beside the obstacle cell (1,1) the face of (0,0) and (1,0) keeps its margin on that side.
   const Vec3 low(0.02, 0.098, 0);
-  const LocalPath nearWall = portalPath(nullptr, m.cells[0], m.cells[1], &m.cells[2], 2, nullptr, {&low, &m, 0});
+  const LocalPath nearWall = portalPath(nullptr, m.cells[0], m.cells[1], &m.cells[2], 2, nullptr,
+                                        {&low, &m, {0, 0, 1, 2, -1}});
   for (int k = 0; k + 1 < nearWall.count; ++k) {
     const Vec3 &a = nearWall.points[std::size_t(k)], &b = nearWall.points[std::size_t(k) + 1];
     if ((a.x() - 0.1) * (b.x() - 0.1) <= 0 && a.x() != b.x()) {

@@ -18,6 +18,14 @@ std::int32_t CellModel::locate(const Eigen::Vector3d& q, std::int32_t hint) cons
   return -1;  // a window of cells need not cover the bounds
 }
 
+std::int32_t CellModel::locateNear(const Eigen::Vector3d& q, std::int32_t near) const noexcept {
+  if (near < 0 || near >= static_cast<std::int32_t>(cells.size()) || !inBounds(q)) return -1;
+  if (cells[near].contains(q, dim)) return near;
+  for (std::int32_t j : neighbours(near))
+    if (cells[j].contains(q, dim)) return j;
+  return -1;
+}
+
 std::int32_t CellModel::nextCell(std::int32_t c) const noexcept {
   if (c < 0 || c == goal_cell) return -1;
   return lowestNeighbour(

@@ -53,7 +53,7 @@ void ChannelGuidance::enter(std::int32_t cell, bool fromPrevious, const Vec3& q)
     // hand sideways, back to a line it has already left.
     path_ = portalPath(prev_ >= 0 ? &m.cells[prev_] : nullptr, m.cells[cur_], m.cells[next_],
                        after >= 0 ? &m.cells[after] : nullptr, m.dim, beyond >= 0 ? &m.cells[beyond] : nullptr,
-                       PortalContext{&q, &m, cur_});
+                       PortalContext{&q, &m, {prev_ >= 0 ? prev_ : cur_, cur_, next_, after, beyond}});
   }
 }
 

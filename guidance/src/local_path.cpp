@@ -124,8 +124,10 @@ struct Window {
   Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
 };
 
-// Whether the cells just beyond one side of a face are all wholly free. Real-time safe.
-bool sideFree(const CellModel& m, const Window& face, int axis, int k, bool high, std::int32_t hint,
+// Whether the cells just beyond one side of a face are all wholly free: probed next to the cell
+// on each side of the face's plane (below: `low`, above: `high`), among its neighbours only, so
+// that the search is bounded; a cell not found counts as not free. Real-time safe.
+bool sideFree(const CellModel& m, const Window& face, int axis, int k, bool high, std::int32_t low, std::int32_t up,
               double eps) noexcept {
   const int other = 3 - axis - k;  // 3-D: the face's remaining axis (the edge runs along it)
   for (int across = -1; across <= 1; across += 2) {
@@ -134,14 +136,15 @@ bool sideFree(const CellModel& m, const Window& face, int axis, int k, bool high
       x[axis] = face.lo[axis] + across * eps;
       x[k] = high ? face.hi[k] + eps : face.lo[k] - eps;
       if (m.dim == 3) x[other] = face.lo[other] + eps + along * 0.5 * (face.hi[other] - face.lo[other] - 2 * eps);
-      const std::int32_t c = m.locate(x, hint);
+      const std::int32_t c = m.locateNear(x, across < 0 ? low : up);
       if (c < 0 || m.cells[std::size_t(c)].transparency < 1.0) return false;
     }
   }
   return true;
 }
 
-Window crossingWindow(const Cell& c1, const Cell& c2, int dim, const CellModel* model, std::int32_t hint) noexcept {
+Window crossingWindow(const Cell& c1, const Cell& c2, int dim, const CellModel* model, std::int32_t id1,
+                      std::int32_t id2) noexcept {
   Window face;
   for (int k = 0; k < dim; ++k) {
     face.lo[k] = std::max(c1.centre[k] - 0.5 * c1.size[k], c2.centre[k] - 0.5 * c2.size[k]);
@@ -153,11 +156,14 @@ Window crossingWindow(const Cell& c1, const Cell& c2, int dim, const CellModel* 
   if (face.axis < 0) return w;
   w.hi[face.axis] = w.lo[face.axis];
   const double eps = 1e-3 * std::min(c1.width(dim), c2.width(dim));
+  const bool c1Low = c1.centre[face.axis] < face.lo[face.axis];
+  const std::int32_t low = c1Low ? id1 : id2, up = c1Low ? id2 : id1;
+  const bool known = model && low >= 0 && up >= 0;
   for (int k = 0; k < dim; ++k) {
     if (k == face.axis) continue;
     const double inset = 0.25 * (face.hi[k] - face.lo[k]);
-    if (!model || !sideFree(*model, face, face.axis, k, false, hint, eps)) w.lo[k] += inset;
-    if (!model || !sideFree(*model, face, face.axis, k, true, hint, eps)) w.hi[k] -= inset;
+    if (!known || !sideFree(*model, face, face.axis, k, false, low, up, eps)) w.lo[k] += inset;
+    if (!known || !sideFree(*model, face, face.axis, k, true, low, up, eps)) w.hi[k] -= inset;
   }
   return w;
 }
@@ -200,7 +206,8 @@ LocalPath portalPath(const Cell* prev, const Cell& cur, const Cell& next, const 
   int m = 0;
   pts[m++] = context.start ? *context.start : cells[first]->centre;
   for (int k = first; k < last; ++k) {
-    windows[m] = crossingWindow(*cells[k], *cells[k + 1], dim, context.model, context.hint);
+    windows[m] = crossingWindow(*cells[k], *cells[k + 1], dim, context.model, context.ids[std::size_t(k)],
+                                context.ids[std::size_t(k) + 1]);
     pts[m++] = faceMiddle(*cells[k], *cells[k + 1], dim);
   }
   if (last + 1 < kCells) pts[m++] = cells[last]->centre;  // no cell after it: the channel ends there

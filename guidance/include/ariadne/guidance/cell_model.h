@@ -37,6 +37,9 @@ struct CellModel {
   // The cell containing q, searched from `hint` outwards (the user moves continuously: almost
   // always the hint or a neighbour), then over all cells. -1 outside the model.
   std::int32_t locate(const Eigen::Vector3d& q, std::int32_t hint) const noexcept;
+  // The cell containing q if it is `near` or one of its neighbours, else -1: a bounded search,
+  // for the 1 kHz loop's questions about the cells beside one it knows.
+  std::int32_t locateNear(const Eigen::Vector3d& q, std::int32_t near) const noexcept;
   // Eq. 6 (see lowestNeighbour); -1 at the goal or where no neighbour is lower.
   std::int32_t nextCell(std::int32_t c) const noexcept;
 };

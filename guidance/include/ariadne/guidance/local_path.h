@@ -50,11 +50,12 @@ LocalPath joinPath(const LocalSegment& previous, const LocalSegment& current, co
 Vec3 faceMiddle(const Cell& a, const Cell& b, int dim) noexcept;
 // What a portal path may know beyond its cells: where the user is (the path then starts there,
 // inside the current cell, instead of at the previous cell's centre), and the model the cells
-// come from (a face's side that borders only wholly free cells then needs no margin).
+// come from with their indices in it, in portalPath's order (previous, current, next, after,
+// beyond; -1 for none): a face's side that borders only wholly free cells then needs no margin.
 struct PortalContext {
   const Vec3* start = nullptr;
   const CellModel* model = nullptr;
-  std::int32_t hint = -1;  // a cell near the faces, for the model's searches
+  std::array<std::int32_t, 5> ids{-1, -1, -1, -1, -1};
 };
 
 // The local path through the faces the cells of the local channel share: from the previous
