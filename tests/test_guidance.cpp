@@ -470,6 +470,10 @@ TEST_F(ChannelFsm, APortalPathStartsAtTheUserAndUsesTheFaceUpToSidesThatBorderOn
   // Cells (2,0) → (3,0): their face x = 0.3, y in [0, 0.1]. Above it (2,1) and (3,1) are wholly
   // free; below it is the model's edge. Aimed from high in (2,0) to high beyond, the crossing may
   // rise above the face's middle half (y 0.075) towards the free side, never towards the edge.
+  // The windows' probes search only beside a known cell: bounded, where locate() may scan all.
+  EXPECT_EQ(m.locateNear(Vec3(0.15, 0.05, 0), 0), 1);
+  EXPECT_EQ(m.locateNear(Vec3(0.35, 0.05, 0), 0), -1);  // two cells on
+  EXPECT_EQ(m.locate(Vec3(0.35, 0.05, 0), 0), 3);
   const Vec3 start(0.22, 0.098, 0);
   Cell beyond = m.cells[3];
   beyond.centre = Vec3(0.45, 0.095, 0);  // a cell past the model's bounds: the path aims high
