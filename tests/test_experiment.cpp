@@ -156,6 +156,25 @@ TEST(Experiment, RunsOnA3DScene) {
   EXPECT_GT(r.path_length_m, 0.5);
 }
 
+// Table 1's claim on the 3-D scene where local channels are closest to losing it: 20 seeded
+// trials, contact on, every guided method succeeds without a collision and channels take at most
+// 5 % longer than the fastest (simulated time: the figures do not depend on the machine).
+TEST(Experiment, OnHole3dLocalChannelsAreWithinFivePercentOfTheFastestGuidedMethod) {
+  const std::vector<Method> guided{Method::Path, Method::Balls, Method::Channels};
+  Experiment e(loadScene(kScenes + "/hole3d.xml"), ExperimentConfig{}, guided);
+  double fastest = INFINITY, channels = 0;
+  for (Method m : guided) {
+    std::vector<TrialResult> trials;
+    for (int k = 0; k < 20; ++k) trials.push_back(e.run(m, k));
+    const MethodSummary s = summarize(m, trials);
+    EXPECT_EQ(s.success_rate, 1.0) << toString(m);
+    EXPECT_EQ(s.collisions.mean, 0.0) << toString(m);
+    fastest = std::min(fastest, s.time_s.mean);
+    if (m == Method::Channels) channels = s.time_s.mean;
+  }
+  EXPECT_LE(channels, 1.05 * fastest) << "channels " << channels << " s, the fastest " << fastest << " s";
+}
+
 TEST(ExperimentCli, JsonHasTheContractKeysAndSvgDrawsEveryMethod) {
   const std::string svg = (test::tempDir() / "exp.svg").string();
   const auto r = test::run(kBin + "/ariadne-experiment " + kScenes +
