@@ -5,6 +5,7 @@ add_library(ariadne_common
   src/cell.cpp
   src/collision.cpp
   src/collision_parts.cpp
+  src/triangle_tree.cpp
   src/histogram.cpp
   src/input_file.cpp
   src/mesh_io.cpp

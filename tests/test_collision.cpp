@@ -3,6 +3,10 @@
 #include "ariadne/common/collision.h"
 #include "ariadne/common/scene.h"
 
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
 #include <random>
 
 using ariadne::CollisionChecker;
@@ -71,7 +75,100 @@ TEST(Collision, MeshObstacleIsChecked) {
   EXPECT_TRUE(c.inCollision({0.5, 0.5, 0.03}));
   EXPECT_FALSE(c.inCollision({0.5, 0.5, 0.2}));
   EXPECT_NEAR(c.clearance({0.5, 0.5, 0.2}), 0.15, 1e-6);
-  EXPECT_EQ(c.penetrationBound({0.5, 0.5, 0.03}), 0.0);  // meshes are surfaces: no certificate
+  // A surface point 0.03 from the sphere's centre stays inside it for any move under 0.02.
+  EXPECT_NEAR(c.penetrationBound({0.5, 0.5, 0.03}), 0.02, 1e-9);
+  EXPECT_EQ(c.penetrationBound({0.5, 0.5, 0.2}), 0.0);
+}
+
+namespace {
+// A cube mesh of half-size h about c, outward-facing triangles; `open` leaves out its top (+z).
+ariadne::Mesh cubeMesh(const Eigen::Vector3d& c, double h, bool open = false) {
+  ariadne::Mesh m;
+  for (int k = 0; k < 8; ++k)
+    m.vertices.push_back(c + h * Eigen::Vector3d(k & 1 ? 1 : -1, k & 2 ? 1 : -1, k & 4 ? 1 : -1));
+  const std::array<std::array<int, 4>, 6> faces{{{0, 2, 3, 1},
+                                                 {4, 5, 7, 6},
+                                                 {0, 1, 5, 4},  // -z, +z, -y
+                                                 {2, 6, 7, 3},
+                                                 {0, 4, 6, 2},
+                                                 {1, 3, 7, 5}}};  // +y, -x, +x
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    if (open && f == 1) continue;
+    const auto& q = faces[f];
+    m.triangles.push_back({q[0], q[1], q[2]});
+    m.triangles.push_back({q[0], q[2], q[3]});
+  }
+  return m;
+}
+
+ariadne::Scene meshScene(const ariadne::Mesh& mesh, const Eigen::Isometry3d& pose = Eigen::Isometry3d::Identity()) {
+  ariadne::Scene s = boxScene(3);
+  auto& shape = s.obstacles[0].shapes[0];
+  shape.kind = ariadne::Shape::Kind::Mesh;
+  shape.pose = pose;
+  shape.mesh = mesh;
+  return s;
+}
+}  // namespace
+
+TEST(Collision, InsideAClosedMeshThePenetrationBoundIsTheDepthPlusTheRadius) {
+  const Eigen::Vector3d c(0.5, 0.5, 0.5);
+  EXPECT_TRUE(ariadne::meshIsClosed(cubeMesh(c, 0.1)));
+  CollisionChecker k(meshScene(cubeMesh(c, 0.1)));
+  EXPECT_NEAR(k.penetrationBound(c), 0.1 + 0.05, 1e-9);                  // the centre: 0.1 deep
+  EXPECT_NEAR(k.penetrationBound({0.5, 0.5, 0.57}), 0.03 + 0.05, 1e-9);  // 0.03 below the top
+  EXPECT_NEAR(k.penetrationBound({0.5, 0.5, 0.63}), 0.05 - 0.03, 1e-9);  // 0.03 above it
+  EXPECT_EQ(k.penetrationBound({0.5, 0.5, 0.7}), 0.0);                   // clear
+  // Open (no top): no inside, only the surface's bound.
+  EXPECT_FALSE(ariadne::meshIsClosed(cubeMesh(c, 0.1, true)));
+  CollisionChecker o(meshScene(cubeMesh(c, 0.1, true)));
+  EXPECT_EQ(o.penetrationBound(c), 0.0);
+  EXPECT_NEAR(o.penetrationBound({0.5, 0.5, 0.43}), 0.05 - 0.03, 1e-9);  // 0.03 above the bottom
+}
+
+// Seeded random points against a turned cube: the bound says "inside" (more than the radius)
+// exactly where the point is inside the solid, as the box's own geometry says.
+TEST(Collision, ClosedMeshInsideTestAgreesWithTheSolidsGeometry) {
+  const Eigen::Vector3d c(0.5, 0.5, 0.5);
+  const double h = 0.12;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translate(c).rotate(Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized())).translate(-c);
+  CollisionChecker k(meshScene(cubeMesh(c, h), pose));
+  std::mt19937 rng(20261217);
+  std::uniform_real_distribution<double> u(0.25, 0.75);
+  int inside = 0;
+  for (int n = 0; n < 3000; ++n) {
+    const Eigen::Vector3d q(u(rng), u(rng), u(rng));
+    const Eigen::Vector3d local = pose.inverse() * q - c;
+    const double depth = h - local.cwiseAbs().maxCoeff();  // > 0 inside, its distance to the surface
+    if (std::fabs(depth) < 1e-6) continue;
+    const double bound = k.penetrationBound(q);
+    if (depth > 0) {
+      ++inside;
+      EXPECT_NEAR(bound, 0.05 + depth, 1e-9) << "seed 20261217, point " << n << " at " << q.transpose();
+    } else {
+      EXPECT_LE(bound, 0.05) << "seed 20261217, point " << n << " at " << q.transpose();
+    }
+  }
+  EXPECT_GT(inside, 100);
+}
+
+TEST(Collision, AnOpenMeshIsAcceptedWithAWarningThatNamesItsFileAndLine) {
+  const auto dir = std::filesystem::temp_directory_path() / ("ariadne-open-mesh-" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "open.stl") << "solid open\nfacet normal 0 0 1\nouter loop\nvertex 0.4 0.4 0.5\n"
+                                     "vertex 0.6 0.4 0.5\nvertex 0.4 0.6 0.5\nendloop\nendfacet\nendsolid open\n";
+  std::ofstream(dir / "s.xml") << "<scene name='o' dim='3'>\n<bounds min='0 0 0' max='1 1 1'/>\n"
+                                  "<robot name='r'><sphere radius='0.05'/></robot>\n"
+                                  "<obstacle name='m'>\n<mesh file='open.stl'/>\n</obstacle>\n"
+                                  "<query init='0.1 0.1 0.1' goal='0.9 0.9 0.9'/>\n</scene>\n";
+  const ariadne::Scene s = ariadne::loadScene((dir / "s.xml").string());
+  ASSERT_EQ(s.warnings.size(), 1u);
+  EXPECT_NE(s.warnings[0].find((dir / "s.xml").string() + ":5: <mesh file=\"open.stl\">: the mesh is open"),
+            std::string::npos)
+      << s.warnings[0];
+  EXPECT_TRUE(ariadne::loadScene(std::string(ARIADNE_SCENE_DIR) + "/hole3d.xml").warnings.empty());
+  std::filesystem::remove_all(dir);
 }
 
 TEST(Collision, NoObstacles) {

@@ -88,6 +88,24 @@ TEST(Decomposition, OnlyHomogeneousCellsStopAboveMaxDepth) {
   EXPECT_GT(mixedSeen, 20);
 }
 
+// Inside hole3d's plate (a closed mesh) cells are certified forbidden where they are found, not
+// split to max-depth; the free side keeps its cells.
+TEST(Decomposition, CellsInsideAClosedMeshAreCertifiedWithoutSplitting) {
+  ariadne::Scene s = ariadne::loadScene(std::string(ARIADNE_SCENE_DIR) + "/hole3d.xml");
+  s.planner.max_depth = 7;
+  Built b(s);
+  const std::int32_t inPlate = b.dec.locate(Eigen::Vector3d(0.2, 0.2, 0.5));
+  ASSERT_GE(inPlate, 0);
+  const auto& n = b.dec.leafNode(inPlate);
+  EXPECT_TRUE(n.blocked);
+  EXPECT_LT(int(n.level), 7) << "a cell inside the plate was split to max-depth";
+  EXPECT_EQ(b.dec.transparency(inPlate), 0.0);
+  for (const auto& q : gridIn(b.dec, inPlate, 4)) EXPECT_TRUE(b.checker.inCollision(q)) << q.transpose();
+  const std::int32_t above = b.dec.locate(Eigen::Vector3d(0.2, 0.2, 0.8));
+  ASSERT_GE(above, 0);
+  EXPECT_GT(b.dec.transparency(above), 0.0);
+}
+
 TEST(Decomposition, CellsWithAForbiddenCentreStopAtObstacleDepth) {
   Built b(makeScene(2, 7, 1.0, 6));
   int stoppedEarly = 0;

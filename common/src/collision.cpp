@@ -24,6 +24,7 @@ struct CollisionChecker::Impl {
   // them, so their penetration depth bounds the robot's from below, and FCL computes it exactly
   // against boxes and spheres (its EPA depths for cylinders against thin boxes are far off).
   std::vector<Part> inner;
+  std::vector<double> inner_radius;  // of each inscribed sphere
   // Obstacle parts in one flat list; a scan of their boxes is the broadphase. For the scenes this
   // serves (tens to hundreds of parts) it is cheaper than FCL's tree, whose distance queries visit
   // many nodes, and it lets a threshold query stop at the first pair that decides it.
@@ -175,7 +176,10 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
     if (s.kind == Shape::Kind::Sphere) r = s.radius;
     if (s.kind == Shape::Kind::Box) r = 0.5 * s.size.minCoeff();
     if (s.kind == Shape::Kind::Cylinder) r = std::min(s.radius, 0.5 * s.length);
-    if (r > 0) impl_->inner.push_back(robotPart(std::make_shared<fcl::Sphered>(r), s.pose));
+    if (r > 0) {
+      impl_->inner.push_back(robotPart(std::make_shared<fcl::Sphered>(r), s.pose));
+      impl_->inner_radius.push_back(r);
+    }
   }
   for (const auto& body : scene_.obstacles) {
     const size_t first = impl_->obstacles.size();
@@ -303,9 +307,20 @@ double CollisionChecker::penetrationBound(const Eigen::Vector3d& qIn) {
   const Eigen::Vector3d q = placed(qIn);
   bool placedYet = false;
   double deepest = 0;
-  for (auto& r : impl_->inner) {
+  for (size_t i = 0; i < impl_->inner.size(); ++i) {
+    auto& r = impl_->inner[i];
     const Eigen::AlignedBox3d rb(r.box.min() + q, r.box.max() + q);
     impl_->forNear(rb, 0.0, [&](size_t k, bool) {
+      // A mesh: a surface point within the sphere's radius ρ of its centre, s away, stays inside
+      // it for any shorter move than ρ - s; inside a closed mesh, the centre is s deep and the
+      // sphere ρ + s.
+      if (const TriangleTree* mesh = impl_->obstacles[k].mesh.get()) {
+        const Eigen::Vector3d c = q + r.local.translation();
+        const double rho = impl_->inner_radius[i];
+        if (mesh->closed() && mesh->contains(c)) deepest = std::max(deepest, rho + mesh->distance(c, INFINITY));
+        else deepest = std::max(deepest, rho - mesh->distance(c, rho));
+        return false;
+      }
       if (!impl_->sphere_exact[k]) return false;
       if (!placedYet) {
         Impl::placeFcl(impl_->inner, q);

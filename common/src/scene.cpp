@@ -133,6 +133,10 @@ class Reader {
       s.source = file.string();
       try {
         s.mesh = loadMesh(s.source, scale);
+        if (!meshIsClosed(s.mesh))
+          warnings_.push_back(origin_ + ":" + std::to_string(e->GetLineNum()) + ": <mesh file=\"" +
+                              std::string(e->Attribute("file")) + "\">: the mesh is open (an edge bounds one side " +
+                              "only), so the planner cannot certify its inside: cells there split to max-depth");
       } catch (const InputError& err) {
         // Say which scene line asked for the mesh, then what is wrong with it.
         fail(e, "<mesh file=\"" + std::string(e->Attribute("file")) + "\">: " + err.what());
@@ -155,8 +159,11 @@ class Reader {
     return b;
   }
 
+  const std::vector<std::string>& warnings() const { return warnings_; }
+
  private:
   std::string origin_;
+  mutable std::vector<std::string> warnings_;  // shape() is const: what it noticed but accepted
 };
 
 }  // namespace
@@ -274,6 +281,7 @@ Scene parseScene(const std::string& xml, const std::string& origin) {
       p.max_cells = static_cast<long>(v);
     }
   }
+  s.warnings = r.warnings();
   return s;
 }
 

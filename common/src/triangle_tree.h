@@ -1,7 +1,8 @@
 #pragma once
 // A mesh obstacle's triangles in world coordinates under a tree of bounding boxes, for the
 // collision queries of the 1 kHz loop: built at setup, moved with its obstacle without
-// allocating, and searched with a fixed stack. Like FCL, it treats a mesh as a surface.
+// allocating, and searched with a fixed stack. Like FCL, its collision queries treat a mesh as a
+// surface; a closed mesh can also say whether a point lies inside it (the planner's certificate).
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
@@ -16,6 +17,7 @@ class TriangleTree {
   void build(const std::vector<Eigen::Vector3d>& vertices, const std::vector<std::array<int, 3>>& triangles,
              const Eigen::Isometry3d& pose) {
     local_ = vertices;
+    closed_ = isClosed(vertices, triangles);
     tris_.clear();
     subdivide(triangles);
     world_.resize(local_.size());
@@ -33,6 +35,27 @@ class TriangleTree {
     for (size_t k = 0; k < local_.size(); ++k) world_[k] = pose * local_[k];
     refit();
   }
+  // Whether the mesh bounds a solid: with its vertices welded by position, every edge is walked
+  // by its triangles as often in one direction as in the other (no boundary).
+  bool closed() const noexcept { return closed_; }
+  static bool isClosed(const std::vector<Eigen::Vector3d>& vertices, const std::vector<std::array<int, 3>>& triangles);
+  // Whether p lies inside a closed mesh, by the parity of a ray's crossings; a ray that grazes an
+  // edge or a vertex is cast again along another direction. False for an open mesh, and when
+  // every ray grazes. Real-time safe.
+  bool contains(const Eigen::Vector3d& p) const noexcept {
+    if (!closed_ || nodes_.empty() || !p.allFinite()) return false;
+    // Directions no axis-aligned mesh edge or face is parallel to.
+    const Eigen::Vector3d rays[3] = {Eigen::Vector3d(1, 0.3183098861837907, 0.1732050807568877),
+                                     Eigen::Vector3d(-0.2718281828459045, 1, 0.4142135623730950),
+                                     Eigen::Vector3d(0.5772156649015329, -0.6180339887498949, 1)};
+    for (const Eigen::Vector3d& d : rays) {
+      int crossings = 0;
+      if (crossingsAlong(p, d, crossings)) return (crossings & 1) != 0;
+    }
+    return false;
+  }
+  // The distance from p to the nearest triangle, or `cap` when none is nearer. Real-time safe.
+  double distance(const Eigen::Vector3d& p, double cap) const noexcept;
   // Calls f(a, b, c) for each triangle whose box meets `box`, until f returns true (then true).
   // Real-time safe.
   template <class F>
@@ -58,6 +81,10 @@ class TriangleTree {
   }
 
  private:
+  // Counts the crossings of the ray p + t·d, t > 0, with the triangles; false when it grazes one
+  // (an edge, a vertex, or the triangle's own plane), whose crossing then cannot be counted.
+  bool crossingsAlong(const Eigen::Vector3d& p, const Eigen::Vector3d& d, int& crossings) const noexcept;
+
   static constexpr int kLeaf = 4;
   static constexpr int kMaxDepth = 60;  // a leaf is made there whatever its size
   struct Node {
@@ -139,6 +166,7 @@ class TriangleTree {
   std::vector<Eigen::Vector3d> local_, world_;
   std::vector<std::array<int, 3>> tris_;
   std::vector<Node> nodes_;
+  bool closed_ = false;
 };
 
 }  // namespace ariadne

@@ -74,6 +74,7 @@ int main(int argc, char** argv) {
   try {
     if (!operatorFile.empty()) cfg.op = ariadne::haptic::OperatorParams::load(operatorFile, cfg.op);
     const ariadne::Scene scene = ariadne::loadScene(scenePath);
+    for (const std::string& w : scene.warnings) std::cerr << "warning: " << w << "\n";
     std::unique_ptr<ex::Experiment> e;
     try {
       e = std::make_unique<ex::Experiment>(scene, cfg, methods);

@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   std::ostream& human = jsonPath == "-" ? std::cerr : std::cout;
   try {
     ariadne::Scene scene = ariadne::loadScene(scenePath);
+    for (const std::string& w : scene.warnings) std::cerr << "warning: " << w << "\n";
     if (!goal.empty()) {
       if (static_cast<int>(goal.size()) != scene.dim)
         throw ariadne::InputError("--goal", 0,

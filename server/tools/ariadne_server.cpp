@@ -83,6 +83,7 @@ int main(int argc, char** argv) {
     cfg.impairment = ariadne::netsim::finishImpairment(impair);
     if (!cfg.key) spdlog::warn("--insecure: datagrams are not authenticated");
     const ariadne::Scene scene = ariadne::loadScene(scenePath);
+    for (const std::string& w : scene.warnings) spdlog::warn("{}", w);
     ariadne::server::PlanningServer server(scene, scenePath, cfg);
     if (cfg.transport.kind == ariadne::wire::TransportKind::Udp)
       std::cout << "listening on " << host << ":" << server.port() << std::endl;

@@ -34,8 +34,10 @@ class CollisionChecker {
   double penetration(const Eigen::Vector3d& q);
   // A lower bound on the translation needed to free the robot at q: the largest penetration depth
   // of a sphere inscribed in a robot part into a box or sphere obstacle, which FCL computes
-  // exactly. Cylinder and mesh obstacles count as 0 (FCL's EPA depth is unreliable for them, and a
-  // mesh is a surface to FCL). Any translation shorter than this stays in collision.
+  // exactly, or into a mesh: the radius less the distance to the surface, or, with the centre
+  // inside a closed mesh (ray parity), the radius plus that distance. Cylinder obstacles count as
+  // 0 (FCL's EPA depth is unreliable for them). Any translation shorter than this stays in
+  // collision.
   double penetrationBound(const Eigen::Vector3d& q);
 
   // Real-time safe (no allocation): until the next focus() or setObstaclePose(), queries whose

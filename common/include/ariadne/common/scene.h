@@ -59,6 +59,10 @@ struct Scene {
   bool inBounds(const Eigen::Vector3d& q) const;
   // Side of the planner's deepest cells along the shortest axis: the finest passage it resolves.
   double finestCell() const;
+
+  // What a user should know but that does not stop the scene (an open mesh, whose inside the
+  // planner cannot certify), each naming its file and line; tools print them on stderr.
+  std::vector<std::string> warnings;
 };
 
 // Parses a scene file. Throws InputError naming the file, the line and the problem.
@@ -68,6 +72,9 @@ Scene parseScene(const std::string& xml, const std::string& origin);
 
 // Loads an STL (ASCII or binary) or OBJ triangle mesh. Throws InputError.
 Mesh loadMesh(const std::string& path, double scale);
+// Whether a mesh bounds a solid: with its vertices welded by position, every edge is walked by
+// its triangles as often in one direction as in the other (no boundary edge).
+bool meshIsClosed(const Mesh& mesh);
 
 // Largest max-depth accepted for a dimension: a full tree at that depth must fit in memory.
 int maxSupportedDepth(int dim);
