@@ -38,69 +38,41 @@ bool TriangleTree::isClosed(const std::vector<Eigen::Vector3d>& vertices,
 
 bool TriangleTree::crossingsAlong(const Eigen::Vector3d& p, const Eigen::Vector3d& d, int& crossings) const noexcept {
   const Eigen::Vector3d inv(1 / d.x(), 1 / d.y(), 1 / d.z());
-  int stack[kMaxDepth + 2];
-  int top = 0;
-  stack[top++] = 0;
-  while (top > 0) {
-    const Node& n = nodes_[std::size_t(stack[--top])];
-    // The slab test: the ray meets the box for some t >= 0.
+  const auto meetsRay = [&](const Eigen::AlignedBox3d& box) {  // the slab test, for t >= 0
     double t0 = 0, t1 = INFINITY;
     for (int a = 0; a < 3; ++a) {
-      double lo = (n.box.min()[a] - p[a]) * inv[a], hi = (n.box.max()[a] - p[a]) * inv[a];
+      double lo = (box.min()[a] - p[a]) * inv[a], hi = (box.max()[a] - p[a]) * inv[a];
       if (lo > hi) std::swap(lo, hi);
       t0 = std::max(t0, lo);
       t1 = std::min(t1, hi);
     }
-    if (n.box.isEmpty() || t0 > t1) continue;
-    if (n.count == 0) {
-      stack[top++] = n.left;
-      stack[top++] = n.left + 1;
-      continue;
-    }
-    for (int t = n.first; t < n.first + n.count; ++t) {
-      const auto& tri = tris_[std::size_t(t)];
-      const Eigen::Vector3d &a = world_[std::size_t(tri[0])], &b = world_[std::size_t(tri[1])],
-                            &c = world_[std::size_t(tri[2])];
-      const Eigen::Vector3d e1 = b - a, e2 = c - a, h = d.cross(e2);
-      const double det = e1.dot(h), scale = e1.norm() * e2.norm();
-      const Eigen::Vector3d s = p - a;
-      if (std::fabs(det) <= 1e-12 * scale) {
-        // Parallel to the triangle's plane: only a ray in that plane could touch it.
-        if (std::fabs(s.dot(e1.cross(e2))) <= 1e-12 * scale * (s.norm() + 1)) return false;
-        continue;
-      }
-      const double u = s.dot(h) / det;
-      const Eigen::Vector3d qv = s.cross(e1);
-      const double v = d.dot(qv) / det, along = e2.dot(qv) / det;
-      constexpr double kEdge = 1e-9;
-      if (u < -kEdge || v < -kEdge || u + v > 1 + kEdge || along < -kEdge) continue;
-      if (u < kEdge || v < kEdge || u + v > 1 - kEdge || along < kEdge) return false;  // grazes, or p is on it
-      ++crossings;
-    }
-  }
-  return true;
+    return t0 <= t1;
+  };
+  const bool grazed = walk(meetsRay, [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+    const Eigen::Vector3d e1 = b - a, e2 = c - a, h = d.cross(e2), s = p - a;
+    const double det = e1.dot(h), scale = e1.norm() * e2.norm();
+    // Parallel to the triangle's plane: only a ray in that plane could touch it.
+    if (std::fabs(det) <= 1e-12 * scale) return std::fabs(s.dot(e1.cross(e2))) <= 1e-12 * scale * (s.norm() + 1);
+    const double u = s.dot(h) / det;
+    const Eigen::Vector3d qv = s.cross(e1);
+    const double v = d.dot(qv) / det, along = e2.dot(qv) / det;
+    constexpr double kEdge = 1e-9;
+    if (u < -kEdge || v < -kEdge || u + v > 1 + kEdge || along < -kEdge) return false;
+    if (u < kEdge || v < kEdge || u + v > 1 - kEdge || along < kEdge) return true;  // grazes, or p is on it
+    ++crossings;
+    return false;
+  });
+  return !grazed;
 }
 
 double TriangleTree::distance(const Eigen::Vector3d& p, double cap) const noexcept {
-  if (nodes_.empty() || !p.allFinite()) return cap;
+  if (!p.allFinite()) return cap;
   double best2 = cap * cap;
-  int stack[kMaxDepth + 2];
-  int top = 0;
-  stack[top++] = 0;
-  while (top > 0) {
-    const Node& n = nodes_[std::size_t(stack[--top])];
-    if (n.box.isEmpty() || n.box.squaredExteriorDistance(p) >= best2) continue;
-    if (n.count == 0) {
-      stack[top++] = n.left;
-      stack[top++] = n.left + 1;
-      continue;
-    }
-    for (int t = n.first; t < n.first + n.count; ++t) {
-      const auto& tri = tris_[std::size_t(t)];
-      best2 = std::min(best2, primitive::pointTriangleDistance2(p, world_[std::size_t(tri[0])],
-                                                                 world_[std::size_t(tri[1])], world_[std::size_t(tri[2])]));
-    }
-  }
+  walk([&](const Eigen::AlignedBox3d& box) { return box.squaredExteriorDistance(p) < best2; },
+       [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+         best2 = std::min(best2, primitive::pointTriangleDistance2(p, a, b, c));
+         return false;
+       });
   return std::sqrt(best2);
 }
 

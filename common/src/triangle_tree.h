@@ -60,30 +60,40 @@ class TriangleTree {
   // Real-time safe.
   template <class F>
   bool any(const Eigen::AlignedBox3d& box, F&& f) const noexcept {
-    if (nodes_.empty()) return false;
-    int stack[kMaxDepth + 2];
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0) {
-      const Node& n = nodes_[stack[--top]];
-      if (!n.box.intersects(box)) continue;
-      if (n.count > 0) {
-        for (int t = n.first; t < n.first + n.count; ++t) {
-          const auto& tri = tris_[t];
-          if (f(world_[tri[0]], world_[tri[1]], world_[tri[2]])) return true;
-        }
-      } else {
-        stack[top++] = n.left;
-        stack[top++] = n.left + 1;
-      }
-    }
-    return false;
+    return walk([&](const Eigen::AlignedBox3d& b) { return b.intersects(box); },
+                [&](const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+                  return f(a, b, c);
+                });
   }
 
  private:
   // Counts the crossings of the ray p + t·d, t > 0, with the triangles; false when it grazes one
   // (an edge, a vertex, or the triangle's own plane), whose crossing then cannot be counted.
   bool crossingsAlong(const Eigen::Vector3d& p, const Eigen::Vector3d& d, int& crossings) const noexcept;
+
+  // Depth first with a fixed stack: nodes whose box `enter` accepts are opened, and `leaf` is
+  // called on each of their triangles until it returns true (then true). Real-time safe.
+  template <class Enter, class Leaf>
+  bool walk(Enter&& enter, Leaf&& leaf) const noexcept {
+    if (nodes_.empty()) return false;
+    int stack[kMaxDepth + 2];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const Node& n = nodes_[std::size_t(stack[--top])];
+      if (n.box.isEmpty() || !enter(n.box)) continue;
+      if (n.count == 0) {
+        stack[top++] = n.left;
+        stack[top++] = n.left + 1;
+        continue;
+      }
+      for (int t = n.first; t < n.first + n.count; ++t) {
+        const auto& tri = tris_[std::size_t(t)];
+        if (leaf(world_[std::size_t(tri[0])], world_[std::size_t(tri[1])], world_[std::size_t(tri[2])])) return true;
+      }
+    }
+    return false;
+  }
 
   static constexpr int kLeaf = 4;
   static constexpr int kMaxDepth = 60;  // a leaf is made there whatever its size
