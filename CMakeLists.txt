@@ -1,5 +1,7 @@
 cmake_minimum_required(VERSION 3.25)
 project(ariadne VERSION 0.1.0 LANGUAGES C CXX)  # C: the code idlc generates for DDS
+# The version every tool prints with --version (ariadne/common/tool.h).
+add_compile_definitions(ARIADNE_VERSION="${PROJECT_VERSION}")
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -9,4 +9,4 @@ target_link_libraries(ariadne-experiment PRIVATE ariadne::experiment CLI11::CLI1
 
 add_executable(ariadne-loopbench tools/ariadne_loopbench.cpp)
 target_compile_definitions(ariadne-loopbench PRIVATE ARIADNE_SCENE_DIR="${PROJECT_SOURCE_DIR}/configs/scenes")
-target_link_libraries(ariadne-loopbench PRIVATE ariadne::experiment CLI11::CLI11 ariadne_warnings)
+target_link_libraries(ariadne-loopbench PRIVATE ariadne::experiment CLI11::CLI11 spdlog::spdlog ariadne_warnings)

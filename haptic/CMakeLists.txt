@@ -35,4 +35,5 @@ install(TARGETS ariadne_device_sim LIBRARY DESTINATION lib/ariadne/devices COMPO
 
 # Opens a device, prints its capabilities and 1 kHz timing, and (with consent) a gentle force test.
 add_executable(ariadne-devicecheck tools/ariadne_devicecheck.cpp)
-target_link_libraries(ariadne-devicecheck PRIVATE ariadne::haptic CLI11::CLI11 nlohmann_json::nlohmann_json ariadne_warnings)
+target_link_libraries(ariadne-devicecheck PRIVATE ariadne::haptic CLI11::CLI11 spdlog::spdlog nlohmann_json::nlohmann_json
+  ariadne_warnings)

@@ -17,4 +17,4 @@ target_link_libraries(ariadne_planner PUBLIC ariadne::common ariadne::guidance n
                                       PRIVATE ${OMPL_LIBRARIES} ariadne_warnings)
 
 add_executable(ariadne-plan tools/ariadne_plan.cpp)
-target_link_libraries(ariadne-plan PRIVATE ariadne::planner CLI11::CLI11 ariadne_warnings)
+target_link_libraries(ariadne-plan PRIVATE ariadne::planner CLI11::CLI11 spdlog::spdlog ariadne_warnings)

@@ -76,7 +76,7 @@ ariadne_test(test_pose_coder test_pose_coder.cpp)
 target_link_libraries(test_pose_coder PRIVATE ariadne::client)
 
 # The link load test and the fault tests: real processes on loopback, impaired in user space.
-foreach(t test_linktest test_faults test_device_faults)
+foreach(t test_linktest test_faults test_device_faults test_tools)
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE ariadne::wire GTest::gtest_main nlohmann_json::nlohmann_json ariadne_warnings)
   target_compile_definitions(${t} PRIVATE ${ARIADNE_TEST_DEFS} ARIADNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
@@ -84,6 +84,8 @@ foreach(t test_linktest test_faults test_device_faults)
 endforeach()
 add_dependencies(test_device_faults ariadne-devicecheck)
 gtest_discover_tests(test_linktest DISCOVERY_TIMEOUT 60 PROPERTIES LABELS system TIMEOUT 120)
+add_dependencies(test_tools ariadne-plan ariadne-experiment ariadne-loopbench ariadne-devicecheck)
+gtest_discover_tests(test_tools DISCOVERY_TIMEOUT 60 PROPERTIES LABELS system TIMEOUT 120)
 # The floods of forged datagrams run alone: two at once (UDP's and DDS's are neighbours) saturate
 # both cores, and the legitimate session they assert on sees silences of 0.14 s from CPU alone.
 gtest_discover_tests(test_device_faults DISCOVERY_TIMEOUT 60 PROPERTIES LABELS faults TIMEOUT 150)

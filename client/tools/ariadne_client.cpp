@@ -15,6 +15,8 @@
 #include <iostream>
 #include <sstream>
 
+#include "ariadne/common/tool.h"
+#include "ariadne/wire/version.h"
 #include "ariadne/guidance/options.h"
 #include "ariadne/common/error.h"
 #include "ariadne/common/output.h"
@@ -137,6 +139,7 @@ int finish(const nlohmann::json& report, const std::string& jsonPath) {
 
 int main(int argc, char** argv) {
   CLI::App app{"Ariadne haptic client: the 1 kHz guidance loop fed by the planning server."};
+  ariadne::addVersion(app, "ariadne-client", " (protocol " + std::to_string(ariadne::wire::kProtocolVersion) + ")");
   std::string serverAddr, keyFile, jsonPath, level = "info";
   std::vector<std::string> goalAt, obstacleAt;
   bool insecure = false;
@@ -190,18 +193,18 @@ int main(int argc, char** argv) {
   bool noRealtime = false;
   app.add_flag("--no-realtime", noRealtime, "do not ask for SCHED_FIFO and mlockall");
   app.add_option("--protocol-version", cfg.protocol_version, "speak another protocol version (tests)")->group("");
-  app.add_option("--log-level", level, "trace, debug, info, warn, error")->capture_default_str();
+  const auto* levelGiven = ariadne::addLogLevel(app, level);
   ariadne::netsim::ImpairmentOptions impair;
   ariadne::netsim::addImpairmentOptions(app, impair);
   try {
     app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
+  } catch (const CLI::Success& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::cerr << "ariadne-client: " << e.what() << "\n";
     return 2;
   }
-  spdlog::set_level(spdlog::level::from_str(level));
+  ariadne::startLogging(levelGiven, level);  // on stderr: stdout is the report's
   spdlog::set_pattern("[%H:%M:%S.%e] [client] [%l] %v");
   try {
     if (viewToken->count() > 0 && cfg.view_token.empty()) throw std::invalid_argument("--view-token: empty");

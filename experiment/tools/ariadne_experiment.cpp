@@ -6,6 +6,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "ariadne/common/tool.h"
 #include "ariadne/guidance/options.h"
 #include "ariadne/common/error.h"
 #include "ariadne/common/output.h"
@@ -21,6 +22,7 @@ constexpr int kExitNothingToGuide = 3;
 int main(int argc, char** argv) {
   namespace ex = ariadne::experiment;
   CLI::App app{"Run the Table 1 guidance experiment with a simulated operator on a simulated device."};
+  ariadne::addVersion(app, "ariadne-experiment");
   std::string scenePath, methodWord = "all", jsonPath, svgPath;
   int trials = 20;
   std::uint64_t seed = 1;
@@ -51,14 +53,17 @@ int main(int argc, char** argv) {
                  "goal reached within this many scene metres (0: 1 % of the scene)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  std::string level = "info";
+  const auto* levelGiven = ariadne::addLogLevel(app, level);
   try {
     app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
+  } catch (const CLI::Success& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::cerr << "ariadne-experiment: " << e.what() << "\n" << app.help();
     return kExitBadInput;
   }
+  ariadne::startLogging(levelGiven, level);  // on stderr: stdout is the table or the JSON
   std::ostream& human = jsonPath == "-" ? std::cerr : std::cout;
   std::vector<ex::Method> methods;
   try {

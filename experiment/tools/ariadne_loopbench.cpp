@@ -6,12 +6,14 @@
 #include <iostream>
 #include <nlohmann/json.hpp>
 
+#include "ariadne/common/tool.h"
 #include "ariadne/common/error.h"
 #include "ariadne/experiment/experiment.h"
 
 int main(int argc, char** argv) {
   namespace ex = ariadne::experiment;
   CLI::App app{"Real-time 1 kHz loop benchmark: lateness of the haptic loop body at absolute deadlines."};
+  ariadne::addVersion(app, "ariadne-loopbench");
   std::string scenePath = ARIADNE_SCENE_DIR "/maze2d.xml", methodWord = "channels";
   double seconds = 10;
   int priority = 80;
@@ -23,7 +25,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   try {
     app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
+  } catch (const CLI::Success& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::cerr << "ariadne-loopbench: " << e.what() << "\n";

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 
+#include "ariadne/common/tool.h"
 #include "ariadne/common/output.h"
 #include "ariadne/haptic/device_loop.h"
 #include "ariadne/haptic/fault_device.h"
@@ -157,6 +158,7 @@ nlohmann::json forceTest(HapticDevice& dev, SimulatedStylus* sim, bool consent, 
 
 int main(int argc, char** argv) {
   CLI::App app{"Ariadne device check: capabilities, 1 kHz timing and a gentle force self-test."};
+  ariadne::addVersion(app, "ariadne-devicecheck");
   std::string device = "sim", plugin, options, faults, jsonPath;
   double seconds = 2;
   bool consent = false;
@@ -175,7 +177,7 @@ int main(int argc, char** argv) {
   app.add_option("--json", jsonPath, "write the results as JSON to FILE, or - for standard output");
   try {
     app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
+  } catch (const CLI::Success& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::cerr << "ariadne-devicecheck: " << e.what() << "\n";

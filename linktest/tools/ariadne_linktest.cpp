@@ -12,6 +12,8 @@
 #include <csignal>
 #include <iostream>
 
+#include "ariadne/common/tool.h"
+#include "ariadne/wire/version.h"
 #include "ariadne/common/address.h"
 #include "ariadne/common/output.h"
 #include "ariadne/linktest/linktest.h"
@@ -25,6 +27,7 @@ void onSignal(int) { g_stop = true; }
 int main(int argc, char** argv) {
   using namespace ariadne;
   CLI::App app{"Ariadne link load test: N authenticated sessions stream poses at a running planning server."};
+  ariadne::addVersion(app, "ariadne-linktest", " (protocol " + std::to_string(ariadne::wire::kProtocolVersion) + ")");
   linktest::LinkTestConfig cfg;
   std::string serverAddr, keyFile, jsonPath, method = "channels", transport = "udp";
   std::vector<std::string> requires_;
@@ -56,6 +59,8 @@ int main(int argc, char** argv) {
   netsim::ImpairmentOptions impair;
   netsim::addImpairmentOptions(app, impair);
   std::vector<linktest::Requirement> reqs;
+  std::string level = "warn";
+  const auto* levelGiven = ariadne::addLogLevel(app, level);
   try {
     app.parse(argc, argv);
     cfg.transport = wire::transportKindOf(transport);
@@ -69,16 +74,13 @@ int main(int argc, char** argv) {
     cfg.impairment = netsim::finishImpairment(impair);
     cfg.key = wire::keyOption(keyFile, insecure);
     cfg.method = wire::methodOf(method);
-  } catch (const CLI::CallForHelp& e) {
+  } catch (const CLI::Success& e) {
     return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "ariadne-linktest: " << e.what() << "\n";
-    return linktest::kBadInput;
-  } catch (const std::exception& e) {
+  } catch (const std::exception& e) {  // a parse error or a bad value: the same answer
     std::cerr << "ariadne-linktest: " << e.what() << "\n";
     return linktest::kBadInput;
   }
-  spdlog::set_level(spdlog::level::warn);
+  ariadne::startLogging(levelGiven, level);  // on stderr: stdout is the report's
   std::signal(SIGINT, onSignal);
   std::signal(SIGTERM, onSignal);
   const bool terminal = isatty(STDERR_FILENO) && !quiet;

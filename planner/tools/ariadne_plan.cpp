@@ -5,6 +5,7 @@
 #include <fstream>
 #include <iostream>
 
+#include "ariadne/common/tool.h"
 #include "ariadne/common/error.h"
 #include "ariadne/common/output.h"
 #include "ariadne/common/scene.h"
@@ -20,6 +21,7 @@ constexpr int kExitBadInput = 2;
 
 int main(int argc, char** argv) {
   CLI::App app{"Plan a scene with the Kautham planner: cells, harmonic function, solution channel."};
+  ariadne::addVersion(app, "ariadne-plan");
   std::string scenePath, jsonPath, svgPath;
   std::vector<double> goal;
   app.add_option("scene", scenePath, "scene XML file")->required();
@@ -28,7 +30,7 @@ int main(int argc, char** argv) {
   app.add_option("--svg", svgPath, "write a picture of the cells and the channel");
   try {
     app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
+  } catch (const CLI::Success& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::cerr << "ariadne-plan: " << e.what() << "\n" << app.help();

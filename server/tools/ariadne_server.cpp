@@ -9,6 +9,8 @@
 #include <csignal>
 #include <iostream>
 
+#include "ariadne/common/tool.h"
+#include "ariadne/wire/version.h"
 #include "ariadne/common/error.h"
 #include "ariadne/common/address.h"
 #include "ariadne/server/server.h"
@@ -21,6 +23,7 @@ void onSignal(int) { g_stop = true; }
 
 int main(int argc, char** argv) {
   CLI::App app{"Ariadne planning server: plans the scene and serves haptic clients over UDP."};
+  ariadne::addVersion(app, "ariadne-server", " (protocol " + std::to_string(ariadne::wire::kProtocolVersion) + ")");
   std::string scenePath, listen = "127.0.0.1:7700", keyFile, configFile, level = "info";
   bool insecure = false;
   std::string transport = "udp";
@@ -51,18 +54,18 @@ int main(int argc, char** argv) {
       app.add_option("--view-token", viewToken,
                      "the token the overview's pages must carry (16-256 of A-Z a-z 0-9 - . _ ~); "
                      "off loopback a random one when not given");
-  app.add_option("--log-level", level, "trace, debug, info, warn, error")->capture_default_str();
+  const auto* levelGiven = ariadne::addLogLevel(app, level);
   ariadne::netsim::ImpairmentOptions impair;
   ariadne::netsim::addImpairmentOptions(app, impair);
   try {
     app.parse(argc, argv);
-  } catch (const CLI::CallForHelp& e) {
+  } catch (const CLI::Success& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     std::cerr << "ariadne-server: " << e.what() << "\n";
     return 2;
   }
-  spdlog::set_level(spdlog::level::from_str(level));
+  ariadne::startLogging(levelGiven, level);  // on stderr: stdout is the report's
   spdlog::set_pattern("[%H:%M:%S.%e] [server] [%l] %v");
   try {
     ariadne::server::ServerConfig cfg;

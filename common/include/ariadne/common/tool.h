@@ -1,0 +1,37 @@
+#pragma once
+// What every Ariadne tool's command line shares (header only: the tools link CLI11 and spdlog):
+// --version, and logs on stderr, so that stdout holds only the tool's own output (a report, the
+// JSON of --json -), at a --log-level checked against spdlog's names; without the option,
+// SPDLOG_LEVEL (spdlog's own variable, e.g. SPDLOG_LEVEL=debug) is honoured.
+#include <spdlog/cfg/env.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <string>
+
+namespace ariadne {
+
+inline constexpr const char* kProjectVersion = ARIADNE_VERSION;  // the project's, from CMake
+
+// --version prints "<tool> <project version><more>" (e.g. the protocol version) and exits 0.
+inline void addVersion(CLI::App& app, const std::string& tool, const std::string& more = "") {
+  app.set_version_flag("--version", tool + " " + kProjectVersion + more);
+}
+
+// --log-level: trace, debug, info, warn, error, critical or off; anything else is a parse error.
+inline CLI::Option* addLogLevel(CLI::App& app, std::string& level) {
+  return app.add_option("--log-level", level, "trace, debug, info, warn, error, critical or off (else SPDLOG_LEVEL)")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
+      ->capture_default_str();
+}
+
+// After parsing: logs to stderr, at the level given, else SPDLOG_LEVEL's, else `level`'s default.
+inline void startLogging(const CLI::Option* given, const std::string& level) {
+  auto logger = spdlog::stderr_color_mt("ariadne");
+  spdlog::set_default_logger(logger);
+  spdlog::set_level(spdlog::level::from_str(level));
+  if (given == nullptr || given->count() == 0) spdlog::cfg::load_env_levels();
+}
+
+}  // namespace ariadne
