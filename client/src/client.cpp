@@ -73,18 +73,13 @@ namespace {
 // The device the loop drives, opened (nullptr: the view's mouse). Setup; throws.
 std::unique_ptr<haptic::PluginDevice> openDevice(const ClientConfig& c) {
   if (c.device == DeviceKind::Mouse) return nullptr;
-  const std::string path = !c.device_plugin.empty()      ? c.device_plugin
-                           : c.device == DeviceKind::Sim ? haptic::findDevicePlugin("sim")
-                                                         : haptic::findDevicePlugin(c.device_name);
-  auto dev = haptic::PluginDevice::load(path, c.device_options);
-  if (!c.device_faults.empty() && haptic::FaultPlan::parse(c.device_faults).has(haptic::DeviceFault::Stall) &&
-      !dev->pacesLoop())
-    throw std::invalid_argument("--device-faults stall@...: device " + std::string(dev->name()) +
-                                " does not pace the loop (the sim device does with --device-options paced)");
+  auto dev = haptic::loadDevicePlugin(
+      c.device == DeviceKind::Sim ? "sim" : c.device_name, c.device_plugin, c.device_options,
+      c.device_faults.empty() ? haptic::FaultPlan{} : haptic::FaultPlan::parse(c.device_faults));
   if (const haptic::DeviceStatus s = dev->open(); s != haptic::DeviceStatus::Ok)
-    throw haptic::DeviceError("device " + std::string(dev->name()) + " (" + path +
+    throw haptic::DeviceError("device " + std::string(dev->name()) + " (" + dev->path() +
                               ") cannot be opened: " + haptic::toString(s));
-  spdlog::info("device {}: plug-in {} (device ABI {}){}", dev->name(), path, ARIADNE_DEVICE_ABI_VERSION,
+  spdlog::info("device {}: plug-in {} (device ABI {}){}", dev->name(), dev->path(), ARIADNE_DEVICE_ABI_VERSION,
                dev->pacesLoop() ? ", its servo clock paces the loop" : "");
   return dev;
 }
@@ -164,13 +159,9 @@ nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
   link_->bye();
   const LoopFigures lf = loop.figures();
   const LinkFigures nf = link_->figures();
-  nlohmann::json j = clientReport({cfg_, scene.name, stats, result, lf, nf, handoff.watchdog, world.built()});
+  nlohmann::json j = clientReport(
+      {cfg_, scene.name, stats, result, lf, nf, handoff.watchdog, world.built(), device_.get()});
   if (view_) j["view"] = view_->report();
-  if (device_) {
-    j["device"] = device_->name();
-    j["device_plugin"] = device_->path();
-    j["device_paces_loop"] = device_->pacesLoop();
-  }
   return j;
 }
 

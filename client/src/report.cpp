@@ -80,7 +80,11 @@ nlohmann::json clientReport(const RunFigures& r) {
   j["goal"] = {f.goal.x(), f.goal.y(), f.goal.z()};
   j["end"] = {f.end.x(), f.end.y(), f.end.z()};
   j["method"] = wire::methodName(r.cfg.method);
-  j["device"] = toString(r.cfg.device);
+  j["device"] = r.device ? r.device->name() : "mouse";
+  if (r.device) {
+    j["device_plugin"] = r.device->path();
+    j["device_paces_loop"] = r.device->pacesLoop();
+  }
   j["device_faults"] = {{"episodes", f.device_faults},
                         {"ticks", f.device_fault_ticks},
                         {"first", f.device_first_fault},

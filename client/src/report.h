@@ -19,6 +19,7 @@ struct RunFigures {
   const LinkFigures& link;
   const LinkWatchdog& watchdog;
   std::uint64_t worlds_built;
+  const haptic::PluginDevice* device;  // nullptr: the view's mouse
 };
 
 nlohmann::json clientReport(const RunFigures& r);

@@ -124,12 +124,13 @@ struct Window {
   Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
 };
 
-// Whether the cells just beyond one side of a face are all wholly free: probed next to the cell
-// on each side of the face's plane (below: `low`, above: `high`), among its neighbours only, so
-// that the search is bounded; a cell not found counts as not free. Real-time safe.
-bool sideFree(const CellModel& m, const Window& face, int axis, int k, bool high, std::int32_t low, std::int32_t up,
+// Whether the cells just beyond the low or `high` side of a face along axis k are all wholly
+// free: probed next to the cell on each side of the face's plane (below it: `low`, above: `up`),
+// among its neighbours only, so that the search is bounded; a cell not found counts as not free.
+// Real-time safe.
+bool sideFree(const CellModel& m, const Window& face, int k, bool high, std::int32_t low, std::int32_t up,
               double eps) noexcept {
-  const int other = 3 - axis - k;  // 3-D: the face's remaining axis (the edge runs along it)
+  const int axis = face.axis, other = 3 - axis - k;  // 3-D: the face's remaining axis (the edge runs along it)
   for (int across = -1; across <= 1; across += 2) {
     for (int along = 0; along < (m.dim == 3 ? 3 : 1); ++along) {
       Vec3 x = face.lo;
@@ -162,8 +163,8 @@ Window crossingWindow(const Cell& c1, const Cell& c2, int dim, const CellModel* 
   for (int k = 0; k < dim; ++k) {
     if (k == face.axis) continue;
     const double inset = 0.25 * (face.hi[k] - face.lo[k]);
-    if (!known || !sideFree(*model, face, face.axis, k, false, low, up, eps)) w.lo[k] += inset;
-    if (!known || !sideFree(*model, face, face.axis, k, true, low, up, eps)) w.hi[k] -= inset;
+    if (!known || !sideFree(*model, face, k, false, low, up, eps)) w.lo[k] += inset;
+    if (!known || !sideFree(*model, face, k, true, low, up, eps)) w.hi[k] -= inset;
   }
   return w;
 }

@@ -172,6 +172,15 @@ std::unique_ptr<PluginDevice> PluginDevice::load(const std::string& path, const 
   return dev;
 }
 
+std::unique_ptr<PluginDevice> loadDevicePlugin(const std::string& name, const std::string& path,
+                                               const std::string& options, const FaultPlan& faults) {
+  auto dev = PluginDevice::load(path.empty() ? findDevicePlugin(name) : path, options);
+  if (faults.has(DeviceFault::Stall) && !dev->pacesLoop())
+    throw std::invalid_argument("--device-faults stall@...: device " + std::string(dev->name()) +
+                                " does not pace the loop (the sim device does with --device-options paced)");
+  return dev;
+}
+
 PluginDevice::PluginDevice(void* library, const ariadne_device_api* api, std::string path)
     : library_(library), api_(api), path_(std::move(path)), name_(api->name) {}
 

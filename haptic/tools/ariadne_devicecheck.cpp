@@ -33,10 +33,7 @@ struct Devices {
   HapticDevice* open(const std::string& name, const std::string& path, const std::string& options,
                      const std::string& faults) {
     const FaultPlan plan = faults.empty() ? FaultPlan{} : FaultPlan::parse(faults);
-    plugin = PluginDevice::load(path.empty() ? findDevicePlugin(name) : path, options);
-    if (plan.has(DeviceFault::Stall) && !plugin->pacesLoop())
-      throw std::invalid_argument("--device-faults stall@...: device " + std::string(plugin->name()) +
-                                  " does not pace the loop");
+    plugin = loadDevicePlugin(name, path, options, plan);
     if (!faults.empty()) faulty.emplace(*plugin, plan);
     return faulty ? static_cast<HapticDevice*>(&*faulty) : plugin.get();
   }

@@ -11,6 +11,7 @@
 
 #include "ariadne/haptic/device.h"
 #include "ariadne/haptic/device_plugin.h"
+#include "ariadne/haptic/fault_device.h"
 
 namespace ariadne::haptic {
 
@@ -75,6 +76,12 @@ class PluginDevice final : public HapticDevice {
   bool paced_ = false;
   Stylus stylus_;
 };
+
+// The plug-in a user gave by file (`path`, when not empty) or by name, loaded with `options` and
+// checked against the faults planned for it: a stall needs a device that paces the loop. Setup:
+// throws DevicePluginError, or std::invalid_argument for such a plan.
+std::unique_ptr<PluginDevice> loadDevicePlugin(const std::string& name, const std::string& path,
+                                               const std::string& options, const FaultPlan& faults);
 
 // A status code from a plug-in as DeviceStatus; an unknown code is a Fault. Real-time safe.
 DeviceStatus deviceStatusOf(std::int32_t code) noexcept;
