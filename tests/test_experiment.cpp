@@ -103,6 +103,28 @@ TEST(Experiment, GuidedMethodsNeverCollideOnTheMazeOrThroughNarrowPassages) {
       }
 }
 
+// narrow2d with its horizontal strip only 4 mm wider than the robot (C-free 4 mm for its centre,
+// planned at max-depth 9), a scene not shipped: the clearance field still tells the strip's two
+// walls apart (each sample knows its nearest wall's direction), so no method's wall penalty
+// pushes the hand into one. Seeded trials; a failure prints the method and trial.
+TEST(Experiment, GuidedMethodsNeverCollideInAStripFourMillimetresWiderThanTheRobot) {
+  const Scene s = parseScene(R"(<scene name='narrow4mm' dim='2'><bounds min='0 0' max='1 1' z='0'/>
+    <robot name='puck'><cylinder radius='0.02' length='0.05'/></robot>
+    <obstacle name='west'><box size='0.2 0.5 0.2' xyz='0.1 0.5 0'/></obstacle>
+    <obstacle name='south-east'><box size='0.748 0.228 0.2' xyz='0.626 0.364 0'/></obstacle>
+    <obstacle name='north-west'><box size='0.548 0.228 0.2' xyz='0.474 0.636 0'/></obstacle>
+    <obstacle name='east'><box size='0.2 0.274 0.2' xyz='0.9 0.613 0'/></obstacle>
+    <query init='0.5 0.1' goal='0.5 0.9'/><planner max-depth='9'/></scene>)",
+                             "narrow4mm");
+  Experiment e(s, ExperimentConfig{}, {Method::Path, Method::Balls, Method::Channels});
+  for (Method m : {Method::Path, Method::Balls, Method::Channels})
+    for (int k = 0; k < 3; ++k) {
+      const TrialResult r = e.run(m, k);
+      EXPECT_TRUE(r.completed) << toString(m) << " trial " << k;
+      EXPECT_EQ(r.collisions, 0) << toString(m) << " trial " << k;
+    }
+}
+
 TEST(Experiment, SameSeedAndTrialRepeatExactly) {
   const TrialResult a = maze().run(Method::Channels, 7), b = maze().run(Method::Channels, 7);
   EXPECT_EQ(a.time_s, b.time_s);

@@ -3,6 +3,8 @@
 // along it and stay within the device's limits.
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "ariadne/guidance/clearance.h"
 
 #include "ariadne/guidance/primitives.h"
@@ -214,3 +216,34 @@ INSTANTIATE_TEST_SUITE_P(Shipped, GuidedShippedScene,
                            std::string n = info.param;
                            return n.substr(0, n.find('.'));
                          });
+
+// A strip whose free width for the robot's centre (2 mm) holds two rows of samples (a 0.9 mm
+// step): the field still reads the exact clearance and which wall is nearer, and the wall
+// penalty pushes towards the middle from either side. A multilinear blend of the samples reads a
+// tent's average there, with its slope pointing anywhere. Seeded; a failure prints the point.
+TEST(ClearanceField, InAPassageNarrowerThanAStepTheClearanceAndItsSideAreExact) {
+  const Scene scene = parseScene(R"(<scene name='strip' dim='2'><bounds min='0 0' max='0.2 0.2' z='0'/>
+    <robot><cylinder radius='0.01' length='0.02'/></robot>
+    <obstacle><box size='0.2 0.089 0.1' xyz='0.1 0.0445 0'/></obstacle>
+    <obstacle><box size='0.2 0.089 0.1' xyz='0.1 0.1555 0'/></obstacle>
+    <query init='0.02 0.1' goal='0.18 0.1'/></scene>)",
+                                 "strip");
+  CollisionChecker checker(scene);
+  ClearanceField field;
+  field.build(checker, 0.01, 0.0009);
+  ASSERT_GT(field.step(), 0.0008);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> ux(0.05, 0.15), uy(0.0991, 0.1009);
+  for (int k = 0; k < 400; ++k) {
+    const Eigen::Vector3d q(ux(rng), uy(rng), 0);
+    if (std::fabs(q.y() - 0.1) < 5e-5) continue;  // the middle: either wall
+    const double exact = checker.clearance(q);
+    const ClearanceField::Nearest n = field.nearest(q);
+    const double side = q.y() < 0.1 ? 1.0 : -1.0;  // away from the nearer wall
+    EXPECT_NEAR(n.clearance, exact, 2e-4) << "at " << q.transpose();
+    EXPECT_GT(side * n.away.y(), 0.99) << "at " << q.transpose();
+    EXPECT_NEAR(n.opposite, 0.002 - exact, 2e-4) << "at " << q.transpose();
+    const Eigen::Vector3d f = keepClearance(field, q, Eigen::Vector3d::Zero(), 600.0);
+    EXPECT_GT(side * f.y(), 0) << "the wall penalty at " << q.transpose() << " is " << f.transpose();
+  }
+}

@@ -10,7 +10,8 @@ namespace {
 constexpr double kOneSided = 0.9;  // clearance slope above which one obstacle is nearest
 }  // namespace
 
-void ClearanceField::build(CollisionChecker& checker, double reach, double step, std::size_t max_nodes) {
+void ClearanceField::build(CollisionChecker& checker, double reach, double step, std::size_t max_nodes,
+                           double max_step) {
   if (!(reach > 0) || !std::isfinite(reach)) throw std::invalid_argument("clearance field: reach must be > 0");
   if (!(step > 0) || !std::isfinite(step)) throw std::invalid_argument("clearance field: step must be > 0");
   const Scene& s = checker.scene();
@@ -24,11 +25,13 @@ void ClearanceField::build(CollisionChecker& checker, double reach, double step,
       n_[a] = a < dim_ ? std::max(2, int(std::ceil((hi_[a] - lo_[a]) / step - 1e-9)) + 1) : 1;
       count *= std::size_t(n_[a]);
     }
-    if (count <= max_nodes) break;
+    // Beyond the budget for max_step's sake, but eight budgets at most: memory stays bounded.
+    if (count <= max_nodes || (step * 1.25 > max_step && count <= 8 * max_nodes)) break;
     step *= 1.25;
   }
   step_ = step;
   values_.assign(std::size_t(n_[0]) * std::size_t(n_[1]) * std::size_t(n_[2]), 0.f);
+  dirs_.assign(values_.size() * std::size_t(dim_), 0.f);
   auto point = [&](int x, int y, int z) {
     Vec3 q = lo_;
     const int c[3] = {x, y, z};
@@ -45,16 +48,64 @@ void ClearanceField::build(CollisionChecker& checker, double reach, double step,
       for (int x = 0; x < n_[0]; ++x) {
         const Vec3 q = point(x, y, z);
         const auto near = checker.proximity(q, cap);
-        values_[index(x, y, z)] = near == CollisionChecker::Proximity::Clear       ? float(cap)
-                                  : near == CollisionChecker::Proximity::Colliding ? 0.f
-                                                                                   : float(checker.clearance(q));
+        const std::size_t i = index(x, y, z);
+        values_[i] = near == CollisionChecker::Proximity::Clear       ? float(cap)
+                     : near == CollisionChecker::Proximity::Colliding ? 0.f
+                                                                      : float(checker.clearance(q));
+      }
+  // Then each band sample's nearest-obstacle direction (the values of its neighbours first).
+  for (int z = 0; z < n_[2]; ++z)
+    for (int y = 0; y < n_[1]; ++y)
+      for (int x = 0; x < n_[0]; ++x) {
+        const std::size_t i = index(x, y, z);
+        if (values_[i] > 0 && values_[i] < float(cap)) nearestDirection(checker, point(x, y, z), x, y, z, float(cap));
       }
 }
 
+// The direction away from the obstacle nearest to sample (x, y, z) at q. From the neighbouring
+// samples' differences where they show one obstacle (a slope of 1 within 10 %: most of the band,
+// at no cost), else by central differences of the exact clearance an eighth of a step either
+// side (one-sided where a side touches). Left 0 near a medial line, where no one obstacle is
+// nearest.
+void ClearanceField::nearestDirection(CollisionChecker& checker, const Vec3& q, int x, int y, int z, float cap) {
+  const std::size_t i = index(x, y, z);
+  const double c = values_[i];
+  const int at[3] = {x, y, z};
+  auto inBand = [&](int a, int d, double& v) {
+    int k[3] = {at[0], at[1], at[2]};
+    k[a] += d;
+    if (k[a] < 0 || k[a] >= n_[a]) return false;
+    v = values_[index(k[0], k[1], k[2])];
+    return v > 0 && v < cap;
+  };
+  Vec3 g = Vec3::Zero();
+  bool sampled = true;
+  for (int a = 0; a < dim_ && sampled; ++a) {
+    double up = 0, down = 0;
+    const bool u = inBand(a, 1, up), d = inBand(a, -1, down);
+    if (u && d) g[a] = (up - down) / (2 * step_);
+    else if (u) g[a] = (up - c) / step_;
+    else if (d) g[a] = (c - down) / step_;
+    else sampled = false;
+  }
+  if (!sampled || std::fabs(g.norm() - 1) > 0.1) {
+    const double h = step_ / 8;
+    for (int a = 0; a < dim_; ++a) {
+      Vec3 e = Vec3::Zero();
+      e[a] = h;
+      const double up = checker.clearance(q + e), down = checker.clearance(q - e);
+      g[a] = up > 0 && down > 0 ? (up - down) / (2 * h) : up > 0 ? (up - c) / h : (c - down) / h;
+    }
+  }
+  const double len = g.norm();
+  if (!(len > 0.5) || !std::isfinite(len)) return;
+  for (int a = 0; a < dim_; ++a) dirs_[i * std::size_t(dim_) + std::size_t(a)] = float(g[a] / len);
+}
+
 // Real-time safe.
-double ClearanceField::at(const Vec3& qIn, Vec3* gradient) const noexcept {
-  if (gradient) gradient->setZero();
-  if (values_.empty() || !qIn.allFinite()) return std::numeric_limits<double>::infinity();
+ClearanceField::Nearest ClearanceField::nearest(const Vec3& qIn) const noexcept {
+  Nearest n;
+  if (values_.empty() || !qIn.allFinite()) return n;
   int i[3] = {0, 0, 0};
   double t[3] = {0, 0, 0};
   for (int a = 0; a < dim_; ++a) {
@@ -62,8 +113,16 @@ double ClearanceField::at(const Vec3& qIn, Vec3* gradient) const noexcept {
     i[a] = std::min(int(u), n_[a] - 2);
     t[a] = u - i[a];
   }
+  // The multilinear blend, and each corner's first-order prediction from its own nearest
+  // obstacle: c_k + n_k·(q − x_k) is exact beside a flat wall (and below the truth beside a
+  // convex one), so the least of them is the clearance even in a passage only a few samples
+  // wide, where the blend of a tent's samples reads low and its slope points anywhere.
   double c = 0;
   Vec3 g = Vec3::Zero();
+  double best = std::numeric_limits<double>::infinity();
+  int arg = -1;
+  Vec3 dir[8];
+  double pred[8];
   const int corners = dim_ == 3 ? 8 : 4;
   for (int k = 0; k < corners; ++k) {
     const int b[3] = {k & 1, (k >> 1) & 1, (k >> 2) & 1};
@@ -74,24 +133,94 @@ double ClearanceField::at(const Vec3& qIn, Vec3* gradient) const noexcept {
       for (int e = 0; e < dim_; ++e) dw[e] *= (e == a) ? (b[a] ? 1.0 : -1.0) : wa;
       w *= wa;
     }
-    const double v = values_[index(i[0] + b[0], i[1] + b[1], dim_ == 3 ? i[2] + b[2] : 0)];
+    const std::size_t idx = index(i[0] + b[0], i[1] + b[1], dim_ == 3 ? i[2] + b[2] : 0);
+    const double v = values_[idx];
     c += w * v;
     for (int a = 0; a < dim_; ++a) g[a] += dw[a] * v / step_;
   }
-  if (gradient && g.allFinite()) *gradient = g;
-  return c;
+  // A corner's plane applies where it is not far below the blend: across a thin wall's end a
+  // sample's nearest face is the wall's other side, and its plane reads 0 or less here.
+  const double floor = c - slack();
+  for (int k = 0; k < corners; ++k) {
+    const int b[3] = {k & 1, (k >> 1) & 1, (k >> 2) & 1};
+    const std::size_t idx = index(i[0] + b[0], i[1] + b[1], dim_ == 3 ? i[2] + b[2] : 0);
+    const double v = values_[idx];
+    dir[k].setZero();
+    pred[k] = std::numeric_limits<double>::infinity();
+    for (int a = 0; a < dim_; ++a) dir[k][a] = dirs_[idx * std::size_t(dim_) + std::size_t(a)];
+    if (dir[k].isZero()) continue;
+    Vec3 x = lo_;
+    for (int a = 0; a < dim_; ++a) x[a] = lo_[a] + (i[a] + b[a]) * step_;
+    pred[k] = v + dir[k].dot(qIn - x);
+    if (pred[k] < best && pred[k] >= floor) {
+      best = pred[k];
+      arg = k;
+    }
+  }
+  if (dim_ == 2) g.z() = 0;
+  n.slope = g.allFinite() ? std::min(1.0, g.norm()) : 0.0;
+  // Where one obstacle is clearly nearest the blend is true to a grid diagonal and its slope
+  // turns smoothly round a convex corner, where each sample's own plane would not; elsewhere (a
+  // passage a few samples wide, a medial line) the planes are what is true.
+  if (arg < 0 || n.slope > kOneSided) {
+    n.clearance = c;
+    if (n.slope > 1e-6) n.away = g / g.norm();
+    if (arg < 0) return n;
+  } else {
+    n.clearance = std::max(0.0, best);
+    n.away = dir[arg];
+  }
+  // The nearest obstacle on the other side, as a passage narrower than the reach has: among the
+  // corners, and the row of samples beyond them away from the nearest wall (between the wall and
+  // a passage's first row of samples, the corners see only that wall).
+  auto consider = [&](double p, const Vec3& d) {
+    if (p < n.opposite && p >= floor && d.dot(n.away) < -0.5) {
+      n.opposite = std::max(0.0, p);
+      n.away_opposite = d;
+    }
+  };
+  for (int k = 0; k < corners; ++k) consider(pred[k], dir[k]);
+  int axis = 0;
+  for (int a = 1; a < dim_; ++a)
+    if (std::fabs(n.away[a]) > std::fabs(n.away[axis])) axis = a;
+  const int row = n.away[axis] > 0 ? i[axis] + 2 : i[axis] - 1;
+  if (row >= 0 && row < n_[axis])
+    for (int k = 0; k < corners; ++k) {
+      const int b[3] = {k & 1, (k >> 1) & 1, (k >> 2) & 1};
+      if (b[axis]) continue;  // each sample of the row once
+      int c3[3] = {i[0] + b[0], i[1] + b[1], dim_ == 3 ? i[2] + b[2] : 0};
+      c3[axis] = row;
+      const std::size_t idx = index(c3[0], c3[1], c3[2]);
+      Vec3 d = Vec3::Zero(), x = lo_;
+      for (int a = 0; a < dim_; ++a) {
+        d[a] = dirs_[idx * std::size_t(dim_) + std::size_t(a)];
+        x[a] = lo_[a] + c3[a] * step_;
+      }
+      if (!d.isZero()) consider(values_[idx] + d.dot(qIn - x), d);
+    }
+  return n;
+}
+
+double ClearanceField::at(const Vec3& q, Vec3* gradient) const noexcept {
+  const Nearest n = nearest(q);
+  if (gradient) *gradient = n.away * n.slope;
+  return n.clearance;
 }
 
 ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii, double min_reach) {
   const Scene& s = checker.scene();
   const double radius = checker.robotRadius(s.dim);
-  // Half the planner's finest cell at most, so that a passage the planner finds has samples
-  // inside it and its walls' directions are told apart.
+  // Half the planner's finest cell, and in 2-D no coarser (beyond the node budget if need be):
+  // a passage the planner finds passable holds a free cell of that size, so two rows of samples
+  // lie inside it, one nearest to each of its walls. In 3-D the budget rules (eight times it
+  // is 16 MB more and seconds of queries on hole3d); a 3-D passage narrower than two steps is
+  // read by the blend.
   const double finest = s.finestCell();
   const double reach = std::max(reach_radii * radius, min_reach);
   ClearanceField f;
   f.build(checker, reach, 0.5 * std::min({radius, reach, finest}),
-          s.dim == 3 ? std::size_t(1) << 18 : std::size_t(1) << 20);
+          s.dim == 3 ? std::size_t(1) << 18 : std::size_t(1) << 20,
+          s.dim == 3 ? std::numeric_limits<double>::infinity() : 0.5 * finest);
   return f;
 }
 
@@ -102,22 +231,25 @@ ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii, 
 // Real-time safe.
 Vec3 keepClearance(const ClearanceField& field, const Vec3& q, const Vec3& f, double k_w, const Vec3& aim) noexcept {
   if (field.empty()) return f;
-  Vec3 g;
-  const double c = field.at(q, &g);
-  const double r = field.reach(), slope = g.norm();
+  const ClearanceField::Nearest n = field.nearest(q);
+  const double c = n.clearance, r = field.reach();
   // Between the samples the field may read up to a grid diagonal high: the removal starts
   // that much beyond the reach, so that no point truly within it escapes. It stops at the
   // clearance of a point the method must bring the hand to (a ball's centre): that point is
   // free, and to hold the hand off it would stall the guidance.
   const double aimed = aim.allFinite() ? field.at(aim) : std::numeric_limits<double>::infinity();
-  if (!(c < std::min(r + field.slack(), aimed)) || !(slope > 1e-6)) return f;
-  const Vec3 away = g / slope;
+  if (!(c < std::min(r + field.slack(), aimed)) || n.away.isZero()) return f;
   Vec3 out = f;
-  // Beside one obstacle the slope is 1. Between two (a passage narrower than the reach, its
-  // mouth) it falls towards 0 and no direction is "into" the wall: the way on leads between them.
-  const double into = -out.dot(away);
-  if (into > 0 && slope > kOneSided) out += into * away;
-  return c < r ? Vec3(out + k_w * (r - c) * away) : out;
+  // Beside one obstacle the force may not push into it. Between two (the middle of a passage
+  // narrower than the reach, its mouth: the blend's slope falls) no direction is "into" the
+  // wall: the way on leads between them.
+  const double into = -out.dot(n.away);
+  if (into > 0 && n.slope > kOneSided) out += into * n.away;
+  // The wall penalty, less the other side's where a passage is narrower than twice the reach:
+  // k_w·(opposite − c) there, a spring about the passage's middle with no step where the nearest
+  // wall changes sides, and never a push towards the nearer wall.
+  if (c < r) out += k_w * (std::min(r, std::max(c, n.opposite)) - c) * n.away;
+  return out;
 }
 
 }  // namespace ariadne::guidance

@@ -20,21 +20,41 @@ class ClearanceField {
   // the scene's bounds on a grid no coarser than `step` (coarser only to stay within max_nodes),
   // exactly where it is below `reach` plus two grid diagonals, as that bound where it is more, and as 0 inside
   // an obstacle. Throws std::invalid_argument for a step or reach that is not positive and finite.
-  void build(CollisionChecker& checker, double reach, double step, std::size_t max_nodes = std::size_t(1) << 20);
+  // A sample's nearest-obstacle direction is found from its neighbours, or where they show more
+  // than one obstacle by central differences of the exact clearance,
+  // so the field is exact beside flat walls in any passage that holds a row of samples: a step
+  // below its free width. The node budget coarsens the step, but not beyond `max_step`
+  // unless that needs more than eight budgets.
+  void build(CollisionChecker& checker, double reach, double step, std::size_t max_nodes = std::size_t(1) << 20,
+             double max_step = std::numeric_limits<double>::infinity());
 
   bool empty() const noexcept { return values_.empty(); }
   double reach() const noexcept { return reach_; }
   double step() const noexcept { return step_; }
   double slack() const noexcept { return 1.0 * step_ * std::sqrt(double(dim_)); }  // the interpolation error bound
 
-  // Clearance at q (multilinear between the samples; q is clamped into the bounds) and, if asked,
-  // its gradient: away from the nearest obstacle, of length about 1 beside one obstacle, less
-  // between two (a medial line), 0 where the field is flat (in an obstacle, or far from every
-  // one). Real-time safe: no allocation, no lock, no throw; a non-finite q gives +infinity and a
-  // zero gradient.
+  // Clearance at q (nearest(), q clamped into the bounds) and, if asked, its gradient: away
+  // from the nearest obstacle, of length about 1 beside one obstacle, less between two (a medial
+  // line), 0 where the field is flat (in an obstacle, or far from every one). Real-time safe: no allocation, no lock,
+  // no throw; a non-finite q gives +infinity and a zero gradient.
   double at(const Vec3& q, Vec3* gradient = nullptr) const noexcept;
 
+  // The obstacles nearest to q: the clearance and the unit direction away from the nearest one,
+  // and from the nearest on the opposite side (a passage's other wall; +infinity when none is
+  // near), each from the samples' own nearest-obstacle directions, so exact beside flat walls
+  // however narrow the passage; `slope` is the multilinear blend's (below 1 near a medial line).
+  // Real-time safe; a non-finite q gives +infinity.
+  struct Nearest {
+    double clearance = std::numeric_limits<double>::infinity();
+    Vec3 away = Vec3::Zero();
+    double opposite = std::numeric_limits<double>::infinity();
+    Vec3 away_opposite = Vec3::Zero();
+    double slope = 0;
+  };
+  Nearest nearest(const Vec3& q) const noexcept;
+
  private:
+  void nearestDirection(CollisionChecker& checker, const Vec3& q, int x, int y, int z, float cap);
   std::size_t index(int x, int y, int z) const noexcept {
     return std::size_t(x) + std::size_t(n_[0]) * (std::size_t(y) + std::size_t(n_[1]) * std::size_t(z));
   }
@@ -43,6 +63,7 @@ class ClearanceField {
   Vec3 lo_ = Vec3::Zero(), hi_ = Vec3::Zero();
   int n_[3] = {0, 0, 0};
   std::vector<float> values_;
+  std::vector<float> dirs_;  // per sample, dim_ floats: away from its nearest obstacle (0: none or two)
 };
 
 // The field guidance keeps: reach = `reach_radii` robot radii (0.5 by default: a robot radius
