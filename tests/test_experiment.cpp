@@ -207,9 +207,22 @@ TEST(ExperimentCli, JsonHasTheContractKeysAndSvgDrawsEveryMethod) {
   const char* keys[] = {"method",      "trials",       "success_rate",       "collisions_mean",
                         "time_mean_s", "samples_mean", "path_length_mean_m", "max_penetration_m",
                         "peak_force_n"};
+  // Each trial's own record beside the averages: the averages are its means.
+  const char* trialKeys[] = {"trial",         "completed",         "collisions",   "time_s", "samples",
+                             "path_length_m", "max_penetration_m", "peak_force_n", "end",    "collision_marks"};
   for (const auto& row : j["results"]) {
     for (const char* k : keys) EXPECT_TRUE(row.contains(k)) << k;
     EXPECT_EQ(row["trials"], 2);
+    ASSERT_EQ(row["per_trial"].size(), 2u) << row["method"];
+    double collisions = 0;
+    for (const auto& t : row["per_trial"]) {
+      for (const char* k : trialKeys) EXPECT_TRUE(t.contains(k)) << k;
+      EXPECT_EQ(t["collision_marks"].size(), t["collisions"].get<std::size_t>()) << row["method"];
+      EXPECT_EQ(t["end"].size(), 2u);
+      collisions += t["collisions"].get<double>();
+    }
+    EXPECT_DOUBLE_EQ(row["collisions_mean"].get<double>(), collisions / 2) << row["method"];
+    EXPECT_EQ(row["per_trial"][1]["trial"], 1);
   }
   EXPECT_EQ(j["results"][0]["method"], "none");
   EXPECT_EQ(j["results"][3]["method"], "channels");

@@ -315,7 +315,21 @@ TrialResult Experiment::run(Method m, int trial, Time time) {
   return r;
 }
 
-nlohmann::json resultsJson(const Experiment& e, const std::vector<MethodSummary>& rows) {
+namespace {
+// Scene points over the scene's axes, scene metres.
+nlohmann::json pointJson(const Vec3& q, int dim) {
+  return dim == 2 ? nlohmann::json{q.x(), q.y()} : nlohmann::json{q.x(), q.y(), q.z()};
+}
+// Where each contact episode began.
+nlohmann::json marksJson(const std::vector<Vec3>& marks, int dim) {
+  auto a = nlohmann::json::array();
+  for (const Vec3& q : marks) a.push_back(pointJson(q, dim));
+  return a;
+}
+}  // namespace
+
+nlohmann::json resultsJson(const Experiment& e, const std::vector<MethodSummary>& rows,
+                           const std::vector<std::vector<TrialResult>>& trials) {
   nlohmann::json j;
   j["scene"] = e.scene().name;
   j["dim"] = e.scene().dim;
@@ -324,7 +338,22 @@ nlohmann::json resultsJson(const Experiment& e, const std::vector<MethodSummary>
   j["operator_route_found"] = e.op().routeFound();
   j["contact"] = e.config().contact;
   auto arr = nlohmann::json::array();
-  for (const auto& s : rows)
+  for (std::size_t m = 0; m < rows.size(); ++m) {
+    const MethodSummary& s = rows[m];
+    auto each = nlohmann::json::array();
+    if (m < trials.size())
+      for (const TrialResult& t : trials[m])
+        each.push_back(
+            {{"trial", t.trial},
+             {"completed", t.completed},
+             {"collisions", t.collisions},
+             {"time_s", t.time_s},
+             {"samples", t.samples},
+             {"path_length_m", t.path_length_m},
+             {"max_penetration_m", t.max_penetration_m},
+             {"peak_force_n", t.peak_force_n},
+             {"end", t.trajectory.empty() ? nlohmann::json() : pointJson(t.trajectory.back(), e.scene().dim)},
+             {"collision_marks", marksJson(t.collision_marks, e.scene().dim)}});
     arr.push_back({{"method", toString(s.method)},
                    {"trials", s.trials},
                    {"success_rate", s.success_rate},
@@ -337,7 +366,9 @@ nlohmann::json resultsJson(const Experiment& e, const std::vector<MethodSummary>
                    {"path_length_mean_m", s.path_length_m.mean},
                    {"path_length_sd_m", s.path_length_m.sd},
                    {"max_penetration_m", s.max_penetration_m},
-                   {"peak_force_n", s.peak_force_n}});
+                   {"peak_force_n", s.peak_force_n},
+                   {"per_trial", each}});
+  }
   j["results"] = arr;
   return j;
 }

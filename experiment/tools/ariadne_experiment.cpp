@@ -102,7 +102,7 @@ int main(int argc, char** argv) {
       all.push_back(std::move(rs));
     }
     human << "\n" << ex::resultsTable(rows);
-    if (!jsonPath.empty() && !ariadne::writeReport(jsonPath, ex::resultsJson(*e, rows).dump(2) + "\n")) {
+    if (!jsonPath.empty() && !ariadne::writeReport(jsonPath, ex::resultsJson(*e, rows, all).dump(2) + "\n")) {
       std::cerr << "ariadne-experiment: cannot write " << jsonPath << "\n";
       return kExitBadInput;
     }

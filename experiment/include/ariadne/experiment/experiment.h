@@ -142,8 +142,13 @@ class Experiment {
 };
 
 // {"results": [{"method", "trials", "success_rate", "collisions_mean", "time_mean_s",
-// "samples_mean", "path_length_mean_m", "max_penetration_m", "peak_force_n", ... sd keys}], ...}
-nlohmann::json resultsJson(const Experiment& e, const std::vector<MethodSummary>& rows);
+// "samples_mean", "path_length_mean_m", "max_penetration_m", "peak_force_n", ... sd keys,
+// "per_trial": [{"trial", "completed", "collisions", "time_s", "samples", "path_length_m",
+// "max_penetration_m", "peak_force_n", "end" (the last logged position), "collision_marks":
+// [[x, y(, z)], ...]}]}], ...}; per_trial
+// holds `trials[i]` for rows[i] (empty when not given).
+nlohmann::json resultsJson(const Experiment& e, const std::vector<MethodSummary>& rows,
+                           const std::vector<std::vector<TrialResult>>& trials = {});
 // The table shaped like Table 1 (mean ± sd), as text.
 std::string resultsTable(const std::vector<MethodSummary>& rows);
 // Fig. 6 (c–f): one panel per method with every trial's user path and its collision marks.
