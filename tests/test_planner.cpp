@@ -1,8 +1,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
+#include "ariadne/planner/model.h"
 #include "ariadne/planner/planner.h"
+#include "ariadne/planner/roadmap.h"
 #include "test_support.h"
 
 using ariadne::CellClass;
@@ -168,4 +171,30 @@ TEST(Planner, ThreeDimensionalScene) {
 TEST(Planner, TimeoutIsReported) {
   KauthamPlanner p(wallScene(false, 9));
   EXPECT_EQ(p.solve(Termination::after(std::chrono::seconds(0))), PlanStatus::Timeout);
+}
+
+// Method 1's path through a slot 2 mm wider than the robot: the wanted clearance (half a robot
+// radius, 5 mm) closes the slot to the grown robot, and the next rung, 0.45 of the channel's
+// narrowest cell, keeps the path off the slot's walls instead of grazing them.
+TEST(Planner, ThePathThroughASlotNarrowerThanTheWantedClearanceKeepsWhatTheSlotAllows) {
+  using namespace ariadne;
+  using namespace ariadne::planner;
+  const Scene s = parseScene(R"(<scene name='slot' dim='2'><bounds min='0 0' max='0.1 0.1' z='0'/>
+    <robot><cylinder radius='0.01' length='0.02'/></robot>
+    <obstacle><box size='0.01 0.039 0.05' xyz='0.05 0.0195 0'/></obstacle>
+    <obstacle><box size='0.01 0.039 0.05' xyz='0.05 0.0805 0'/></obstacle>
+    <query init='0.015 0.02' goal='0.085 0.08'/><planner max-depth='7'/></scene>)",
+                             "slot");
+  KauthamPlanner P(s);
+  ASSERT_EQ(P.solve(), PlanStatus::Solved) << P.message();
+  const double narrowest = narrowestChannelCell(P);
+  ASSERT_LE(narrowest, 0.002);
+  const auto path = clearSolutionPath(s, s.init, s.goal, 0.5, 4.0, narrowest);
+  ASSERT_GE(path.size(), 2u);
+  CollisionChecker checker(s);
+  double least = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k + 1 < path.size(); ++k)
+    for (int i = 0; i <= 200; ++i)
+      least = std::min(least, checker.clearance(path[k] + (path[k + 1] - path[k]) * (i / 200.0)));
+  EXPECT_GE(least, 0.3 * narrowest) << "the path grazes the slot (narrowest cell " << narrowest << " m)";
 }

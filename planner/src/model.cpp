@@ -1,5 +1,8 @@
 #include "ariadne/planner/model.h"
 
+#include <algorithm>
+#include <limits>
+
 namespace ariadne::planner {
 
 guidance::CellModel makeCellModel(const KauthamPlanner& P) {
@@ -25,6 +28,12 @@ std::vector<Cell> channelCells(const KauthamPlanner& P) {
   std::vector<Cell> out;
   for (std::int32_t c : P.channel()) out.push_back(P.cell(c));
   return out;
+}
+
+double narrowestChannelCell(const KauthamPlanner& P) {
+  double w = std::numeric_limits<double>::infinity();
+  for (std::int32_t c : P.channel()) w = std::min(w, P.cell(c).width(P.scene().dim));
+  return w;
 }
 
 }  // namespace ariadne::planner

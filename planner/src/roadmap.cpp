@@ -129,11 +129,20 @@ Scene grownRobot(Scene s, double m) {
 }  // namespace
 
 std::vector<Eigen::Vector3d> clearSolutionPath(const Scene& scene, const Eigen::Vector3d& init,
-                                               const Eigen::Vector3d& goal, double clearance, double seconds) {
+                                               const Eigen::Vector3d& goal, double clearance, double seconds,
+                                               double narrowest) {
   const Eigen::AlignedBox3d rb = CollisionChecker(scene).robotBox();
   double radius = std::numeric_limits<double>::infinity();
   for (int a = 0; a < scene.dim; ++a) radius = std::min(radius, rb.sizes()[a] / 2);
-  for (double grow : {clearance * radius, 0.0}) {
+  const double wanted = clearance * radius;
+  // A passage narrower than twice the wanted clearance closes to the grown robot; before the
+  // true robot (whose taut path grazes the corners) try what the narrowest free cell allows:
+  // that cell's centre is half its width from every obstacle.
+  const double fits = std::isfinite(narrowest) && narrowest > 0 ? 0.45 * narrowest : 0.0;
+  std::vector<double> ladder{wanted};
+  if (fits > 0 && fits < wanted) ladder.push_back(fits);
+  ladder.push_back(0.0);
+  for (double grow : ladder) {
     const Scene s = grownRobot(scene, grow);
     CollisionChecker check(s);
     if (check.inCollision(init) || check.inCollision(goal)) continue;

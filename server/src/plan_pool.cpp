@@ -71,7 +71,8 @@ void PlanPool::publish(Plan& pl) {
       d->moved.push_back({std::uint32_t(i), scene_.obstacles[i].pose});
   if (d->solved) {
     d->model = planner::makeCellModel(P);
-    if (pl.with_path) d->path = planner::clearSolutionPath(P.scene(), P.init(), P.goal(), 0.5, 5.0);
+    if (pl.with_path)
+      d->path = planner::clearSolutionPath(P.scene(), P.init(), P.goal(), 0.5, 5.0, planner::narrowestChannelCell(P));
   }
   pl.data = std::move(d);
   for (std::uint64_t s : pl.sessions) republish(s, pl.data);

@@ -10,5 +10,7 @@ guidance::CellModel makeCellModel(const KauthamPlanner& planner);
 
 // The solution channel as cells (centre, size, potential), init to goal, for the attracting balls.
 std::vector<Cell> channelCells(const KauthamPlanner& planner);
+// The smallest width of the solution channel's cells, scene metres (+infinity without a channel).
+double narrowestChannelCell(const KauthamPlanner& planner);
 
 }  // namespace ariadne::planner

@@ -2,6 +2,7 @@
 // Sampling-based peers from OMPL (PRM, RRTConnect) on the same FCL checker: the PRM solution path
 // of guidance method 1, and the baseline the benchmark compares the Kautham planner against.
 #include <Eigen/Core>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -42,9 +43,12 @@ class RoadmapPlanner {
 
 // Method 1's solution path: OMPL's PRM path, simplified, planned for the robot grown by
 // `clearance` robot radii (its half-width over the scene's axes) so that the taut path keeps that
-// clearance from every corner it turns round; planned for the true robot when the grown one
-// finds none. Empty when neither finds a path within `seconds` (each attempt gets half).
+// clearance from every corner it turns round. When the grown robot finds none: grown by 0.45 of
+// `narrowest` (the smallest free cell of the solution channel, scene metres; +infinity: not
+// known) if that is less, then the true robot. Empty when none finds a path (each attempt gets
+// half of `seconds`).
 std::vector<Eigen::Vector3d> clearSolutionPath(const Scene& scene, const Eigen::Vector3d& init,
-                                               const Eigen::Vector3d& goal, double clearance, double seconds);
+                                               const Eigen::Vector3d& goal, double clearance, double seconds,
+                                               double narrowest = std::numeric_limits<double>::infinity());
 
 }  // namespace ariadne::planner
