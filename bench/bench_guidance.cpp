@@ -8,6 +8,9 @@
 #include <cstdio>
 #include <cstring>
 
+#include <memory>
+
+#include "ariadne/common/tool.h"
 #include "ariadne/guidance/clearance.h"
 #include "ariadne/guidance/safety.h"
 #include "ariadne/haptic/contact.h"
@@ -33,11 +36,19 @@ Stats summarise(std::vector<double>& ns) {
 int main(int argc, char** argv) {
   std::string scene = std::string(ARIADNE_SCENE_DIR) + "/maze2d.xml";
   int passes = 3;
-  for (int i = 1; i < argc; ++i) {
-    if (!std::strcmp(argv[i], "--passes") && i + 1 < argc) passes = std::atoi(argv[++i]);
-    else scene = argv[i];
+  CLI::App app{"Nanoseconds per guidance tick of each method, beside an empty tick, along the channel"};
+  ariadne::addVersion(app, "bench_guidance");
+  app.add_option("scene", scene, "scene XML file")->capture_default_str();
+  app.add_option("--passes", passes, "passes along the way")->check(CLI::Range(1, 1000))->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  std::unique_ptr<test::GuidedScene> planned;
+  try {
+    planned = std::make_unique<test::GuidedScene>(scene);
+  } catch (const std::exception& e) {  // a scene that cannot be read or planned
+    std::fprintf(stderr, "bench_guidance: %s\n", e.what());
+    return 2;
   }
-  test::GuidedScene s(scene);
+  test::GuidedScene& s = *planned;
   DeviceCapabilities caps;
   ForceFilter filter;
   filter.configure(caps, 0.2);

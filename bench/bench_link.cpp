@@ -20,7 +20,8 @@
 #include <thread>
 #include <vector>
 
-#include "ariadne.pb.h"
+#include "ariadne/common/tool.h"
+#include "ariadne/wire/ariadne.pb.h"
 #include "ariadne/haptic/loop.h"
 #include "ariadne/wire/handshake.h"
 #include "ariadne/wire/link.h"
@@ -116,14 +117,18 @@ int main(int argc, char** argv) {
   double rate = 0;
   std::string transport = "udp";
   int domain = 0;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--round-trips" && i + 1 < argc) roundTrips = std::max(100, std::atoi(argv[++i]));
-    else if (a == "--rate" && i + 1 < argc) rate = std::max(0.0, std::atof(argv[++i]));
-    else if (a == "--transport" && i + 1 < argc) transport = argv[++i];
-    else if (a == "--dds-domain" && i + 1 < argc) domain = std::atoi(argv[++i]);
-    else scenePath = a;
-  }
+  CLI::App app{"The split system's pose round trip beside a bare UDP echo, in the same run"};
+  ariadne::addVersion(app, "bench_link");
+  app.add_option("scene", scenePath, "scene XML file")->capture_default_str();
+  app.add_option("--round-trips", roundTrips, "round trips to time")
+      ->check(CLI::Range(100, 10000000))
+      ->capture_default_str();
+  app.add_option("--rate", rate, "poses per second (0: back to back)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--transport", transport, "udp or dds")->check(CLI::IsMember({"udp", "dds"}))->capture_default_str();
+  app.add_option("--dds-domain", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
   // The floor: an echo thread on a blocking socket.
   sockaddr_in echoAddr{};
   const int echoFd = loopbackUdpSocket(&echoAddr);

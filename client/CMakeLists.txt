@@ -13,9 +13,11 @@ add_library(ariadne_client
   src/world_thread.cpp
 )
 add_library(ariadne::client ALIAS ariadne_client)
-target_include_directories(ariadne_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+target_include_directories(ariadne_client PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(ariadne_client PUBLIC ariadne::haptic ariadne::wire ariadne::netsim nlohmann_json::nlohmann_json
-                                     PRIVATE ariadne::view spdlog::spdlog Threads::Threads ariadne_warnings)
+                                     PRIVATE ariadne::view spdlog::spdlog Threads::Threads $<BUILD_INTERFACE:ariadne_warnings>)
 add_executable(ariadne-client tools/ariadne_client.cpp)
-target_link_libraries(ariadne-client PRIVATE ariadne::client CLI11::CLI11 spdlog::spdlog ariadne_warnings)
+target_link_libraries(ariadne-client PRIVATE ariadne::client CLI11::CLI11 spdlog::spdlog $<BUILD_INTERFACE:ariadne_warnings>)
+ariadne_install_module(ariadne_client client)
+ariadne_install_tool(ariadne-client)

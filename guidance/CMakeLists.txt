@@ -11,5 +11,6 @@ add_library(ariadne_guidance
   src/safety.cpp
 )
 add_library(ariadne::guidance ALIAS ariadne_guidance)
-target_include_directories(ariadne_guidance PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(ariadne_guidance PUBLIC ariadne::common PRIVATE CLI11::CLI11 ariadne_warnings)
+target_include_directories(ariadne_guidance PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(ariadne_guidance PUBLIC ariadne::common PRIVATE $<BUILD_INTERFACE:CLI11::CLI11> $<BUILD_INTERFACE:ariadne_warnings>)
+ariadne_install_module(ariadne_guidance guidance)

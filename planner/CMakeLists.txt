@@ -10,11 +10,13 @@ add_library(ariadne_planner
   src/sdk.cpp
 )
 add_library(ariadne::planner ALIAS ariadne_planner)
-target_include_directories(ariadne_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+target_include_directories(ariadne_planner PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                            PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_include_directories(ariadne_planner SYSTEM PRIVATE ${OMPL_INCLUDE_DIRS})
 target_link_libraries(ariadne_planner PUBLIC ariadne::common ariadne::guidance nlohmann_json::nlohmann_json
-                                      PRIVATE ${OMPL_LIBRARIES} ariadne_warnings)
+                                      PRIVATE ${OMPL_LIBRARIES} $<BUILD_INTERFACE:ariadne_warnings>)
 
 add_executable(ariadne-plan tools/ariadne_plan.cpp)
-target_link_libraries(ariadne-plan PRIVATE ariadne::planner CLI11::CLI11 spdlog::spdlog ariadne_warnings)
+target_link_libraries(ariadne-plan PRIVATE ariadne::planner CLI11::CLI11 spdlog::spdlog $<BUILD_INTERFACE:ariadne_warnings>)
+ariadne_install_module(ariadne_planner planner)
+ariadne_install_tool(ariadne-plan)

@@ -26,8 +26,8 @@ sweep() {
   local fails=0
   for n in "$@"; do
     local where
-    if [ "$transport" = udp ]; then where=(--server "127.0.0.1:$PORT"); else where=(--transport dds --scene maze2d --dds-domain "$DOMAIN" --server-pid "$SPID"); fi
-    if build/bin/ariadne-linktest "${where[@]}" --key-file "$out/key" --clients "$n" --rate 1000 --duration "$SECS" \
+    if [ "$transport" = udp ]; then where=(--server "127.0.0.1:$PORT"); else where=(--transport dds --scene-name maze2d --dds-domain "$DOMAIN" --server-pid "$SPID"); fi
+    if build/bin/ariadne-linktest "${where[@]}" --key-file "$out/key" --clients "$n" --rate 1000 --seconds "$SECS" \
          --threads "$threads" --quiet --json "$out/$transport-$n.json" \
          --require 'rtt_p99_us<2000' --require 'loss==0' > "$out/$transport-$n.txt" 2>&1; then
       fails=0
@@ -44,8 +44,8 @@ sweep() {
 profile() {
   command -v perf >/dev/null || { echo "(perf not installed: no profile)"; return 0; }
   local transport=$1 n=$2 where
-  if [ "$transport" = udp ]; then where=(--server "127.0.0.1:$PORT"); else where=(--transport dds --scene maze2d --dds-domain "$DOMAIN"); fi
-  build/bin/ariadne-linktest "${where[@]}" --key-file "$out/key" --clients "$n" --rate 1000 --duration 5 \
+  if [ "$transport" = udp ]; then where=(--server "127.0.0.1:$PORT"); else where=(--transport dds --scene-name maze2d --dds-domain "$DOMAIN"); fi
+  build/bin/ariadne-linktest "${where[@]}" --key-file "$out/key" --clients "$n" --rate 1000 --seconds 5 \
     --threads 2 --quiet > /dev/null 2>&1 &
   local lt=$!
   sleep 1

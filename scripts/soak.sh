@@ -35,7 +35,7 @@ if [ "$TRANSPORT" = udp ]; then
   [ -n "$PORT" ] || { echo "soak.sh: the server did not start" >&2; cat "$out/server.log" >&2; exit 1; }
   where_lt=(--server "127.0.0.1:$PORT"); where_cl=(--server "127.0.0.1:$PORT")
 else
-  where_lt=(--transport dds --scene maze2d --dds-domain "$DOMAIN" --server-pid "$SPID")
+  where_lt=(--transport dds --scene-name maze2d --dds-domain "$DOMAIN" --server-pid "$SPID")
   where_cl=(--transport dds --scene-name maze2d --dds-domain "$DOMAIN")
 fi
 
@@ -49,7 +49,7 @@ CPID=$!
   done ) > "$out/client_rss.txt" &
 
 set +e
-"$BIN/ariadne-linktest" "${where_lt[@]}" --key-file "$out/key" --clients 8 --rate 1000 --duration "$SECS" \
+"$BIN/ariadne-linktest" "${where_lt[@]}" --key-file "$out/key" --clients 8 --rate 1000 --seconds "$SECS" \
   --quiet --json "$out/linktest.json" --require 'loss==0' --require "server_rss_growth_kb<=$GROWTH_KB" \
   > "$out/linktest.txt" 2>&1
 LT=$?

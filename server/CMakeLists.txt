@@ -10,10 +10,12 @@ add_library(ariadne_server
   src/sessions.cpp
 )
 add_library(ariadne::server ALIAS ariadne_server)
-target_include_directories(ariadne_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+target_include_directories(ariadne_server PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(ariadne_server PUBLIC ariadne::planner ariadne::wire ariadne::netsim
                                      PRIVATE ariadne::view nlohmann_json::nlohmann_json spdlog::spdlog
-                                             Threads::Threads ariadne_warnings)
+                                             Threads::Threads $<BUILD_INTERFACE:ariadne_warnings>)
 add_executable(ariadne-server tools/ariadne_server.cpp)
-target_link_libraries(ariadne-server PRIVATE ariadne::server CLI11::CLI11 spdlog::spdlog ariadne_warnings)
+target_link_libraries(ariadne-server PRIVATE ariadne::server CLI11::CLI11 spdlog::spdlog $<BUILD_INTERFACE:ariadne_warnings>)
+ariadne_install_module(ariadne_server server)
+ariadne_install_tool(ariadne-server)

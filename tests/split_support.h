@@ -9,7 +9,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "ariadne.pb.h"
+#include "ariadne/wire/ariadne.pb.h"
 #include "ariadne/wire/dds_transport.h"
 #include "ariadne/wire/handshake.h"
 #include "ariadne/wire/link.h"

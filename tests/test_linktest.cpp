@@ -11,7 +11,8 @@ namespace {
 std::vector<std::string> linktestArgs(const Server& s, const std::vector<std::string>& extra) {
   std::vector<std::string> argv{kBin + "/ariadne-linktest", "--key-file", keyFile(), "--quiet"};
   if (s.transport == "udp") argv.insert(argv.end(), {"--server", "127.0.0.1:" + std::to_string(s.port)});
-  else argv.insert(argv.end(), {"--transport", "dds", "--scene", s.scene, "--dds-domain", std::to_string(kDomain)});
+  else
+    argv.insert(argv.end(), {"--transport", "dds", "--scene-name", s.scene, "--dds-domain", std::to_string(kDomain)});
   argv.insert(argv.end(), extra.begin(), extra.end());
   return argv;
 }
@@ -45,7 +46,7 @@ class LinkTest : public ::testing::TestWithParam<const char*> {
 TEST_P(LinkTest, ReportHasTheIssueKeysAndItsCountsAgree) {
   Server s(transport(), "lt-keys");
   ASSERT_TRUE(s.up) << s.proc->output();
-  const auto o = runLinktest(s, "keys", {"--clients", "4", "--rate", "500", "--duration", "2"});
+  const auto o = runLinktest(s, "keys", {"--clients", "4", "--rate", "500", "--seconds", "2"});
   ASSERT_EQ(o.code, 0) << o.output;
   const auto& j = o.report;
   ASSERT_TRUE(j.is_object()) << o.output;
@@ -89,7 +90,7 @@ TEST_P(LinkTest, ImpairedLinkShowsItsLossAndDelayInTheReport) {
   Server s(transport(), "lt-impair");
   ASSERT_TRUE(s.up) << s.proc->output();
   const auto o = runLinktest(s, "impair",
-                             {"--clients", "2", "--rate", "500", "--duration", "2", "--loss", "0.2", "--delay-ms", "10",
+                             {"--clients", "2", "--rate", "500", "--seconds", "2", "--loss", "0.2", "--delay-ms", "10",
                               "--impair-seed", "7"});
   ASSERT_EQ(o.code, 0) << o.output;
   const auto& j = o.report;
@@ -106,7 +107,7 @@ TEST_P(LinkTest, ImpairmentInTheServerShowsToTheLinkTestToo) {
   Server s(transport(), "lt-server-impair", 0, "maze2d.xml", false, {"--loss", "0.2", "--impair-seed", "5"});
   ASSERT_TRUE(s.up) << s.proc->output();
   EXPECT_NE(s.proc->output().find("link impaired: loss 0.200"), std::string::npos) << s.proc->output();
-  const auto o = runLinktest(s, "server-impair", {"--clients", "2", "--rate", "500", "--duration", "2"});
+  const auto o = runLinktest(s, "server-impair", {"--clients", "2", "--rate", "500", "--seconds", "2"});
   ASSERT_EQ(o.code, 0) << o.output;
   EXPECT_NEAR(o.report["loss"].get<double>(), 0.36, 0.054) << o.report.dump(2);
   EXPECT_EQ(o.report["impairment"]["lost"], 0);  // none of it on the linktest's side
@@ -118,7 +119,7 @@ INSTANTIATE_TEST_SUITE_P(Transports, LinkTest, ::testing::Values("udp", "dds"),
 TEST(LinkTestCli, RequirementsDecideTheExitCode) {
   Server s("udp", "lt-require");
   ASSERT_TRUE(s.up) << s.proc->output();
-  const std::vector<std::string> base{"--clients", "2", "--rate", "200", "--duration", "1"};
+  const std::vector<std::string> base{"--clients", "2", "--rate", "200", "--seconds", "1"};
   auto with = [&](std::vector<std::string> more) {
     more.insert(more.begin(), base.begin(), base.end());
     return more;
@@ -136,7 +137,7 @@ TEST(LinkTestCli, RequirementsDecideTheExitCode) {
 }
 
 TEST(LinkTestCli, BadRequirementsAndOptionsAreExitTwoWithTheReason) {
-  const std::string common = kBin + "/ariadne-linktest --insecure --server 127.0.0.1:9 --clients 1 --duration 1 ";
+  const std::string common = kBin + "/ariadne-linktest --insecure --server 127.0.0.1:9 --clients 1 --seconds 1 ";
   auto r = run(common + "--require 'jitter<1'");
   EXPECT_EQ(r.exit_code, 2) << r.out;
   EXPECT_NE(r.out.find("unknown key 'jitter'"), std::string::npos) << r.out;
@@ -160,16 +161,32 @@ TEST(LinkTestCli, BadRequirementsAndOptionsAreExitTwoWithTheReason) {
 
 TEST(LinkTestCli, NoServerIsExitOneAfterTheHandshakeTimeout) {
   const auto r = run(kBin +
-                     "/ariadne-linktest --insecure --server 127.0.0.1:9 --clients 2 --duration 1 "
+                     "/ariadne-linktest --insecure --server 127.0.0.1:9 --clients 2 --seconds 1 "
                      "--handshake-timeout 1");
   EXPECT_EQ(r.exit_code, 1) << r.out;
   EXPECT_NE(r.out.find("no session opened"), std::string::npos) << r.out;
 }
 
+// Renamed options keep working with a deprecation line: --duration is --seconds (every tool's run
+// length), --scene is --scene-name (in every other tool --scene is a file). Both at once is bad input.
+TEST(LinkTestCli, DeprecatedOptionNamesStillWorkAndSaySo) {
+  const std::string base = kBin +
+                           "/ariadne-linktest --insecure --server 127.0.0.1:9 --clients 1 --handshake-timeout 1 ";
+  auto r = run(base + "--duration 1");
+  EXPECT_EQ(r.exit_code, 1) << r.out;  // taken: it ran, and found no server
+  EXPECT_NE(r.out.find("warning: --duration is deprecated, use --seconds"), std::string::npos) << r.out;
+  r = run(base + "--duration 1 --seconds 1");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("--duration and --seconds are one option"), std::string::npos) << r.out;
+  r = run(base + "--scene maze2d --scene-name maze2d");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("--scene and --scene-name are one option"), std::string::npos) << r.out;
+}
+
 TEST(LinkTestCli, AFullServerRefusesSomeSessionsAndTheTestSaysWhy) {
   Server s("udp", "lt-full", 0, "maze2d.xml", false, {"--max-sessions", "2"});
   ASSERT_TRUE(s.up) << s.proc->output();
-  const auto o = runLinktest(s, "full", {"--clients", "4", "--rate", "200", "--duration", "1"});
+  const auto o = runLinktest(s, "full", {"--clients", "4", "--rate", "200", "--seconds", "1"});
   EXPECT_EQ(o.code, 4) << o.output;
   EXPECT_EQ(o.report["sessions"], 2) << o.report.dump(2);
   EXPECT_EQ(o.report["refused"]["server full (2 sessions)"], 2) << o.report.dump(2);

@@ -10,7 +10,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
-#include "ariadne.pb.h"
+#include "ariadne/wire/ariadne.pb.h"
 #include "ariadne/wire/dds_transport.h"
 #include "ariadne/wire/link.h"
 #include "ariadne/wire/udp_transport.h"
@@ -204,6 +204,17 @@ TEST_P(SplitSystem, KilledServerFadesTheForceAndAServerComingBackResumesGuidance
   EXPECT_LE(j["watchdog"]["longest_fade_s"].get<double>(), 0.3 + longestTickGapS(j) + 0.002) << j["loop"].dump(2);
   EXPECT_GE(j["link"]["reconnects"].get<int>(), 1);
   EXPECT_TRUE(j["completed"].get<bool>()) << j.dump(2);
+}
+
+// The shared exit codes: with --until-goal, a run that ends (here at --seconds) short of the
+// goal did not do what was asked: exit 3, its report still written and saying so.
+TEST_P(SplitSystem, UntilGoalNotReachedInTimeIsExitThree) {
+  Server s(transport(), "short");
+  ASSERT_TRUE(s.up) << s.proc->output();
+  const std::string report = reportPath("short");
+  auto c = client(s, "short", {"--until-goal", "--seconds", "1", "--json", report});
+  EXPECT_EQ(c.wait(30), 3) << c.output();
+  EXPECT_FALSE(readJson(report)["completed"].get<bool>());
 }
 
 TEST_P(SplitSystem, VersionMismatchIsRefusedWithAClearError) {

@@ -1,5 +1,6 @@
 // What every tool's command line shares: --version, a checked --log-level, logs on stderr so that
 // stdout holds only the tool's own output (the client's --json - parses), SPDLOG_LEVEL honoured.
+#include "ariadne/common/version.h"
 #include "split_support.h"
 #include "test_support.h"
 

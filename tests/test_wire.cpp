@@ -11,7 +11,7 @@
 #include <random>
 #include <set>
 
-#include "ariadne.pb.h"
+#include "ariadne/wire/ariadne.pb.h"
 #include "ariadne/common/error.h"
 #include "ariadne/common/input_file.h"
 #include "ariadne/planner/model.h"

@@ -60,6 +60,7 @@ const Asset* findAsset(std::string_view name) noexcept {
 set_source_files_properties(${assets_cpp} PROPERTIES OBJECT_DEPENDS "${files}")
 
 add_library(ariadne_view src/view_server.cpp src/access.cpp ${assets_cpp})
-target_include_directories(ariadne_view PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(ariadne_view PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 add_library(ariadne::view ALIAS ariadne_view)
-target_link_libraries(ariadne_view PRIVATE ariadne::common spdlog::spdlog OpenSSL::Crypto Threads::Threads ariadne_warnings)
+target_link_libraries(ariadne_view PRIVATE ariadne::common spdlog::spdlog OpenSSL::Crypto Threads::Threads $<BUILD_INTERFACE:ariadne_warnings>)
+ariadne_install_module(ariadne_view view)

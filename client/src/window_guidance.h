@@ -2,7 +2,7 @@
 // A complete window of the local channel turned into what the loop renders (the method's
 // guidance over the window's cells) and what the live view draws. Network thread only: these
 // allocate.
-#include "ariadne.pb.h"
+#include "ariadne/wire/ariadne.pb.h"
 #include "ariadne/guidance/safety.h"
 #include "ariadne/wire/channel_codec.h"
 #include "client_view.h"

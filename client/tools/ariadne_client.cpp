@@ -122,8 +122,9 @@ void addDeviceOptions(CLI::App& app, ariadne::client::ClientConfig& c, DeviceOpt
                  "(zero force until it reads well again, then guidance fades back in)")
       ->capture_default_str();
 }
-// The run's one line and its report; the exit code.
-int finish(const nlohmann::json& report, const std::string& jsonPath) {
+// The run's one line and its report; the exit code: 5 when the device failed and ended the run
+// (--on-device-fault exit), 3 when --until-goal was asked and the goal was not reached, else 0.
+int finish(const nlohmann::json& report, const std::string& jsonPath, bool untilGoal) {
   std::ostream& human = jsonPath == "-" ? std::cerr : std::cout;
   human << "completed " << report["completed"] << ", collisions " << report["collisions"] << ", time "
         << report["time_s"] << " s, rtt p50 " << report["link"]["rtt_p50_us"] << " us, channel updates "
@@ -132,7 +133,8 @@ int finish(const nlohmann::json& report, const std::string& jsonPath) {
     std::cerr << "ariadne-client: cannot write " << jsonPath << "\n";
     return 2;
   }
-  return report["device_faults"]["ended_run"].get<bool>() ? 5 : 0;  // 5: the device failed (--on-device-fault exit)
+  if (report["device_faults"]["ended_run"].get<bool>()) return 5;
+  return untilGoal && !report["completed"].get<bool>() ? 3 : 0;
 }
 
 }  // namespace
@@ -233,7 +235,7 @@ int main(int argc, char** argv) {
     client.connect();
     std::signal(SIGINT, onSignal);
     std::signal(SIGTERM, onSignal);
-    return finish(client.run(g_stop), jsonPath);
+    return finish(client.run(g_stop), jsonPath, cfg.until_goal);
   } catch (const ariadne::client::ClientRefused& e) {
     std::cerr << "ariadne-client: " << e.what() << "\n";
     return 2;

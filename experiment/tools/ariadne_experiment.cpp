@@ -4,6 +4,9 @@
 // 3 nothing to guide along (no channel or PRM path), 2 bad input (with file, line and problem).
 #include <CLI/CLI.hpp>
 #include <fstream>
+#include <unistd.h>
+
+#include <cstdio>
 #include <iostream>
 
 #include "ariadne/common/tool.h"
@@ -53,6 +56,8 @@ int main(int argc, char** argv) {
                  "goal reached within this many scene metres (0: 1 % of the scene)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  bool progress = false;
+  app.add_flag("--progress", progress, "a progress line on stderr (the default when stderr is a terminal)");
   std::string level = "info";
   const auto* levelGiven = ariadne::addLogLevel(app, level);
   try {
@@ -64,6 +69,7 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   }
   ariadne::startLogging(levelGiven, level);  // on stderr: stdout is the table or the JSON
+  progress = progress || isatty(STDERR_FILENO);
   std::ostream& human = jsonPath == "-" ? std::cerr : std::cout;
   std::vector<ex::Method> methods;
   try {
@@ -97,7 +103,11 @@ int main(int argc, char** argv) {
     std::vector<ex::MethodSummary> rows;
     for (ex::Method m : methods) {
       std::vector<ex::TrialResult> rs;
-      for (int k = 0; k < trials; ++k) rs.push_back(e->run(m, k));
+      for (int k = 0; k < trials; ++k) {
+        if (progress) std::fprintf(stderr, "\r%s: trial %d of %d   ", ex::toString(m), k + 1, trials);
+        rs.push_back(e->run(m, k));
+      }
+      if (progress) std::fprintf(stderr, "\r%-40s\r", "");
       rows.push_back(ex::summarize(m, rs));
       all.push_back(std::move(rs));
     }

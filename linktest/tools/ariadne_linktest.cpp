@@ -1,5 +1,5 @@
-// ariadne-linktest --server HOST:PORT | --scene NAME  [--transport udp|dds] --clients N --rate HZ
-//                  --duration S [--key-file K | --insecure] [--loss P --delay-ms D --jitter-ms J
+// ariadne-linktest --server HOST:PORT | --scene-name NAME  [--transport udp|dds] --clients N --rate HZ
+//                  --seconds S [--key-file K | --insecure] [--loss P --delay-ms D --jitter-ms J
 //                  --reorder P --duplicate P --corrupt P --outage T:D] [--json FILE|-]
 //                  [--require EXPR ...] [--threads T] [--server-pid PID] [--dds-domain D]
 // Loads a running planning server with N real sessions (docs/operations.md). Exit codes:
@@ -22,87 +22,11 @@
 namespace {
 std::atomic<bool> g_stop{false};
 void onSignal(int) { g_stop = true; }
-}  // namespace
 
-int main(int argc, char** argv) {
+// The requirements judged against the report, the human lines and the report written; the exit code.
+int judge(nlohmann::json& report, const std::vector<ariadne::linktest::Requirement>& reqs,
+          const ariadne::linktest::LinkTestConfig& cfg, const std::string& jsonPath) {
   using namespace ariadne;
-  CLI::App app{"Ariadne link load test: N authenticated sessions stream poses at a running planning server."};
-  ariadne::addVersion(app, "ariadne-linktest", " (protocol " + std::to_string(ariadne::wire::kProtocolVersion) + ")");
-  linktest::LinkTestConfig cfg;
-  std::string serverAddr, keyFile, jsonPath, method = "channels", transport = "udp";
-  std::vector<std::string> requires_;
-  bool insecure = false, quiet = false;
-  app.add_option("--server", serverAddr, "HOST:PORT of the planning server (udp)");
-  app.add_option("--scene", cfg.scene_name, "the scene whose server to load (dds)");
-  app.add_option("--transport", transport, "udp or dds")->check(CLI::IsMember({"udp", "dds"}))->capture_default_str();
-  app.add_option("--dds-domain", cfg.dds_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
-  app.add_option("--clients", cfg.clients, "sessions to open")->required()->check(CLI::Range(1, 100000));
-  app.add_option("--rate", cfg.rate_hz, "poses per second, each session")
-      ->check(CLI::Range(0.1, 100000.0))
-      ->capture_default_str();
-  app.add_option("--duration", cfg.duration_s, "seconds of streaming")
-      ->check(CLI::Range(0.1, 86400.0))
-      ->capture_default_str();
-  app.add_option("--key-file", keyFile, "pre-shared key: hex on one line");
-  app.add_flag("--insecure", insecure, "run without authentication");
-  app.add_option("--method", method, "the guidance method each session asks for")
-      ->check(CLI::IsMember({"none", "path", "balls", "channels"}))
-      ->capture_default_str();
-  app.add_option("--json", jsonPath, "write the report to FILE, or - for standard output");
-  app.add_option("--require", requires_, "pass/fail criterion KEY OP NUMBER, e.g. 'rtt_p99_us<2000' (repeatable)");
-  app.add_option("--threads", cfg.threads, "sender threads")->check(CLI::Range(1, 64))->capture_default_str();
-  app.add_option("--server-pid", cfg.server_pid, "the server's pid, for its CPU (found by port over udp)");
-  app.add_option("--handshake-timeout", cfg.handshake_timeout_s, "seconds to open every session")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  app.add_flag("--quiet", quiet, "no progress line");
-  netsim::ImpairmentOptions impair;
-  netsim::addImpairmentOptions(app, impair);
-  std::vector<linktest::Requirement> reqs;
-  std::string level = "warn";
-  const auto* levelGiven = ariadne::addLogLevel(app, level);
-  try {
-    app.parse(argc, argv);
-    cfg.transport = wire::transportKindOf(transport);
-    if (cfg.transport == wire::TransportKind::Udp) {
-      if (serverAddr.empty()) throw std::invalid_argument("--server HOST:PORT is required over udp");
-      std::tie(cfg.host, cfg.port) = ariadne::splitHostPort("--server", serverAddr);
-    } else if (cfg.scene_name.empty()) {
-      throw std::invalid_argument("--transport dds needs --scene NAME (the scene whose server to load)");
-    }
-    for (const auto& r : requires_) reqs.push_back(linktest::Requirement::parse(r));
-    cfg.impairment = netsim::finishImpairment(impair);
-    cfg.key = wire::keyOption(keyFile, insecure);
-    cfg.method = wire::methodOf(method);
-  } catch (const CLI::Success& e) {
-    return app.exit(e);
-  } catch (const std::exception& e) {  // a parse error or a bad value: the same answer
-    std::cerr << "ariadne-linktest: " << e.what() << "\n";
-    return linktest::kBadInput;
-  }
-  ariadne::startLogging(levelGiven, level);  // on stderr: stdout is the report's
-  std::signal(SIGINT, onSignal);
-  std::signal(SIGTERM, onSignal);
-  const bool terminal = isatty(STDERR_FILENO) && !quiet;
-  nlohmann::json report;
-  try {
-    if (!cfg.impairment.any()) cfg.impairment.seed = 1;
-    if (terminal)
-      std::cerr << "ariadne-linktest: " << cfg.clients << " sessions at " << cfg.rate_hz << " Hz for " << cfg.duration_s
-                << " s over " << wire::toString(cfg.transport) << " (impairment: " << cfg.impairment.describe()
-                << ")\n";
-    report = linktest::runLinkTest(
-        cfg,
-        terminal ? std::function<void(const std::string&)>([](const std::string& l) { std::cerr << l << "\n"; })
-                 : std::function<void(const std::string&)>(),
-        g_stop);
-  } catch (const std::invalid_argument& e) {
-    std::cerr << "ariadne-linktest: " << e.what() << "\n";
-    return linktest::kBadInput;
-  } catch (const std::exception& e) {
-    std::cerr << "ariadne-linktest: " << e.what() << "\n";
-    return linktest::kCannotRun;
-  }
   bool allHeld = true;
   report["requirements"] = nlohmann::json::array();
   for (const auto& r : reqs) {
@@ -144,4 +68,93 @@ int main(int argc, char** argv) {
   if (!allHeld) return linktest::kRequirementFailed;
   if (!allOpened) return linktest::kSessionsFailed;
   return linktest::kPassed;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace ariadne;
+  CLI::App app{"Ariadne link load test: N authenticated sessions stream poses at a running planning server."};
+  ariadne::addVersion(app, "ariadne-linktest", " (protocol " + std::to_string(ariadne::wire::kProtocolVersion) + ")");
+  linktest::LinkTestConfig cfg;
+  std::string serverAddr, keyFile, jsonPath, method = "channels", transport = "udp";
+  std::vector<std::string> requires_;
+  bool insecure = false, quiet = false;
+  app.add_option("--server", serverAddr, "HOST:PORT of the planning server (udp)");
+  app.add_option("--scene-name", cfg.scene_name, "the scene whose server to load (dds), by name");
+  std::string oldSceneName;  // deprecated spelling: in every other tool --scene is a file
+  app.add_option("--scene", oldSceneName, "deprecated: --scene-name")->group("");
+  app.add_option("--transport", transport, "udp or dds")->check(CLI::IsMember({"udp", "dds"}))->capture_default_str();
+  app.add_option("--dds-domain", cfg.dds_domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
+  app.add_option("--clients", cfg.clients, "sessions to open")->required()->check(CLI::Range(1, 100000));
+  app.add_option("--rate", cfg.rate_hz, "poses per second, each session")
+      ->check(CLI::Range(0.1, 100000.0))
+      ->capture_default_str();
+  app.add_option("--seconds", cfg.duration_s, "seconds of streaming")
+      ->check(CLI::Range(0.1, 86400.0))
+      ->capture_default_str();
+  double oldDuration = 0;  // deprecated spelling: every tool's run length is --seconds
+  app.add_option("--duration", oldDuration, "deprecated: --seconds")->check(CLI::Range(0.1, 86400.0))->group("");
+  app.add_option("--key-file", keyFile, "pre-shared key: hex on one line");
+  app.add_flag("--insecure", insecure, "run without authentication");
+  app.add_option("--method", method, "the guidance method each session asks for")
+      ->check(CLI::IsMember({"none", "path", "balls", "channels"}))
+      ->capture_default_str();
+  app.add_option("--json", jsonPath, "write the report to FILE, or - for standard output");
+  app.add_option("--require", requires_, "pass/fail criterion KEY OP NUMBER, e.g. 'rtt_p99_us<2000' (repeatable)");
+  app.add_option("--threads", cfg.threads, "sender threads")->check(CLI::Range(1, 64))->capture_default_str();
+  app.add_option("--server-pid", cfg.server_pid, "the server's pid, for its CPU (found by port over udp)");
+  app.add_option("--handshake-timeout", cfg.handshake_timeout_s, "seconds to open every session")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_flag("--quiet", quiet, "no progress line");
+  netsim::ImpairmentOptions impair;
+  netsim::addImpairmentOptions(app, impair);
+  std::vector<linktest::Requirement> reqs;
+  std::string level = "warn";
+  const auto* levelGiven = ariadne::addLogLevel(app, level);
+  try {
+    app.parse(argc, argv);
+    takeDeprecated(app, "--scene", "--scene-name", oldSceneName, cfg.scene_name);
+    takeDeprecated(app, "--duration", "--seconds", oldDuration, cfg.duration_s);
+    cfg.transport = wire::transportKindOf(transport);
+    if (cfg.transport == wire::TransportKind::Udp) {
+      if (serverAddr.empty()) throw std::invalid_argument("--server HOST:PORT is required over udp");
+      std::tie(cfg.host, cfg.port) = ariadne::splitHostPort("--server", serverAddr);
+    } else if (cfg.scene_name.empty()) {
+      throw std::invalid_argument("--transport dds needs --scene-name NAME (the scene whose server to load)");
+    }
+    for (const auto& r : requires_) reqs.push_back(linktest::Requirement::parse(r));
+    cfg.impairment = netsim::finishImpairment(impair);
+    cfg.key = wire::keyOption(keyFile, insecure);
+    cfg.method = wire::methodOf(method);
+  } catch (const CLI::Success& e) {
+    return app.exit(e);
+  } catch (const std::exception& e) {  // a parse error or a bad value: the same answer
+    std::cerr << "ariadne-linktest: " << e.what() << "\n";
+    return linktest::kBadInput;
+  }
+  ariadne::startLogging(levelGiven, level);  // on stderr: stdout is the report's
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  const bool terminal = isatty(STDERR_FILENO) && !quiet;
+  nlohmann::json report;
+  try {
+    if (!cfg.impairment.any()) cfg.impairment.seed = 1;
+    if (terminal)
+      std::cerr << "ariadne-linktest: " << cfg.clients << " sessions at " << cfg.rate_hz << " Hz for " << cfg.duration_s
+                << " s over " << wire::toString(cfg.transport) << " (impairment: " << cfg.impairment.describe()
+                << ")\n";
+    report = linktest::runLinkTest(
+        cfg,
+        terminal ? std::function<void(const std::string&)>([](const std::string& l) { std::cerr << l << "\n"; })
+                 : std::function<void(const std::string&)>(),
+        g_stop);
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "ariadne-linktest: " << e.what() << "\n";
+    return linktest::kBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "ariadne-linktest: " << e.what() << "\n";
+    return linktest::kCannotRun;
+  }
+  return judge(report, reqs, cfg, jsonPath);
 }

@@ -14,7 +14,7 @@
 #include <thread>
 #include <vector>
 
-#include "ariadne.pb.h"
+#include "ariadne/wire/ariadne.pb.h"
 #include "ariadne/common/scene.h"
 #include "ariadne/guidance/cell_model.h"
 #include "ariadne/planner/planner.h"

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "ariadne.pb.h"
+#include "ariadne/wire/ariadne.pb.h"
 #include "ariadne/guidance/mapping.h"
 #include "ariadne/server/server.h"
 #include "ariadne/wire/handshake.h"

@@ -87,6 +87,8 @@ int main(int argc, char** argv) {
     if (!cfg.key) spdlog::warn("--insecure: datagrams are not authenticated");
     const ariadne::Scene scene = ariadne::loadScene(scenePath);
     for (const std::string& w : scene.warnings) spdlog::warn("{}", w);
+    // Planning comes first and can take seconds (a deep 3-D scene): say so before it starts.
+    spdlog::info("planning {} (max-depth {}) before serving it", scene.name, scene.planner.max_depth);
     ariadne::server::PlanningServer server(scene, scenePath, cfg);
     if (cfg.transport.kind == ariadne::wire::TransportKind::Udp)
       std::cout << "listening on " << host << ":" << server.port() << std::endl;

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "ariadne.pb.h"
+#include "ariadne/wire/ariadne.pb.h"
 #include "ariadne/client/pose_coder.h"
 #include "ariadne/client/watchdog.h"
 #include "ariadne/haptic/contact.h"

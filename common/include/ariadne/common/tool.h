@@ -8,7 +8,11 @@
 #include <spdlog/spdlog.h>
 
 #include <CLI/CLI.hpp>
+#include <cstdio>
+#include <stdexcept>
 #include <string>
+
+#include "ariadne/common/version.h"
 
 namespace ariadne {
 
@@ -32,6 +36,16 @@ inline void startLogging(const CLI::Option* given, const std::string& level) {
   spdlog::set_default_logger(logger);
   spdlog::set_level(spdlog::level::from_str(level));
   if (given == nullptr || given->count() == 0) spdlog::cfg::load_env_levels();
+}
+
+// After parsing: an option renamed in a later version (`old`, a hidden option) still works, with
+// a deprecation line on stderr; given beside its new name it is bad input (std::invalid_argument).
+template <class T>
+void takeDeprecated(const CLI::App& app, const std::string& old, const std::string& now, const T& oldValue, T& value) {
+  if (app.count(old) == 0) return;
+  if (app.count(now) > 0) throw std::invalid_argument(old + " and " + now + " are one option: give " + now + " only");
+  std::fprintf(stderr, "warning: %s is deprecated, use %s\n", old.c_str(), now.c_str());
+  value = oldValue;
 }
 
 }  // namespace ariadne

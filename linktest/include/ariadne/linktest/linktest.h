@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "ariadne.pb.h"
+#include "ariadne/wire/ariadne.pb.h"
 #include "ariadne/netsim/impair.h"
 #include "ariadne/wire/frame.h"
 #include "ariadne/wire/transport.h"

@@ -9,7 +9,7 @@
 
 #include <Eigen/Geometry>
 
-#include "ariadne.pb.h"
+#include "ariadne/wire/ariadne.pb.h"
 #include "ariadne/guidance/cell_model.h"
 
 namespace ariadne::wire {

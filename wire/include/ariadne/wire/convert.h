@@ -5,7 +5,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "ariadne.pb.h"
+#include "ariadne/wire/ariadne.pb.h"
 
 namespace ariadne::wire {
 

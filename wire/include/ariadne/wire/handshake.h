@@ -16,7 +16,7 @@
 #include <unordered_map>
 #include <vector>
 
-#include "ariadne.pb.h"
+#include "ariadne/wire/ariadne.pb.h"
 #include "ariadne/common/device_capabilities.h"
 #include "ariadne/wire/frame.h"
 #include "ariadne/wire/link.h"

@@ -7,7 +7,7 @@
 #include <span>
 #include <vector>
 
-#include "ariadne.pb.h"
+#include "ariadne/wire/ariadne.pb.h"
 #include "ariadne/wire/frame.h"
 
 namespace ariadne::wire {
