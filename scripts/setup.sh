@@ -26,6 +26,7 @@ PACKAGES=(
   libjs-three              # three.js for the 3-D live view, built into the binaries (docs/view.md)
   chromium                 # headless browser: the view tests open the pages and take screenshots
   clang-format-14 clang-tidy-14  # style: scripts/check_style.sh (run-clang-tidy-14 comes with clang-tidy-14)
+  file dpkg-dev            # cpack -G DEB: CPack tells executables by `file`, dpkg-shlibdeps finds their Depends
 )
 case "${1:-}" in
   "") ;;
