@@ -5,6 +5,7 @@ add_library(ariadne_client
   src/client.cpp
   src/client_link.cpp
   src/client_view.cpp
+  src/trace_writer.cpp
   src/guidance_loop.cpp
   src/pose_coder.cpp
   src/report.cpp

@@ -199,8 +199,10 @@ TEST(Experiment, OnHole3dLocalChannelsAreWithinFivePercentOfTheFastestGuidedMeth
 
 TEST(ExperimentCli, JsonHasTheContractKeysAndSvgDrawsEveryMethod) {
   const std::string svg = (test::tempDir() / "exp.svg").string();
+  const std::string trace = (test::tempDir() / "exp-trace.csv").string();
   const auto r = test::run(kBin + "/ariadne-experiment " + kScenes +
-                           "/corridor2d.xml --method all --trials 2 --seed 3 --json - --svg " + svg + " 2>/dev/null");
+                           "/corridor2d.xml --method all --trials 2 --seed 3 --json - --svg " + svg + " --trace " +
+                           trace + " 2>/dev/null");
   ASSERT_EQ(r.exit_code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   ASSERT_EQ(j["results"].size(), 4u);
@@ -226,6 +228,20 @@ TEST(ExperimentCli, JsonHasTheContractKeysAndSvgDrawsEveryMethod) {
   }
   EXPECT_EQ(j["results"][0]["method"], "none");
   EXPECT_EQ(j["results"][3]["method"], "channels");
+  // The trace: a header, then each trial's logged samples (all but the one taken at the goal).
+  std::ifstream csv(trace);
+  std::string line;
+  ASSERT_TRUE(std::getline(csv, line));
+  EXPECT_EQ(line, "method,trial,t_s,x,y,z,fx,fy,fz,state");
+  std::size_t rows = 0, samples = 0, trials = 0;
+  while (std::getline(csv, line)) ++rows;
+  for (const auto& row : j["results"])
+    for (const auto& t : row["per_trial"]) {
+      samples += t["samples"].get<std::size_t>();
+      ++trials;
+    }
+  EXPECT_LE(rows, samples);
+  EXPECT_GE(rows, samples - trials);
   std::ifstream in(svg);
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("Without Guidance"), std::string::npos);

@@ -6,9 +6,11 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "ariadne/wire/ariadne.pb.h"
 #include "ariadne/wire/dds_transport.h"
@@ -215,6 +217,44 @@ TEST_P(SplitSystem, UntilGoalNotReachedInTimeIsExitThree) {
   auto c = client(s, "short", {"--until-goal", "--seconds", "1", "--json", report});
   EXPECT_EQ(c.wait(30), 3) << c.output();
   EXPECT_FALSE(readJson(report)["completed"].get<bool>());
+}
+
+// --trace: the run as CSV at its rate, written off the loop. Rows about rate × time, time rising,
+// every value finite, the last row at the goal, and the report counting the same rows.
+TEST(SplitSystemTrace, TheTraceRecordsTheRunAtItsRate) {
+  Server s("udp", "trace");
+  ASSERT_TRUE(s.up) << s.proc->output();
+  const std::string report = reportPath("trace"), trace = reportPath("trace-csv");
+  auto c = client(s, "trace",
+                  {"--until-goal", "--seconds", "60", "--json", report, "--trace", trace, "--trace-rate", "50"});
+  ASSERT_EQ(c.wait(90), 0) << c.output();
+  const auto j = readJson(report);
+  std::ifstream in(trace);
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line));
+  EXPECT_EQ(line.rfind("t_s,device_x,device_y,device_z,proxy_x,proxy_y,proxy_z,force_x", 0), 0u) << line;
+  std::size_t rows = 0;
+  double last_t = -1, x = 0, y = 0;
+  while (std::getline(in, line)) {
+    std::stringstream row(line);
+    std::string cell;
+    std::vector<std::string> cells;
+    while (std::getline(row, cell, ',')) cells.push_back(cell);
+    ASSERT_EQ(cells.size(), 20u) << line;
+    for (int k = 0; k < 17; ++k) ASSERT_TRUE(std::isfinite(std::stod(cells[std::size_t(k)]))) << line;
+    const double t = std::stod(cells[0]);
+    EXPECT_GT(t, last_t) << line;
+    last_t = t;
+    x = std::stod(cells[4]);
+    y = std::stod(cells[5]);
+    ++rows;
+  }
+  const double time = j["time_s"].get<double>();
+  EXPECT_EQ(j["trace"]["rows"].get<std::size_t>(), rows);
+  EXPECT_GT(double(rows), 0.8 * 50 * time) << "a " << time << " s run";
+  EXPECT_LT(double(rows), 1.2 * 50 * time + 2) << "a " << time << " s run";
+  EXPECT_LT(std::hypot(x - j["goal"][0].get<double>(), y - j["goal"][1].get<double>()), 0.05)
+      << "the last row is not at the goal";
 }
 
 TEST_P(SplitSystem, VersionMismatchIsRefusedWithAClearError) {

@@ -1,5 +1,6 @@
 #include "ariadne/client/client.h"
 
+#include <fstream>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -11,6 +12,7 @@
 #include "client_link.h"
 #include "client_view.h"
 #include "guidance_loop.h"
+#include "trace_writer.h"
 #include "handoff.h"
 #include "report.h"
 #include "world_thread.h"
@@ -64,6 +66,10 @@ const ClientConfig& checked(const ClientConfig& c) {
     throw std::invalid_argument("--device mouse needs --view HOST:PORT: the page's mouse drives the user");
   if (!c.view_token.empty() && c.view.empty()) throw std::invalid_argument("--view-token needs --view HOST:PORT");
   c.pose_coding.check();
+  if (!c.trace.empty() && !(c.trace_rate_hz > 0 && c.trace_rate_hz <= 1000))
+    throw std::invalid_argument("--trace-rate must be in (0, 1000] Hz");
+  if (!c.trace.empty() && !std::ofstream(c.trace))  // refused before the session, not after
+    throw std::invalid_argument("--trace: cannot write " + c.trace);
   if (!wire::Method_IsValid(c.method)) throw std::invalid_argument("unknown method " + std::to_string(int(c.method)));
   return c;
 }
@@ -118,6 +124,11 @@ nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
   handoff.watchdog.heard(handoff.loop_start_ns);  // setup took time; the link was fine at the handshake
   WorldThread world(scene, mapping, cfg_.op, handoff.worlds, loop.contact(), cfg_.wall_reach);
   world.start();  // stopped and joined by its destructor however run() leaves
+  std::unique_ptr<TraceWriter> trace;
+  if (!cfg_.trace.empty()) {
+    trace = std::make_unique<TraceWriter>(cfg_.trace, cfg_.trace_rate_hz, handoff.trace);
+    trace->start();  // stopped by its destructor however run() leaves
+  }
   std::atomic<bool> netStop{false};
   std::thread net([&] { link_->serve(handoff, world, view_.get(), gains, netStop); });
   // One line for each episode of a failing device, off the loop's thread.
@@ -162,6 +173,13 @@ nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
   nlohmann::json j = clientReport(
       {cfg_, scene.name, stats, result, lf, nf, handoff.watchdog, world.built(), device_.get()});
   if (view_) j["view"] = view_->report();
+  if (trace) {
+    trace->stop();
+    j["trace"] = {{"file", cfg_.trace},
+                  {"rate_hz", cfg_.trace_rate_hz},
+                  {"rows", trace->rows()},
+                  {"write_failed", trace->failed()}};
+  }
   return j;
 }
 

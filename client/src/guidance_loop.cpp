@@ -111,6 +111,25 @@ void GuidanceLoop::publishPose(std::int64_t now_ns, const Vec3& q, const Vec3& v
   h_.poses.publish();
 }
 
+// Real-time safe: a fixed-size triple-buffer slot.
+void GuidanceLoop::publishTrace(double t, const Vec3& q, const Vec3& qd, const Vec3& f, const Vec3& fc,
+                                double gain) noexcept {
+  TraceSample& ts = h_.trace.back();
+  const guidance::GuidanceTick& gt = renderer_.lastTick();
+  ts.t_s = t;
+  ts.device = qd;
+  ts.q = q;
+  ts.force = f;
+  ts.method = mapping_.forceToDevice(gt.force);
+  ts.contact = fc;
+  ts.gain = gain;
+  ts.cell = bundle_ && cfg_.method == wire::METHOD_CHANNELS ? bundle_->idOf(bundle_->channels.currentCell()) : gt.cell;
+  ts.state = std::uint8_t(gt.state);
+  ts.link_up = h_.watchdog.linkUp();
+  ts.valid = true;
+  h_.trace.publish();
+}
+
 // Real-time safe: the view's triple-buffer slot is fixed-size.
 void GuidanceLoop::publishView(std::uint64_t tick, double t, const Vec3& q, const Vec3& qd, const Vec3& f,
                                double gain) noexcept {
@@ -205,6 +224,7 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt, c
     f_.window_end_ticks += renderer_.lastTick().state == guidance::GuidanceState::AtWindowEnd;
   }
   publishPose(clock_.now(), q, vq);
+  if (!cfg_.trace.empty()) publishTrace(t, q, qd, f, fc, gain);
   // The simulated hand, and the collision check of the report.
   const bool colliding = (cfg_.contact && contact_.state() == haptic::ContactState::Touching) ||
                          checker_->inCollision(q);

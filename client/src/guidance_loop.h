@@ -73,6 +73,7 @@ class GuidanceLoop {
   haptic::TickResult deviceFailing(std::uint64_t tick, const char* problem) noexcept;
   void publishPose(std::int64_t now_ns, const Vec3& q, const Vec3& vq) noexcept;
   void publishView(std::uint64_t tick, double t, const Vec3& q, const Vec3& qd, const Vec3& f, double gain) noexcept;
+  void publishTrace(double t, const Vec3& q, const Vec3& qd, const Vec3& f, const Vec3& fc, double gain) noexcept;
 
   const ClientConfig& cfg_;
   const Scene& scene_;

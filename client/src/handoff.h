@@ -48,6 +48,22 @@ struct PoseSample {
   bool valid = false;
 };
 
+// One tick as the trace records it (--trace): written by the loop each tick when tracing, read
+// by the TraceWriter's thread at the trace rate. Scene metres, device newtons.
+struct TraceSample {
+  double t_s = 0;
+  Vec3 device = Vec3::Zero();  // the device's scene position
+  Vec3 q = Vec3::Zero();       // the robot the user sees (the proxy with contact on)
+  Vec3 force = Vec3::Zero();   // sent to the device, after the filter and the watchdog's fade
+  Vec3 method = Vec3::Zero();  // the guidance method's force, kept off the walls, before the filter
+  Vec3 contact = Vec3::Zero();
+  double gain = 1;  // the watchdog's fade
+  std::int32_t cell = -1;
+  std::uint8_t state = 0;  // guidance::GuidanceState
+  bool link_up = true;
+  bool valid = false;
+};
+
 // What the person sees and the report checks against: the operator's map and the collision
 // model, rebuilt on the world thread when the goal or an obstacle moves.
 struct WorldSlot {
@@ -59,7 +75,8 @@ struct WorldSlot {
 struct Handoff {
   haptic::TripleBuffer<Bundle> bundles;
   haptic::TripleBuffer<PoseSample> poses;
-  haptic::TripleBuffer<WorldSlot> worlds;  // produced by the world thread only, after the loop made the first
+  haptic::TripleBuffer<TraceSample> trace;  // only with --trace
+  haptic::TripleBuffer<WorldSlot> worlds;   // produced by the world thread only, after the loop made the first
   LinkWatchdog watchdog;
   std::atomic<std::int64_t> loop_start_ns{0};  // 0 until the loop runs: requests wait for it
 };

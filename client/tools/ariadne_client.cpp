@@ -122,6 +122,22 @@ void addDeviceOptions(CLI::App& app, ariadne::client::ClientConfig& c, DeviceOpt
                  "(zero force until it reads well again, then guidance fades back in)")
       ->capture_default_str();
 }
+// How long the run lasts, when it ends, and its trace.
+void addRunOptions(CLI::App& app, ariadne::client::ClientConfig& cfg) {
+  app.add_flag("--until-goal", cfg.until_goal, "stop when the goal is reached (exit 3 when it was not)");
+  app.add_option("--seconds", cfg.max_seconds, "stop after this long")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  app.add_option("--handshake-timeout", cfg.handshake_timeout_s, "seconds for the first session to open")
+      ->check(CLI::Range(0.1, 3600.0))
+      ->capture_default_str();
+  app.add_option("--trace", cfg.trace,
+                 "write the run as CSV to FILE (time, device and proxy position, force sent, the method's and the "
+                 "contact's forces, fade, cell, guidance state, link), off the real-time thread");
+  app.add_option("--trace-rate", cfg.trace_rate_hz, "rows per second of --trace")
+      ->check(CLI::Range(0.1, 1000.0))
+      ->capture_default_str();
+}
 // The run's one line and its report; the exit code: 5 when the device failed and ended the run
 // (--on-device-fault exit), 3 when --until-goal was asked and the goal was not reached, else 0.
 int finish(const nlohmann::json& report, const std::string& jsonPath, bool untilGoal) {
@@ -162,14 +178,8 @@ int main(int argc, char** argv) {
   app.add_option("--method", method, "none, path, balls or channels")->capture_default_str();
   app.add_option("--key-file", keyFile, "pre-shared key: hex on one line");
   app.add_flag("--insecure", insecure, "run without authentication");
-  app.add_flag("--until-goal", cfg.until_goal, "stop when the goal is reached");
+  addRunOptions(app, cfg);
   app.add_option("--json", jsonPath, "write the report to FILE, or - for standard output");
-  app.add_option("--seconds", cfg.max_seconds, "stop after this long")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  app.add_option("--handshake-timeout", cfg.handshake_timeout_s, "seconds for the first session to open")
-      ->check(CLI::Range(0.1, 3600.0))
-      ->capture_default_str();
   app.add_option("--scene", cfg.scene_file, "the scene file (default: the one the server names)");
   app.add_option("--goal-at", goalAt, "ask for a new goal T seconds in: T:x,y[,z] (repeatable)");
   app.add_option("--obstacle-at", obstacleAt, "ask for obstacle I to move to x,y[,z] T seconds in: T:I:x,y[,z]");

@@ -417,4 +417,19 @@ std::string resultsSvg(const Experiment& e, const std::vector<Method>& methods,
   return planner::planSvg(e.planner(), panels);
 }
 
+std::string traceCsv(const std::vector<std::vector<TrialResult>>& trials, double log_rate_hz) {
+  std::ostringstream o;
+  o << "method,trial,t_s,x,y,z,fx,fy,fz,state\n" << std::setprecision(9);
+  for (const auto& method : trials)
+    for (const TrialResult& t : method)
+      for (std::size_t k = 0; k < t.trajectory.size() && k < t.forces.size() && k < t.states.size(); ++k) {
+        const Vec3& q = t.trajectory[k];
+        const Vec3& f = t.forces[k];
+        o << toString(t.method) << ',' << t.trial << ',' << double(k) / log_rate_hz << ',' << q.x() << ',' << q.y()
+          << ',' << q.z() << ',' << f.x() << ',' << f.y() << ',' << f.z() << ',' << guidance::toString(t.states[k])
+          << '\n';
+      }
+  return o.str();
+}
+
 }  // namespace ariadne::experiment

@@ -36,6 +36,10 @@ int main(int argc, char** argv) {
   app.add_option("--seed", seed, "seed of the operator's motor noise")->capture_default_str();
   app.add_option("--json", jsonPath, "write the results as JSON to FILE, or - for standard output");
   app.add_option("--svg", svgPath, "draw the user paths over the cells and the channel");
+  std::string tracePath;
+  app.add_option("--trace", tracePath,
+                 "write every trial's logged samples (30.3 Hz) as CSV to FILE: method, trial, time, position, "
+                 "force, guidance state");
   cfg.time_limit_s = 0;
   app.add_option("--time-limit", cfg.time_limit_s,
                  "seconds of simulated time a trial may take (0: 60 s, or three times the simulated "
@@ -114,6 +118,10 @@ int main(int argc, char** argv) {
     human << "\n" << ex::resultsTable(rows);
     if (!jsonPath.empty() && !ariadne::writeReport(jsonPath, ex::resultsJson(*e, rows, all).dump(2) + "\n")) {
       std::cerr << "ariadne-experiment: cannot write " << jsonPath << "\n";
+      return kExitBadInput;
+    }
+    if (!tracePath.empty() && !ariadne::writeReport(tracePath, ex::traceCsv(all, cfg.log_rate_hz))) {
+      std::cerr << "ariadne-experiment: cannot write " << tracePath << "\n";
       return kExitBadInput;
     }
     if (!svgPath.empty() && !ariadne::writeReport(svgPath, ex::resultsSvg(*e, methods, all))) {

@@ -67,6 +67,8 @@ struct ClientConfig {
   std::string scene_file;  // "": the file the server names (same machine)
   bool until_goal = false;
   double max_seconds = 120;
+  std::string trace;  // --trace FILE: a CSV of the run at trace_rate_hz ("" = none)
+  double trace_rate_hz = 100;
   double goal_tolerance = 0;  // scene metres; 0 = 1 % of the longest bounds extent
   double pose_rate_hz = 250;  // poses are offered at this rate; the coding picks which go out
   PoseCodingConfig pose_coding;

@@ -151,6 +151,10 @@ nlohmann::json resultsJson(const Experiment& e, const std::vector<MethodSummary>
                            const std::vector<std::vector<TrialResult>>& trials = {});
 // The table shaped like Table 1 (mean ± sd), as text.
 std::string resultsTable(const std::vector<MethodSummary>& rows);
+// Every trial's logged samples as CSV, one row each (at the log rate, 30.3 Hz): method, trial, t_s,
+// the robot the user sees (x, y, z: the proxy with contact on), the device force (fx, fy, fz, N)
+// and the guidance state. `trials[i]` are the trials of one method.
+std::string traceCsv(const std::vector<std::vector<TrialResult>>& trials, double log_rate_hz);
 // Fig. 6 (c–f): one panel per method with every trial's user path and its collision marks.
 std::string resultsSvg(const Experiment& e, const std::vector<Method>& methods,
                        const std::vector<std::vector<TrialResult>>& trials);
