@@ -83,6 +83,24 @@ if(ARIADNE_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
 
+# `ninja docs`: Doxygen HTML of the public headers (include/ariadne/...) into build/docs/html.
+find_package(Doxygen QUIET)
+get_property(ARIADNE_PUBLIC_INCLUDE_DIRS GLOBAL PROPERTY ARIADNE_PUBLIC_INCLUDE_DIRS)
+if(DOXYGEN_FOUND)
+  set(DOXYGEN_PROJECT_NAME Ariadne)
+  set(DOXYGEN_PROJECT_BRIEF "Haptic guidance along the motions a path planner finds")
+  set(DOXYGEN_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/docs)
+  set(DOXYGEN_EXTRACT_ALL YES)  # the headers' comments are plain //, as the house style has them
+  set(DOXYGEN_STRIP_FROM_INC_PATH ${ARIADNE_PUBLIC_INCLUDE_DIRS})
+  set(DOXYGEN_EXCLUDE_SYMBOLS "*::detail::*")
+  set(DOXYGEN_WARN_AS_ERROR NO)
+  set(DOXYGEN_QUIET YES)
+  doxygen_add_docs(docs ${ARIADNE_PUBLIC_INCLUDE_DIRS} COMMENT "Doxygen: build/docs/html/index.html")
+else()
+  add_custom_target(docs COMMAND ${CMAKE_COMMAND} -E echo "docs: Doxygen is not installed (scripts/setup.sh installs it)"
+                    COMMAND ${CMAKE_COMMAND} -E false)
+endif()
+
 # The package: `cmake --install build --prefix P` (find_package(ariadne), pkg-config, the tools,
 # configs and docs; docs/library.md), and `cpack` in the build directory for a Debian package.
 ariadne_install_package()

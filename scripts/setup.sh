@@ -27,6 +27,7 @@ PACKAGES=(
   chromium                 # headless browser: the view tests open the pages and take screenshots
   clang-format-14 clang-tidy-14  # style: scripts/check_style.sh (run-clang-tidy-14 comes with clang-tidy-14)
   file dpkg-dev            # cpack -G DEB: CPack tells executables by `file`, dpkg-shlibdeps finds their Depends
+  doxygen                  # `ninja -C build docs`: the public headers' reference (docs/library.md)
 )
 case "${1:-}" in
   "") ;;
