@@ -20,7 +20,8 @@ TEST(Tools, EveryToolPrintsItsVersionOnStdoutAndExitsZero) {
 }
 
 TEST(Tools, ABadLogLevelIsExitTwoNamingTheOption) {
-  for (const std::string t : {"ariadne-client", "ariadne-server", "ariadne-linktest", "ariadne-experiment"}) {
+  for (const std::string t :
+       {"ariadne-client", "ariadne-server", "ariadne-linktest", "ariadne-experiment", "ariadne-plan"}) {
     const RunResult r = run(kBin + "/" + t + " --log-level loud");
     EXPECT_EQ(r.exit_code, 2) << t << ": " << r.out;
     EXPECT_NE(r.out.find("--log-level: loud not in {trace,debug,info,warn,error,critical,off}"), std::string::npos)

@@ -65,7 +65,8 @@ void ClearanceField::build(CollisionChecker& checker, double reach, double step,
 // The direction away from the obstacle nearest to sample (x, y, z) at q. From the neighbouring
 // samples' differences where they show one obstacle (a slope of 1 within 10 %: most of the band,
 // at no cost), else by central differences of the exact clearance an eighth of a step either
-// side (one-sided where a side touches). Left 0 near a medial line, where no one obstacle is
+// side (one-sided where a side touches: forward differences alone read FCL's distance error, up
+// to a tenth of a millimetre for a cylinder, as a slope). Left 0 near a medial line, where no one obstacle is
 // nearest.
 void ClearanceField::nearestDirection(CollisionChecker& checker, const Vec3& q, int x, int y, int z, float cap) {
   const std::size_t i = index(x, y, z);

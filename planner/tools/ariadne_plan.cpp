@@ -1,5 +1,7 @@
 // ariadne-plan SCENE.xml [--goal x y [z]] [--json FILE|-] [--svg FILE]
 // Exit codes: 0 channel found, 3 no free channel, 2 bad input (with file, line and problem).
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <fstream>
@@ -28,6 +30,10 @@ int main(int argc, char** argv) {
   app.add_option("--goal", goal, "goal configuration (2 numbers in 2-D, 3 in 3-D)")->expected(2, 3);
   app.add_option("--json", jsonPath, "write the JSON summary to FILE, or - for standard output");
   app.add_option("--svg", svgPath, "write a picture of the cells and the channel");
+  bool progress = false;
+  app.add_flag("--progress", progress, "say on stderr when planning starts (the default when stderr is a terminal)");
+  std::string level = "warn";
+  const auto* levelGiven = ariadne::addLogLevel(app, level);
   try {
     app.parse(argc, argv);
   } catch (const CLI::Success& e) {
@@ -37,6 +43,8 @@ int main(int argc, char** argv) {
     return kExitBadInput;
   }
 
+  ariadne::startLogging(levelGiven, level);  // on stderr: stdout is the summary or the JSON
+  progress = progress || isatty(STDERR_FILENO);
   // With --json -, stdout is the JSON document; the human summary goes to stderr.
   std::ostream& human = jsonPath == "-" ? std::cerr : std::cout;
   try {
@@ -49,6 +57,10 @@ int main(int argc, char** argv) {
                                       std::to_string(scene.dim) + "-D scene, got " + std::to_string(goal.size()));
       for (int a = 0; a < scene.dim; ++a) scene.goal[a] = goal[a];
     }
+    // A deep plan takes seconds (hole3d at max-depth 8: 7 s): say so before it starts.
+    if (progress)
+      std::cerr << "planning " << scene.name << " (" << scene.dim << "-D, max-depth " << scene.planner.max_depth
+                << ") ...\n";
     ariadne::planner::KauthamPlanner planner(scene);
     const auto status = planner.solve();
     if (status == ariadne::planner::PlanStatus::InvalidQuery || status == ariadne::planner::PlanStatus::TooManyCells) {
