@@ -22,6 +22,7 @@ PACKAGES=(
   libssl-dev               # HMAC-SHA256 and random nonces (OpenSSL), never hand-rolled crypto
   rt-tests                 # cyclictest: the OS's timing floor beside the 1 kHz loop (scripts/bench_loop.sh)
   python3                  # small result parsers in scripts/
+  python3-matplotlib       # scripts/plots.py: the plots in docs/results.md
   iproute2                 # ip netns, veth and tc: the two-network-stack test (scripts/netns_test.sh)
   libjs-three              # three.js for the 3-D live view, built into the binaries (docs/view.md)
   chromium                 # headless browser: the view tests open the pages and take screenshots
