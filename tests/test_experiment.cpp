@@ -248,6 +248,26 @@ TEST(ExperimentCli, JsonHasTheContractKeysAndSvgDrawsEveryMethod) {
   EXPECT_NE(text.find("Local Channels &amp; Local Paths"), std::string::npos);
 }
 
+// scripts/plots.py draws Table 1 from the experiment's JSON: a PNG, and exit 2 naming a file that
+// is not an experiment report.
+TEST(ExperimentCli, PlotsDrawTable1FromTheJson) {
+  const std::string json = (test::tempDir() / "plot.json").string(), png = (test::tempDir() / "plot.png").string();
+  const std::string plots = "/usr/bin/python3 " + kScenes + "/../../scripts/plots.py table1 ";
+  ASSERT_EQ(test::run(kBin + "/ariadne-experiment " + kScenes + "/corridor2d.xml --trials 2 --json " + json +
+                      " >/dev/null 2>&1")
+                .exit_code,
+            0);
+  auto r = test::run(plots + png + " " + json);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  std::ifstream in(png, std::ios::binary);
+  char magic[4] = {};
+  in.read(magic, 4);
+  EXPECT_EQ(std::string(magic + 1, 3), "PNG");
+  r = test::run(plots + png + " " + kScenes + "/corridor2d.xml");
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("corridor2d.xml"), std::string::npos) << r.out;
+}
+
 TEST(ExperimentCli, PrintsATableShapedLikeTable1) {
   const auto r = test::run(kBin + "/ariadne-experiment " + kScenes + "/corridor2d.xml --method channels --trials 2");
   ASSERT_EQ(r.exit_code, 0) << r.out;
