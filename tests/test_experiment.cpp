@@ -104,9 +104,10 @@ TEST(Experiment, GuidedMethodsNeverCollideOnTheMazeOrThroughNarrowPassages) {
 }
 
 // narrow2d with its horizontal strip only 4 mm wider than the robot (C-free 4 mm for its centre,
-// planned at max-depth 9), a scene not shipped: the clearance field still tells the strip's two
-// walls apart (each sample knows its nearest wall's direction), so no method's wall penalty
-// pushes the hand into one. Seeded trials; a failure prints the method and trial.
+// planned at max-depth 9), a scene not shipped: a guard that guidance holds a few millimetres
+// from the walls on a scene nobody tuned for (the old field passed these three trials too; the
+// field's own test, ClearanceField.*, is the one that tells them apart). Seeded trials; a
+// failure prints the method and trial.
 TEST(Experiment, GuidedMethodsNeverCollideInAStripFourMillimetresWiderThanTheRobot) {
   const Scene s = parseScene(R"(<scene name='narrow4mm' dim='2'><bounds min='0 0' max='1 1' z='0'/>
     <robot name='puck'><cylinder radius='0.02' length='0.05'/></robot>

@@ -33,14 +33,15 @@ GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const gu
   h_.worlds.back().op = std::make_unique<haptic::SimulatedOperator>(scene, mapping, cfg.op);
   h_.worlds.back().checker = std::make_unique<CollisionChecker>(scene);
   if (cfg.wall_reach > 0)
-    h_.worlds.back().clearance = guidance::guidanceClearance(*h_.worlds.back().checker, cfg.wall_reach, mapping);
+    h_.worlds.back().clearance = std::make_shared<const guidance::ClearanceField>(
+        guidance::guidanceClearance(*h_.worlds.back().checker, cfg.wall_reach, mapping));
   h_.worlds.publish();
   h_.worlds.update();
   op_ = h_.worlds.front().op.get();
   checker_ = h_.worlds.front().checker.get();
   op_->reset(cfg.seed);
   renderer_.configure(caps_, gains, 0.5, mapping);
-  renderer_.setClearance(h_.worlds.front().clearance.empty() ? nullptr : &h_.worlds.front().clearance);
+  renderer_.setClearance(h_.worlds.front().clearance.get());
   if (cfg.contact) {
     contact_.configure(caps_, mapping, checker_->robotRadius(scene.dim), cfg.contact_params);
     contact_.prepare(*checker_);
@@ -126,7 +127,6 @@ void GuidanceLoop::publishTrace(double t, const Vec3& q, const Vec3& qd, const V
   ts.cell = bundle_ && cfg_.method == wire::METHOD_CHANNELS ? bundle_->idOf(bundle_->channels.currentCell()) : gt.cell;
   ts.state = std::uint8_t(gt.state);
   ts.link_up = h_.watchdog.linkUp();
-  ts.valid = true;
   h_.trace.publish();
 }
 
@@ -185,7 +185,7 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt, c
     checker_ = h_.worlds.front().checker.get();
     op_->resume(p, cfg_.seed + bundles_taken_);
     if (cfg_.contact) contact_.setWorld(checker_);
-    renderer_.setClearance(h_.worlds.front().clearance.empty() ? nullptr : &h_.worlds.front().clearance);
+    renderer_.setClearance(h_.worlds.front().clearance.get());
     ++f_.worlds_taken;
   }
   const Vec3 qd = mapping_.toScene(p), vq = mapping_.velocityToScene(v);

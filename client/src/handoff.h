@@ -61,7 +61,6 @@ struct TraceSample {
   std::int32_t cell = -1;
   std::uint8_t state = 0;  // guidance::GuidanceState
   bool link_up = true;
-  bool valid = false;
 };
 
 // What the person sees and the report checks against: the operator's map and the collision
@@ -69,7 +68,9 @@ struct TraceSample {
 struct WorldSlot {
   std::unique_ptr<haptic::SimulatedOperator> op;
   std::unique_ptr<CollisionChecker> checker;
-  guidance::ClearanceField clearance;  // empty when guidance keeps no clearance
+  // nullptr when guidance keeps no clearance. Shared: a new goal among the same obstacles keeps
+  // the field (it depends on the obstacles alone); the loop reads it, never drops the last owner.
+  std::shared_ptr<const guidance::ClearanceField> clearance;
 };
 
 struct Handoff {

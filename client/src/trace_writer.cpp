@@ -37,17 +37,13 @@ void TraceWriter::stop() {
   if (thread_.joinable()) thread_.join();
 }
 
-// Every period, the newest tick the loop published (a slower trace skips ticks, never stalls the
-// loop); a last one at the end.
+// Every period, the newest tick the loop published since the last row (a slower trace skips
+// ticks, never stalls the loop); a last one at the end.
 void TraceWriter::run() {
   auto next = std::chrono::steady_clock::now();
-  double last = -1;
   for (;;) {
     const bool ending = stop_.load();
-    if (samples_.update() && samples_.front().valid && samples_.front().t_s > last) {
-      last = samples_.front().t_s;
-      write(samples_.front());
-    }
+    if (samples_.update()) write(samples_.front());
     if (ending) break;
     next += std::chrono::nanoseconds(std::int64_t(period_s_ * 1e9));
     std::this_thread::sleep_until(next);

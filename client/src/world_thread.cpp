@@ -27,7 +27,8 @@ WorldThread::WorldThread(const Scene& scene, const guidance::WorkspaceMapping& m
       worlds_(worlds),
       contact_(contact),
       wall_reach_(wall_reach),
-      asked_goal_(scene.goal) {}
+      asked_goal_(scene.goal),
+      field_(worlds.front().clearance) {}  // setup, before the loop runs: the first world's field
 
 void WorldThread::start() {
   thread_ = std::thread([this] { body(); });
@@ -81,9 +82,13 @@ void WorldThread::body() {
       worlds_.back().op = std::make_unique<haptic::SimulatedOperator>(s, mapping_, op_);
       worlds_.back().checker = std::make_unique<CollisionChecker>(s);
       if (contact_) contact_->prepare(*worlds_.back().checker);
-      worlds_.back().clearance = wall_reach_ > 0
-                                     ? guidance::guidanceClearance(*worlds_.back().checker, wall_reach_, mapping_)
-                                     : guidance::ClearanceField{};
+      // The field depends on the obstacles alone: a new goal among the same ones keeps it.
+      if (wall_reach_ > 0 && (!field_ || !sameMoves(r.moved, field_moves_))) {
+        field_ = std::make_shared<const guidance::ClearanceField>(
+            guidance::guidanceClearance(*worlds_.back().checker, wall_reach_, mapping_));
+        field_moves_ = r.moved;
+      }
+      worlds_.back().clearance = field_;
       worlds_.publish();
       ++built_;
     } catch (const std::exception& ex) {

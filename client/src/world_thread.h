@@ -6,6 +6,7 @@
 // every goal change.
 #include <condition_variable>
 #include <cstdint>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -22,8 +23,9 @@ namespace ariadne::client {
 
 class WorldThread {
  public:
-  // Setup: the scene and mapping of the session, the operator's parameters, where to publish.
-  // `contact`, when the loop renders contact, prepares each new collision world for it.
+  // Setup: the scene and mapping of the session, the operator's parameters, where to publish
+  // (its front() is the first world, whose clearance field new goals keep while no obstacle
+  // moves). `contact`, when the loop renders contact, prepares each new collision world for it.
   WorldThread(const Scene& scene, const guidance::WorkspaceMapping& mapping, const haptic::OperatorParams& op,
               haptic::TripleBuffer<WorldSlot>& worlds, const haptic::ContactRenderer* contact = nullptr,
               double wall_reach = 0);
@@ -63,6 +65,10 @@ class WorldThread {
   std::optional<Request> request_;  // the newest not yet taken
   bool stop_ = false;
   std::uint64_t built_ = 0;  // world thread
+  // World thread: the last clearance field built (the first world's to begin with), and the
+  // obstacle moves it was built for.
+  std::shared_ptr<const guidance::ClearanceField> field_;
+  std::vector<wire::MovedObstacle> field_moves_;
   std::thread thread_;
 };
 

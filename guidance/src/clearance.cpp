@@ -66,8 +66,8 @@ void ClearanceField::build(CollisionChecker& checker, double reach, double step,
 // samples' differences where they show one obstacle (a slope of 1 within 10 %: most of the band,
 // at no cost), else by central differences of the exact clearance an eighth of a step either
 // side (one-sided where a side touches: forward differences alone read FCL's distance error, up
-// to a tenth of a millimetre for a cylinder, as a slope). Left 0 near a medial line, where no one obstacle is
-// nearest.
+// to a tenth of a millimetre for a cylinder, as a slope). Left 0 near a medial line, where no
+// one obstacle is nearest.
 void ClearanceField::nearestDirection(CollisionChecker& checker, const Vec3& q, int x, int y, int z, float cap) {
   const std::size_t i = index(x, y, z);
   const double c = values_[i];
@@ -138,14 +138,7 @@ ClearanceField::Nearest ClearanceField::nearest(const Vec3& qIn) const noexcept 
     const double v = values_[idx];
     c += w * v;
     for (int a = 0; a < dim_; ++a) g[a] += dw[a] * v / step_;
-  }
-  // A corner's plane applies where it is not far below the blend: across a thin wall's end a
-  // sample's nearest face is the wall's other side, and its plane reads 0 or less here.
-  const double floor = c - slack();
-  for (int k = 0; k < corners; ++k) {
-    const int b[3] = {k & 1, (k >> 1) & 1, (k >> 2) & 1};
-    const std::size_t idx = index(i[0] + b[0], i[1] + b[1], dim_ == 3 ? i[2] + b[2] : 0);
-    const double v = values_[idx];
+    // The corner's plane: c_k + n_k·(q − x_k), or +infinity where it has no direction.
     dir[k].setZero();
     pred[k] = std::numeric_limits<double>::infinity();
     for (int a = 0; a < dim_; ++a) dir[k][a] = dirs_[idx * std::size_t(dim_) + std::size_t(a)];
@@ -153,6 +146,11 @@ ClearanceField::Nearest ClearanceField::nearest(const Vec3& qIn) const noexcept 
     Vec3 x = lo_;
     for (int a = 0; a < dim_; ++a) x[a] = lo_[a] + (i[a] + b[a]) * step_;
     pred[k] = v + dir[k].dot(qIn - x);
+  }
+  // A corner's plane applies where it is not far below the blend: across a thin wall's end a
+  // sample's nearest face is the wall's other side, and its plane reads 0 or less here.
+  const double floor = c - slack();
+  for (int k = 0; k < corners; ++k) {
     if (pred[k] < best && pred[k] >= floor) {
       best = pred[k];
       arg = k;
@@ -175,10 +173,7 @@ ClearanceField::Nearest ClearanceField::nearest(const Vec3& qIn) const noexcept 
   // corners, and the row of samples beyond them away from the nearest wall (between the wall and
   // a passage's first row of samples, the corners see only that wall).
   auto consider = [&](double p, const Vec3& d) {
-    if (p < n.opposite && p >= floor && d.dot(n.away) < -0.5) {
-      n.opposite = std::max(0.0, p);
-      n.away_opposite = d;
-    }
+    if (p < n.opposite && p >= floor && d.dot(n.away) < -0.5) n.opposite = std::max(0.0, p);
   };
   for (int k = 0; k < corners; ++k) consider(pred[k], dir[k]);
   int axis = 0;

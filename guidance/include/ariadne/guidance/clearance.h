@@ -40,15 +40,15 @@ class ClearanceField {
   double at(const Vec3& q, Vec3* gradient = nullptr) const noexcept;
 
   // The obstacles nearest to q: the clearance and the unit direction away from the nearest one,
-  // and from the nearest on the opposite side (a passage's other wall; +infinity when none is
-  // near), each from the samples' own nearest-obstacle directions, so exact beside flat walls
-  // however narrow the passage; `slope` is the multilinear blend's (below 1 near a medial line).
+  // and the clearance to the nearest on the opposite side (a passage's other wall; +infinity
+  // when none is near), each from the samples' own nearest-obstacle directions, so exact beside
+  // flat walls however narrow the passage; `slope` is the multilinear blend's (below 1 near a
+  // medial line).
   // Real-time safe; a non-finite q gives +infinity.
   struct Nearest {
     double clearance = std::numeric_limits<double>::infinity();
     Vec3 away = Vec3::Zero();
     double opposite = std::numeric_limits<double>::infinity();
-    Vec3 away_opposite = Vec3::Zero();
     double slope = 0;
   };
   Nearest nearest(const Vec3& q) const noexcept;
