@@ -44,7 +44,7 @@ void streamQos(dds_qos_t* q, Stream s, const DdsSettings& cfg) {
     case Stream::Pose:
       dds_qset_reliability(q, DDS_RELIABILITY_BEST_EFFORT, 0);
       dds_qset_durability(q, DDS_DURABILITY_VOLATILE);
-      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 64);
+      dds_qset_history(q, DDS_HISTORY_KEEP_LAST, 256);
       dds_qset_deadline(q, DDS_SECS(cfg.pose_deadline_s));
       dds_qset_liveliness(q, DDS_LIVELINESS_AUTOMATIC, DDS_SECS(1));
       break;
