@@ -35,15 +35,22 @@ g++ -std=c++20 -O1 examples/embed_planner.cpp -o "$work/embed_planner_pc" \
 
 echo "check_package: every installed header compiles on its own"
 find "$prefix/include/ariadne" -name '*.h' | sort >"$work/headers"
+# One compiler per core: each header its own translation unit, its errors in its own file.
+mkdir -p "$work/alone"
+export prefix work
+xargs -P "$(nproc)" -I{} bash -c '
+  h=$1; n=$work/alone/$(echo "${h#"$prefix"/include/}" | tr / _)
+  printf "#include \"%s\"\n" "$h" >"$n.cpp"
+  g++ -std=c++20 -fsyntax-only -I"$prefix/include" -I/usr/include/eigen3 "$n.cpp" 2>"$n.err" || echo "$h" >"$n.bad"
+' _ {} <"$work/headers"
 bad=0
-while read -r h; do
-  printf '#include "%s"\n' "$h" >"$work/one.cpp"
-  if ! g++ -std=c++20 -fsyntax-only -I"$prefix/include" -I/usr/include/eigen3 "$work/one.cpp" 2>"$work/one.err"; then
-    echo "check_package: ${h#"$prefix"/include/} does not compile alone:"
-    head -n 5 "$work/one.err"
-    bad=1
-  fi
-done <"$work/headers"
+for f in "$work"/alone/*.bad; do
+  [ -e "$f" ] || continue
+  h=$(cat "$f")
+  echo "check_package: ${h#"$prefix"/include/} does not compile alone:"
+  head -n 5 "${f%.bad}.err"
+  bad=1
+done
 [ "$bad" = 0 ] || exit 1
 echo "check_package: $(wc -l <"$work/headers") headers"
 
