@@ -247,3 +247,57 @@ TEST(ClearanceField, InAPassageNarrowerThanAStepTheClearanceAndItsSideAreExact) 
     EXPECT_GT(side * f.y(), 0) << "the wall penalty at " << q.transpose() << " is " << f.transpose();
   }
 }
+
+// A chain of balls along the lower row of 1 mm cells in a strip 2 mm wide for the robot's centre
+// (the planner's channel there): the wall penalty holds the hand at the strip's middle, 0.5 mm
+// above the balls' own centres, which is their home radius. The field moves each centre to the
+// middle, so a hand passing 0.05 mm above it enters every ball; without the field it enters none
+// and strays. A hand found in a ball further on than the look-ahead takes up the thread there,
+// but not beyond the catch-up range.
+TEST(BallGuidance, TheChainFollowsTheMiddleOfAPassageWhereTheWallPenaltyHoldsTheHand) {
+  const Scene scene = parseScene(R"(<scene name='strip' dim='2'><bounds min='0 0' max='0.2 0.2' z='0'/>
+    <robot><cylinder radius='0.01' length='0.02'/></robot>
+    <obstacle><box size='0.2 0.089 0.1' xyz='0.1 0.0445 0'/></obstacle>
+    <obstacle><box size='0.2 0.089 0.1' xyz='0.1 0.1555 0'/></obstacle>
+    <query init='0.02 0.1' goal='0.18 0.1'/></scene>)",
+                                 "strip");
+  CollisionChecker checker(scene);
+  ClearanceField field;
+  field.build(checker, 0.01, 0.0005);
+  std::vector<Cell> chain;
+  for (int k = 0; k <= 100; ++k) {
+    Cell c;
+    c.centre = Eigen::Vector3d(0.05 + 0.001 * k, 0.0995, 0);
+    c.size = Eigen::Vector3d(0.001, 0.001, 0);
+    chain.push_back(c);
+  }
+  GuidanceGains g;
+  BallGuidance balls;
+  balls.install(chain, Eigen::Vector3d(0.151, 0.1, 0), 2, g);
+  balls.useClearance(&field);
+  for (std::size_t j = 1; j + 1 < chain.size(); ++j)
+    ASSERT_NEAR(balls.home(j).y(), 0.1, 1e-4) << "ball " << j << " at " << chain[j].centre.transpose();
+  auto walk = [&](BallGuidance& m) {
+    m.reset();
+    int strayed = 0;
+    for (double x = 0.05; x <= 0.1505; x += 0.0001) {
+      const GuidanceTick t = m.tick(Eigen::Vector3d(x, 0.10005, 0), Eigen::Vector3d::Zero());
+      strayed += t.state == GuidanceState::Straying;
+    }
+    return strayed;
+  };
+  EXPECT_EQ(walk(balls), 0);
+  EXPECT_GE(balls.current(), chain.size() - 3);
+  BallGuidance bare;  // no field: the centres stay on the edge row
+  bare.install(chain, Eigen::Vector3d(0.151, 0.1, 0), 2, g);
+  EXPECT_GT(walk(bare), 100) << "the hand enters the edge row's balls from the middle without the field";
+  // Catch-up: from ball 0 to ball 12 (past the look-ahead of 3), not to ball 30 (past 16 more).
+  balls.reset();
+  balls.tick(chain[0].centre, Eigen::Vector3d::Zero());
+  ASSERT_EQ(balls.current(), 0u);
+  balls.tick(balls.home(12), Eigen::Vector3d::Zero());
+  EXPECT_EQ(balls.current(), 12u);
+  const GuidanceTick far = balls.tick(balls.home(30), Eigen::Vector3d::Zero());
+  EXPECT_EQ(balls.current(), 12u);
+  EXPECT_EQ(far.state, GuidanceState::Straying);
+}

@@ -1,8 +1,10 @@
 // Methods 1 and 2. Real-time: tick() allocates nothing, takes no lock, never throws.
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
 #include "ariadne/guidance/ball_guidance.h"
+#include "ariadne/guidance/clearance.h"
 #include "ariadne/guidance/path_guidance.h"
 #include "ariadne/guidance/primitives.h"
 
@@ -115,6 +117,31 @@ void BallGuidance::install(std::vector<Cell> channel, const Vec3& goal, int dim,
   g_ = gains;
   current_ = 0;
   acquired_ = false;
+  ahead_from_ = std::size_t(-1);
+}
+
+// Real-time safe.
+Vec3 BallGuidance::home(std::size_t j) const noexcept {
+  const Vec3& b = centre_[j];
+  if (!field_ || field_->empty()) return b;
+  const ClearanceField::Nearest n = field_->nearest(b);
+  const double r = field_->reach();
+  if (!(n.clearance < r) || n.away.isZero()) return b;
+  // Where the penalty k_w·(min(r, opposite) − c) rests: a passage's middle, else the reach.
+  const double rest = std::min(r, 0.5 * (n.clearance + n.opposite));
+  const double shift = std::clamp(rest - n.clearance, 0.0, 0.5 * width_[j]);
+  return b + shift * n.away;
+}
+
+// Real-time safe: at most kLookAhead field reads when current_ or the field changed.
+const Vec3& BallGuidance::ahead(std::size_t j) noexcept {
+  if (ahead_from_ != current_ || ahead_field_ != field_) {
+    ahead_from_ = current_;
+    ahead_field_ = field_;
+    for (std::size_t k = 0; k < kLookAhead && current_ + 1 + k < centre_.size(); ++k)
+      ahead_[k] = home(current_ + 1 + k);
+  }
+  return ahead_[j - current_ - 1];
 }
 
 // Real-time safe.
@@ -135,11 +162,21 @@ GuidanceTick BallGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
   }
   // Step 3: entering B_home of a later cell makes it current (a look-ahead of a few cells lets a
   // fast hand skip a small cell without losing the thread).
-  for (std::size_t j = std::min(last, current_ + 3); j > current_; --j)
-    if ((centre_[j] - q).norm() <= 0.5 * width_[j]) {
+  for (std::size_t j = std::min(last, current_ + kLookAhead); j > current_; --j)
+    if ((ahead(j) - q).norm() <= 0.5 * width_[j]) {
       current_ = j;
       break;
     }
+  // A hand outside B_next that stands in the home ball of a cell further on (it went round a
+  // turn across more small cells than the look-ahead holds) takes up the thread there: being in
+  // that ball it is in that free cell, so nothing lies between. Bounded, and cheap: a ball is
+  // read only when the hand is within its cell width of the ball's own centre.
+  if (current_ < last && (ahead(current_ + 1) - q).norm() > width_[current_] + 0.5 * width_[current_ + 1])
+    for (std::size_t j = std::min(last, current_ + kCatchUp); j > current_ + kLookAhead; --j)
+      if ((centre_[j] - q).norm() <= width_[j] && (home(j) - q).norm() <= 0.5 * width_[j]) {
+        current_ = j;
+        break;
+      }
   t.cell = static_cast<std::int32_t>(current_);
   if (current_ == last || (goal_ - q).norm() <= g_.r_snap) {  // the goal cell: snap to the goal vertex
     t.state = GuidanceState::AtGoal;
@@ -150,8 +187,9 @@ GuidanceTick BallGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
   const std::size_t i = current_;
   t.next = static_cast<std::int32_t>(i + 1);
   t.state = GuidanceState::Tracking;
-  const Vec3 v_b = centre_[i + 1] - q;
-  t.aim = centre_[i + 1];
+  const Vec3 b_next = ahead(i + 1);
+  const Vec3 v_b = b_next - q;
+  t.aim = b_next;
   const double d = v_b.norm();
   const double r_home = 0.5 * width_[i + 1];
   const double r_next = width_[i] + 0.5 * width_[i + 1];

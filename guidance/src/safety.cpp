@@ -109,6 +109,7 @@ void GuidanceRenderer::select(GuidanceMethod* method) noexcept {
 
 Eigen::Vector3d GuidanceRenderer::render(const Eigen::Vector3d& q, const Eigen::Vector3d& v, double dt,
                                          const Eigen::Vector3d& contact, double gain) noexcept {
+  if (method_) method_->useClearance(clearance_);
   tick_ = method_ ? method_->tick(q, v) : GuidanceTick{};
   // At the goal the snap leads to a free configuration the user chose, however near a wall.
   if (method_ && clearance_ && tick_.state != GuidanceState::AtGoal)

@@ -35,6 +35,8 @@ struct GuidanceTick {
   Vec3 aim = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
 };
 
+class ClearanceField;
+
 class GuidanceMethod {
  public:
   virtual ~GuidanceMethod() = default;
@@ -42,6 +44,10 @@ class GuidanceMethod {
   // Forget the tracking state; the next tick re-acquires from wherever the user is.
   virtual void reset() noexcept = 0;
   virtual GuidanceTick tick(const Vec3& q, const Vec3& v) noexcept = 0;
+  // Real-time safe. The clearance the renderer keeps (nullptr: none), before each tick: a method
+  // whose targets must lie where the wall penalty lets the hand rest reads it. The field
+  // outlives its use, as the renderer's does.
+  virtual void useClearance(const ClearanceField* /*field*/) noexcept {}
 };
 
 }  // namespace ariadne::guidance
