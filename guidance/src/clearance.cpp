@@ -225,6 +225,16 @@ ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii, 
 }
 
 // Real-time safe.
+Vec3 restPoint(const ClearanceField& field, const Vec3& p, double cap) noexcept {
+  if (field.empty() || !p.allFinite()) return p;
+  const ClearanceField::Nearest n = field.nearest(p);
+  const double r = field.reach();
+  if (!(n.clearance < r) || n.away.isZero()) return p;
+  const double rest = std::min(r, 0.5 * (n.clearance + n.opposite));
+  return p + std::clamp(rest - n.clearance, 0.0, cap) * n.away;
+}
+
+// Real-time safe.
 Vec3 keepClearance(const ClearanceField& field, const Vec3& q, const Vec3& f, double k_w, const Vec3& aim) noexcept {
   if (field.empty()) return f;
   const ClearanceField::Nearest n = field.nearest(q);

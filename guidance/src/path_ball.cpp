@@ -122,15 +122,7 @@ void BallGuidance::install(std::vector<Cell> channel, const Vec3& goal, int dim,
 
 // Real-time safe.
 Vec3 BallGuidance::home(std::size_t j) const noexcept {
-  const Vec3& b = centre_[j];
-  if (!field_ || field_->empty()) return b;
-  const ClearanceField::Nearest n = field_->nearest(b);
-  const double r = field_->reach();
-  if (!(n.clearance < r) || n.away.isZero()) return b;
-  // Where the penalty k_w·(min(r, opposite) − c) rests: a passage's middle, else the reach.
-  const double rest = std::min(r, 0.5 * (n.clearance + n.opposite));
-  const double shift = std::clamp(rest - n.clearance, 0.0, 0.5 * width_[j]);
-  return b + shift * n.away;
+  return field_ ? restPoint(*field_, centre_[j], 0.5 * width_[j]) : centre_[j];
 }
 
 // Real-time safe: at most kLookAhead field reads when current_ or the field changed.

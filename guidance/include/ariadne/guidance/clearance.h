@@ -77,6 +77,13 @@ constexpr double kMinWallReachFelt = 0.001;  // device metres
 // The same with min_reach = kMinWallReachFelt at the device through `mapping`.
 ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii, const WorkspaceMapping& mapping);
 
+// Where the wall penalty lets the hand rest near p: p moved away from its nearest obstacle to
+// min(reach, (c + c_opposite)/2) of clearance (a narrow passage's middle, else the reach), by at
+// most `cap`; p itself where it is beyond the reach or the field is empty. A method's targets
+// (a ball's centre) lie there, or the penalty and the method pull against each other.
+// Real-time safe.
+Vec3 restPoint(const ClearanceField& field, const Vec3& p, double cap) noexcept;
+
 // The guiding force kept off the walls: within the field's reach of an obstacle, the part of f
 // that pushes towards it is removed (unless two obstacles are equally near, as in a passage
 // narrower than the reach, where the way on leads between them, or the hand is already nearer
