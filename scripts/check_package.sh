@@ -38,7 +38,8 @@ find "$prefix/include/ariadne" -name '*.h' | sort >"$work/headers"
 # One compiler per core: each header its own translation unit, its errors in its own file.
 mkdir -p "$work/alone"
 export prefix work
-xargs -P "$(nproc)" -I{} bash -c '
+[ -s "$work/headers" ] || { echo "check_package: no headers installed under $prefix/include/ariadne"; exit 1; }
+xargs -d '\n' -P "$(nproc)" -I{} bash -c '
   h=$1; n=$work/alone/$(echo "${h#"$prefix"/include/}" | tr / _)
   printf "#include \"%s\"\n" "$h" >"$n.cpp"
   g++ -std=c++20 -fsyntax-only -I"$prefix/include" -I/usr/include/eigen3 "$n.cpp" 2>"$n.err" || echo "$h" >"$n.bad"

@@ -8,6 +8,7 @@
 #include "ariadne/guidance/clearance.h"
 
 #include "ariadne/guidance/primitives.h"
+#include "ariadne/guidance/renderer.h"
 #include "ariadne/guidance/safety.h"
 #include "guidance_fixture.h"
 
@@ -51,6 +52,28 @@ TEST_P(GuidedShippedScene, NoHeapAllocationInTicks) {
     g_counting = false;
     EXPECT_EQ(g_allocations.load(), 0) << m->name() << " allocated on " << GetParam();
     EXPECT_GT(way.size() * 3, 5000u);
+    EXPECT_TRUE(std::isfinite(sum));
+  }
+  // Through the renderer with a clearance field, which it hands to the method before each tick
+  // (the balls move their centres off the walls with it).
+  CollisionChecker checker(s.scene);
+  const ClearanceField field = guidanceClearance(checker);
+  GuidanceRenderer renderer;
+  renderer.configure(caps, s.gains);
+  renderer.setClearance(&field);
+  for (GuidanceMethod* m : methods) {
+    m->reset();
+    renderer.select(m);
+    g_allocations = 0;
+    g_counting = true;
+    Eigen::Vector3d prev = way.front();
+    double sum = 0;
+    for (const auto& q : way) {
+      sum += renderer.render(q, (q - prev) * 1000.0, 1e-3).x();
+      prev = q;
+    }
+    g_counting = false;
+    EXPECT_EQ(g_allocations.load(), 0) << m->name() << " allocated through the renderer on " << GetParam();
     EXPECT_TRUE(std::isfinite(sum));
   }
 }
@@ -275,8 +298,28 @@ TEST(BallGuidance, TheChainFollowsTheMiddleOfAPassageWhereTheWallPenaltyHoldsThe
   BallGuidance balls;
   balls.install(chain, Eigen::Vector3d(0.151, 0.1, 0), 2, g);
   balls.useClearance(&field);
-  for (std::size_t j = 1; j + 1 < chain.size(); ++j)
+  for (std::size_t j = 1; j + 1 < chain.size(); ++j) {
     ASSERT_NEAR(balls.home(j).y(), 0.1, 1e-4) << "ball " << j << " at " << chain[j].centre.transpose();
+    // The hand rests there: the wall penalty is (nearly) nil at the moved centre.
+    ASSERT_LT(keepClearance(field, balls.home(j), Eigen::Vector3d::Zero(), 600.0).norm(), 0.06) << "ball " << j;
+  }
+  // Where the cap does not bind the centre goes to the middle, not to the reach (the other wall
+  // counts); where it binds (0.2 mm cells) it moves half a cell.
+  auto moved = [&](double y, double w) {
+    std::vector<Cell> row;
+    for (int k = 0; k < 3; ++k) {
+      Cell c;
+      c.centre = Eigen::Vector3d(0.1 + w * k, y, 0);
+      c.size = Eigen::Vector3d(w, w, 0);
+      row.push_back(c);
+    }
+    BallGuidance m;
+    m.install(row, Eigen::Vector3d(0.11, 0.1, 0), 2, g);
+    m.useClearance(&field);
+    return m.home(1).y();
+  };
+  EXPECT_NEAR(moved(0.09975, 0.001), 0.1, 1e-4);
+  EXPECT_NEAR(moved(0.0995, 0.0002), 0.0996, 2e-5);
   auto walk = [&](BallGuidance& m) {
     m.reset();
     int strayed = 0;

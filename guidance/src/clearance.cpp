@@ -1,6 +1,7 @@
 #include "ariadne/guidance/clearance.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -14,6 +15,8 @@ void ClearanceField::build(CollisionChecker& checker, double reach, double step,
                            double max_step) {
   if (!(reach > 0) || !std::isfinite(reach)) throw std::invalid_argument("clearance field: reach must be > 0");
   if (!(step > 0) || !std::isfinite(step)) throw std::invalid_argument("clearance field: step must be > 0");
+  static std::atomic<std::uint64_t> builds{0};
+  serial_ = ++builds;
   const Scene& s = checker.scene();
   dim_ = s.dim;
   lo_ = s.lo;

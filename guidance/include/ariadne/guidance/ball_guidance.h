@@ -16,7 +16,8 @@ namespace ariadne::guidance {
 
 class BallGuidance final : public GuidanceMethod {
  public:
-  // Setup: throws std::invalid_argument for an empty channel.
+  // Setup: throws std::invalid_argument for an empty channel. Forgets the clearance field (the
+  // renderer hands it over again before the next tick).
   void install(std::vector<Cell> channel, const Vec3& goal, int dim, const GuidanceGains& gains);
   const char* name() const noexcept override { return "balls"; }
   // The next tick acquires the ball nearest the user (a new window may start behind them).
@@ -43,6 +44,7 @@ class BallGuidance final : public GuidanceMethod {
   bool acquired_ = false;
   const ClearanceField* field_ = nullptr;
   const ClearanceField* ahead_field_ = nullptr;
+  std::uint64_t ahead_serial_ = 0;
   std::size_t ahead_from_ = std::size_t(-1);
   Vec3 ahead_[kLookAhead];
 };

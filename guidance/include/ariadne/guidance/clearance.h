@@ -29,6 +29,9 @@ class ClearanceField {
              double max_step = std::numeric_limits<double>::infinity());
 
   bool empty() const noexcept { return values_.empty(); }
+  // Unique to each build in this process: a cache keyed on a field tells a new one from an old
+  // one that happened to live at the same address.
+  std::uint64_t serial() const noexcept { return serial_; }
   double reach() const noexcept { return reach_; }
   double step() const noexcept { return step_; }
   double slack() const noexcept { return 1.0 * step_ * std::sqrt(double(dim_)); }  // the interpolation error bound
@@ -58,6 +61,7 @@ class ClearanceField {
   std::size_t index(int x, int y, int z) const noexcept {
     return std::size_t(x) + std::size_t(n_[0]) * (std::size_t(y) + std::size_t(n_[1]) * std::size_t(z));
   }
+  std::uint64_t serial_ = 0;
   int dim_ = 2;
   double reach_ = 0, step_ = 0;
   Vec3 lo_ = Vec3::Zero(), hi_ = Vec3::Zero();
