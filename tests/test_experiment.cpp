@@ -2,6 +2,9 @@
 // results repeat under a seed, 3-D scenes run, and the command line keeps its contract.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <sstream>
+
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -233,9 +236,26 @@ TEST(ExperimentCli, JsonHasTheContractKeysAndSvgDrawsEveryMethod) {
   std::ifstream csv(trace);
   std::string line;
   ASSERT_TRUE(std::getline(csv, line));
-  EXPECT_EQ(line, "method,trial,t_s,x,y,z,fx,fy,fz,state");
-  std::size_t rows = 0, samples = 0, trials = 0;
-  while (std::getline(csv, line)) ++rows;
+  EXPECT_EQ(line.rfind("method,trial,t_s,x,y,z,fx,fy,fz,state,device_x,device_y,device_z,goal_x", 0), 0u) << line;
+  std::size_t rows = 0, samples = 0, trials = 0, channel_rows = 0, leading = 0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    std::stringstream row(line);
+    std::string cell;
+    std::vector<std::string> cells;
+    while (std::getline(row, cell, ',')) cells.push_back(cell);
+    ASSERT_EQ(cells.size(), 28u) << line;
+    double parts = 0;  // |goal| + |channel| + |repulsion| + |damping| + |wall|, x and y
+    for (std::size_t k = 13; k < 28; ++k) parts += std::fabs(std::stod(cells[k]));
+    if (cells[0] == "none") {
+      EXPECT_EQ(parts, 0.0) << "unguided, yet a guiding force: " << line;
+    }
+    if (cells[0] == "channels") {
+      ++channel_rows;
+      leading += std::stod(cells[13]) != 0 || std::stod(cells[14]) != 0;  // F_g leads on
+    }
+  }
+  EXPECT_GT(leading, channel_rows / 2) << "F_g led on in " << leading << " of " << channel_rows << " rows";
   for (const auto& row : j["results"])
     for (const auto& t : row["per_trial"]) {
       samples += t["samples"].get<std::size_t>();

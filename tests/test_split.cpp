@@ -234,14 +234,23 @@ TEST(SplitSystemTrace, TheTraceRecordsTheRunAtItsRate) {
   ASSERT_TRUE(std::getline(in, line));
   EXPECT_EQ(line.rfind("t_s,device_x,device_y,device_z,proxy_x,proxy_y,proxy_z,force_x", 0), 0u) << line;
   std::size_t rows = 0;
+  std::size_t goal_rows = 0;  // rows where F_g leads on
   double last_t = -1, x = 0, y = 0;
   while (std::getline(in, line)) {
     std::stringstream row(line);
     std::string cell;
     std::vector<std::string> cells;
     while (std::getline(row, cell, ',')) cells.push_back(cell);
-    ASSERT_EQ(cells.size(), 20u) << line;
+    ASSERT_EQ(cells.size(), 35u) << line;
     for (int k = 0; k < 17; ++k) ASSERT_TRUE(std::isfinite(std::stod(cells[std::size_t(k)]))) << line;
+    // The method's force by the paper's terms (goal, channel, repulsion, damping) and the wall's
+    // part: they sum to it (each printed to 0.1 mN).
+    for (int a = 0; a < 3; ++a) {
+      double sum = 0;
+      for (int part = 0; part < 5; ++part) sum += std::stod(cells[std::size_t(20 + 3 * part + a)]);
+      ASSERT_NEAR(sum, std::stod(cells[std::size_t(10 + a)]), 4e-4) << "axis " << a << ": " << line;
+    }
+    goal_rows += std::stod(cells[20]) != 0 || std::stod(cells[21]) != 0;
     const double t = std::stod(cells[0]);
     EXPECT_GT(t, last_t) << line;
     last_t = t;
@@ -253,6 +262,7 @@ TEST(SplitSystemTrace, TheTraceRecordsTheRunAtItsRate) {
   EXPECT_EQ(j["trace"]["rows"].get<std::size_t>(), rows);
   EXPECT_GT(double(rows), 0.8 * 50 * time) << "a " << time << " s run";
   EXPECT_LT(double(rows), 1.2 * 50 * time + 2) << "a " << time << " s run";
+  EXPECT_GT(goal_rows, rows / 2) << "F_g led on in only " << goal_rows << " of " << rows << " rows";
   EXPECT_LT(std::hypot(x - j["goal"][0].get<double>(), y - j["goal"][1].get<double>()), 0.05)
       << "the last row is not at the goal";
 }

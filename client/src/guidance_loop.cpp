@@ -122,6 +122,7 @@ void GuidanceLoop::publishTrace(double t, const Vec3& q, const Vec3& qd, const V
   ts.q = q;
   ts.force = f;
   ts.method = mapping_.forceToDevice(gt.force);
+  ts.parts = mapping_.forceToDevice(gt.parts);
   ts.contact = fc;
   ts.gain = gain;
   ts.cell = bundle_ && cfg_.method == wire::METHOD_CHANNELS ? bundle_->idOf(bundle_->channels.currentCell()) : gt.cell;

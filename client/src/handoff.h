@@ -57,7 +57,8 @@ struct TraceSample {
   Vec3 force = Vec3::Zero();   // sent to the device, after the filter and the watchdog's fade
   Vec3 method = Vec3::Zero();  // the guidance method's force, kept off the walls, before the filter
   Vec3 contact = Vec3::Zero();
-  double gain = 1;  // the watchdog's fade
+  guidance::ForceParts parts;  // `method` by the paper's terms (device newtons): they sum to it
+  double gain = 1;             // the watchdog's fade
   std::int32_t cell = -1;
   std::uint8_t state = 0;  // guidance::GuidanceState
   bool link_up = true;

@@ -19,7 +19,8 @@ TraceWriter::TraceWriter(const std::string& path, double rate_hz, haptic::Triple
   if (!file_) throw std::invalid_argument("--trace: cannot write " + path + ": " + std::strerror(errno));
   std::fputs(
       "t_s,device_x,device_y,device_z,proxy_x,proxy_y,proxy_z,force_x,force_y,force_z,method_x,method_y,method_z,"
-      "contact_x,contact_y,contact_z,gain,cell,state,link_up\n",
+      "contact_x,contact_y,contact_z,gain,cell,state,link_up,goal_x,goal_y,goal_z,channel_x,channel_y,channel_z,"
+      "repulsion_x,repulsion_y,repulsion_z,damping_x,damping_y,damping_z,wall_x,wall_y,wall_z\n",
       file_);
 }
 
@@ -55,11 +56,15 @@ void TraceWriter::write(const TraceSample& s) {
   const auto v = [](const Vec3& x) { return std::isfinite(x.x()) && std::isfinite(x.y()) && std::isfinite(x.z()); };
   if (!v(s.device) || !v(s.q) || !v(s.force)) return;  // nothing non-finite reaches the file
   const int n = std::fprintf(
-      file_, "%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%s,%d\n", s.t_s,
+      file_, "%.4f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.3f,%d,%s,%d", s.t_s,
       s.device.x(), s.device.y(), s.device.z(), s.q.x(), s.q.y(), s.q.z(), s.force.x(), s.force.y(), s.force.z(),
       s.method.x(), s.method.y(), s.method.z(), s.contact.x(), s.contact.y(), s.contact.z(), s.gain, s.cell,
       guidance::toString(guidance::GuidanceState(s.state)), s.link_up ? 1 : 0);
-  if (n < 0) failed_ = true;
+  int m = 0;
+  for (const Vec3* x : {&s.parts.goal, &s.parts.channel, &s.parts.repulsion, &s.parts.damping, &s.parts.wall})
+    if (m >= 0) m = std::fprintf(file_, ",%.4f,%.4f,%.4f", x->x(), x->y(), x->z());
+  if (m >= 0) m = std::fprintf(file_, "\n");
+  if (n < 0 || m < 0) failed_ = true;
   else rows_.fetch_add(1, std::memory_order_relaxed);
 }
 

@@ -253,6 +253,8 @@ struct TrialBody {
       r.trajectory.push_back(q);
       r.forces.push_back(device.motorForce());
       r.states.push_back(renderer.lastTick().state);
+      r.devices.push_back(qd);
+      r.parts.push_back(mapping.forceToDevice(renderer.lastTick().parts));
       next_log += 1.0 / cfg.log_rate_hz;
     }
     r.time_s = t;
@@ -291,6 +293,8 @@ TrialResult Experiment::run(Method m, int trial, Time time) {
   r.trajectory.reserve(logCap);
   r.forces.reserve(logCap);
   r.states.reserve(logCap);
+  r.devices.reserve(logCap);
+  r.parts.reserve(logCap);
   r.collision_marks.reserve(kMaxMarks);
   haptic::ContactRenderer contact;
   if (cfg_.contact) {
@@ -419,15 +423,23 @@ std::string resultsSvg(const Experiment& e, const std::vector<Method>& methods,
 
 std::string traceCsv(const std::vector<std::vector<TrialResult>>& trials, double log_rate_hz) {
   std::ostringstream o;
-  o << "method,trial,t_s,x,y,z,fx,fy,fz,state\n" << std::setprecision(9);
+  o << "method,trial,t_s,x,y,z,fx,fy,fz,state,device_x,device_y,device_z,goal_x,goal_y,goal_z,channel_x,channel_y,"
+       "channel_z,repulsion_x,repulsion_y,repulsion_z,damping_x,damping_y,damping_z,wall_x,wall_y,wall_z\n"
+    << std::setprecision(9);
+  const auto triple = [&o](const Vec3& x) { o << ',' << x.x() << ',' << x.y() << ',' << x.z(); };
   for (const auto& method : trials)
     for (const TrialResult& t : method)
-      for (std::size_t k = 0; k < t.trajectory.size() && k < t.forces.size() && k < t.states.size(); ++k) {
-        const Vec3& q = t.trajectory[k];
-        const Vec3& f = t.forces[k];
-        o << toString(t.method) << ',' << t.trial << ',' << double(k) / log_rate_hz << ',' << q.x() << ',' << q.y()
-          << ',' << q.z() << ',' << f.x() << ',' << f.y() << ',' << f.z() << ',' << guidance::toString(t.states[k])
-          << '\n';
+      for (std::size_t k = 0; k < t.trajectory.size() && k < t.forces.size() && k < t.states.size() &&
+                              k < t.devices.size() && k < t.parts.size();
+           ++k) {
+        o << toString(t.method) << ',' << t.trial << ',' << double(k) / log_rate_hz;
+        triple(t.trajectory[k]);
+        triple(t.forces[k]);
+        o << ',' << guidance::toString(t.states[k]);
+        triple(t.devices[k]);
+        const guidance::ForceParts& p = t.parts[k];
+        for (const Vec3* x : {&p.goal, &p.channel, &p.repulsion, &p.damping, &p.wall}) triple(*x);
+        o << '\n';
       }
   return o.str();
 }

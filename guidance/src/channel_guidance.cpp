@@ -70,7 +70,7 @@ GuidanceTick ChannelGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
     Vec3 inside = q;
     for (int a = 0; a < m.dim; ++a) inside[a] = std::clamp(q[a], m.lo[a], m.hi[a]);
     t.state = GuidanceState::OutOfModel;
-    t.force = g_.k_r * (inside - q) + Fd;
+    t.setForce(Vec3::Zero(), Vec3::Zero(), g_.k_r * (inside - q), Fd);
     t.cell = cur_;
     t.next = next_;
     return t;
@@ -89,21 +89,21 @@ GuidanceTick ChannelGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
   t.next = next_;
   if (cur_ < 0) {  // started inside C_O: nothing to follow yet, only damping
     t.state = GuidanceState::InObstacle;
-    t.force = Fd;
+    t.setForce(Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Fd);
     return t;
   }
 
   // At the goal: snap to the goal vertex.
   if (cur_ == m.goal_cell) {
     t.state = GuidanceState::AtGoal;
-    t.force = pointAttraction(q, m.goal, g_.k_t, INFINITY) + Fd;
+    t.setForce(pointAttraction(q, m.goal, g_.k_t, INFINITY), Vec3::Zero(), Vec3::Zero(), Fd);
     return t;
   }
   // At the end of what the model holds (a window whose last cell is not the goal's, the next
   // window late): held at the cell's centre until it arrives, never pulled at the far goal.
   if (next_ < 0) {
     t.state = GuidanceState::AtWindowEnd;
-    t.force = pointAttraction(q, m.cells[cur_].centre, g_.k_c, INFINITY) + Fd;
+    t.setForce(Vec3::Zero(), pointAttraction(q, m.cells[cur_].centre, g_.k_c, INFINITY), Vec3::Zero(), Fd);
     return t;
   }
 
@@ -139,7 +139,7 @@ GuidanceTick ChannelGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
       Fr = g_.k_r * (d + d * d * d / (w * w)) * u;
     }
   }
-  t.force = Fg + Fc + Fr + Fd;
+  t.setForce(Fg, Fc, Fr, Fd);
   return t;
 }
 

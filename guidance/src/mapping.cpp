@@ -51,6 +51,16 @@ Vec3 WorkspaceMapping::forceToDevice(const Vec3& f) const noexcept {
   return d;
 }
 
+ForceParts WorkspaceMapping::forceToDevice(const ForceParts& p) const noexcept {
+  ForceParts d;
+  d.goal = forceToDevice(p.goal);
+  d.channel = forceToDevice(p.channel);
+  d.repulsion = forceToDevice(p.repulsion);
+  d.damping = forceToDevice(p.damping);
+  d.wall = forceToDevice(p.wall);
+  return d;
+}
+
 namespace {
 GuidanceGains scaled(GuidanceGains g, double spring, double force) {
   for (double* k : {&g.k_c, &g.k_r, &g.k_f, &g.k_t, &g.k_o, &g.k_w, &g.k_d}) *k *= spring;

@@ -84,24 +84,30 @@ GuidanceTick PathGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
   t.cell = static_cast<std::int32_t>(segment_);
   t.next = static_cast<std::int32_t>(std::min(segment_ + 1, last));
   t.state = GuidanceState::Tracking;
-  Vec3 f = Vec3::Zero();
+  // F_g: on along the path (the directed force, the goal snap); F_c: onto it (the segment's and
+  // the vertex's attraction); F_r: back from before its start.
+  Vec3 fg = Vec3::Zero(), fc = Vec3::Zero(), fr = Vec3::Zero();
   if (segment_ == last && (q - b).norm() <= g_.r_snap) {  // the goal vertex: snap
     t.state = GuidanceState::AtGoal;
-    f = pointAttraction(q, b, g_.k_t, g_.r_snap);
+    fg = pointAttraction(q, b, g_.k_t, g_.r_snap);
   } else if (pa.L >= 0 && pa.L <= 1) {  // R_sa: segment attraction plus the directed force (eq. 8)
     const Vec3 v_f = pa.closest - q;
-    if (v_f.norm() <= g_.r_f) f = g_.k_f * v_f + g_.k_dir * (b - a).normalized();
-    else t.state = GuidanceState::OutOfBounds;
+    if (v_f.norm() <= g_.r_f) {
+      fg = g_.k_dir * (b - a).normalized();
+      fc = g_.k_f * v_f;
+    } else {
+      t.state = GuidanceState::OutOfBounds;
+    }
   } else if (pa.L > 1) {
     // Past the end of sa and not in R_sb: R_p, the vertex; at the last vertex, the goal snap.
     if (segment_ == last) t.state = GuidanceState::AtGoal;
-    f = pointAttraction(q, b, g_.k_t, g_.r_t);
-    if (f.isZero() && t.state != GuidanceState::AtGoal) t.state = GuidanceState::OutOfBounds;
+    (segment_ == last ? fg : fc) = pointAttraction(q, b, g_.k_t, g_.r_t);
+    if (fg.isZero() && fc.isZero() && t.state != GuidanceState::AtGoal) t.state = GuidanceState::OutOfBounds;
   } else {  // before the start of the path
-    f = pointAttraction(q, a, g_.k_t, g_.r_t);
+    fr = pointAttraction(q, a, g_.k_t, g_.r_t);
     t.state = GuidanceState::OutOfBounds;
   }
-  t.force = f + damping(v, g_.k_d);
+  t.setForce(fg, fc, fr, damping(v, g_.k_d));
   return t;
 }
 
@@ -117,6 +123,7 @@ void BallGuidance::install(std::vector<Cell> channel, const Vec3& goal, int dim,
   g_ = gains;
   current_ = 0;
   acquired_ = false;
+  field_ = nullptr;
   ahead_from_ = std::size_t(-1);
 }
 
@@ -127,9 +134,11 @@ Vec3 BallGuidance::home(std::size_t j) const noexcept {
 
 // Real-time safe: at most kLookAhead field reads when current_ or the field changed.
 const Vec3& BallGuidance::ahead(std::size_t j) noexcept {
-  if (ahead_from_ != current_ || ahead_field_ != field_) {
+  const std::uint64_t serial = field_ ? field_->serial() : 0;
+  if (ahead_from_ != current_ || ahead_field_ != field_ || ahead_serial_ != serial) {
     ahead_from_ = current_;
     ahead_field_ = field_;
+    ahead_serial_ = serial;
     for (std::size_t k = 0; k < kLookAhead && current_ + 1 + k < centre_.size(); ++k)
       ahead_[k] = home(current_ + 1 + k);
   }
@@ -173,7 +182,8 @@ GuidanceTick BallGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
   if (current_ == last || (goal_ - q).norm() <= g_.r_snap) {  // the goal cell: snap to the goal vertex
     t.state = GuidanceState::AtGoal;
     t.next = t.cell;
-    t.force = pointAttraction(q, goal_, g_.k_t, std::max(g_.r_t, width_[last])) + damping(v, g_.k_d);
+    t.setForce(pointAttraction(q, goal_, g_.k_t, std::max(g_.r_t, width_[last])), Vec3::Zero(), Vec3::Zero(),
+               damping(v, g_.k_d));
     return t;
   }
   const std::size_t i = current_;
@@ -193,7 +203,7 @@ GuidanceTick BallGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
   } else if (d > r_home) {
     f = g_.k_b * (v_b / d);
   }
-  t.force = f + damping(v, g_.k_d);
+  t.setForce(f, Vec3::Zero(), Vec3::Zero(), damping(v, g_.k_d));  // eq. 9: on to the next ball
   return t;
 }
 

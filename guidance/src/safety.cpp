@@ -112,8 +112,11 @@ Eigen::Vector3d GuidanceRenderer::render(const Eigen::Vector3d& q, const Eigen::
   if (method_) method_->useClearance(clearance_);
   tick_ = method_ ? method_->tick(q, v) : GuidanceTick{};
   // At the goal the snap leads to a free configuration the user chose, however near a wall.
-  if (method_ && clearance_ && tick_.state != GuidanceState::AtGoal)
-    tick_.force = keepClearance(*clearance_, q, tick_.force, k_w_, tick_.aim);
+  if (method_ && clearance_ && tick_.state != GuidanceState::AtGoal) {
+    const Vec3 kept = keepClearance(*clearance_, q, tick_.force, k_w_, tick_.aim);
+    tick_.parts.wall = kept - tick_.force;
+    tick_.force = kept;
+  }
   return filter_.apply(tick_.force * gain, contact, dt);
 }
 

@@ -70,6 +70,8 @@ struct TrialResult {
   std::vector<Vec3> trajectory;                 // the logged samples (scene)
   std::vector<Vec3> forces;                     // device force at each logged sample (N)
   std::vector<guidance::GuidanceState> states;  // tracker state at each logged sample
+  std::vector<Vec3> devices;                    // the device's own scene position at each logged sample
+  std::vector<guidance::ForceParts> parts;      // the method's force by the paper's terms (device N)
   std::vector<Vec3> collision_marks;            // where each contact episode began
 };
 

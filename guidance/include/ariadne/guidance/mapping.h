@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "ariadne/guidance/method.h"
 #include "ariadne/guidance/safety.h"
 
 namespace ariadne::guidance {
@@ -39,6 +40,7 @@ struct WorkspaceMapping {
   Vec3 velocityToScene(const Vec3& v) const noexcept;
   Vec3 toDevice(const Vec3& q) const noexcept;
   Vec3 forceToDevice(const Vec3& f) const noexcept;
+  ForceParts forceToDevice(const ForceParts& p) const noexcept;  // each part
 };
 
 // Gains in scene units whose feel at the hand equals `device_gains` read in device units

@@ -25,14 +25,34 @@ enum class GuidanceState : std::uint8_t {
 };
 const char* toString(GuidanceState s) noexcept;
 
+// The guiding force by the first paper's terms, F = F_g + F_c + F_r + F_d, and what keeping
+// clearance added (`wall`). A method fills the first four, which sum to its force; the renderer
+// fills `wall` (the wall penalty less the push into a wall it removed). Scene newtons.
+struct ForceParts {
+  Vec3 goal = Vec3::Zero();       // F_g: on along the way (a local path's direction, a ball's or the goal's pull)
+  Vec3 channel = Vec3::Zero();    // F_c: back onto the path the method holds the hand on
+  Vec3 repulsion = Vec3::Zero();  // F_r: out of where it must not be (behind the path, astray, in C_O, off the model)
+  Vec3 damping = Vec3::Zero();    // F_d
+  Vec3 wall = Vec3::Zero();       // added by keeping clearance
+};
+
 struct GuidanceTick {
   Vec3 force = Vec3::Zero();
+  ForceParts parts;
   GuidanceState state = GuidanceState::Idle;
   std::int32_t cell = -1;  // current cell, or current segment/ball index for methods 1 and 2
   std::int32_t next = -1;
   // A point the method must bring the user to before it leads on (the next ball's centre: its
   // home ball is entered there); NaN for a method that holds the user on a path instead.
   Vec3 aim = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+  // Real-time safe. Sets the parts and the force to their sum (in the paper's order).
+  void setForce(const Vec3& goal, const Vec3& channel, const Vec3& repulsion, const Vec3& damping) noexcept {
+    parts.goal = goal;
+    parts.channel = channel;
+    parts.repulsion = repulsion;
+    parts.damping = damping;
+    force = goal + channel + repulsion + damping;
+  }
 };
 
 class ClearanceField;
