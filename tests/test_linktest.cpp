@@ -192,3 +192,26 @@ TEST(LinkTestCli, AFullServerRefusesSomeSessionsAndTheTestSaysWhy) {
   EXPECT_EQ(o.report["refused"]["server full (2 sessions)"], 2) << o.report.dump(2);
   EXPECT_NE(o.output.find("server full"), std::string::npos) << o.output;
 }
+
+// A server that stops for a fifth of a second (descheduled on a loaded machine, paused by a
+// debugger) loses no pose over DDS: the pose stream's history keeps what arrives meanwhile, 256
+// samples a session (with 64, the same stop lost 0.3–0.7 % of a 10 s run's poses).
+TEST(LinkTestDds, AServerStoppedForAFifthOfASecondLosesNoPose) {
+  Server s("dds", "lt-stop");
+  ASSERT_TRUE(s.up) << s.proc->output();
+  const std::string json = reportPath("stop");
+  std::vector<std::string> argv = linktestArgs(s,
+                                               {"--clients", "8", "--rate", "1000", "--seconds", "4", "--json", json});
+  Process lt(argv, (tempDir() / "linktest-dds-stop.log").string());
+  std::this_thread::sleep_for(std::chrono::milliseconds(2000));
+  s.proc->signal(SIGSTOP);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  s.proc->signal(SIGCONT);
+  ASSERT_EQ(lt.wait(60), 0) << lt.output();
+  std::ifstream in(json);
+  const auto j = nlohmann::json::parse(in, nullptr, false);
+  ASSERT_TRUE(j.is_object()) << lt.output();
+  EXPECT_GE(j["rtt_us"]["max"].get<double>(), 150000.0) << "the stop did not fall in the run: " << j.dump(2);
+  EXPECT_EQ(j["loss"].get<double>(), 0.0) << j.dump(2);
+  EXPECT_GE(j["server_counted"]["datagrams_received"].get<double>(), j["sent"].get<double>()) << j.dump(2);
+}
