@@ -240,17 +240,25 @@ INSTANTIATE_TEST_SUITE_P(Shipped, GuidedShippedScene,
                            return n.substr(0, n.find('.'));
                          });
 
+namespace {
+// A strip 0.022 m wide along x at y = 0.1 for a robot of radius 0.01: 2 mm of free width for its
+// centre, y in [0.099, 0.101].
+Scene stripScene() {
+  return parseScene(R"(<scene name='strip' dim='2'><bounds min='0 0' max='0.2 0.2' z='0'/>
+    <robot><cylinder radius='0.01' length='0.02'/></robot>
+    <obstacle><box size='0.2 0.089 0.1' xyz='0.1 0.0445 0'/></obstacle>
+    <obstacle><box size='0.2 0.089 0.1' xyz='0.1 0.1555 0'/></obstacle>
+    <query init='0.02 0.1' goal='0.18 0.1'/></scene>)",
+                    "strip");
+}
+}  // namespace
+
 // A strip whose free width for the robot's centre (2 mm) holds two rows of samples (a 0.9 mm
 // step): the field still reads the exact clearance and which wall is nearer, and the wall
 // penalty pushes towards the middle from either side. A multilinear blend of the samples reads a
 // tent's average there, with its slope pointing anywhere. Seeded; a failure prints the point.
 TEST(ClearanceField, InAPassageNarrowerThanAStepTheClearanceAndItsSideAreExact) {
-  const Scene scene = parseScene(R"(<scene name='strip' dim='2'><bounds min='0 0' max='0.2 0.2' z='0'/>
-    <robot><cylinder radius='0.01' length='0.02'/></robot>
-    <obstacle><box size='0.2 0.089 0.1' xyz='0.1 0.0445 0'/></obstacle>
-    <obstacle><box size='0.2 0.089 0.1' xyz='0.1 0.1555 0'/></obstacle>
-    <query init='0.02 0.1' goal='0.18 0.1'/></scene>)",
-                                 "strip");
+  const Scene scene = stripScene();
   CollisionChecker checker(scene);
   ClearanceField field;
   field.build(checker, 0.01, 0.0009);
@@ -278,12 +286,7 @@ TEST(ClearanceField, InAPassageNarrowerThanAStepTheClearanceAndItsSideAreExact) 
 // and strays. A hand found in a ball further on than the look-ahead takes up the thread there,
 // but not beyond the catch-up range.
 TEST(BallGuidance, TheChainFollowsTheMiddleOfAPassageWhereTheWallPenaltyHoldsTheHand) {
-  const Scene scene = parseScene(R"(<scene name='strip' dim='2'><bounds min='0 0' max='0.2 0.2' z='0'/>
-    <robot><cylinder radius='0.01' length='0.02'/></robot>
-    <obstacle><box size='0.2 0.089 0.1' xyz='0.1 0.0445 0'/></obstacle>
-    <obstacle><box size='0.2 0.089 0.1' xyz='0.1 0.1555 0'/></obstacle>
-    <query init='0.02 0.1' goal='0.18 0.1'/></scene>)",
-                                 "strip");
+  const Scene scene = stripScene();
   CollisionChecker checker(scene);
   ClearanceField field;
   field.build(checker, 0.01, 0.0005);
