@@ -245,10 +245,10 @@ TEST(SplitSystemTrace, TheTraceRecordsTheRunAtItsRate) {
     for (int k = 0; k < 17; ++k) ASSERT_TRUE(std::isfinite(std::stod(cells[std::size_t(k)]))) << line;
     // The method's force by the paper's terms (goal, channel, repulsion, damping) and the wall's
     // part: they sum to it (each printed to 0.1 mN).
-    for (int a = 0; a < 3; ++a) {
+    for (std::size_t a = 0; a < 3; ++a) {
       double sum = 0;
-      for (int part = 0; part < 5; ++part) sum += std::stod(cells[std::size_t(20 + 3 * part + a)]);
-      ASSERT_NEAR(sum, std::stod(cells[std::size_t(10 + a)]), 4e-4) << "axis " << a << ": " << line;
+      for (std::size_t part = 0; part < 5; ++part) sum += std::stod(cells[20 + 3 * part + a]);
+      ASSERT_NEAR(sum, std::stod(cells[10 + a]), 4e-4) << "axis " << a << ": " << line;
     }
     goal_rows += std::stod(cells[20]) != 0 || std::stod(cells[21]) != 0;
     const double t = std::stod(cells[0]);
