@@ -3,9 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <sstream>
-
 #include <fstream>
+#include <sstream>
 #include <nlohmann/json.hpp>
 
 #include "ariadne/experiment/experiment.h"

@@ -282,9 +282,9 @@ TEST(ClearanceField, InAPassageNarrowerThanAStepTheClearanceAndItsSideAreExact) 
 // A chain of balls along the lower row of 1 mm cells in a strip 2 mm wide for the robot's centre
 // (the planner's channel there): the wall penalty holds the hand at the strip's middle, 0.5 mm
 // above the balls' own centres, which is their home radius. The field moves each centre to the
-// middle, so a hand passing 0.05 mm above it enters every ball; without the field it enters none
-// and strays. A hand found in a ball further on than the look-ahead takes up the thread there,
-// but not beyond the catch-up range.
+// middle, where the penalty is nil, so a hand passing 0.05 mm above it enters every ball;
+// without the field it misses them and strays. A hand found in a ball further on than the look-ahead takes up the
+// thread there, but not beyond the catch-up range.
 TEST(BallGuidance, TheChainFollowsTheMiddleOfAPassageWhereTheWallPenaltyHoldsTheHand) {
   const Scene scene = stripScene();
   CollisionChecker checker(scene);

@@ -195,7 +195,7 @@ TEST(LinkTestCli, AFullServerRefusesSomeSessionsAndTheTestSaysWhy) {
 
 // A server that stops for a fifth of a second (descheduled on a loaded machine, paused by a
 // debugger) loses no pose over DDS: the pose stream's history keeps what arrives meanwhile, 256
-// samples a session (with 64, the same stop lost 0.3–0.7 % of a 10 s run's poses).
+// samples a session (with 64, the same stop lost 0.3–2 % of the poses).
 TEST(LinkTestDds, AServerStoppedForAFifthOfASecondLosesNoPose) {
   Server s("dds", "lt-stop");
   ASSERT_TRUE(s.up) << s.proc->output();

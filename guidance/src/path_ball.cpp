@@ -134,10 +134,10 @@ Vec3 BallGuidance::home(std::size_t j) const noexcept {
 
 // Real-time safe: at most kLookAhead field reads when current_ or the field changed.
 const Vec3& BallGuidance::ahead(std::size_t j) noexcept {
+  // No field and an empty one (serial 0) both leave the centres where they are.
   const std::uint64_t serial = field_ ? field_->serial() : 0;
-  if (ahead_from_ != current_ || ahead_field_ != field_ || ahead_serial_ != serial) {
+  if (ahead_from_ != current_ || ahead_serial_ != serial) {
     ahead_from_ = current_;
-    ahead_field_ = field_;
     ahead_serial_ = serial;
     for (std::size_t k = 0; k < kLookAhead && current_ + 1 + k < centre_.size(); ++k)
       ahead_[k] = home(current_ + 1 + k);
@@ -169,9 +169,9 @@ GuidanceTick BallGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
       break;
     }
   // A hand outside B_next that stands in the home ball of a cell further on (it went round a
-  // turn across more small cells than the look-ahead holds) takes up the thread there: being in
-  // that ball it is in that free cell, so nothing lies between. Bounded, and cheap: a ball is
-  // read only when the hand is within its cell width of the ball's own centre.
+  // turn across more small cells than the look-ahead holds) takes up the thread there: that ball
+  // is free, so nothing lies between. Bounded, and cheap: a ball is read only when the hand is
+  // within its cell width of the ball's own centre.
   if (current_ < last && (ahead(current_ + 1) - q).norm() > width_[current_] + 0.5 * width_[current_ + 1])
     for (std::size_t j = std::min(last, current_ + kCatchUp); j > current_ + kLookAhead; --j)
       if ((centre_[j] - q).norm() <= width_[j] && (home(j) - q).norm() <= 0.5 * width_[j]) {

@@ -43,8 +43,7 @@ class BallGuidance final : public GuidanceMethod {
   std::size_t current_ = 0;
   bool acquired_ = false;
   const ClearanceField* field_ = nullptr;
-  const ClearanceField* ahead_field_ = nullptr;
-  std::uint64_t ahead_serial_ = 0;
+  std::uint64_t ahead_serial_ = 0;  // the field's serial the cache was read from (0: none)
   std::size_t ahead_from_ = std::size_t(-1);
   Vec3 ahead_[kLookAhead];
 };
