@@ -324,9 +324,14 @@ TEST(WireWindow, InterleavedChunksOfTwoWindowsBothComplete) {
   EXPECT_EQ(a.window(), 8u);
   EXPECT_EQ(a.currentCell(), 8);
   EXPECT_EQ(a.add(chunk(7, 0)), R::Stale);
-  // The newer one first: the older, still missing a chunk, is then of no use.
+  // The newer one first: the older, still missing a chunk, is then of no use. While the next
+  // collects, the completed window stays readable; a third window takes its slot.
   EXPECT_EQ(a.add(chunk(9, 0)), R::Added);
+  EXPECT_TRUE(a.complete());
+  EXPECT_EQ(a.window(), 8u);
   EXPECT_EQ(a.add(chunk(10, 0)), R::Added);
+  EXPECT_FALSE(a.complete());
+  EXPECT_THROW(a.build(), std::logic_error);
   EXPECT_EQ(a.add(chunk(10, 1)), R::Added);
   EXPECT_EQ(a.add(chunk(10, 2)), R::Complete);
   EXPECT_EQ(a.add(chunk(9, 1)), R::Stale);

@@ -176,7 +176,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const auto r = a.add(u);
     using R = wire::WindowAssembler::Result;
     if (r == R::Complete) FUZZ_CHECK(a.complete() && a.epoch() == u.epoch() && a.window() == u.window());
-    if (r == R::Added) FUZZ_CHECK(!a.complete());
+    // A chunk of a newer window leaves the completed one readable, or evicts it when a third
+    // window starts while the second is still in collection; it never completes one.
+    if (r == R::Added && a.complete()) FUZZ_CHECK(wasComplete && a.epoch() == epoch && a.window() == window);
     if (r == R::Stale || r == R::Malformed || r == R::Duplicate) {
       FUZZ_CHECK(a.complete() == wasComplete && a.epoch() == epoch && a.window() == window);
     }

@@ -47,7 +47,7 @@ class WindowAssembler {
   // Duplicate); a window newer than both in collection takes the older one's place.
   Result add(const ChannelUpdate& chunk);
   // A window completed, and nothing newer has completed since: build() and the accessors
-  // below read it.
+  // below read it. It stays while one newer window collects; a third one takes its slot.
   bool complete() const noexcept { return done_ >= 0; }
   // The completed window as a model with local indices (neighbours outside the window dropped),
   // and the model id of each local cell. Only when complete(); throws std::logic_error otherwise,
