@@ -29,12 +29,10 @@ struct GuidedScene {
     planner = std::make_unique<planner::KauthamPlanner>(scene);
     if (planner->solve() != planner::PlanStatus::Solved) throw std::runtime_error("no channel in " + file);
     model = planner::makeCellModel(*planner);
-    static const bool seeded = (planner::RoadmapPlanner::seed(7), true);  // OMPL's seed: once, first
-    (void)seeded;
-    planner::RoadmapPlanner prm(scene, planner::RoadmapKind::Prm);
-    auto r = prm.solve(scene.init, scene.goal, 10.0);
+    planner::RoadmapPlanner prm(scene, planner::RoadmapKind::Prm, 0, 7);
+    auto r = prm.solveSeeded(scene.init, scene.goal, 10.0);
     if (!r.solved) throw std::runtime_error("PRM found no path in " + file);
-    prm_path = prm.simplify(r.path, 1.0);
+    prm_path = prm.simplify(r.path);
     for (auto c : planner::channelCells(*planner)) centres.push_back(c.centre);
     centres.front() = scene.init;
     centres.push_back(scene.goal);

@@ -173,6 +173,37 @@ TEST(Planner, TimeoutIsReported) {
   EXPECT_EQ(p.solve(Termination::after(std::chrono::seconds(0))), PlanStatus::Timeout);
 }
 
+// Seeded trials must see the same method-1 path on every run: OMPL's own PRM grows its roadmap
+// on a second thread for as long as its time allows, and drew from the process's sequence of seeds.
+TEST(Planner, TheSeededPathIsTheSameOnEveryRunWhateverRanBefore) {
+  using namespace ariadne;
+  using namespace ariadne::planner;
+  const Scene s = parseScene(R"(<scene name='gap' dim='2'><bounds min='0 0' max='1 1' z='0'/>
+    <robot><cylinder radius='0.03' length='0.02'/></robot>
+    <obstacle><box size='0.1 0.8 0.05' xyz='0.5 0.4 0'/></obstacle>
+    <query init='0.1 0.1' goal='0.9 0.1'/><planner max-depth='6'/></scene>)",
+                             "gap");
+  RoadmapPlanner first(s, RoadmapKind::Prm, 0, 3);
+  const RoadmapResult a = first.solveSeeded(s.init, s.goal, 10.0);
+  ASSERT_TRUE(a.solved);
+  const auto simplified = first.simplify(a.path);
+  // Between the two: OMPL's timed, threaded PRM, which draws from the process-wide seeds.
+  RoadmapPlanner stock(s, RoadmapKind::Prm);
+  ASSERT_TRUE(stock.solve(s.init, s.goal, 0.2).solved);
+  const RoadmapResult again = first.solveSeeded(s.init, s.goal, 10.0);
+  RoadmapPlanner other(s, RoadmapKind::Prm, 0, 3);
+  const RoadmapResult b = other.solveSeeded(s.init, s.goal, 10.0);
+  EXPECT_EQ(again.path, a.path);
+  EXPECT_EQ(b.path, a.path);
+  EXPECT_EQ(other.simplify(b.path), simplified);
+  EXPECT_EQ(clearSolutionPath(s, s.init, s.goal, 0.5, 10.0, 0.05, 3),
+            clearSolutionPath(s, s.init, s.goal, 0.5, 10.0, 0.05, 3));
+  RoadmapPlanner seed4(s, RoadmapKind::Prm, 0, 4);
+  EXPECT_NE(seed4.solveSeeded(s.init, s.goal, 10.0).path, a.path) << "the seed changes nothing";
+  RoadmapPlanner rrt(s, RoadmapKind::RrtConnect);
+  EXPECT_THROW(rrt.solveSeeded(s.init, s.goal, 1.0), std::logic_error);
+}
+
 // Method 1's path through a slot 2 mm wider than the robot: the wanted clearance (half a robot
 // radius, 5 mm) closes the slot to the grown robot, and the next rung, 0.45 of the channel's
 // narrowest cell, keeps the path off the slot's walls instead of grazing them.

@@ -165,12 +165,10 @@ Experiment::Experiment(const Scene& scene, const ExperimentConfig& cfg, const st
                              "): balls and channels have nothing to guide along");
   }
   if (wants(Method::Path)) {
-    static const bool seeded = (planner::RoadmapPlanner::seed(cfg.seed), true);  // OMPL: once, first
-    (void)seeded;
     const double narrowest = solved ? planner::narrowestChannelCell(*planner_)
                                     : std::numeric_limits<double>::infinity();
     prm_path_ = planner::clearSolutionPath(scene_, scene_.init, scene_.goal, cfg.path_clearance, cfg.prm_time_s,
-                                           narrowest);
+                                           narrowest, std::uint32_t(cfg.seed));
     if (prm_path_.empty())
       throw std::runtime_error("PRM found no solution path in " + scene_.name + " within " +
                                std::to_string(cfg.prm_time_s) + " s");

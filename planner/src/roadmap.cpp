@@ -1,5 +1,6 @@
 #include "ariadne/planner/roadmap.h"
 
+#include <ompl/base/goals/GoalState.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
 #include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/SimpleSetup.h>
@@ -11,21 +12,98 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <stdexcept>
 
 namespace ariadne::planner {
 
 namespace ob = ompl::base;
 namespace og = ompl::geometric;
 
+namespace {
+
+// Draws from its own seed, not from OMPL's process-wide sequence of seeds, so that a roadmap does
+// not depend on what was planned before it in the process.
+class SeededSampler : public ob::RealVectorStateSampler {
+ public:
+  SeededSampler(const ob::StateSpace* space, std::uint32_t seed) : RealVectorStateSampler(space) {
+    rng_.setLocalSeed(seed);
+  }
+};
+
+// OMPL's PRM grown in counted steps on the calling thread. PRM::solve grows its roadmap on a
+// second thread for as long as the time allows, so its path changed from run to run.
+class CountedPrm : public og::PRM {
+ public:
+  CountedPrm(const ob::SpaceInformationPtr& si, std::uint32_t seed) : PRM(si), seed_(seed) {}
+
+  void clear() override {
+    PRM::clear();
+    rng_.setLocalSeed(seed_);  // each query from the start of the seed's sequence
+  }
+
+  // Needs setup() with the problem definition done. Null when the roadmap has not joined start
+  // and goal by `deadline`; the time decides only whether, never which, path comes out.
+  ob::PathPtr solveCounted(const ob::State* start, const ob::State* goal,
+                           std::chrono::steady_clock::time_point deadline) {
+    // OMPL's 2:1 ratio of growing to expanding, in calls of the termination condition.
+    constexpr int kGrowSteps = 200, kExpandSteps = 100;
+    const Vertex s = addMilestone(si_->cloneState(start));
+    const Vertex g = addMilestone(si_->cloneState(goal));
+    while (!sameComponent(s, g)) {
+      if (std::chrono::steady_clock::now() > deadline) return nullptr;
+      int calls = 0;
+      growRoadmap(ob::PlannerTerminationCondition([&calls] { return ++calls > kGrowSteps; }));
+      calls = 0;
+      expandRoadmap(ob::PlannerTerminationCondition([&calls] { return ++calls > kExpandSteps; }));
+    }
+    return constructSolution(s, g);
+  }
+
+ private:
+  std::uint32_t seed_;
+};
+
+// OMPL's simplifier with its own seed.
+class SeededSimplifier : public og::PathSimplifier {
+ public:
+  SeededSimplifier(const ob::SpaceInformationPtr& si, std::uint32_t seed) : PathSimplifier(si) {
+    rng_.setLocalSeed(seed);
+  }
+};
+
+}  // namespace
+
 struct RoadmapPlanner::Impl {
   Scene scene;
   CollisionChecker checker;
-  std::mutex mutex;  // PRM checks for a solution in a second thread; the checker is not shared-safe
+  RoadmapKind kind;
+  std::uint32_t seed;
+  std::uint32_t samplers = 0;  // samplers made since the last solve: each gets seed + its number
+  std::mutex mutex;            // PRM checks for a solution in a second thread; the checker is not shared-safe
   std::uint64_t checks = 0;
   std::shared_ptr<ob::RealVectorStateSpace> space;
   std::unique_ptr<og::SimpleSetup> setup;
 
-  explicit Impl(const Scene& s) : scene(s), checker(s) {}
+  Impl(const Scene& s, RoadmapKind k, std::uint32_t sd) : scene(s), checker(s), kind(k), seed(sd) {}
+
+  void setQuery(const Eigen::Vector3d& init, const Eigen::Vector3d& goal) {
+    setup->clear();
+    checks = 0;
+    samplers = 0;
+    ob::ScopedState<> start(space), end(space);
+    for (int a = 0; a < scene.dim; ++a) {
+      start[a] = init[a];
+      end[a] = goal[a];
+    }
+    setup->setStartAndGoalStates(start, end);
+    setup->setup();
+  }
+
+  std::vector<Eigen::Vector3d> points(const og::PathGeometric& path) const {
+    std::vector<Eigen::Vector3d> out;
+    for (std::size_t i = 0; i < path.getStateCount(); ++i) out.push_back(toQ(path.getState(i)));
+    return out;
+  }
 
   Eigen::Vector3d toQ(const ob::State* st) const {
     const auto* v = st->as<ob::RealVectorStateSpace::StateType>();
@@ -37,8 +115,8 @@ struct RoadmapPlanner::Impl {
 
 void RoadmapPlanner::seed(unsigned long s) { ompl::RNG::setSeed(s); }
 
-RoadmapPlanner::RoadmapPlanner(const Scene& scene, RoadmapKind kind, double resolution)
-    : impl_(std::make_unique<Impl>(scene)) {
+RoadmapPlanner::RoadmapPlanner(const Scene& scene, RoadmapKind kind, double resolution, std::uint32_t seed)
+    : impl_(std::make_unique<Impl>(scene, kind, seed)) {
   ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
   auto& I = *impl_;
   I.space = std::make_shared<ob::RealVectorStateSpace>(scene.dim);
@@ -48,6 +126,9 @@ RoadmapPlanner::RoadmapPlanner(const Scene& scene, RoadmapKind kind, double reso
     bounds.setHigh(a, scene.hi[a]);
   }
   I.space->setBounds(bounds);
+  I.space->setStateSamplerAllocator([&I](const ob::StateSpace* space) -> ob::StateSamplerPtr {
+    return std::make_shared<SeededSampler>(space, I.seed + I.samplers++);
+  });
   I.setup = std::make_unique<og::SimpleSetup>(I.space);
   I.setup->setStateValidityChecker([&I](const ob::State* st) {
     std::lock_guard<std::mutex> lock(I.mutex);
@@ -59,7 +140,7 @@ RoadmapPlanner::RoadmapPlanner(const Scene& scene, RoadmapKind kind, double reso
     resolution = 0.5 * scene.finestCell();
   }
   I.setup->getSpaceInformation()->setStateValidityCheckingResolution(resolution / extent);
-  if (kind == RoadmapKind::Prm) I.setup->setPlanner(std::make_shared<og::PRM>(I.setup->getSpaceInformation()));
+  if (kind == RoadmapKind::Prm) I.setup->setPlanner(std::make_shared<CountedPrm>(I.setup->getSpaceInformation(), seed));
   else I.setup->setPlanner(std::make_shared<og::RRTConnect>(I.setup->getSpaceInformation()));
 }
 
@@ -67,29 +148,36 @@ RoadmapPlanner::~RoadmapPlanner() = default;
 
 RoadmapResult RoadmapPlanner::solve(const Eigen::Vector3d& init, const Eigen::Vector3d& goal, double seconds) {
   auto& I = *impl_;
-  I.setup->clear();
-  I.checks = 0;
-  ob::ScopedState<> start(I.space), end(I.space);
-  for (int a = 0; a < I.scene.dim; ++a) {
-    start[a] = init[a];
-    end[a] = goal[a];
-  }
-  I.setup->setStartAndGoalStates(start, end);
-  I.setup->setup();
+  I.setQuery(init, goal);
   const auto t0 = std::chrono::steady_clock::now();
   const ob::PlannerStatus st = I.setup->solve(ob::timedPlannerTerminationCondition(seconds));
   RoadmapResult r;
   r.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   r.checks = I.checks;
   r.solved = st == ob::PlannerStatus::EXACT_SOLUTION;
-  if (r.solved) {
-    og::PathGeometric path = I.setup->getSolutionPath();
-    for (const auto* s : path.getStates()) r.path.push_back(I.toQ(s));
-  }
+  if (r.solved) r.path = I.points(I.setup->getSolutionPath());
   return r;
 }
 
-std::vector<Eigen::Vector3d> RoadmapPlanner::simplify(const std::vector<Eigen::Vector3d>& path, double seconds) {
+RoadmapResult RoadmapPlanner::solveSeeded(const Eigen::Vector3d& init, const Eigen::Vector3d& goal, double seconds) {
+  auto& I = *impl_;
+  if (I.kind != RoadmapKind::Prm) throw std::logic_error("solveSeeded: a PRM only");
+  I.setQuery(init, goal);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto& prm = static_cast<CountedPrm&>(*I.setup->getPlanner());
+  const auto* pdef = I.setup->getProblemDefinition().get();
+  const ob::PathPtr path = prm.solveCounted(
+      pdef->getStartState(0), pdef->getGoal()->as<ob::GoalState>()->getState(),
+      t0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(seconds)));
+  RoadmapResult r;
+  r.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  r.checks = I.checks;
+  r.solved = path != nullptr;
+  if (r.solved) r.path = I.points(*path->as<og::PathGeometric>());
+  return r;
+}
+
+std::vector<Eigen::Vector3d> RoadmapPlanner::simplify(const std::vector<Eigen::Vector3d>& path) {
   auto& I = *impl_;
   og::PathGeometric g(I.setup->getSpaceInformation());
   ob::ScopedState<> s(I.space);
@@ -97,11 +185,14 @@ std::vector<Eigen::Vector3d> RoadmapPlanner::simplify(const std::vector<Eigen::V
     for (int a = 0; a < I.scene.dim; ++a) s[a] = q[a];
     g.append(s.get());
   }
-  og::PathSimplifier simplifier(I.setup->getSpaceInformation());
-  simplifier.simplify(g, ob::timedPlannerTerminationCondition(seconds));
-  std::vector<Eigen::Vector3d> out;
-  for (const auto* st : g.getStates()) out.push_back(I.toQ(st));
-  return out;
+  // Until a pass finds nothing shorter, with a bound on the condition's calls: OMPL's time limit
+  // would make the result depend on the machine's load.
+  constexpr int kMaxSteps = 4000;
+  int calls = 0;
+  SeededSimplifier(I.setup->getSpaceInformation(), I.seed).simplify(g, ob::PlannerTerminationCondition([&calls] {
+                                                                      return ++calls > kMaxSteps;
+                                                                    }));
+  return I.points(g);
 }
 
 }  // namespace ariadne::planner
@@ -130,7 +221,7 @@ Scene grownRobot(Scene s, double m) {
 
 std::vector<Eigen::Vector3d> clearSolutionPath(const Scene& scene, const Eigen::Vector3d& init,
                                                const Eigen::Vector3d& goal, double clearance, double seconds,
-                                               double narrowest) {
+                                               double narrowest, std::uint32_t seed) {
   const Eigen::AlignedBox3d rb = CollisionChecker(scene).robotBox();
   double radius = std::numeric_limits<double>::infinity();
   for (int a = 0; a < scene.dim; ++a) radius = std::min(radius, rb.sizes()[a] / 2);
@@ -146,9 +237,9 @@ std::vector<Eigen::Vector3d> clearSolutionPath(const Scene& scene, const Eigen::
     const Scene s = grownRobot(scene, grow);
     CollisionChecker check(s);
     if (check.inCollision(init) || check.inCollision(goal)) continue;
-    RoadmapPlanner prm(s, RoadmapKind::Prm);
-    auto r = prm.solve(init, goal, seconds / 2);
-    if (r.solved) return prm.simplify(r.path, std::min(1.0, seconds / 4));
+    RoadmapPlanner prm(s, RoadmapKind::Prm, 0, seed);
+    auto r = prm.solveSeeded(init, goal, seconds / 2);
+    if (r.solved) return prm.simplify(r.path);
   }
   return {};
 }

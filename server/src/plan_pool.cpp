@@ -116,8 +116,6 @@ bool PlanPool::join(std::uint64_t session, const Eigen::Vector3d& goal, bool wit
 }
 
 void PlanPool::worker() {
-  static const bool seeded = (planner::RoadmapPlanner::seed(1), true);
-  (void)seeded;
   for (;;) {
     Job j;
     {
