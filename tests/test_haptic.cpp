@@ -385,6 +385,42 @@ TEST(Operator, RouteStaysInFreeSpaceAndMovesTheHandTowardsTheGoal) {
   EXPECT_LT((m.toScene(r.end) - s.goal).head(2).norm(), 0.02);
 }
 
+// Guidance may carry the hand round a corner into a passage 2 mm wider than the robot ahead of
+// the person's target. Pulled back at a target behind the corner, the hand would cut the corner
+// into the wall: the person sees the wall between and goes on from where the robot is.
+TEST(Operator, ATargetBehindACornerTheHandWasCarriedRoundStartsAgainAtTheRobot) {
+  const Scene s = parseScene(R"(<scene name='corner' dim='2'><bounds min='0 0' max='1 1' z='0'/>
+    <robot><cylinder radius='0.02' length='0.05'/></robot>
+    <obstacle><box size='0.2 0.5 0.2' xyz='0.1 0.5 0'/></obstacle>
+    <obstacle><box size='0.748 0.229 0.2' xyz='0.626 0.3645 0'/></obstacle>
+    <obstacle><box size='0.548 0.229 0.2' xyz='0.474 0.6355 0'/></obstacle>
+    <obstacle><box size='0.2 0.271 0.2' xyz='0.9 0.6145 0'/></obstacle>
+    <query init='0.5 0.1' goal='0.5 0.9'/><planner max-depth='10'/></scene>)",
+                             "corner");
+  const auto m = guidance::WorkspaceMapping::fit(s.lo, s.hi, s.dim, DeviceCapabilities{});
+  OperatorParams p;
+  p.noise_base = 0;
+  p.noise_per_speed = 0;
+  SimulatedOperator op(s, m, p);
+  ASSERT_TRUE(op.routeFound());
+  CollisionChecker check(s);
+  const Vec3 hand(0.26, 0.5, 0), behind(0.2413, 0.4959, 0);  // in the strip; on the arc round its corner
+  ASSERT_FALSE(check.inCollision(hand));
+  ASSERT_FALSE(check.inCollision(behind));
+  ASSERT_TRUE(check.inCollision(0.5 * (hand + behind))) << "the corner is not between them";
+  op.resume(m.toDevice(behind), 3);
+  const Vec3 f = op.handForce(1e-3, m.toDevice(hand), Vec3::Zero(), Vec3::Zero(), false);
+  EXPECT_LE(f.dot(m.toDevice(behind) - m.toDevice(hand)), 0) << "pulled back round the corner: " << f.transpose();
+  EXPECT_LT((m.toScene(op.target()) - hand).norm(), 1e-3) << m.toScene(op.target()).transpose();
+  // And on from there along the strip, never into its walls.
+  for (int k = 0; k < 300; ++k) {
+    op.handForce(1e-3, m.toDevice(hand), Vec3::Zero(), Vec3::Zero(), false);
+    ASSERT_FALSE(check.inCollision(m.toScene(op.target())))
+        << "tick " << k << ": " << m.toScene(op.target()).transpose();
+  }
+  EXPECT_GT(m.toScene(op.target()).x(), hand.x() + 1e-3);
+}
+
 TEST(Operator, HandYieldsToAnExternalForceAsAnImpedance) {
   // At the goal the intention rests; a steady push displaces the stylus by about F / K.
   const Scene s = loadScene(kScenes + "/corridor2d.xml");

@@ -107,7 +107,8 @@ OperatorParams OperatorParams::load(const std::string& path, OperatorParams p) {
 SimulatedOperator::SimulatedOperator(const Scene& scene, const WorkspaceMapping& mapping, const OperatorParams& params)
     : p_(params), map_(mapping), dim_(scene.dim), lo_(scene.lo), goal_(scene.goal) {
   p_.validate();
-  CollisionChecker checker(scene);
+  walls_ = std::make_unique<CollisionChecker>(scene);
+  CollisionChecker& checker = *walls_;
   const double radius = checker.robotRadius(dim_);
   const double h = layOutGrid(scene);
   // The person looks at least as closely as the planner's finest cells: a passage the planner
@@ -145,6 +146,22 @@ std::int32_t SimulatedOperator::node(const Vec3& q) const noexcept {
     stride *= n_[a];
   }
   return idx;
+}
+
+// The robot fits at device point p in the scene's exact geometry, as the person sees it.
+bool SimulatedOperator::fits(const Vec3& device) noexcept {
+  return device.allFinite() && !walls_->inCollision(map_.toScene(device));
+}
+
+// Whether the robot moves straight from device point a to b without meeting a wall, checked at
+// a few points between (a person sees a corner in the way, not every sliver); true from a robot
+// already in a wall (nothing to see past from there).
+bool SimulatedOperator::clearWay(const Vec3& a, const Vec3& b) noexcept {
+  constexpr int kLooks = 4;
+  if (!fits(a)) return true;
+  for (int i = 1; i <= kLooks; ++i)
+    if (!fits(a + (b - a) * (double(i) / (kLooks + 1)))) return false;
+  return true;
 }
 
 bool SimulatedOperator::onMap(const Vec3& device) const noexcept {
@@ -276,16 +293,26 @@ Vec3 SimulatedOperator::handForce(double dt, const Vec3& p, const Vec3& v, const
   // The leash holds the target near where the person sees the robot (held by a wall, that is
   // not where the hand has pushed the stylus), and in sight of it: across a thin wall the next
   // lane is near in a straight line, but a target there is a lane ahead, and the hand pulled at it
-  // through the wall would stay against the wall. Such a target starts again along the route from
-  // the robot; its velocity stays the running one (a jump is where the person looks, not a push).
+  // through the wall would stay against the wall. In sight means on the map and, in the scene's
+  // exact geometry, with no wall's corner between: where guidance has carried the hand round a
+  // corner ahead of the target, the hand pulled back at it would cut the corner into the wall.
+  // Such a target starts again along the route from the robot; its velocity stays the running
+  // one (a jump is where the person looks, not a push).
   Vec3 targetVel = (target_ - before) / dt;
   const Vec3 leash = target_ - seen;
   if (onMap(seen) && !inSight(seen, target_)) {  // (from a robot off the map nothing is in sight)
     target_ = map_.toDevice(ahead(map_.toScene(seen), std::min(leash.norm(), p_.lead) * map_.scale, feltOk, nullptr));
     const Vec3 held = target_ - seen;
     if (held.norm() > p_.lead) target_ = seen + held * (p_.lead / held.norm());
+  } else if (leash.dot(map_.toDevice(ahead(map_.toScene(seen), p_.look_ahead * map_.scale, feltOk, nullptr)) - seen) <
+                 0 &&
+             !clearWay(seen, target_)) {
+    target_ = seen;  // behind a corner the hand was carried round: on from where the robot is
   } else if (leash.norm() > p_.lead) {
     target_ = seen + leash * (p_.lead / leash.norm());
+    // Drawn in across a wall's corner: along the route from the robot instead.
+    if (!fits(target_) && fits(seen))
+      target_ = map_.toDevice(ahead(map_.toScene(seen), p_.lead * map_.scale, feltOk, nullptr));
     targetVel = (target_ - before) / dt;
   }
   if (dim_ == 2) target_.z() = 0;

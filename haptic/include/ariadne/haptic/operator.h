@@ -16,13 +16,16 @@
 //             along the way, at most `lead` ahead of the hand; where the felt force points along
 //             another free way, the person lets it lead (a detour of up to `yield_detour` grid
 //             steps per step is accepted in the force's direction: route ties and near-ties are
-//             resolved by the guidance, walls never); its speed follows the steering law
+//             resolved by the guidance, walls never); left behind the robot with a wall's
+//             corner between (guidance carried the hand round it), it starts again at the
+//             robot, from the scene's exact geometry; its speed follows the steering law
 //             (speed = width / steering_tau, Accot & Zhai 1997); after seeing a collision the
 //             person slows down;
 //   hand      an impedance (stiffness, damping, mass) pulling the stylus towards the target, so an
 //             external force displaces it by F/K as a compliant hand yields;
 //   noise     low-pass motor noise whose size grows with the intended speed (signal-dependent).
 #include <cstdint>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -104,6 +107,8 @@ class SimulatedOperator {
  private:
   std::int32_t node(const Vec3& q) const noexcept;                // grid node holding scene point q, or -1
   bool onMap(const Vec3& device) const noexcept;                  // its node has a way to the goal
+  bool fits(const Vec3& device) noexcept;                         // the robot is free there (exact geometry)
+  bool clearWay(const Vec3& from, const Vec3& to) noexcept;       // device points, no wall between
   bool inSight(const Vec3& from, const Vec3& to) const noexcept;  // device points, the way between on the map
   Vec3 nodePoint(std::int32_t i) const noexcept;                  // scene
   // Scene point `dist` along the person's route from scene point q, and the width there.
@@ -148,6 +153,7 @@ class SimulatedOperator {
   std::vector<std::int32_t> offset_index_;  // index delta of each offset
   std::vector<Vec3> route_scene_;
   bool route_found_ = false;
+  std::unique_ptr<CollisionChecker> walls_;  // the scene as the person sees it, for the target
   // Trial state.
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
