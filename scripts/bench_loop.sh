@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # The 1 kHz loop beside cyclictest (rt-tests), at the same time and the same priority, so both see
 # the same machine: prints both lateness figures and the ratio of the p99s (target <= 1.2).
-# Usage: scripts/bench_loop.sh [SECONDS]   (default 10; root gets SCHED_FIFO for both)
+# Usage: scripts/bench_loop.sh [SECONDS]   (default 10; root gets SCHED_FIFO for both). Files in build/loop/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 SECONDS_RUN=${1:-10}
 bash scripts/build.sh >/dev/null
 command -v cyclictest >/dev/null || { echo "bench_loop.sh: cyclictest missing (apt-get install rt-tests)" >&2; exit 1; }
-out=$(mktemp -d)
-trap 'rm -rf "$out"' EXIT
+out=build/loop  # kept: cyclic.txt and loop.json, for scripts/plots.py lateness
+rm -rf "$out" && mkdir -p "$out"
 loops=$((SECONDS_RUN * 1000))
 prio=()
 [ "$(id -u)" -eq 0 ] && prio=(-p80)

@@ -1,12 +1,24 @@
 #!/usr/bin/python3
-"""Plots of Ariadne's results, from the JSON the tools write (docs/results.md shows them).
+"""Plots of Ariadne's results, from the files the tools write (docs/results.md and
+docs/operations.md show them).
 
-  scripts/plots.py table1 OUT.png RESULTS.json [RESULTS.json ...]
+  scripts/plots.py table1   OUT.png RESULTS.json [RESULTS.json ...]
+  scripts/plots.py rtt      OUT.png LINKTEST.json [LINKTEST.json ...]
+  scripts/plots.py capacity OUT.png CAPACITY_DIR
+  scripts/plots.py lateness OUT.png LOOP_DIR
 
 table1: one panel per experiment JSON (ariadne-experiment --json): each method's mean time
 with its standard deviation as error bars, and its collisions per trial (mean and sd), beside
-the paper's Table 1 figures for the maze when the scene is maze2d. Exit 2 for bad input (a
-file that is not an experiment report names the file and what is missing).
+the paper's Table 1 figures for the maze when the scene is maze2d.
+rtt: the round trips' distribution (ariadne-linktest --json, rtt_us.bins) of each run as the
+share slower than each time (log-log, so the tail shows), labelled by transport, sessions and rate.
+capacity: scripts/bench_capacity.sh's folder (build/capacity): round-trip p99 and the server's
+CPU per pose against sessions at 1 kHz, UDP and DDS, with the 2 ms bound and the ceiling the
+kernel's own cost per datagram allows.
+lateness: scripts/bench_loop.sh's folder (build/loop): the 1 kHz loop's wake-up lateness beside
+cyclictest's, measured at the same time, as the share later than each time (log-log).
+Exit 2 for bad input (a file that is not what the plot needs names the file and what is
+missing), 1 when matplotlib is missing.
 """
 
 import json
@@ -39,8 +51,7 @@ def load(path):
     return report
 
 
-def table1(out, paths):
-    reports = [load(p) for p in paths]  # bad input first: exit 2 whether or not matplotlib is there
+def pyplot():
     try:
         import matplotlib
         matplotlib.use("Agg")
@@ -49,6 +60,144 @@ def table1(out, paths):
         print("plots.py: matplotlib is missing (scripts/setup.sh installs Debian's python3-matplotlib;"
               " run this with /usr/bin/python3)", file=sys.stderr)
         sys.exit(1)
+    return plt
+
+
+def read_json(path, keys):
+    try:
+        with open(path, encoding="utf-8") as f:
+            data = json.load(f)
+    except (OSError, ValueError) as e:
+        fail(f"{path}: {e}")
+    if not isinstance(data, dict):
+        fail(f"{path}: not a JSON object")
+    for key in keys:
+        if key not in data:
+            fail(f"{path}: no '{key}'")
+    return data
+
+
+def cumulative(bins, path, field):
+    """[(upper edge us, count)] as (edges, share of samples above each edge): the tail shows."""
+    if not isinstance(bins, list) or not bins:
+        fail(f"{path}: '{field}' is empty or not a list of [upper edge, count]")
+    total, edges, shares = 0, [], []
+    for b in bins:
+        if not (isinstance(b, list) and len(b) == 2 and all(isinstance(v, (int, float)) for v in b)):
+            fail(f"{path}: '{field}' holds {b!r}, not [upper edge, count]")
+        total += b[1]
+    seen = 0
+    for edge, n in bins[:-1]:  # the last bin holds the maximum: nothing lies above it
+        seen += n
+        edges.append(edge)
+        shares.append((total - seen) / total)
+    return edges, shares
+
+
+def rtt(out, paths):
+    runs = [read_json(p, ("transport", "clients", "rate_hz", "rtt_us")) for p in paths]
+    curves = []
+    for path, r in zip(paths, runs):
+        if "bins" not in r["rtt_us"]:
+            fail(f"{path}: rtt_us has no 'bins' (a linktest from before they were reported)")
+        label = f"{r['transport']}, {r['clients']} sessions at {r['rate_hz']:g} Hz"
+        applied = r.get("impairment", {}).get("applied") if isinstance(r.get("impairment"), dict) else None
+        if applied:
+            label += f" ({applied})"
+        curves.append((label,
+                       cumulative(r["rtt_us"]["bins"], path, "rtt_us.bins")))
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for label, (edges, shares) in curves:
+        ax.step(edges, shares, where="post", label=label)
+    ax.set_xscale("log")
+    ax.set_xlabel("round trip, µs (pose sent → answer received)")
+    ax.set_ylabel("share of answered poses slower than that")
+    ax.set_yscale("log")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    print(f"plots.py: wrote {out} ({len(curves)} runs)")
+
+
+def capacity(out, folder):
+    import glob
+    import os
+    floor = read_json(os.path.join(folder, "floor.json"), ("ceiling_sessions_1khz",))
+    series = {}
+    for t in ("udp", "dds"):
+        runs = [read_json(p, ("clients", "rtt_us", "loss", "passed")) for p in glob.glob(os.path.join(folder, f"{t}-*.json"))]
+        for j in runs:
+            if not isinstance(j["rtt_us"], dict) or "p99" not in j["rtt_us"]:
+                fail(f"{folder}: a {t} run's rtt_us has no 'p99'")
+        series[t] = sorted(runs, key=lambda j: j["clients"])
+    if not series["udp"] and not series["dds"]:
+        fail(f"{folder}: no udp-N.json or dds-N.json runs (scripts/bench_capacity.sh writes them)")
+    plt = pyplot()
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True)
+    for t, runs in series.items():
+        if not runs:
+            continue
+        n = [j["clients"] for j in runs]
+        top.plot(n, [j["rtt_us"]["p99"] for j in runs], marker="o", label=f"{t} p99")
+        for j in runs:
+            if not j["passed"]:
+                top.scatter([j["clients"]], [j["rtt_us"]["p99"]], marker="x", color="red", zorder=3)
+        per = [(j["clients"], j.get("server_cpu_us_per_pose")) for j in runs if j.get("server_cpu_us_per_pose")]
+        if per:
+            bottom.plot([a for a, _ in per], [b for _, b in per], marker="o", label=f"{t} server")
+    ceiling = floor["ceiling_sessions_1khz"].get("server_batched")
+    for ax in (top, bottom):
+        if ceiling:
+            ax.axvline(ceiling, color="gray", linestyle="--", label="kernel floor's ceiling")
+        ax.grid(alpha=0.3)
+    top.axhline(2000, color="black", linestyle=":", label="2 ms")
+    top.set_yscale("log")
+    top.set_ylabel("round trip p99, µs")
+    top.set_title("one planning server, sessions at 1 kHz (x: a requirement missed)")
+    bottom.set_ylabel("server CPU per pose, µs")
+    bottom.set_xlabel("sessions")
+    top.legend(fontsize=8)
+    bottom.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    print(f"plots.py: wrote {out}")
+
+
+def lateness(out, folder):
+    import os
+    loop_path, cyclic_path = os.path.join(folder, "loop.json"), os.path.join(folder, "cyclic.txt")
+    loop = read_json(loop_path, ("lateness_bins_us", "ticks"))
+    loop_curve = cumulative(loop["lateness_bins_us"], loop_path, "lateness_bins_us")
+    bins = []
+    try:
+        with open(cyclic_path, encoding="utf-8") as f:
+            for line in f:
+                parts = line.split()
+                if len(parts) == 2 and parts[0].isdigit() and parts[1].isdigit() and int(parts[1]):
+                    bins.append([int(parts[0]) + 1, int(parts[1])])  # 1 us bins, upper edge as the loop's
+    except OSError as e:
+        fail(f"{cyclic_path}: {e}")
+    cyclic_curve = cumulative(bins, cyclic_path, "histogram (cyclictest -h)")
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    ax.step(*cyclic_curve, where="post", label="cyclictest (the operating system's floor)")
+    ax.step(*loop_curve, where="post", label=f"Ariadne's 1 kHz loop ({loop['ticks']} ticks)")
+    ax.set_xscale("log")
+    ax.set_xlabel("wake-up lateness, µs")
+    ax.set_ylabel("share of wake-ups later than that")
+    ax.set_yscale("log")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    print(f"plots.py: wrote {out}")
+
+
+def table1(out, paths):
+    reports = [load(p) for p in paths]  # bad input first: exit 2 whether or not matplotlib is there
+    plt = pyplot()
     fig, axes = plt.subplots(2, len(reports), figsize=(4.2 * len(reports), 6.5), squeeze=False)
     for col, report in enumerate(reports):
         rows = report["results"]
@@ -80,10 +229,22 @@ def table1(out, paths):
     print(f"plots.py: wrote {out} ({len(reports)} panels)")
 
 
+USAGE = ("usage: plots.py table1 OUT.png RESULTS.json...| rtt OUT.png LINKTEST.json... | "
+         "capacity OUT.png CAPACITY_DIR | lateness OUT.png LOOP_DIR")
+
+
 def main(argv):
-    if len(argv) < 4 or argv[1] != "table1":
-        fail("usage: plots.py table1 OUT.png RESULTS.json [RESULTS.json ...]")
-    table1(argv[2], argv[3:])
+    if len(argv) < 4:
+        fail(USAGE)
+    kind, out, inputs = argv[1], argv[2], argv[3:]
+    if kind == "table1":
+        table1(out, inputs)
+    elif kind == "rtt":
+        rtt(out, inputs)
+    elif kind in ("capacity", "lateness") and len(inputs) == 1:
+        (capacity if kind == "capacity" else lateness)(out, inputs[0])
+    else:
+        fail(USAGE)
 
 
 if __name__ == "__main__":

@@ -288,6 +288,34 @@ TEST(ExperimentCli, PlotsDrawTable1FromTheJson) {
   EXPECT_NE(r.out.find("corridor2d.xml"), std::string::npos) << r.out;
 }
 
+// scripts/plots.py draws the loop's lateness from ariadne-loopbench's JSON beside cyclictest's
+// histogram (the lines `cyclictest -h` prints: bin in µs, count), as scripts/bench_loop.sh keeps them.
+TEST(ExperimentCli, PlotsDrawTheLoopsLatenessBesideCyclictest) {
+  const auto dir = test::tempDir() / "loop-plot";
+  std::filesystem::create_directories(dir);
+  ASSERT_EQ(
+      test::run(kBin + "/ariadne-loopbench --seconds 0.5 > " + (dir / "loop.json").string() + " 2>/dev/null").exit_code,
+      0);
+  std::ifstream in(dir / "loop.json");
+  const auto loop = nlohmann::json::parse(in);
+  double binned = 0;
+  for (const auto& b : loop["lateness_bins_us"]) binned += b[1].get<double>();
+  EXPECT_EQ(binned, loop["ticks"].get<double>());
+  std::ofstream(dir / "cyclic.txt") << "# Histogram\n000010 000004\n000011 000990\n000045 000006\n# Total: 1000\n";
+  const std::string plots = "/usr/bin/python3 " + kScenes + "/../../scripts/plots.py lateness ";
+  const std::string png = (dir / "lateness.png").string();
+  auto r = test::run(plots + png + " " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  std::ifstream pngIn(png, std::ios::binary);
+  char magic[4] = {};
+  pngIn.read(magic, 4);
+  EXPECT_EQ(std::string(magic + 1, 3), "PNG");
+  std::ofstream(dir / "cyclic.txt") << "not a histogram\n";
+  r = test::run(plots + png + " " + dir.string());
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("cyclic.txt"), std::string::npos) << r.out;
+}
+
 TEST(ExperimentCli, PrintsATableShapedLikeTable1) {
   const auto r = test::run(kBin + "/ariadne-experiment " + kScenes + "/corridor2d.xml --method channels --trials 2");
   ASSERT_EQ(r.exit_code, 0) << r.out;

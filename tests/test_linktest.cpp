@@ -68,6 +68,17 @@ TEST_P(LinkTest, ReportHasTheIssueKeysAndItsCountsAgree) {
   EXPECT_LE(r["p50"].get<double>(), r["p90"].get<double>());
   EXPECT_LE(r["p90"].get<double>(), r["p99"].get<double>());
   EXPECT_LE(r["p99"].get<double>(), r["max"].get<double>());
+  // The distribution: every answered pose in one bin, edges rising, the p50's bin among them.
+  double inBins = 0, lastEdge = 0;
+  bool p50Edge = false;
+  for (const auto& b : r["bins"]) {
+    EXPECT_GT(b[0].get<double>(), lastEdge);
+    lastEdge = b[0].get<double>();
+    inBins += b[1].get<double>();
+    p50Edge = p50Edge || b[0].get<double>() == r["p50"].get<double>();
+  }
+  EXPECT_EQ(inBins, received);
+  EXPECT_TRUE(p50Edge) << r.dump();
   // The server saw at least every pose that was answered.
   EXPECT_EQ(j["server_counted"]["sessions_answering"], 4) << j.dump(2);
   EXPECT_GE(j["server_counted"]["datagrams_received"].get<double>(), received);
@@ -115,6 +126,46 @@ TEST_P(LinkTest, ImpairmentInTheServerShowsToTheLinkTestToo) {
 
 INSTANTIATE_TEST_SUITE_P(Transports, LinkTest, ::testing::Values("udp", "dds"),
                          [](const auto& info) { return std::string(info.param); });
+
+namespace {
+bool isPng(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char magic[4] = {};
+  in.read(magic, 4);
+  return std::string(magic + 1, 3) == "PNG";
+}
+}  // namespace
+
+// scripts/plots.py draws the round trips' distribution and the capacity curve from the reports
+// the linktest and bench_udp_floor write, and names the file it cannot use (exit 2).
+TEST(LinkTestCli, PlotsDrawTheRoundTripsAndTheCapacityFromItsReports) {
+  Server s("udp", "lt-plots");
+  ASSERT_TRUE(s.up) << s.proc->output();
+  const auto o = runLinktest(s, "plots", {"--clients", "2", "--rate", "500", "--seconds", "1"});
+  ASSERT_EQ(o.code, 0) << o.output;
+  const auto dir = tempDir() / "capacity-plot";
+  std::filesystem::create_directories(dir);
+  const std::string plots = "/usr/bin/python3 " + kScenes + "/../../scripts/plots.py ";
+  ASSERT_EQ(run(kBin + "/bench_udp_floor > " + (dir / "floor.json").string()).exit_code, 0);
+  std::filesystem::copy_file(reportPath("plots"), dir / "udp-2.json",
+                             std::filesystem::copy_options::overwrite_existing);
+  const std::string rttPng = (dir / "rtt.png").string(), capPng = (dir / "capacity.png").string();
+  auto r = run(plots + "rtt " + rttPng + " " + reportPath("plots"));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_TRUE(isPng(rttPng));
+  r = run(plots + "capacity " + capPng + " " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_TRUE(isPng(capPng));
+  // A report without the distribution (as before the bins were written) is named.
+  nlohmann::json old = o.report;
+  old["rtt_us"].erase("bins");
+  const std::string oldPath = (dir / "old.json").string();
+  std::ofstream(oldPath) << old.dump();
+  r = run(plots + "rtt " + rttPng + " " + oldPath);
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("old.json"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("bins"), std::string::npos) << r.out;
+}
 
 TEST(LinkTestCli, RequirementsDecideTheExitCode) {
   Server s("udp", "lt-require");

@@ -35,20 +35,20 @@ void LatenessHistogram::merge(const LatenessHistogram& o) noexcept {
   max_ns_ = std::max(max_ns_, o.max_ns_);
 }
 
+double LatenessHistogram::upperEdgeUs(int b) noexcept {
+  if (b < kLinearBins) return double(b + 1);
+  // Sub-bin `sub` of octave k.
+  const int k = (b - kLinearBins) / kPerOctave, sub = (b - kLinearBins) % kPerOctave;
+  return double(kLinearBins) * std::ldexp(1.0, k) * (1.0 + double(sub + 1) / kPerOctave);
+}
+
 double LatenessHistogram::percentileUs(double p) const noexcept {
   if (count_ == 0 || !(p > 0)) return 0;
   const auto need = static_cast<std::uint64_t>(std::ceil(std::min(p, 1.0) * double(count_)));
   std::uint64_t seen = 0;
   for (int b = 0; b < kLinearBins + kLogBins; ++b) {
     seen += bins_[b];
-    if (seen >= need) {
-      double edge = double(b + 1);
-      if (b >= kLinearBins) {  // upper edge of sub-bin `sub` of octave k, in µs
-        const int k = (b - kLinearBins) / kPerOctave, sub = (b - kLinearBins) % kPerOctave;
-        edge = double(kLinearBins) * std::ldexp(1.0, k) * (1.0 + double(sub + 1) / kPerOctave);
-      }
-      return std::min(edge, maxUs());
-    }
+    if (seen >= need) return std::min(upperEdgeUs(b), maxUs());
   }
   return maxUs();
 }

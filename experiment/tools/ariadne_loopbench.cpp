@@ -62,6 +62,8 @@ int main(int argc, char** argv) {
                      {"lateness_max_us", all.maxUs()},
                      {"sched_fifo", rt.fifo},
                      {"memory_locked", rt.memory_locked}};
+    auto& bins = j["lateness_bins_us"] = nlohmann::json::array();  // [upper edge, count]: for plots
+    all.forEachBin([&](double us, std::uint64_t n) { bins.push_back({us, n}); });
     std::cout << j.dump() << "\n";
   } catch (const std::exception& err) {
     std::cerr << "ariadne-loopbench: " << err.what() << "\n";

@@ -294,6 +294,8 @@ nlohmann::json report(const LinkTestConfig& cfg, int threads, std::size_t sessio
   j["received"] = sum.answered;
   j["loss"] = sum.sent ? 1.0 - double(sum.answered) / double(sum.sent) : 0.0;
   j["rtt_us"] = histogramJson(sum.rtt);
+  auto& bins = j["rtt_us"]["bins"] = nlohmann::json::array();  // [upper edge, count]: for plots
+  sum.rtt.forEachBin([&](double us, std::uint64_t n) { bins.push_back({us, n}); });
   j["sessions"] = sessions;
   j["refused"] = t.refused;
   j["reordered"] = t.reordered;

@@ -20,6 +20,14 @@ class LatenessHistogram {
   // Upper edge of the bin holding the p-quantile (0 < p <= 1), in µs; 0 when empty.
   double percentileUs(double p) const noexcept;
   double maxUs() const noexcept { return max_ns_ / 1e3; }
+  // The distribution for reports: f(upper edge in µs, count) for each bin that holds a count,
+  // shortest first.
+  template <class F>
+  void forEachBin(F&& f) const {
+    for (int b = 0; b < kLinearBins + kLogBins; ++b)
+      if (bins_[std::size_t(b)]) f(upperEdgeUs(b), bins_[std::size_t(b)]);
+  }
+  static double upperEdgeUs(int bin) noexcept;
   double meanUs() const noexcept { return count_ ? sum_ns_ / 1e3 / double(count_) : 0; }
 
  private:
