@@ -527,3 +527,26 @@ TEST_F(ChannelFsm, OnPortalPathsAWhollyFreeCellLetsTheHandStrayAQuarterWidthBefo
   t = tight.tick(Vec3(0.06, 0.07, 0), Vec3::Zero());
   EXPECT_LT(t.force.y(), -0.5 * portal.k_c * 0.02) << t.force.transpose();
 }
+
+// F_g fades between v_g and 2·v_g of speed along the local path: the pull does not carry the hand
+// into a turn faster than a person moves. Backwards, or slow, it is the paper's k_g.
+TEST_F(ChannelFsm, TheGoalForceFadesAboveTheSpeedAPersonMoves) {
+  auto goalForce = [&](double along) {
+    ChannelGuidance f;
+    f.install(&m, g);
+    return f.tick(Vec3(0.05, 0.05, 0), Vec3(along, 0, 0)).parts.goal.x();
+  };
+  EXPECT_NEAR(goalForce(0), g.k_g, 1e-12);
+  EXPECT_NEAR(goalForce(-3 * g.v_g), g.k_g, 1e-12);
+  EXPECT_NEAR(goalForce(g.v_g), g.k_g, 1e-12);
+  EXPECT_NEAR(goalForce(1.5 * g.v_g), 0.5 * g.k_g, 1e-12);
+  EXPECT_NEAR(goalForce(2 * g.v_g), 0.0, 1e-12);
+  EXPECT_NEAR(goalForce(10 * g.v_g), 0.0, 1e-12);
+  // The speed is the gains' as the hand feels them: in scene units it scales as lengths do.
+  const auto m2 = WorkspaceMapping::fit(Vec3(0, 0, 0), Vec3(1, 1, 0), 2, DeviceCapabilities{});
+  EXPECT_NEAR(gainsInScene(g, m2).v_g, g.v_g * m2.scale, 1e-12);
+  EXPECT_NEAR(feltGains(gainsInScene(g, m2), m2).v_g, g.v_g, 1e-12);
+  GuidanceGains bad = g;
+  bad.v_g = 0;
+  EXPECT_THROW(checkGains(bad, DeviceCapabilities{}), std::invalid_argument);
+}

@@ -65,6 +65,7 @@ namespace {
 GuidanceGains scaled(GuidanceGains g, double spring, double force) {
   for (double* k : {&g.k_c, &g.k_r, &g.k_f, &g.k_t, &g.k_o, &g.k_w, &g.k_d}) *k *= spring;
   for (double* k : {&g.k_g, &g.k_dir, &g.k_b}) *k *= force;
+  g.v_g *= force / spring;  // a speed: metres per second scale as the lengths do
   return g;
 }
 }  // namespace

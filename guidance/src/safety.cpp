@@ -19,6 +19,7 @@ void checkGains(const GuidanceGains& g, const DeviceCapabilities& caps) {
   atMost(g.k_d, caps.max_damping, "k_d", "max damping");
   for (auto [v, n] : {std::pair{g.k_g, "k_g"}, {g.k_dir, "k_dir"}, {g.k_b, "k_b"}})
     atMost(v, caps.max_force, n, "max force");
+  if (!(g.v_g > 0)) throw std::invalid_argument("speed v_g must be > 0 (+infinity: a constant F_g)");
   if (!(g.r_f > 0) || !(g.r_t > 0) || !(g.r_snap > 0))
     throw std::invalid_argument("influence radii r_f, r_t and r_snap must be > 0");
 }
