@@ -55,6 +55,10 @@ find_package(CycloneDDS REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
 find_package(Boost 1.74 REQUIRED)  # Asio and Beast are header-only
+# Kautham's problem files: Open Inventor models, URDF, other mesh formats.
+find_package(Coin REQUIRED)
+find_package(assimp REQUIRED)
+find_package(urdfdom REQUIRED)  # gives urdfdom_INCLUDE_DIRS / urdfdom_LIBRARIES
 
 add_library(ariadne_warnings INTERFACE)
 target_compile_options(ariadne_warnings INTERFACE -Wall -Wextra -Wpedantic -Wno-unused-parameter)
@@ -67,6 +71,7 @@ include(cmake/AriadneInstall.cmake)
 add_subdirectory(common)
 add_subdirectory(guidance)
 add_subdirectory(planner)
+add_subdirectory(kautham)
 add_subdirectory(wire)
 add_subdirectory(netsim)
 add_subdirectory(view)

@@ -16,7 +16,7 @@ add_library(ariadne_client
 add_library(ariadne::client ALIAS ariadne_client)
 target_include_directories(ariadne_client PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(ariadne_client PUBLIC ariadne::haptic ariadne::wire ariadne::netsim nlohmann_json::nlohmann_json
+target_link_libraries(ariadne_client PUBLIC ariadne::haptic ariadne::wire ariadne::netsim ariadne::kautham nlohmann_json::nlohmann_json
                                      PRIVATE ariadne::view spdlog::spdlog Threads::Threads $<BUILD_INTERFACE:ariadne_warnings>)
 add_executable(ariadne-client tools/ariadne_client.cpp)
 target_link_libraries(ariadne-client PRIVATE ariadne::client CLI11::CLI11 spdlog::spdlog $<BUILD_INTERFACE:ariadne_warnings>)

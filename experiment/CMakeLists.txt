@@ -5,7 +5,7 @@ target_include_directories(ariadne_experiment PUBLIC $<BUILD_INTERFACE:${CMAKE_C
 target_link_libraries(ariadne_experiment PUBLIC ariadne::planner ariadne::haptic PRIVATE $<BUILD_INTERFACE:ariadne_warnings>)
 
 add_executable(ariadne-experiment tools/ariadne_experiment.cpp)
-target_link_libraries(ariadne-experiment PRIVATE ariadne::experiment CLI11::CLI11 spdlog::spdlog $<BUILD_INTERFACE:ariadne_warnings>)
+target_link_libraries(ariadne-experiment PRIVATE ariadne::experiment ariadne::kautham CLI11::CLI11 spdlog::spdlog $<BUILD_INTERFACE:ariadne_warnings>)
 
 add_executable(ariadne-loopbench tools/ariadne_loopbench.cpp)
 target_compile_definitions(ariadne-loopbench PRIVATE ARIADNE_SCENE_DIR="${PROJECT_SOURCE_DIR}/configs/scenes")

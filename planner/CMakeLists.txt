@@ -17,6 +17,6 @@ target_link_libraries(ariadne_planner PUBLIC ariadne::common ariadne::guidance n
                                       PRIVATE ${OMPL_LIBRARIES} $<BUILD_INTERFACE:ariadne_warnings>)
 
 add_executable(ariadne-plan tools/ariadne_plan.cpp)
-target_link_libraries(ariadne-plan PRIVATE ariadne::planner CLI11::CLI11 spdlog::spdlog $<BUILD_INTERFACE:ariadne_warnings>)
+target_link_libraries(ariadne-plan PRIVATE ariadne::planner ariadne::kautham CLI11::CLI11 spdlog::spdlog $<BUILD_INTERFACE:ariadne_warnings>)
 ariadne_install_module(ariadne_planner planner)
 ariadne_install_tool(ariadne-plan)

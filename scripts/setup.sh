@@ -9,6 +9,7 @@ PACKAGES=(
   libeigen3-dev            # fixed-size linear algebra on the hot path
   libfcl-dev libccd-dev    # collision and distance queries (FCL 0.7)
   libompl-dev libboost-serialization-dev libboost-filesystem-dev libboost-system-dev  # PRM / RRTConnect peers
+  libcoin-dev liburdfdom-dev libassimp-dev  # Kautham's problem files: Open Inventor, URDF, other meshes
   libtinyxml2-dev          # scene XML with line numbers for errors
   libcli11-dev             # command lines
   nlohmann-json3-dev       # JSON reports

@@ -16,6 +16,6 @@ target_link_libraries(ariadne_server PUBLIC ariadne::planner ariadne::wire ariad
                                      PRIVATE ariadne::view nlohmann_json::nlohmann_json spdlog::spdlog
                                              Threads::Threads $<BUILD_INTERFACE:ariadne_warnings>)
 add_executable(ariadne-server tools/ariadne_server.cpp)
-target_link_libraries(ariadne-server PRIVATE ariadne::server CLI11::CLI11 spdlog::spdlog $<BUILD_INTERFACE:ariadne_warnings>)
+target_link_libraries(ariadne-server PRIVATE ariadne::server ariadne::kautham CLI11::CLI11 spdlog::spdlog $<BUILD_INTERFACE:ariadne_warnings>)
 ariadne_install_module(ariadne_server server)
 ariadne_install_tool(ariadne-server)

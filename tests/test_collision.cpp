@@ -305,3 +305,34 @@ TEST(Collision, GjkOverlapAgreesWithFclDistanceForEveryOtherPair) {
       EXPECT_GT(misses, 100) << robot << " vs " << obstacle;
     }
 }
+
+// A robot wholly inside a thick closed mesh obstacle (a wall read from a model file) meets none of
+// its surfaces, yet collides; the same robot beside it does not, and a mesh robot likewise.
+TEST(Collision, ARobotWhollyInsideAClosedMeshCollides) {
+  auto cube = [](double lo, double hi) {
+    ariadne::Shape s;
+    s.kind = ariadne::Shape::Kind::Mesh;
+    for (int k = 0; k < 8; ++k) s.mesh.vertices.emplace_back(k & 1 ? hi : lo, k & 2 ? hi : lo, k & 4 ? hi : lo);
+    s.mesh.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                        {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+    return s;
+  };
+  ariadne::Scene s;
+  s.dim = 3;
+  s.lo = Eigen::Vector3d::Zero();
+  s.hi = Eigen::Vector3d::Ones();
+  ariadne::Body wall;
+  wall.shapes.push_back(cube(0.3, 0.7));
+  ASSERT_TRUE(ariadne::meshIsClosed(wall.shapes[0].mesh));
+  s.obstacles.push_back(wall);
+  ariadne::Shape box;
+  box.size = Eigen::Vector3d::Constant(0.05);
+  s.robot.shapes.push_back(box);
+  CollisionChecker primitive(s);
+  EXPECT_TRUE(primitive.inCollision(Eigen::Vector3d(0.5, 0.5, 0.5)));
+  EXPECT_FALSE(primitive.inCollision(Eigen::Vector3d(0.15, 0.5, 0.5)));
+  s.robot.shapes[0] = cube(-0.025, 0.025);
+  CollisionChecker mesh(s);
+  EXPECT_TRUE(mesh.inCollision(Eigen::Vector3d(0.5, 0.5, 0.5)));
+  EXPECT_FALSE(mesh.inCollision(Eigen::Vector3d(0.15, 0.5, 0.5)));
+}

@@ -7,6 +7,7 @@
 #include <algorithm>
 
 #include "ariadne/common/error.h"
+#include "ariadne/kautham/problem.h"
 #include "ariadne/haptic/loop.h"
 #include "ariadne/wire/convert.h"
 #include "window_guidance.h"
@@ -72,7 +73,7 @@ bool ClientLink::takeWelcome(std::span<const std::uint8_t> d, std::int64_t now) 
     mapping_.force_scale = sum.force_scale();
     mapping_.height = sum.lo().z();
     const std::string file = cfg_.scene_file.empty() ? sum.file() : cfg_.scene_file;
-    scene_ = loadScene(file);
+    scene_ = kautham::loadAnyScene(file, cfg_.model_dirs);
     scene_sha_ = wire::sha256File(file);
     if (scene_sha_ != sum.sha256())
       throw InputError(file, 0, "this scene file differs from the server's (" + sum.file() + ")");

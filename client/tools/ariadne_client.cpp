@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "ariadne/common/tool.h"
+#include "ariadne/kautham/problem.h"
 #include "ariadne/wire/version.h"
 #include "ariadne/guidance/options.h"
 #include "ariadne/common/error.h"
@@ -181,6 +182,7 @@ int main(int argc, char** argv) {
   addRunOptions(app, cfg);
   app.add_option("--json", jsonPath, "write the report to FILE, or - for standard output");
   app.add_option("--scene", cfg.scene_file, "the scene file (default: the one the server names)");
+  app.add_option("--models", cfg.model_dirs, ariadne::kautham::kModelsHelp);
   app.add_option("--goal-at", goalAt, "ask for a new goal T seconds in: T:x,y[,z] (repeatable)");
   app.add_option("--obstacle-at", obstacleAt, "ask for obstacle I to move to x,y[,z] T seconds in: T:I:x,y[,z]");
   std::string contact = "on";

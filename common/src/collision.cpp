@@ -170,6 +170,7 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
   };
   for (const auto& s : scene_.robot.shapes) {
     impl_->robot.push_back(robotPart(makeGeometry(s), s.pose));
+    if (s.kind == Shape::Kind::Mesh && !s.mesh.vertices.empty()) impl_->robot.back().anchor = s.mesh.vertices.front();
     impl_->robot.back().aligned = unrotatedBox(s, s.pose);
     impl_->robot.back().solid = solidOf(s, s.pose);
     double r = 0;

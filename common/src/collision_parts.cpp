@@ -106,7 +106,8 @@ double pairDistance(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b) {
 // (primitive_tests.h), GJK for any other pair of primitives and for a primitive against a mesh's
 // triangles (gjk.h), FCL's narrow phase only for a mesh robot. FCL allocates on every call; the
 // others never do, so the 1 kHz loop may ask about any scene whose robot is made of primitives.
-bool partsCollide(CollisionPart& a, CollisionPart& b, fcl::CollisionResultd& res) {
+namespace {
+bool surfacesMeet(CollisionPart& a, CollisionPart& b, fcl::CollisionResultd& res) {
   bool handled = false;
   const bool hit = primitive::overlap(a.solid, b.solid, handled);
   if (handled) return hit;
@@ -138,6 +139,14 @@ bool partsCollide(CollisionPart& a, CollisionPart& b, fcl::CollisionResultd& res
     }
   }
   return pairCollides(a.fcl(), b.fcl(), res);
+}
+}  // namespace
+
+// Surfaces first; where none meet, a part wholly inside a closed mesh obstacle (a thick wall
+// read from a model file) still collides.
+bool partsCollide(CollisionPart& a, CollisionPart& b, fcl::CollisionResultd& res) {
+  if (surfacesMeet(a, b, res)) return true;
+  return b.mesh && b.mesh->closed() && b.mesh->contains(a.solid.pose * a.anchor);
 }
 
 Eigen::AlignedBox3d alignedBox(const primitive::Solid& b) {

@@ -22,6 +22,9 @@ struct CollisionPart {
   primitive::Solid solid;              // the same shape in closed form, at the part's current pose
   bool fcl_placed = true;              // `object` is at solid.pose too (robot parts are placed lazily)
   std::unique_ptr<TriangleTree> mesh;  // a mesh obstacle's triangles, for the closed-form path
+  // A point of the shape, in its own frame (a primitive's centre, a mesh's first vertex): a part
+  // whose surface meets no surface of a closed mesh collides with it when this lies inside.
+  Eigen::Vector3d anchor = Eigen::Vector3d::Zero();
 
   // FCL's object moved to the closed form's pose, for a query only FCL can answer.
   fcl::CollisionObjectd* fcl() {

@@ -10,6 +10,7 @@
 #include <iostream>
 
 #include "ariadne/common/tool.h"
+#include "ariadne/kautham/problem.h"
 #include "ariadne/guidance/options.h"
 #include "ariadne/common/error.h"
 #include "ariadne/common/output.h"
@@ -30,7 +31,9 @@ int main(int argc, char** argv) {
   int trials = 20;
   std::uint64_t seed = 1;
   ex::ExperimentConfig cfg;
-  app.add_option("scene", scenePath, "scene XML file")->required();
+  std::vector<std::string> models;
+  app.add_option("scene", scenePath, "scene XML file, or a Kautham problem (<Problem>)")->required();
+  app.add_option("--models", models, ariadne::kautham::kModelsHelp);
   app.add_option("--method", methodWord, "none, path, balls, channels or all")->capture_default_str();
   app.add_option("--trials", trials, "trials per method")->check(CLI::Range(1, 100000))->capture_default_str();
   app.add_option("--seed", seed, "seed of the operator's motor noise")->capture_default_str();
@@ -88,7 +91,7 @@ int main(int argc, char** argv) {
   cfg.felt_gains.paper_local_paths = clearance.paperLocalPaths();
   try {
     if (!operatorFile.empty()) cfg.op = ariadne::haptic::OperatorParams::load(operatorFile, cfg.op);
-    const ariadne::Scene scene = ariadne::loadScene(scenePath);
+    const ariadne::Scene scene = ariadne::kautham::loadAnyScene(scenePath, models);
     for (const std::string& w : scene.warnings) std::cerr << "warning: " << w << "\n";
     std::unique_ptr<ex::Experiment> e;
     try {

@@ -8,6 +8,7 @@
 #include <iostream>
 
 #include "ariadne/common/tool.h"
+#include "ariadne/kautham/problem.h"
 #include "ariadne/common/error.h"
 #include "ariadne/common/output.h"
 #include "ariadne/common/scene.h"
@@ -26,7 +27,9 @@ int main(int argc, char** argv) {
   ariadne::addVersion(app, "ariadne-plan");
   std::string scenePath, jsonPath, svgPath;
   std::vector<double> goal;
-  app.add_option("scene", scenePath, "scene XML file")->required();
+  std::vector<std::string> models;
+  app.add_option("scene", scenePath, "scene XML file, or a Kautham problem (<Problem>)")->required();
+  app.add_option("--models", models, ariadne::kautham::kModelsHelp);
   app.add_option("--goal", goal, "goal configuration (2 numbers in 2-D, 3 in 3-D)")->expected(2, 3);
   app.add_option("--json", jsonPath, "write the JSON summary to FILE, or - for standard output");
   app.add_option("--svg", svgPath, "write a picture of the cells and the channel");
@@ -48,7 +51,7 @@ int main(int argc, char** argv) {
   // With --json -, stdout is the JSON document; the human summary goes to stderr.
   std::ostream& human = jsonPath == "-" ? std::cerr : std::cout;
   try {
-    ariadne::Scene scene = ariadne::loadScene(scenePath);
+    ariadne::Scene scene = ariadne::kautham::loadAnyScene(scenePath, models);
     for (const std::string& w : scene.warnings) std::cerr << "warning: " << w << "\n";
     if (!goal.empty()) {
       if (static_cast<int>(goal.size()) != scene.dim)

@@ -10,6 +10,7 @@
 #include <iostream>
 
 #include "ariadne/common/tool.h"
+#include "ariadne/kautham/problem.h"
 #include "ariadne/wire/version.h"
 #include "ariadne/common/error.h"
 #include "ariadne/common/address.h"
@@ -28,7 +29,9 @@ int main(int argc, char** argv) {
   bool insecure = false;
   std::string transport = "udp";
   int domain = 0;
-  app.add_option("--scene", scenePath, "scene XML file")->required();
+  std::vector<std::string> models;
+  app.add_option("--scene", scenePath, "scene XML file, or a Kautham problem (<Problem>)")->required();
+  app.add_option("--models", models, ariadne::kautham::kModelsHelp);
   app.add_option("--transport", transport, "udp or dds")->check(CLI::IsMember({"udp", "dds"}))->capture_default_str();
   app.add_option("--dds-domain", domain, "DDS domain id")->check(CLI::Range(0, 232))->capture_default_str();
   app.add_option("--listen", listen, "HOST:PORT to bind (port 0: any free one)")->capture_default_str();
@@ -85,7 +88,7 @@ int main(int argc, char** argv) {
     cfg.key = ariadne::wire::keyOption(keyFile, insecure);
     cfg.impairment = ariadne::netsim::finishImpairment(impair);
     if (!cfg.key) spdlog::warn("--insecure: datagrams are not authenticated");
-    const ariadne::Scene scene = ariadne::loadScene(scenePath);
+    const ariadne::Scene scene = ariadne::kautham::loadAnyScene(scenePath, models);
     for (const std::string& w : scene.warnings) spdlog::warn("{}", w);
     // Planning comes first and can take seconds (a deep 3-D scene): say so before it starts.
     spdlog::info("planning {} (max-depth {}) before serving it", scene.name, scene.planner.max_depth);

@@ -64,7 +64,8 @@ struct ClientConfig {
   wire::TransportConfig transport{wire::TransportKind::Udp, "127.0.0.1", 7700, "", 0};
   std::optional<wire::Key> key;  // nullopt: insecure
   wire::Method method = wire::METHOD_CHANNELS;
-  std::string scene_file;  // "": the file the server names (same machine)
+  std::string scene_file;               // "": the file the server names (same machine)
+  std::vector<std::string> model_dirs;  // where a Kautham problem's models are, beyond its own folders
   bool until_goal = false;
   double max_seconds = 120;
   std::string trace;  // --trace FILE: a CSV of the run at trace_rate_hz ("" = none)
