@@ -258,11 +258,15 @@ bool isProblemFile(const std::string& path) {
   return isProblem(*parse(doc, readInputFile(path, kMaxSceneBytes, "scene"), path));
 }
 
-Scene loadProblem(const std::string& path, const std::vector<std::string>& model_dirs) {
+Scene parseProblem(const std::string& xml, const std::string& origin, const std::vector<std::string>& model_dirs) {
   tinyxml2::XMLDocument doc;
-  parse(doc, readInputFile(path, kMaxSceneBytes, "problem"), path);
-  if (!isProblem(doc)) fail(path, doc.RootElement(), "the root element must be <Problem> (a Kautham problem)");
-  return fromDocument(doc, path, model_dirs);
+  parse(doc, xml, origin);
+  if (!isProblem(doc)) fail(origin, doc.RootElement(), "the root element must be <Problem> (a Kautham problem)");
+  return fromDocument(doc, origin, model_dirs);
+}
+
+Scene loadProblem(const std::string& path, const std::vector<std::string>& model_dirs) {
+  return parseProblem(readInputFile(path, kMaxSceneBytes, "problem"), path, model_dirs);
 }
 
 Scene loadAnyScene(const std::string& path, const std::vector<std::string>& model_dirs) {

@@ -21,8 +21,11 @@ case $name in
   fuzz_window) flags+=(-max_len=16384 -dict="$here/window.dict") ;;
   fuzz_scene) flags+=(-max_len=16384 -dict="$here/scene.dict") ;;
   fuzz_yaml) flags+=(-max_len=4096 -dict="$here/yaml.dict") ;;
+  fuzz_problem) flags+=(-max_len=8192 -dict="$here/problem.dict") ;;
 esac
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:symbolize=1}
+# Third-party leaks only, each with its reason (Coin3D's init-time global: fuzz_problem).
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$here/../sanitizers/lsan.supp:print_suppressions=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 "$bin" "${flags[@]}" "$work/corpus" >"$work/fuzzer.log" 2>&1
 rc=$?

@@ -23,6 +23,10 @@ Scene loadProblem(const std::string& path, const std::vector<std::string>& model
 inline constexpr const char* kModelsHelp =
     "a folder to look for a Kautham problem's models in, after the problem's own and its ../../models/";
 
+// The same for problem XML held in memory; `origin` names it in messages and is where its
+// folder-relative lookups start.
+Scene parseProblem(const std::string& xml, const std::string& origin, const std::vector<std::string>& model_dirs = {});
+
 // An Ariadne scene (docs/scenes.md) or a Kautham problem, by the file's root element.
 Scene loadAnyScene(const std::string& path, const std::vector<std::string>& model_dirs = {});
 
