@@ -146,7 +146,12 @@ bool surfacesMeet(CollisionPart& a, CollisionPart& b, fcl::CollisionResultd& res
 // read from a model file) still collides.
 bool partsCollide(CollisionPart& a, CollisionPart& b, fcl::CollisionResultd& res) {
   if (surfacesMeet(a, b, res)) return true;
-  return b.mesh && b.mesh->closed() && b.mesh->contains(a.solid.pose * a.anchor);
+  if (!b.mesh || !b.mesh->closed()) return false;
+  // Wholly inside means inside the mesh's box first: that rules out a plate thinner than the part.
+  const Eigen::Vector3d p = a.solid.pose * a.anchor;
+  if (!b.box.contains(a.solid.kind == primitive::Kind::None ? Eigen::AlignedBox3d(p, p) : solidBox(a.solid)))
+    return false;
+  return b.mesh->contains(p);
 }
 
 Eigen::AlignedBox3d alignedBox(const primitive::Solid& b) {
