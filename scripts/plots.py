@@ -94,6 +94,23 @@ def cumulative(bins, path, field):
     return edges, shares
 
 
+def tails(out, curves, xlabel, ylabel):
+    """[(label, (edges, shares))] as step curves on log-log axes, into OUT."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for label, (edges, shares) in curves:
+        ax.step(edges, shares, where="post", label=label)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    print(f"plots.py: wrote {out} ({len(curves)} curves)")
+
+
 def rtt(out, paths):
     runs = [read_json(p, ("transport", "clients", "rate_hz", "rtt_us")) for p in paths]
     curves = []
@@ -106,19 +123,7 @@ def rtt(out, paths):
             label += f" ({applied})"
         curves.append((label,
                        cumulative(r["rtt_us"]["bins"], path, "rtt_us.bins")))
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    for label, (edges, shares) in curves:
-        ax.step(edges, shares, where="post", label=label)
-    ax.set_xscale("log")
-    ax.set_xlabel("round trip, µs (pose sent → answer received)")
-    ax.set_ylabel("share of answered poses slower than that")
-    ax.set_yscale("log")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8, loc="lower right")
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    print(f"plots.py: wrote {out} ({len(curves)} runs)")
+    tails(out, curves, "round trip, µs (pose sent → answer received)", "share of answered poses slower than that")
 
 
 def capacity(out, folder):
@@ -180,19 +185,9 @@ def lateness(out, folder):
     except OSError as e:
         fail(f"{cyclic_path}: {e}")
     cyclic_curve = cumulative(bins, cyclic_path, "histogram (cyclictest -h)")
-    plt = pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.2))
-    ax.step(*cyclic_curve, where="post", label="cyclictest (the operating system's floor)")
-    ax.step(*loop_curve, where="post", label=f"Ariadne's 1 kHz loop ({loop['ticks']} ticks)")
-    ax.set_xscale("log")
-    ax.set_xlabel("wake-up lateness, µs")
-    ax.set_ylabel("share of wake-ups later than that")
-    ax.set_yscale("log")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8, loc="lower right")
-    fig.tight_layout()
-    fig.savefig(out, dpi=110)
-    print(f"plots.py: wrote {out}")
+    tails(out, [("cyclictest (the operating system's floor)", cyclic_curve),
+                (f"Ariadne's 1 kHz loop ({loop['ticks']} ticks)", loop_curve)],
+          "wake-up lateness, µs", "share of wake-ups later than that")
 
 
 def table1(out, paths):
