@@ -305,6 +305,13 @@ TEST(PathGuidance, SegmentPointAndHandOverEqs5To8) {
   EXPECT_EQ(t.state, GuidanceState::AtGoal);
   expectVec(t.force, g.k_t * Vec3(0, -0.03, 0), 1e-9);
   EXPECT_THROW(m.install({Vec3::Zero()}, g), std::invalid_argument);
+  // The directed force fades as local channels' F_g does: full to v_g, none from 2·v_g.
+  PathGuidance fast;
+  fast.install({Vec3(0, 0, 0), Vec3(1, 0, 0)}, g);
+  EXPECT_NEAR(fast.tick(Vec3(0.5, 0, 0), Vec3(g.v_g, 0, 0)).parts.goal.x(), g.k_dir, 1e-12);
+  EXPECT_NEAR(fast.tick(Vec3(0.5, 0, 0), Vec3(1.5 * g.v_g, 0, 0)).parts.goal.x(), 0.5 * g.k_dir, 1e-12);
+  EXPECT_NEAR(fast.tick(Vec3(0.5, 0, 0), Vec3(2 * g.v_g, 0, 0)).parts.goal.x(), 0.0, 1e-12);
+  EXPECT_NEAR(fast.tick(Vec3(0.5, 0, 0), Vec3(-2 * g.v_g, 0, 0)).parts.goal.x(), g.k_dir, 1e-12);
 }
 
 TEST(BallGuidance, Eq9AndTheHomeBallTransition) {
