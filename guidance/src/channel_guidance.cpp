@@ -109,10 +109,9 @@ GuidanceTick ChannelGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
 
   // F_g and F_c from the local path.
   const PathProjection pr = project(path_, q);
-  // F_g fades between v_g and twice it along the local path (a hand that fast is carried by its
-  // own motion; pulled on, it overshoots the turns).
-  const double along = v.dot(pr.direction);
-  const Vec3 Fg = std::clamp(2.0 - along / g_.v_g, 0.0, 1.0) * g_.k_g * pr.direction;
+  // F_g fades with the speed along the local path (a hand that fast is carried by its own motion;
+  // pulled on, it overshoots the turns).
+  const Vec3 Fg = speedFade(v.dot(pr.direction), g_.v_g) * g_.k_g * pr.direction;
   Vec3 Fr = Vec3::Zero();
   const Cell& cc = m.cells[cur_];
   const double w = cc.width(m.dim);

@@ -93,9 +93,8 @@ GuidanceTick PathGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
   } else if (pa.L >= 0 && pa.L <= 1) {  // R_sa: segment attraction plus the directed force (eq. 8)
     const Vec3 v_f = pa.closest - q;
     if (v_f.norm() <= g_.r_f) {
-      // As F_g of local channels: fading between v_g and twice it along the segment.
       const Vec3 u = (b - a).normalized();
-      fg = std::clamp(2.0 - v.dot(u) / g_.v_g, 0.0, 1.0) * g_.k_dir * u;
+      fg = speedFade(v.dot(u), g_.v_g) * g_.k_dir * u;  // as local channels' F_g
       fc = g_.k_f * v_f;
     } else {
       t.state = GuidanceState::OutOfBounds;

@@ -26,6 +26,11 @@ namespace fs = std::filesystem;
   throw InputError(file, e ? e->GetLineNum() : 0, what);
 }
 
+void parse(tinyxml2::XMLDocument& doc, const std::string& xml, const std::string& file) {
+  if (doc.Parse(xml.data(), xml.size()) != tinyxml2::XML_SUCCESS)
+    throw InputError(file, doc.ErrorLineNum(), std::string("malformed XML: ") + doc.ErrorStr());
+}
+
 double number(const std::string& file, const XMLElement* e, const char* attr, double fallback) {
   const char* text = e->Attribute(attr);
   if (!text) return fallback;
@@ -111,10 +116,8 @@ int dofIndex(const std::string& file, const XMLElement* e, const std::string& ro
 }
 
 Controls loadControls(const std::string& file, const std::string& robot) {
-  const std::string xml = readInputFile(file, kMaxConfigBytes, "controls");
   tinyxml2::XMLDocument doc;
-  if (doc.Parse(xml.data(), xml.size()) != tinyxml2::XML_SUCCESS)
-    throw InputError(file, doc.ErrorLineNum(), std::string("malformed XML: ") + doc.ErrorStr());
+  parse(doc, readInputFile(file, kMaxConfigBytes, "controls"), file);
   const XMLElement* set = doc.RootElement();
   if (!set || std::string(set->Name()) != "ControlSet") fail(file, set, "the root element must be <ControlSet>");
   Controls c;
@@ -241,12 +244,6 @@ Scene fromDocument(const tinyxml2::XMLDocument& doc, const std::string& file, co
   return s;
 }
 
-tinyxml2::XMLDocument* parse(tinyxml2::XMLDocument& doc, const std::string& xml, const std::string& file) {
-  if (doc.Parse(xml.data(), xml.size()) != tinyxml2::XML_SUCCESS)
-    throw InputError(file, doc.ErrorLineNum(), std::string("malformed XML: ") + doc.ErrorStr());
-  return &doc;
-}
-
 bool isProblem(const tinyxml2::XMLDocument& doc) {
   return doc.RootElement() && std::string(doc.RootElement()->Name()) == "Problem";
 }
@@ -255,7 +252,8 @@ bool isProblem(const tinyxml2::XMLDocument& doc) {
 
 bool isProblemFile(const std::string& path) {
   tinyxml2::XMLDocument doc;
-  return isProblem(*parse(doc, readInputFile(path, kMaxSceneBytes, "scene"), path));
+  parse(doc, readInputFile(path, kMaxSceneBytes, "scene"), path);
+  return isProblem(doc);
 }
 
 Scene parseProblem(const std::string& xml, const std::string& origin, const std::vector<std::string>& model_dirs) {

@@ -83,20 +83,16 @@ Body loadUrdfBody(const std::string& file, bool isRobot) {
   body.name = model->getName();
   std::function<void(const urdf::Link&, const Eigen::Isometry3d&)> walk = [&](const urdf::Link& link,
                                                                               const Eigen::Isometry3d& at) {
-    const auto& parts = link.collision_array.empty() ? std::vector<urdf::CollisionSharedPtr>{} : link.collision_array;
-    for (const auto& c : parts) {
-      if (!c || !c->geometry) continue;
-      Shape s = shapeOf(*c->geometry, dir, file, link.name);
-      s.pose = at * toIsometry(c->origin);
-      body.shapes.push_back(std::move(s));
-    }
-    if (parts.empty())
-      for (const auto& v : link.visual_array) {
-        if (!v || !v->geometry) continue;
-        Shape s = shapeOf(*v->geometry, dir, file, link.name);
-        s.pose = at * toIsometry(v->origin);
+    auto add = [&](const auto& parts) {  // collision or visual elements: both have geometry and origin
+      for (const auto& part : parts) {
+        if (!part || !part->geometry) continue;
+        Shape s = shapeOf(*part->geometry, dir, file, link.name);
+        s.pose = at * toIsometry(part->origin);
         body.shapes.push_back(std::move(s));
       }
+    };
+    if (!link.collision_array.empty()) add(link.collision_array);
+    else add(link.visual_array);
     for (const auto& j : link.child_joints) {
       if (j->type != urdf::Joint::FIXED)
         throw InputError(file, 0,

@@ -21,6 +21,12 @@ namespace og = ompl::geometric;
 
 namespace {
 
+// A termination condition that stops after n calls: counted steps, where OMPL's timed ones would
+// make the result depend on the machine's load.
+ob::PlannerTerminationCondition afterCalls(int n) {
+  return ob::PlannerTerminationCondition([calls = 0, n]() mutable { return ++calls > n; });
+}
+
 // Draws from its own seed, not from OMPL's process-wide sequence of seeds, so that a roadmap does
 // not depend on what was planned before it in the process.
 class SeededSampler : public ob::RealVectorStateSampler {
@@ -51,10 +57,8 @@ class CountedPrm : public og::PRM {
     const Vertex g = addMilestone(si_->cloneState(goal));
     while (!sameComponent(s, g)) {
       if (std::chrono::steady_clock::now() > deadline) return nullptr;
-      int calls = 0;
-      growRoadmap(ob::PlannerTerminationCondition([&calls] { return ++calls > kGrowSteps; }));
-      calls = 0;
-      expandRoadmap(ob::PlannerTerminationCondition([&calls] { return ++calls > kExpandSteps; }));
+      growRoadmap(afterCalls(kGrowSteps));
+      expandRoadmap(afterCalls(kExpandSteps));
     }
     return constructSolution(s, g);
   }
@@ -185,13 +189,9 @@ std::vector<Eigen::Vector3d> RoadmapPlanner::simplify(const std::vector<Eigen::V
     for (int a = 0; a < I.scene.dim; ++a) s[a] = q[a];
     g.append(s.get());
   }
-  // Until a pass finds nothing shorter, with a bound on the condition's calls: OMPL's time limit
-  // would make the result depend on the machine's load.
+  // Until a pass finds nothing shorter, within a bounded number of the condition's calls.
   constexpr int kMaxSteps = 4000;
-  int calls = 0;
-  SeededSimplifier(I.setup->getSpaceInformation(), I.seed).simplify(g, ob::PlannerTerminationCondition([&calls] {
-                                                                      return ++calls > kMaxSteps;
-                                                                    }));
+  SeededSimplifier(I.setup->getSpaceInformation(), I.seed).simplify(g, afterCalls(kMaxSteps));
   return I.points(g);
 }
 

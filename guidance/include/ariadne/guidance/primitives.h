@@ -57,4 +57,9 @@ inline Vec3 attractingBall(const Vec3& q, const Vec3& centre, double r_i, double
 // Viscous damping: opposes the velocity.
 inline Vec3 damping(const Vec3& v, double k_v) noexcept { return -k_v * v; }
 
+// The share of a directed force left at speed `along` its direction: 1 up to v_g, falling
+// linearly to 0 at twice it, so that the pull does not carry the hand on faster than a person
+// moves. Any speed backwards leaves it whole.
+inline double speedFade(double along, double v_g) noexcept { return std::clamp(2.0 - along / v_g, 0.0, 1.0); }
+
 }  // namespace ariadne::guidance

@@ -16,10 +16,10 @@ struct GuidanceGains {
   double k_c = 300.0;  // N/m, towards the local path
   double k_r = 600.0;  // N/m, back into the current cell
   double k_d = 2.0;    // N·s/m, damping
-  // m/s: F_g (and method 1's directed force) fades from this speed along the local path (the
-  // segment) to nothing at twice it, so that the
-  // pull does not carry the hand faster than a person moves (a simulated one's top speed is
-  // 0.08 m/s at the device) into a turn it cannot make. +infinity: the paper's constant F_g.
+  // m/s: F_g and method 1's directed force fade from this speed along their way to nothing at
+  // twice it (speedFade), so that the pull does not carry the hand faster than a person moves
+  // (a simulated one's top speed is 0.08 m/s at the device) into a turn it cannot make.
+  // +infinity: the paper's constant forces.
   double v_g = 0.08;
   // Local paths through the middles of the faces the channel's cells share, pulled taut
   // (portalPath); true: the paper's axis-aligned segments and joins (eqs 7–17), which step
