@@ -87,7 +87,15 @@ foreach(t test_linktest test_faults test_device_faults test_tools)
   add_dependencies(${t} ariadne-server ariadne-client ariadne-linktest)
 endforeach()
 add_dependencies(test_device_faults ariadne-devicecheck)
-gtest_discover_tests(test_linktest DISCOVERY_TIMEOUT 60 PROPERTIES LABELS system TIMEOUT 120)
+# The capacity plot's test reads bench_udp_floor's report; a build without the benchmarks (the
+# sanitizer builds) leaves that one test out.
+if(ARIADNE_BENCH)
+  add_dependencies(test_linktest bench_udp_floor)
+  gtest_discover_tests(test_linktest DISCOVERY_TIMEOUT 60 PROPERTIES LABELS system TIMEOUT 120)
+else()
+  gtest_discover_tests(test_linktest DISCOVERY_TIMEOUT 60 TEST_FILTER "-*PlotsDrawTheRoundTrips*"
+                       PROPERTIES LABELS system TIMEOUT 120)
+endif()
 add_dependencies(test_tools ariadne-plan ariadne-experiment ariadne-loopbench ariadne-devicecheck)
 gtest_discover_tests(test_tools DISCOVERY_TIMEOUT 60 PROPERTIES LABELS system TIMEOUT 120)
 # The floods of forged datagrams run alone: two at once (UDP's and DDS's are neighbours) saturate
