@@ -5,6 +5,7 @@
 
 #include <unistd.h>
 
+#include <array>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -25,7 +26,88 @@ ariadne::Scene boxScene(int dim = 2) {
       "c.xml");
 }
 
+// A closed box mesh [lo, hi] (12 outward triangles), appended to `m`: several make one model file.
+void addBoxMesh(ariadne::Mesh& m, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+  const int o = static_cast<int>(m.vertices.size());
+  for (int k = 0; k < 8; ++k)
+    m.vertices.emplace_back(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(), k & 4 ? hi.z() : lo.z());
+  for (auto t : std::vector<std::array<int, 3>>{{0, 2, 1},
+                                                {1, 2, 3},
+                                                {4, 5, 6},
+                                                {5, 7, 6},
+                                                {0, 1, 4},
+                                                {1, 5, 4},
+                                                {2, 6, 3},
+                                                {3, 6, 7},
+                                                {0, 4, 2},
+                                                {2, 4, 6},
+                                                {1, 3, 5},
+                                                {3, 7, 5}})
+    m.triangles.push_back({t[0] + o, t[1] + o, t[2] + o});
+}
+
+ariadne::Shape meshShape(std::initializer_list<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boxes) {
+  ariadne::Shape s;
+  s.kind = ariadne::Shape::Kind::Mesh;
+  for (const auto& [lo, hi] : boxes) addBoxMesh(s.mesh, lo, hi);
+  return s;
+}
+
+// Kautham's grid demos: a 1 cm cube 1 mm above a floor, the floor and a wall standing in it read
+// from one model file.
+ariadne::Scene floorScene(int dim) {
+  ariadne::Scene s;
+  s.dim = dim;
+  s.lo = Eigen::Vector3d(0, 0, 0.056);
+  s.hi = Eigen::Vector3d(1, 1, dim == 2 ? 0.056 : 1);
+  ariadne::Body model;
+  model.shapes.push_back(meshShape({{Eigen::Vector3d(0, 0, -0.05), Eigen::Vector3d(1, 1, 0.05)},
+                                    {Eigen::Vector3d(0.6, 0, -0.04), Eigen::Vector3d(0.7, 1, 0.06)}}));
+  s.obstacles.push_back(model);
+  s.robot.shapes.push_back(meshShape({{Eigen::Vector3d::Constant(-0.005), Eigen::Vector3d::Constant(0.005)}}));
+  s.init = Eigen::Vector3d(0.1, 0.5, 0.056);
+  s.goal = Eigen::Vector3d(0.9, 0.5, 0.056);
+  return s;
+}
+
 }  // namespace
+
+// A robot that keeps its height never meets the floor it slides over: the floor is not its
+// nearest obstacle, and the walls it can reach are. In 3-D the same floor is 1 mm away.
+TEST(Collision, APlanarRobotNeverMeetsAFloorItSlidesOverAndSeesTheWallsBeyondIt) {
+  CollisionChecker planar(floorScene(2));
+  const Eigen::Vector3d q(0.3, 0.5, 0.056);
+  EXPECT_NEAR(planar.clearance(q), 0.6 - 0.305, 1e-9);
+  EXPECT_EQ(planar.proximity(q, 0.2), CollisionChecker::Proximity::Clear);
+  EXPECT_EQ(planar.proximity(q, 0.3), CollisionChecker::Proximity::Near);
+  EXPECT_FALSE(planar.inCollision(q));
+  EXPECT_TRUE(planar.inCollision(Eigen::Vector3d(0.6, 0.5, 0.056)));
+  CollisionChecker spatial(floorScene(3));
+  EXPECT_NEAR(spatial.clearance(q), 0.001, 1e-9);
+  EXPECT_TRUE(spatial.inCollision(Eigen::Vector3d(0.3, 0.5, 0.05)));
+}
+
+// One model file of two solids that overlap: a robot inside both (where a single surface's ray
+// parity reads even) collides, as it does inside either alone.
+TEST(Collision, ARobotInsideTwoOverlappingSolidsOfOneModelCollides) {
+  ariadne::Scene s;
+  s.dim = 3;
+  s.lo = Eigen::Vector3d::Zero();
+  s.hi = Eigen::Vector3d::Ones();
+  ariadne::Body model;
+  model.shapes.push_back(meshShape({{Eigen::Vector3d::Constant(0.2), Eigen::Vector3d::Constant(0.6)},
+                                    {Eigen::Vector3d::Constant(0.4), Eigen::Vector3d::Constant(0.8)}}));
+  s.obstacles.push_back(model);
+  ariadne::Shape box;
+  box.size = Eigen::Vector3d::Constant(0.02);
+  s.robot.shapes.push_back(box);
+  CollisionChecker c(s);
+  EXPECT_TRUE(c.inCollision(Eigen::Vector3d::Constant(0.5)));  // in both
+  EXPECT_TRUE(c.inCollision(Eigen::Vector3d::Constant(0.3)));  // in the first only
+  EXPECT_TRUE(c.inCollision(Eigen::Vector3d::Constant(0.7)));  // in the second only
+  EXPECT_FALSE(c.inCollision(Eigen::Vector3d::Constant(0.9)));
+  EXPECT_GT(c.penetrationBound(Eigen::Vector3d::Constant(0.5)), 0.0);
+}
 
 TEST(Collision, ClearanceIsTheDistanceBetweenSurfaces) {
   CollisionChecker c(boxScene());
@@ -310,12 +392,7 @@ TEST(Collision, GjkOverlapAgreesWithFclDistanceForEveryOtherPair) {
 // its surfaces, yet collides; the same robot beside it does not, and a mesh robot likewise.
 TEST(Collision, ARobotWhollyInsideAClosedMeshCollides) {
   auto cube = [](double lo, double hi) {
-    ariadne::Shape s;
-    s.kind = ariadne::Shape::Kind::Mesh;
-    for (int k = 0; k < 8; ++k) s.mesh.vertices.emplace_back(k & 1 ? hi : lo, k & 2 ? hi : lo, k & 4 ? hi : lo);
-    s.mesh.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
-                        {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
-    return s;
+    return meshShape({{Eigen::Vector3d::Constant(lo), Eigen::Vector3d::Constant(hi)}});
   };
   ariadne::Scene s;
   s.dim = 3;

@@ -7,6 +7,7 @@
 #include <fcl/narrowphase/collision.h>
 #include <fcl/narrowphase/distance.h>
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -36,11 +37,19 @@ struct CollisionChecker::Impl {
   std::vector<std::uint8_t> sphere_exact;             // obstacle is a box or sphere: exact depth with a sphere
   std::vector<std::pair<size_t, size_t>> body_parts;  // per body: [first, last) in obstacles
 
+  // A 2-D robot keeps its height: a part wholly above or below the heights it spans (a floor it
+  // slides over) can never meet it, and would otherwise be the nearest obstacle everywhere, its
+  // clearance the planner's and the wall penalty's, however far the walls.
+  std::array<double, 2> robot_z{-INFINITY, INFINITY};  // 3-D: every height
+  bool reachable(const Part& p) const {
+    return dim != 2 || (p.box.max().z() >= robot_z[0] && p.box.min().z() <= robot_z[1]);
+  }
   void packBox(size_t k) {
     const auto& b = obstacles[k].box;
-    for (int a = 0; a < 3; ++a) {
-      boxes[k].lo[a] = b.min()[a];
-      boxes[k].hi[a] = b.max()[a];
+    const bool in = reachable(obstacles[k]);
+    for (int a = 0; a < 3; ++a) {  // an unreachable part: an empty box the scan never meets
+      boxes[k].lo[a] = in ? b.min()[a] : INFINITY;
+      boxes[k].hi[a] = in ? b.max()[a] : -INFINITY;
     }
   }
   // Calls f(k, overlapping) for each obstacle whose box lies nearer than `reach` to [lo, hi]
@@ -98,6 +107,7 @@ struct CollisionChecker::Impl {
 
   std::vector<Shape> robot_shapes;
   int dim = 3;
+  static constexpr std::size_t kMaxMeshPieces = 256;  // more stay one part: the scan is linear in parts
   // Per radius asked for: each robot part grown to contain its sweep over every translation
   // shorter than the radius (null where no primitive does, e.g. meshes). A collision test of the
   // grown part is far cheaper than a distance query and answers the same question.
@@ -170,7 +180,12 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
   };
   for (const auto& s : scene_.robot.shapes) {
     impl_->robot.push_back(robotPart(makeGeometry(s), s.pose));
-    if (s.kind == Shape::Kind::Mesh && !s.mesh.vertices.empty()) impl_->robot.back().anchor = s.mesh.vertices.front();
+    if (s.kind == Shape::Kind::Mesh && !s.mesh.vertices.empty()) {
+      auto& part = impl_->robot.back();
+      part.anchor = s.mesh.vertices.front();
+      part.box.setEmpty();  // exact, where FCL's is a sphere's
+      for (const auto& v : s.mesh.vertices) part.box.extend(s.pose * v);
+    }
     impl_->robot.back().aligned = unrotatedBox(s, s.pose);
     impl_->robot.back().solid = solidOf(s, s.pose);
     double r = 0;
@@ -182,25 +197,44 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
       impl_->inner_radius.push_back(r);
     }
   }
+  const Eigen::AlignedBox3d rb = robotBox();
+  impl_->robot_z = {rb.min().z() + scene_.lo.z(), rb.max().z() + scene_.lo.z()};
+  auto addPart = [&](const Shape& s, const Body& body) {
+    Impl::Part p;
+    p.object = std::make_unique<fcl::CollisionObjectd>(makeGeometry(s));
+    p.local = s.pose;
+    p.aligned = unrotatedBox(s, body.pose * s.pose);
+    p.solid = solidOf(s, body.pose * s.pose);
+    p.object->setTransform(body.pose * s.pose);
+    p.object->computeAABB();
+    p.box = Impl::boxOf(*p.object);
+    if (s.kind == Shape::Kind::Mesh) {
+      p.mesh = std::make_unique<TriangleTree>();
+      p.mesh->build(s.mesh.vertices, s.mesh.triangles, body.pose * s.pose);
+      p.box = p.mesh->bounds();
+    }
+    impl_->sphere_exact.push_back(s.kind == Shape::Kind::Box || s.kind == Shape::Kind::Sphere);
+    impl_->obstacles.push_back(std::move(p));
+    impl_->boxes.emplace_back();
+    impl_->packBox(impl_->obstacles.size() - 1);
+  };
   for (const auto& body : scene_.obstacles) {
     const size_t first = impl_->obstacles.size();
     for (const auto& s : body.shapes) {
-      Impl::Part p;
-      p.object = std::make_unique<fcl::CollisionObjectd>(makeGeometry(s));
-      p.local = s.pose;
-      p.aligned = unrotatedBox(s, body.pose * s.pose);
-      p.solid = solidOf(s, body.pose * s.pose);
-      p.object->setTransform(body.pose * s.pose);
-      p.object->computeAABB();
-      p.box = Impl::boxOf(*p.object);
-      if (s.kind == Shape::Kind::Mesh) {
-        p.mesh = std::make_unique<TriangleTree>();
-        p.mesh->build(s.mesh.vertices, s.mesh.triangles, body.pose * s.pose);
+      if (s.kind != Shape::Kind::Mesh) {
+        addPart(s, body);
+        continue;
       }
-      impl_->sphere_exact.push_back(s.kind == Shape::Kind::Box || s.kind == Shape::Kind::Sphere);
-      impl_->obstacles.push_back(std::move(p));
-      impl_->boxes.emplace_back();
-      impl_->packBox(impl_->obstacles.size() - 1);
+      auto pieces = meshPieces(s.mesh, Impl::kMaxMeshPieces);
+      if (pieces.empty()) addPart(s, body);
+      for (auto& m : pieces) {
+        Shape piece;
+        piece.kind = s.kind;
+        piece.source = s.source;
+        piece.pose = s.pose;
+        piece.mesh = std::move(m);
+        addPart(piece, body);
+      }
     }
     impl_->body_parts.emplace_back(first, impl_->obstacles.size());
   }
@@ -252,7 +286,7 @@ double CollisionChecker::clearance(const Eigen::Vector3d& qIn) {
   for (auto& r : impl_->robot) {
     const Eigen::AlignedBox3d rb(r.box.min() + q, r.box.max() + q);
     for (auto& o : impl_->obstacles) {
-      if (boxDistance(rb, o.box) >= best) continue;  // cannot be nearer than the best so far
+      if (!impl_->reachable(o) || boxDistance(rb, o.box) >= best) continue;  // cannot be nearer than the best
       best = std::min(best, pairDistance(r.object.get(), o.object.get()));
       if (best <= 0) return 0.0;
     }
@@ -298,7 +332,7 @@ double CollisionChecker::penetration(const Eigen::Vector3d& qIn) {
   double deepest = 0;
   for (auto& r : impl_->robot)
     for (auto& o : impl_->obstacles)
-      if (r.object->getAABB().overlap(o.object->getAABB()))
+      if (impl_->reachable(o) && r.object->getAABB().overlap(o.object->getAABB()))
         deepest = std::max(deepest, deepestContact(r.object.get(), o.object.get(), 16));
   return deepest;
 }
@@ -362,7 +396,7 @@ void CollisionChecker::setObstaclePose(size_t i, const Eigen::Isometry3d& pose) 
     p.object->computeAABB();
     p.solid.setPose(pose * p.local);
     if (p.mesh) p.mesh->setPose(pose * p.local);
-    p.box = Impl::boxOf(*p.object);
+    p.box = p.mesh ? p.mesh->bounds() : Impl::boxOf(*p.object);
     p.aligned = p.object->getNodeType() == fcl::GEOM_BOX && (pose * p.local).linear().isIdentity(1e-12);
     impl_->packBox(k);
   }

@@ -7,7 +7,9 @@
 #include <fcl/narrowphase/distance.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <map>
 #include <vector>
 
 #include "ariadne/common/error.h"
@@ -64,6 +66,45 @@ primitive::Solid solidOf(const Shape& s, const Eigen::Isometry3d& pose, double g
     case Shape::Kind::Mesh: break;
   }
   return p;
+}
+
+std::vector<Mesh> meshPieces(const Mesh& m, std::size_t max_pieces) {
+  const std::size_t n = m.vertices.size();
+  std::map<std::array<double, 3>, std::size_t> ids;
+  std::vector<std::size_t> parent(n);
+  for (std::size_t k = 0; k < n; ++k)
+    parent[k] =
+        ids.emplace(std::array<double, 3>{m.vertices[k].x(), m.vertices[k].y(), m.vertices[k].z()}, k).first->second;
+  const auto root = [&](std::size_t k) {
+    while (parent[k] != k) k = parent[k] = parent[parent[k]];
+    return k;
+  };
+  for (const auto& t : m.triangles) {
+    if (std::any_of(t.begin(), t.end(), [&](int k) { return k < 0 || std::size_t(k) >= n; })) return {};
+    for (int e = 1; e < 3; ++e) {
+      const std::size_t a = root(std::size_t(t[0])), b = root(std::size_t(t[std::size_t(e)]));
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+  }
+  std::map<std::size_t, std::size_t> piece;  // root -> index, in the order triangles meet them
+  for (const auto& t : m.triangles) piece.emplace(root(std::size_t(t[0])), piece.size());
+  if (piece.size() < 2 || piece.size() > max_pieces) return {};
+  std::vector<Mesh> out(piece.size());
+  std::vector<int> local(n, -1);
+  for (const auto& t : m.triangles) {
+    Mesh& p = out[piece.at(root(std::size_t(t[0])))];
+    std::array<int, 3> u{};
+    for (int e = 0; e < 3; ++e) {
+      int& l = local[std::size_t(t[std::size_t(e)])];
+      if (l < 0) {
+        l = static_cast<int>(p.vertices.size());
+        p.vertices.push_back(m.vertices[std::size_t(t[std::size_t(e)])]);
+      }
+      u[std::size_t(e)] = l;
+    }
+    p.triangles.push_back(u);
+  }
+  return out;
 }
 
 std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& s) {

@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <cstddef>
 #include <memory>
+#include <vector>
 
 #include "ariadne/common/scene.h"
 #include "primitive_tests.h"
@@ -40,6 +41,12 @@ struct CollisionPart {
 // A primitive's closed-form description (kind None for meshes), grown by `grow` (and by grow_z
 // along its local z), at pose `pose`.
 primitive::Solid solidOf(const Shape& s, const Eigen::Isometry3d& pose, double grow = 0, double grow_z = 0);
+// A mesh's connected pieces (triangles that share a vertex, vertices welded by exact position),
+// each a mesh of its own; empty when the mesh is one piece or has more than `max_pieces`. A model
+// that puts several solids in one file (Kautham's: a floor and the walls standing in it) reads as
+// one surface whose parity is wrong where two solids overlap; its pieces each bound their own.
+// Setup: allocates. Triangles must index existing vertices (makeGeometry checks).
+std::vector<Mesh> meshPieces(const Mesh& m, std::size_t max_pieces);
 // FCL's geometry of a shape. Throws InputError for a mesh FCL cannot build.
 std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& s);
 

@@ -35,6 +35,8 @@ class TriangleTree {
     for (size_t k = 0; k < local_.size(); ++k) world_[k] = pose * local_[k];
     refit();
   }
+  // The triangles' world box, exact (FCL's for a mesh is a sphere's, up to √3 times wider).
+  Eigen::AlignedBox3d bounds() const noexcept { return nodes_.empty() ? Eigen::AlignedBox3d() : nodes_[0].box; }
   // Whether the mesh bounds a solid: with its vertices welded by position, every edge is walked
   // by its triangles as often in one direction as in the other (no boundary).
   bool closed() const noexcept { return closed_; }
