@@ -9,7 +9,9 @@
 #include "ariadne/common/collision.h"
 #include "ariadne/common/error.h"
 #include "ariadne/kautham/problem.h"
+#include "ariadne/planner/model.h"
 #include "ariadne/planner/planner.h"
+#include "ariadne/planner/roadmap.h"
 #include "test_support.h"
 
 using namespace ariadne;
@@ -28,9 +30,10 @@ std::string writeProblem(const std::string& name, const std::string& xml) {
   return (dir / "problem.xml").string();
 }
 
-std::string problemWith(const std::string& robot, const std::string& limits, const std::string& query) {
-  return "<Problem name='p'>\n<Robot robot='" + robot + "'>" + limits +
-         "</Robot>\n<Obstacle obstacle='obstacles/wall.urdf'/>\n<Controls robot='controls/puck_R2.cntr'/>\n"
+std::string problemWith(const std::string& robot, const std::string& limits, const std::string& query,
+                        const std::string& obstacle = "obstacles/wall.urdf") {
+  return "<Problem name='p'>\n<Robot robot='" + robot + "'>" + limits + "</Robot>\n<Obstacle obstacle='" + obstacle +
+         "'/>\n<Controls robot='controls/puck_R2.cntr'/>\n"
          "<Planner><Queries><Query>" +
          query + "</Query></Queries></Planner>\n</Problem>\n";
 }
@@ -166,4 +169,31 @@ TEST(Kautham, ThePlanToolPlansAProblemAndExitsTwoNamingWhatItCannotRead) {
   EXPECT_EQ(r.exit_code, 2) << r.out;
   EXPECT_NE(r.out.find("puck_wall_R3.xml:5: <Robot robot=\"robots/puck3.urdf\">: not found"), std::string::npos)
       << r.out;
+}
+
+// Kautham's 2-D environments put the floor and the walls in one model, the robot 1 mm above the
+// floor. The floor is out of a planar robot's reach: the plan is the one without it (no cell
+// split for it), and method 1's path keeps its clearance from the wall though the robot is a mesh.
+TEST(Kautham, AFloorInTheWallsModelUnderAPlanarRobotChangesNothing) {
+  const std::string limits = kLimits + "<Home X='0' Y='0' Z='0.071'/>";
+  const std::vector<std::string> models{kData + "/models"};
+  const Scene floor = kautham::loadAnyScene(
+      writeProblem("floor", problemWith("robots/cube.urdf", limits, kQuery, "obstacles/wall_on_floor.urdf")), models);
+  const Scene bare = kautham::loadAnyScene(
+      writeProblem("bare", problemWith("robots/cube.urdf", limits, kQuery, "obstacles/tall_wall.urdf")), models);
+  ASSERT_NEAR(CollisionChecker(floor).robotBox().min().z() + floor.lo.z(), 0.051, 1e-9);
+  planner::KauthamPlanner a(floor), b(bare);
+  ASSERT_EQ(a.solve(), planner::PlanStatus::Solved) << a.message();
+  ASSERT_EQ(b.solve(), planner::PlanStatus::Solved) << b.message();
+  EXPECT_EQ(a.decomposition().leafCount(), b.decomposition().leafCount());
+  EXPECT_EQ(a.channel(), b.channel());
+  const auto path = planner::clearSolutionPath(floor, floor.init, floor.goal, 0.5, 4.0,
+                                               planner::narrowestChannelCell(a));
+  ASSERT_GE(path.size(), 3u);  // round the wall's end
+  CollisionChecker checker(floor);
+  double least = INFINITY;
+  for (std::size_t k = 0; k + 1 < path.size(); ++k)
+    for (int i = 0; i <= 100; ++i)
+      least = std::min(least, checker.clearance(path[k] + (path[k + 1] - path[k]) * (i / 100.0)));
+  EXPECT_GE(least, 0.9 * 0.5 * 0.02) << "method 1's path grazes the wall";  // half a robot radius
 }

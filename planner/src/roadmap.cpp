@@ -200,18 +200,39 @@ std::vector<Eigen::Vector3d> RoadmapPlanner::simplify(const std::vector<Eigen::V
 namespace ariadne::planner {
 
 namespace {
-// The robot grown by m on every side (meshes stay as they are): method 1's solution path is
-// planned for it so that the path keeps that clearance from the obstacles.
+// The robot grown by m on every side it moves to: method 1's solution path is planned for it so
+// that the path keeps that clearance from the obstacles. In 2-D an upright part grows sideways
+// only (a floor it slides over stays out of reach). A mesh becomes its bounding box grown: it
+// holds the grown mesh, and a box is what FCL tests fastest.
 Scene grownRobot(Scene s, double m) {
+  if (m <= 0) return s;
   for (auto& shape : s.robot.shapes) {
+    const bool upright = shape.pose.linear().col(2).isApprox(Eigen::Vector3d::UnitZ());
+    const double mz = s.dim == 2 && upright ? 0.0 : m;
     switch (shape.kind) {
-      case Shape::Kind::Box: shape.size.array() += 2 * m; break;
-      case Shape::Kind::Sphere: shape.radius += m; break;
+      case Shape::Kind::Box: shape.size += Eigen::Vector3d(2 * m, 2 * m, 2 * mz); break;
+      case Shape::Kind::Sphere:
+        if (mz == 0) {  // sideways only: the upright cylinder round the grown sphere's equator
+          shape.kind = Shape::Kind::Cylinder;
+          shape.length = 2 * shape.radius;
+        }
+        shape.radius += m;
+        break;
       case Shape::Kind::Cylinder:
         shape.radius += m;
-        shape.length += 2 * m;
+        shape.length += 2 * mz;
         break;
-      case Shape::Kind::Mesh: break;
+      case Shape::Kind::Mesh: {
+        Eigen::AlignedBox3d box;
+        for (const auto& v : shape.mesh.vertices) box.extend(shape.pose * v);
+        if (box.isEmpty()) break;
+        const double bz = s.dim == 2 ? 0.0 : m;
+        shape.kind = Shape::Kind::Box;
+        shape.size = box.sizes() + Eigen::Vector3d(2 * m, 2 * m, 2 * bz);
+        shape.pose = Eigen::Translation3d(box.center()) * Eigen::Isometry3d::Identity();
+        shape.mesh = {};
+        break;
+      }
     }
   }
   return s;
