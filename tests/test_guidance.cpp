@@ -400,6 +400,23 @@ TEST_F(ChannelFsm, StrayingIntoAnotherFreeNeighbourIsPushedBack) {
   expectVec(t.force, Vec3(g.k_g, -g.k_c * 0.07 - g.k_r * 0.02, 0), 1e-9);
 }
 
+// A hand that goes on beside the channel (the far side of a wide corridor) into a neighbour
+// nearer the goal is led on from there, as the harmonic function leads from any cell; pulled
+// back into the cell it left, it would be held against its own way on. Back uphill, it strays.
+TEST_F(ChannelFsm, OnBesideTheChannelIntoACellNearerTheGoalTheHandIsLedOnFromThere) {
+  fsm.tick(Vec3(0.05, 0.25, 0), Vec3::Zero());  // acquire (0,2), U = 5
+  ASSERT_EQ(fsm.currentCell(), 8);
+  ASSERT_EQ(fsm.nextCell(), 4);                          // (0,1), U = 4: the lower id of a tie
+  auto t = fsm.tick(Vec3(0.12, 0.25, 0), Vec3::Zero());  // into (1,2), U = 4: beside, not next
+  EXPECT_EQ(t.state, GuidanceState::Tracking);
+  EXPECT_EQ(fsm.currentCell(), 9);
+  EXPECT_TRUE(t.parts.repulsion.isZero());
+  t = fsm.tick(Vec3(0.08, 0.25, 0), Vec3::Zero());  // back into (0,2), U = 5
+  EXPECT_EQ(fsm.currentCell(), 9);
+  EXPECT_NE(t.state, GuidanceState::Tracking);
+  EXPECT_GT(t.parts.repulsion.x(), 0);  // pushed on into (1,2) again
+}
+
 TEST_F(ChannelFsm, IntoAnObstacleCellIsACubicPenalty) {
   fsm.tick(Vec3(0.15, 0.05, 0), Vec3::Zero());           // cell 1
   auto t = fsm.tick(Vec3(0.15, 0.13, 0), Vec3::Zero());  // into the C_O cell above it

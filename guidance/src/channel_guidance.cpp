@@ -82,8 +82,12 @@ GuidanceTick ChannelGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
     if (m.passable(at)) enter(at, false, q);  // acquire
   } else if (at == next_) {
     enter(at, true, q);  // entering the next cell: c_o <- c_c, c_c <- c_n
-  } else if (at != cur_ && at != prev_ && m.passable(at) && !m.adjacent(cur_, at)) {
-    enter(at, false, q);  // somewhere else entirely (a jump, a reconnection): re-acquire there
+  } else if (at != cur_ && at != prev_ && m.passable(at) &&
+             (!m.adjacent(cur_, at) || m.cells[at].potential < m.cells[cur_].potential)) {
+    // Somewhere else entirely (a jump, a reconnection), or on beside the channel into a cell
+    // nearer the goal (a wide corridor the hand takes along its other side): the harmonic
+    // function leads on from there, so pulling the hand back would only hold it against itself.
+    enter(at, false, q);
   }
   t.cell = cur_;
   t.next = next_;
