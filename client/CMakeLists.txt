@@ -5,6 +5,10 @@ add_library(ariadne_client
   src/client.cpp
   src/client_link.cpp
   src/client_view.cpp
+  src/force_stage.cpp
+  src/replay.cpp
+  src/session_header.cpp
+  src/session_recorder.cpp
   src/trace_writer.cpp
   src/guidance_loop.cpp
   src/pose_coder.cpp
@@ -20,5 +24,8 @@ target_link_libraries(ariadne_client PUBLIC ariadne::haptic ariadne::wire ariadn
                                      PRIVATE ariadne::view spdlog::spdlog Threads::Threads $<BUILD_INTERFACE:ariadne_warnings>)
 add_executable(ariadne-client tools/ariadne_client.cpp)
 target_link_libraries(ariadne-client PRIVATE ariadne::client CLI11::CLI11 spdlog::spdlog $<BUILD_INTERFACE:ariadne_warnings>)
+add_executable(ariadne-replay tools/ariadne_replay.cpp)
+target_link_libraries(ariadne-replay PRIVATE ariadne::client CLI11::CLI11 spdlog::spdlog $<BUILD_INTERFACE:ariadne_warnings>)
 ariadne_install_module(ariadne_client client)
 ariadne_install_tool(ariadne-client)
+ariadne_install_tool(ariadne-replay)

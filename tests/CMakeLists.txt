@@ -76,11 +76,12 @@ add_dependencies(test_wan ariadne-server ariadne-client)
 
 ariadne_test(test_client_parts test_client_parts.cpp)
 target_link_libraries(test_client_parts PRIVATE ariadne::client)
+target_include_directories(test_client_parts PRIVATE ${PROJECT_SOURCE_DIR}/client/src)
 ariadne_test(test_pose_coder test_pose_coder.cpp)
 target_link_libraries(test_pose_coder PRIVATE ariadne::client)
 
 # The link load test and the fault tests: real processes on loopback, impaired in user space.
-foreach(t test_linktest test_faults test_device_faults test_tools)
+foreach(t test_linktest test_faults test_device_faults test_tools test_record)
   add_executable(${t} ${t}.cpp)
   target_link_libraries(${t} PRIVATE ariadne::wire GTest::gtest_main nlohmann_json::nlohmann_json ariadne_warnings)
   target_compile_definitions(${t} PRIVATE ${ARIADNE_TEST_DEFS} ARIADNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
@@ -96,7 +97,9 @@ else()
   gtest_discover_tests(test_linktest DISCOVERY_TIMEOUT 60 TEST_FILTER "-*PlotsDrawTheRoundTrips*"
                        PROPERTIES LABELS system TIMEOUT 120)
 endif()
-add_dependencies(test_tools ariadne-plan ariadne-experiment ariadne-loopbench ariadne-devicecheck)
+add_dependencies(test_tools ariadne-plan ariadne-experiment ariadne-loopbench ariadne-devicecheck ariadne-replay)
+add_dependencies(test_record ariadne-replay)
+gtest_discover_tests(test_record DISCOVERY_TIMEOUT 60 PROPERTIES LABELS system TIMEOUT 120)
 gtest_discover_tests(test_tools DISCOVERY_TIMEOUT 60 PROPERTIES LABELS system TIMEOUT 120)
 # The floods of forged datagrams run alone: two at once (UDP's and DDS's are neighbours) saturate
 # both cores, and the legitimate session they assert on sees silences of 0.14 s from CPU alone.

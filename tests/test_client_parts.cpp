@@ -1,12 +1,19 @@
 // The client's real-time hand-overs: the triple buffer always yields the newest published value
-// and never a torn one, and the watchdog fades within its configured time and comes back.
+// and never a torn one, the watchdog fades within its configured time and comes back, and the
+// session recorder takes the loop's ticks without allocating or waiting.
 #include <gtest/gtest.h>
 
+#include <cstring>
+#include <fstream>
+#include <iterator>
 #include <thread>
 
 #include "alloc_counter.h"  // replaces operator new for this binary
 #include "ariadne/haptic/triple_buffer.h"
 #include "ariadne/client/watchdog.h"
+#include "session_header.h"
+#include "session_recorder.h"
+#include "test_support.h"
 
 using namespace ariadne::haptic;
 using namespace ariadne::client;
@@ -206,4 +213,90 @@ TEST(AllocCounter, NothrowAllocationsAreCountedAndFreedByTheSameReplacement) {
   delete[] many;
   delete one;
   EXPECT_EQ(g_allocations.load(), 2);
+}
+
+// The loop's side of --record: a tick is a copy into the ring, no allocation; with the writer
+// not running, a full ring drops ticks and counts them; what was taken is written back in order
+// with the end record counting both.
+TEST(SessionRecorder, TheLoopHandsOverTicksWithoutAllocatingAndAFullRingDropsAndCounts) {
+  const std::string path = (ariadne::test::tempDir() / "recorder.rec").string();
+  const std::uint64_t more = 100;
+  {
+    SessionRecorder rec(path, {{"format", 1}});
+    std::uint64_t n = 0;
+    session::TickRecord r;
+    g_allocations = 0;
+    g_counting = true;
+    for (; n < (std::uint64_t(1) << 15) + more; ++n) {
+      r.tick = n;
+      r.f = Eigen::Vector3d(double(n), 0, 0);
+      rec.tick(r);
+    }
+    g_counting = false;
+    EXPECT_EQ(g_allocations.load(), 0);
+    EXPECT_EQ(rec.dropped(), more);
+  }  // stopped: the ring written, then the end record
+  std::ifstream in(path, std::ios::binary);
+  const std::string bytes{std::istreambuf_iterator<char>(in), {}};
+  ASSERT_EQ(bytes.substr(0, session::kMagic.size()), session::kMagic);
+  std::size_t at = session::kMagic.size();
+  std::uint64_t next = 0, ended = 0, lost = 0;
+  while (at + 5 <= bytes.size()) {
+    std::uint32_t len;
+    std::memcpy(&len, bytes.data() + at + 1, 4);
+    session::Reader payload(std::string_view(bytes).substr(at + 5, len));
+    if (bytes[at] == char(session::Type::Ticks)) {
+      const std::uint32_t count = payload.u32("count");
+      for (std::uint32_t k = 0; k < count; ++k) {
+        const session::TickRecord r = payload.tick();
+        ASSERT_EQ(r.tick, next);
+        ASSERT_EQ(r.f.x(), double(next));
+        ++next;
+      }
+    }
+    if (bytes[at] == char(session::Type::End)) {
+      ended = payload.u64("ticks");
+      lost = payload.u64("dropped");
+    }
+    at += 5 + len;
+  }
+  EXPECT_EQ(at, bytes.size());
+  EXPECT_EQ(next, std::uint64_t(1) << 15);
+  EXPECT_EQ(ended, next);
+  EXPECT_EQ(lost, more);
+}
+
+// A record's header names what it lacks or holds wrongly, by key.
+TEST(SessionRecorder, AHeaderThatCannotBeReplayedNamesTheKey) {
+  ClientConfig cfg;
+  ariadne::Scene scene;
+  scene.name = "s";
+  ariadne::guidance::WorkspaceMapping mapping;
+  ariadne::DeviceCapabilities caps;
+  const std::string file = "s.xml", sha = "\x01\xff";
+  const nlohmann::json good = recordHeader({cfg, scene, file, sha, mapping, caps, 7});
+  const RecordedSetup back = parseRecordHeader(good);
+  EXPECT_EQ(back.scene_sha, "01ff");
+  EXPECT_EQ(back.session, 7u);
+  EXPECT_EQ(back.caps.max_force, caps.max_force);
+  auto errorOf = [](const nlohmann::json& j) {
+    try {
+      parseRecordHeader(j);
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  nlohmann::json j = good;
+  j.erase("mapping");
+  EXPECT_NE(errorOf(j).find("'mapping'"), std::string::npos) << errorOf(j);
+  j = good;
+  j["device"]["max_force"] = "strong";
+  EXPECT_NE(errorOf(j).find("'device.max_force' is not a number"), std::string::npos) << errorOf(j);
+  j = good;
+  j["method"] = "magnets";
+  EXPECT_NE(errorOf(j).find("magnets"), std::string::npos) << errorOf(j);
+  j = good;
+  j["format"] = 2;
+  EXPECT_NE(errorOf(j).find("format 2"), std::string::npos) << errorOf(j);
 }

@@ -9,7 +9,7 @@ using namespace ariadne::test;
 
 TEST(Tools, EveryToolPrintsItsVersionOnStdoutAndExitsZero) {
   for (const std::string t : {"ariadne-client", "ariadne-server", "ariadne-linktest", "ariadne-plan",
-                              "ariadne-experiment", "ariadne-loopbench", "ariadne-devicecheck"}) {
+                              "ariadne-experiment", "ariadne-loopbench", "ariadne-devicecheck", "ariadne-replay"}) {
     const RunResult r = run(kBin + "/" + t + " --version 2>/dev/null");
     EXPECT_EQ(r.exit_code, 0) << t << ": " << r.out;
     EXPECT_EQ(r.out.rfind(t + " " + std::string(ARIADNE_VERSION), 0), 0u) << t << ": " << r.out;
@@ -20,8 +20,8 @@ TEST(Tools, EveryToolPrintsItsVersionOnStdoutAndExitsZero) {
 }
 
 TEST(Tools, ABadLogLevelIsExitTwoNamingTheOption) {
-  for (const std::string t :
-       {"ariadne-client", "ariadne-server", "ariadne-linktest", "ariadne-experiment", "ariadne-plan"}) {
+  for (const std::string t : {"ariadne-client", "ariadne-server", "ariadne-linktest", "ariadne-experiment",
+                              "ariadne-plan", "ariadne-replay"}) {
     const RunResult r = run(kBin + "/" + t + " --log-level loud");
     EXPECT_EQ(r.exit_code, 2) << t << ": " << r.out;
     EXPECT_NE(r.out.find("--log-level: loud not in {trace,debug,info,warn,error,critical,off}"), std::string::npos)

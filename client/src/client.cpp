@@ -12,6 +12,8 @@
 #include "client_link.h"
 #include "client_view.h"
 #include "guidance_loop.h"
+#include "session_header.h"
+#include "session_recorder.h"
 #include "trace_writer.h"
 #include "handoff.h"
 #include "report.h"
@@ -70,6 +72,7 @@ const ClientConfig& checked(const ClientConfig& c) {
     throw std::invalid_argument("--trace-rate must be in (0, 1000] Hz");
   if (!c.trace.empty() && !std::ofstream(c.trace))  // refused before the session, not after
     throw std::invalid_argument("--trace: cannot write " + c.trace);
+  if (!c.record.empty() && !std::ofstream(c.record)) throw std::invalid_argument("--record: cannot write " + c.record);
   if (!wire::Method_IsValid(c.method)) throw std::invalid_argument("unknown method " + std::to_string(int(c.method)));
   return c;
 }
@@ -113,8 +116,15 @@ nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
   felt.paper_local_paths = cfg_.paper_local_paths;
   const guidance::GuidanceGains gains = guidance::gainsInScene(felt, mapping);
   Handoff handoff;
+  std::unique_ptr<SessionRecorder> recorder;
+  if (!cfg_.record.empty()) {
+    const DeviceCapabilities caps = device_ ? device_->capabilities() : DeviceCapabilities{};
+    recorder = std::make_unique<SessionRecorder>(
+        cfg_.record,
+        recordHeader({cfg_, scene, link_->sceneFile(), link_->sceneSha(), mapping, caps, link_->session()}));
+  }
   GuidanceLoop loop(cfg_, scene, mapping, gains, handoff, view_.get(), device_.get(),
-                    device_ ? device_->stylus() : nullptr);
+                    device_ ? device_->stylus() : nullptr, recorder.get());
   if (view_)
     view_->start(scene, mapping, wire::methodName(cfg_.method), device_ ? device_->name() : "mouse", loop.maxForce(),
                  cfg_.watchdog.timeout_s);
@@ -122,8 +132,10 @@ nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
   haptic::LoopStats stats;
   handoff.loop_start_ns = clock.now();
   handoff.watchdog.heard(handoff.loop_start_ns);  // setup took time; the link was fine at the handshake
-  WorldThread world(scene, mapping, cfg_.op, handoff.worlds, loop.contact(), cfg_.wall_reach);
+  WorldThread world(scene, mapping, cfg_.op, handoff.worlds, loop.contact(), cfg_.wall_reach, recorder.get());
   world.start();  // stopped and joined by its destructor however run() leaves
+  link_->record(recorder.get());
+  if (recorder) recorder->start();  // stopped by its destructor however run() leaves
   std::unique_ptr<TraceWriter> trace;
   if (!cfg_.trace.empty()) {
     trace = std::make_unique<TraceWriter>(cfg_.trace, cfg_.trace_rate_hz, handoff.trace);
@@ -173,6 +185,13 @@ nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
   nlohmann::json j = clientReport(
       {cfg_, scene.name, stats, result, lf, nf, handoff.watchdog, world.built(), device_.get()});
   if (view_) j["view"] = view_->report();
+  if (recorder) {
+    recorder->stop();
+    j["record"] = {{"file", cfg_.record},
+                   {"ticks", recorder->ticks()},
+                   {"dropped_ticks", recorder->dropped()},
+                   {"write_failed", recorder->failed()}};
+  }
   if (trace) {
     trace->stop();
     j["trace"] = {{"file", cfg_.trace},

@@ -1,5 +1,7 @@
 #include "client_link.h"
 
+#include "session_recorder.h"
+
 #include <pthread.h>
 #include <sched.h>
 #include <spdlog/spdlog.h>
@@ -75,6 +77,7 @@ bool ClientLink::takeWelcome(std::span<const std::uint8_t> d, std::int64_t now) 
     const std::string file = cfg_.scene_file.empty() ? sum.file() : cfg_.scene_file;
     scene_ = kautham::loadAnyScene(file, cfg_.model_dirs);
     scene_sha_ = wire::sha256File(file);
+    scene_file_ = file;
     if (scene_sha_ != sum.sha256())
       throw InputError(file, 0, "this scene file differs from the server's (" + sum.file() + ")");
   } else if (std::abs(sum.workspace_scale() - mapping_.scale) > 1e-12 * mapping_.scale ||
@@ -147,6 +150,10 @@ void ClientLink::sendRequestsDue(std::int64_t now) {
     wire::toWire(e.mutable_set_goal()->mutable_goal(), cfg_.goal_changes[next_goal_change_].goal);
     send(e);
     spdlog::info("asked for a new goal");
+    if (recorder_) {
+      const Vec3& g = cfg_.goal_changes[next_goal_change_].goal;
+      recorder_->request({{"t_s", double(now - start) * 1e-9}, {"set_goal", {g.x(), g.y(), g.z()}}});
+    }
     ++next_goal_change_;
   }
   if (next_obstacle_move_ < cfg_.obstacle_moves.size() &&
@@ -158,6 +165,9 @@ void ClientLink::sendRequestsDue(std::int64_t now) {
     e.mutable_move_obstacle()->mutable_rpy();
     send(e);
     spdlog::info("asked to move obstacle {}", m.obstacle);
+    if (recorder_)
+      recorder_->request({{"t_s", double(now - start) * 1e-9},
+                          {"move_obstacle", {{"obstacle", m.obstacle}, {"xyz", {m.xyz.x(), m.xyz.y(), m.xyz.z()}}}}});
     ++next_obstacle_move_;
   }
 }
@@ -280,6 +290,12 @@ void ClientLink::onChunk(const wire::ChannelUpdate& chunk) {
   std::optional<ViewChannel> shown;
   try {
     installWindow(b, a, cfg_.method, gains_, scene_.dim, session_);
+    b.serial = ++windows_installed_;
+    if (recorder_) {  // before the loop can take it: every tick's window is in the file ahead of it
+      std::vector<std::string> chunks;
+      for (const auto& c : a.chunks()) chunks.push_back(c.SerializeAsString());
+      recorder_->window(b.serial, std::move(chunks));
+    }
     // The view's copy is made before the loop can take the bundle, and handed over after it has it.
     if (view_) shown = viewOf(a, b, cfg_.method, scene_.dim);
   } catch (const std::exception& ex) {  // a window the methods cannot take: keep the last one

@@ -25,6 +25,8 @@
 
 namespace ariadne::client {
 
+class SessionRecorder;
+
 // The link's figures for the report (read after the network thread ended).
 struct LinkFigures {
   LatenessHistogram rtt;
@@ -50,12 +52,16 @@ class ClientLink {
   const Scene& scene() const noexcept { return scene_; }
   const guidance::WorkspaceMapping& mapping() const noexcept { return mapping_; }
   std::uint64_t session() const noexcept { return session_; }
+  const std::string& sceneFile() const noexcept { return scene_file_; }  // as loaded (the server's or --scene)
+  const std::string& sceneSha() const noexcept { return scene_sha_; }
   std::string describe() const { return transport_->describe(); }
 
   // The network thread's body: runs until `stop`. Not real-time (SCHED_OTHER): the loop never
   // waits on it. `view` may be null.
   void serve(Handoff& handoff, WorldThread& world, ClientView* view, const guidance::GuidanceGains& gains,
              const std::atomic<bool>& stop);
+  // Setup, before serve(): --record's recorder, handed each window and request (nullptr: none).
+  void record(SessionRecorder* recorder) noexcept { recorder_ = recorder; }
   // After serve(): tells the server the session ends.
   void bye();
   LinkFigures figures() const;
@@ -90,7 +96,7 @@ class ClientLink {
   std::array<std::uint8_t, 65536> rx_{};
   // From the handshake.
   Scene scene_;
-  std::string scene_sha_;
+  std::string scene_sha_, scene_file_;
   guidance::WorkspaceMapping mapping_;
   std::uint64_t session_ = 0;
   std::uint32_t update_period_us_ = 4000;
@@ -106,6 +112,8 @@ class ClientLink {
   std::size_t next_goal_change_ = 0, next_obstacle_move_ = 0;
   bool link_down_ = false, have_window_ = false;
   std::uint64_t have_epoch_ = 0, have_window_no_ = 0, last_epoch_ = 0;
+  std::uint64_t windows_installed_ = 0;  // Bundle::serial of the last
+  SessionRecorder* recorder_ = nullptr;
   // Figures.
   LinkFigures f_;
   std::array<std::int64_t, 100> sent_ring_{};

@@ -10,7 +10,7 @@ namespace ariadne::client {
 
 GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const guidance::WorkspaceMapping& mapping,
                            const guidance::GuidanceGains& gains, Handoff& handoff, ClientView* view,
-                           haptic::HapticDevice* device, haptic::SimulatedStylus* stylus)
+                           haptic::HapticDevice* device, haptic::SimulatedStylus* stylus, SessionRecorder* recorder)
     : cfg_(cfg),
       scene_(scene),
       mapping_(mapping),
@@ -21,6 +21,7 @@ GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const gu
       device_(device),
       stylus_(device ? stylus : nullptr),
       caps_(device ? device->capabilities() : DeviceCapabilities{}),
+      recorder_(recorder),
       mouse_q_(scene.init),
       mouse_p_(mapping.toDevice(scene.init)) {
   if (!mouse_ && !device_) throw std::invalid_argument("the guidance loop needs a device or the view's mouse");
@@ -40,13 +41,8 @@ GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const gu
   op_ = h_.worlds.front().op.get();
   checker_ = h_.worlds.front().checker.get();
   op_->reset(cfg.seed);
-  renderer_.configure(caps_, gains, 0.5, mapping);
-  renderer_.setClearance(h_.worlds.front().clearance.get());
-  if (cfg.contact) {
-    contact_.configure(caps_, mapping, checker_->robotRadius(scene.dim), cfg.contact_params);
-    contact_.prepare(*checker_);
-    contact_.reset(checker_, scene.init);
-  }
+  stage_.configure(caps_, gains, mapping, cfg.contact, cfg.contact_params, *checker_, h_.worlds.front().clearance.get(),
+                   scene.init, scene.dim);
   h_.watchdog.configure(cfg.watchdog);
   const double longest = guidance::sceneExtent(scene.lo, scene.hi, scene.dim);
   tol_ = cfg.goal_tolerance > 0 ? cfg.goal_tolerance : 0.01 * longest;
@@ -79,8 +75,10 @@ const char* GuidanceLoop::readUser(std::uint64_t tick, double dt, Vec3& p, Vec3&
 // A tick the device read badly: zero force now, one episode counted (the client logs it off this
 // thread), no pose published (the server keeps the last good one; the link's keep-alives hold
 // the session); then the run ends or the loop waits (DeviceFaultPolicy). Real-time safe.
-haptic::TickResult GuidanceLoop::deviceFailing(std::uint64_t tick, const char* problem) noexcept {
+haptic::TickResult GuidanceLoop::deviceFailing(std::uint64_t tick, double t, double dt, const Vec3& p, const Vec3& v,
+                                               const char* problem) noexcept {
   if (!mouse_) dev_->setForce(Vec3::Zero());
+  record(tick, t, dt, p, v, 0, 0, 0, session::kFault, Vec3::Zero());
   if (stylus_) f_.device_force_in_fault_n = std::max(f_.device_force_in_fault_n, stylus_->motorForce().norm());
   ++f_.device_fault_ticks;
   if (!device_failing_) {
@@ -116,7 +114,7 @@ void GuidanceLoop::publishPose(std::int64_t now_ns, const Vec3& q, const Vec3& v
 void GuidanceLoop::publishTrace(double t, const Vec3& q, const Vec3& qd, const Vec3& f, const Vec3& fc,
                                 double gain) noexcept {
   TraceSample& ts = h_.trace.back();
-  const guidance::GuidanceTick& gt = renderer_.lastTick();
+  const guidance::GuidanceTick& gt = stage_.lastTick();
   ts.t_s = t;
   ts.device = qd;
   ts.q = q;
@@ -135,7 +133,7 @@ void GuidanceLoop::publishTrace(double t, const Vec3& q, const Vec3& qd, const V
 void GuidanceLoop::publishView(std::uint64_t tick, double t, const Vec3& q, const Vec3& qd, const Vec3& f,
                                double gain) noexcept {
   ViewSample& vs = view_->sample();
-  const guidance::GuidanceTick& gt = renderer_.lastTick();
+  const guidance::GuidanceTick& gt = stage_.lastTick();
   vs.tick = tick;
   vs.t_s = t;
   vs.q = q;
@@ -164,56 +162,57 @@ void GuidanceLoop::publishView(std::uint64_t tick, double t, const Vec3& q, cons
   view_->publish();
 }
 
+// Real-time safe: a fixed-size slot of the recorder's ring, dropped (and counted) when full.
+void GuidanceLoop::record(std::uint64_t tick, double t, double dt, const Vec3& p, const Vec3& v, double gain,
+                          double damping, double resume, std::uint8_t flags, const Vec3& f) noexcept {
+  if (!recorder_) return;
+  recorder_->tick({tick, t, dt, p, v, gain, damping, resume, bundle_serial_, world_serial_, flags, f});
+}
+
 haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt, const char* clock_problem) noexcept {
   if (h_.bundles.update()) {
     bundle_ = &h_.bundles.front();
-    renderer_.replace(guides_ ? bundle_->method : nullptr);
+    stage_.replace(guides_ ? bundle_->method : nullptr);
     f_.goal = bundle_->goal;
+    bundle_serial_ = bundle_->serial;
     ++bundles_taken_;
   }
-  if (clock_problem) return deviceFailing(tick, clock_problem);
+  if (clock_problem) return deviceFailing(tick, t, dt, Vec3::Zero(), Vec3::Zero(), clock_problem);
   Vec3 p, v;
-  if (const char* problem = readUser(tick, dt, p, v)) return deviceFailing(tick, problem);
+  if (const char* problem = readUser(tick, dt, p, v)) return deviceFailing(tick, t, dt, p, v, problem);
   // Back (the episode ends once the force is taken too): the proxy and the person start again
   // where the hand is, the force ramps in.
+  std::uint8_t flags = session::kStep;
   if (device_failing_) {
     resume_ = 0;
-    if (cfg_.contact) contact_.reset(checker_, mapping_.toScene(p));
+    stage_.resetContact(checker_, mapping_.toScene(p));
     op_->resume(p, cfg_.seed + bundles_taken_);
+    flags |= session::kReset;
   }
   if (h_.worlds.update()) {
     op_ = h_.worlds.front().op.get();
     checker_ = h_.worlds.front().checker.get();
     op_->resume(p, cfg_.seed + bundles_taken_);
-    if (cfg_.contact) contact_.setWorld(checker_);
-    renderer_.setClearance(h_.worlds.front().clearance.get());
+    stage_.setWorld(checker_, h_.worlds.front().clearance.get());
+    world_serial_ = h_.worlds.front().serial;
     ++f_.worlds_taken;
   }
-  const Vec3 qd = mapping_.toScene(p), vq = mapping_.velocityToScene(v);
-  // With contact on, the robot the user sees is the proxy, held on the free side of the walls.
-  const Vec3 fc = cfg_.contact ? contact_.update(qd, v, dt) : Vec3::Zero();
-  const Vec3 q = cfg_.contact ? contact_.proxy() : qd;
-  if (cfg_.contact) f_.max_penetration_m = std::max(f_.max_penetration_m, contact_.depth());
   // Inside the cached window (the previous tick's state) a static world's guidance stays true.
-  const guidance::GuidanceState was = renderer_.lastTick().state;
+  const guidance::GuidanceState was = stage_.lastTick().state;
   const bool inCache = was != guidance::GuidanceState::OutOfModel && was != guidance::GuidanceState::AtWindowEnd;
   const double gain = h_.watchdog.update(clock_.now(), dt, inCache);
   f_.min_gain = std::min(f_.min_gain, gain);
   // Method none renders nothing, so a quiet link has nothing to fade and adds no damping.
   const double damping = guides_ ? h_.watchdog.damping() : 0.0;
-  // Guidance (faded by the watchdog) and contact add before the one filter.
-  Vec3 f = mapping_.forceToDevice(renderer_.render(q, vq, dt, fc / mapping_.force_scale, gain)) - damping * v;
-  if (!f.allFinite()) f.setZero();
-  const double n = f.norm();
-  if (n > caps_.max_force) f *= caps_.max_force / n;
-  if (resume_ < 1) {  // half a second back to full force after the device failed
-    resume_ = std::min(1.0, resume_ + dt / 0.5);
-    f *= resume_;
-  }
+  if (resume_ < 1) resume_ = std::min(1.0, resume_ + dt / 0.5);  // half a second back after a failure
+  const ForceStage::Out o = stage_.step(p, v, dt, gain, damping, resume_);
+  const Vec3 &q = o.q, &qd = o.qd, &fc = o.fc, &f = o.f;
+  if (cfg_.contact) f_.max_penetration_m = std::max(f_.max_penetration_m, stage_.contactRenderer().depth());
+  record(tick, t, dt, p, v, gain, damping, resume_, flags, f);
   // A device that refuses the force (an amplifier fault its encoders do not show) is failing too.
   if (!mouse_)
     if (const haptic::DeviceStatus s = dev_->setForce(f); s != haptic::DeviceStatus::Ok)
-      return deviceFailing(tick, haptic::toString(s));
+      return deviceFailing(tick, t, dt, p, v, haptic::toString(s));
   device_failing_ = false;
   f_.peak_force_n = std::max(f_.peak_force_n, stylus_ ? stylus_->motorForce().norm() : f.norm());
   if (gain > last_gain_ && gain < 1) f_.max_return_step_n = std::max(f_.max_return_step_n, (f - last_f_).norm());
@@ -221,13 +220,13 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt, c
   last_f_ = f;
   if (bundle_ && cfg_.method == wire::METHOD_CHANNELS) {
     ++f_.guided_ticks;
-    f_.out_of_window_ticks += renderer_.lastTick().state == guidance::GuidanceState::OutOfModel;
-    f_.window_end_ticks += renderer_.lastTick().state == guidance::GuidanceState::AtWindowEnd;
+    f_.out_of_window_ticks += stage_.lastTick().state == guidance::GuidanceState::OutOfModel;
+    f_.window_end_ticks += stage_.lastTick().state == guidance::GuidanceState::AtWindowEnd;
   }
-  publishPose(clock_.now(), q, vq);
+  publishPose(clock_.now(), q, o.vq);
   if (!cfg_.trace.empty()) publishTrace(t, q, qd, f, fc, gain);
   // The simulated hand, and the collision check of the report.
-  const bool colliding = (cfg_.contact && contact_.state() == haptic::ContactState::Touching) ||
+  const bool colliding = (cfg_.contact && stage_.contactRenderer().state() == haptic::ContactState::Touching) ||
                          checker_->inCollision(q);
   contacts_.update(colliding, dt);
   f_.collisions = contacts_.count();

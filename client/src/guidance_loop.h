@@ -14,6 +14,8 @@
 #include "ariadne/haptic/hand.h"
 #include "ariadne/haptic/loop.h"
 #include "client_view.h"
+#include "force_stage.h"
+#include "session_recorder.h"
 #include "handoff.h"
 
 namespace ariadne::client {
@@ -46,12 +48,12 @@ class GuidanceLoop {
   // Throws std::invalid_argument for bad parameters.
   GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const guidance::WorkspaceMapping& mapping,
                const guidance::GuidanceGains& gains, Handoff& handoff, ClientView* view, haptic::HapticDevice* device,
-               haptic::SimulatedStylus* stylus);
+               haptic::SimulatedStylus* stylus, SessionRecorder* recorder = nullptr);
   double maxForce() const noexcept { return caps_.max_force; }
   // What the loop reads and commands (the fault injector, when planned); not with the mouse.
   haptic::HapticDevice& device() noexcept { return *dev_; }
   // The contact renderer the world thread prepares each new collision world for (nullptr: off).
-  const haptic::ContactRenderer* contact() const noexcept { return cfg_.contact ? &contact_ : nullptr; }
+  const haptic::ContactRenderer* contact() const noexcept { return cfg_.contact ? &stage_.contactRenderer() : nullptr; }
 
   // One tick of the 1 kHz loop. Real-time safe: no allocation, no lock, no throw; a non-finite
   // force becomes zero, the force is clamped at the device's limit, the guidance fades with the
@@ -70,7 +72,11 @@ class GuidanceLoop {
  private:
   // The user's position and velocity; the device's problem (nullptr: none).
   const char* readUser(std::uint64_t tick, double dt, Vec3& p, Vec3& v) noexcept;
-  haptic::TickResult deviceFailing(std::uint64_t tick, const char* problem) noexcept;
+  haptic::TickResult deviceFailing(std::uint64_t tick, double t, double dt, const Vec3& p, const Vec3& v,
+                                   const char* problem) noexcept;
+  // --record: what this tick read and commanded. Real-time safe (a slot in the recorder's ring).
+  void record(std::uint64_t tick, double t, double dt, const Vec3& p, const Vec3& v, double gain, double damping,
+              double resume, std::uint8_t flags, const Vec3& f) noexcept;
   void publishPose(std::int64_t now_ns, const Vec3& q, const Vec3& vq) noexcept;
   void publishView(std::uint64_t tick, double t, const Vec3& q, const Vec3& qd, const Vec3& f, double gain) noexcept;
   void publishTrace(double t, const Vec3& q, const Vec3& qd, const Vec3& f, const Vec3& fc, double gain) noexcept;
@@ -91,8 +97,9 @@ class GuidanceLoop {
   std::atomic<int> device_faults_{0};
   std::atomic<const char*> device_fault_{"none"};
   std::atomic<std::uint64_t> device_fault_tick_{0};
-  guidance::GuidanceRenderer renderer_;
-  haptic::ContactRenderer contact_;
+  ForceStage stage_;
+  SessionRecorder* recorder_;                           // --record (nullptr: none)
+  std::uint64_t bundle_serial_ = 0, world_serial_ = 0;  // what the loop renders from, for the record
   haptic::MonotonicClock clock_;
   haptic::SimulatedOperator* op_ = nullptr;
   CollisionChecker* checker_ = nullptr;

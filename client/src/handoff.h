@@ -26,6 +26,7 @@ using Vec3 = Eigen::Vector3d;
 // method points at the model beside it.
 struct Bundle {
   std::uint64_t session = 0, epoch = 0, window = 0;
+  std::uint64_t serial = 0;  // the link's count of windows installed, from 1 (a session record's key)
   guidance::CellModel model;
   std::vector<std::int32_t> ids;  // model id of each local cell
   Vec3 goal = Vec3::Zero();
@@ -72,6 +73,7 @@ struct WorldSlot {
   // nullptr when guidance keeps no clearance. Shared: a new goal among the same obstacles keeps
   // the field (it depends on the obstacles alone); the loop reads it, never drops the last owner.
   std::shared_ptr<const guidance::ClearanceField> clearance;
+  std::uint64_t serial = 0;  // the world thread's count of worlds built, from 1; the first world 0
 };
 
 struct Handoff {

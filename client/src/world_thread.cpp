@@ -9,24 +9,16 @@
 
 namespace ariadne::client {
 
-namespace {
-bool sameMoves(const std::vector<wire::MovedObstacle>& a, const std::vector<wire::MovedObstacle>& b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i)
-    if (a[i].index != b[i].index || !a[i].pose.isApprox(b[i].pose, 1e-12)) return false;
-  return true;
-}
-}  // namespace
-
 WorldThread::WorldThread(const Scene& scene, const guidance::WorkspaceMapping& mapping,
                          const haptic::OperatorParams& op, haptic::TripleBuffer<WorldSlot>& worlds,
-                         const haptic::ContactRenderer* contact, double wall_reach)
+                         const haptic::ContactRenderer* contact, double wall_reach, SessionRecorder* recorder)
     : scene_(scene),
       mapping_(mapping),
       op_(op),
       worlds_(worlds),
       contact_(contact),
       wall_reach_(wall_reach),
+      recorder_(recorder),
       asked_goal_(scene.goal),
       field_(worlds.front().clearance) {}  // setup, before the loop runs: the first world's field
 
@@ -45,7 +37,7 @@ void WorldThread::stop() {
 }
 
 void WorldThread::follow(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved) {
-  const bool newGoal = (goal - asked_goal_).norm() >= 1e-12, newMoves = !sameMoves(moved, asked_moved_);
+  const bool newGoal = (goal - asked_goal_).norm() >= 1e-12, newMoves = !wire::sameMoves(moved, asked_moved_);
   if (!newGoal && !newMoves) return;
   if (newGoal) spdlog::info("goal now ({}, {}, {}): the operator re-plans", goal.x(), goal.y(), goal.z());
   if (newMoves) spdlog::info("{} obstacle(s) moved: the operator re-plans", moved.size());
@@ -83,14 +75,15 @@ void WorldThread::body() {
       worlds_.back().checker = std::make_unique<CollisionChecker>(s);
       if (contact_) contact_->prepare(*worlds_.back().checker);
       // The field depends on the obstacles alone: a new goal among the same ones keeps it.
-      if (wall_reach_ > 0 && (!field_ || !sameMoves(r.moved, field_moves_))) {
+      if (wall_reach_ > 0 && (!field_ || !wire::sameMoves(r.moved, field_moves_))) {
         field_ = std::make_shared<const guidance::ClearanceField>(
             guidance::guidanceClearance(*worlds_.back().checker, wall_reach_, mapping_));
         field_moves_ = r.moved;
       }
       worlds_.back().clearance = field_;
+      worlds_.back().serial = ++built_;
+      if (recorder_) recorder_->world(built_, r.goal, r.moved);  // ahead of every tick that renders it
       worlds_.publish();
-      ++built_;
     } catch (const std::exception& ex) {
       spdlog::error("the operator could not re-plan: {}", ex.what());
     }

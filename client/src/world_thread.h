@@ -18,6 +18,7 @@
 #include "ariadne/haptic/operator.h"
 #include "ariadne/wire/channel_codec.h"
 #include "handoff.h"
+#include "session_recorder.h"
 
 namespace ariadne::client {
 
@@ -28,7 +29,7 @@ class WorldThread {
   // moves). `contact`, when the loop renders contact, prepares each new collision world for it.
   WorldThread(const Scene& scene, const guidance::WorkspaceMapping& mapping, const haptic::OperatorParams& op,
               haptic::TripleBuffer<WorldSlot>& worlds, const haptic::ContactRenderer* contact = nullptr,
-              double wall_reach = 0);
+              double wall_reach = 0, SessionRecorder* recorder = nullptr);
   ~WorldThread() { stop(); }
   WorldThread(const WorldThread&) = delete;
   WorldThread& operator=(const WorldThread&) = delete;
@@ -55,7 +56,8 @@ class WorldThread {
   haptic::OperatorParams op_;
   haptic::TripleBuffer<WorldSlot>& worlds_;
   const haptic::ContactRenderer* contact_;
-  double wall_reach_;  // robot radii; 0: no clearance field
+  double wall_reach_;          // robot radii; 0: no clearance field
+  SessionRecorder* recorder_;  // --record: each world built (nullptr: none)
   // Network thread only: what was last asked for.
   Vec3 asked_goal_;
   std::vector<wire::MovedObstacle> asked_moved_;

@@ -138,6 +138,9 @@ void addRunOptions(CLI::App& app, ariadne::client::ClientConfig& cfg) {
   app.add_option("--trace-rate", cfg.trace_rate_hz, "rows per second of --trace")
       ->check(CLI::Range(0.1, 1000.0))
       ->capture_default_str();
+  app.add_option("--record", cfg.record,
+                 "record the whole session to FILE (every tick's reading and force, the windows and worlds it "
+                 "rendered from, the requests) for ariadne-replay (docs/record.md)");
 }
 // The run's one line and its report; the exit code: 5 when the device failed and ended the run
 // (--on-device-fault exit), 3 when --until-goal was asked and the goal was not reached, else 0.

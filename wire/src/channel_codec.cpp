@@ -259,4 +259,11 @@ std::int32_t WindowAssembler::currentCell() const noexcept {
   return complete() ? slots_[done_].parts.front().current_cell() : -1;
 }
 
+bool sameMoves(const std::vector<MovedObstacle>& a, const std::vector<MovedObstacle>& b) noexcept {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    if (a[i].index != b[i].index || !a[i].pose.isApprox(b[i].pose, 1e-12)) return false;
+  return true;
+}
+
 }  // namespace ariadne::wire

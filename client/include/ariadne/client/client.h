@@ -70,6 +70,9 @@ struct ClientConfig {
   double max_seconds = 120;
   std::string trace;  // --trace FILE: a CSV of the run at trace_rate_hz ("" = none)
   double trace_rate_hz = 100;
+  // --record FILE: the whole session (every tick's reading and force, the windows and worlds it
+  // rendered from) for ariadne-replay; "" = none. docs/record.md.
+  std::string record;
   double goal_tolerance = 0;  // scene metres; 0 = 1 % of the longest bounds extent
   double pose_rate_hz = 250;  // poses are offered at this rate; the coding picks which go out
   PoseCodingConfig pose_coding;

@@ -18,6 +18,8 @@ struct MovedObstacle {
   std::uint32_t index = 0;
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
 };
+// The same obstacles moved to the same poses (to 1e-12), in the same order.
+bool sameMoves(const std::vector<MovedObstacle>& a, const std::vector<MovedObstacle>& b) noexcept;
 
 struct WindowInfo {
   std::uint64_t session_id = 0;
@@ -60,6 +62,9 @@ class WindowAssembler {
   std::vector<Eigen::Vector3d> path() const;
   std::int32_t currentCell() const noexcept;          // model id the window was built around
   std::vector<MovedObstacle> movedObstacles() const;  // as the window carried them
+  // The completed window's chunks in order (a session record keeps them to rebuild the window).
+  // Only when complete(); throws std::logic_error otherwise.
+  const std::vector<ChannelUpdate>& chunks() const { return ready().parts; }
   // The completed window's (epoch, window); before any, the newest in collection.
   std::uint64_t epoch() const noexcept;
   std::uint64_t window() const noexcept;

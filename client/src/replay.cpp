@@ -1,0 +1,277 @@
+#include "ariadne/client/replay.h"
+
+#include <spdlog/spdlog.h>
+
+#include <fstream>
+#include <map>
+#include <memory>
+
+#include "ariadne/common/error.h"
+#include "ariadne/common/tool.h"
+#include "ariadne/kautham/problem.h"
+#include "ariadne/wire/frame.h"
+#include "force_stage.h"
+#include "handoff.h"
+#include "session_header.h"
+#include "session_record.h"
+#include "window_guidance.h"
+
+namespace ariadne::client {
+
+nlohmann::json ReplayResult::toJson() const {
+  const auto v = [](const Eigen::Vector3d& x) { return nlohmann::json::array({x.x(), x.y(), x.z()}); };
+  nlohmann::json j = {{"scene", scene},
+                      {"ticks", ticks},
+                      {"compared", compared},
+                      {"mismatched", mismatched},
+                      {"fault_ticks", fault_ticks},
+                      {"windows", windows},
+                      {"worlds", worlds},
+                      {"requests", requests},
+                      {"max_difference_n", max_difference_n},
+                      {"complete", complete},
+                      {"passed", passed()}};
+  if (first_mismatch_tick >= 0)
+    j["first_mismatch"] = {
+        {"tick", first_mismatch_tick}, {"recorded_n", v(first_recorded)}, {"replayed_n", v(first_replayed)}};
+  return j;
+}
+
+namespace {
+
+struct RecordedWorld {
+  Eigen::Vector3d goal;
+  std::vector<wire::MovedObstacle> moved;
+};
+
+// One world as the client's world thread builds it: the collision model for contact and the
+// clearance field (kept while the obstacles stay where they were).
+struct ReplayWorld {
+  std::unique_ptr<CollisionChecker> checker;
+  std::shared_ptr<const guidance::ClearanceField> field;
+  std::vector<wire::MovedObstacle> field_moves;
+};
+
+class Replayer {
+ public:
+  Replayer(const std::string& path, const ReplayOptions& o) : path_(path), opt_(o), in_(path, std::ios::binary) {
+    if (!in_) throw InputError(path, 0, "cannot be read");
+  }
+
+  ReplayResult run() {
+    std::string magic(session::kMagic.size(), '\0');
+    in_.read(magic.data(), std::streamsize(magic.size()));
+    if (!in_ || magic != session::kMagic) throw InputError(path_, 0, "not a session record (--record): no magic line");
+    session::Type type{};
+    std::string payload;
+    if (!next(type, payload) || type != session::Type::Header) fail("the first record is not the header");
+    setUp(payload);
+    while (next(type, payload)) {
+      try {
+        take(type, payload);
+      } catch (const std::out_of_range& e) {
+        fail(std::string("a short record: ") + e.what());
+      }
+    }
+    if (!r_.complete) spdlog::warn("{}: no end record (the client did not stop): replayed what is there", path_);
+    return r_;
+  }
+
+ private:
+  [[noreturn]] void fail(const std::string& what) const {
+    throw InputError(path_, 0, "at byte " + std::to_string(record_at_) + ": " + what);
+  }
+
+  // The next record, or false at the end of the file.
+  bool next(session::Type& type, std::string& payload) {
+    record_at_ = std::uint64_t(in_.tellg());
+    char head[5];
+    in_.read(head, 5);
+    if (in_.gcount() == 0) return false;
+    if (in_.gcount() != 5) fail("the file ends inside a record's head (truncated)");
+    type = session::Type(std::uint8_t(head[0]));
+    std::uint32_t n;
+    std::memcpy(&n, head + 1, 4);
+    if (n > session::kMaxRecord) fail("a record of " + std::to_string(n) + " bytes, more than any the client writes");
+    payload.resize(n);
+    in_.read(payload.data(), n);
+    if (std::uint64_t(in_.gcount()) != n) fail("the file ends inside a record (truncated)");
+    return true;
+  }
+
+  void setUp(const std::string& text) {
+    nlohmann::json j;
+    try {
+      j = nlohmann::json::parse(text);
+      setup_ = parseRecordHeader(j);
+    } catch (const std::exception& e) {
+      fail(e.what());
+    }
+    if (setup_.ariadne_version != kProjectVersion)
+      fail("recorded by Ariadne " + setup_.ariadne_version + ", this is " + kProjectVersion +
+           ": forces are reproduced by the build that recorded them");
+    const std::string file = opt_.scene_file.empty() ? setup_.scene_file : opt_.scene_file;
+    if (sceneDigest(file) != setup_.scene_sha)
+      throw InputError(file, 0, "this scene file differs from the recorded session's (" + setup_.scene_file + ")");
+    std::vector<std::string> dirs = setup_.model_dirs;
+    dirs.insert(dirs.end(), opt_.model_dirs.begin(), opt_.model_dirs.end());
+    scene_ = kautham::loadAnyScene(file, dirs);
+    r_.scene = scene_.name;
+    guidance::GuidanceGains felt;
+    felt.paper_local_paths = setup_.paper_local_paths;
+    gains_ = guidance::gainsInScene(felt, setup_.mapping);
+    world_.checker = std::make_unique<CollisionChecker>(scene_);
+    if (setup_.wall_reach > 0)
+      world_.field = std::make_shared<const guidance::ClearanceField>(
+          guidance::guidanceClearance(*world_.checker, setup_.wall_reach, setup_.mapping));
+    stage_.configure(setup_.caps, gains_, setup_.mapping, setup_.contact, setup_.contact_params, *world_.checker,
+                     world_.field.get(), scene_.init, scene_.dim);
+  }
+
+  void take(session::Type type, const std::string& payload) {
+    session::Reader in(payload);
+    switch (type) {
+      case session::Type::Window: {
+        const std::uint64_t serial = in.u64("window serial");
+        const std::uint32_t n = in.u32("chunk count");
+        std::vector<std::string> chunks;
+        for (std::uint32_t k = 0; k < n; ++k) chunks.emplace_back(in.bytes(in.u32("chunk length"), "chunk"));
+        windows_[serial] = std::move(chunks);
+        ++r_.windows;
+        return;
+      }
+      case session::Type::World: {
+        const std::uint64_t serial = in.u64("world serial");
+        RecordedWorld w;
+        w.goal = in.vec("goal");
+        const std::uint32_t n = in.u32("moved count");
+        if (n > in.left()) fail("more moved obstacles than the record holds");
+        for (std::uint32_t k = 0; k < n; ++k) {
+          wire::MovedObstacle m;
+          m.index = in.u32("obstacle index");
+          Eigen::Matrix3d R;
+          for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b) R(a, b) = in.f64("rotation");
+          m.pose.linear() = R;
+          m.pose.translation() = in.vec("translation");
+          w.moved.push_back(m);
+        }
+        worlds_[serial] = std::move(w);
+        ++r_.worlds;
+        return;
+      }
+      case session::Type::Request: ++r_.requests; return;
+      case session::Type::Ticks: {
+        const std::uint32_t n = in.u32("tick count");
+        for (std::uint32_t k = 0; k < n; ++k) tick(in.tick());
+        return;
+      }
+      case session::Type::End: {
+        const std::uint64_t ticks = in.u64("ticks"), dropped = in.u64("dropped");
+        if (dropped > 0) fail(std::to_string(dropped) + " ticks were lost while recording (the disk fell behind)");
+        if (ticks != r_.ticks)
+          fail("the end record counts " + std::to_string(ticks) + " ticks, the file holds " + std::to_string(r_.ticks));
+        r_.complete = true;
+        return;
+      }
+      case session::Type::Header: fail("a second header");
+    }
+    fail("an unknown record type " + std::to_string(int(type)));
+  }
+
+  // The tick as the loop ran it: the window it took, the proxy started again after a failing
+  // device, the world it took, then the force stage.
+  void tick(const session::TickRecord& t) {
+    ++r_.ticks;
+    if (t.bundle != bundle_serial_) installBundle(t);
+    if (!(t.flags & session::kStep)) {
+      ++r_.fault_ticks;
+      return;
+    }
+    if (t.flags & session::kReset) stage_.resetContact(world_.checker.get(), setup_.mapping.toScene(t.p));
+    if (t.world != world_serial_) installWorld(t);
+    const ForceStage::Out o = stage_.step(t.p, t.v, t.dt, t.gain, t.damping, t.resume);
+    ++r_.compared;
+    const double d = (o.f - t.f).cwiseAbs().maxCoeff();
+    r_.max_difference_n = std::max(r_.max_difference_n, d);
+    if (!(d <= opt_.tolerance_n)) {
+      if (r_.mismatched++ == 0) {
+        r_.first_mismatch_tick = std::int64_t(t.tick);
+        r_.first_recorded = t.f;
+        r_.first_replayed = o.f;
+      }
+    }
+  }
+
+  void installBundle(const session::TickRecord& t) {
+    const auto w = windows_.find(t.bundle);
+    if (w == windows_.end())
+      fail("tick " + std::to_string(t.tick) + " renders window " + std::to_string(t.bundle) +
+           ", which the record holds nowhere before it");
+    wire::WindowAssembler a(scene_.dim, scene_.lo, scene_.hi);
+    for (const auto& bytes : w->second) {
+      wire::ChannelUpdate u;
+      if (!u.ParseFromString(bytes)) fail("window " + std::to_string(t.bundle) + " holds a chunk that does not parse");
+      a.add(u);
+    }
+    if (!a.complete()) fail("window " + std::to_string(t.bundle) + " is not complete");
+    auto b = std::make_unique<Bundle>();
+    try {
+      installWindow(*b, a, setup_.method, gains_, scene_.dim, setup_.session);
+    } catch (const std::exception& e) {
+      fail("window " + std::to_string(t.bundle) + ": " + e.what());
+    }
+    stage_.replace(setup_.method != wire::METHOD_NONE ? b->method : nullptr);
+    bundle_ = std::move(b);  // the stage now points into the new one: the old one may go
+    bundle_serial_ = t.bundle;
+    windows_.erase(windows_.begin(), w);  // serials only grow: older windows are never rendered again
+  }
+
+  void installWorld(const session::TickRecord& t) {
+    const auto w = worlds_.find(t.world);
+    if (w == worlds_.end())
+      fail("tick " + std::to_string(t.tick) + " renders world " + std::to_string(t.world) +
+           ", which the record holds nowhere before it");
+    Scene s = scene_;
+    s.goal = w->second.goal;
+    for (const auto& m : w->second.moved)
+      if (m.index < s.obstacles.size()) s.obstacles[m.index].pose = m.pose;
+    ReplayWorld next;
+    next.checker = std::make_unique<CollisionChecker>(s);
+    stage_.prepareWorld(*next.checker);
+    next.field = world_.field;
+    next.field_moves = world_.field_moves;
+    if (setup_.wall_reach > 0 && (!next.field || !wire::sameMoves(w->second.moved, world_.field_moves))) {
+      next.field = std::make_shared<const guidance::ClearanceField>(
+          guidance::guidanceClearance(*next.checker, setup_.wall_reach, setup_.mapping));
+      next.field_moves = w->second.moved;
+    }
+    stage_.setWorld(next.checker.get(), next.field.get());
+    world_ = std::move(next);
+    world_serial_ = t.world;
+    worlds_.erase(worlds_.begin(), w);
+  }
+
+  std::string path_;
+  ReplayOptions opt_;
+  std::ifstream in_;
+  std::uint64_t record_at_ = 0;
+  RecordedSetup setup_;
+  Scene scene_;
+  guidance::GuidanceGains gains_;
+  ForceStage stage_;
+  ReplayWorld world_;
+  std::unique_ptr<Bundle> bundle_;
+  std::uint64_t bundle_serial_ = 0, world_serial_ = 0;
+  std::map<std::uint64_t, std::vector<std::string>> windows_;
+  std::map<std::uint64_t, RecordedWorld> worlds_;
+  ReplayResult r_;
+};
+
+}  // namespace
+
+ReplayResult replaySession(const std::string& path, const ReplayOptions& options) {
+  return Replayer(path, options).run();
+}
+
+}  // namespace ariadne::client
