@@ -59,7 +59,7 @@ echo "check_package: the Debian package"
 (cd "$build" && cpack -G DEB -B "$work/deb" >"$work/cpack.log") || { cat "$work/cpack.log"; exit 1; }
 deb=$(ls "$work"/deb/*.deb)
 dpkg-deb -c "$deb" >"$work/deb-contents"
-for tool in ariadne-plan ariadne-server ariadne-client ariadne-experiment ariadne-linktest ariadne-devicecheck; do
+for tool in ariadne-plan ariadne-server ariadne-client ariadne-experiment ariadne-linktest ariadne-devicecheck ariadne-replay; do
   grep -q "/bin/$tool\$" "$work/deb-contents" || { echo "check_package: $deb lacks $tool"; exit 1; }
 done
 grep -q "share/ariadne/configs/scenes/maze2d.xml" "$work/deb-contents" || { echo "check_package: no configs in $deb"; exit 1; }

@@ -187,13 +187,20 @@ TEST(Kautham, AFloorInTheWallsModelUnderAPlanarRobotChangesNothing) {
   ASSERT_EQ(b.solve(), planner::PlanStatus::Solved) << b.message();
   EXPECT_EQ(a.decomposition().leafCount(), b.decomposition().leafCount());
   EXPECT_EQ(a.channel(), b.channel());
-  const auto path = planner::clearSolutionPath(floor, floor.init, floor.goal, 0.5, 4.0,
-                                               planner::narrowestChannelCell(a));
-  ASSERT_GE(path.size(), 3u);  // round the wall's end
   CollisionChecker checker(floor);
-  double least = INFINITY;
-  for (std::size_t k = 0; k + 1 < path.size(); ++k)
-    for (int i = 0; i <= 100; ++i)
-      least = std::min(least, checker.clearance(path[k] + (path[k + 1] - path[k]) * (i / 100.0)));
-  EXPECT_GE(least, 0.9 * 0.5 * 0.02) << "method 1's path grazes the wall";  // half a robot radius
+  auto leastClearance = [&](const std::vector<Eigen::Vector3d>& path) {
+    double least = INFINITY;
+    for (std::size_t k = 0; k + 1 < path.size(); ++k)
+      for (int i = 0; i <= 100; ++i)
+        least = std::min(least, checker.clearance(path[k] + (path[k + 1] - path[k]) * (i / 100.0)));
+    return least;
+  };
+  const double narrowest = planner::narrowestChannelCell(a);
+  const auto path = planner::clearSolutionPath(floor, floor.init, floor.goal, 0.5, 4.0, narrowest);
+  ASSERT_GE(path.size(), 3u);                                                              // round the wall's end
+  EXPECT_GE(leastClearance(path), 0.9 * 0.5 * 0.02) << "method 1's path grazes the wall";  // half a robot radius
+  // Where the passages leave room, the wall penalty's reach (here a robot radius) is kept.
+  const auto wide = planner::clearSolutionPath(floor, floor.init, floor.goal, 0.5, 4.0, narrowest, 1, 0.02);
+  ASSERT_GE(wide.size(), 3u);
+  EXPECT_GE(leastClearance(wide), 0.9 * 0.02);
 }

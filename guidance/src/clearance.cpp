@@ -215,7 +215,7 @@ ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii, 
   // is 16 MB more and seconds of queries on hole3d); a 3-D passage narrower than two steps is
   // read by the blend.
   const double finest = s.finestCell();
-  const double reach = std::max(reach_radii * radius, min_reach);
+  const double reach = std::max(reach_radii * radius, min_reach);  // guidanceReach's, with min_reach
   ClearanceField f;
   f.build(checker, reach, 0.5 * std::min({radius, reach, finest}),
           s.dim == 3 ? std::size_t(1) << 18 : std::size_t(1) << 20,
@@ -225,6 +225,10 @@ ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii, 
 
 ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii, const WorkspaceMapping& mapping) {
   return guidanceClearance(checker, reach_radii, kMinWallReachFelt * mapping.scale);
+}
+
+double guidanceReach(double robot_radius, double reach_radii, const WorkspaceMapping& mapping) noexcept {
+  return std::max(reach_radii * robot_radius, kMinWallReachFelt * mapping.scale);
 }
 
 // Real-time safe.

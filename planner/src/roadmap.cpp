@@ -242,7 +242,7 @@ Scene grownRobot(Scene s, double m) {
 
 std::vector<Eigen::Vector3d> clearSolutionPath(const Scene& scene, const Eigen::Vector3d& init,
                                                const Eigen::Vector3d& goal, double clearance, double seconds,
-                                               double narrowest, std::uint32_t seed) {
+                                               double narrowest, std::uint32_t seed, double prefer) {
   const Eigen::AlignedBox3d rb = CollisionChecker(scene).robotBox();
   double radius = std::numeric_limits<double>::infinity();
   for (int a = 0; a < scene.dim; ++a) radius = std::min(radius, rb.sizes()[a] / 2);
@@ -252,6 +252,7 @@ std::vector<Eigen::Vector3d> clearSolutionPath(const Scene& scene, const Eigen::
   // that cell's centre is half its width from every obstacle.
   const double fits = std::isfinite(narrowest) && narrowest > 0 ? 0.45 * narrowest : 0.0;
   std::vector<double> ladder{wanted};
+  if (std::isfinite(prefer) && prefer > wanted) ladder.insert(ladder.begin(), prefer);
   if (fits > 0 && fits < wanted) ladder.push_back(fits);
   ladder.push_back(0.0);
   for (double grow : ladder) {

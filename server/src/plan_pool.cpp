@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <utility>
 
+#include "ariadne/guidance/clearance.h"
 #include "ariadne/planner/model.h"
 #include "ariadne/planner/roadmap.h"
 
@@ -71,8 +72,16 @@ void PlanPool::publish(Plan& pl) {
       d->moved.push_back({std::uint32_t(i), scene_.obstacles[i].pose});
   if (d->solved) {
     d->model = planner::makeCellModel(P);
-    if (pl.with_path)
-      d->path = planner::clearSolutionPath(P.scene(), P.init(), P.goal(), 0.5, 5.0, planner::narrowestChannelCell(P));
+    if (pl.with_path) {
+      // One path serves every session of the plan, whatever its device: it keeps the wall
+      // penalty's reach at the default (Omni-class) device's scale where the passages leave room.
+      const Scene& sc = P.scene();
+      const double reach =
+          guidance::guidanceReach(CollisionChecker(sc).robotRadius(sc.dim), 0.5,
+                                  guidance::WorkspaceMapping::fit(sc.lo, sc.hi, sc.dim, DeviceCapabilities{}));
+      d->path = planner::clearSolutionPath(sc, P.init(), P.goal(), 0.5, 5.0, planner::narrowestChannelCell(P), 1,
+                                           reach);
+    }
   }
   pl.data = std::move(d);
   for (std::uint64_t s : pl.sessions) republish(s, pl.data);

@@ -78,6 +78,9 @@ class ClearanceField {
 // reach ≤ 0.
 ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii = 0.5, double min_reach = 0);
 constexpr double kMinWallReachFelt = 0.001;  // device metres
+// That field's reach, scene metres: `reach_radii` robot radii, at least kMinWallReachFelt at the
+// device through `mapping`.
+double guidanceReach(double robot_radius, double reach_radii, const WorkspaceMapping& mapping) noexcept;
 // The same with min_reach = kMinWallReachFelt at the device through `mapping`.
 ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii, const WorkspaceMapping& mapping);
 

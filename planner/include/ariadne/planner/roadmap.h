@@ -57,10 +57,13 @@ class RoadmapPlanner {
 // clearance from every corner it turns round. When the grown robot finds none: grown by 0.45 of
 // `narrowest` (the smallest free cell of the solution channel, scene metres; +infinity: not
 // known) if that is less, then the true robot. Empty when none finds a path (each attempt gets
-// half of `seconds`). Reproducible: solveSeeded and simplify with `seed`.
+// half of `seconds`). Reproducible: solveSeeded and simplify with `seed`. `prefer` (scene
+// metres, 0: none): a clearance tried first where it is more than `clearance` radii, the wall
+// penalty's reach, so that the path does not lead the hand inside the penalty where the
+// passages leave room.
 std::vector<Eigen::Vector3d> clearSolutionPath(const Scene& scene, const Eigen::Vector3d& init,
                                                const Eigen::Vector3d& goal, double clearance, double seconds,
                                                double narrowest = std::numeric_limits<double>::infinity(),
-                                               std::uint32_t seed = 1);
+                                               std::uint32_t seed = 1, double prefer = 0);
 
 }  // namespace ariadne::planner
