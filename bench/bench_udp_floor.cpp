@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <cstdio>
@@ -37,6 +38,12 @@ Cost measure(long n, std::size_t size, unsigned batch) {
   const int rx = ariadne::bench::loopbackUdpSocket(&a);
   int big = 16 << 20;
   setsockopt(rx, SOL_SOCKET, SO_RCVBUF, &big, sizeof big);
+  // What the kernel granted (rmem_max caps the request): the sender keeps no more in flight than
+  // that holds, at a generous 2 kB of accounting a datagram, so a busy machine drops none.
+  int granted = 0;
+  socklen_t len = sizeof granted;
+  getsockopt(rx, SOL_SOCKET, SO_RCVBUF, &granted, &len);
+  const long window = std::clamp<long>(granted / 2048, 64, 20000);
   timeval tv{1, 0};  // the receiver gives up after 1 s of silence (a datagram the kernel dropped)
   setsockopt(rx, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
   std::atomic<long> got{0};
@@ -74,7 +81,7 @@ Cost measure(long n, std::size_t size, unsigned batch) {
     const long k = batch > 1 ? sendmmsg(tx, m.data(), unsigned(std::min<long>(batch, n - sent)), 0)
                              : (send(tx, payload.data(), payload.size(), 0) >= 0 ? 1 : 0);
     sent += std::max(0L, k);
-    while (sent - got.load() > 20000) std::this_thread::yield();  // never overrun the receive buffer
+    while (sent - got.load() > window) std::this_thread::yield();  // never overrun the receive buffer
   }
   c.send_us = 1e6 * (threadCpu() - c0) / double(n);
   receiver.join();

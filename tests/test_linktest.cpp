@@ -146,7 +146,7 @@ TEST(LinkTestCli, PlotsDrawTheRoundTripsAndTheCapacityFromItsReports) {
   const auto dir = tempDir() / "capacity-plot";
   std::filesystem::create_directories(dir);
   const std::string plots = "/usr/bin/python3 " + kScenes + "/../../scripts/plots.py ";
-  ASSERT_EQ(run(kBin + "/bench_udp_floor > " + (dir / "floor.json").string()).exit_code, 0);
+  ASSERT_EQ(run(kBin + "/bench_udp_floor --datagrams 20000 > " + (dir / "floor.json").string()).exit_code, 0);
   std::filesystem::copy_file(reportPath("plots"), dir / "udp-2.json",
                              std::filesystem::copy_options::overwrite_existing);
   const std::string rttPng = (dir / "rtt.png").string(), capPng = (dir / "capacity.png").string();

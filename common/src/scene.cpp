@@ -244,7 +244,7 @@ Scene parseScene(const std::string& xml, const std::string& origin) {
 
   if (planner) {
     r.allowOnly(planner, {"max-depth", "min-depth", "obstacle-depth", "samples-per-cell", "delta-obstacle",
-                          "delta-acceptance", "hf-method", "max-cells"});
+                          "delta-acceptance", "hf-method", "max-cells", "refine", "coarse-depth"});
     auto& p = s.planner;
     const int deepest = maxSupportedDepth(s.dim);
     if (planner->Attribute("max-depth")) {
@@ -274,6 +274,12 @@ Scene parseScene(const std::string& xml, const std::string& origin) {
                             "log-gauss-seidel)");
       p.hf_method = m;
     }
+    if (const char* m = planner->Attribute("refine")) {
+      if (std::string(m) == "full") p.refine = Refinement::Full;
+      else if (std::string(m) == "channel") p.refine = Refinement::Channel;
+      else r.fail(planner, std::string("<planner> attribute 'refine': unknown '") + m + "' (expected full or channel)");
+    }
+    p.coarse_depth = r.optInt(planner, "coarse-depth", -1, 1, p.max_depth);
     if (planner->Attribute("max-cells")) {
       double v = r.number(planner, "max-cells");
       if (v != std::floor(v) || v < 1 || v > 1e9)

@@ -110,13 +110,18 @@ Decomposition::Fate Decomposition::classify(Node& n, CollisionChecker& checker, 
     }
     return Fate::Leaf;
   }
-  if (n.centre == 1) return Fate::Split;  // free centre, boundary within the cell's ball
-  ++stats.distance_queries;
-  if (checker.penetrationBound(nodeCentre(n)) >= r) {
-    n.blocked = true;
-    return Fate::Leaf;
+  if (n.centre == 0) {
+    ++stats.distance_queries;
+    if (checker.penetrationBound(nodeCentre(n)) >= r) {
+      n.blocked = true;
+      return Fate::Leaf;
+    }
   }
-  return Fate::Split;  // a few colliding samples prove nothing about the rest of the cell
+  // A free centre with the boundary within the cell's ball, or a few colliding samples that prove
+  // nothing about the rest of the cell: split, unless the cap stops it here undecided.
+  if (n.level < n.cap) return Fate::Split;
+  n.capped = true;
+  return Fate::Leaf;
 }
 
 double Decomposition::transparency(std::int32_t leaf) const {
@@ -129,9 +134,20 @@ double Decomposition::transparency(std::int32_t leaf) const {
   return known > 0 ? static_cast<double>(freeCount) / known : 0.0;
 }
 
-PlanStatus Decomposition::build(std::span<CollisionChecker* const> checkers, const Termination& stop) {
+PlanStatus Decomposition::build(std::span<CollisionChecker* const> checkers, const Termination& stop, int depth) {
   stats_ = {};
+  root_cap_ = static_cast<std::uint8_t>(depth < 0 ? max_depth_ : std::clamp(depth, 0, max_depth_));
   return grow(checkers, stop, nullptr, nullptr);
+}
+
+PlanStatus Decomposition::refine(std::span<CollisionChecker* const> checkers, std::span<const std::int32_t> leaves,
+                                 const Termination& stop) {
+  for (const std::int32_t l : leaves) {
+    Node& n = nodes_[static_cast<std::size_t>(leaf_node_[static_cast<std::size_t>(l)])];
+    if (n.capped) n.cap = static_cast<std::uint8_t>(std::min<int>(n.level + 1, max_depth_));
+  }
+  Decomposition previous = *this;
+  return grow(checkers, stop, &previous, nullptr);
 }
 
 PlanStatus Decomposition::rebuild(std::span<CollisionChecker* const> checkers, const Eigen::AlignedBox3d& changed,
@@ -145,6 +161,7 @@ PlanStatus Decomposition::grow(std::span<CollisionChecker* const> checkers, cons
                                const Decomposition* previous, const Eigen::AlignedBox3d* changed) {
   nodes_.clear();
   nodes_.push_back(Node{});
+  nodes_[0].cap = previous ? previous->nodes_[0].cap : root_cap_;
   const int children = 1 << dim_;
   auto touches = [&](const Node& n) {
     const Eigen::Vector3d c = nodeCentre(n);
@@ -175,17 +192,27 @@ PlanStatus Decomposition::grow(std::span<CollisionChecker* const> checkers, cons
     for (std::size_t k = 0; k < frontier.size(); ++k) {
       const auto [ni, oi] = frontier[k];
       if (oi != kNone) oldFirst[k] = previous->nodes_[oi].first_child;
-      if (oi != kNone && !touches(nodes_[ni])) {
-        const Node& old = previous->nodes_[oi];
+      const Node* old = oi != kNone ? &previous->nodes_[oi] : nullptr;
+      // A capped leaf whose cap was raised is classified again, from what it already knows.
+      const bool uncapped = old && old->capped && old->cap > old->level;
+      if (old && (!changed || !touches(nodes_[ni])) && !uncapped) {
         Node& n = nodes_[ni];
-        n.probed = old.probed;
-        n.free = old.free;
-        n.centre = old.centre;
-        n.certified = old.certified;
-        n.blocked = old.blocked;
-        split[k] = old.first_child != kNone;
+        n.probed = old->probed;
+        n.free = old->free;
+        n.centre = old->centre;
+        n.certified = old->certified;
+        n.blocked = old->blocked;
+        n.cap = old->cap;
+        n.capped = old->capped;
+        split[k] = old->first_child != kNone;
         ++stats_.cells_reused;
       } else {
+        if (uncapped) {
+          Node& n = nodes_[ni];
+          n.probed = old->probed;
+          n.free = old->free;
+          n.cap = old->cap;
+        }
         work.push_back(static_cast<std::int32_t>(k));  // fresh: it knows only what its parent passed on
       }
     }
@@ -223,6 +250,7 @@ PlanStatus Decomposition::grow(std::span<CollisionChecker* const> checkers, cons
         const Node& parent = nodes_[ni];
         child.level = static_cast<std::uint8_t>(parent.level + 1);
         child.parent = ni;
+        child.cap = parent.cap;
         for (int a = 0; a < dim_; ++a) child.idx[a] = 2 * parent.idx[a] + ((static_cast<unsigned>(c) >> a) & 1u);
         inherit(parent, static_cast<unsigned>(c), child);
         nodes_.push_back(child);

@@ -56,7 +56,11 @@ bool KauthamPlanner::checkQuery(const Eigen::Vector3d& q, const char* what) {
 std::vector<std::uint8_t> KauthamPlanner::passableSet() const {
   const double delta = scene().planner.delta_obstacle;
   std::vector<std::uint8_t> p(dec_.leafCount());
-  for (std::size_t i = 0; i < p.size(); ++i) p[i] = dec_.transparency(static_cast<std::int32_t>(i)) >= delta;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const auto leaf = static_cast<std::int32_t>(i);
+    // A capped cell is undecided: passable while the rounds look for the channel, not after.
+    p[i] = dec_.leafNode(leaf).capped ? optimistic_ : dec_.transparency(leaf) >= delta;
+  }
   // The cells holding init and goal hold a configuration known to be free.
   if (init_cell_ >= 0) p[init_cell_] = 1;
   if (goal_cell_ >= 0) p[goal_cell_] = 1;
@@ -67,7 +71,9 @@ PlanStatus KauthamPlanner::solve(const Termination& stop) {
   const auto t0 = std::chrono::steady_clock::now();
   built_ = false;
   if (!checkQuery(init_, "init") || !checkQuery(goal_, "goal")) return status_;
-  status_ = dec_.build(checkers_, stop);
+  const PlannerParams& pp = scene().planner;
+  const int coarse = pp.coarse_depth >= 0 ? pp.coarse_depth : std::min(pp.max_depth, std::max(pp.min_depth, 5));
+  status_ = dec_.build(checkers_, stop, pp.refine == Refinement::Channel ? coarse : -1);
   if (status_ != PlanStatus::Solved) {
     message_ = status_ == PlanStatus::TooManyCells
                    ? "the cell tree would exceed max-cells = " + std::to_string(scene().planner.max_cells) +
@@ -76,7 +82,56 @@ PlanStatus KauthamPlanner::solve(const Termination& stop) {
     return status_;
   }
   built_ = true;
-  return finish(stop, true, msSince(t0));
+  return settle(stop, true, msSince(t0));
+}
+
+PlanStatus KauthamPlanner::settle(const Termination& stop, bool refactor, double decompose_ms) {
+  if (scene().planner.refine != Refinement::Channel) return finish(stop, refactor, decompose_ms);
+  double build_ms = decompose_ms, hf_ms = 0, channel_ms = 0;
+  int rounds = 0;
+  const auto add = [&] {
+    hf_ms += stats_.hf_ms;
+    channel_ms += stats_.channel_ms;
+  };
+  // Each round splits at least one capped cell down to max-depth, so the rounds end; the
+  // optimistic graph only loses connections as cells split, so no channel here means none at all.
+  for (;;) {
+    optimistic_ = true;
+    const PlanStatus s = finish(stop, true, 0.0);
+    add();
+    if (s != PlanStatus::Solved) {
+      optimistic_ = false;
+      return s;
+    }
+    std::vector<std::int32_t> split;
+    for (const std::int32_t c : channel_) {
+      if (!dec_.leafNode(c).capped) continue;
+      split.push_back(c);
+      for (const std::int32_t n : dec_.neighbours(c))
+        if (dec_.leafNode(n).capped) split.push_back(n);
+    }
+    if (split.empty()) break;
+    const auto t = std::chrono::steady_clock::now();
+    const PlanStatus r = dec_.refine(checkers_, split, stop);
+    build_ms += msSince(t);
+    ++rounds;
+    if (r != PlanStatus::Solved) {
+      optimistic_ = false;
+      status_ = r;
+      message_ = r == PlanStatus::TooManyCells ? "the cell tree would exceed max-cells while refining the channel"
+                                               : "the termination condition fired while refining the channel";
+      return status_;
+    }
+  }
+  optimistic_ = false;  // the model: undecided cells are not passable
+  const PlanStatus s = finish(stop, true, 0.0);
+  add();
+  stats_.refine_rounds = rounds;
+  stats_.decompose_ms = build_ms;
+  stats_.hf_ms = hf_ms;
+  stats_.channel_ms = channel_ms;
+  stats_.plan_ms = build_ms + hf_ms + channel_ms;
+  return s;
 }
 
 PlanStatus KauthamPlanner::finish(const Termination& stop, bool refactor, double decompose_ms) {
@@ -122,6 +177,8 @@ PlanStatus KauthamPlanner::finish(const Termination& stop, bool refactor, double
   stats_.channel_ms = msSince(t2);
   stats_.plan_ms = decompose_ms + hf_ms + stats_.channel_ms;
   stats_.memory_bytes = dec_.memoryBytes();
+  stats_.cells_capped = 0;
+  for (std::size_t i = 0; i < L; ++i) stats_.cells_capped += dec_.leafNode(static_cast<std::int32_t>(i)).capped;
   if (channel_.empty()) {
     status_ = PlanStatus::NoChannel;
     message_ = "init " + str(init_, scene().dim) + " and goal " + str(goal_, scene().dim) +
@@ -140,14 +197,14 @@ PlanStatus KauthamPlanner::setGoal(const Eigen::Vector3d& goal, const Terminatio
   }
   if (!checkQuery(goal, "goal")) return status_;
   goal_ = goal;
-  return finish(stop, false, 0.0);
+  return settle(stop, false, 0.0);
 }
 
 PlanStatus KauthamPlanner::setInit(const Eigen::Vector3d& init) {
   if (!checkQuery(init, "init")) return status_;
   init_ = init;
   if (!built_) return solve();
-  return finish(Termination::never(), false, 0.0);
+  return settle(Termination::never(), false, 0.0);
 }
 
 PlanStatus KauthamPlanner::moveObstacle(std::size_t index, const Eigen::Isometry3d& pose, const Termination& stop) {
@@ -169,7 +226,7 @@ PlanStatus KauthamPlanner::moveObstacle(std::size_t index, const Eigen::Isometry
     message_ = "the decomposition could not be rebuilt: " + std::string(toString(status_));
     return status_;
   }
-  return finish(stop, true, msSince(t0));
+  return settle(stop, true, msSince(t0));
 }
 
 Cell KauthamPlanner::cell(std::int32_t leaf) const {

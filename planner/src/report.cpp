@@ -113,6 +113,9 @@ nlohmann::json planJson(const KauthamPlanner& P) {
   j["plan_ms"] = st.plan_ms;
   j["memory_bytes"] = st.memory_bytes;
   j["max_depth"] = s.planner.max_depth;
+  j["refine"] = s.planner.refine == Refinement::Channel ? "channel" : "full";
+  j["refine_rounds"] = st.refine_rounds;
+  j["cells_capped"] = st.cells_capped;
   j["init"] = vec(P.init(), s.dim);
   j["goal"] = vec(P.goal(), s.dim);
   j["channel_found"] = P.status() == PlanStatus::Solved;

@@ -33,6 +33,14 @@ int main(int argc, char** argv) {
   app.add_option("--goal", goal, "goal configuration (2 numbers in 2-D, 3 in 3-D)")->expected(2, 3);
   app.add_option("--json", jsonPath, "write the JSON summary to FILE, or - for standard output");
   app.add_option("--svg", svgPath, "write a picture of the cells and the channel");
+  std::string refine;
+  app.add_option("--refine", refine,
+                 "full (every undecided cell split to max-depth) or channel (refined where the harmonic function's "
+                 "channel runs); default: the scene's <planner refine>, else full (docs/planner.md)")
+      ->check(CLI::IsMember({"full", "channel"}));
+  int maxDepth = 0;
+  app.add_option("--max-depth", maxDepth, "the tree's depth instead of the scene's <planner max-depth>")
+      ->check(CLI::Range(1, 30));
   bool progress = false;
   app.add_flag("--progress", progress, "say on stderr when planning starts (the default when stderr is a terminal)");
   std::string level = "warn";
@@ -53,6 +61,19 @@ int main(int argc, char** argv) {
   try {
     ariadne::Scene scene = ariadne::kautham::loadAnyScene(scenePath, models);
     for (const std::string& w : scene.warnings) std::cerr << "warning: " << w << "\n";
+    if (!refine.empty())
+      scene.planner.refine = refine == "channel" ? ariadne::Refinement::Channel : ariadne::Refinement::Full;
+    if (maxDepth > 0) {
+      if (maxDepth > ariadne::maxSupportedDepth(scene.dim))
+        throw ariadne::InputError("--max-depth", 0,
+                                  "a " + std::to_string(scene.dim) +
+                                      "-D tree that deep would not fit in memory (at most " +
+                                      std::to_string(ariadne::maxSupportedDepth(scene.dim)) + ")");
+      scene.planner.max_depth = maxDepth;
+      scene.planner.min_depth = std::min(scene.planner.min_depth, maxDepth);
+      if (scene.planner.obstacle_depth > maxDepth) scene.planner.obstacle_depth = -1;
+      if (scene.planner.coarse_depth > maxDepth) scene.planner.coarse_depth = -1;
+    }
     if (!goal.empty()) {
       if (static_cast<int>(goal.size()) != scene.dim)
         throw ariadne::InputError("--goal", 0,
@@ -74,7 +95,11 @@ int main(int argc, char** argv) {
     human << scene.name << " (" << scene.dim << "-D, max-depth " << scene.planner.max_depth << "): " << st.cells
           << " cells (" << st.cells_free << " free, " << st.cells_mixed << " mixed, " << st.cells_obstacle
           << " obstacle), " << st.collision_checks << " collision checks, harmonic function " << scene.planner.hf_method
-          << " over " << st.hf_unknowns << " cells, planned in " << st.plan_ms << " ms\n";
+          << " over " << st.hf_unknowns << " cells, planned in " << st.plan_ms << " ms";
+    if (scene.planner.refine == ariadne::Refinement::Channel)
+      human << " (refined along the channel in " << st.refine_rounds << " rounds; " << st.cells_capped
+            << " cells left undecided)";
+    human << "\n";
     if (status == ariadne::planner::PlanStatus::Solved)
       human << "channel: " << planner.channel().size() << " cells from init to goal\n";
     else human << "no channel: " << planner.message() << "\n";

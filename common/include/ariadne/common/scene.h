@@ -3,6 +3,7 @@
 // planner parameters. Loaded from the Kautham-like XML of docs/scenes.md.
 #include <Eigen/Geometry>
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,12 @@ struct Body {
   std::vector<Shape> shapes;
 };
 
+// How the 2^d-tree is refined (docs/planner.md): everywhere the cells are not homogeneous, down
+// to max-depth (the full build); or, as the papers do, where the harmonic function's channel
+// runs: a tree no deeper than coarse-depth, then the channel's undecided cells and their
+// neighbours split, the function solved again, until the channel holds none.
+enum class Refinement : std::uint8_t { Full, Channel };
+
 // Every planner parameter, with the defaults documented in docs/planner.md.
 struct PlannerParams {
   int max_depth = 8;               // deepest level of the 2^d-tree
@@ -40,6 +47,8 @@ struct PlannerParams {
   double delta_acceptance = 1.0;   // channel cells with transparency at least this are C_H1
   std::string hf_method = "ldlt";  // see HarmonicMethod
   long max_cells = 4'000'000;      // refuse to grow the tree past this many cells
+  Refinement refine = Refinement::Full;
+  int coarse_depth = -1;  // Refinement::Channel: the first tree's depth; -1 = max-depth - 3 (at least min-depth)
 };
 
 struct Scene {

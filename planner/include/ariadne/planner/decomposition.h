@@ -43,17 +43,24 @@ class Decomposition {
     std::uint8_t level = 0;
     bool certified = false;  // whole cell proven free by clearance
     bool blocked = false;    // whole cell proven forbidden by penetration depth
+    std::uint8_t cap = 0;    // the deepest level this cell may be split to (its parent's)
+    bool capped = false;     // a leaf only because of its cap: undecided, it would be split
   };
 
   explicit Decomposition(const Scene& scene);
 
   // Builds the tree from scratch. One thread per checker (each thread needs its own: a checker
   // is not thread-safe); the tree is the same whatever their number.
-  PlanStatus build(std::span<CollisionChecker* const> checkers, const Termination& stop);
+  // depth: no cell is split below it (-1: max-depth, the full build); cells it stops are capped.
+  PlanStatus build(std::span<CollisionChecker* const> checkers, const Termination& stop, int depth = -1);
   PlanStatus build(CollisionChecker& checker, const Termination& stop) {
     CollisionChecker* one[] = {&checker};
     return build(one, stop);
   }
+  // Lets these capped leaves (and what they split into) go down to max-depth, and grows them;
+  // every other cell is copied from the current tree without a query. Leaf ids change.
+  PlanStatus refine(std::span<CollisionChecker* const> checkers, std::span<const std::int32_t> leaves,
+                    const Termination& stop);
   // Rebuilds after a change confined to `changed` (a C-space box): cells whose circumscribed
   // ball misses it are copied from the current tree without a query.
   PlanStatus rebuild(std::span<CollisionChecker* const> checkers, const Eigen::AlignedBox3d& changed,
@@ -107,6 +114,7 @@ class Decomposition {
   long max_cells_;
   double delta_obstacle_;
   SdkSequence sdk_;
+  std::uint8_t root_cap_ = 0;  // the last build's depth
 
   std::vector<Node> nodes_;
   std::vector<std::int32_t> leaf_node_;

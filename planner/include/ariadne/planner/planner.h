@@ -28,6 +28,8 @@ struct PlanStats {
   std::size_t stalled_cells = 0;  // must be 0 (see HarmonicFunction::stalledCells)
   double decompose_ms = 0, hf_ms = 0, channel_ms = 0, plan_ms = 0;
   std::size_t memory_bytes = 0;
+  int refine_rounds = 0;         // Refinement::Channel: rounds that split the channel's capped cells
+  std::size_t cells_capped = 0;  // leaves left undecided at their cap (impassable in the model)
 };
 
 class KauthamPlanner {
@@ -75,8 +77,12 @@ class KauthamPlanner {
 
  private:
   PlanStatus finish(const Termination& stop, bool refactor, double decompose_ms);
+  // finish(), and with Refinement::Channel the rounds that refine the channel's capped cells
+  // first (solved with capped cells passable), then the model with them impassable.
+  PlanStatus settle(const Termination& stop, bool refactor, double decompose_ms);
   bool checkQuery(const Eigen::Vector3d& q, const char* what);
   std::vector<std::uint8_t> passableSet() const;
+  bool optimistic_ = false;  // refinement rounds: capped cells count as passable
 
   CollisionChecker checker_;
   std::vector<std::unique_ptr<CollisionChecker>> workers_;  // more decomposition threads
