@@ -27,7 +27,7 @@ ariadne::Scene boxScene(int dim = 2) {
 }
 
 // A closed box mesh [lo, hi] (12 outward triangles), appended to `m`: several make one model file.
-void addBoxMesh(ariadne::Mesh& m, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
+void addBoxMesh(ariadne::Mesh& m, const Eigen::Vector3d& lo, const Eigen::Vector3d& hi, bool inward = false) {
   const int o = static_cast<int>(m.vertices.size());
   for (int k = 0; k < 8; ++k)
     m.vertices.emplace_back(k & 1 ? hi.x() : lo.x(), k & 2 ? hi.y() : lo.y(), k & 4 ? hi.z() : lo.z());
@@ -43,7 +43,7 @@ void addBoxMesh(ariadne::Mesh& m, const Eigen::Vector3d& lo, const Eigen::Vector
                                                 {2, 4, 6},
                                                 {1, 3, 5},
                                                 {3, 7, 5}})
-    m.triangles.push_back({t[0] + o, t[1] + o, t[2] + o});
+    m.triangles.push_back({t[0] + o, (inward ? t[2] : t[1]) + o, (inward ? t[1] : t[2]) + o});
 }
 
 ariadne::Shape meshShape(std::initializer_list<std::pair<Eigen::Vector3d, Eigen::Vector3d>> boxes) {
@@ -107,6 +107,27 @@ TEST(Collision, ARobotInsideTwoOverlappingSolidsOfOneModelCollides) {
   EXPECT_TRUE(c.inCollision(Eigen::Vector3d::Constant(0.7)));  // in the second only
   EXPECT_FALSE(c.inCollision(Eigen::Vector3d::Constant(0.9)));
   EXPECT_GT(c.penetrationBound(Eigen::Vector3d::Constant(0.5)), 0.0);
+}
+
+// A hollow solid in one model (an outer shell and a cavity's inward-facing one): the cavity is
+// free, the wall between the shells is not.
+TEST(Collision, TheCavityOfAHollowSolidIsFree) {
+  ariadne::Scene s;
+  s.dim = 3;
+  s.lo = Eigen::Vector3d::Zero();
+  s.hi = Eigen::Vector3d::Ones();
+  ariadne::Body model;
+  model.shapes.push_back(meshShape({}));
+  addBoxMesh(model.shapes[0].mesh, Eigen::Vector3d::Constant(0.2), Eigen::Vector3d::Constant(0.8));
+  addBoxMesh(model.shapes[0].mesh, Eigen::Vector3d::Constant(0.35), Eigen::Vector3d::Constant(0.65), true);
+  s.obstacles.push_back(model);
+  ariadne::Shape box;
+  box.size = Eigen::Vector3d::Constant(0.02);
+  s.robot.shapes.push_back(box);
+  CollisionChecker c(s);
+  EXPECT_FALSE(c.inCollision(Eigen::Vector3d::Constant(0.5)));  // in the cavity
+  EXPECT_TRUE(c.inCollision(Eigen::Vector3d(0.27, 0.5, 0.5)));  // in the wall
+  EXPECT_FALSE(c.inCollision(Eigen::Vector3d(0.1, 0.5, 0.5)));  // outside
 }
 
 TEST(Collision, ClearanceIsTheDistanceBetweenSurfaces) {

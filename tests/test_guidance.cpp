@@ -400,10 +400,17 @@ TEST_F(ChannelFsm, StrayingIntoAnotherFreeNeighbourIsPushedBack) {
   expectVec(t.force, Vec3(g.k_g, -g.k_c * 0.07 - g.k_r * 0.02, 0), 1e-9);
 }
 
-// A hand that goes on beside the channel (the far side of a wide corridor) into a neighbour
-// nearer the goal is led on from there, as the harmonic function leads from any cell; pulled
-// back into the cell it left, it would be held against its own way on. Back uphill, it strays.
+// A hand that goes on beside the channel (the far side of a wide corridor) into a wholly free
+// neighbour nearer the goal is led on from there, as the harmonic function leads from any cell;
+// pulled back into the cell it left, it would be held against its own way on. Back uphill, or
+// into a cell that may hold a wall, it strays.
 TEST_F(ChannelFsm, OnBesideTheChannelIntoACellNearerTheGoalTheHandIsLedOnFromThere) {
+  m.cells[9].transparency = 0.5;  // (1,2) may hold a wall: strayed into, as eq. 24 has it
+  fsm.tick(Vec3(0.05, 0.25, 0), Vec3::Zero());
+  EXPECT_EQ(fsm.tick(Vec3(0.12, 0.25, 0), Vec3::Zero()).state, GuidanceState::Straying);
+  EXPECT_EQ(fsm.currentCell(), 8);
+  m.cells[9].transparency = 1.0;
+  fsm.reset();
   fsm.tick(Vec3(0.05, 0.25, 0), Vec3::Zero());  // acquire (0,2), U = 5
   ASSERT_EQ(fsm.currentCell(), 8);
   ASSERT_EQ(fsm.nextCell(), 4);                          // (0,1), U = 4: the lower id of a tie

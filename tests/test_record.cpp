@@ -95,6 +95,15 @@ TEST(Record, ASessionReplaysWithEveryForceAsTheDeviceWasSentAndAnAlteredOneIsFou
   // ... unless the tolerance allows it.
   EXPECT_EQ(run(replay + altered + " --tolerance 2e-6").exit_code, 0);
 
+  // A tick missing from the middle (lost while recording): bad input, named.
+  std::string gap = bytes;
+  const std::uint64_t later = tick + 5;
+  std::memcpy(gap.data() + at, &later, 8);
+  const std::string gapped = (tempDir() / "gapped.rec").string();
+  std::ofstream(gapped, std::ios::binary) << gap;
+  r = run(replay + gapped);
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("ticks are missing"), std::string::npos) << r.out;
   // Cut short inside a record: bad input, named with its byte.
   const std::string cut = (tempDir() / "cut.rec").string();
   std::ofstream(cut, std::ios::binary) << bytes.substr(0, at + 10);

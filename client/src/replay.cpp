@@ -42,6 +42,12 @@ namespace {
 struct RecordedWorld {
   Eigen::Vector3d goal;
   std::vector<wire::MovedObstacle> moved;
+  std::size_t bytes = 0;  // of its record
+};
+
+struct RecordedWindow {
+  std::vector<std::string> chunks;
+  std::size_t bytes = 0;
 };
 
 // One world as the client's world thread builds it: the collision model for contact and the
@@ -136,7 +142,11 @@ class Replayer {
         const std::uint32_t n = in.u32("chunk count");
         std::vector<std::string> chunks;
         for (std::uint32_t k = 0; k < n; ++k) chunks.emplace_back(in.bytes(in.u32("chunk length"), "chunk"));
-        windows_[serial] = std::move(chunks);
+        held_ += payload.size();
+        if (held_ > kMaxHeld) fail("more than 256 MiB of windows and worlds that no tick renders");
+        RecordedWindow& slot = windows_[serial];
+        held_ -= slot.bytes;  // a repeated serial replaces the earlier one
+        slot = {std::move(chunks), payload.size()};
         ++r_.windows;
         return;
       }
@@ -154,9 +164,18 @@ class Replayer {
             for (int b = 0; b < 3; ++b) R(a, b) = in.f64("rotation");
           m.pose.linear() = R;
           m.pose.translation() = in.vec("translation");
+          if (!R.allFinite() || !m.pose.translation().allFinite() ||
+              !(R.transpose() * R).isApprox(Eigen::Matrix3d::Identity(), 1e-9))
+            fail("world " + std::to_string(serial) + " moves obstacle " + std::to_string(m.index) +
+                 " to a pose that is not a rotation and a finite translation");
           w.moved.push_back(m);
         }
-        worlds_[serial] = std::move(w);
+        held_ += payload.size();
+        if (held_ > kMaxHeld) fail("more than 256 MiB of windows and worlds that no tick renders");
+        w.bytes = payload.size();
+        RecordedWorld& slot = worlds_[serial];
+        held_ -= slot.bytes;
+        slot = std::move(w);
         ++r_.worlds;
         return;
       }
@@ -182,6 +201,11 @@ class Replayer {
   // The tick as the loop ran it: the window it took, the proxy started again after a failing
   // device, the world it took, then the force stage.
   void tick(const session::TickRecord& t) {
+    // Ticks follow each other; a force the device refused repeats its tick as a failure.
+    if (r_.ticks > 0 && t.tick != last_tick_ + 1 && t.tick != last_tick_)
+      fail("tick " + std::to_string(t.tick) + " follows tick " + std::to_string(last_tick_) +
+           ": ticks are missing (lost while recording)");
+    last_tick_ = t.tick;
     ++r_.ticks;
     if (t.bundle != bundle_serial_) installBundle(t);
     if (!(t.flags & session::kStep)) {
@@ -209,7 +233,7 @@ class Replayer {
       fail("tick " + std::to_string(t.tick) + " renders window " + std::to_string(t.bundle) +
            ", which the record holds nowhere before it");
     wire::WindowAssembler a(scene_.dim, scene_.lo, scene_.hi);
-    for (const auto& bytes : w->second) {
+    for (const auto& bytes : w->second.chunks) {
       wire::ChannelUpdate u;
       if (!u.ParseFromString(bytes)) fail("window " + std::to_string(t.bundle) + " holds a chunk that does not parse");
       a.add(u);
@@ -224,7 +248,9 @@ class Replayer {
     stage_.replace(setup_.method != wire::METHOD_NONE ? b->method : nullptr);
     bundle_ = std::move(b);  // the stage now points into the new one: the old one may go
     bundle_serial_ = t.bundle;
-    windows_.erase(windows_.begin(), w);  // serials only grow: older windows are never rendered again
+    // Serials only grow: this window and older ones are never rendered again.
+    for (auto it = windows_.begin(); it != std::next(w); ++it) held_ -= it->second.bytes;
+    windows_.erase(windows_.begin(), std::next(w));
   }
 
   void installWorld(const session::TickRecord& t) {
@@ -249,7 +275,8 @@ class Replayer {
     stage_.setWorld(next.checker.get(), next.field.get());
     world_ = std::move(next);
     world_serial_ = t.world;
-    worlds_.erase(worlds_.begin(), w);
+    for (auto it = worlds_.begin(); it != std::next(w); ++it) held_ -= it->second.bytes;
+    worlds_.erase(worlds_.begin(), std::next(w));
   }
 
   std::string path_;
@@ -263,8 +290,11 @@ class Replayer {
   ReplayWorld world_;
   std::unique_ptr<Bundle> bundle_;
   std::uint64_t bundle_serial_ = 0, world_serial_ = 0;
-  std::map<std::uint64_t, std::vector<std::string>> windows_;
+  std::map<std::uint64_t, RecordedWindow> windows_;
   std::map<std::uint64_t, RecordedWorld> worlds_;
+  static constexpr std::size_t kMaxHeld = std::size_t(256) << 20;
+  std::size_t held_ = 0;  // bytes of windows and worlds read and not yet rendered (about)
+  std::uint64_t last_tick_ = 0;
   ReplayResult r_;
 };
 

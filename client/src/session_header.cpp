@@ -1,5 +1,6 @@
 #include "session_header.h"
 
+#include <cmath>
 #include <stdexcept>
 
 #include "ariadne/common/tool.h"
@@ -30,6 +31,14 @@ double number(const nlohmann::json& j, const char* key, const std::string& where
   const auto& v = at(j, key, where);
   if (!v.is_number()) throw std::invalid_argument("header: '" + where + key + "' is not a number");
   return v.get<double>();
+}
+// A whole number in [lo, hi], or std::invalid_argument naming the key.
+int whole(const nlohmann::json& j, const char* key, const std::string& where, int lo, int hi) {
+  const double v = number(j, key, where);
+  if (!(v >= lo && v <= hi) || v != std::floor(v))
+    throw std::invalid_argument("header: '" + where + key + "' is not a whole number in [" + std::to_string(lo) + ", " +
+                                std::to_string(hi) + "]");
+  return static_cast<int>(v);
 }
 bool flag(const nlohmann::json& j, const char* key) {
   const auto& v = at(j, key, "");
@@ -91,9 +100,10 @@ std::string sceneDigest(const std::string& file) { return hex(wire::sha256File(f
 
 RecordedSetup parseRecordHeader(const nlohmann::json& j) {
   RecordedSetup s;
-  if (number(j, "format") != 1) throw std::invalid_argument("header: format " + at(j, "format", "").dump() + ", not 1");
+  if (!(number(j, "format") == 1))
+    throw std::invalid_argument("header: format " + at(j, "format", "").dump() + ", not 1");
   s.ariadne_version = text(j, "ariadne");
-  s.protocol = std::uint32_t(number(j, "protocol"));
+  s.protocol = std::uint32_t(whole(j, "protocol", "", 0, 1 << 30));
   const auto& scene = at(j, "scene", "");
   s.scene_file = text(scene, "file");
   s.scene_sha = text(scene, "sha256");  // hex
@@ -111,8 +121,7 @@ RecordedSetup parseRecordHeader(const nlohmann::json& j) {
   s.contact_params.skin = number(cp, "skin", "contact_params.");
   s.wall_reach = number(j, "wall_reach");
   const auto& m = at(j, "mapping", "");
-  s.mapping.dim = int(number(m, "dim", "mapping."));
-  if (s.mapping.dim != 2 && s.mapping.dim != 3) throw std::invalid_argument("header: 'mapping.dim' is not 2 or 3");
+  s.mapping.dim = whole(m, "dim", "mapping.", 2, 3);
   s.mapping.scale = number(m, "scale", "mapping.");
   s.mapping.force_scale = number(m, "force_scale", "mapping.");
   s.mapping.offset = vecOf(m, "offset", "mapping.");
@@ -127,9 +136,9 @@ RecordedSetup parseRecordHeader(const nlohmann::json& j) {
   c.max_force_rate = number(d, "max_force_rate", "device.");
   c.max_speed = number(d, "max_speed", "device.");
   c.rate_hz = number(d, "rate_hz", "device.");
-  c.dof_in = int(number(d, "dof_in", "device."));
-  c.dof_out = int(number(d, "dof_out", "device."));
-  c.buttons = int(number(d, "buttons", "device."));
+  c.dof_in = whole(d, "dof_in", "device.", 0, 64);
+  c.dof_out = whole(d, "dof_out", "device.", 0, 64);
+  c.buttons = whole(d, "buttons", "device.", 0, 64);
   const auto& o = at(d, "orientation", "device.");
   if (!o.is_boolean()) throw std::invalid_argument("header: 'device.orientation' is not true or false");
   c.orientation = o.get<bool>();

@@ -68,6 +68,52 @@ primitive::Solid solidOf(const Shape& s, const Eigen::Isometry3d& pose, double g
   return p;
 }
 
+namespace {
+
+double signedVolume(const Mesh& m) {
+  double v = 0;
+  for (const auto& t : m.triangles)
+    v += m.vertices[std::size_t(t[0])].dot(m.vertices[std::size_t(t[1])].cross(m.vertices[std::size_t(t[2])]));
+  return v / 6;
+}
+
+// A cavity's shell (its triangles facing inwards: negative volume) inside another piece bounds one
+// solid with it, the hollow between: merged back into that piece, so that parity counts both.
+void mergeCavities(std::vector<Mesh>& pieces) {
+  const std::size_t n = pieces.size();
+  std::vector<double> vol(n);
+  std::vector<Eigen::AlignedBox3d> box(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    vol[i] = signedVolume(pieces[i]);
+    for (const auto& v : pieces[i].vertices) box[i].extend(v);
+  }
+  std::vector<std::unique_ptr<TriangleTree>> tree(n);
+  std::vector<bool> gone(n, false);
+  for (std::size_t j = 0; j < n; ++j) {
+    if (!(vol[j] < 0)) continue;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i == j || gone[i] || !(vol[i] > 0) || !box[i].contains(box[j])) continue;
+      if (!tree[i]) {
+        tree[i] = std::make_unique<TriangleTree>();
+        tree[i]->build(pieces[i].vertices, pieces[i].triangles, Eigen::Isometry3d::Identity());
+      }
+      if (!tree[i]->contains(pieces[j].vertices.front())) continue;
+      Mesh& into = pieces[i];
+      const int o = static_cast<int>(into.vertices.size());
+      into.vertices.insert(into.vertices.end(), pieces[j].vertices.begin(), pieces[j].vertices.end());
+      for (const auto& t : pieces[j].triangles) into.triangles.push_back({t[0] + o, t[1] + o, t[2] + o});
+      gone[j] = true;
+      break;
+    }
+  }
+  std::vector<Mesh> kept;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!gone[i]) kept.push_back(std::move(pieces[i]));
+  pieces = std::move(kept);
+}
+
+}  // namespace
+
 std::vector<Mesh> meshPieces(const Mesh& m, std::size_t max_pieces) {
   const std::size_t n = m.vertices.size();
   std::map<std::array<double, 3>, std::size_t> ids;
@@ -104,6 +150,8 @@ std::vector<Mesh> meshPieces(const Mesh& m, std::size_t max_pieces) {
     }
     p.triangles.push_back(u);
   }
+  mergeCavities(out);
+  if (out.size() < 2) return {};
   return out;
 }
 

@@ -44,7 +44,8 @@ primitive::Solid solidOf(const Shape& s, const Eigen::Isometry3d& pose, double g
 // A mesh's connected pieces (triangles that share a vertex, vertices welded by exact position),
 // each a mesh of its own; empty when the mesh is one piece or has more than `max_pieces`. A model
 // that puts several solids in one file (Kautham's: a floor and the walls standing in it) reads as
-// one surface whose parity is wrong where two solids overlap; its pieces each bound their own.
+// one surface whose parity is wrong where two solids overlap; its pieces each bound their own. A
+// cavity's inward-facing shell stays with the piece it lies in (the hollow is outside both).
 // Setup: allocates. Triangles must index existing vertices (makeGeometry checks).
 std::vector<Mesh> meshPieces(const Mesh& m, std::size_t max_pieces);
 // FCL's geometry of a shape. Throws InputError for a mesh FCL cannot build.

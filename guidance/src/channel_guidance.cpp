@@ -27,7 +27,7 @@ void ChannelGuidance::install(const CellModel* model, const GuidanceGains& gains
 }
 
 void ChannelGuidance::reset() noexcept {
-  prev_ = cur_ = next_ = -1;
+  prev_ = cur_ = next_ = hint_ = -1;
   path_ = LocalPath{};
 }
 
@@ -83,10 +83,12 @@ GuidanceTick ChannelGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
   } else if (at == next_) {
     enter(at, true, q);  // entering the next cell: c_o <- c_c, c_c <- c_n
   } else if (at != cur_ && at != prev_ && m.passable(at) &&
-             (!m.adjacent(cur_, at) || m.cells[at].potential < m.cells[cur_].potential)) {
-    // Somewhere else entirely (a jump, a reconnection), or on beside the channel into a cell
-    // nearer the goal (a wide corridor the hand takes along its other side): the harmonic
-    // function leads on from there, so pulling the hand back would only hold it against itself.
+             (!m.adjacent(cur_, at) ||
+              (m.cells[at].potential < m.cells[cur_].potential && m.cells[at].transparency >= 1.0))) {
+    // Somewhere else entirely (a jump, a reconnection), or on beside the channel into a wholly
+    // free cell nearer the goal (a wide corridor the hand takes along its other side): the
+    // harmonic function leads on from there, so pulling the hand back would only hold it
+    // against itself. A cell that may hold a wall is strayed into, as eq. 24 has it.
     enter(at, false, q);
   }
   t.cell = cur_;

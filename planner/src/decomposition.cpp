@@ -147,7 +147,9 @@ PlanStatus Decomposition::refine(std::span<CollisionChecker* const> checkers, st
     if (n.capped) n.cap = static_cast<std::uint8_t>(std::min<int>(n.level + 1, max_depth_));
   }
   Decomposition previous = *this;
-  return grow(checkers, stop, &previous, nullptr);
+  const PlanStatus s = grow(checkers, stop, &previous, nullptr);
+  if (s != PlanStatus::Solved) *this = std::move(previous);  // a tree cut short has no graph
+  return s;
 }
 
 PlanStatus Decomposition::rebuild(std::span<CollisionChecker* const> checkers, const Eigen::AlignedBox3d& changed,

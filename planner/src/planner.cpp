@@ -101,7 +101,9 @@ PlanStatus KauthamPlanner::settle(const Termination& stop, bool refactor, double
     add();
     if (s != PlanStatus::Solved) {
       optimistic_ = false;
-      return s;
+      // No channel with every capped cell passable: none in the full build either. The model
+      // the caller reads is the one with them impassable.
+      return s == PlanStatus::NoChannel ? finish(stop, true, 0.0) : s;
     }
     std::vector<std::int32_t> split;
     for (const std::int32_t c : channel_) {
@@ -115,8 +117,9 @@ PlanStatus KauthamPlanner::settle(const Termination& stop, bool refactor, double
     const PlanStatus r = dec_.refine(checkers_, split, stop);
     build_ms += msSince(t);
     ++rounds;
-    if (r != PlanStatus::Solved) {
+    if (r != PlanStatus::Solved) {  // the tree is as it was; the next query plans afresh
       optimistic_ = false;
+      built_ = false;
       status_ = r;
       message_ = r == PlanStatus::TooManyCells ? "the cell tree would exceed max-cells while refining the channel"
                                                : "the termination condition fired while refining the channel";
