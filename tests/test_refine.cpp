@@ -105,3 +105,16 @@ TEST(Refinement, AMovedGoalIsRefinedAgainWhereTheNewChannelRuns) {
   for (const std::int32_t c : p.channel()) EXPECT_FALSE(p.decomposition().leafNode(c).capped);
   EXPECT_GE(p.stats().cells, before);  // what was refined stays
 }
+
+// A refinement cut short by max-cells leaves the tree it had, and the next query plans afresh
+// (here to the same limit) instead of reading a tree without its graph.
+TEST(Refinement, ARefinementCutShortLeavesAPlannerThatPlansAfresh) {
+  Scene s = loadScene(kScenes + "/maze2d.xml");
+  s.planner.refine = Refinement::Channel;
+  s.planner.max_cells = 1500;  // the coarse tree fits, the refined one does not
+  KauthamPlanner p(s);
+  ASSERT_EQ(p.solve(), PlanStatus::TooManyCells) << p.message();
+  EXPECT_NE(p.message().find("while refining the channel"), std::string::npos) << p.message();
+  EXPECT_EQ(p.setGoal(s.goal), PlanStatus::TooManyCells) << p.message();
+  EXPECT_EQ(p.setInit(s.init), PlanStatus::TooManyCells) << p.message();
+}
