@@ -213,14 +213,7 @@ int main(int argc, char** argv) {
   const auto* levelGiven = ariadne::addLogLevel(app, level);
   ariadne::netsim::ImpairmentOptions impair;
   ariadne::netsim::addImpairmentOptions(app, impair);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::Success& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "ariadne-client: " << e.what() << "\n";
-    return 2;
-  }
+  if (const auto code = ariadne::parseCommandLine(app, argc, argv, "ariadne-client")) return *code;
   ariadne::startLogging(levelGiven, level);  // on stderr: stdout is the report's
   spdlog::set_pattern("[%H:%M:%S.%e] [client] [%l] %v");
   try {

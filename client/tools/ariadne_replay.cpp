@@ -27,14 +27,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--json", jsonPath, "write the result as JSON to FILE, or - for standard output");
   const auto* levelGiven = ariadne::addLogLevel(app, level);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::Success& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "ariadne-replay: " << e.what() << "\n" << app.help();
-    return 2;
-  }
+  if (const auto code = ariadne::parseCommandLine(app, argc, argv, "ariadne-replay", true)) return *code;
   ariadne::startLogging(levelGiven, level);
   ariadne::client::ReplayResult r;
   try {

@@ -67,14 +67,7 @@ int main(int argc, char** argv) {
   app.add_flag("--progress", progress, "a progress line on stderr (the default when stderr is a terminal)");
   std::string level = "info";
   const auto* levelGiven = ariadne::addLogLevel(app, level);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::Success& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "ariadne-experiment: " << e.what() << "\n" << app.help();
-    return kExitBadInput;
-  }
+  if (const auto code = ariadne::parseCommandLine(app, argc, argv, "ariadne-experiment", true)) return *code;
   ariadne::startLogging(levelGiven, level);  // on stderr: stdout is the table or the JSON
   progress = progress || isatty(STDERR_FILENO);
   std::ostream& human = jsonPath == "-" ? std::cerr : std::cout;

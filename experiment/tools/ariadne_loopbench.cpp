@@ -23,14 +23,7 @@ int main(int argc, char** argv) {
   app.add_option("--priority", priority, "SCHED_FIFO priority to ask for")
       ->check(CLI::Range(1, 99))
       ->capture_default_str();
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::Success& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "ariadne-loopbench: " << e.what() << "\n";
-    return 2;
-  }
+  if (const auto code = ariadne::parseCommandLine(app, argc, argv, "ariadne-loopbench")) return *code;
   try {
     const auto methods = ex::parseMethods(methodWord);
     if (methods.size() != 1) throw std::invalid_argument("--method needs one method, not all");

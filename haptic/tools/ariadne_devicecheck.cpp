@@ -172,14 +172,7 @@ int main(int argc, char** argv) {
   app.add_flag("--force-test", consent,
                "I hold the stylus lightly: push 0.5 N at most along each axis in turn (never without this flag)");
   app.add_option("--json", jsonPath, "write the results as JSON to FILE, or - for standard output");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::Success& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "ariadne-devicecheck: " << e.what() << "\n";
-    return 2;
-  }
+  if (const auto code = ariadne::parseCommandLine(app, argc, argv, "ariadne-devicecheck")) return *code;
   Devices devices;
   HapticDevice* dev = nullptr;
   try {

@@ -45,14 +45,7 @@ int main(int argc, char** argv) {
   app.add_flag("--progress", progress, "say on stderr when planning starts (the default when stderr is a terminal)");
   std::string level = "warn";
   const auto* levelGiven = ariadne::addLogLevel(app, level);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::Success& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "ariadne-plan: " << e.what() << "\n" << app.help();
-    return kExitBadInput;
-  }
+  if (const auto code = ariadne::parseCommandLine(app, argc, argv, "ariadne-plan", true)) return *code;
 
   ariadne::startLogging(levelGiven, level);  // on stderr: stdout is the summary or the JSON
   progress = progress || isatty(STDERR_FILENO);

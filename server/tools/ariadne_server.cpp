@@ -60,14 +60,7 @@ int main(int argc, char** argv) {
   const auto* levelGiven = ariadne::addLogLevel(app, level);
   ariadne::netsim::ImpairmentOptions impair;
   ariadne::netsim::addImpairmentOptions(app, impair);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::Success& e) {
-    return app.exit(e);
-  } catch (const CLI::ParseError& e) {
-    std::cerr << "ariadne-server: " << e.what() << "\n";
-    return 2;
-  }
+  if (const auto code = ariadne::parseCommandLine(app, argc, argv, "ariadne-server")) return *code;
   ariadne::startLogging(levelGiven, level);  // on stderr: stdout is the report's
   spdlog::set_pattern("[%H:%M:%S.%e] [server] [%l] %v");
   try {

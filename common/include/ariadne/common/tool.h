@@ -9,6 +9,8 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <iostream>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -28,6 +30,22 @@ inline CLI::Option* addLogLevel(CLI::App& app, std::string& level) {
   return app.add_option("--log-level", level, "trace, debug, info, warn, error, critical or off (else SPDLOG_LEVEL)")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}))
       ->capture_default_str();
+}
+
+// Parses the command line: nullopt to go on, else the exit code. --help and --version print and
+// give 0; an option CLI11 refuses is bad input: "<tool>: <what>" on stderr (and the help, when
+// asked), 2.
+inline std::optional<int> parseCommandLine(CLI::App& app, int argc, char** argv, const std::string& tool,
+                                           bool help = false) {
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::Success& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << tool << ": " << e.what() << "\n" << (help ? app.help() : std::string());
+    return 2;
+  }
+  return std::nullopt;
 }
 
 // After parsing: logs to stderr, at the level given, else SPDLOG_LEVEL's, else `level`'s default.
