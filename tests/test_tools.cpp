@@ -21,7 +21,7 @@ TEST(Tools, EveryToolPrintsItsVersionOnStdoutAndExitsZero) {
 
 TEST(Tools, ABadLogLevelIsExitTwoNamingTheOption) {
   for (const std::string t : {"ariadne-client", "ariadne-server", "ariadne-linktest", "ariadne-experiment",
-                              "ariadne-plan", "ariadne-replay"}) {
+                              "ariadne-plan", "ariadne-replay", "ariadne-loopbench", "ariadne-devicecheck"}) {
     const RunResult r = run(kBin + "/" + t + " --log-level loud");
     EXPECT_EQ(r.exit_code, 2) << t << ": " << r.out;
     EXPECT_NE(r.out.find("--log-level: loud not in {trace,debug,info,warn,error,critical,off}"), std::string::npos)
@@ -50,4 +50,13 @@ TEST(Tools, TheClientsJsonOnStdoutParsesWhileItsLogsGoToStderr) {
   std::ifstream again(err);
   const std::string none((std::istreambuf_iterator<char>(again)), std::istreambuf_iterator<char>());
   EXPECT_EQ(none.find("[client] ["), std::string::npos) << none;
+}
+
+// The device check's --json - is the whole of stdout; its summary lines go to stderr then.
+TEST(Tools, TheDeviceChecksJsonOnStdoutParses) {
+  const RunResult r = run(kBin + "/ariadne-devicecheck --seconds 0.2 --json - 2>/dev/null");
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out, nullptr, false);
+  ASSERT_FALSE(j.is_discarded()) << "stdout is not JSON:\n" << r.out;
+  EXPECT_EQ(j["device"], "sim") << r.out;
 }

@@ -23,7 +23,10 @@ int main(int argc, char** argv) {
   app.add_option("--priority", priority, "SCHED_FIFO priority to ask for")
       ->check(CLI::Range(1, 99))
       ->capture_default_str();
+  std::string level = "info";
+  const auto* levelGiven = ariadne::addLogLevel(app, level);
   if (const auto code = ariadne::parseCommandLine(app, argc, argv, "ariadne-loopbench")) return *code;
+  ariadne::startLogging(levelGiven, level);  // on stderr: stdout is the report
   try {
     const auto methods = ex::parseMethods(methodWord);
     if (methods.size() != 1) throw std::invalid_argument("--method needs one method, not all");
