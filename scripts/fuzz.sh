@@ -3,11 +3,11 @@
 # each for SECONDS_PER_TARGET (default 60) on a copy of its seed corpus in tests/fuzz/corpus (the
 # repository's corpus is only read). Prints per target: executions, exec/s, coverage, corpus size and
 # any crash, leak or timeout input; exits 1 if any target found one. docs/operations.md.
-#   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]     targets: fuzz_datagram fuzz_window fuzz_scene fuzz_yaml fuzz_problem
+#   scripts/fuzz.sh [SECONDS_PER_TARGET] [TARGET...]     targets: fuzz_datagram fuzz_window fuzz_scene fuzz_yaml fuzz_problem fuzz_record
 # The same runs under ctest in build-fuzz: `ctest -L '^fuzz$'` (20 s each), `ctest -L fuzz-long` (10 min each).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-ALL=(fuzz_datagram fuzz_window fuzz_scene fuzz_yaml fuzz_problem)
+ALL=(fuzz_datagram fuzz_window fuzz_scene fuzz_yaml fuzz_problem fuzz_record)
 PER_TARGET=60
 if [ $# -gt 0 ] && [[ $1 =~ ^[0-9]+$ ]]; then
   PER_TARGET=$1

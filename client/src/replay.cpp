@@ -60,9 +60,7 @@ struct ReplayWorld {
 
 class Replayer {
  public:
-  Replayer(const std::string& path, const ReplayOptions& o) : path_(path), opt_(o), in_(path, std::ios::binary) {
-    if (!in_) throw InputError(path, 0, "cannot be read");
-  }
+  Replayer(std::istream& in, const std::string& name, const ReplayOptions& o) : path_(name), opt_(o), in_(in) {}
 
   ReplayResult run() {
     std::string magic(session::kMagic.size(), '\0');
@@ -99,9 +97,14 @@ class Replayer {
     std::uint32_t n;
     std::memcpy(&n, head + 1, 4);
     if (n > session::kMaxRecord) fail("a record of " + std::to_string(n) + " bytes, more than any the client writes");
-    payload.resize(n);
-    in_.read(payload.data(), n);
-    if (std::uint64_t(in_.gcount()) != n) fail("the file ends inside a record (truncated)");
+    // A megabyte at a time: a length that claims more than the file holds allocates no more.
+    payload.clear();
+    while (payload.size() < n) {
+      const std::size_t part = std::min<std::size_t>(n - payload.size(), std::size_t(1) << 20), at = payload.size();
+      payload.resize(at + part);
+      in_.read(payload.data() + at, std::streamsize(part));
+      if (std::size_t(in_.gcount()) != part) fail("the file ends inside a record (truncated)");
+    }
     return true;
   }
 
@@ -281,7 +284,7 @@ class Replayer {
 
   std::string path_;
   ReplayOptions opt_;
-  std::ifstream in_;
+  std::istream& in_;
   std::uint64_t record_at_ = 0;
   RecordedSetup setup_;
   Scene scene_;
@@ -301,7 +304,13 @@ class Replayer {
 }  // namespace
 
 ReplayResult replaySession(const std::string& path, const ReplayOptions& options) {
-  return Replayer(path, options).run();
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError(path, 0, "cannot be read");
+  return replaySession(in, path, options);
+}
+
+ReplayResult replaySession(std::istream& in, const std::string& name, const ReplayOptions& options) {
+  return Replayer(in, name, options).run();
 }
 
 }  // namespace ariadne::client

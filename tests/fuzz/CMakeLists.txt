@@ -2,7 +2,7 @@
 # the top level then builds everything with -fsanitize=fuzzer-no-link,address,undefined).
 # scripts/fuzz.sh configures build-fuzz, builds these by name and runs each for a bounded time;
 # ctest label `fuzz` is a 20 s run per target, `fuzz-long` 10 minutes per target.
-set(ARIADNE_FUZZERS fuzz_datagram fuzz_window fuzz_scene fuzz_yaml fuzz_problem)
+set(ARIADNE_FUZZERS fuzz_datagram fuzz_window fuzz_scene fuzz_yaml fuzz_problem fuzz_record)
 
 function(ariadne_fuzzer name)
   add_executable(${name} ${name}.cpp)
@@ -19,6 +19,7 @@ ariadne_fuzzer(fuzz_scene ariadne::common)
 ariadne_fuzzer(fuzz_yaml ariadne::server ariadne::haptic)
 ariadne_fuzzer(fuzz_problem ariadne::kautham)
 target_compile_definitions(fuzz_problem PRIVATE ARIADNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+ariadne_fuzzer(fuzz_record ariadne::client)
 
 # Writes the generated seeds (real datagrams, real encoded windows of maze2d's plan) into
 # corpus/fuzz_datagram and corpus/fuzz_window: `fuzz_seeds tests/fuzz/corpus`.

@@ -22,6 +22,7 @@ case $name in
   fuzz_scene) flags+=(-max_len=16384 -dict="$here/scene.dict") ;;
   fuzz_yaml) flags+=(-max_len=4096 -dict="$here/yaml.dict") ;;
   fuzz_problem) flags+=(-max_len=8192 -dict="$here/problem.dict") ;;
+  fuzz_record) flags+=(-max_len=32768) ;;
 esac
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:symbolize=1}
 # Third-party leaks only, each with its reason (Coin3D's init-time global: fuzz_problem).

@@ -5,6 +5,7 @@
 // docs/record.md.
 #include <Eigen/Core>
 #include <cstdint>
+#include <istream>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -36,5 +37,7 @@ struct ReplayResult {
 // that comes nowhere before it, ticks lost while recording), or a scene that is not the one
 // recorded; std::invalid_argument for a header this build cannot replay.
 ReplayResult replaySession(const std::string& path, const ReplayOptions& options = {});
+// The same from a stream (`name` for messages: the file it came from).
+ReplayResult replaySession(std::istream& in, const std::string& name, const ReplayOptions& options = {});
 
 }  // namespace ariadne::client
