@@ -47,8 +47,11 @@ void expectAsSound(Scene s, const std::string& what) {
   }
   EXPECT_LE(channelLength(refined), 1.1 * channelLength(full));
   // Every capped cell is out of the model's passable set.
-  for (std::size_t l = 0; l < refined.decomposition().leafCount(); ++l)
-    if (refined.decomposition().leafNode(std::int32_t(l)).capped) EXPECT_FALSE(refined.passable(std::int32_t(l)));
+  for (std::size_t l = 0; l < refined.decomposition().leafCount(); ++l) {
+    if (refined.decomposition().leafNode(std::int32_t(l)).capped) {
+      EXPECT_FALSE(refined.passable(std::int32_t(l)));
+    }
+  }
 }
 
 }  // namespace
@@ -83,7 +86,9 @@ TEST(Refinement, ADeepThreeDimensionalTreeCostsLittleMoreThanAShallowOne) {
     KauthamPlanner p(s);
     ASSERT_EQ(p.solve(), PlanStatus::Solved) << p.message();
     const std::size_t cells = p.stats().cells;
-    if (before > 0) EXPECT_LE(cells, 2 * before) << "max-depth " << depth;
+    if (before > 0) {
+      EXPECT_LE(cells, 2 * before) << "max-depth " << depth;
+    }
     EXPECT_LT(cells, 20000u) << "max-depth " << depth;
     before = cells;
   }

@@ -30,7 +30,12 @@ HarmonicOptions optionsFor(const Scene& scene) {
 }  // namespace
 
 KauthamPlanner::KauthamPlanner(const Scene& scene, unsigned threads)
-    : checker_(scene), dec_(scene), hf_(optionsFor(scene)), init_(scene.init), goal_(scene.goal) {
+    : checker_(scene),
+      dec_(scene),
+      hf_(optionsFor(scene)),
+      hf_opt_(optionsFor(scene)),
+      init_(scene.init),
+      goal_(scene.goal) {
   if (threads == 0) threads = std::clamp(std::thread::hardware_concurrency(), 1u, 8u);
   checkers_.push_back(&checker_);
   for (unsigned t = 1; t < threads; ++t) {
@@ -95,15 +100,15 @@ PlanStatus KauthamPlanner::settle(const Termination& stop, bool refactor, double
   };
   // Each round splits at least one capped cell down to max-depth, so the rounds end; the
   // optimistic graph only loses connections as cells split, so no channel here means none at all.
-  for (;;) {
+  for (bool fresh = refactor;; fresh = false) {
     optimistic_ = true;
-    const PlanStatus s = finish(stop, true, 0.0);
+    const PlanStatus s = finish(stop, fresh, 0.0);
     add();
     if (s != PlanStatus::Solved) {
       optimistic_ = false;
       // No channel with every capped cell passable: none in the full build either. The model
       // the caller reads is the one with them impassable.
-      return s == PlanStatus::NoChannel ? finish(stop, true, 0.0) : s;
+      return s == PlanStatus::NoChannel ? finish(stop, false, 0.0) : s;
     }
     std::vector<std::int32_t> split;
     for (const std::int32_t c : channel_) {
@@ -117,6 +122,7 @@ PlanStatus KauthamPlanner::settle(const Termination& stop, bool refactor, double
     const PlanStatus r = dec_.refine(checkers_, split, stop);
     build_ms += msSince(t);
     ++rounds;
+    ++tree_;                        // leaf ids changed: both factors are stale
     if (r != PlanStatus::Solved) {  // the tree is as it was; the next query plans afresh
       optimistic_ = false;
       built_ = false;
@@ -127,7 +133,7 @@ PlanStatus KauthamPlanner::settle(const Termination& stop, bool refactor, double
     }
   }
   optimistic_ = false;  // the model: undecided cells are not passable
-  const PlanStatus s = finish(stop, true, 0.0);
+  const PlanStatus s = finish(stop, false, 0.0);
   add();
   stats_.refine_rounds = rounds;
   stats_.decompose_ms = build_ms;
@@ -141,17 +147,21 @@ PlanStatus KauthamPlanner::finish(const Termination& stop, bool refactor, double
   const auto t1 = std::chrono::steady_clock::now();
   init_cell_ = dec_.locate(init_);
   goal_cell_ = dec_.locate(goal_);
-  auto passable = passableSet();
-  if (refactor || passable != passable_) {
-    passable_ = std::move(passable);
-    hf_.setup(dec_, passable_);
+  if (refactor) ++tree_;
+  passable_ = passableSet();
+  const int k = optimistic_ ? 1 : 0;
+  HarmonicFunction& hf = optimistic_ ? hf_opt_ : hf_;
+  if (factored_tree_[k] != tree_ || passable_ != factored_[k]) {
+    factored_[k] = passable_;
+    factored_tree_[k] = tree_;
+    hf.setup(dec_, factored_[k]);
   }
   if (stop()) {
     status_ = PlanStatus::Timeout;
     message_ = "the termination condition fired before the harmonic function";
     return status_;
   }
-  hf_.solve(goal_cell_, potential_);
+  hf.solve(goal_cell_, potential_);
   const double hf_ms = msSince(t1);
 
   const auto t2 = std::chrono::steady_clock::now();
@@ -164,7 +174,7 @@ PlanStatus KauthamPlanner::finish(const Termination& stop, bool refactor, double
     if (!passable_[i]) cls_[i] = CellClass::Obstacle;
     (t >= 1.0 ? stats_.cells_free : t <= 0.0 ? stats_.cells_obstacle : stats_.cells_mixed)++;
   }
-  stats_.stalled_cells = hf_.stats().stalled_cells;
+  stats_.stalled_cells = hf.stats().stalled_cells;
   channel_ = localChannel(init_cell_);
   const double accept = scene().planner.delta_acceptance;
   for (std::int32_t c : channel_)
@@ -173,8 +183,8 @@ PlanStatus KauthamPlanner::finish(const Termination& stop, bool refactor, double
   stats_.samples = ds.collision_queries;
   stats_.collision_checks = ds.collision_queries + ds.distance_queries;
   stats_.cells_reused = ds.cells_reused;
-  stats_.hf_iterations = hf_.stats().iterations;
-  stats_.hf_unknowns = hf_.stats().unknowns;
+  stats_.hf_iterations = hf.stats().iterations;
+  stats_.hf_unknowns = hf.stats().unknowns;
   stats_.decompose_ms = decompose_ms;
   stats_.hf_ms = hf_ms;
   stats_.channel_ms = msSince(t2);

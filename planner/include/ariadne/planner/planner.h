@@ -78,7 +78,8 @@ class KauthamPlanner {
  private:
   PlanStatus finish(const Termination& stop, bool refactor, double decompose_ms);
   // finish(), and with Refinement::Channel the rounds that refine the channel's capped cells
-  // first (solved with capped cells passable), then the model with them impassable.
+  // first (solved with capped cells passable), then the model with them impassable. refactor:
+  // the tree is new.
   PlanStatus settle(const Termination& stop, bool refactor, double decompose_ms);
   bool checkQuery(const Eigen::Vector3d& q, const char* what);
   std::vector<std::uint8_t> passableSet() const;
@@ -88,7 +89,12 @@ class KauthamPlanner {
   std::vector<std::unique_ptr<CollisionChecker>> workers_;  // more decomposition threads
   std::vector<CollisionChecker*> checkers_;                 // checker_ first, then the workers
   Decomposition dec_;
-  HarmonicFunction hf_;
+  HarmonicFunction hf_;      // the model's: capped cells impassable
+  HarmonicFunction hf_opt_;  // the refinement rounds': capped cells passable
+  // The passable set each was factorised for, and the tree it was (a build, rebuild or refine
+  // makes a new one): a goal move among the same cells only solves again.
+  std::vector<std::uint8_t> factored_[2];
+  std::uint64_t tree_ = 0, factored_tree_[2] = {~std::uint64_t{0}, ~std::uint64_t{0}};
   Eigen::Vector3d init_, goal_;
   std::vector<std::uint8_t> passable_;
   std::vector<double> potential_;
