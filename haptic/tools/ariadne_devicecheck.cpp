@@ -25,7 +25,7 @@ using namespace ariadne::haptic;
 namespace {
 
 // Where the summary lines go: stdout, or stderr when stdout is the JSON (--json -).
-std::FILE* human = stdout;
+std::FILE* g_human = stdout;
 
 // The device the check runs against: a plug-in by name or by file, with the fault injector
 // around it when faults are planned.
@@ -145,10 +145,10 @@ nlohmann::json forceTest(HapticDevice& dev, SimulatedStylus* sim, bool consent, 
     ft["peak_n"] = peak;
     ft["moved_mm"] = moved;
     if (!failed.problem)
-      std::fprintf(human, "force test: %.2f N along x, y, z moved the stylus %.1f, %.1f, %.1f mm\n", peak,
+      std::fprintf(g_human, "force test: %.2f N along x, y, z moved the stylus %.1f, %.1f, %.1f mm\n", peak,
                    moved[0].get<double>(), moved[1].get<double>(), moved[2].get<double>());
   } else if (!consent) {
-    std::fprintf(human, "force test: not run (--force-test, with the stylus held lightly)\n");
+    std::fprintf(g_human, "force test: not run (--force-test, with the stylus held lightly)\n");
   }
   ft["passed"] = ft["run"].get<bool>() && !failed.problem;
   return ft;
@@ -179,7 +179,7 @@ int main(int argc, char** argv) {
   const auto* levelGiven = ariadne::addLogLevel(app, level);
   if (const auto code = ariadne::parseCommandLine(app, argc, argv, "ariadne-devicecheck")) return *code;
   ariadne::startLogging(levelGiven, level);  // on stderr: stdout is the report
-  if (jsonPath == "-") human = stderr;
+  if (jsonPath == "-") g_human = stderr;
   Devices devices;
   HapticDevice* dev = nullptr;
   try {
@@ -194,18 +194,18 @@ int main(int argc, char** argv) {
   }
   const DeviceCapabilities& caps = dev->capabilities();
   nlohmann::json j{{"device", dev->name()}, {"capabilities", capsJson(caps)}};
-  std::fprintf(human,
+  std::fprintf(g_human,
                "device %s: workspace [%.3f %.3f %.3f] .. [%.3f %.3f %.3f] m, max force %.2f N, stiffness %.0f N/m, "
                "damping %.1f N·s/m, force rate %.0f N/s, %.0f Hz, %d/%d dof in/out, %d buttons, orientation %s\n",
                dev->name(), caps.workspace_lo.x(), caps.workspace_lo.y(), caps.workspace_lo.z(), caps.workspace_hi.x(),
                caps.workspace_hi.y(), caps.workspace_hi.z(), caps.max_force, caps.max_stiffness, caps.max_damping,
                caps.max_force_rate, caps.rate_hz, caps.dof_in, caps.dof_out, caps.buttons,
                caps.orientation ? "yes" : "no");
-  std::fprintf(human, "plug-in %s (device ABI %u)\n", devices.plugin->path().c_str(), ARIADNE_DEVICE_ABI_VERSION);
+  std::fprintf(g_human, "plug-in %s (device ABI %u)\n", devices.plugin->path().c_str(), ARIADNE_DEVICE_ABI_VERSION);
   j["plugin"] = devices.plugin->path();
 
   // Timing: zero force, reading every tick on the device's clock or on absolute deadlines.
-  std::fprintf(human, "%s\n", tryRealtime(80).line.c_str());
+  std::fprintf(g_human, "%s\n", tryRealtime(80).line.c_str());
   Failure failed;
   LatenessHistogram reads;
   const LoopStats stats = timeDevice(*dev, devices.simulated(), seconds, failed, reads);
@@ -217,7 +217,7 @@ int main(int argc, char** argv) {
                  {"lateness_max_us", stats.lateness.maxUs()},
                  {"read_p50_us", reads.percentileUs(0.5)},
                  {"read_max_us", reads.maxUs()}};
-  std::fprintf(human,
+  std::fprintf(g_human,
                "timing (%s clock): %llu ticks, %llu overruns, lateness p50 %.0f / p99 %.0f / max %.0f us, a reading "
                "p50 %.0f us\n",
                dev->pacesLoop() ? "the device's" : "the timer's", static_cast<unsigned long long>(stats.ticks),
