@@ -119,6 +119,10 @@ TEST(Kautham, WhatIsNotSupportedIsRefusedNamingFileLineAndElement) {
       {"notnumber", problemWith("robots/puck.urdf", kLimits, "<Init>0.2 zero</Init><Goal>0.8 0.2</Goal>"),
        "'zero' is not a number"},
       {"malformed", "<Problem><Robot", "malformed XML"},
+      {"noscale", problemWith("robots/puck.urdf' scale='0", kLimits, kQuery),
+       "problem.xml:2: <Robot> attribute 'scale': '0' must be greater than 0"},
+      {"mirrored", problemWith("robots/puck.urdf", kLimits, kQuery, "obstacles/wall.urdf' scale='-1"),
+       "<Obstacle> attribute 'scale': '-1' must be greater than 0"},
   };
   for (const auto& c : cases) {
     const std::string e = errorOf(writeProblem(c.name, c.xml));

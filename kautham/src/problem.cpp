@@ -41,6 +41,15 @@ double number(const std::string& file, const XMLElement* e, const char* attr, do
   return v;
 }
 
+// A body's scale: a number greater than 0 (0 or less would shrink or mirror it to nothing).
+double scaleOf(const std::string& file, const XMLElement* e) {
+  const double v = number(file, e, "scale", 1.0);
+  if (!(v > 0))
+    fail(file, e,
+         std::string("<") + e->Name() + "> attribute 'scale': '" + e->Attribute("scale") + "' must be greater than 0");
+  return v;
+}
+
 std::vector<double> numbers(const std::string& file, const XMLElement* e) {
   std::istringstream in(e->GetText() ? e->GetText() : "");
   std::vector<double> out;
@@ -164,7 +173,7 @@ Scene fromDocument(const tinyxml2::XMLDocument& doc, const std::string& file, co
   s.name = root->Attribute("name") ? root->Attribute("name") : fs::path(file).stem().string();
   const std::string robotFile = locate(file, robotEl, "robot", dirs);
   s.robot = loadUrdfBody(robotFile, true);
-  scaleBody(s.robot, number(file, robotEl, "scale", 1.0));
+  scaleBody(s.robot, scaleOf(file, robotEl));
   const Eigen::Isometry3d robotHome = home(file, robotEl);
   if (!robotHome.linear().isIdentity(1e-12))
     fail(file, robotEl->FirstChildElement("Home"), "<Home>: a home that rotates the robot is not supported yet");
@@ -200,7 +209,7 @@ Scene fromDocument(const tinyxml2::XMLDocument& doc, const std::string& file, co
 
   for (const XMLElement* o = root->FirstChildElement("Obstacle"); o; o = o->NextSiblingElement("Obstacle")) {
     Body b = loadUrdfBody(locate(file, o, "obstacle", dirs), false);
-    scaleBody(b, number(file, o, "scale", 1.0));
+    scaleBody(b, scaleOf(file, o));
     b.pose = home(file, o);
     s.obstacles.push_back(std::move(b));
   }
