@@ -5,6 +5,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <optional>
 
 #include "ariadne/common/error.h"
 #include "ariadne/common/tool.h"
@@ -15,6 +16,7 @@
 #include "session_header.h"
 #include "session_record.h"
 #include "window_guidance.h"
+#include "world_thread.h"
 
 namespace ariadne::client {
 
@@ -50,12 +52,11 @@ struct RecordedWindow {
   std::size_t bytes = 0;
 };
 
-// One world as the client's world thread builds it: the collision model for contact and the
-// clearance field (kept while the obstacles stay where they were).
+// One world as the client's world thread builds it (WorldMaker): the collision model for
+// contact and the clearance field.
 struct ReplayWorld {
   std::unique_ptr<CollisionChecker> checker;
   std::shared_ptr<const guidance::ClearanceField> field;
-  std::vector<wire::MovedObstacle> field_moves;
 };
 
 class Replayer {
@@ -129,10 +130,9 @@ class Replayer {
     guidance::GuidanceGains felt;
     felt.paper_local_paths = setup_.paper_local_paths;
     gains_ = guidance::gainsInScene(felt, setup_.mapping);
+    maker_.emplace(scene_, setup_.mapping, setup_.wall_reach);
     world_.checker = std::make_unique<CollisionChecker>(scene_);
-    if (setup_.wall_reach > 0)
-      world_.field = std::make_shared<const guidance::ClearanceField>(
-          guidance::guidanceClearance(*world_.checker, setup_.wall_reach, setup_.mapping));
+    world_.field = maker_->field(*world_.checker, {});
     stage_.configure(setup_.caps, gains_, setup_.mapping, setup_.contact, setup_.contact_params, *world_.checker,
                      world_.field.get(), scene_.init, scene_.dim);
   }
@@ -261,20 +261,10 @@ class Replayer {
     if (w == worlds_.end())
       fail("tick " + std::to_string(t.tick) + " renders world " + std::to_string(t.world) +
            ", which the record holds nowhere before it");
-    Scene s = scene_;
-    s.goal = w->second.goal;
-    for (const auto& m : w->second.moved)
-      if (m.index < s.obstacles.size()) s.obstacles[m.index].pose = m.pose;
     ReplayWorld next;
-    next.checker = std::make_unique<CollisionChecker>(s);
+    next.checker = std::make_unique<CollisionChecker>(maker_->scene(w->second.goal, w->second.moved));
     stage_.prepareWorld(*next.checker);
-    next.field = world_.field;
-    next.field_moves = world_.field_moves;
-    if (setup_.wall_reach > 0 && (!next.field || !wire::sameMoves(w->second.moved, world_.field_moves))) {
-      next.field = std::make_shared<const guidance::ClearanceField>(
-          guidance::guidanceClearance(*next.checker, setup_.wall_reach, setup_.mapping));
-      next.field_moves = w->second.moved;
-    }
+    next.field = maker_->field(*next.checker, w->second.moved);
     stage_.setWorld(next.checker.get(), next.field.get());
     world_ = std::move(next);
     world_serial_ = t.world;
@@ -290,6 +280,7 @@ class Replayer {
   Scene scene_;
   guidance::GuidanceGains gains_;
   ForceStage stage_;
+  std::optional<WorldMaker> maker_;  // once the scene is loaded
   ReplayWorld world_;
   std::unique_ptr<Bundle> bundle_;
   std::uint64_t bundle_serial_ = 0, world_serial_ = 0;

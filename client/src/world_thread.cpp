@@ -9,18 +9,34 @@
 
 namespace ariadne::client {
 
+Scene WorldMaker::scene(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved) const {
+  Scene s = scene_;
+  s.goal = goal;
+  for (const auto& m : moved)
+    if (m.index < s.obstacles.size()) s.obstacles[m.index].pose = m.pose;
+  return s;
+}
+
+std::shared_ptr<const guidance::ClearanceField> WorldMaker::field(CollisionChecker& checker,
+                                                                  const std::vector<wire::MovedObstacle>& moved) {
+  if (wall_reach_ > 0 && (!field_ || !wire::sameMoves(moved, field_moves_))) {
+    field_ = std::make_shared<const guidance::ClearanceField>(
+        guidance::guidanceClearance(checker, wall_reach_, mapping_));
+    field_moves_ = moved;
+  }
+  return field_;
+}
+
 WorldThread::WorldThread(const Scene& scene, const guidance::WorkspaceMapping& mapping,
                          const haptic::OperatorParams& op, haptic::TripleBuffer<WorldSlot>& worlds,
                          const haptic::ContactRenderer* contact, double wall_reach, SessionRecorder* recorder)
-    : scene_(scene),
-      mapping_(mapping),
+    : mapping_(mapping),
       op_(op),
       worlds_(worlds),
       contact_(contact),
-      wall_reach_(wall_reach),
       recorder_(recorder),
       asked_goal_(scene.goal),
-      field_(worlds.front().clearance) {}  // setup, before the loop runs: the first world's field
+      maker_(scene, mapping, wall_reach, worlds.front().clearance) {}  // setup, before the loop runs
 
 void WorldThread::start() {
   thread_ = std::thread([this] { body(); });
@@ -67,20 +83,11 @@ void WorldThread::body() {
       request_.reset();
     }
     try {
-      Scene s = scene_;
-      s.goal = r.goal;
-      for (const auto& m : r.moved)
-        if (m.index < s.obstacles.size()) s.obstacles[m.index].pose = m.pose;
+      const Scene s = maker_.scene(r.goal, r.moved);
       worlds_.back().op = std::make_unique<haptic::SimulatedOperator>(s, mapping_, op_);
       worlds_.back().checker = std::make_unique<CollisionChecker>(s);
       if (contact_) contact_->prepare(*worlds_.back().checker);
-      // The field depends on the obstacles alone: a new goal among the same ones keeps it.
-      if (wall_reach_ > 0 && (!field_ || !wire::sameMoves(r.moved, field_moves_))) {
-        field_ = std::make_shared<const guidance::ClearanceField>(
-            guidance::guidanceClearance(*worlds_.back().checker, wall_reach_, mapping_));
-        field_moves_ = r.moved;
-      }
-      worlds_.back().clearance = field_;
+      worlds_.back().clearance = maker_.field(*worlds_.back().checker, r.moved);
       worlds_.back().serial = ++built_;
       if (recorder_) recorder_->world(built_, r.goal, r.moved);  // ahead of every tick that renders it
       worlds_.publish();

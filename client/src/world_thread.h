@@ -22,6 +22,29 @@
 
 namespace ariadne::client {
 
+// How a world is made from the session's scene for a goal and moved obstacles, by the world
+// thread and by ariadne-replay alike: the scene with them, and the clearance field, kept while
+// the obstacles stay where the last field was built for (it depends on them alone). Setup work.
+class WorldMaker {
+ public:
+  // first: the first world's field (built for no moves), nullptr to build it on the first ask.
+  WorldMaker(const Scene& scene, const guidance::WorkspaceMapping& mapping, double wall_reach,
+             std::shared_ptr<const guidance::ClearanceField> first = nullptr)
+      : scene_(scene), mapping_(mapping), wall_reach_(wall_reach), field_(std::move(first)) {}
+  Scene scene(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved) const;
+  // The field for `checker`'s world, whose obstacles are moved as `moved` says (nullptr when
+  // guidance keeps no clearance).
+  std::shared_ptr<const guidance::ClearanceField> field(CollisionChecker& checker,
+                                                        const std::vector<wire::MovedObstacle>& moved);
+
+ private:
+  const Scene& scene_;
+  const guidance::WorkspaceMapping& mapping_;
+  double wall_reach_;  // robot radii; 0: no clearance field
+  std::shared_ptr<const guidance::ClearanceField> field_;
+  std::vector<wire::MovedObstacle> field_moves_;
+};
+
 class WorldThread {
  public:
   // Setup: the scene and mapping of the session, the operator's parameters, where to publish
@@ -51,12 +74,10 @@ class WorldThread {
   };
   void body();
 
-  const Scene& scene_;
   const guidance::WorkspaceMapping& mapping_;
   haptic::OperatorParams op_;
   haptic::TripleBuffer<WorldSlot>& worlds_;
   const haptic::ContactRenderer* contact_;
-  double wall_reach_;          // robot radii; 0: no clearance field
   SessionRecorder* recorder_;  // --record: each world built (nullptr: none)
   // Network thread only: what was last asked for.
   Vec3 asked_goal_;
@@ -67,10 +88,7 @@ class WorldThread {
   std::optional<Request> request_;  // the newest not yet taken
   bool stop_ = false;
   std::uint64_t built_ = 0;  // world thread
-  // World thread: the last clearance field built (the first world's to begin with), and the
-  // obstacle moves it was built for.
-  std::shared_ptr<const guidance::ClearanceField> field_;
-  std::vector<wire::MovedObstacle> field_moves_;
+  WorldMaker maker_;         // world thread (the first world's field to begin with)
   std::thread thread_;
 };
 

@@ -167,7 +167,7 @@ Experiment::Experiment(const Scene& scene, const ExperimentConfig& cfg, const st
   if (wants(Method::Path)) {
     const double narrowest = solved ? planner::narrowestChannelCell(*planner_)
                                     : std::numeric_limits<double>::infinity();
-    const double reach = cfg.wall_reach > 0 ? guidance::guidanceReach(CollisionChecker(scene_).robotRadius(scene_.dim),
+    const double reach = cfg.wall_reach > 0 ? guidance::guidanceReach(planner_->checker().robotRadius(scene_.dim),
                                                                       cfg.wall_reach, mapping_)
                                             : 0.0;
     prm_path_ = planner::clearSolutionPath(scene_, scene_.init, scene_.goal, cfg.path_clearance, cfg.prm_time_s,

@@ -98,8 +98,9 @@ PlanStatus KauthamPlanner::settle(const Termination& stop, bool refactor, double
     hf_ms += stats_.hf_ms;
     channel_ms += stats_.channel_ms;
   };
-  // Each round splits at least one capped cell down to max-depth, so the rounds end; the
-  // optimistic graph only loses connections as cells split, so no channel here means none at all.
+  // Each round takes at least one capped cell a level deeper, and a capped cell lies above
+  // max-depth, so the rounds end; the optimistic graph only loses connections as cells split, so
+  // no channel here means none at all.
   for (bool fresh = refactor;; fresh = false) {
     optimistic_ = true;
     const PlanStatus s = finish(stop, fresh, 0.0);

@@ -77,7 +77,7 @@ void PlanPool::publish(Plan& pl) {
       // penalty's reach at the default (Omni-class) device's scale where the passages leave room.
       const Scene& sc = P.scene();
       const double reach =
-          guidance::guidanceReach(CollisionChecker(sc).robotRadius(sc.dim), 0.5,
+          guidance::guidanceReach(P.checker().robotRadius(sc.dim), 0.5,
                                   guidance::WorkspaceMapping::fit(sc.lo, sc.hi, sc.dim, DeviceCapabilities{}));
       d->path = planner::clearSolutionPath(sc, P.init(), P.goal(), 0.5, 5.0, planner::narrowestChannelCell(P), 1,
                                            reach);

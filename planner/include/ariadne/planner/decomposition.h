@@ -57,8 +57,9 @@ class Decomposition {
     CollisionChecker* one[] = {&checker};
     return build(one, stop);
   }
-  // Lets these capped leaves (and what they split into) go down to max-depth, and grows them;
-  // every other cell is copied from the current tree without a query. Leaf ids change.
+  // Lets these capped leaves go one level deeper, and grows them; every other cell is copied
+  // from the current tree without a query. Leaf ids change. Cut short (a status other than
+  // Solved), the tree stays as it was.
   PlanStatus refine(std::span<CollisionChecker* const> checkers, std::span<const std::int32_t> leaves,
                     const Termination& stop);
   // Rebuilds after a change confined to `changed` (a C-space box): cells whose circumscribed
