@@ -35,9 +35,15 @@ Decomposition::Decomposition(const Scene& scene)
       sdk_(scene.dim) {
   // Samples live on the lattice three levels below max-depth: up to 2^(3d) of them per deepest cell.
   samples_per_cell_ = std::min({samples_per_cell_, 63, 1 << std::min(3 * dim_, 30)});
+  for (int l = 0; l <= max_depth_; ++l) level_size_.push_back(levelSize(l));
 }
 
 Eigen::Vector3d Decomposition::nodeSize(int level) const {
+  return static_cast<std::size_t>(level) < level_size_.size() ? level_size_[static_cast<std::size_t>(level)]
+                                                              : levelSize(level);
+}
+
+Eigen::Vector3d Decomposition::levelSize(int level) const {
   Eigen::Vector3d s = Eigen::Vector3d::Zero();
   for (int a = 0; a < dim_; ++a) s[a] = (hi_[a] - lo_[a]) / static_cast<double>(std::uint64_t{1} << level);
   return s;
@@ -141,14 +147,31 @@ PlanStatus Decomposition::build(std::span<CollisionChecker* const> checkers, con
 }
 
 PlanStatus Decomposition::refine(std::span<CollisionChecker* const> checkers, std::span<const std::int32_t> leaves,
-                                 const Termination& stop) {
+                                 const Termination& stop, int levels) {
+  // In place: the refined leaves are classified again from what they know and grown below;
+  // every other node stays where it is. Cut short, the new nodes are dropped and the refined
+  // leaves restored, so the tree and its graph are as they were.
+  const std::size_t size = nodes_.size();
+  std::vector<std::pair<std::int32_t, Node>> saved;
+  std::vector<std::pair<std::int32_t, std::int32_t>> frontier;
   for (const std::int32_t l : leaves) {
-    Node& n = nodes_[static_cast<std::size_t>(leaf_node_[static_cast<std::size_t>(l)])];
-    if (n.capped) n.cap = static_cast<std::uint8_t>(std::min<int>(n.level + 1, max_depth_));
+    const std::int32_t ni = leaf_node_[static_cast<std::size_t>(l)];
+    Node& n = nodes_[static_cast<std::size_t>(ni)];
+    if (!n.capped) continue;
+    saved.emplace_back(ni, n);
+    n.cap = static_cast<std::uint8_t>(std::min<int>(n.level + std::max(levels, 1), max_depth_));
+    n.capped = false;
+    n.centre = -1;
+    n.certified = n.blocked = false;
+    frontier.emplace_back(ni, kNone);
   }
-  Decomposition previous = *this;
-  const PlanStatus s = grow(checkers, stop, &previous, nullptr);
-  if (s != PlanStatus::Solved) *this = std::move(previous);  // a tree cut short has no graph
+  const PlanStatus s = growFrontier(checkers, stop, std::move(frontier), nullptr, nullptr);
+  if (s != PlanStatus::Solved) {
+    nodes_.resize(size);
+    for (const auto& [ni, n] : saved) nodes_[static_cast<std::size_t>(ni)] = n;
+    return s;
+  }
+  buildGraph();
   return s;
 }
 
@@ -164,6 +187,14 @@ PlanStatus Decomposition::grow(std::span<CollisionChecker* const> checkers, cons
   nodes_.clear();
   nodes_.push_back(Node{});
   nodes_[0].cap = previous ? previous->nodes_[0].cap : root_cap_;
+  const PlanStatus s = growFrontier(checkers, stop, {{0, previous ? 0 : kNone}}, previous, changed);
+  if (s == PlanStatus::Solved) buildGraph();
+  return s;
+}
+
+PlanStatus Decomposition::growFrontier(std::span<CollisionChecker* const> checkers, const Termination& stop,
+                                       std::vector<std::pair<std::int32_t, std::int32_t>> frontier,
+                                       const Decomposition* previous, const Eigen::AlignedBox3d* changed) {
   const int children = 1 << dim_;
   auto touches = [&](const Node& n) {
     const Eigen::Vector3d c = nodeCentre(n);
@@ -178,7 +209,7 @@ PlanStatus Decomposition::grow(std::span<CollisionChecker* const> checkers, cons
   // One level at a time: (new node, matching node of the previous tree or kNone). Nodes of a
   // level are classified independently, so they are shared among the checkers' threads; children
   // are then created in order, so the tree does not depend on the thread count.
-  std::vector<std::pair<std::int32_t, std::int32_t>> frontier{{0, previous ? 0 : kNone}}, next;
+  std::vector<std::pair<std::int32_t, std::int32_t>> next;
   std::vector<std::uint8_t> split;
   std::vector<std::int32_t> oldFirst, work;
   struct alignas(64) Counters {  // one cache line per thread
@@ -267,7 +298,6 @@ PlanStatus Decomposition::grow(std::span<CollisionChecker* const> checkers, cons
     stats_.collision_queries += l.s.collision_queries;
     stats_.samples_checked += l.s.samples_checked;
   }
-  buildGraph();
   return PlanStatus::Solved;
 }
 

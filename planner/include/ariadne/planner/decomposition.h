@@ -57,11 +57,11 @@ class Decomposition {
     CollisionChecker* one[] = {&checker};
     return build(one, stop);
   }
-  // Lets these capped leaves go one level deeper, and grows them; every other cell is copied
-  // from the current tree without a query. Leaf ids change. Cut short (a status other than
-  // Solved), the tree stays as it was.
+  // Lets these capped leaves go `levels` levels deeper (at most to max-depth), and grows them;
+  // every other cell is copied from the current tree without a query. Leaf ids change. Cut short
+  // (a status other than Solved), the tree stays as it was.
   PlanStatus refine(std::span<CollisionChecker* const> checkers, std::span<const std::int32_t> leaves,
-                    const Termination& stop);
+                    const Termination& stop, int levels = 1);
   // Rebuilds after a change confined to `changed` (a C-space box): cells whose circumscribed
   // ball misses it are copied from the current tree without a query.
   PlanStatus rebuild(std::span<CollisionChecker* const> checkers, const Eigen::AlignedBox3d& changed,
@@ -99,10 +99,16 @@ class Decomposition {
   bool sampleFree(Node& n, int j, CollisionChecker& checker, DecompositionStats& stats) const;
   void inherit(const Node& parent, unsigned child, Node& c) const;
   Eigen::Vector3d nodeCentre(const Node& n) const;
-  Eigen::Vector3d nodeSize(int level) const;
+  Eigen::Vector3d nodeSize(int level) const;  // from level_size_
+  Eigen::Vector3d levelSize(int level) const;
   double halfDiagonal(int level) const;
   PlanStatus grow(std::span<CollisionChecker* const> checkers, const Termination& stop, const Decomposition* previous,
                   const Eigen::AlignedBox3d* changed);
+  // Classifies and splits level by level from `frontier` (node, matching node of `previous` or
+  // kNone), appending children; the graph is left to the caller.
+  PlanStatus growFrontier(std::span<CollisionChecker* const> checkers, const Termination& stop,
+                          std::vector<std::pair<std::int32_t, std::int32_t>> frontier, const Decomposition* previous,
+                          const Eigen::AlignedBox3d* changed);
   // The deepest node that holds cell (level, idx), searched from `from`'s lowest ancestor that
   // also holds it: neighbours are found in the tree, not by scanning a grid.
   std::int32_t findNode(std::int32_t from, int level, const std::array<std::uint32_t, 3>& idx) const noexcept;
@@ -115,7 +121,8 @@ class Decomposition {
   long max_cells_;
   double delta_obstacle_;
   SdkSequence sdk_;
-  std::uint8_t root_cap_ = 0;  // the last build's depth
+  std::uint8_t root_cap_ = 0;                // the last build's depth
+  std::vector<Eigen::Vector3d> level_size_;  // a cell's size at each level down to max-depth
 
   std::vector<Node> nodes_;
   std::vector<std::int32_t> leaf_node_;
