@@ -1,8 +1,9 @@
-// Refinement guided by the harmonic function (<planner refine="channel">, docs/planner.md): a
-// coarse tree, then the channel's undecided cells split a level a round. On every shipped scene
-// and on generated ones the channel is as sound as the full build's (passable, decided cells,
-// centres free by exact geometry, no stall) and no longer than 1.1 times it; a deep 3-D tree
-// costs little more than a shallow one; a moved goal is refined again.
+// Refinement along the channel (<planner refine="channel">, the default in 3-D; docs/planner.md):
+// a coarse tree, then the undecided cells of the shortest route split, round by round. On every
+// shipped scene and on generated ones the channel is as sound as the full build's (passable,
+// decided cells, centres free by exact geometry, no stall) and no longer than 1.1 times it; a deep
+// 3-D tree costs little more than a shallow one; a moved goal is refined again; a user who left
+// the refined corridor is led on from where they are after a refinement on request.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -122,4 +123,104 @@ TEST(Refinement, ARefinementCutShortLeavesAPlannerThatPlansAfresh) {
   EXPECT_NE(p.message().find("while refining the channel"), std::string::npos) << p.message();
   EXPECT_EQ(p.setGoal(s.goal), PlanStatus::TooManyCells) << p.message();
   EXPECT_EQ(p.setInit(s.init), PlanStatus::TooManyCells) << p.message();
+}
+
+namespace {
+
+// Up to `n` centres of undecided cells, spread over the leaf ids, that the full build leads on
+// from: where a user may stand outside the refined corridor.
+std::vector<Eigen::Vector3d> undecidedPlaces(KauthamPlanner& p, const KauthamPlanner& full, std::size_t n) {
+  std::vector<Eigen::Vector3d> all;
+  for (std::size_t l = 0; l < p.decomposition().leafCount(); ++l) {
+    const auto leaf = static_cast<std::int32_t>(l);
+    if (!p.undecided(leaf)) continue;
+    const std::int32_t there = full.decomposition().locate(p.cell(leaf).centre);
+    if (full.passable(there) && !full.localChannel(there).empty() && !p.checker().inCollision(p.cell(leaf).centre))
+      all.push_back(p.cell(leaf).centre);
+  }
+  std::vector<Eigen::Vector3d> out;
+  for (std::size_t k = 0; k < n && !all.empty(); ++k) out.push_back(all[k * all.size() / n]);
+  return out;
+}
+
+// From q the model leads to the goal through decided, passable cells, with no stall.
+void expectLedFrom(const KauthamPlanner& p, const Eigen::Vector3d& q) {
+  const std::int32_t at = p.decomposition().locate(q);
+  ASSERT_GE(at, 0);
+  EXPECT_FALSE(p.undecided(at));
+  EXPECT_TRUE(p.passable(at));
+  const auto way = p.localChannel(at);
+  ASSERT_FALSE(way.empty()) << "no local channel from the refined place";
+  EXPECT_EQ(way.back(), p.goalCell());
+  for (const std::int32_t c : way) {
+    EXPECT_TRUE(p.passable(c));
+    EXPECT_FALSE(p.undecided(c));
+  }
+  EXPECT_EQ(p.stats().stalled_cells, 0u);
+}
+
+}  // namespace
+
+// A user beside the refined corridor stands in an undecided cell, which the model reads as C_O.
+// A refinement on request there splits the cells on the way from them to the goal: where the full
+// build leads on, their cell is then decided and passable, and the model leads them on from it.
+// The query's channel stays sound, and the cells refined for one place stay for the next.
+TEST(Refinement, ARefinementOnRequestLeadsOnAUserWhoLeftTheCorridor) {
+  for (const std::string name : {"hole3d", "maze2d", "serpentine2d"}) {
+    SCOPED_TRACE(name);
+    Scene s = loadScene(kScenes + "/" + name + ".xml");
+    s.planner.refine = Refinement::Full;
+    KauthamPlanner full(s);
+    ASSERT_EQ(full.solve(), PlanStatus::Solved) << full.message();
+    s.planner.refine = Refinement::Channel;
+    KauthamPlanner p(s);
+    ASSERT_EQ(p.solve(), PlanStatus::Solved) << p.message();
+    const auto places = undecidedPlaces(p, full, 4);
+    ASSERT_EQ(places.size(), 4u) << "too few undecided cells the full build leads on from";
+    int asked = 0;
+    for (const Eigen::Vector3d& q : places) {
+      SCOPED_TRACE(testing::Message() << "at " << q.transpose());
+      if (!p.undecided(p.decomposition().locate(q))) continue;  // refined for an earlier place
+      ++asked;
+      const std::size_t before = p.stats().cells;
+      bool changed = false;
+      ASSERT_EQ(p.refineAt(q, changed), PlanStatus::Solved) << p.message();
+      EXPECT_TRUE(changed);
+      EXPECT_GT(p.stats().cells, before);
+      expectLedFrom(p, q);
+      ASSERT_FALSE(p.channel().empty());
+      for (const std::int32_t c : p.channel()) EXPECT_FALSE(p.undecided(c));
+      // Asked again at the same place, nothing is left to split.
+      ASSERT_EQ(p.refineAt(q, changed), PlanStatus::Solved);
+      EXPECT_FALSE(changed);
+    }
+    EXPECT_GE(asked, 2);
+  }
+}
+
+// A place in collision, out of bounds, or with the full build, changes nothing.
+TEST(Refinement, ARefinementOnRequestWhereNoRobotCanBeChangesNothing) {
+  Scene s = loadScene(kScenes + "/hole3d.xml");
+  s.planner.refine = Refinement::Channel;
+  KauthamPlanner p(s);
+  ASSERT_EQ(p.solve(), PlanStatus::Solved) << p.message();
+  const std::size_t cells = p.stats().cells;
+  bool changed = true;
+  EXPECT_EQ(p.refineAt(Eigen::Vector3d(9, 9, 9), changed), PlanStatus::Solved);
+  EXPECT_FALSE(changed);
+  Eigen::Vector3d inside = Eigen::Vector3d::Zero();
+  for (std::size_t l = 0; l < p.decomposition().leafCount(); ++l)
+    if (p.cell(std::int32_t(l)).transparency == 0.0 && p.checker().inCollision(p.cell(std::int32_t(l)).centre)) {
+      inside = p.cell(std::int32_t(l)).centre;
+      break;
+    }
+  ASSERT_TRUE(p.checker().inCollision(inside));
+  EXPECT_EQ(p.refineAt(inside, changed), PlanStatus::Solved);
+  EXPECT_FALSE(changed);
+  EXPECT_EQ(p.stats().cells, cells);
+  s.planner.refine = Refinement::Full;
+  KauthamPlanner full(s);
+  ASSERT_EQ(full.solve(), PlanStatus::Solved);
+  EXPECT_EQ(full.refineAt(s.init, changed), PlanStatus::Solved);
+  EXPECT_FALSE(changed);
 }

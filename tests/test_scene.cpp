@@ -129,17 +129,31 @@ TEST(Scene, MaxDepthThatWouldNotFit) {
   EXPECT_NE(e3.message().find("at most 8"), std::string::npos) << e3.what();
 }
 
-TEST(Scene, RefinementIsFullUnlessTheChannelIsAsked) {
-  EXPECT_EQ(parseScene(scene(kBounds + kRobot + kQuery), "t.xml").planner.refine, ariadne::Refinement::Full);
+TEST(Scene, RefinementIsAlongTheChannelIn3DAndFullIn2DUnlessAsked) {
+  const auto plain = parseScene(scene(kBounds + kRobot + kQuery), "t.xml");
+  EXPECT_EQ(plain.planner.refine, ariadne::Refinement::Auto);
+  EXPECT_FALSE(refinesAlongChannel(plain));
+  auto three = plain;
+  three.dim = 3;
+  EXPECT_TRUE(refinesAlongChannel(three));
+  three.planner.refine = ariadne::Refinement::Full;
+  EXPECT_FALSE(refinesAlongChannel(three));
+  EXPECT_EQ(parseScene(scene(kBounds + kRobot + kQuery + " <planner refine='auto'/>\n"), "t.xml").planner.refine,
+            ariadne::Refinement::Auto);
+  EXPECT_EQ(parseScene(scene(kBounds + kRobot + kQuery + " <planner refine='full'/>\n"), "t.xml").planner.refine,
+            ariadne::Refinement::Full);
   const auto s = parseScene(scene(kBounds + kRobot + kQuery + " <planner refine='channel' coarse-depth='4'/>\n"),
                             "t.xml");
   EXPECT_EQ(s.planner.refine, ariadne::Refinement::Channel);
   EXPECT_EQ(s.planner.coarse_depth, 4);
   auto e = errorOf(scene(kBounds + kRobot + kQuery + " <planner refine='lazy'/>\n"));
-  EXPECT_NE(e.message().find("'refine': unknown 'lazy' (expected full or channel)"), std::string::npos) << e.what();
+  EXPECT_NE(e.message().find("'refine': unknown 'lazy' (expected full, channel or auto)"), std::string::npos)
+      << e.what();
   EXPECT_EQ(e.line(), 5) << e.what();
   e = errorOf(scene(kBounds + kRobot + kQuery + " <planner max-depth='6' coarse-depth='7'/>\n"));
   EXPECT_NE(e.message().find("'coarse-depth': expected a whole number in [1, 6]"), std::string::npos) << e.what();
+  e = errorOf(scene(kBounds + kRobot + kQuery + " <planner refine-levels='0'/>\n"));
+  EXPECT_NE(e.message().find("'refine-levels'"), std::string::npos) << e.what();
 }
 
 TEST(Scene, UnknownAttributeIsAnError) {

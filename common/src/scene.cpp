@@ -168,6 +168,10 @@ class Reader {
 
 }  // namespace
 
+bool refinesAlongChannel(const Scene& scene) noexcept {
+  return scene.planner.refine == Refinement::Channel || (scene.planner.refine == Refinement::Auto && scene.dim >= 3);
+}
+
 bool Scene::inBounds(const Eigen::Vector3d& q) const {
   for (int a = 0; a < dim; ++a)
     if (!(q[a] >= lo[a] && q[a] <= hi[a])) return false;
@@ -244,7 +248,7 @@ Scene parseScene(const std::string& xml, const std::string& origin) {
 
   if (planner) {
     r.allowOnly(planner, {"max-depth", "min-depth", "obstacle-depth", "samples-per-cell", "delta-obstacle",
-                          "delta-acceptance", "hf-method", "max-cells", "refine", "coarse-depth"});
+                          "delta-acceptance", "hf-method", "max-cells", "refine", "coarse-depth", "refine-levels"});
     auto& p = s.planner;
     const int deepest = maxSupportedDepth(s.dim);
     if (planner->Attribute("max-depth")) {
@@ -277,9 +281,13 @@ Scene parseScene(const std::string& xml, const std::string& origin) {
     if (const char* m = planner->Attribute("refine")) {
       if (std::string(m) == "full") p.refine = Refinement::Full;
       else if (std::string(m) == "channel") p.refine = Refinement::Channel;
-      else r.fail(planner, std::string("<planner> attribute 'refine': unknown '") + m + "' (expected full or channel)");
+      else if (std::string(m) == "auto") p.refine = Refinement::Auto;
+      else
+        r.fail(planner,
+               std::string("<planner> attribute 'refine': unknown '") + m + "' (expected full, channel or auto)");
     }
     p.coarse_depth = r.optInt(planner, "coarse-depth", -1, 1, p.max_depth);
+    p.refine_levels = r.optInt(planner, "refine-levels", 2, 1, 30);
     if (planner->Attribute("max-cells")) {
       double v = r.number(planner, "max-cells");
       if (v != std::floor(v) || v < 1 || v > 1e9)

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <thread>
 #include <cmath>
+#include <queue>
 #include <sstream>
 
 namespace ariadne::planner {
@@ -30,12 +31,7 @@ HarmonicOptions optionsFor(const Scene& scene) {
 }  // namespace
 
 KauthamPlanner::KauthamPlanner(const Scene& scene, unsigned threads)
-    : checker_(scene),
-      dec_(scene),
-      hf_(optionsFor(scene)),
-      hf_opt_(optionsFor(scene)),
-      init_(scene.init),
-      goal_(scene.goal) {
+    : checker_(scene), dec_(scene), hf_(optionsFor(scene)), init_(scene.init), goal_(scene.goal) {
   if (threads == 0) threads = std::clamp(std::thread::hardware_concurrency(), 1u, 8u);
   checkers_.push_back(&checker_);
   for (unsigned t = 1; t < threads; ++t) {
@@ -78,7 +74,7 @@ PlanStatus KauthamPlanner::solve(const Termination& stop) {
   if (!checkQuery(init_, "init") || !checkQuery(goal_, "goal")) return status_;
   const PlannerParams& pp = scene().planner;
   const int coarse = pp.coarse_depth >= 0 ? pp.coarse_depth : std::min(pp.max_depth, std::max(pp.min_depth, 5));
-  status_ = dec_.build(checkers_, stop, pp.refine == Refinement::Channel ? coarse : -1);
+  status_ = dec_.build(checkers_, stop, refinesAlongChannel(scene()) ? coarse : -1);
   if (status_ != PlanStatus::Solved) {
     message_ = status_ == PlanStatus::TooManyCells
                    ? "the cell tree would exceed max-cells = " + std::to_string(scene().planner.max_cells) +
@@ -91,41 +87,69 @@ PlanStatus KauthamPlanner::solve(const Termination& stop) {
 }
 
 PlanStatus KauthamPlanner::settle(const Termination& stop, bool refactor, double decompose_ms) {
-  if (scene().planner.refine != Refinement::Channel) return finish(stop, refactor, decompose_ms);
-  double build_ms = decompose_ms, hf_ms = 0, channel_ms = 0;
+  if (!refinesAlongChannel(scene())) return finish(stop, refactor, decompose_ms);
+  double build_ms = decompose_ms, route_ms = 0;
   int rounds = 0;
-  const auto add = [&] {
-    hf_ms += stats_.hf_ms;
-    channel_ms += stats_.channel_ms;
-  };
-  // Each round takes at least one capped cell a level deeper, and a capped cell lies above
-  // max-depth, so the rounds end; the optimistic graph only loses connections as cells split, so
-  // no channel here means none at all.
-  for (bool fresh = refactor;; fresh = false) {
-    optimistic_ = true;
-    const PlanStatus s = finish(stop, fresh, 0.0);
-    add();
-    if (s != PlanStatus::Solved) {
-      optimistic_ = false;
-      // No channel with every capped cell passable: none in the full build either. The model
-      // the caller reads is the one with them impassable.
-      return s == PlanStatus::NoChannel ? finish(stop, false, 0.0) : s;
+  if (refineRounds(init_, stop, rounds, build_ms, route_ms) != PlanStatus::Solved) return status_;
+  const PlanStatus s = finish(stop, refactor, 0.0);  // the model: undecided cells are not passable
+  stats_.refine_rounds = rounds;
+  stats_.decompose_ms = build_ms;
+  stats_.channel_ms += route_ms;
+  stats_.plan_ms = build_ms + stats_.hf_ms + stats_.channel_ms;
+  return s;
+}
+
+PlanStatus KauthamPlanner::refineAt(const Eigen::Vector3d& q, bool& changed, const Termination& stop) {
+  changed = false;
+  if (!refinesAlongChannel(scene()) || !built_ || status_ != PlanStatus::Solved) return status_;
+  if (!scene().inBounds(q) || checker_.inCollision(q)) return status_;  // nowhere to lead from
+  double build_ms = 0, route_ms = 0;
+  int rounds = 0;
+  if (refineRounds(q, stop, rounds, build_ms, route_ms) != PlanStatus::Solved) return status_;
+  if (rounds == 0) {  // nothing undecided on the way: the model stands
+    init_cell_ = dec_.locate(init_);
+    goal_cell_ = dec_.locate(goal_);
+    passable_ = passableSet();
+    return status_;
+  }
+  changed = true;
+  const PlanStatus s = finish(stop, false, 0.0);
+  stats_.refine_rounds = rounds;
+  stats_.decompose_ms = build_ms;
+  stats_.channel_ms += route_ms;
+  stats_.plan_ms = build_ms + stats_.hf_ms + stats_.channel_ms;
+  return s;
+}
+
+PlanStatus KauthamPlanner::refineRounds(const Eigen::Vector3d& source, const Termination& stop, int& rounds,
+                                        double& build_ms, double& route_ms) {
+  // The rounds look for the shortest route with capped cells passable, not for the harmonic
+  // function's channel: a route costs one graph search, where the harmonic function costs a
+  // factorisation per round. Each round takes at least one capped cell deeper, and a capped cell
+  // lies above max-depth, so the rounds end; the optimistic graph only loses connections as cells
+  // split, so no route here means none in the full build either.
+  std::vector<std::int32_t> split;
+  for (;;) {
+    if (stop()) {
+      status_ = PlanStatus::Timeout;
+      message_ = "the termination condition fired while refining the channel";
+      return status_;
     }
-    std::vector<std::int32_t> split;
-    for (const std::int32_t c : channel_) {
-      if (!dec_.leafNode(c).capped) continue;
-      split.push_back(c);
-      for (const std::int32_t n : dec_.neighbours(c))
-        if (dec_.leafNode(n).capped) split.push_back(n);
-    }
-    if (split.empty()) break;
     const auto t = std::chrono::steady_clock::now();
-    const PlanStatus r = dec_.refine(checkers_, split, stop);
-    build_ms += msSince(t);
+    init_cell_ = dec_.locate(init_);
+    goal_cell_ = dec_.locate(goal_);
+    optimistic_ = true;
+    passable_ = passableSet();
+    optimistic_ = false;
+    const bool found = optimisticRoute(dec_.locate(source), split);
+    route_ms += msSince(t);
+    if (!found || split.empty()) return PlanStatus::Solved;  // no route: the model's solve says so
+    const auto t1 = std::chrono::steady_clock::now();
+    const PlanStatus r = dec_.refine(checkers_, split, stop, scene().planner.refine_levels);
+    build_ms += msSince(t1);
     ++rounds;
-    ++tree_;                        // leaf ids changed: both factors are stale
+    ++tree_;                        // leaf ids changed: the factor is stale
     if (r != PlanStatus::Solved) {  // the tree is as it was; the next query plans afresh
-      optimistic_ = false;
       built_ = false;
       status_ = r;
       message_ = r == PlanStatus::TooManyCells ? "the cell tree would exceed max-cells while refining the channel"
@@ -133,15 +157,51 @@ PlanStatus KauthamPlanner::settle(const Termination& stop, bool refactor, double
       return status_;
     }
   }
-  optimistic_ = false;  // the model: undecided cells are not passable
-  const PlanStatus s = finish(stop, false, 0.0);
-  add();
-  stats_.refine_rounds = rounds;
-  stats_.decompose_ms = build_ms;
-  stats_.hf_ms = hf_ms;
-  stats_.channel_ms = channel_ms;
-  stats_.plan_ms = build_ms + hf_ms + channel_ms;
-  return s;
+}
+
+bool KauthamPlanner::optimisticRoute(std::int32_t start, std::vector<std::int32_t>& split) const {
+  split.clear();
+  const std::size_t L = dec_.leafCount();
+  if (start < 0 || goal_cell_ < 0 || !passable_[start] || !passable_[goal_cell_]) return false;
+  // A* from the goal over centre distances, towards the start: the straight line to it is a
+  // consistent estimate, so the first time the start leaves the queue its route is shortest.
+  std::vector<double> dist(L, INFINITY);
+  std::vector<std::int32_t> from(L, Decomposition::kNone);
+  using Entry = std::pair<double, std::int32_t>;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
+  const Eigen::Vector3d target = dec_.centre(start);
+  dist[goal_cell_] = 0;
+  open.emplace((dec_.centre(goal_cell_) - target).norm(), goal_cell_);
+  while (!open.empty()) {
+    const auto [f, c] = open.top();
+    open.pop();
+    if (c == start) break;
+    const Eigen::Vector3d pc = dec_.centre(c);
+    if (f > dist[c] + (pc - target).norm() + 1e-12) continue;  // a stale entry
+    for (const std::int32_t n : dec_.neighbours(c)) {
+      if (!passable_[n]) continue;
+      const Eigen::Vector3d pn = dec_.centre(n);
+      const double dn = dist[c] + (pn - pc).norm();
+      if (dn < dist[n]) {
+        dist[n] = dn;
+        from[n] = c;
+        open.emplace(dn + (pn - target).norm(), n);
+      }
+    }
+  }
+  if (!std::isfinite(dist[start])) return false;
+  std::vector<std::uint8_t> marked(L, 0);
+  for (std::int32_t c = start; c != Decomposition::kNone; c = from[c]) {
+    if (!dec_.leafNode(c).capped) continue;
+    if (!marked[c]) split.push_back(c);
+    marked[c] = 1;
+    for (const std::int32_t n : dec_.neighbours(c))
+      if (dec_.leafNode(n).capped && !marked[n]) {
+        marked[n] = 1;
+        split.push_back(n);
+      }
+  }
+  return true;
 }
 
 PlanStatus KauthamPlanner::finish(const Termination& stop, bool refactor, double decompose_ms) {
@@ -150,12 +210,11 @@ PlanStatus KauthamPlanner::finish(const Termination& stop, bool refactor, double
   goal_cell_ = dec_.locate(goal_);
   if (refactor) ++tree_;
   passable_ = passableSet();
-  const int k = optimistic_ ? 1 : 0;
-  HarmonicFunction& hf = optimistic_ ? hf_opt_ : hf_;
-  if (factored_tree_[k] != tree_ || passable_ != factored_[k]) {
-    factored_[k] = passable_;
-    factored_tree_[k] = tree_;
-    hf.setup(dec_, factored_[k]);
+  HarmonicFunction& hf = hf_;
+  if (factored_tree_ != tree_ || passable_ != factored_) {
+    factored_ = passable_;
+    factored_tree_ = tree_;
+    hf.setup(dec_, factored_);
   }
   if (stop()) {
     status_ = PlanStatus::Timeout;

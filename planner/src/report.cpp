@@ -113,7 +113,7 @@ nlohmann::json planJson(const KauthamPlanner& P) {
   j["plan_ms"] = st.plan_ms;
   j["memory_bytes"] = st.memory_bytes;
   j["max_depth"] = s.planner.max_depth;
-  j["refine"] = s.planner.refine == Refinement::Channel ? "channel" : "full";
+  j["refine"] = refinesAlongChannel(s) ? "channel" : "full";
   j["refine_rounds"] = st.refine_rounds;
   j["cells_capped"] = st.cells_capped;
   j["init"] = vec(P.init(), s.dim);

@@ -35,9 +35,9 @@ int main(int argc, char** argv) {
   app.add_option("--svg", svgPath, "write a picture of the cells and the channel");
   std::string refine;
   app.add_option("--refine", refine,
-                 "full (every undecided cell split to max-depth) or channel (refined where the harmonic function's "
-                 "channel runs); default: the scene's <planner refine>, else full (docs/planner.md)")
-      ->check(CLI::IsMember({"full", "channel"}));
+                 "full (every undecided cell split to max-depth), channel (refined where the channel runs) or auto "
+                 "(channel in 3-D, full in 2-D); default: the scene's <planner refine>, else auto (docs/planner.md)")
+      ->check(CLI::IsMember({"full", "channel", "auto"}));
   int maxDepth = 0;
   app.add_option("--max-depth", maxDepth, "the tree's depth instead of the scene's <planner max-depth>")
       ->check(CLI::Range(1, 30));
@@ -55,7 +55,9 @@ int main(int argc, char** argv) {
     ariadne::Scene scene = ariadne::kautham::loadAnyScene(scenePath, models);
     for (const std::string& w : scene.warnings) std::cerr << "warning: " << w << "\n";
     if (!refine.empty())
-      scene.planner.refine = refine == "channel" ? ariadne::Refinement::Channel : ariadne::Refinement::Full;
+      scene.planner.refine = refine == "channel" ? ariadne::Refinement::Channel
+                             : refine == "auto"  ? ariadne::Refinement::Auto
+                                                 : ariadne::Refinement::Full;
     if (maxDepth > 0) {
       if (maxDepth > ariadne::maxSupportedDepth(scene.dim))
         throw ariadne::InputError("--max-depth", 0,
@@ -89,7 +91,7 @@ int main(int argc, char** argv) {
           << " cells (" << st.cells_free << " free, " << st.cells_mixed << " mixed, " << st.cells_obstacle
           << " obstacle), " << st.collision_checks << " collision checks, harmonic function " << scene.planner.hf_method
           << " over " << st.hf_unknowns << " cells, planned in " << st.plan_ms << " ms";
-    if (scene.planner.refine == ariadne::Refinement::Channel)
+    if (ariadne::refinesAlongChannel(scene))
       human << " (refined along the channel in " << st.refine_rounds << " rounds; " << st.cells_capped
             << " cells left undecided)";
     human << "\n";

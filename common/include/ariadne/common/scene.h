@@ -32,10 +32,11 @@ struct Body {
 };
 
 // How the 2^d-tree is refined (docs/planner.md): everywhere the cells are not homogeneous, down
-// to max-depth (the full build); or, as the papers do, where the harmonic function's channel
-// runs: a tree no deeper than coarse-depth, then the channel's undecided cells and their
-// neighbours split, the function solved again, until the channel holds none.
-enum class Refinement : std::uint8_t { Full, Channel };
+// to max-depth (the full build); or, as the papers do, where the channel runs: a tree no deeper
+// than coarse-depth, then the undecided cells on the shortest route and their neighbours split,
+// until the route holds none. Auto, the default: along the channel in 3-D, where the full tree
+// grows eightfold a level; the full build in 2-D, where its cells cost less than the rounds.
+enum class Refinement : std::uint8_t { Full, Channel, Auto };
 
 // Every planner parameter, with the defaults documented in docs/planner.md.
 struct PlannerParams {
@@ -47,9 +48,14 @@ struct PlannerParams {
   double delta_acceptance = 1.0;   // channel cells with transparency at least this are C_H1
   std::string hf_method = "ldlt";  // see HarmonicMethod
   long max_cells = 4'000'000;      // refuse to grow the tree past this many cells
-  Refinement refine = Refinement::Full;
-  int coarse_depth = -1;  // Refinement::Channel: the first tree's depth; -1 = max-depth - 3 (at least min-depth)
+  Refinement refine = Refinement::Auto;
+  int coarse_depth = -1;  // along the channel: the first tree's depth; -1 = min(max-depth, max(min-depth, 5))
+  int refine_levels = 2;  // along the channel: levels a round takes the route's undecided cells down
 };
+
+struct Scene;
+// The refinement a scene's planner uses: Auto resolved by the scene's dimension.
+bool refinesAlongChannel(const Scene& scene) noexcept;
 
 struct Scene {
   std::string name;

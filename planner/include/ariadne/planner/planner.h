@@ -46,6 +46,12 @@ class KauthamPlanner {
   PlanStatus setInit(const Eigen::Vector3d& init);
   PlanStatus moveObstacle(std::size_t index, const Eigen::Isometry3d& pose,
                           const Termination& stop = Termination::never());
+  // Refinement::Channel: refines the undecided cells on the way from q to the goal, for a user
+  // who left the refined corridor, and solves again if any split (`changed`). The query and its
+  // channel stay; a q outside the bounds or in collision changes nothing.
+  PlanStatus refineAt(const Eigen::Vector3d& q, bool& changed, const Termination& stop = Termination::never());
+  // The leaf is undecided: left at its cap (impassable in the model; refineAt can split it).
+  bool undecided(std::int32_t leaf) const noexcept { return dec_.leafNode(leaf).capped; }
 
   const Scene& scene() const noexcept { return checker_.scene(); }
   // The query as it stands after setInit/setGoal (the scene keeps the one it was loaded with).
@@ -77,24 +83,30 @@ class KauthamPlanner {
 
  private:
   PlanStatus finish(const Termination& stop, bool refactor, double decompose_ms);
-  // finish(), and with Refinement::Channel the rounds that refine the channel's capped cells
-  // first (solved with capped cells passable), then the model with them impassable. refactor:
-  // the tree is new.
+  // finish(), and with Refinement::Channel the rounds that refine the capped cells of the
+  // shortest route with capped cells passable first, then the model with them impassable.
+  // refactor: the tree is new.
   PlanStatus settle(const Termination& stop, bool refactor, double decompose_ms);
   bool checkQuery(const Eigen::Vector3d& q, const char* what);
   std::vector<std::uint8_t> passableSet() const;
+  // Rounds from `source`: route with capped cells passable, refine its capped cells, until the
+  // route holds none. Solved, or the status that cut them short (then status_ says why).
+  PlanStatus refineRounds(const Eigen::Vector3d& source, const Termination& stop, int& rounds, double& build_ms,
+                          double& route_ms);
+  // The shortest route from `start` to the goal cell over passable_ (centre distances); fills
+  // `split` with its capped cells and their capped neighbours. False without a route.
+  bool optimisticRoute(std::int32_t start, std::vector<std::int32_t>& split) const;
   bool optimistic_ = false;  // refinement rounds: capped cells count as passable
 
   CollisionChecker checker_;
   std::vector<std::unique_ptr<CollisionChecker>> workers_;  // more decomposition threads
   std::vector<CollisionChecker*> checkers_;                 // checker_ first, then the workers
   Decomposition dec_;
-  HarmonicFunction hf_;      // the model's: capped cells impassable
-  HarmonicFunction hf_opt_;  // the refinement rounds': capped cells passable
-  // The passable set each was factorised for, and the tree it was (a build, rebuild or refine
+  HarmonicFunction hf_;  // the model's: capped cells impassable
+  // The passable set it was factorised for, and the tree it was (a build, rebuild or refine
   // makes a new one): a goal move among the same cells only solves again.
-  std::vector<std::uint8_t> factored_[2];
-  std::uint64_t tree_ = 0, factored_tree_[2] = {~std::uint64_t{0}, ~std::uint64_t{0}};
+  std::vector<std::uint8_t> factored_;
+  std::uint64_t tree_ = 0, factored_tree_ = ~std::uint64_t{0};
   Eigen::Vector3d init_, goal_;
   std::vector<std::uint8_t> passable_;
   std::vector<double> potential_;
