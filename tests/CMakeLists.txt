@@ -47,7 +47,7 @@ target_link_libraries(test_impair PRIVATE ariadne::netsim CLI11::CLI11)
 
 # The split system: real server and client processes on loopback (about a minute).
 add_executable(test_split test_split.cpp)
-target_link_libraries(test_split PRIVATE ariadne::wire GTest::gtest_main nlohmann_json::nlohmann_json ariadne_warnings)
+target_link_libraries(test_split PRIVATE ariadne::wire ariadne::planner GTest::gtest_main nlohmann_json::nlohmann_json ariadne_warnings)
 target_compile_definitions(test_split PRIVATE ${ARIADNE_TEST_DEFS} ARIADNE_CONFIG_DIR="${PROJECT_SOURCE_DIR}/configs")
 gtest_discover_tests(test_split DISCOVERY_TIMEOUT 60 PROPERTIES LABELS system TIMEOUT 120)
 add_dependencies(test_split ariadne-server ariadne-client)

@@ -6,13 +6,17 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
+#include "ariadne/planner/planner.h"
 #include "ariadne/wire/ariadne.pb.h"
+#include "ariadne/wire/channel_codec.h"
 #include "ariadne/wire/dds_transport.h"
 #include "ariadne/wire/link.h"
 #include "ariadne/wire/udp_transport.h"
@@ -389,6 +393,17 @@ bool openSession(Peer& peer, const wire::Key& psk, wire::SecureLink& link,
   link.setSession(a.session);
   return true;
 }
+
+// A pose datagram at q on the session, with no cell hint.
+std::vector<std::uint8_t> poseAt(wire::SecureLink& link, std::int64_t t, const Eigen::Vector3d& q) {
+  wire::Envelope e;
+  e.mutable_pose()->set_device_time_ns(t);
+  e.mutable_pose()->mutable_position()->set_x(q.x());
+  e.mutable_pose()->mutable_position()->set_y(q.y());
+  e.mutable_pose()->mutable_position()->set_z(q.z());
+  e.mutable_pose()->set_cell(-1);
+  return link.pack(e);
+}
 }  // namespace
 
 TEST_P(SplitSystem, ObstacleMovedOnRequestGivesANewEpochAndWindow) {
@@ -397,14 +412,7 @@ TEST_P(SplitSystem, ObstacleMovedOnRequestGivesANewEpochAndWindow) {
   Peer peer(s);
   wire::SecureLink link;
   ASSERT_TRUE(openSession(peer, wire::loadKeyFile(keyFile()), link));
-  auto pose = [&](std::int64_t t) {
-    wire::Envelope e;
-    e.mutable_pose()->set_device_time_ns(t);
-    e.mutable_pose()->mutable_position()->set_x(0.9);
-    e.mutable_pose()->mutable_position()->set_y(0.9);
-    e.mutable_pose()->set_cell(-1);
-    return link.pack(e);
-  };
+  auto pose = [&](std::int64_t t) { return poseAt(link, t, Eigen::Vector3d(0.9, 0.9, 0)); };
   // Wait for the session's first plan: the answer to a pose carries the epoch.
   wire::Envelope hb;
   std::uint64_t epoch = 0;
@@ -437,6 +445,65 @@ TEST_P(SplitSystem, ObstacleMovedOnRequestGivesANewEpochAndWindow) {
   EXPECT_EQ(epoch, 2u);
   EXPECT_TRUE(newWindow);
   EXPECT_FALSE(s.proc->waitFor("obstacle 0 moves to (0.2325, 0.8", 5).empty()) << s.proc->output();
+}
+
+// hole3d is refined along the channel (the default in 3-D). A user who stands in a cell left
+// undecided there, beside the corridor, gets a refinement from where they are: a new epoch, and a
+// window whose cell around them is passable and leads on.
+TEST_P(SplitSystem, AUserOutOfTheRefinedCorridorGetsANewEpochAndAWindowThatLeadsOn) {
+  // Where such a user may stand: the centre of an undecided cell the full build leads on from.
+  Scene scene = loadScene(kScenes + "/hole3d.xml");
+  ASSERT_TRUE(refinesAlongChannel(scene));
+  planner::KauthamPlanner refined(scene, 1);
+  ASSERT_EQ(refined.solve(), planner::PlanStatus::Solved);
+  scene.planner.refine = Refinement::Full;
+  planner::KauthamPlanner full(scene, 1);
+  ASSERT_EQ(full.solve(), planner::PlanStatus::Solved);
+  Eigen::Vector3d q = Eigen::Vector3d::Constant(NAN);
+  for (std::size_t l = 0; l < refined.decomposition().leafCount() && std::isnan(q.x()); ++l) {
+    const auto leaf = static_cast<std::int32_t>(l);
+    const std::int32_t there = full.decomposition().locate(refined.cell(leaf).centre);
+    if (refined.undecided(leaf) && full.passable(there) && !full.localChannel(there).empty() &&
+        !full.checker().inCollision(refined.cell(leaf).centre))
+      q = refined.cell(leaf).centre;
+  }
+  ASSERT_FALSE(std::isnan(q.x())) << "no undecided cell the full build leads on from";
+
+  Server s(transport(), "refine", 0, "hole3d.xml", false, {"--log-level", "info"});
+  ASSERT_TRUE(s.up) << s.proc->output();
+  Peer peer(s);
+  wire::SecureLink link;
+  ASSERT_TRUE(openSession(peer, wire::loadKeyFile(keyFile()), link));
+  auto pose = [&](std::int64_t t) { return poseAt(link, t, q); };
+  std::uint64_t epoch = 0;
+  std::optional<wire::WindowAssembler> window;
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(15);
+  for (int k = 1; std::chrono::steady_clock::now() < until && !(window && window->complete()); ++k) {
+    peer.send(pose(k));
+    const auto slice = std::chrono::steady_clock::now() + std::chrono::milliseconds(20);
+    while (std::chrono::steady_clock::now() < slice) {
+      const auto d = peer.receive(5);
+      wire::Envelope e;
+      if (d.empty() || link.unpack(d, e) != wire::FrameStatus::Ok) continue;
+      if (e.has_heartbeat()) epoch = std::max(epoch, e.heartbeat().epoch());
+      if (e.has_channel() && e.channel().epoch() >= 2) {
+        if (!window) window.emplace(3, scene.lo, scene.hi);
+        window->add(e.channel());
+      }
+    }
+  }
+  EXPECT_GE(epoch, 2u);
+  ASSERT_TRUE(window && window->complete()) << "no whole window of a later epoch";
+  std::vector<std::int32_t> ids;
+  const guidance::CellModel m = window->build(&ids);
+  const auto found = std::find(ids.begin(), ids.end(), window->currentCell());  // the server's id, to the local one
+  ASSERT_NE(found, ids.end());
+  const auto at = static_cast<std::int32_t>(found - ids.begin());
+  EXPECT_TRUE(m.cells[std::size_t(at)].contains(q, 3));
+  EXPECT_TRUE(m.passable(at)) << "the user's cell is still C_O after the refinement";
+  EXPECT_TRUE(std::isfinite(m.cells[std::size_t(at)].potential));
+  EXPECT_GE(m.nextCell(at), 0) << "the window does not lead on from the user's cell";
+  EXPECT_FALSE(s.proc->waitFor("refined from (", 5).empty()) << s.proc->output();
 }
 
 TEST_P(SplitSystem, ForgedReplayedOversizedAndMalformedDatagramsAreCountedAndIgnored) {

@@ -61,7 +61,7 @@ void PlanPool::republish(std::uint64_t session, const std::shared_ptr<const Plan
 }
 
 // Plans the published state of `pl` and hands it to every session of the plan.
-void PlanPool::publish(Plan& pl) {
+void PlanPool::publish(Plan& pl, bool keep_path) {
   auto& P = *pl.planner;
   auto d = std::make_shared<PlanData>();
   d->solved = P.status() == planner::PlanStatus::Solved;
@@ -72,7 +72,13 @@ void PlanPool::publish(Plan& pl) {
       d->moved.push_back({std::uint32_t(i), scene_.obstacles[i].pose});
   if (d->solved) {
     d->model = planner::makeCellModel(P);
-    if (pl.with_path) {
+    if (refinesAlongChannel(P.scene())) {
+      d->undecided.resize(d->model.size());
+      for (std::size_t c = 0; c < d->undecided.size(); ++c) d->undecided[c] = P.undecided(std::int32_t(c));
+    }
+    if (keep_path && pl.data) {
+      d->path = pl.data->path;
+    } else if (pl.with_path) {
       // One path serves every session of the plan, whatever its device: it keeps the wall
       // penalty's reach at the default (Omni-class) device's scale where the passages leave room.
       const Scene& sc = P.scene();
@@ -208,11 +214,28 @@ void PlanPool::onMethod(const Job& j) {
   else republish(j.session, pl->data);  // the same plan: a new epoch, a fresh window for the method
 }
 
+// A user out of the refined corridor: the cells on the way from them to the goal are refined,
+// and every session of the plan gets the new model (its path stays: the query is the same).
+void PlanPool::onRefine(const Job& j) {
+  Plan* pl = planOf(j.session);
+  if (!pl) return;
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::size_t before = pl->planner->decomposition().leafCount();
+  bool changed = false;
+  pl->planner->refineAt(j.v, changed);
+  if (!changed) return;
+  spdlog::info("session {}: refined from ({:.4g}, {:.4g}, {:.4g}): {} cells, was {}, in {:.1f} ms", j.session, j.v.x(),
+               j.v.y(), j.v.z(), pl->planner->decomposition().leafCount(), before,
+               std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  publish(*pl, true);
+}
+
 void PlanPool::runJob(const Job& j) {
   switch (j.kind) {
     case Job::Open: join(j.session, scene_.goal, j.method == wire::METHOD_PATH); break;
     case Job::Goal: onGoal(j); break;
     case Job::Method: onMethod(j); break;
+    case Job::Refine: onRefine(j); break;
     case Job::Obstacle:  // one world: every plan changes
       scene_.obstacles.at(j.obstacle).pose = j.pose;
       for (auto& [id, pl] : plans_) {

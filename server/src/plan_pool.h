@@ -3,6 +3,7 @@
 // goal plan once and hold one model. The network thread posts jobs (open, goal, obstacle, method,
 // close) and reads each session's snapshot, an immutable plan and the session's own epoch.
 #include <Eigen/Geometry>
+#include <cmath>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -31,6 +32,13 @@ struct PlanData {
   Eigen::Vector3d goal = Eigen::Vector3d::Zero();
   bool solved = false;
   std::string message;
+  // Refined along the channel: per cell, whether it is undecided (empty with the full build).
+  std::vector<std::uint8_t> undecided;
+  // A user in cell c asks for a refinement there: c is undecided, or passable with no way on.
+  bool refinable(std::int32_t c) const noexcept {
+    if (undecided.empty() || c < 0 || std::size_t(c) >= undecided.size()) return false;
+    return undecided[c] != 0 || (model.passable(c) && !std::isfinite(model.cells[c].potential));
+  }
 };
 
 // What one session reads now: its plan's data and its own epoch, which grows by one with every
@@ -43,7 +51,7 @@ struct Snapshot {
 };
 
 struct Job {
-  enum Kind : std::uint8_t { Open, Goal, Obstacle, Method, Close } kind;
+  enum Kind : std::uint8_t { Open, Goal, Obstacle, Method, Close, Refine } kind;
   std::uint64_t session = 0;
   Eigen::Vector3d v = Eigen::Vector3d::Zero();
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
@@ -85,7 +93,9 @@ class PlanPool {
   };
   void worker();
   void runJob(const Job& j);
-  void publish(Plan& pl);
+  // keep_path: the cells changed but not the query (a refinement on request), so method 1's
+  // path stands.
+  void publish(Plan& pl, bool keep_path = false);
   void leave(std::uint64_t session);
   bool join(std::uint64_t session, const Eigen::Vector3d& goal, bool with_path, bool must_solve = false);
   std::string goalProblem(Plan& pl, const Eigen::Vector3d& goal);
@@ -94,6 +104,7 @@ class PlanPool {
   Plan* planOf(std::uint64_t session);
   void onGoal(const Job& j);
   void onMethod(const Job& j);
+  void onRefine(const Job& j);
 
   Scene scene_;                                    // worker only once started
   std::vector<Eigen::Isometry3d> original_poses_;  // as the scene file has them

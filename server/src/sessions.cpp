@@ -242,6 +242,12 @@ void Sessions::onPose(Session& s, const wire::Pose& p) {
   const std::int32_t cur = snap->model.locate(q, hint);
   if (cur < 0) return;
   s.cell = cur;
+  // Out of the refined corridor (an undecided cell, or one the model cannot lead on from): the
+  // worker refines from here, and the new model comes as a new epoch and window.
+  if (snap->refinable(cur) && s.refine_epoch != snap.epoch) {
+    s.refine_epoch = snap.epoch;
+    plans_.post(Job{Job::Refine, s.id, q});
+  }
   const bool clientHas = p.has_window() && p.epoch() == s.window_epoch && p.window() == s.window_no;
   if (windowDue(s, snap, cur, clientHas)) {
     makeWindow(s, snap, cur);

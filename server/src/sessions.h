@@ -37,6 +37,8 @@ struct Session {
   std::uint64_t attempt_us = 0;
   wire::Envelope welcome;
   std::int32_t cell = -1;
+  // The epoch in which this session last asked for a refinement where it stands: once an epoch.
+  std::uint64_t refine_epoch = 0;
   // The window last sent.
   std::uint64_t window_epoch = 0, window_no = 0;
   bool window_sent = false;
