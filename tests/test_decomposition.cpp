@@ -176,39 +176,98 @@ TEST(Decomposition, SamplesAreCheckedLazily) {
   EXPECT_LT(b.dec.stats().collision_queries, eager);
 }
 
+namespace {
+
+// Every leaf's neighbours are the leaves sharing a face with it (brute force over all pairs), and
+// conductances are symmetric; returns how many shared faces join cells of different sizes.
+int expectNeighboursMatchGeometry(const Decomposition& d) {
+  const int dim = d.dim();
+  const auto L = static_cast<std::int32_t>(d.leafCount());
+  int differentSizes = 0;
+  for (std::int32_t i = 0; i < L; ++i) {
+    std::set<std::int32_t> listed(d.neighbours(i).begin(), d.neighbours(i).end());
+    EXPECT_EQ(listed.size(), d.neighbours(i).size()) << "duplicate neighbour";
+    const Eigen::Vector3d ci = d.centre(i), si = d.size(i);
+    for (std::int32_t j = 0; j < L; ++j) {
+      if (j == i) continue;
+      const Eigen::Vector3d cj = d.centre(j), sj = d.size(j);
+      int touching = 0, overlapping = 0;
+      for (int a = 0; a < dim; ++a) {
+        const double gap = std::fabs(ci[a] - cj[a]) - 0.5 * (si[a] + sj[a]);
+        if (std::fabs(gap) < 1e-12) ++touching;
+        else if (gap < 0) ++overlapping;
+      }
+      const bool shareFace = touching == 1 && overlapping == dim - 1;
+      EXPECT_EQ(shareFace, listed.count(j) == 1) << "dim " << dim << " leaves " << i << ", " << j;
+      if (shareFace && si.x() != sj.x()) ++differentSizes;
+    }
+    auto nb = d.neighbours(i);
+    auto cd = d.conductances(i);
+    for (std::size_t e = 0; e < nb.size(); ++e) {
+      auto back = d.neighbours(nb[e]);
+      auto it = std::find(back.begin(), back.end(), i);
+      if (it == back.end()) {
+        ADD_FAILURE() << "leaf " << nb[e] << " does not list " << i << " back";
+        continue;
+      }
+      EXPECT_DOUBLE_EQ(d.conductances(nb[e])[it - back.begin()], cd[e]);
+    }
+    EXPECT_EQ(d.locate(ci), i) << "leaf " << i << " is not the one its centre finds";
+  }
+  return differentSizes;
+}
+
+}  // namespace
+
 TEST(Decomposition, NeighboursAcrossSizesMatchGeometry) {
   for (int dim : {2, 3}) {
     Built b(makeScene(dim, dim == 2 ? 6 : 4));
-    const auto L = static_cast<std::int32_t>(b.dec.leafCount());
-    int differentSizes = 0;
-    for (std::int32_t i = 0; i < L; ++i) {
-      std::set<std::int32_t> listed(b.dec.neighbours(i).begin(), b.dec.neighbours(i).end());
-      ASSERT_EQ(listed.size(), b.dec.neighbours(i).size()) << "duplicate neighbour";
-      const Eigen::Vector3d ci = b.dec.centre(i), si = b.dec.size(i);
-      for (std::int32_t j = 0; j < L; ++j) {
-        if (j == i) continue;
-        const Eigen::Vector3d cj = b.dec.centre(j), sj = b.dec.size(j);
-        int touching = 0, overlapping = 0;
-        for (int a = 0; a < dim; ++a) {
-          const double gap = std::fabs(ci[a] - cj[a]) - 0.5 * (si[a] + sj[a]);
-          if (std::fabs(gap) < 1e-12) ++touching;
-          else if (gap < 0) ++overlapping;
-        }
-        const bool shareFace = touching == 1 && overlapping == dim - 1;
-        EXPECT_EQ(shareFace, listed.count(j) == 1) << "dim " << dim << " leaves " << i << ", " << j;
-        if (shareFace && si.x() != sj.x()) ++differentSizes;
+    EXPECT_GT(expectNeighboursMatchGeometry(b.dec), 10) << "the scene should exercise neighbours of different sizes";
+  }
+}
+
+// A tree capped at depth 3, then refined in place round by round (some of its undecided leaves,
+// one or two levels at a time): its graph, updated only around the refined leaves, is the one the
+// geometry gives, and the leaves that were not refined keep their ids and their faces.
+TEST(Decomposition, ARefinedTreesGraphMatchesGeometryAndKeepsTheOtherLeaves) {
+  for (int dim : {2, 3}) {
+    SCOPED_TRACE(dim);
+    const ariadne::Scene scene = makeScene(dim, dim == 2 ? 7 : 5);
+    CollisionChecker checker(scene);
+    CollisionChecker* one[] = {&checker};
+    Decomposition d(scene);
+    ASSERT_EQ(d.build(one, Termination::never(), 3), PlanStatus::Solved);
+    for (int round = 0; round < 4; ++round) {
+      std::vector<std::int32_t> split;
+      std::vector<std::pair<std::int32_t, std::vector<std::int32_t>>> kept;  // leaf, its node's neighbours' nodes
+      for (std::size_t l = 0; l < d.leafCount(); ++l) {
+        const auto leaf = static_cast<std::int32_t>(l);
+        if (d.leafNode(leaf).capped && l % 3 == std::size_t(round % 3)) split.push_back(leaf);
       }
-      // Conductances are symmetric.
-      auto nb = b.dec.neighbours(i);
-      auto cd = b.dec.conductances(i);
-      for (std::size_t e = 0; e < nb.size(); ++e) {
-        auto back = b.dec.neighbours(nb[e]);
-        auto it = std::find(back.begin(), back.end(), i);
-        ASSERT_NE(it, back.end());
-        EXPECT_DOUBLE_EQ(b.dec.conductances(nb[e])[it - back.begin()], cd[e]);
+      if (split.empty()) break;
+      for (std::size_t l = 0; l < d.leafCount(); l += 7) {
+        const auto leaf = static_cast<std::int32_t>(l);
+        if (d.leafNode(leaf).capped) continue;
+        std::vector<std::int32_t> nodes;
+        for (const std::int32_t j : d.neighbours(leaf)) nodes.push_back(d.leafNodeIndex(j));
+        kept.emplace_back(d.leafNodeIndex(leaf), nodes);
+      }
+      ASSERT_EQ(d.refine(one, split, Termination::never(), 1 + round % 2), PlanStatus::Solved);
+      expectNeighboursMatchGeometry(d);
+      for (const auto& [node, nodes] : kept) {
+        const std::int32_t leaf = d.node(node).leaf;
+        ASSERT_GE(leaf, 0);
+        ASSERT_EQ(d.leafNodeIndex(leaf), node) << "an unrefined leaf changed its id";
+        std::set<std::int32_t> now;
+        for (const std::int32_t j : d.neighbours(leaf)) now.insert(d.leafNodeIndex(j));
+        // Its neighbours are the ones it had, or the leaves below those that were refined.
+        for (const std::int32_t n : now) {
+          std::int32_t up = n;
+          while (up >= 0 && std::find(nodes.begin(), nodes.end(), up) == nodes.end()) up = d.node(up).parent;
+          EXPECT_GE(up, 0) << "a new neighbour that is not below an old one";
+        }
       }
     }
-    EXPECT_GT(differentSizes, 10) << "the scene should exercise neighbours of different sizes";
   }
 }
 

@@ -149,8 +149,9 @@ PlanStatus Decomposition::build(std::span<CollisionChecker* const> checkers, con
 PlanStatus Decomposition::refine(std::span<CollisionChecker* const> checkers, std::span<const std::int32_t> leaves,
                                  const Termination& stop, int levels) {
   // In place: the refined leaves are classified again from what they know and grown below;
-  // every other node stays where it is. Cut short, the new nodes are dropped and the refined
-  // leaves restored, so the tree and its graph are as they were.
+  // every other node stays where it is, and so does every leaf id but theirs (updateGraph). Cut
+  // short, the new nodes are dropped and the refined leaves restored, so the tree and its graph
+  // are as they were.
   const std::size_t size = nodes_.size();
   std::vector<std::pair<std::int32_t, Node>> saved;
   std::vector<std::pair<std::int32_t, std::int32_t>> frontier;
@@ -171,7 +172,10 @@ PlanStatus Decomposition::refine(std::span<CollisionChecker* const> checkers, st
     for (const auto& [ni, n] : saved) nodes_[static_cast<std::size_t>(ni)] = n;
     return s;
   }
-  buildGraph();
+  std::vector<std::int32_t> refined;
+  refined.reserve(saved.size());
+  for (const auto& kv : saved) refined.push_back(kv.first);
+  updateGraph(refined);
   return s;
 }
 
@@ -352,39 +356,98 @@ void Decomposition::buildGraph() {
   border_.assign(L, 0.0);
   std::vector<std::int32_t> face;
   for (std::size_t leaf = 0; leaf < L; ++leaf) {
-    const Node& n = nodes_[leaf_node_[leaf]];
-    const Eigen::Vector3d s = nodeSize(n.level);
-    const std::uint32_t cells = 1u << n.level;
-    for (int a = 0; a < dim_; ++a) {
-      double area = 1;
-      for (int b = 0; b < dim_; ++b)
-        if (b != a) area *= s[b];
-      for (int dir = -1; dir <= 1; dir += 2) {
-        if ((dir < 0 && n.idx[a] == 0) || (dir > 0 && n.idx[a] + 1 == cells)) {
-          border_[leaf] += area / (0.5 * s[a]);
-          continue;
-        }
-        auto idx = n.idx;
-        idx[a] = static_cast<std::uint32_t>(static_cast<std::int64_t>(idx[a]) + dir);
-        const std::int32_t m = findNode(leaf_node_[leaf], n.level, idx);
-        face.clear();
-        if (nodes_[m].first_child == kNone) face.push_back(nodes_[m].leaf);
-        else gatherFace(m, a, dir > 0 ? 0u : 1u, face);
-        for (std::int32_t other : face) {
-          const Node& o = nodes_[leaf_node_[other]];
-          const int deeper = std::max<int>(o.level, n.level);
-          const Eigen::Vector3d fs = nodeSize(deeper);
-          double shared = 1;
-          for (int b = 0; b < dim_; ++b)
-            if (b != a) shared *= fs[b];
-          const double dist = 0.5 * (s[a] + nodeSize(o.level)[a]);
-          adj_.push_back(other);
-          cond_.push_back(shared / dist);
-        }
-      }
-    }
+    border_[leaf] = faces(static_cast<std::int32_t>(leaf), adj_, cond_, face);
     adj_offset_[leaf + 1] = static_cast<std::int32_t>(adj_.size());
   }
+}
+
+void Decomposition::updateGraph(std::span<const std::int32_t> refined) {
+  // Leaves that were not refined keep their id; a refined leaf's first leaf below takes its id,
+  // the others come after the last. Only the new leaves and the refined leaves' neighbours have
+  // new faces; every other row is copied.
+  const std::size_t before = leaf_node_.size();
+  std::vector<std::uint8_t> affected(before, 0);
+  std::vector<std::int32_t> stack;
+  for (const std::int32_t r : refined) {
+    const std::int32_t id = nodes_[r].leaf;
+    for (const std::int32_t j : neighbours(id)) affected[static_cast<std::size_t>(j)] = 1;
+    bool first = true;
+    stack.assign(1, r);
+    while (!stack.empty()) {
+      const std::int32_t n = stack.back();
+      stack.pop_back();
+      Node& node = nodes_[n];
+      if (node.first_child != kNone) {
+        for (int c = (1 << dim_) - 1; c >= 0; --c) stack.push_back(node.first_child + c);
+        continue;
+      }
+      if (first) {
+        node.leaf = id;
+        leaf_node_[static_cast<std::size_t>(id)] = n;
+        affected[static_cast<std::size_t>(id)] = 1;
+        first = false;
+      } else {
+        node.leaf = static_cast<std::int32_t>(leaf_node_.size());
+        leaf_node_.push_back(n);
+        affected.push_back(1);
+      }
+    }
+  }
+  const std::size_t L = leaf_node_.size();
+  std::vector<std::int32_t> offset(L + 1, 0), adj, face;
+  std::vector<double> cond;
+  adj.reserve(adj_.size() + 2 * dim_ * (L - before) * 4);
+  cond.reserve(adj.capacity());
+  border_.resize(L, 0.0);
+  for (std::size_t leaf = 0; leaf < L; ++leaf) {
+    if (affected[leaf]) {
+      border_[leaf] = faces(static_cast<std::int32_t>(leaf), adj, cond, face);
+    } else {
+      adj.insert(adj.end(), adj_.begin() + adj_offset_[leaf], adj_.begin() + adj_offset_[leaf + 1]);
+      cond.insert(cond.end(), cond_.begin() + adj_offset_[leaf], cond_.begin() + adj_offset_[leaf + 1]);
+    }
+    offset[leaf + 1] = static_cast<std::int32_t>(adj.size());
+  }
+  adj_offset_ = std::move(offset);
+  adj_ = std::move(adj);
+  cond_ = std::move(cond);
+}
+
+double Decomposition::faces(std::int32_t leaf, std::vector<std::int32_t>& adj, std::vector<double>& cond,
+                            std::vector<std::int32_t>& face) const {
+  const Node& n = nodes_[leaf_node_[static_cast<std::size_t>(leaf)]];
+  const Eigen::Vector3d s = nodeSize(n.level);
+  const std::uint32_t cells = 1u << n.level;
+  double border = 0;
+  for (int a = 0; a < dim_; ++a) {
+    double area = 1;
+    for (int b = 0; b < dim_; ++b)
+      if (b != a) area *= s[b];
+    for (int dir = -1; dir <= 1; dir += 2) {
+      if ((dir < 0 && n.idx[a] == 0) || (dir > 0 && n.idx[a] + 1 == cells)) {
+        border += area / (0.5 * s[a]);
+        continue;
+      }
+      auto idx = n.idx;
+      idx[a] = static_cast<std::uint32_t>(static_cast<std::int64_t>(idx[a]) + dir);
+      const std::int32_t m = findNode(leaf_node_[static_cast<std::size_t>(leaf)], n.level, idx);
+      face.clear();
+      if (nodes_[m].first_child == kNone) face.push_back(nodes_[m].leaf);
+      else gatherFace(m, a, dir > 0 ? 0u : 1u, face);
+      for (std::int32_t other : face) {
+        const Node& o = nodes_[leaf_node_[static_cast<std::size_t>(other)]];
+        const int deeper = std::max<int>(o.level, n.level);
+        const Eigen::Vector3d fs = nodeSize(deeper);
+        double shared = 1;
+        for (int b = 0; b < dim_; ++b)
+          if (b != a) shared *= fs[b];
+        const double dist = 0.5 * (s[a] + nodeSize(o.level)[a]);
+        adj.push_back(other);
+        cond.push_back(shared / dist);
+      }
+    }
+  }
+  return border;
 }
 
 std::int32_t Decomposition::locate(const Eigen::Vector3d& q) const noexcept {

@@ -58,8 +58,9 @@ class Decomposition {
     return build(one, stop);
   }
   // Lets these capped leaves go `levels` levels deeper (at most to max-depth), and grows them;
-  // every other cell is copied from the current tree without a query. Leaf ids change. Cut short
-  // (a status other than Solved), the tree stays as it was.
+  // every other cell stays as it is, with its leaf id. Each refined leaf's id goes to the first
+  // leaf below it, the others are appended. Cut short (a status other than Solved), the tree
+  // stays as it was.
   PlanStatus refine(std::span<CollisionChecker* const> checkers, std::span<const std::int32_t> leaves,
                     const Termination& stop, int levels = 1);
   // Rebuilds after a change confined to `changed` (a C-space box): cells whose circumscribed
@@ -74,6 +75,8 @@ class Decomposition {
   std::size_t leafCount() const noexcept { return leaf_node_.size(); }
   const Node& node(std::int32_t n) const { return nodes_[static_cast<std::size_t>(n)]; }
   const Node& leafNode(std::int32_t leaf) const { return nodes_[static_cast<std::size_t>(leaf_node_[leaf])]; }
+  // The leaf's node: refine() keeps every node's index, so it names the same cell across it.
+  std::int32_t leafNodeIndex(std::int32_t leaf) const { return leaf_node_[static_cast<std::size_t>(leaf)]; }
 
   // Geometry of a leaf (potential and class are filled in by the planner).
   Eigen::Vector3d centre(std::int32_t leaf) const;
@@ -114,6 +117,12 @@ class Decomposition {
   std::int32_t findNode(std::int32_t from, int level, const std::array<std::uint32_t, 3>& idx) const noexcept;
   void gatherFace(std::int32_t n, int axis, unsigned side, std::vector<std::int32_t>& out) const;
   void buildGraph();
+  // After refine(): the graph for the leaves below these nodes (leaves before it), with every
+  // other leaf's id and faces kept.
+  void updateGraph(std::span<const std::int32_t> refined);
+  // Appends the leaf's faces (neighbour, conductance) and returns its border conductance.
+  double faces(std::int32_t leaf, std::vector<std::int32_t>& adj, std::vector<double>& cond,
+               std::vector<std::int32_t>& face) const;
 
   int dim_;
   Eigen::Vector3d lo_, hi_;
