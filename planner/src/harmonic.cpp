@@ -175,6 +175,46 @@ void HarmonicFunction::setup(const Decomposition& dec, const std::vector<std::ui
   stats_.setup_ms = msSince(t0);
 }
 
+std::size_t HarmonicFunction::solveHeld(const Decomposition& dec, const std::vector<std::uint8_t>& passable,
+                                        const std::vector<std::uint8_t>& unknown, std::vector<double>& potential) {
+  const std::size_t L = dec.leafCount();
+  Impl im;
+  im.dec = &dec;
+  im.passable = &unknown;  // the factor's unknowns
+  im.diag.assign(L, 0.0);
+  for (std::size_t i = 0; i < L; ++i) {
+    if (!unknown[i]) continue;
+    double s = dec.borderConductance(static_cast<std::int32_t>(i));
+    for (double c : dec.conductances(static_cast<std::int32_t>(i))) s += c;
+    im.diag[i] = s;
+  }
+  HarmonicStats st;
+  im.factorAs<double>(st);
+  if (st.unknowns == 0) return 0;
+  // φ = exp(-U) up to the goal's factor, which the held cells already carry; in XFloat, since
+  // U runs to thousands along long corridors.
+  std::vector<XFloat> x(st.unknowns, XFloat(0.0));
+  for (std::size_t i = 0; i < L; ++i) {
+    const std::int32_t k = im.unknown_of[i];
+    if (k < 0) continue;
+    auto nb = dec.neighbours(static_cast<std::int32_t>(i));
+    auto cd = dec.conductances(static_cast<std::int32_t>(i));
+    for (std::size_t e = 0; e < nb.size(); ++e) {
+      const auto j = static_cast<std::size_t>(nb[e]);
+      if (!passable[j] || unknown[j] || !std::isfinite(potential[j])) continue;
+      x[std::size_t(k)] += XFloat(cd[e]) * fromLog(-potential[j]);
+    }
+  }
+  std::get<SparseLdl<double>>(im.ldl).solve(x);
+  for (std::size_t i = 0; i < L; ++i) {
+    const std::int32_t k = im.unknown_of[i];
+    if (k < 0) continue;
+    const double lg = logOf(x[std::size_t(k)]);
+    potential[i] = std::isfinite(lg) ? -lg : kInf;
+  }
+  return st.unknowns;
+}
+
 void HarmonicFunction::solve(std::int32_t goal, std::vector<double>& potential) {
   const auto t0 = std::chrono::steady_clock::now();
   const Decomposition& dec = *impl_->dec;

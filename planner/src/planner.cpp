@@ -103,26 +103,46 @@ PlanStatus KauthamPlanner::refineAt(const Eigen::Vector3d& q, bool& changed, con
   changed = false;
   if (!refinesAlongChannel(scene()) || !built_ || status_ != PlanStatus::Solved) return status_;
   if (!scene().inBounds(q) || checker_.inCollision(q)) return status_;  // nowhere to lead from
+  const auto t0 = std::chrono::steady_clock::now();
+  // The cells the model has now keep their potential (nodes keep their index when the tree is
+  // refined in place); the way from q need only reach one of them that leads on.
+  const std::size_t held = dec_.nodeCount();
+  std::vector<double> heldPotential(held, INFINITY);
+  for (std::size_t l = 0; l < dec_.leafCount(); ++l)
+    heldPotential[std::size_t(dec_.leafNodeIndex(std::int32_t(l)))] = potential_[l];
   double build_ms = 0, route_ms = 0;
   int rounds = 0;
-  if (refineRounds(q, stop, rounds, build_ms, route_ms) != PlanStatus::Solved) return status_;
-  if (rounds == 0) {  // nothing undecided on the way: the model stands
-    init_cell_ = dec_.locate(init_);
-    goal_cell_ = dec_.locate(goal_);
-    passable_ = passableSet();
-    return status_;
-  }
+  const Anchors anchors{&heldPotential};
+  if (refineRounds(q, stop, rounds, build_ms, route_ms, &anchors) != PlanStatus::Solved) return status_;
+  init_cell_ = dec_.locate(init_);
+  goal_cell_ = dec_.locate(goal_);
+  passable_ = passableSet();
+  if (rounds == 0) return status_;  // nothing undecided on the way: the model stands
   changed = true;
-  const PlanStatus s = finish(stop, false, 0.0);
+  // The harmonic function on the new cells (and any passable cell that had no way on), with
+  // every other cell's potential held: no stall where it was none, at a fraction of a whole
+  // solve. The next refactorisation (a goal or obstacle move) solves it whole again.
+  const auto t1 = std::chrono::steady_clock::now();
+  const std::size_t L = dec_.leafCount();
+  std::vector<std::uint8_t> unknown(L, 0);
+  std::vector<double> potential(L, INFINITY);
+  for (std::size_t l = 0; l < L; ++l) {
+    const auto n = std::size_t(dec_.leafNodeIndex(std::int32_t(l)));
+    if (n < held && std::isfinite(heldPotential[n])) potential[l] = heldPotential[n];
+    else unknown[l] = passable_[l];
+  }
+  const std::size_t solved = HarmonicFunction::solveHeld(dec_, passable_, unknown, potential);
+  const std::size_t stalled = HarmonicFunction::stalledCells(dec_, passable_, potential, goal_cell_);
+  if (stalled > 0) return finish(stop, false, msSince(t0));  // held values that no longer fit: solve whole
+  potential_ = std::move(potential);
+  stats_.stalled_cells = 0;
+  stats_.hf_unknowns = solved;
   stats_.refine_rounds = rounds;
-  stats_.decompose_ms = build_ms;
-  stats_.channel_ms += route_ms;
-  stats_.plan_ms = build_ms + stats_.hf_ms + stats_.channel_ms;
-  return s;
+  return describe(build_ms + route_ms, msSince(t1));
 }
 
 PlanStatus KauthamPlanner::refineRounds(const Eigen::Vector3d& source, const Termination& stop, int& rounds,
-                                        double& build_ms, double& route_ms) {
+                                        double& build_ms, double& route_ms, const Anchors* anchors) {
   // The rounds look for the shortest route with capped cells passable, not for the harmonic
   // function's channel: a route costs one graph search, where the harmonic function costs a
   // factorisation per round. Each round takes at least one capped cell deeper, and a capped cell
@@ -141,7 +161,7 @@ PlanStatus KauthamPlanner::refineRounds(const Eigen::Vector3d& source, const Ter
     optimistic_ = true;
     passable_ = passableSet();
     optimistic_ = false;
-    const bool found = optimisticRoute(dec_.locate(source), split);
+    const bool found = optimisticRoute(dec_.locate(source), split, anchors);
     route_ms += msSince(t);
     if (!found || split.empty()) return PlanStatus::Solved;  // no route: the model's solve says so
     const auto t1 = std::chrono::steady_clock::now();
@@ -159,25 +179,38 @@ PlanStatus KauthamPlanner::refineRounds(const Eigen::Vector3d& source, const Ter
   }
 }
 
-bool KauthamPlanner::optimisticRoute(std::int32_t start, std::vector<std::int32_t>& split) const {
+bool KauthamPlanner::optimisticRoute(std::int32_t start, std::vector<std::int32_t>& split,
+                                     const Anchors* anchors) const {
   split.clear();
   const std::size_t L = dec_.leafCount();
   if (start < 0 || goal_cell_ < 0 || !passable_[start] || !passable_[goal_cell_]) return false;
-  // A* from the goal over centre distances, towards the start: the straight line to it is a
-  // consistent estimate, so the first time the start leaves the queue its route is shortest.
+  // To the goal: A* from the goal towards the start, whose straight-line distance is a consistent
+  // estimate, so the first time the start leaves the queue its route is shortest. To anchors:
+  // Dijkstra from the start until the first decided cell that has a way on.
+  const auto anchored = [&](std::int32_t c) {
+    if (dec_.leafNode(c).capped) return false;
+    const auto n = std::size_t(dec_.leafNodeIndex(c));
+    return n < anchors->potential->size() && std::isfinite((*anchors->potential)[n]);
+  };
   std::vector<double> dist(L, INFINITY);
   std::vector<std::int32_t> from(L, Decomposition::kNone);
   using Entry = std::pair<double, std::int32_t>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
+  const std::int32_t source = anchors ? start : goal_cell_;
   const Eigen::Vector3d target = dec_.centre(start);
-  dist[goal_cell_] = 0;
-  open.emplace((dec_.centre(goal_cell_) - target).norm(), goal_cell_);
+  const auto estimate = [&](const Eigen::Vector3d& p) { return anchors ? 0.0 : (p - target).norm(); };
+  dist[source] = 0;
+  open.emplace(estimate(dec_.centre(source)), source);
+  std::int32_t end = Decomposition::kNone;
   while (!open.empty()) {
     const auto [f, c] = open.top();
     open.pop();
-    if (c == start) break;
     const Eigen::Vector3d pc = dec_.centre(c);
-    if (f > dist[c] + (pc - target).norm() + 1e-12) continue;  // a stale entry
+    if (f > dist[c] + estimate(pc) + 1e-12) continue;  // a stale entry
+    if (anchors ? anchored(c) : c == start) {
+      end = c;
+      break;
+    }
     for (const std::int32_t n : dec_.neighbours(c)) {
       if (!passable_[n]) continue;
       const Eigen::Vector3d pn = dec_.centre(n);
@@ -185,13 +218,13 @@ bool KauthamPlanner::optimisticRoute(std::int32_t start, std::vector<std::int32_
       if (dn < dist[n]) {
         dist[n] = dn;
         from[n] = c;
-        open.emplace(dn + (pn - target).norm(), n);
+        open.emplace(dn + estimate(pn), n);
       }
     }
   }
-  if (!std::isfinite(dist[start])) return false;
+  if (end == Decomposition::kNone) return false;
   std::vector<std::uint8_t> marked(L, 0);
-  for (std::int32_t c = start; c != Decomposition::kNone; c = from[c]) {
+  for (std::int32_t c = end; c != Decomposition::kNone; c = from[c]) {
     if (!dec_.leafNode(c).capped) continue;
     if (!marked[c]) split.push_back(c);
     marked[c] = 1;
@@ -222,8 +255,13 @@ PlanStatus KauthamPlanner::finish(const Termination& stop, bool refactor, double
     return status_;
   }
   hf.solve(goal_cell_, potential_);
-  const double hf_ms = msSince(t1);
+  stats_.stalled_cells = hf.stats().stalled_cells;
+  stats_.hf_iterations = hf.stats().iterations;
+  stats_.hf_unknowns = hf.stats().unknowns;
+  return describe(decompose_ms, msSince(t1));
+}
 
+PlanStatus KauthamPlanner::describe(double decompose_ms, double hf_ms) {
   const auto t2 = std::chrono::steady_clock::now();
   const std::size_t L = dec_.leafCount();
   cls_.assign(L, CellClass::Free);
@@ -234,7 +272,6 @@ PlanStatus KauthamPlanner::finish(const Termination& stop, bool refactor, double
     if (!passable_[i]) cls_[i] = CellClass::Obstacle;
     (t >= 1.0 ? stats_.cells_free : t <= 0.0 ? stats_.cells_obstacle : stats_.cells_mixed)++;
   }
-  stats_.stalled_cells = hf.stats().stalled_cells;
   channel_ = localChannel(init_cell_);
   const double accept = scene().planner.delta_acceptance;
   for (std::int32_t c : channel_)
@@ -243,8 +280,6 @@ PlanStatus KauthamPlanner::finish(const Termination& stop, bool refactor, double
   stats_.samples = ds.collision_queries;
   stats_.collision_checks = ds.collision_queries + ds.distance_queries;
   stats_.cells_reused = ds.cells_reused;
-  stats_.hf_iterations = hf.stats().iterations;
-  stats_.hf_unknowns = hf.stats().unknowns;
   stats_.decompose_ms = decompose_ms;
   stats_.hf_ms = hf_ms;
   stats_.channel_ms = msSince(t2);

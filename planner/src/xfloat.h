@@ -55,6 +55,13 @@ inline XFloat& operator/=(XFloat& a, XFloat b) { return a = a / b; }
 inline bool operator==(XFloat a, double z) { return a.m == z && z == 0.0; }  // only "is zero" is needed
 
 inline double logOf(XFloat v) { return v.log(); }
+// exp(lg), for any lg a double holds.
+inline XFloat fromLog(double lg) {
+  if (!(lg > -INFINITY)) return XFloat(0.0);
+  const double b = lg / 0.69314718055994530942;  // in powers of two
+  const double whole = std::floor(b);
+  return XFloat(std::exp2(b - whole), static_cast<std::int64_t>(whole));
+}
 inline double logOf(double v) { return std::log(v); }
 inline double logOf(long double v) { return static_cast<double>(std::log(v)); }
 

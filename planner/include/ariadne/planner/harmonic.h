@@ -67,6 +67,11 @@ class HarmonicFunction {
   const HarmonicStats& stats() const noexcept { return stats_; }
   const HarmonicOptions& options() const noexcept { return options_; }
 
+  // The harmonic function on the `unknown` cells alone, every other passable cell held at its
+  // potential (C_O and the border at 0, as in a whole solve); fills `potential` for the unknown
+  // cells (+inf where no held cell is reached) and returns how many there were.
+  static std::size_t solveHeld(const Decomposition& dec, const std::vector<std::uint8_t>& passable,
+                               const std::vector<std::uint8_t>& unknown, std::vector<double>& potential);
   // Passable cells connected to the goal that have no neighbour of strictly lower potential, or an
   // infinite one: each is a place where steepest descent would stall. Must be zero.
   static std::size_t stalledCells(const Decomposition& dec, const std::vector<std::uint8_t>& passable,

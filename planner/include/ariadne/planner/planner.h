@@ -46,9 +46,10 @@ class KauthamPlanner {
   PlanStatus setInit(const Eigen::Vector3d& init);
   PlanStatus moveObstacle(std::size_t index, const Eigen::Isometry3d& pose,
                           const Termination& stop = Termination::never());
-  // Refinement::Channel: refines the undecided cells on the way from q to the goal, for a user
-  // who left the refined corridor, and solves again if any split (`changed`). The query and its
-  // channel stay; a q outside the bounds or in collision changes nothing.
+  // Refined along the channel: refines the undecided cells on the way from q to the nearest cell
+  // that leads on, for a user who left the refined corridor, and if any split (`changed`) solves
+  // the harmonic function on the new cells with the others held. The query stays; a q outside the
+  // bounds or in collision changes nothing.
   PlanStatus refineAt(const Eigen::Vector3d& q, bool& changed, const Termination& stop = Termination::never());
   // The leaf is undecided: left at its cap (impassable in the model; refineAt can split it).
   bool undecided(std::int32_t leaf) const noexcept { return dec_.leafNode(leaf).capped; }
@@ -89,13 +90,21 @@ class KauthamPlanner {
   PlanStatus settle(const Termination& stop, bool refactor, double decompose_ms);
   bool checkQuery(const Eigen::Vector3d& q, const char* what);
   std::vector<std::uint8_t> passableSet() const;
+  // Where a route may end instead of the goal: a decided cell whose node had a finite potential
+  // (indexed by node; nodes keep their index when the tree is refined in place).
+  struct Anchors {
+    const std::vector<double>* potential;
+  };
   // Rounds from `source`: route with capped cells passable, refine its capped cells, until the
   // route holds none. Solved, or the status that cut them short (then status_ says why).
   PlanStatus refineRounds(const Eigen::Vector3d& source, const Termination& stop, int& rounds, double& build_ms,
-                          double& route_ms);
-  // The shortest route from `start` to the goal cell over passable_ (centre distances); fills
-  // `split` with its capped cells and their capped neighbours. False without a route.
-  bool optimisticRoute(std::int32_t start, std::vector<std::int32_t>& split) const;
+                          double& route_ms, const Anchors* anchors = nullptr);
+  // The shortest route from `start` to the goal cell (or, with anchors, to the nearest anchor)
+  // over passable_ (centre distances); fills `split` with its capped cells and their capped
+  // neighbours. False without a route.
+  bool optimisticRoute(std::int32_t start, std::vector<std::int32_t>& split, const Anchors* anchors = nullptr) const;
+  // The classes, the channel and the stats from passable_ and potential_.
+  PlanStatus describe(double decompose_ms, double hf_ms);
   bool optimistic_ = false;  // refinement rounds: capped cells count as passable
 
   CollisionChecker checker_;
