@@ -156,7 +156,9 @@ void expectLedFrom(const KauthamPlanner& p, const Eigen::Vector3d& q) {
     EXPECT_TRUE(p.passable(c));
     EXPECT_FALSE(p.undecided(c));
   }
-  EXPECT_EQ(p.stats().stalled_cells, 0u);
+  std::vector<std::uint8_t> passable(p.decomposition().leafCount());
+  for (std::size_t l = 0; l < passable.size(); ++l) passable[l] = p.passable(std::int32_t(l));
+  EXPECT_EQ(planner::HarmonicFunction::stalledCells(p.decomposition(), passable, p.potentials(), p.goalCell()), 0u);
 }
 
 }  // namespace
