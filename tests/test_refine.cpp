@@ -76,6 +76,19 @@ TEST(Refinement, OnGeneratedScenesTheChannelIsAsSound) {
   }
 }
 
+// Generated 3-D scenes: plates with a hole each, at places drawn from a seed that is printed
+// (seed 4 is the one whose channel ran 1.103 times the full build's before the channel's
+// undecided neighbours were refined too).
+TEST(Refinement, OnGeneratedThreeDimensionalScenesTheChannelIsAsSound) {
+  for (const unsigned seed : {2u, 4u, 6u, 8u}) {
+    const int plates = int(seed % 3) + 1;
+    const double radius = 0.02 + 0.01 * (seed % 4);
+    expectAsSound(parseScene(test::platesScene(seed, plates, 6, radius, 2.0), "plates.xml"),
+                  "seed " + std::to_string(seed) + ", " + std::to_string(plates) + " plates, robot radius " +
+                      std::to_string(radius));
+  }
+}
+
 // hole3d from max-depth 6 to 8: the full build's cells grow fifteen-fold; refined along the
 // channel, each level costs at most twice the cells of the one before.
 TEST(Refinement, ADeepThreeDimensionalTreeCostsLittleMoreThanAShallowOne) {

@@ -67,4 +67,39 @@ inline std::string serpentineScene(int walls, int maxDepth, double robotRadius =
   return o.str();
 }
 
+// A 3-D scene of `plates` horizontal plates across the box, each with a square hole at a place
+// drawn from `seed` (a hole `holeOver` robot diameters wide), and a shelf over some holes; a
+// sphere robot goes from below the first plate to above the last.
+inline std::string platesScene(unsigned seed, int plates, int maxDepth, double robotRadius, double holeOver = 1.6) {
+  std::ostringstream o;
+  unsigned x = seed * 2654435761u + 12345u;
+  auto uniform = [&](double lo, double hi) {
+    x = x * 1664525u + 1013904223u;
+    return lo + (hi - lo) * ((x >> 8) & 0xffffff) / double(0x1000000);
+  };
+  const double thick = 0.03, hole = holeOver * 2 * robotRadius;
+  o << "<scene name='plates" << seed << "' dim='3'>\n <bounds min='0 0 0' max='1 1 1'/>\n"
+    << " <robot name='ball'><sphere radius='" << robotRadius << "'/></robot>\n";
+  for (int p = 0; p < plates; ++p) {
+    const double z = (p + 1.0) / (plates + 1);
+    const double hx = uniform(0.15, 0.85), hy = uniform(0.15, 0.85);
+    const double x0 = hx - hole / 2, x1 = hx + hole / 2, y0 = hy - hole / 2, y1 = hy + hole / 2;
+    auto box = [&](const char* name, double ax, double bx, double ay, double by) {
+      if (bx - ax <= 1e-9 || by - ay <= 1e-9) return;
+      o << " <obstacle name='p" << p << name << "'><box size='" << bx - ax << " " << by - ay << " " << thick
+        << "' xyz='" << (ax + bx) / 2 << " " << (ay + by) / 2 << " " << z << "'/></obstacle>\n";
+    };
+    box("w", 0, x0, 0, 1);
+    box("e", x1, 1, 0, 1);
+    box("s", x0, x1, 0, y0);
+    box("n", x0, x1, y1, 1);
+    if (uniform(0, 1) < 0.5)  // a shelf above the hole, off to one side
+      o << " <obstacle name='shelf" << p << "'><box size='" << hole << " " << hole << " 0.02' xyz='" << hx + hole << " "
+        << hy << " " << z + 4 * thick + robotRadius << "'/></obstacle>\n";
+  }
+  o << " <query init='0.5 0.5 " << 0.5 / (plates + 1) << "' goal='0.5 0.5 " << 1 - 0.5 / (plates + 1) << "'/>\n"
+    << " <planner max-depth='" << maxDepth << "'/>\n</scene>\n";
+  return o.str();
+}
+
 }  // namespace ariadne::test

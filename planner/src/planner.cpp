@@ -10,6 +10,13 @@
 namespace ariadne::planner {
 namespace {
 
+// A step into an undecided cell costs this much more than its length: a way through decided
+// cells up to this much longer is taken before a refinement. The shortest way otherwise grazes
+// every obstacle's edge through the undecided cells there (on hole3d: 37 rounds and 20 k cells at
+// max-depth 8, against none and 9,787 cells through the hole's certified middle). 2 made some
+// channels of generated plates 1.13 times the full build's.
+constexpr double kUndecidedCost = 1.5;
+
 double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
@@ -91,7 +98,39 @@ PlanStatus KauthamPlanner::settle(const Termination& stop, bool refactor, double
   double build_ms = decompose_ms, route_ms = 0;
   int rounds = 0;
   if (refineRounds(init_, stop, rounds, build_ms, route_ms) != PlanStatus::Solved) return status_;
-  const PlanStatus s = finish(stop, refactor, 0.0);  // the model: undecided cells are not passable
+  PlanStatus s = finish(stop, refactor, 0.0);  // the model: undecided cells are not passable
+  // In 3-D, once more for the channel's undecided neighbours, which the harmonic function sees as
+  // walls beside it: split and solved again, the channel keeps within 1.1 times the full build's
+  // on generated plates where it ran up to 1.103 times without (test_refine.cpp). In 2-D the
+  // channels keep within it without, and it would split most of a serpentine's walls (25 k cells
+  // and 49 ms against 18 k and 24 ms).
+  double hf_ms = stats_.hf_ms;
+  if (s == PlanStatus::Solved && scene().dim >= 3) {
+    std::vector<std::int32_t> split;
+    std::vector<std::uint8_t> marked(dec_.leafCount(), 0);
+    for (const std::int32_t c : channel_)
+      for (const std::int32_t n : dec_.neighbours(c))
+        if (dec_.leafNode(n).capped && !marked[n]) {
+          marked[n] = 1;
+          split.push_back(n);
+        }
+    const auto t1 = std::chrono::steady_clock::now();
+    const PlanStatus r = split.empty() ? PlanStatus::NoChannel : dec_.refine(checkers_, split, stop, 1);
+    build_ms += msSince(t1);
+    if (r == PlanStatus::Solved) {
+      ++tree_;
+      ++rounds;
+      if (refineRounds(init_, stop, rounds, build_ms, route_ms) != PlanStatus::Solved) return status_;
+      s = finish(stop, false, 0.0);
+      hf_ms += stats_.hf_ms;
+    } else if (r != PlanStatus::NoChannel) {  // cut short: the tree is as it was, and so is the model
+      status_ = r;
+      built_ = false;
+      message_ = "the termination condition fired, or max-cells, while refining beside the channel";
+      return status_;
+    }
+  }
+  stats_.hf_ms = hf_ms;
   stats_.refine_rounds = rounds;
   stats_.decompose_ms = build_ms;
   stats_.channel_ms += route_ms;
@@ -143,7 +182,7 @@ PlanStatus KauthamPlanner::refineAt(const Eigen::Vector3d& q, bool& changed, con
 
 PlanStatus KauthamPlanner::refineRounds(const Eigen::Vector3d& source, const Termination& stop, int& rounds,
                                         double& build_ms, double& route_ms, const Anchors* anchors) {
-  // The rounds look for the shortest route with capped cells passable, not for the harmonic
+  // The rounds look for the cheapest route with capped cells passable, not for the harmonic
   // function's channel: a route costs one graph search, where the harmonic function costs a
   // factorisation per round. Each round takes at least one capped cell deeper, and a capped cell
   // lies above max-depth, so the rounds end; the optimistic graph only loses connections as cells
@@ -185,7 +224,8 @@ bool KauthamPlanner::optimisticRoute(std::int32_t start, std::vector<std::int32_
   const std::size_t L = dec_.leafCount();
   if (start < 0 || goal_cell_ < 0 || !passable_[start] || !passable_[goal_cell_]) return false;
   // To the goal: A* from the goal towards the start, whose straight-line distance is a consistent
-  // estimate, so the first time the start leaves the queue its route is shortest. To anchors:
+  // estimate (no step costs less than its length), so the first time the start leaves the queue
+  // its route is cheapest. To anchors:
   // Dijkstra from the start until the first decided cell that has a way on.
   const auto anchored = [&](std::int32_t c) {
     if (dec_.leafNode(c).capped) return false;
@@ -214,7 +254,7 @@ bool KauthamPlanner::optimisticRoute(std::int32_t start, std::vector<std::int32_
     for (const std::int32_t n : dec_.neighbours(c)) {
       if (!passable_[n]) continue;
       const Eigen::Vector3d pn = dec_.centre(n);
-      const double dn = dist[c] + (pn - pc).norm();
+      const double dn = dist[c] + (pn - pc).norm() * (dec_.leafNode(n).capped ? kUndecidedCost : 1.0);
       if (dn < dist[n]) {
         dist[n] = dn;
         from[n] = c;

@@ -99,9 +99,9 @@ class KauthamPlanner {
   // route holds none. Solved, or the status that cut them short (then status_ says why).
   PlanStatus refineRounds(const Eigen::Vector3d& source, const Termination& stop, int& rounds, double& build_ms,
                           double& route_ms, const Anchors* anchors = nullptr);
-  // The shortest route from `start` to the goal cell (or, with anchors, to the nearest anchor)
-  // over passable_ (centre distances); fills `split` with its capped cells and their capped
-  // neighbours. False without a route.
+  // The cheapest route from `start` to the goal cell (or, with anchors, to the nearest anchor)
+  // over passable_ (centre distances, twice that into a capped cell); fills `split` with its
+  // capped cells and their capped neighbours. False without a route.
   bool optimisticRoute(std::int32_t start, std::vector<std::int32_t>& split, const Anchors* anchors = nullptr) const;
   // The classes, the channel and the stats from passable_ and potential_.
   PlanStatus describe(double decompose_ms, double hf_ms);
