@@ -99,13 +99,14 @@ PlanStatus KauthamPlanner::settle(const Termination& stop, bool refactor, double
   int rounds = 0;
   if (refineRounds(init_, stop, rounds, build_ms, route_ms) != PlanStatus::Solved) return status_;
   PlanStatus s = finish(stop, refactor, 0.0);  // the model: undecided cells are not passable
-  // In 3-D, once more for the channel's undecided neighbours, which the harmonic function sees as
-  // walls beside it: split and solved again, the channel keeps within 1.1 times the full build's
-  // on generated plates where it ran up to 1.103 times without (test_refine.cpp). In 2-D the
-  // channels keep within it without, and it would split most of a serpentine's walls (25 k cells
-  // and 49 ms against 18 k and 24 ms).
+  // In 3-D, on a new tree, once more for the channel's undecided neighbours, which the harmonic
+  // function sees as walls beside it: split and solved again, the channel keeps within 1.1 times
+  // the full build's on generated plates where it ran up to 1.103 times without
+  // (test_refine.cpp). In 2-D the channels keep within it without, and it would split most of a
+  // serpentine's walls (25 k cells and 49 ms against 18 k and 24 ms). Not on a goal move, which
+  // would then refactor every time (hole3d: 4 ms a move against 0.9).
   double hf_ms = stats_.hf_ms;
-  if (s == PlanStatus::Solved && scene().dim >= 3) {
+  if (s == PlanStatus::Solved && scene().dim >= 3 && refactor) {
     std::vector<std::int32_t> split;
     std::vector<std::uint8_t> marked(dec_.leafCount(), 0);
     for (const std::int32_t c : channel_)
