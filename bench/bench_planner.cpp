@@ -98,8 +98,8 @@ nlohmann::json harmonicMethods(const Scene& scene, std::size_t& factor_nnz) {
 
 struct Options {
   int runs = 5;
-  double omplSeconds = 10;
-  bool peers = true, hfMethods = true;
+  double ompl_seconds = 10;
+  bool peers = true, hf_methods = true;
 };
 
 // One row: the scene as given, cold and warm, beside the peers (which run in turn with it, so a
@@ -116,7 +116,7 @@ nlohmann::json measure(const Scene& scene, const std::string& label, const Optio
   for (int r = 0; r < o.runs; ++r) {
     for (auto* peer : {&rrtPeer, &prmPeer}) {
       if (!o.peers) break;
-      auto res = peer->solve(scene.init, scene.goal, o.omplSeconds);
+      auto res = peer->solve(scene.init, scene.goal, o.ompl_seconds);
       Sample& s = peer == &prmPeer ? prm : rrt;
       (res.solved ? s.ms.push_back(res.ms) : void(++s.failures));
     }
@@ -179,7 +179,7 @@ nlohmann::json measure(const Scene& scene, const std::string& label, const Optio
   row["warm_obstacle"] = obstacleMove.json();
   row["refine_on_request"] = request.json();
   row["refine_on_request_over_cold"] = request.median() / cold.median();
-  if (o.hfMethods) {  // the harmonic function's methods on one decomposition
+  if (o.hf_methods) {  // the harmonic function's methods on one decomposition
     std::size_t factorNnz = 0;
     row["hf_methods"] = harmonicMethods(scene, factorNnz);
     row["hf_factor_nonzeros"] = factorNnz;
@@ -201,7 +201,7 @@ nlohmann::json measure(const Scene& scene, const std::string& label, const Optio
   if (!request.ms.empty())
     std::printf("  refinement on request: %zu places, median %.2f ms, worst %.2f ms\n", request.ms.size(),
                 request.median(), request.worst());
-  if (o.hfMethods) {
+  if (o.hf_methods) {
     std::printf("  %-16s", "hf methods:");
     for (auto& [name, m] : row["hf_methods"].items())
       std::printf(" %s %.1f ms (%zu stalled)", name.c_str(), m["ms"].get<double>(),
@@ -228,7 +228,7 @@ int main(int argc, char** argv) {
   bool noPeers = false, noHf = false;
   app.add_option("scenes", scenes, "scene files")->required();
   app.add_option("--runs", o.runs, "runs per measurement")->check(CLI::Range(1, 1000));
-  app.add_option("--ompl-seconds", o.omplSeconds, "time limit of one OMPL run");
+  app.add_option("--ompl-seconds", o.ompl_seconds, "time limit of one OMPL run");
   app.add_option("--refine", refine, "the scene's refinement, full, channel, or both (a row each)")
       ->check(CLI::IsMember({"scene", "full", "channel", "both"}));
   app.add_option("--max-depth", depths, "plan at these depths instead of the scene's (a row each)")
@@ -238,7 +238,7 @@ int main(int argc, char** argv) {
   app.add_option("--json", jsonPath, "write the figures as JSON");
   CLI11_PARSE(app, argc, argv);
   o.peers = !noPeers;
-  o.hfMethods = !noHf;
+  o.hf_methods = !noHf;
   RoadmapPlanner::seed(42);
 
   nlohmann::json all = nlohmann::json::array();

@@ -2,6 +2,7 @@
 # harmonic function, the solution channel; OMPL's PRM for method 1's path (docs/planner.md).
 add_library(ariadne_planner
   src/decomposition.cpp
+  src/cell_graph.cpp
   src/harmonic.cpp
   src/model.cpp
   src/planner.cpp
