@@ -6,6 +6,7 @@
 // the refined corridor is led on from where they are after a refinement on request.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <random>
 
@@ -238,4 +239,82 @@ TEST(Refinement, ARefinementOnRequestWhereNoRobotCanBeChangesNothing) {
   ASSERT_EQ(full.solve(), PlanStatus::Solved);
   EXPECT_EQ(full.refineAt(s.init, changed), PlanStatus::Solved);
   EXPECT_FALSE(changed);
+}
+
+// A hostile client stands in one undecided cell after another. Requests take the tree to at most
+// four times the cells the plan settled on (one request past that, no more), then change nothing.
+TEST(Refinement, RequestsCannotGrowTheTreePastFourTimesThePlans) {
+  Scene s = loadScene(kScenes + "/hole3d.xml");
+  s.planner.max_depth = 7;  // the full build: 110,811 cells
+  KauthamPlanner p(s);
+  ASSERT_EQ(p.solve(), PlanStatus::Solved) << p.message();
+  const std::size_t settled = p.stats().cells;
+  std::vector<Eigen::Vector3d> places;
+  for (std::size_t l = 0; l < p.decomposition().leafCount(); ++l)
+    if (p.undecided(std::int32_t(l)) && !p.checker().inCollision(p.cell(std::int32_t(l)).centre))
+      places.push_back(p.cell(std::int32_t(l)).centre);
+  std::size_t most = 0, refused = 0;
+  for (const Eigen::Vector3d& q : places) {
+    const std::size_t before = p.decomposition().leafCount();
+    bool changed = false;
+    ASSERT_EQ(p.refineAt(q, changed), PlanStatus::Solved) << p.message();
+    if (before >= 4 * settled) {
+      EXPECT_FALSE(changed) << "a request past the limit changed the tree";
+      ++refused;
+    }
+    most = std::max(most, p.decomposition().leafCount());
+  }
+  EXPECT_GT(refused, 0u) << "the sweep never reached the limit: " << most << " cells from " << settled;
+  EXPECT_LT(most, 5 * settled);
+  EXPECT_EQ(p.potentials().size(), p.decomposition().leafCount());
+}
+
+// A refinement on request cut short by its budget keeps what it refined and solves it: the
+// model fits the tree (a potential for every cell), with no stall, wherever it was cut (a
+// condition that fires on its n-th asking, so the cuts fall in the same places on every machine).
+TEST(Refinement, ARequestCutShortByItsBudgetLeavesAModelThatFitsTheTree) {
+  Scene s = loadScene(kScenes + "/hole3d.xml");
+  s.planner.max_depth = 8;
+  s.planner.coarse_depth = 3;   // undecided cells five levels above max-depth, one level a round:
+  s.planner.refine_levels = 1;  // a request takes rounds
+  KauthamPlanner first(s);
+  ASSERT_EQ(first.solve(), PlanStatus::Solved);
+  const std::size_t before = first.decomposition().leafCount();
+  // A place whose request takes two rounds or more: undecided cells with a free centre, the
+  // largest first.
+  std::vector<std::int32_t> leaves;
+  for (std::size_t l = 0; l < before; ++l)
+    if (first.undecided(std::int32_t(l)) && !first.checker().inCollision(first.cell(std::int32_t(l)).centre))
+      leaves.push_back(std::int32_t(l));
+  std::stable_sort(leaves.begin(), leaves.end(),
+                   [&](std::int32_t a, std::int32_t b) { return first.cell(a).level < first.cell(b).level; });
+  Eigen::Vector3d q = Eigen::Vector3d::Constant(NAN);
+  std::size_t after = 0;
+  bool changed = false;
+  for (std::size_t k = 0; k < leaves.size() && k < 60 && std::isnan(q.x()); ++k) {
+    KauthamPlanner p(s);
+    ASSERT_EQ(p.solve(), PlanStatus::Solved);
+    const Eigen::Vector3d at = first.cell(leaves[k]).centre;
+    ASSERT_EQ(p.refineAt(at, changed), PlanStatus::Solved);
+    if (p.stats().refine_rounds >= 2) {
+      q = at;
+      after = p.decomposition().leafCount();
+    }
+  }
+  ASSERT_FALSE(std::isnan(q.x())) << "no request of two rounds among the first 60 places";
+  int partial = 0;
+  for (long n = 1; n <= 40; ++n) {
+    SCOPED_TRACE(testing::Message() << "cut at the " << n << "th asking");
+    KauthamPlanner p(s);
+    ASSERT_EQ(p.solve(), PlanStatus::Solved);
+    ASSERT_EQ(p.refineAt(q, changed, planner::Termination::afterAsked(n)), PlanStatus::Solved) << p.message();
+    const std::size_t cells = p.decomposition().leafCount();
+    partial += cells > before && cells < after;
+    ASSERT_EQ(p.potentials().size(), cells);
+    std::vector<std::uint8_t> passable(cells);
+    for (std::size_t l = 0; l < cells; ++l) passable[l] = p.passable(std::int32_t(l));
+    EXPECT_EQ(planner::HarmonicFunction::stalledCells(p.decomposition(), passable, p.potentials(), p.goalCell()), 0u);
+    EXPECT_FALSE(p.channel().empty());
+  }
+  EXPECT_GT(partial, 0) << "no cut fell between the rounds";
 }

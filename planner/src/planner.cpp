@@ -5,6 +5,7 @@
 #include <thread>
 #include <cmath>
 #include <queue>
+#include <stdexcept>
 #include <sstream>
 
 namespace ariadne::planner {
@@ -16,6 +17,8 @@ namespace {
 // max-depth 8, against none and 9,787 cells through the hole's certified middle). 2 made some
 // channels of generated plates 1.13 times the full build's.
 constexpr double kUndecidedCost = 1.5;
+// Refinements on request may take the tree to this many times the cells a plan settled on.
+constexpr std::size_t kRequestGrowth = 4;
 
 double msSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
@@ -97,7 +100,8 @@ PlanStatus KauthamPlanner::settle(const Termination& stop, bool refactor, double
   if (!refinesAlongChannel(scene())) return finish(stop, refactor, decompose_ms);
   double build_ms = decompose_ms, route_ms = 0;
   int rounds = 0;
-  if (refineRounds(init_, stop, rounds, build_ms, route_ms) != PlanStatus::Solved) return status_;
+  if (const PlanStatus r = refineRounds(init_, stop, rounds, build_ms, route_ms); r != PlanStatus::Solved)
+    return cutShort(r);
   PlanStatus s = finish(stop, refactor, 0.0);  // the model: undecided cells are not passable
   // In 3-D, on a new tree, once more for the channel's undecided neighbours, which the harmonic
   // function sees as walls beside it: split and solved again, the channel keeps within 1.1 times
@@ -118,21 +122,19 @@ PlanStatus KauthamPlanner::settle(const Termination& stop, bool refactor, double
     const auto t1 = std::chrono::steady_clock::now();
     const PlanStatus r = split.empty() ? PlanStatus::NoChannel : dec_.refine(checkers_, split, stop, 1);
     build_ms += msSince(t1);
+    // Cut short, the tree is as it was and so is the model: it stands.
     if (r == PlanStatus::Solved) {
       ++tree_;
       ++rounds;
-      if (refineRounds(init_, stop, rounds, build_ms, route_ms) != PlanStatus::Solved) return status_;
+      if (const PlanStatus q = refineRounds(init_, stop, rounds, build_ms, route_ms); q != PlanStatus::Solved)
+        return cutShort(q);
       s = finish(stop, false, 0.0);
       hf_ms += stats_.hf_ms;
-    } else if (r != PlanStatus::NoChannel) {  // cut short: the tree is as it was, and so is the model
-      status_ = r;
-      built_ = false;
-      message_ = "the termination condition fired, or max-cells, while refining beside the channel";
-      return status_;
     }
   }
   stats_.hf_ms = hf_ms;
   stats_.refine_rounds = rounds;
+  settled_cells_ = dec_.leafCount();
   stats_.decompose_ms = build_ms;
   stats_.channel_ms += route_ms;
   stats_.plan_ms = build_ms + stats_.hf_ms + stats_.channel_ms;
@@ -143,6 +145,10 @@ PlanStatus KauthamPlanner::refineAt(const Eigen::Vector3d& q, bool& changed, con
   changed = false;
   if (!refinesAlongChannel(scene()) || !built_ || status_ != PlanStatus::Solved) return status_;
   if (!scene().inBounds(q) || checker_.inCollision(q)) return status_;  // nowhere to lead from
+  // Requests may not grow the tree without bound: past kRequestGrowth times the cells the last
+  // plan settled on, a user is led from the cells there are (a goal or obstacle move settles
+  // anew).
+  if (dec_.leafCount() >= kRequestGrowth * settled_cells_) return status_;
   const auto t0 = std::chrono::steady_clock::now();
   // The cells the model has now keep their potential (nodes keep their index when the tree is
   // refined in place); the way from q need only reach one of them that leads on.
@@ -153,10 +159,9 @@ PlanStatus KauthamPlanner::refineAt(const Eigen::Vector3d& q, bool& changed, con
   double build_ms = 0, route_ms = 0;
   int rounds = 0;
   const Anchors anchors{&heldPotential};
-  if (refineRounds(q, stop, rounds, build_ms, route_ms, &anchors) != PlanStatus::Solved) return status_;
-  init_cell_ = dec_.locate(init_);
-  goal_cell_ = dec_.locate(goal_);
-  passable_ = passableSet();
+  // Cut short (the budget, max-cells), what was refined stays: the tree is whole, and the new
+  // cells are solved below like any others.
+  refineRounds(q, stop, rounds, build_ms, route_ms, &anchors);
   if (rounds == 0) return status_;  // nothing undecided on the way: the model stands
   changed = true;
   // The harmonic function on the new cells (and any passable cell that had no way on), with
@@ -171,9 +176,14 @@ PlanStatus KauthamPlanner::refineAt(const Eigen::Vector3d& q, bool& changed, con
     if (n < held && std::isfinite(heldPotential[n])) potential[l] = heldPotential[n];
     else unknown[l] = passable_[l];
   }
-  const std::size_t solved = HarmonicFunction::solveHeld(dec_, passable_, unknown, potential);
-  const std::size_t stalled = HarmonicFunction::stalledCells(dec_, passable_, potential, goal_cell_);
-  if (stalled > 0) return finish(stop, false, msSince(t0));  // held values that no longer fit: solve whole
+  std::size_t solved = 0, stalled = 1;
+  try {
+    solved = HarmonicFunction::solveHeld(dec_, passable_, unknown, potential);
+    stalled = HarmonicFunction::stalledCells(dec_, passable_, potential, goal_cell_);
+  } catch (const std::exception&) {  // a system it cannot factor: solved whole below
+  }
+  // Held values that no longer fit: solved whole, whatever the budget, as the tree has grown.
+  if (stalled > 0) return finish(Termination::never(), false, msSince(t0));
   potential_ = std::move(potential);
   stats_.stalled_cells = 0;
   stats_.hf_unknowns = solved;
@@ -187,13 +197,14 @@ PlanStatus KauthamPlanner::refineRounds(const Eigen::Vector3d& source, const Ter
   // function's channel: a route costs one graph search, where the harmonic function costs a
   // factorisation per round. Each round takes at least one capped cell deeper, and a capped cell
   // lies above max-depth, so the rounds end; the optimistic graph only loses connections as cells
-  // split, so no route here means none in the full build either.
+  // split, so no route here means none in the full build either. Cut short, the tree is the last
+  // whole one (a round that fails leaves it as it was) and passable_ is the model's again.
   std::vector<std::int32_t> split;
-  for (;;) {
+  PlanStatus r = PlanStatus::Solved;
+  while (r == PlanStatus::Solved) {
     if (stop()) {
-      status_ = PlanStatus::Timeout;
-      message_ = "the termination condition fired while refining the channel";
-      return status_;
+      r = PlanStatus::Timeout;
+      break;
     }
     const auto t = std::chrono::steady_clock::now();
     init_cell_ = dec_.locate(init_);
@@ -203,20 +214,32 @@ PlanStatus KauthamPlanner::refineRounds(const Eigen::Vector3d& source, const Ter
     optimistic_ = false;
     const bool found = optimisticRoute(dec_.locate(source), split, anchors);
     route_ms += msSince(t);
-    if (!found || split.empty()) return PlanStatus::Solved;  // no route: the model's solve says so
+    if (!found || split.empty()) break;  // no route: the model's solve says so
     const auto t1 = std::chrono::steady_clock::now();
-    const PlanStatus r = dec_.refine(checkers_, split, stop, scene().planner.refine_levels);
+    r = dec_.refine(checkers_, split, stop, scene().planner.refine_levels);
     build_ms += msSince(t1);
-    ++rounds;
-    ++tree_;                        // leaf ids changed: the factor is stale
-    if (r != PlanStatus::Solved) {  // the tree is as it was; the next query plans afresh
-      built_ = false;
-      status_ = r;
-      message_ = r == PlanStatus::TooManyCells ? "the cell tree would exceed max-cells while refining the channel"
-                                               : "the termination condition fired while refining the channel";
-      return status_;
+    if (r == PlanStatus::Solved) {
+      ++rounds;
+      ++tree_;  // leaf ids changed: the factor is stale
     }
   }
+  init_cell_ = dec_.locate(init_);
+  goal_cell_ = dec_.locate(goal_);
+  passable_ = passableSet();
+  return r;
+}
+
+PlanStatus KauthamPlanner::cutShort(PlanStatus r) {
+  // The tree is whole but the model no longer fits it: nothing of it may be read, and the next
+  // query plans afresh.
+  built_ = false;
+  status_ = r;
+  potential_.clear();
+  cls_.clear();
+  channel_.clear();
+  message_ = r == PlanStatus::TooManyCells ? "the cell tree would exceed max-cells while refining the channel"
+                                           : "the termination condition fired while refining the channel";
+  return status_;
 }
 
 bool KauthamPlanner::optimisticRoute(std::int32_t start, std::vector<std::int32_t>& split,

@@ -34,6 +34,16 @@ void PlanPool::stop() {
 void PlanPool::post(Job j) {
   {
     std::lock_guard<std::mutex> l(jobs_mutex_);
+    if (j.kind == Job::Refine) {
+      // One waiting refinement a session, at its newest place; none while the queue is half
+      // full, so that requests from poses can never fill it for the jobs people ask for.
+      for (Job& w : jobs_)
+        if (w.kind == Job::Refine && w.session == j.session) {
+          w.v = j.v;
+          return;
+        }
+      if (jobs_.size() >= kMaxJobs / 2) return;
+    }
     if (jobs_.size() >= kMaxJobs && j.kind != Job::Open && j.kind != Job::Close) {
       spdlog::warn("session {}: request dropped, {} jobs already waiting", j.session, jobs_.size());
       return;
@@ -222,7 +232,8 @@ void PlanPool::onRefine(const Job& j) {
   const auto t0 = std::chrono::steady_clock::now();
   const std::size_t before = pl->planner->decomposition().leafCount();
   bool changed = false;
-  pl->planner->refineAt(j.v, changed);
+  // A budget a request: what it refined by then stays, and the next pose there asks again.
+  pl->planner->refineAt(j.v, changed, planner::Termination::after(kRefineBudget));
   if (!changed) return;
   spdlog::info("session {}: refined from ({:.4g}, {:.4g}, {:.4g}): {} cells, was {}, in {:.1f} ms", j.session, j.v.x(),
                j.v.y(), j.v.z(), pl->planner->decomposition().leafCount(), before,

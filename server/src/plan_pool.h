@@ -3,6 +3,7 @@
 // goal plan once and hold one model. The network thread posts jobs (open, goal, obstacle, method,
 // close) and reads each session's snapshot, an immutable plan and the session's own epoch.
 #include <Eigen/Geometry>
+#include <chrono>
 #include <cmath>
 #include <condition_variable>
 #include <cstdint>
@@ -72,6 +73,8 @@ class PlanPool {
   // Network thread: queues a job. Sessions open and close always; requests beyond kMaxJobs
   // waiting are dropped (logged), so a flood of requests cannot grow the queue without bound.
   static constexpr std::size_t kMaxJobs = 256;
+  // The planning time one refinement on request may take.
+  static constexpr std::chrono::milliseconds kRefineBudget{50};
   void post(Job j);
   bool full() const;  // kMaxJobs waiting: planning is behind
   // Any thread: the session's snapshot now (empty before its first plan).

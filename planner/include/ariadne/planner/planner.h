@@ -49,7 +49,9 @@ class KauthamPlanner {
   // Refined along the channel: refines the undecided cells on the way from q to the nearest cell
   // that leads on, for a user who left the refined corridor, and if any split (`changed`) solves
   // the harmonic function on the new cells with the others held. The query stays; a q outside the
-  // bounds or in collision changes nothing.
+  // bounds or in collision changes nothing, and so does any q once requests have taken the tree
+  // to four times the cells the last plan settled on. Cut short by `stop`, what was refined stays
+  // and is solved.
   PlanStatus refineAt(const Eigen::Vector3d& q, bool& changed, const Termination& stop = Termination::never());
   // The leaf is undecided: left at its cap (impassable in the model; refineAt can split it).
   bool undecided(std::int32_t leaf) const noexcept { return dec_.leafNode(leaf).capped; }
@@ -96,13 +98,15 @@ class KauthamPlanner {
     const std::vector<double>* potential;
   };
   // Rounds from `source`: route with capped cells passable, refine its capped cells, until the
-  // route holds none. Solved, or the status that cut them short (then status_ says why).
+  // route holds none. Solved, or the status that cut them short; status_ is the caller's to set.
   PlanStatus refineRounds(const Eigen::Vector3d& source, const Termination& stop, int& rounds, double& build_ms,
                           double& route_ms, const Anchors* anchors = nullptr);
   // The cheapest route from `start` to the goal cell (or, with anchors, to the nearest anchor)
   // over passable_ (centre distances, twice that into a capped cell); fills `split` with its
   // capped cells and their capped neighbours. False without a route.
   bool optimisticRoute(std::int32_t start, std::vector<std::int32_t>& split, const Anchors* anchors = nullptr) const;
+  // Rounds cut short in settle(): the status, and a model emptied so that nothing stale is read.
+  PlanStatus cutShort(PlanStatus r);
   // The classes, the channel and the stats from passable_ and potential_.
   PlanStatus describe(double decompose_ms, double hf_ms);
   bool optimistic_ = false;  // refinement rounds: capped cells count as passable
@@ -126,6 +130,7 @@ class KauthamPlanner {
   PlanStatus status_ = PlanStatus::Timeout;
   std::string message_ = "not solved yet";
   bool built_ = false;
+  std::size_t settled_cells_ = 0;  // leaves when a plan last settled (refineAt's growth limit)
 };
 
 }  // namespace ariadne::planner

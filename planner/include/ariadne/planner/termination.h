@@ -1,6 +1,8 @@
 #pragma once
 // When a solve must give up (OMPL's PlannerTerminationCondition, without the thread).
+#include <atomic>
 #include <chrono>
+#include <memory>
 #include <optional>
 
 namespace ariadne::planner {
@@ -13,10 +15,21 @@ class Termination {
     t.deadline_ = std::chrono::steady_clock::now() + budget;
     return t;
   }
-  bool operator()() const { return deadline_ && std::chrono::steady_clock::now() >= *deadline_; }
+  // Fires from the n-th time it is asked on (by any thread): a condition that does not depend on
+  // the clock, for tests that must cut a solve short at the same place on every machine.
+  static Termination afterAsked(long n) {
+    Termination t;
+    t.asks_ = std::make_shared<std::atomic<long>>(n);
+    return t;
+  }
+  bool operator()() const {
+    if (asks_) return asks_->fetch_sub(1, std::memory_order_relaxed) <= 1;
+    return deadline_ && std::chrono::steady_clock::now() >= *deadline_;
+  }
 
  private:
   std::optional<std::chrono::steady_clock::time_point> deadline_;
+  std::shared_ptr<std::atomic<long>> asks_;
 };
 
 // What a solve ended with. Setup errors throw instead.
