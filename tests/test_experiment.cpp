@@ -128,6 +128,33 @@ TEST(Experiment, GuidedMethodsNeverCollideInAStripFourMillimetresWiderThanTheRob
     }
 }
 
+// Generated 3-D plates whose holes leave the ball's centre one radius of room each way (1.4 mm at
+// the device for the smallest): the trials that grazed a hole's rim while the hand rose into it
+// at up to 70 mm/s at the device, before the wall penalty read the clearance ahead at the speed
+// the hand closes on the wall (GuidanceGains::tau_w). Seeded; a failure names the scene, seed,
+// method and trial. (Three more such trials in 1,440 still graze: docs/results.md.)
+TEST(Experiment, AHandRisingFastIntoAHoleIsBrakedBeforeItsRim) {
+  struct Case {
+    unsigned scene;
+    std::uint64_t seed;
+    Method method;
+    int trial;
+  };
+  for (const Case& c : {Case{1, 1, Method::Channels, 1}, Case{5, 2, Method::Balls, 12}, Case{8, 1, Method::Path, 1},
+                        Case{8, 2, Method::Channels, 2}}) {
+    const int plates = int(c.scene % 3) + 1;
+    const double radius = 0.02 + 0.01 * (c.scene % 4);
+    ExperimentConfig cfg;
+    cfg.seed = c.seed;
+    Experiment e(parseScene(test::platesScene(c.scene, plates, 6, radius, 2.0), "plates.xml"), cfg, {c.method});
+    const TrialResult r = e.run(c.method, c.trial);
+    const std::string what = "plates " + std::to_string(c.scene) + ", seed " + std::to_string(c.seed) + ", " +
+                             toString(c.method) + " trial " + std::to_string(c.trial);
+    EXPECT_TRUE(r.completed) << what;
+    EXPECT_EQ(r.collisions, 0) << what;
+  }
+}
+
 TEST(Experiment, SameSeedAndTrialRepeatExactly) {
   const TrialResult a = maze().run(Method::Channels, 7), b = maze().run(Method::Channels, 7);
   EXPECT_EQ(a.time_s, b.time_s);

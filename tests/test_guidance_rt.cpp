@@ -279,6 +279,47 @@ TEST(ClearanceField, InAPassageNarrowerThanAStepTheClearanceAndItsSideAreExact) 
   }
 }
 
+// One wall (the y = 0.09 face of a box), reach 1 cm, samples 4 mm apart (exact to 2.1 cm): a
+// hand 1.8 cm from it at rest, moving along it or away from it feels nothing; one closing on it
+// at 1 m/s, which at tau = 10 ms reads the clearance 1 cm nearer, is pushed back before the reach
+// and has the guiding force's push into the wall taken away; within the reach the push back grows
+// by k_w·tau·v_in. The reading ahead stops where the field stops being exact.
+TEST(ClearanceField, AHandClosingFastOnAWallIsBrakedBeforeTheReach) {
+  const Scene scene = parseScene(R"(<scene name='wall' dim='2'><bounds min='0 0' max='0.2 0.2' z='0'/>
+    <robot><cylinder radius='0.01' length='0.02'/></robot>
+    <obstacle><box size='0.2 0.09 0.1' xyz='0.1 0.045 0'/></obstacle>
+    <query init='0.1 0.15' goal='0.1 0.18'/></scene>)",
+                                 "wall");
+  CollisionChecker checker(scene);
+  ClearanceField field;
+  field.build(checker, 0.01, 0.004);
+  ASSERT_NEAR(field.slack(), 0.004 * std::sqrt(2.0), 1e-9);
+  const double k_w = 600, tau = 0.01;
+  const Eigen::Vector3d q(0.1, 0.118, 0);  // clearance 0.018: beyond the reach and its slack
+  ASSERT_NEAR(field.nearest(q).clearance, 0.018, 5e-4);
+  const Eigen::Vector3d into(0, -0.3, 0);  // a guiding force towards the wall
+  for (const Eigen::Vector3d& v : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 0, 0), Eigen::Vector3d(0, 1, 0)})
+    EXPECT_EQ(keepClearance(field, q, into, k_w, Eigen::Vector3d::Constant(NAN), v, tau), into) << v.transpose();
+  const Eigen::Vector3d closing(0, -1.0, 0);
+  const Eigen::Vector3d braked = keepClearance(field, q, into, k_w, Eigen::Vector3d::Constant(NAN), closing, tau);
+  // Read 1 cm nearer: 0.008 of clearance, 0.002 within the reach: the push into it removed and
+  // k_w·0.002 = 1.2 N away from it.
+  EXPECT_NEAR(braked.y(), k_w * (0.01 - (0.018 - tau * 1.0)), 0.35) << braked.transpose();
+  EXPECT_GT(braked.y(), 0.8);
+  // Without tau (the old penalty) nothing happens there.
+  EXPECT_EQ(keepClearance(field, q, into, k_w, Eigen::Vector3d::Constant(NAN), closing, 0.0), into);
+  // Within the reach: the spring and the damper add.
+  const Eigen::Vector3d near(0.1, 0.106, 0);  // clearance 0.006
+  const double still = keepClearance(field, near, Eigen::Vector3d::Zero(), k_w).y();
+  const double moving =
+      keepClearance(field, near, Eigen::Vector3d::Zero(), k_w, Eigen::Vector3d::Constant(NAN), closing, tau).y();
+  EXPECT_NEAR(moving - still, k_w * tau * 1.0, 0.05);
+  // At 10 m/s it would read 10 cm ahead, past what the field knows: it reads 2 diagonals ahead.
+  const double fast =
+      keepClearance(field, q, Eigen::Vector3d::Zero(), k_w, Eigen::Vector3d::Constant(NAN), 10 * closing, tau).y();
+  EXPECT_NEAR(fast, k_w * (0.01 - (0.018 - 2 * field.slack())), 0.4);
+}
+
 // A chain of balls along the lower row of 1 mm cells in a strip 2 mm wide for the robot's centre
 // (the planner's channel there): the wall penalty holds the hand at the strip's middle, 0.5 mm
 // above the balls' own centres, which is their home radius. The field moves each centre to the

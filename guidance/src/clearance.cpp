@@ -242,10 +242,16 @@ Vec3 restPoint(const ClearanceField& field, const Vec3& p, double cap) noexcept 
 }
 
 // Real-time safe.
-Vec3 keepClearance(const ClearanceField& field, const Vec3& q, const Vec3& f, double k_w, const Vec3& aim) noexcept {
+Vec3 keepClearance(const ClearanceField& field, const Vec3& q, const Vec3& f, double k_w, const Vec3& aim,
+                   const Vec3& v, double tau) noexcept {
   if (field.empty()) return f;
   const ClearanceField::Nearest n = field.nearest(q);
-  const double c = n.clearance, r = field.reach();
+  const double r = field.reach();
+  // The clearance tau ahead: a hand closing on the wall at v_in meets it as if that much nearer
+  // (nothing is added for one that keeps its distance or draws away), by no more than the two
+  // grid diagonals beyond the reach where the field is still exact.
+  const double approach = v.allFinite() && tau > 0 ? std::max(0.0, -v.dot(n.away)) : 0.0;
+  const double c = n.clearance - std::min(tau * approach, 2 * field.slack());
   // Between the samples the field may read up to a grid diagonal high: the removal starts
   // that much beyond the reach, so that no point truly within it escapes. It stops at the
   // clearance of a point the method must bring the hand to (a ball's centre): that point is

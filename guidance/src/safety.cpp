@@ -17,6 +17,8 @@ void checkGains(const GuidanceGains& g, const DeviceCapabilities& caps) {
        {std::pair{g.k_c, "k_c"}, {g.k_r, "k_r"}, {g.k_f, "k_f"}, {g.k_t, "k_t"}, {g.k_o, "k_o"}, {g.k_w, "k_w"}})
     atMost(v, caps.max_stiffness, n, "max stiffness");
   atMost(g.k_d, caps.max_damping, "k_d", "max damping");
+  if (!(g.tau_w >= 0) || !std::isfinite(g.tau_w)) throw std::invalid_argument("tau_w must be a finite time >= 0");
+  atMost(g.k_d + g.k_w * g.tau_w, caps.max_damping, "k_d + k_w*tau_w", "max damping");
   for (auto [v, n] : {std::pair{g.k_g, "k_g"}, {g.k_dir, "k_dir"}, {g.k_b, "k_b"}})
     atMost(v, caps.max_force, n, "max force");
   if (!(g.v_g > 0)) throw std::invalid_argument("speed v_g must be > 0 (+infinity: a constant F_g)");
@@ -100,6 +102,7 @@ void GuidanceRenderer::configure(const DeviceCapabilities& caps, const GuidanceG
   inScene.max_force_rate /= mapping.force_scale;
   filter_.configure(inScene, ramp_s);
   k_w_ = gains.k_w;
+  tau_w_ = gains.tau_w;
 }
 
 void GuidanceRenderer::select(GuidanceMethod* method) noexcept {
@@ -114,7 +117,7 @@ Eigen::Vector3d GuidanceRenderer::render(const Eigen::Vector3d& q, const Eigen::
   tick_ = method_ ? method_->tick(q, v) : GuidanceTick{};
   // At the goal the snap leads to a free configuration the user chose, however near a wall.
   if (method_ && clearance_ && tick_.state != GuidanceState::AtGoal) {
-    const Vec3 kept = keepClearance(*clearance_, q, tick_.force, k_w_, tick_.aim);
+    const Vec3 kept = keepClearance(*clearance_, q, tick_.force, k_w_, tick_.aim, v, tau_w_);
     tick_.parts.wall = kept - tick_.force;
     tick_.force = kept;
   }

@@ -95,8 +95,12 @@ Vec3 restPoint(const ClearanceField& field, const Vec3& p, double cap) noexcept;
 // that pushes towards it is removed (unless two obstacles are equally near, as in a passage
 // narrower than the reach, where the way on leads between them, or the hand is already nearer
 // the wall than `aim`, a point the method must bring it to) and the wall penalty
-// k_w·(reach − c) pushes away from it. Real-time safe.
+// k_w·(reach − c) pushes away from it. With the hand's velocity v and tau > 0, c is read tau
+// ahead at the speed it approaches the wall (c − tau·v_in): a fast approach meets the removal
+// and the penalty before the reach, and within it the penalty gains a one-sided damper k_w·tau.
+// Real-time safe.
 Vec3 keepClearance(const ClearanceField& field, const Vec3& q, const Vec3& f, double k_w,
-                   const Vec3& aim = Vec3::Constant(std::numeric_limits<double>::quiet_NaN())) noexcept;
+                   const Vec3& aim = Vec3::Constant(std::numeric_limits<double>::quiet_NaN()),
+                   const Vec3& v = Vec3::Zero(), double tau = 0.0) noexcept;
 
 }  // namespace ariadne::guidance

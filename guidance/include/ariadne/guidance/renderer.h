@@ -34,7 +34,7 @@ class GuidanceRenderer {
  private:
   GuidanceMethod* method_ = nullptr;
   const ClearanceField* clearance_ = nullptr;
-  double k_w_ = 0;
+  double k_w_ = 0, tau_w_ = 0;
   ForceFilter filter_;
   GuidanceTick tick_;
 };

@@ -37,6 +37,9 @@ struct GuidanceGains {
   double k_o = 300.0;  // N/m, spring outside B_next
   // Every method: the wall penalty within a ClearanceField's reach of an obstacle.
   double k_w = 600.0;  // N/m
+  // s: the penalty reads the clearance this far ahead at the speed the hand approaches the wall,
+  // so a fast approach is braked before the reach (a one-sided damper of k_w·tau_w). 0: off.
+  double tau_w = 0.01;
 };
 
 // Throws std::invalid_argument naming the gain that exceeds what the device can render.
