@@ -66,6 +66,25 @@ TEST(PlanCli, JsonToStdoutIsParseable) {
   EXPECT_EQ(j["scene"], "corridor2d");
 }
 
+// --refine: auto (the default) refines hole3d along the channel and plans maze2d whole; full and
+// channel force one or the other, and the JSON names the one in use; anything else is refused.
+TEST(PlanCli, RefineAutoIsAlongTheChannelIn3DAndFullIn2D) {
+  auto refineOf = [](const std::string& args) {
+    auto r = run(kPlan + " " + args + " --json - 2>/dev/null");
+    EXPECT_EQ(r.exit_code, 0) << args << "\n" << r.out;
+    const auto j = nlohmann::json::parse(r.out, nullptr, false);
+    return j.is_discarded() ? std::string("unparseable") : j["refine"].get<std::string>();
+  };
+  EXPECT_EQ(refineOf(kScenes + "/hole3d.xml"), "channel");
+  EXPECT_EQ(refineOf(kScenes + "/maze2d.xml"), "full");
+  EXPECT_EQ(refineOf(kScenes + "/hole3d.xml --refine auto"), "channel");
+  EXPECT_EQ(refineOf(kScenes + "/hole3d.xml --refine full"), "full");
+  EXPECT_EQ(refineOf(kScenes + "/maze2d.xml --refine channel"), "channel");
+  auto bad = run(kPlan + " " + kScenes + "/maze2d.xml --refine lazy 2>&1");
+  EXPECT_EQ(bad.exit_code, 2) << bad.out;
+  EXPECT_NE(bad.out.find("--refine"), std::string::npos) << bad.out;
+}
+
 TEST(PlanCli, GoalOverride) {
   const std::string s = writeFile("cli/goal.xml",
                                   sceneText(kRobot + kWall + " <query init='0.1 0.1' goal='0.9 0.9'/>\n"));
