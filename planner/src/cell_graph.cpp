@@ -160,7 +160,4 @@ std::span<const double> Decomposition::conductances(std::int32_t leaf) const noe
   return {cond_.data() + adj_offset_[leaf], cond_.data() + adj_offset_[leaf + 1]};
 }
 
-Eigen::Vector3d Decomposition::centre(std::int32_t leaf) const { return nodeCentre(leafNode(leaf)); }
-Eigen::Vector3d Decomposition::size(std::int32_t leaf) const { return nodeSize(leafNode(leaf).level); }
-
 }  // namespace ariadne::planner

@@ -324,6 +324,9 @@ std::int32_t Decomposition::locate(const Eigen::Vector3d& q) const noexcept {
   return nodes_[n].leaf;
 }
 
+Eigen::Vector3d Decomposition::centre(std::int32_t leaf) const { return nodeCentre(leafNode(leaf)); }
+Eigen::Vector3d Decomposition::size(std::int32_t leaf) const { return nodeSize(leafNode(leaf).level); }
+
 Cell Decomposition::cell(std::int32_t leaf) const {
   Cell c;
   c.centre = centre(leaf);

@@ -54,6 +54,18 @@ struct HarmonicFunction::Impl {
   std::vector<std::int32_t> unknown_of;  // leaf -> position in the factor order, -1 if not passable
   std::variant<SparseLdl<XFloat>, SparseLdl<long double>, SparseLdl<double>> ldl;
 
+  // The Laplacian's diagonal: of every cell, or of those `only` marks (0 for the rest).
+  void fillDiagonal(const std::vector<std::uint8_t>* only = nullptr) {
+    const std::size_t L = dec->leafCount();
+    diag.assign(L, 0.0);
+    for (std::size_t i = 0; i < L; ++i) {
+      if (only && !(*only)[i]) continue;
+      double s = dec->borderConductance(static_cast<std::int32_t>(i));
+      for (double c : dec->conductances(static_cast<std::int32_t>(i))) s += c;
+      diag[i] = s;
+    }
+  }
+
   template <class S>
   void factorAs(HarmonicStats& stats) {
     const std::size_t L = dec->leafCount();
@@ -158,13 +170,7 @@ void HarmonicFunction::setup(const Decomposition& dec, const std::vector<std::ui
   stats_ = {};
   impl_->dec = &dec;
   impl_->passable = &passable;
-  const std::size_t L = dec.leafCount();
-  impl_->diag.assign(L, 0.0);
-  for (std::size_t i = 0; i < L; ++i) {
-    double s = dec.borderConductance(static_cast<std::int32_t>(i));
-    for (double c : dec.conductances(static_cast<std::int32_t>(i))) s += c;
-    impl_->diag[i] = s;
-  }
+  impl_->fillDiagonal();
   switch (options_.method) {
     case HarmonicMethod::Ldlt: impl_->factorAs<double>(stats_); break;
     case HarmonicMethod::LdltXFloat: impl_->factorAs<XFloat>(stats_); break;
@@ -181,13 +187,7 @@ std::size_t HarmonicFunction::solveHeld(const Decomposition& dec, const std::vec
   Impl im;
   im.dec = &dec;
   im.passable = &unknown;  // the factor's unknowns
-  im.diag.assign(L, 0.0);
-  for (std::size_t i = 0; i < L; ++i) {
-    if (!unknown[i]) continue;
-    double s = dec.borderConductance(static_cast<std::int32_t>(i));
-    for (double c : dec.conductances(static_cast<std::int32_t>(i))) s += c;
-    im.diag[i] = s;
-  }
+  im.fillDiagonal(&unknown);
   HarmonicStats st;
   im.factorAs<double>(st);
   if (st.unknowns == 0) return 0;

@@ -64,13 +64,13 @@ bool KauthamPlanner::checkQuery(const Eigen::Vector3d& q, const char* what) {
   return true;
 }
 
-std::vector<std::uint8_t> KauthamPlanner::passableSet() const {
+std::vector<std::uint8_t> KauthamPlanner::passableSet(bool undecided_passable) const {
   const double delta = scene().planner.delta_obstacle;
   std::vector<std::uint8_t> p(dec_.leafCount());
   for (std::size_t i = 0; i < p.size(); ++i) {
     const auto leaf = static_cast<std::int32_t>(i);
     // A capped cell is undecided: passable while the rounds look for the channel, not after.
-    p[i] = dec_.leafNode(leaf).capped ? optimistic_ : dec_.transparency(leaf) >= delta;
+    p[i] = dec_.leafNode(leaf).capped ? undecided_passable : dec_.transparency(leaf) >= delta;
   }
   // The cells holding init and goal hold a configuration known to be free.
   if (init_cell_ >= 0) p[init_cell_] = 1;
@@ -112,13 +112,7 @@ PlanStatus KauthamPlanner::settle(const Termination& stop, bool refactor, double
   double hf_ms = stats_.hf_ms;
   if (s == PlanStatus::Solved && scene().dim >= 3 && refactor) {
     std::vector<std::int32_t> split;
-    std::vector<std::uint8_t> marked(dec_.leafCount(), 0);
-    for (const std::int32_t c : channel_)
-      for (const std::int32_t n : dec_.neighbours(c))
-        if (dec_.leafNode(n).capped && !marked[n]) {
-          marked[n] = 1;
-          split.push_back(n);
-        }
+    cappedAround(channel_, split);  // the channel's own cells are decided
     const auto t1 = std::chrono::steady_clock::now();
     const PlanStatus r = split.empty() ? PlanStatus::NoChannel : dec_.refine(checkers_, split, stop, 1);
     build_ms += msSince(t1);
@@ -158,10 +152,9 @@ PlanStatus KauthamPlanner::refineAt(const Eigen::Vector3d& q, bool& changed, con
     heldPotential[std::size_t(dec_.leafNodeIndex(std::int32_t(l)))] = potential_[l];
   double build_ms = 0, route_ms = 0;
   int rounds = 0;
-  const Anchors anchors{&heldPotential};
   // Cut short (the budget, max-cells), what was refined stays: the tree is whole, and the new
   // cells are solved below like any others.
-  refineRounds(q, stop, rounds, build_ms, route_ms, &anchors);
+  refineRounds(q, stop, rounds, build_ms, route_ms, &heldPotential);
   if (rounds == 0) return status_;  // nothing undecided on the way: the model stands
   changed = true;
   // The harmonic function on the new cells (and any passable cell that had no way on), with
@@ -192,7 +185,7 @@ PlanStatus KauthamPlanner::refineAt(const Eigen::Vector3d& q, bool& changed, con
 }
 
 PlanStatus KauthamPlanner::refineRounds(const Eigen::Vector3d& source, const Termination& stop, int& rounds,
-                                        double& build_ms, double& route_ms, const Anchors* anchors) {
+                                        double& build_ms, double& route_ms, const std::vector<double>* held) {
   // The rounds look for the cheapest route with capped cells passable, not for the harmonic
   // function's channel: a route costs one graph search, where the harmonic function costs a
   // factorisation per round. Each round takes at least one capped cell deeper, and a capped cell
@@ -209,10 +202,8 @@ PlanStatus KauthamPlanner::refineRounds(const Eigen::Vector3d& source, const Ter
     const auto t = std::chrono::steady_clock::now();
     init_cell_ = dec_.locate(init_);
     goal_cell_ = dec_.locate(goal_);
-    optimistic_ = true;
-    passable_ = passableSet();
-    optimistic_ = false;
-    const bool found = optimisticRoute(dec_.locate(source), split, anchors);
+    passable_ = passableSet(true);
+    const bool found = optimisticRoute(dec_.locate(source), split, held);
     route_ms += msSince(t);
     if (!found || split.empty()) break;  // no route: the model's solve says so
     const auto t1 = std::chrono::steady_clock::now();
@@ -243,26 +234,26 @@ PlanStatus KauthamPlanner::cutShort(PlanStatus r) {
 }
 
 bool KauthamPlanner::optimisticRoute(std::int32_t start, std::vector<std::int32_t>& split,
-                                     const Anchors* anchors) const {
+                                     const std::vector<double>* held) const {
   split.clear();
   const std::size_t L = dec_.leafCount();
   if (start < 0 || goal_cell_ < 0 || !passable_[start] || !passable_[goal_cell_]) return false;
   // To the goal: A* from the goal towards the start, whose straight-line distance is a consistent
   // estimate (no step costs less than its length), so the first time the start leaves the queue
-  // its route is cheapest. To anchors:
-  // Dijkstra from the start until the first decided cell that has a way on.
+  // its route is cheapest. With held potentials: Dijkstra from the start until the first decided
+  // cell that has a way on.
   const auto anchored = [&](std::int32_t c) {
     if (dec_.leafNode(c).capped) return false;
     const auto n = std::size_t(dec_.leafNodeIndex(c));
-    return n < anchors->potential->size() && std::isfinite((*anchors->potential)[n]);
+    return n < held->size() && std::isfinite((*held)[n]);
   };
   std::vector<double> dist(L, INFINITY);
   std::vector<std::int32_t> from(L, Decomposition::kNone);
   using Entry = std::pair<double, std::int32_t>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
-  const std::int32_t source = anchors ? start : goal_cell_;
+  const std::int32_t source = held ? start : goal_cell_;
   const Eigen::Vector3d target = dec_.centre(start);
-  const auto estimate = [&](const Eigen::Vector3d& p) { return anchors ? 0.0 : (p - target).norm(); };
+  const auto estimate = [&](const Eigen::Vector3d& p) { return held ? 0.0 : (p - target).norm(); };
   dist[source] = 0;
   open.emplace(estimate(dec_.centre(source)), source);
   std::int32_t end = Decomposition::kNone;
@@ -271,7 +262,7 @@ bool KauthamPlanner::optimisticRoute(std::int32_t start, std::vector<std::int32_
     open.pop();
     const Eigen::Vector3d pc = dec_.centre(c);
     if (f > dist[c] + estimate(pc) + 1e-12) continue;  // a stale entry
-    if (anchors ? anchored(c) : c == start) {
+    if (held ? anchored(c) : c == start) {
       end = c;
       break;
     }
@@ -287,18 +278,26 @@ bool KauthamPlanner::optimisticRoute(std::int32_t start, std::vector<std::int32_
     }
   }
   if (end == Decomposition::kNone) return false;
-  std::vector<std::uint8_t> marked(L, 0);
-  for (std::int32_t c = end; c != Decomposition::kNone; c = from[c]) {
-    if (!dec_.leafNode(c).capped) continue;
-    if (!marked[c]) split.push_back(c);
-    marked[c] = 1;
-    for (const std::int32_t n : dec_.neighbours(c))
-      if (dec_.leafNode(n).capped && !marked[n]) {
-        marked[n] = 1;
-        split.push_back(n);
-      }
-  }
+  std::vector<std::int32_t> route;
+  for (std::int32_t c = end; c != Decomposition::kNone; c = from[c])
+    if (dec_.leafNode(c).capped) route.push_back(c);
+  cappedAround(route, split);
   return true;
+}
+
+void KauthamPlanner::cappedAround(std::span<const std::int32_t> cells, std::vector<std::int32_t>& out) const {
+  out.clear();
+  std::vector<std::uint8_t> marked(dec_.leafCount(), 0);
+  const auto add = [&](std::int32_t c) {
+    if (dec_.leafNode(c).capped && !marked[c]) {
+      marked[c] = 1;
+      out.push_back(c);
+    }
+  };
+  for (const std::int32_t c : cells) {
+    add(c);
+    for (const std::int32_t n : dec_.neighbours(c)) add(n);
+  }
 }
 
 PlanStatus KauthamPlanner::finish(const Termination& stop, bool refactor, double decompose_ms) {
@@ -307,21 +306,20 @@ PlanStatus KauthamPlanner::finish(const Termination& stop, bool refactor, double
   goal_cell_ = dec_.locate(goal_);
   if (refactor) ++tree_;
   passable_ = passableSet();
-  HarmonicFunction& hf = hf_;
   if (factored_tree_ != tree_ || passable_ != factored_) {
     factored_ = passable_;
     factored_tree_ = tree_;
-    hf.setup(dec_, factored_);
+    hf_.setup(dec_, factored_);
   }
   if (stop()) {
     status_ = PlanStatus::Timeout;
     message_ = "the termination condition fired before the harmonic function";
     return status_;
   }
-  hf.solve(goal_cell_, potential_);
-  stats_.stalled_cells = hf.stats().stalled_cells;
-  stats_.hf_iterations = hf.stats().iterations;
-  stats_.hf_unknowns = hf.stats().unknowns;
+  hf_.solve(goal_cell_, potential_);
+  stats_.stalled_cells = hf_.stats().stalled_cells;
+  stats_.hf_iterations = hf_.stats().iterations;
+  stats_.hf_unknowns = hf_.stats().unknowns;
   return describe(decompose_ms, msSince(t1));
 }
 

@@ -33,7 +33,7 @@ struct Body {
 
 // How the 2^d-tree is refined (docs/planner.md): everywhere the cells are not homogeneous, down
 // to max-depth (the full build); or, as the papers do, where the channel runs: a tree no deeper
-// than coarse-depth, then the undecided cells on the shortest route and their neighbours split,
+// than coarse-depth, then the undecided cells on the cheapest route and their neighbours split,
 // until the route holds none. Auto, the default: along the channel in 3-D, where the full tree
 // grows eightfold a level; the full build in 2-D, where its cells cost less than the rounds.
 enum class Refinement : std::uint8_t { Full, Channel, Auto };

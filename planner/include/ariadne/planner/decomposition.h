@@ -117,8 +117,8 @@ class Decomposition {
   std::int32_t findNode(std::int32_t from, int level, const std::array<std::uint32_t, 3>& idx) const noexcept;
   void gatherFace(std::int32_t n, int axis, unsigned side, std::vector<std::int32_t>& out) const;
   void buildGraph();
-  // After refine(): the graph for the leaves below these nodes (leaves before it), with every
-  // other leaf's id and faces kept.
+  // After refine(): the graph updated for the leaves now below these nodes (each a leaf before
+  // it) and their neighbours; every other leaf keeps its id and its faces.
   void updateGraph(std::span<const std::int32_t> refined);
   // Appends the leaf's faces (neighbour, conductance) and returns its border conductance.
   double faces(std::int32_t leaf, std::vector<std::int32_t>& adj, std::vector<double>& cond,

@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -86,30 +87,31 @@ class KauthamPlanner {
 
  private:
   PlanStatus finish(const Termination& stop, bool refactor, double decompose_ms);
-  // finish(), and with Refinement::Channel the rounds that refine the capped cells of the
-  // shortest route with capped cells passable first, then the model with them impassable.
+  // finish(), and refined along the channel the rounds that refine the capped cells of the
+  // cheapest route with capped cells passable first, then the model with them impassable.
   // refactor: the tree is new.
   PlanStatus settle(const Termination& stop, bool refactor, double decompose_ms);
   bool checkQuery(const Eigen::Vector3d& q, const char* what);
-  std::vector<std::uint8_t> passableSet() const;
-  // Where a route may end instead of the goal: a decided cell whose node had a finite potential
-  // (indexed by node; nodes keep their index when the tree is refined in place).
-  struct Anchors {
-    const std::vector<double>* potential;
-  };
+  // Decided cells with transparency at least Δ_obstacle, the init and goal cells, and the
+  // undecided ones if asked (the refinement rounds' optimistic graph).
+  std::vector<std::uint8_t> passableSet(bool undecided_passable = false) const;
   // Rounds from `source`: route with capped cells passable, refine its capped cells, until the
   // route holds none. Solved, or the status that cut them short; status_ is the caller's to set.
+  // `held`: potentials by node (nodes keep their index when the tree is refined in place); the
+  // route may end at any decided cell whose node has a finite one, not only at the goal.
   PlanStatus refineRounds(const Eigen::Vector3d& source, const Termination& stop, int& rounds, double& build_ms,
-                          double& route_ms, const Anchors* anchors = nullptr);
-  // The cheapest route from `start` to the goal cell (or, with anchors, to the nearest anchor)
-  // over passable_ (centre distances, twice that into a capped cell); fills `split` with its
-  // capped cells and their capped neighbours. False without a route.
-  bool optimisticRoute(std::int32_t start, std::vector<std::int32_t>& split, const Anchors* anchors = nullptr) const;
+                          double& route_ms, const std::vector<double>* held = nullptr);
+  // The cheapest route from `start` to the goal cell (or, with held potentials, to the nearest
+  // decided cell that has one) over passable_ (centre distances, 1.5 times that into a capped
+  // cell); fills `split` with its capped cells and their capped neighbours. False without a route.
+  bool optimisticRoute(std::int32_t start, std::vector<std::int32_t>& split,
+                       const std::vector<double>* held = nullptr) const;
+  // The capped cells among `cells` and their neighbours, each once.
+  void cappedAround(std::span<const std::int32_t> cells, std::vector<std::int32_t>& out) const;
   // Rounds cut short in settle(): the status, and a model emptied so that nothing stale is read.
   PlanStatus cutShort(PlanStatus r);
   // The classes, the channel and the stats from passable_ and potential_.
   PlanStatus describe(double decompose_ms, double hf_ms);
-  bool optimistic_ = false;  // refinement rounds: capped cells count as passable
 
   CollisionChecker checker_;
   std::vector<std::unique_ptr<CollisionChecker>> workers_;  // more decomposition threads
