@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   try {
     // Setup: everything that allocates or throws happens here, before the loop.
     const ariadne::Scene scene = ariadne::loadScene(argv[1]);
+    ariadne::requireTranslation(scene, "this example");  // it guides translations
     ariadne::planner::KauthamPlanner planner(scene);
     if (planner.solve() != ariadne::planner::PlanStatus::Solved) {
       std::fprintf(stderr, "%s: no channel: %s\n", scene.name.c_str(), planner.message().c_str());

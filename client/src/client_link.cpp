@@ -76,6 +76,7 @@ bool ClientLink::takeWelcome(std::span<const std::uint8_t> d, std::int64_t now) 
     mapping_.height = sum.lo().z();
     const std::string file = cfg_.scene_file.empty() ? sum.file() : cfg_.scene_file;
     scene_ = kautham::loadAnyScene(file, cfg_.model_dirs);
+    requireTranslation(scene_, "ariadne-client");
     scene_sha_ = wire::sha256File(file);
     scene_file_ = file;
     if (scene_sha_ != sum.sha256())

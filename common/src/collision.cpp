@@ -42,7 +42,7 @@ struct CollisionChecker::Impl {
   // clearance the planner's and the wall penalty's, however far the walls.
   std::array<double, 2> robot_z{-INFINITY, INFINITY};  // 3-D: every height
   bool reachable(const Part& p) const {
-    return dim != 2 || (p.box.max().z() >= robot_z[0] && p.box.min().z() <= robot_z[1]);
+    return !planar || (p.box.max().z() >= robot_z[0] && p.box.min().z() <= robot_z[1]);
   }
   void packBox(size_t k) {
     const auto& b = obstacles[k].box;
@@ -106,7 +106,10 @@ struct CollisionChecker::Impl {
   }
 
   std::vector<Shape> robot_shapes;
-  int dim = 3;
+  bool planar = false;  // R2, SE2: the robot keeps its height, plane_z
+  bool turns = false;   // SE2: q.z() is the heading
+  double plane_z = 0;
+  double swing = 0;                                   // SE2: robotSwing()
   static constexpr std::size_t kMaxMeshPieces = 256;  // more stay one part: the scan is linear in parts
   // Per radius asked for: each robot part grown to contain its sweep over every translation
   // shorter than the radius (null where no primitive does, e.g. meshes). A collision test of the
@@ -117,17 +120,32 @@ struct CollisionChecker::Impl {
     const fcl::AABBd& b = o.getAABB();
     return Eigen::AlignedBox3d(b.min_, b.max_);
   }
-  // Moves the parts' closed forms to q; FCL's objects follow when a query needs them (fcl()).
-  static void place(std::vector<Part>& parts, const Eigen::Vector3d& q) {
+  // Moves the parts' closed forms to the placement (a translation unless turned); FCL's objects
+  // follow when a query needs them (fcl()).
+  static void place(std::vector<Part>& parts, const Placement& at) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    if (at.turned) {
+      T.linear() = at.R;
+      T.translation() = at.t;
+    }
     for (auto& p : parts) {
       if (!p.object) continue;
-      p.solid.moveTo(p.local.translation() + q);
+      if (at.turned) p.solid.setPose(T * p.local);
+      else p.solid.moveTo(p.local.translation() + at.t);
       p.fcl_placed = false;
     }
   }
-  static void placeFcl(std::vector<Part>& parts, const Eigen::Vector3d& q) {
-    place(parts, q);
+  static void placeFcl(std::vector<Part>& parts, const Placement& at) {
+    place(parts, at);
     for (auto& p : parts) p.fcl();
+  }
+  // A robot part's world box at the placement, from its box at q = 0: shifted, or that box turned
+  // (a superset of the part's own box at the turned pose).
+  static Eigen::AlignedBox3d boxAt(const Part& r, const Placement& at) {
+    if (!at.turned) return Eigen::AlignedBox3d(r.box.min() + at.t, r.box.max() + at.t);
+    const Eigen::Vector3d c = at * r.box.center();
+    const Eigen::Vector3d h = at.R.cwiseAbs() * (0.5 * r.box.sizes());
+    return Eigen::AlignedBox3d(c - h, c + h);
   }
 
   std::vector<Part>& grownParts(double radius) {
@@ -141,7 +159,7 @@ struct CollisionChecker::Impl {
     for (const Shape& s : robot_shapes) {
       // In 2-D translations stay in the x,y plane: an upright part grows sideways only.
       const bool upright = s.pose.linear().col(2).isApprox(Eigen::Vector3d::UnitZ());
-      const double grow_z = (dim == 2 && upright) ? 0.0 : radius;
+      const double grow_z = (planar && upright) ? 0.0 : radius;
       std::shared_ptr<fcl::CollisionGeometryd> g;
       if (s.kind == Shape::Kind::Sphere) g = std::make_shared<fcl::Sphered>(s.radius + radius);
       if (s.kind == Shape::Kind::Box)
@@ -174,7 +192,10 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
     return p;
   };
   impl_->robot_shapes = scene_.robot.shapes;
-  impl_->dim = scene_.dim;
+  impl_->planar = scene_.planar();
+  impl_->turns = scene_.topology() == Space::SE2;
+  impl_->plane_z = scene_.planeZ();
+  impl_->swing = robotSwing(scene_);
   auto unrotatedBox = [](const Shape& s, const Eigen::Isometry3d& pose) {
     return s.kind == Shape::Kind::Box && pose.linear().isIdentity(1e-12);
   };
@@ -198,7 +219,7 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
     }
   }
   const Eigen::AlignedBox3d rb = robotBox();
-  impl_->robot_z = {rb.min().z() + scene_.lo.z(), rb.max().z() + scene_.lo.z()};
+  impl_->robot_z = {rb.min().z() + scene_.planeZ(), rb.max().z() + scene_.planeZ()};
   auto addPart = [&](const Shape& s, const Body& body) {
     Impl::Part p;
     p.object = std::make_unique<fcl::CollisionObjectd>(makeGeometry(s));
@@ -252,26 +273,29 @@ double CollisionChecker::robotRadius(int dim) const {
   return radius;
 }
 
-Eigen::Vector3d CollisionChecker::placed(const Eigen::Vector3d& q) const {
-  Eigen::Vector3d p = q;
-  if (scene_.dim == 2) p.z() = scene_.lo.z();
-  return p;
+CollisionChecker::Placement CollisionChecker::placed(const Eigen::Vector3d& q) const {
+  Placement at;
+  at.t = q;
+  at.turned = impl_->turns;
+  if (at.turned) at.R = Eigen::AngleAxisd(q.z(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  if (impl_->planar) at.t.z() = impl_->plane_z;
+  return at;
 }
 
 bool CollisionChecker::inCollision(const Eigen::Vector3d& qIn) {
   ++collision_queries_;
-  const Eigen::Vector3d q = placed(qIn);
+  const Placement at = placed(qIn);
   bool placedYet = false;
   for (auto& r : impl_->robot) {
-    const Eigen::AlignedBox3d rb(r.box.min() + q, r.box.max() + q);
+    const Eigen::AlignedBox3d rb = Impl::boxAt(r, at);
     if (impl_->forNear(rb, 0.0, [&](size_t k, bool) {
           if (!placedYet) {
-            Impl::place(impl_->robot, q);
+            Impl::place(impl_->robot, at);
             placedYet = true;
           }
           const auto& o = impl_->obstacles[k];
           // Two unrotated boxes whose bounding boxes touch do collide: no narrow phase needed.
-          return (r.aligned && o.aligned) || partsCollide(r, impl_->obstacles[k], impl_->result);
+          return (r.aligned && !at.turned && o.aligned) || partsCollide(r, impl_->obstacles[k], impl_->result);
         }))
       return true;
   }
@@ -280,11 +304,11 @@ bool CollisionChecker::inCollision(const Eigen::Vector3d& qIn) {
 
 double CollisionChecker::clearance(const Eigen::Vector3d& qIn) {
   ++distance_queries_;
-  const Eigen::Vector3d q = placed(qIn);
-  Impl::placeFcl(impl_->robot, q);
+  const Placement at = placed(qIn);
+  Impl::placeFcl(impl_->robot, at);
   double best = std::numeric_limits<double>::infinity();
   for (auto& r : impl_->robot) {
-    const Eigen::AlignedBox3d rb(r.box.min() + q, r.box.max() + q);
+    const Eigen::AlignedBox3d rb = Impl::boxAt(r, at);
     for (auto& o : impl_->obstacles) {
       if (!impl_->reachable(o) || boxDistance(rb, o.box) >= best) continue;  // cannot be nearer than the best
       best = std::min(best, pairDistance(r.object.get(), o.object.get()));
@@ -296,23 +320,23 @@ double CollisionChecker::clearance(const Eigen::Vector3d& qIn) {
 
 CollisionChecker::Proximity CollisionChecker::proximity(const Eigen::Vector3d& qIn, double radius) {
   ++distance_queries_;
-  const Eigen::Vector3d q = placed(qIn);
+  const Placement at = placed(qIn);
   auto& grown = impl_->grownParts(radius);
   bool placedYet = false, near = false, colliding = false;
   for (size_t i = 0; i < impl_->robot.size() && !colliding; ++i) {
     auto& r = impl_->robot[i];
     auto& g = grown[i];
-    const Eigen::AlignedBox3d rb(r.box.min() + q, r.box.max() + q);
+    const Eigen::AlignedBox3d rb = Impl::boxAt(r, at);
     // Pairs whose boxes are `radius` apart or more cannot spoil the certificate.
     impl_->forNear(rb, radius, [&](size_t k, bool overlapping) {
       if (!placedYet) {
-        Impl::place(impl_->robot, q);
-        Impl::place(grown, q);
+        Impl::place(impl_->robot, at);
+        Impl::place(grown, at);
         placedYet = true;
       }
       const auto& part = impl_->obstacles[k];
       auto* o = part.object.get();
-      const bool boxes = r.aligned && part.aligned;  // unrotated boxes: their bounding boxes decide
+      const bool boxes = r.aligned && !at.turned && part.aligned;  // unrotated boxes: their bounding boxes decide
       if (overlapping && (boxes || partsCollide(r, impl_->obstacles[k], impl_->result))) return colliding = true;
       // Once one pair is nearer than radius, only a collision can still change the answer.
       if (!near) {
@@ -327,8 +351,8 @@ CollisionChecker::Proximity CollisionChecker::proximity(const Eigen::Vector3d& q
 
 double CollisionChecker::penetration(const Eigen::Vector3d& qIn) {
   ++collision_queries_;
-  const Eigen::Vector3d q = placed(qIn);
-  Impl::placeFcl(impl_->robot, q);
+  const Placement at = placed(qIn);
+  Impl::placeFcl(impl_->robot, at);
   double deepest = 0;
   for (auto& r : impl_->robot)
     for (auto& o : impl_->obstacles)
@@ -339,18 +363,18 @@ double CollisionChecker::penetration(const Eigen::Vector3d& qIn) {
 
 double CollisionChecker::penetrationBound(const Eigen::Vector3d& qIn) {
   ++collision_queries_;
-  const Eigen::Vector3d q = placed(qIn);
+  const Placement at = placed(qIn);
   bool placedYet = false;
   double deepest = 0;
   for (size_t i = 0; i < impl_->inner.size(); ++i) {
     auto& r = impl_->inner[i];
-    const Eigen::AlignedBox3d rb(r.box.min() + q, r.box.max() + q);
+    const Eigen::AlignedBox3d rb = Impl::boxAt(r, at);
     impl_->forNear(rb, 0.0, [&](size_t k, bool) {
       // A mesh: a surface point within the sphere's radius ρ of its centre, s away, stays inside
       // it for any shorter move than ρ - s; inside a closed mesh, the centre is s deep and the
       // sphere ρ + s.
       if (const TriangleTree* mesh = impl_->obstacles[k].mesh.get()) {
-        const Eigen::Vector3d c = q + r.local.translation();
+        const Eigen::Vector3d c = at * r.local.translation();
         const double rho = impl_->inner_radius[i];
         if (mesh->closed() && mesh->contains(c)) deepest = std::max(deepest, rho + mesh->distance(c, INFINITY));
         else deepest = std::max(deepest, rho - mesh->distance(c, rho));
@@ -358,7 +382,7 @@ double CollisionChecker::penetrationBound(const Eigen::Vector3d& qIn) {
       }
       if (!impl_->sphere_exact[k]) return false;
       if (!placedYet) {
-        Impl::placeFcl(impl_->inner, q);
+        Impl::placeFcl(impl_->inner, at);
         placedYet = true;
       }
       deepest = std::max(deepest, deepestContact(r.object.get(), impl_->obstacles[k].object.get(), 1));
@@ -383,7 +407,15 @@ Eigen::AlignedBox3d CollisionChecker::robotBox() const {
 
 Eigen::AlignedBox3d CollisionChecker::cObstacleBox(size_t i) const {
   const Eigen::AlignedBox3d o = obstacleBox(i), r = robotBox();
-  return Eigen::AlignedBox3d(o.min() - r.max(), o.max() - r.min());
+  Eigen::AlignedBox3d c(o.min() - r.max(), o.max() - r.min());
+  if (scene_.topology() == Space::SE2) {  // the robot at any heading lies within its swing of q
+    const double s = impl_->swing;
+    c.min().head<2>() = o.min().head<2>() - Eigen::Vector2d::Constant(s);
+    c.max().head<2>() = o.max().head<2>() + Eigen::Vector2d::Constant(s);
+    c.min().z() = scene_.lo.z();
+    c.max().z() = scene_.hi.z();
+  }
+  return c;
 }
 
 void CollisionChecker::setObstaclePose(size_t i, const Eigen::Isometry3d& pose) {
@@ -404,8 +436,13 @@ void CollisionChecker::setObstaclePose(size_t i, const Eigen::Isometry3d& pose) 
 }
 
 void CollisionChecker::focus(const Eigen::Vector3d& q, double reach) noexcept {
-  const Eigen::Vector3d at = placed(q);
+  const Placement placement = placed(q);
+  const Eigen::Vector3d at = placement.t;
   Eigen::AlignedBox3d b = robotBox();
+  if (placement.turned) {  // any heading: queries nearby may turn the robot
+    b.min().head<2>() = Eigen::Vector2d::Constant(-impl_->swing);
+    b.max().head<2>() = Eigen::Vector2d::Constant(impl_->swing);
+  }
   b = Eigen::AlignedBox3d(b.min() + at - Eigen::Vector3d::Constant(reach),
                           b.max() + at + Eigen::Vector3d::Constant(reach));
   impl_->setFocus(b);

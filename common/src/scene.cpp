@@ -17,6 +17,7 @@ namespace ariadne {
 namespace {
 
 using tinyxml2::XMLElement;
+constexpr double kPi = 3.14159265358979323846;
 
 class Reader {
  public:
@@ -159,6 +160,29 @@ class Reader {
     return b;
   }
 
+  // <scene dim> or <scene space>, or both when they agree.
+  Space space(const XMLElement* root) const {
+    const char* dimAttr = root->Attribute("dim");
+    const char* spaceAttr = root->Attribute("space");
+    if (!dimAttr && !spaceAttr) fail(root, "<scene>: missing attribute 'dim' (2 or 3) or 'space' (R2, R3 or SE2)");
+    const std::string dim = dimAttr ? dimAttr : "";
+    if (dimAttr && dim != "2" && dim != "3")
+      fail(root, "<scene> attribute 'dim': unknown dim '" + dim + "' (expected 2 or 3)");
+    Space out = dim == "3" ? Space::R3 : Space::R2;
+    if (spaceAttr) {
+      const std::string space = spaceAttr;
+      if (space == "R2") out = Space::R2;
+      else if (space == "R3") out = Space::R3;
+      else if (space == "SE2") out = Space::SE2;
+      else fail(root, "<scene> attribute 'space': unknown space '" + space + "' (expected R2, R3 or SE2)");
+      // dim names the workspace: the plane for R2 and SE2.
+      if (dimAttr && (dim == "3") != (out == Space::R3))
+        fail(root, "<scene>: dim=\"" + dim + "\" does not fit space=\"" + space +
+                       "\" (R2 and SE2 are planar: dim 2; R3: dim 3)");
+    }
+    return out;
+  }
+
   const std::vector<std::string>& warnings() const { return warnings_; }
 
  private:
@@ -172,17 +196,78 @@ bool refinesAlongChannel(const Scene& scene) noexcept {
   return scene.planner.refine == Refinement::Channel || (scene.planner.refine == Refinement::Auto && scene.dim >= 3);
 }
 
+const char* toString(Space s) noexcept {
+  switch (s) {
+    case Space::R2: return "R2";
+    case Space::R3: return "R3";
+    case Space::SE2: return "SE2";
+  }
+  return "?";
+}
+
 bool Scene::inBounds(const Eigen::Vector3d& q) const {
-  for (int a = 0; a < dim; ++a)
+  for (int a = 0; a < dim; ++a) {
+    if (a == periodicAxis()) {
+      if (!std::isfinite(q[a])) return false;
+      continue;
+    }
     if (!(q[a] >= lo[a] && q[a] <= hi[a])) return false;
+  }
   return true;
 }
 
 double Scene::finestCell() const {
-  return (hi - lo).head(dim).minCoeff() / std::ldexp(1.0, std::clamp(planner.max_depth, 0, 30));
+  return (hi - lo).head(translations()).minCoeff() / std::ldexp(1.0, std::clamp(planner.max_depth, 0, 30));
 }
 
-int maxSupportedDepth(int dim) { return dim == 2 ? 12 : 8; }  // 2^(d*depth) <= 2^24 leaves
+double wrapAngle(double theta) noexcept {
+  if (!std::isfinite(theta)) return theta;
+  double t = std::remainder(theta, 2 * kPi);  // [-π, π]
+  if (t >= kPi) t -= 2 * kPi;
+  return t;
+}
+
+Eigen::Vector3d wrapped(const Scene& scene, Eigen::Vector3d q) noexcept {
+  if (const int a = scene.periodicAxis(); a >= 0) q[a] = wrapAngle(q[a]);
+  return q;
+}
+
+double robotSwing(const Scene& scene) {
+  if (scene.space != Space::SE2) return 0.0;
+  double swing = 0;
+  auto reach = [&](const Eigen::Vector3d& p, double grow) { swing = std::max(swing, p.head<2>().norm() + grow); };
+  for (const Shape& sh : scene.robot.shapes) {
+    switch (sh.kind) {
+      case Shape::Kind::Sphere: reach(sh.pose.translation(), sh.radius); break;
+      case Shape::Kind::Mesh:
+        for (const auto& v : sh.mesh.vertices) reach(sh.pose * v, 0.0);
+        break;
+      case Shape::Kind::Box:
+      case Shape::Kind::Cylinder: {
+        // A cylinder within its box: the box's corners bound it.
+        const Eigen::Vector3d half = sh.kind == Shape::Kind::Box
+                                         ? Eigen::Vector3d(0.5 * sh.size)
+                                         : Eigen::Vector3d(sh.radius, sh.radius, 0.5 * sh.length);
+        for (int k = 0; k < 8; ++k)
+          reach(sh.pose * Eigen::Vector3d(k & 1 ? half.x() : -half.x(), k & 2 ? half.y() : -half.y(),
+                                          k & 4 ? half.z() : -half.z()),
+                0.0);
+        break;
+      }
+    }
+  }
+  return swing;
+}
+
+void requireTranslation(const Scene& scene, const std::string& tool) {
+  if (scene.space != Space::SE2) return;
+  throw InputError(scene.file, 0,
+                   "space SE2: " + tool +
+                       " guides translations only so far; ariadne-plan and bench_planner plan SE2 "
+                       "scenes (docs/scenes.md)");
+}
+
+int maxSupportedDepth(int dim) { return dim == 2 ? 12 : 8; }  // SE2: 3 axes  // 2^(d*depth) <= 2^24 leaves
 
 Scene parseScene(const std::string& xml, const std::string& origin) {
   tinyxml2::XMLDocument doc;
@@ -191,17 +276,15 @@ Scene parseScene(const std::string& xml, const std::string& origin) {
   Reader r(origin);
   const XMLElement* root = doc.RootElement();
   if (!root || std::string(root->Name()) != "scene") r.fail(root, "the root element must be <scene>");
-  r.allowOnly(root, {"name", "dim"});
+  r.allowOnly(root, {"name", "dim", "space"});
   std::filesystem::path dir = std::filesystem::path(origin).parent_path();
 
   Scene s;
   s.file = origin;
   s.name = r.required(root, "name");
   if (s.name.empty()) r.fail(root, "<scene> attribute 'name' must not be empty");
-  std::string dim = r.required(root, "dim");
-  if (dim == "2") s.dim = 2;
-  else if (dim == "3") s.dim = 3;
-  else r.fail(root, "<scene> attribute 'dim': unknown dim '" + dim + "' (expected 2 or 3)");
+  s.space = r.space(root);
+  s.dim = s.space == Space::R2 ? 2 : 3;
 
   const XMLElement *bounds = nullptr, *robot = nullptr, *query = nullptr, *planner = nullptr;
   for (const auto* c = root->FirstChildElement(); c; c = c->NextSiblingElement()) {
@@ -221,28 +304,37 @@ Scene parseScene(const std::string& xml, const std::string& origin) {
   if (!robot) r.fail(root, "<scene> has no <robot>");
   if (!query) r.fail(root, "<scene> has no <query>");
 
-  const size_t n = static_cast<size_t>(s.dim);
-  r.allowOnly(bounds, s.dim == 2 ? std::initializer_list<const char*>{"min", "max", "z"}
-                                 : std::initializer_list<const char*>{"min", "max"});
+  const bool planar = s.planar();   // s.dim is set
+  const size_t n = planar ? 2 : 3;  // bounds: the workspace axes the robot moves along
+  r.allowOnly(bounds, planar ? std::initializer_list<const char*>{"min", "max", "z"}
+                             : std::initializer_list<const char*>{"min", "max"});
   auto lo = r.vec(bounds, "min", n), hi = r.vec(bounds, "max", n);
-  double z = s.dim == 2 ? r.optNumber(bounds, "z", 0.0) : 0.0;
+  const double z = planar ? r.optNumber(bounds, "z", 0.0) : 0.0;
   for (size_t a = 0; a < n; ++a) {
     s.lo[a] = lo[a];
     s.hi[a] = hi[a];
     if (!(hi[a] > lo[a])) r.fail(bounds, "<bounds>: max must exceed min on every axis");
   }
-  if (s.dim == 2) s.lo.z() = s.hi.z() = z;
+  s.height = z;
+  if (s.space == Space::R2) s.lo.z() = s.hi.z() = z;
+  if (s.space == Space::SE2) {
+    s.lo.z() = -kPi;
+    s.hi.z() = kPi;
+  }
 
   s.robot = r.body(robot, dir, true);
 
   r.allowOnly(query, {"init", "goal"});
   s.query_line = query->GetLineNum();
-  auto qi = r.vec(query, "init", n), qg = r.vec(query, "goal", n);
-  for (size_t a = 0; a < n; ++a) {
+  const size_t nq = static_cast<size_t>(s.dim);  // SE2: x y θ
+  auto qi = r.vec(query, "init", nq), qg = r.vec(query, "goal", nq);
+  for (size_t a = 0; a < nq; ++a) {
     s.init[a] = qi[a];
     s.goal[a] = qg[a];
   }
-  if (s.dim == 2) s.init.z() = s.goal.z() = z;
+  if (s.space == Space::R2) s.init.z() = s.goal.z() = z;
+  s.init = wrapped(s, s.init);
+  s.goal = wrapped(s, s.goal);
   if (!s.inBounds(s.init)) r.fail(query, "<query> attribute 'init' lies outside <bounds>");
   if (!s.inBounds(s.goal)) r.fail(query, "<query> attribute 'goal' lies outside <bounds>");
 
@@ -256,8 +348,8 @@ Scene parseScene(const std::string& xml, const std::string& origin) {
       if (v != std::floor(v) || v < 1) r.fail(planner, "<planner> attribute 'max-depth': expected a whole number >= 1");
       if (v > deepest)
         r.fail(planner, "<planner> attribute 'max-depth' = " + std::string(planner->Attribute("max-depth")) + ": a " +
-                            dim + "-D tree that deep would not fit in memory (at most " + std::to_string(deepest) +
-                            ")");
+                            std::to_string(s.dim) + "-D tree that deep would not fit in memory (at most " +
+                            std::to_string(deepest) + ")");
       p.max_depth = static_cast<int>(v);
     }
     p.min_depth = r.optInt(planner, "min-depth", std::min(p.min_depth, p.max_depth), 0, p.max_depth);

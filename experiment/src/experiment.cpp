@@ -138,6 +138,7 @@ double exitDepth(CollisionChecker& checker, const Vec3& q, const std::vector<Vec
 
 Experiment::Experiment(const Scene& scene, const ExperimentConfig& cfg, const std::vector<Method>& methods)
     : scene_(scene), cfg_(cfg) {
+  requireTranslation(scene, "ariadne-experiment");
   if (!(cfg.time_limit_s >= 0) || !std::isfinite(cfg.time_limit_s))
     throw std::invalid_argument("time limit must be >= 0 s (0: automatic)");
   if (!(cfg.log_rate_hz > 0)) throw std::invalid_argument("log rate must be > 0 Hz");

@@ -126,12 +126,17 @@ double Decomposition::faces(std::int32_t leaf, std::vector<std::int32_t>& adj, s
     for (int b = 0; b < dim_; ++b)
       if (b != a) area *= s[b];
     for (int dir = -1; dir <= 1; dir += 2) {
-      if ((dir < 0 && n.idx[a] == 0) || (dir > 0 && n.idx[a] + 1 == cells)) {
+      const bool edge = (dir < 0 && n.idx[a] == 0) || (dir > 0 && n.idx[a] + 1 == cells);
+      auto idx = n.idx;
+      if (edge && a == periodic_) {
+        if (cells == 1) continue;          // the whole turn: its own neighbour
+        idx[a] = dir < 0 ? cells - 1 : 0;  // across ±π
+      } else if (edge) {
         border += area / (0.5 * s[a]);
         continue;
+      } else {
+        idx[a] = static_cast<std::uint32_t>(static_cast<std::int64_t>(idx[a]) + dir);
       }
-      auto idx = n.idx;
-      idx[a] = static_cast<std::uint32_t>(static_cast<std::int64_t>(idx[a]) + dir);
       const std::int32_t m = findNode(leaf_node_[static_cast<std::size_t>(leaf)], n.level, idx);
       face.clear();
       if (nodes_[m].first_child == kNone) face.push_back(nodes_[m].leaf);

@@ -21,6 +21,8 @@ const char* toString(PlanStatus s) noexcept {
 
 Decomposition::Decomposition(const Scene& scene)
     : dim_(scene.dim),
+      periodic_(scene.periodicAxis()),
+      swing_(robotSwing(scene)),
       lo_(scene.lo),
       hi_(scene.hi),
       max_depth_(scene.planner.max_depth),
@@ -50,6 +52,18 @@ Eigen::Vector3d Decomposition::levelSize(int level) const {
 }
 
 double Decomposition::halfDiagonal(int level) const { return 0.5 * nodeSize(level).norm(); }
+
+double Decomposition::reach(int level) const {
+  if (periodic_ < 0) return halfDiagonal(level);
+  const Eigen::Vector3d s = nodeSize(level);
+  return 0.5 * s.head<2>().norm() + swing_ * 0.5 * s[periodic_];
+}
+
+double Decomposition::distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const noexcept {
+  if (periodic_ < 0) return (a - b).norm();
+  const double turn = std::fabs(wrapAngle(a[periodic_] - b[periodic_]));
+  return std::hypot((a - b).head<2>().norm(), swing_ * turn);
+}
 
 Eigen::Vector3d Decomposition::nodeCentre(const Node& n) const {
   Eigen::Vector3d c = lo_;
@@ -90,7 +104,7 @@ void Decomposition::inherit(const Node& parent, unsigned child, Node& c) const {
 // The centre counts as one more probe (known after the clearance query), the samples as the rest.
 Decomposition::Fate Decomposition::classify(Node& n, CollisionChecker& checker, DecompositionStats& stats) const {
   if (n.level < min_depth_) return Fate::Split;
-  const double r = halfDiagonal(n.level);
+  const double r = reach(n.level);
   const auto near = checker.proximity(nodeCentre(n), r);
   ++stats.distance_queries;
   n.centre = near == CollisionChecker::Proximity::Colliding ? 0 : 1;
@@ -310,8 +324,9 @@ std::int32_t Decomposition::locate(const Eigen::Vector3d& q) const noexcept {
   std::array<std::uint32_t, 3> fine{};
   const std::uint32_t cells = 1u << max_depth_;
   for (int a = 0; a < dim_; ++a) {
-    if (!(q[a] >= lo_[a] && q[a] <= hi_[a])) return kNone;
-    const double u = (q[a] - lo_[a]) / (hi_[a] - lo_[a]) * cells;
+    const double x = a == periodic_ ? wrapAngle(q[a]) : q[a];
+    if (!(x >= lo_[a] && x <= hi_[a])) return kNone;
+    const double u = (x - lo_[a]) / (hi_[a] - lo_[a]) * cells;
     fine[a] = static_cast<std::uint32_t>(std::min<double>(std::floor(u), cells - 1));
   }
   std::int32_t n = 0;

@@ -32,7 +32,7 @@ std::vector<Cell> channelCells(const KauthamPlanner& P) {
 
 double narrowestChannelCell(const KauthamPlanner& P) {
   double w = std::numeric_limits<double>::infinity();
-  for (std::int32_t c : P.channel()) w = std::min(w, P.cell(c).width(P.scene().dim));
+  for (std::int32_t c : P.channel()) w = std::min(w, P.cell(c).width(P.scene().translations()));
   return w;
 }
 

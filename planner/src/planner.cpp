@@ -41,7 +41,11 @@ HarmonicOptions optionsFor(const Scene& scene) {
 }  // namespace
 
 KauthamPlanner::KauthamPlanner(const Scene& scene, unsigned threads)
-    : checker_(scene), dec_(scene), hf_(optionsFor(scene)), init_(scene.init), goal_(scene.goal) {
+    : checker_(scene),
+      dec_(scene),
+      hf_(optionsFor(scene)),
+      init_(wrapped(scene, scene.init)),
+      goal_(wrapped(scene, scene.goal)) {
   if (threads == 0) threads = std::clamp(std::thread::hardware_concurrency(), 1u, 8u);
   checkers_.push_back(&checker_);
   for (unsigned t = 1; t < threads; ++t) {
@@ -253,7 +257,7 @@ bool KauthamPlanner::optimisticRoute(std::int32_t start, std::vector<std::int32_
   std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
   const std::int32_t source = held ? start : goal_cell_;
   const Eigen::Vector3d target = dec_.centre(start);
-  const auto estimate = [&](const Eigen::Vector3d& p) { return held ? 0.0 : (p - target).norm(); };
+  const auto estimate = [&](const Eigen::Vector3d& p) { return held ? 0.0 : dec_.distance(p, target); };
   dist[source] = 0;
   open.emplace(estimate(dec_.centre(source)), source);
   std::int32_t end = Decomposition::kNone;
@@ -269,7 +273,7 @@ bool KauthamPlanner::optimisticRoute(std::int32_t start, std::vector<std::int32_
     for (const std::int32_t n : dec_.neighbours(c)) {
       if (!passable_[n]) continue;
       const Eigen::Vector3d pn = dec_.centre(n);
-      const double dn = dist[c] + (pn - pc).norm() * (dec_.leafNode(n).capped ? kUndecidedCost : 1.0);
+      const double dn = dist[c] + dec_.distance(pn, pc) * (dec_.leafNode(n).capped ? kUndecidedCost : 1.0);
       if (dn < dist[n]) {
         dist[n] = dn;
         from[n] = c;
@@ -360,7 +364,8 @@ PlanStatus KauthamPlanner::describe(double decompose_ms, double hf_ms) {
   return status_;
 }
 
-PlanStatus KauthamPlanner::setGoal(const Eigen::Vector3d& goal, const Termination& stop) {
+PlanStatus KauthamPlanner::setGoal(const Eigen::Vector3d& goalIn, const Termination& stop) {
+  const Eigen::Vector3d goal = wrapped(scene(), goalIn);
   if (!built_) {
     goal_ = goal;
     return solve(stop);
@@ -370,7 +375,8 @@ PlanStatus KauthamPlanner::setGoal(const Eigen::Vector3d& goal, const Terminatio
   return settle(stop, false, 0.0);
 }
 
-PlanStatus KauthamPlanner::setInit(const Eigen::Vector3d& init) {
+PlanStatus KauthamPlanner::setInit(const Eigen::Vector3d& initIn) {
+  const Eigen::Vector3d init = wrapped(scene(), initIn);
   if (!checkQuery(init, "init")) return status_;
   init_ = init;
   if (!built_) return solve();

@@ -31,8 +31,10 @@ struct View {
   double ox, oy;      // pixel origin of the panel
   double scale;       // pixels per metre
   double lx, ly, hy;  // scene lo on ax, lo and hi on ay
+  double yscale = 0;  // pixels per unit on ay when it differs (SE2's heading), else 0
+  double sy() const { return yscale > 0 ? yscale : scale; }
   double px(double x) const { return ox + (x - lx) * scale; }
-  double py(double y) const { return oy + (hy - y) * scale; }
+  double py(double y) const { return oy + (hy - y) * sy(); }
 };
 
 void drawPanel(std::ostringstream& o, const KauthamPlanner& P, const View& v, const SvgPanel& panel) {
@@ -44,12 +46,12 @@ void drawPanel(std::ostringstream& o, const KauthamPlanner& P, const View& v, co
   for (double u : P.potentials())
     if (std::isfinite(u)) maxU = std::max(maxU, u);
   o << "<rect x='" << v.px(s.lo[v.ax]) << "' y='" << v.py(s.hi[v.ay]) << "' width='"
-    << (s.hi[v.ax] - s.lo[v.ax]) * v.scale << "' height='" << (s.hi[v.ay] - s.lo[v.ay]) * v.scale
+    << (s.hi[v.ax] - s.lo[v.ax]) * v.scale << "' height='" << (s.hi[v.ay] - s.lo[v.ay]) * v.sy()
     << "' fill='#ffffff' stroke='#000'/>\n";
   auto rect = [&](const Cell& c, const std::string& fill, const char* extra) {
     o << "<rect x='" << v.px(c.centre[v.ax] - 0.5 * c.size[v.ax]) << "' y='"
       << v.py(c.centre[v.ay] + 0.5 * c.size[v.ay]) << "' width='" << c.size[v.ax] * v.scale << "' height='"
-      << c.size[v.ay] * v.scale << "' fill='" << fill << "' " << extra << "/>\n";
+      << c.size[v.ay] * v.sy() << "' fill='" << fill << "' " << extra << "/>\n";
   };
   for (std::int32_t i = 0; i < static_cast<std::int32_t>(dec.leafCount()); ++i) {
     const Cell c = P.cell(i);
@@ -95,6 +97,7 @@ nlohmann::json planJson(const KauthamPlanner& P) {
   nlohmann::json j;
   j["scene"] = s.name;
   j["dim"] = s.dim;
+  j["space"] = toString(s.topology());
   j["status"] = toString(P.status());
   if (!P.message().empty()) j["message"] = P.message();
   j["cells"] = st.cells;
@@ -123,7 +126,7 @@ nlohmann::json planJson(const KauthamPlanner& P) {
   for (std::int32_t i : P.channel()) {
     const Cell c = P.cell(i);
     ch.push_back({{"center", vec(c.centre, s.dim)},
-                  {"size", c.width(s.dim)},
+                  {"size", c.width(s.translations())},
                   {"extent", vec(c.size, s.dim)},
                   {"potential", c.potential},
                   {"transparency", c.transparency},
@@ -166,19 +169,23 @@ std::string planSvg(const KauthamPlanner& P, const std::vector<SvgPanel>& panels
                 panels.empty() ? SvgPanel{} : panels[k]);
     }
   } else {
-    const double ext = (s.hi - s.lo).maxCoeff();
+    // SE2: the side view is the heading, drawn as tall as the top view.
+    const bool se2 = s.topology() == Space::SE2;
+    const double ext = se2 ? (s.hi - s.lo).head<2>().maxCoeff() : (s.hi - s.lo).maxCoeff();
     const double scale = (panel / 2) / ext;
+    const double yscale = se2 ? (s.hi.y() - s.lo.y()) * scale / (s.hi.z() - s.lo.z()) : 0.0;
     const double rowH = panel / 2 + 40;
     o << "<svg xmlns='http://www.w3.org/2000/svg' width='" << 2 * panel / 2 + 40 << "' height='" << rowH * n + 40
       << "'>\n";
     o << "<text x='10' y='24' font-size='16' font-family='sans-serif'>" << s.name
-      << ": top view (x,y) and side view (x,z); C_O cells shaded by depth, channel blue</text>\n";
+      << (se2 ? ": top view (x,y) and heading (x,θ)" : ": top view (x,y) and side view (x,z)")
+      << "; C_O cells shaded by depth, channel blue</text>\n";
     for (int k = 0; k < n; ++k) {
       const SvgPanel& pk = panels.empty() ? SvgPanel{} : panels[k];
       const double y0 = 60 + k * rowH;
       title(10, y0 - 6, pk.title);
       drawPanel(o, P, View{0, 1, 10, y0, scale, s.lo.x(), s.lo.y(), s.hi.y()}, pk);
-      drawPanel(o, P, View{0, 2, 30 + panel / 2, y0, scale, s.lo.x(), s.lo.z(), s.hi.z()}, pk);
+      drawPanel(o, P, View{0, 2, 30 + panel / 2, y0, scale, s.lo.x(), s.lo.z(), s.hi.z(), yscale}, pk);
     }
   }
   o << "</svg>\n";

@@ -2,6 +2,7 @@
 
 #include <ompl/base/goals/GoalState.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
+#include <ompl/base/spaces/SE2StateSpace.h>
 #include <ompl/geometric/PathSimplifier.h>
 #include <ompl/geometric/SimpleSetup.h>
 #include <ompl/geometric/planners/prm/PRM.h>
@@ -33,6 +34,33 @@ class SeededSampler : public ob::RealVectorStateSampler {
  public:
   SeededSampler(const ob::StateSpace* space, std::uint32_t seed) : RealVectorStateSampler(space) {
     rng_.setLocalSeed(seed);
+  }
+};
+
+// The same for SE2: x, y within the bounds, the heading on the whole turn.
+class SeededSe2Sampler : public ob::StateSampler {
+ public:
+  SeededSe2Sampler(const ob::StateSpace* space, std::uint32_t seed) : StateSampler(space) { rng_.setLocalSeed(seed); }
+  void sampleUniform(ob::State* st) override {
+    const auto& b = space_->as<ob::SE2StateSpace>()->getBounds();
+    auto* s = st->as<ob::SE2StateSpace::StateType>();
+    s->setXY(rng_.uniformReal(b.low[0], b.high[0]), rng_.uniformReal(b.low[1], b.high[1]));
+    s->setYaw(rng_.uniformReal(-M_PI, M_PI));
+  }
+  void sampleUniformNear(ob::State* st, const ob::State* near, double distance) override {
+    const auto* n = near->as<ob::SE2StateSpace::StateType>();
+    auto* s = st->as<ob::SE2StateSpace::StateType>();
+    s->setXY(rng_.uniformReal(n->getX() - distance, n->getX() + distance),
+             rng_.uniformReal(n->getY() - distance, n->getY() + distance));
+    s->setYaw(n->getYaw() + rng_.uniformReal(-distance, distance));
+    space_->enforceBounds(st);
+  }
+  void sampleGaussian(ob::State* st, const ob::State* mean, double stdDev) override {
+    const auto* m = mean->as<ob::SE2StateSpace::StateType>();
+    auto* s = st->as<ob::SE2StateSpace::StateType>();
+    s->setXY(rng_.gaussian(m->getX(), stdDev), rng_.gaussian(m->getY(), stdDev));
+    s->setYaw(rng_.gaussian(m->getYaw(), stdDev));
+    space_->enforceBounds(st);
   }
 };
 
@@ -85,7 +113,7 @@ struct RoadmapPlanner::Impl {
   std::uint32_t samplers = 0;  // samplers made since the last solve: each gets seed + its number
   std::mutex mutex;            // PRM checks for a solution in a second thread; the checker is not shared-safe
   std::uint64_t checks = 0;
-  std::shared_ptr<ob::RealVectorStateSpace> space;
+  std::shared_ptr<ob::StateSpace> space;  // R^dim, or SE2 (x, y, yaw) for an SE2 scene
   std::unique_ptr<og::SimpleSetup> setup;
 
   Impl(const Scene& s, RoadmapKind k, std::uint32_t sd) : scene(s), checker(s), kind(k), seed(sd) {}
@@ -110,9 +138,8 @@ struct RoadmapPlanner::Impl {
   }
 
   Eigen::Vector3d toQ(const ob::State* st) const {
-    const auto* v = st->as<ob::RealVectorStateSpace::StateType>();
     Eigen::Vector3d q = scene.lo;
-    for (int a = 0; a < scene.dim; ++a) q[a] = v->values[a];
+    for (int a = 0; a < scene.dim; ++a) q[a] = *space->getValueAddressAtIndex(st, static_cast<unsigned>(a));
     return q;
   }
 };
@@ -123,14 +150,23 @@ RoadmapPlanner::RoadmapPlanner(const Scene& scene, RoadmapKind kind, double reso
     : impl_(std::make_unique<Impl>(scene, kind, seed)) {
   ompl::msg::setLogLevel(ompl::msg::LOG_WARN);
   auto& I = *impl_;
-  I.space = std::make_shared<ob::RealVectorStateSpace>(scene.dim);
-  ob::RealVectorBounds bounds(scene.dim);
-  for (int a = 0; a < scene.dim; ++a) {
-    bounds.setLow(a, scene.lo[a]);
-    bounds.setHigh(a, scene.hi[a]);
+  const int translations = scene.translations();
+  ob::RealVectorBounds bounds(static_cast<unsigned>(translations));
+  for (int a = 0; a < translations; ++a) {
+    bounds.setLow(static_cast<unsigned>(a), scene.lo[a]);
+    bounds.setHigh(static_cast<unsigned>(a), scene.hi[a]);
   }
-  I.space->setBounds(bounds);
+  if (scene.topology() == Space::SE2) {
+    auto se2 = std::make_shared<ob::SE2StateSpace>();
+    se2->setBounds(bounds);
+    I.space = se2;
+  } else {
+    auto rn = std::make_shared<ob::RealVectorStateSpace>(static_cast<unsigned>(scene.dim));
+    rn->setBounds(bounds);
+    I.space = rn;
+  }
   I.space->setStateSamplerAllocator([&I](const ob::StateSpace* space) -> ob::StateSamplerPtr {
+    if (I.scene.topology() == Space::SE2) return std::make_shared<SeededSe2Sampler>(space, I.seed + I.samplers++);
     return std::make_shared<SeededSampler>(space, I.seed + I.samplers++);
   });
   I.setup = std::make_unique<og::SimpleSetup>(I.space);
@@ -245,7 +281,7 @@ std::vector<Eigen::Vector3d> clearSolutionPath(const Scene& scene, const Eigen::
                                                double narrowest, std::uint32_t seed, double prefer) {
   const Eigen::AlignedBox3d rb = CollisionChecker(scene).robotBox();
   double radius = std::numeric_limits<double>::infinity();
-  for (int a = 0; a < scene.dim; ++a) radius = std::min(radius, rb.sizes()[a] / 2);
+  for (int a = 0; a < scene.translations(); ++a) radius = std::min(radius, rb.sizes()[a] / 2);
   const double wanted = clearance * radius;
   // A passage narrower than twice the wanted clearance closes to the grown robot; before the
   // true robot (whose taut path grazes the corners) try what the narrowest free cell allows:

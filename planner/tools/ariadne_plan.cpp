@@ -20,6 +20,11 @@ namespace {
 constexpr int kExitNoChannel = 3;
 constexpr int kExitBadInput = 2;
 
+// "2-D", "3-D" or "SE2", for the summary line.
+std::string spaceLabel(const ariadne::Scene& s) {
+  return s.topology() == ariadne::Space::SE2 ? "SE2" : std::to_string(s.dim) + "-D";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -30,7 +35,7 @@ int main(int argc, char** argv) {
   std::vector<std::string> models;
   app.add_option("scene", scenePath, "scene XML file, or a Kautham problem (<Problem>)")->required();
   app.add_option("--models", models, ariadne::kautham::kModelsHelp);
-  app.add_option("--goal", goal, "goal configuration (2 numbers in 2-D, 3 in 3-D)")->expected(2, 3);
+  app.add_option("--goal", goal, "goal configuration (2 numbers in 2-D, 3 in 3-D, x y θ in SE2)")->expected(2, 3);
   app.add_option("--json", jsonPath, "write the JSON summary to FILE, or - for standard output");
   app.add_option("--svg", svgPath, "write a picture of the cells and the channel");
   std::string refine;
@@ -78,7 +83,7 @@ int main(int argc, char** argv) {
     }
     // A deep plan takes seconds (hole3d at max-depth 8: 7 s): say so before it starts.
     if (progress)
-      std::cerr << "planning " << scene.name << " (" << scene.dim << "-D, max-depth " << scene.planner.max_depth
+      std::cerr << "planning " << scene.name << " (" << spaceLabel(scene) << ", max-depth " << scene.planner.max_depth
                 << ") ...\n";
     ariadne::planner::KauthamPlanner planner(scene);
     const auto status = planner.solve();
@@ -87,7 +92,7 @@ int main(int argc, char** argv) {
       return kExitBadInput;
     }
     const auto& st = planner.stats();
-    human << scene.name << " (" << scene.dim << "-D, max-depth " << scene.planner.max_depth << "): " << st.cells
+    human << scene.name << " (" << spaceLabel(scene) << ", max-depth " << scene.planner.max_depth << "): " << st.cells
           << " cells (" << st.cells_free << " free, " << st.cells_mixed << " mixed, " << st.cells_obstacle
           << " obstacle), " << st.collision_checks << " collision checks, harmonic function " << scene.planner.hf_method
           << " over " << st.hf_unknowns << " cells, planned in " << st.plan_ms << " ms";

@@ -12,7 +12,9 @@
 namespace ariadne::server {
 
 namespace {
+// Refuses a space the wire cannot carry yet before anything is bound or planned.
 wire::TransportConfig transportFor(const Scene& scene, wire::TransportConfig t) {
+  requireTranslation(scene, "ariadne-server");
   t.scene_name = scene.name;  // DDS: the scene's topics
   return t;
 }

@@ -1,5 +1,6 @@
 #pragma once
-// The one collision interface: the robot translated to configuration q against every obstacle,
+// The one collision interface: the robot placed at configuration q (translated; in SE2 also
+// turned by q.z() about z) against every obstacle,
 // through FCL (primitives as FCL shapes, meshes as OBBRSS BVH models; a scan of bounding boxes
 // picks the pairs FCL has to look at). The planner, the guidance code and the experiment runner all use it.
 //
@@ -19,13 +20,14 @@ class CollisionChecker {
   CollisionChecker(const CollisionChecker&) = delete;
   CollisionChecker& operator=(const CollisionChecker&) = delete;
 
-  // True when the robot at q touches or overlaps an obstacle. In 2-D q.z() is ignored (the
-  // scene's height is used).
+  // True when the robot at q touches or overlaps an obstacle. In R2 q.z() is ignored (the
+  // scene's height is used); in SE2 it is the heading θ.
   bool inCollision(const Eigen::Vector3d& q);
   // Euclidean distance from the robot at q to the nearest obstacle; 0 when in collision,
-  // +infinity when the scene has no obstacle. Any translation shorter than this is free.
+  // +infinity when the scene has no obstacle. Any motion that moves no robot point this far is
+  // free (a translation shorter than this; in SE2 see robotSwing()).
   double clearance(const Eigen::Vector3d& q);
-  // Whether every translation of q shorter than `radius` is free (Clear), q is free but an obstacle
+  // Whether every motion of q that moves no robot point as far as `radius` is free (Clear), q is free but an obstacle
   // is nearer than that (Near), or q itself collides (Colliding). Cheaper than clearance(): it
   // stops as soon as the answer is known and skips obstacles whose boxes are out of reach.
   enum class Proximity { Colliding, Near, Clear };
@@ -52,7 +54,7 @@ class CollisionChecker {
   // Half the robot's smallest extent along the scene's dim axes, scene metres.
   double robotRadius(int dim) const;
   // Box of configurations at which the robot's box can meet obstacle i's box: a superset of that
-  // obstacle's C-obstacle.
+  // obstacle's C-obstacle (in SE2 the robot at any heading, θ's whole range).
   Eigen::AlignedBox3d cObstacleBox(size_t i) const;
 
   // Moves obstacle i (index into scene().obstacles) to a new body pose.
@@ -63,7 +65,17 @@ class CollisionChecker {
   std::uint64_t distanceQueries() const { return distance_queries_; }
 
  private:
-  Eigen::Vector3d placed(const Eigen::Vector3d& q) const;  // fixes z in 2-D
+  // The robot's pose at q: planar robots at the scene's height, SE2 turned by θ. A translation
+  // costs no rotation: R is set only when `turned`.
+  struct Placement {
+    Eigen::Vector3d t;
+    Eigen::Matrix3d R;
+    bool turned = false;
+    Eigen::Vector3d operator*(const Eigen::Vector3d& p) const {
+      return turned ? Eigen::Vector3d(R * p + t) : Eigen::Vector3d(p + t);
+    }
+  };
+  Placement placed(const Eigen::Vector3d& q) const;
 
   struct Impl;
   Scene scene_;

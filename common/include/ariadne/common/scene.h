@@ -1,6 +1,7 @@
 #pragma once
-// A scene: C-space bounds of a translating robot, its shapes, the obstacles, the query and the
-// planner parameters. Loaded from the Kautham-like XML of docs/scenes.md.
+// A scene: the C-space of a robot that translates (R2, R3) or also turns in its plane (SE2), its
+// bounds, the robot's shapes, the obstacles, the query and the planner parameters. Loaded from
+// the Kautham-like XML of docs/scenes.md.
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
@@ -53,6 +54,11 @@ struct PlannerParams {
   int refine_levels = 2;  // along the channel: levels a round takes the route's undecided cells down
 };
 
+// The C-space's topology. R2: x,y at a fixed height; R3: x,y,z; SE2: x,y at a fixed height and
+// the heading θ about z, periodic on [-π, π).
+enum class Space : std::uint8_t { R2, R3, SE2 };
+const char* toString(Space s) noexcept;
+
 struct Scene;
 // The refinement a scene's planner uses: Auto resolved by the scene's dimension.
 bool refinesAlongChannel(const Scene& scene) noexcept;
@@ -60,9 +66,11 @@ bool refinesAlongChannel(const Scene& scene) noexcept;
 struct Scene {
   std::string name;
   std::string file;                              // where it was loaded from ("" when built in code)
-  int dim = 2;                                   // 2: x,y at height z; 3: x,y,z
-  Eigen::Vector3d lo = Eigen::Vector3d::Zero();  // C-space bounds (z = height in 2-D)
-  Eigen::Vector3d hi = Eigen::Vector3d::Ones();
+  Space space = Space::R2;                       // SE2 to plan turns; R2 and R3 follow dim (see topology())
+  int dim = 2;                                   // C-space axes: 2 (R2), 3 (R3: x,y,z; SE2: x,y,θ)
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero();  // C-space bounds (R2: z = height; SE2: θ from -π)
+  Eigen::Vector3d hi = Eigen::Vector3d::Ones();  // (SE2: θ to π)
+  double height = 0.0;                           // SE2: the robot's z (R2 keeps it in lo.z, see planeZ())
   Body robot;
   std::vector<Body> obstacles;
   Eigen::Vector3d init = Eigen::Vector3d::Zero();
@@ -70,8 +78,18 @@ struct Scene {
   PlannerParams planner;
   int query_line = 0;  // line of <query> in the file, for messages about init and goal
 
-  // True when q lies inside the C-space bounds (closed box, axes < dim only).
+  // True when q lies inside the C-space bounds (closed box, axes < dim only; any θ in SE2).
   bool inBounds(const Eigen::Vector3d& q) const;
+  // The C-space: SE2 when asked for, else R2 or R3 by dim (a scene built in code may set dim only).
+  Space topology() const noexcept { return space == Space::SE2 ? Space::SE2 : dim == 3 ? Space::R3 : Space::R2; }
+  // The robot's workspace stays in a plane (R2, SE2).
+  bool planar() const noexcept { return topology() != Space::R3; }
+  // The axes that translate the robot (SE2: x, y; else all dim).
+  int translations() const noexcept { return topology() == Space::SE2 ? 2 : dim; }
+  // The height a planar robot moves at.
+  double planeZ() const noexcept { return topology() == Space::SE2 ? height : lo.z(); }
+  // The axis that wraps around (θ in SE2), or -1.
+  int periodicAxis() const noexcept { return space == Space::SE2 ? 2 : -1; }
   // Side of the planner's deepest cells along the shortest axis: the finest passage it resolves.
   double finestCell() const;
 
@@ -79,6 +97,16 @@ struct Scene {
   // planner cannot certify), each naming its file and line; tools print them on stderr.
   std::vector<std::string> warnings;
 };
+
+// θ brought into [-π, π).
+double wrapAngle(double theta) noexcept;
+// q with its periodic coordinate wrapped (SE2); unchanged otherwise.
+Eigen::Vector3d wrapped(const Scene& scene, Eigen::Vector3d q) noexcept;
+// SE2: the largest distance of a robot point from the z axis through the robot's origin, about
+// which θ turns it: a turn by α moves no point farther than this times |α|. 0 otherwise.
+double robotSwing(const Scene& scene);
+// Refuses a scene whose space a tool cannot serve yet (InputError naming the file and the space).
+void requireTranslation(const Scene& scene, const std::string& tool);
 
 // Parses a scene file. Throws InputError naming the file, the line and the problem.
 Scene loadScene(const std::string& path);

@@ -7,6 +7,9 @@
 // less by default, when its centre is forbidden), where its transparency
 // is the share of free probes (the centre and the cell's samples) among those checked. Checks are
 // lazy: a sample is checked only while its answer can still change the cell's class.
+// In SE2 the third axis is the heading θ: periodic (the cells at -π and π are neighbours), and a
+// cell's reach (how far its configurations move a robot point from where its centre puts it)
+// counts the turn: half its x,y diagonal plus the robot's swing times half its θ side.
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
@@ -84,8 +87,14 @@ class Decomposition {
   double transparency(std::int32_t leaf) const;
   Cell cell(std::int32_t leaf) const;
 
-  // The leaf containing q (closed boxes; ties go to the higher index), kNone outside the bounds.
+  // The leaf containing q (closed boxes; ties go to the higher index; θ wrapped in SE2), kNone
+  // outside the bounds.
   std::int32_t locate(const Eigen::Vector3d& q) const noexcept;
+  // The C-space distance the planner's routes are measured in: Euclidean in R2 and R3; in SE2 the
+  // x,y distance and the shorter turn times the robot's swing (the farthest point's arc).
+  double distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) const noexcept;
+  // The axis that wraps around (θ in SE2), or -1.
+  int periodicAxis() const noexcept { return periodic_; }
   // Leaves sharing part of a face with `leaf`, whatever their size, and the conductance of each
   // shared face (area / distance between centres along the face normal).
   std::span<const std::int32_t> neighbours(std::int32_t leaf) const noexcept;
@@ -105,6 +114,9 @@ class Decomposition {
   Eigen::Vector3d nodeSize(int level) const;  // from level_size_
   Eigen::Vector3d levelSize(int level) const;
   double halfDiagonal(int level) const;
+  // Farthest a configuration of a cell at this level moves a robot point from the centre's pose:
+  // the half-diagonal, or in SE2 the x,y half-diagonal plus swing × half the θ side.
+  double reach(int level) const;
   PlanStatus grow(std::span<CollisionChecker* const> checkers, const Termination& stop, const Decomposition* previous,
                   const Eigen::AlignedBox3d* changed);
   // Classifies and splits level by level from `frontier` (node, matching node of `previous` or
@@ -125,6 +137,8 @@ class Decomposition {
                std::vector<std::int32_t>& face) const;
 
   int dim_;
+  int periodic_;  // the wrapping axis, or -1
+  double swing_;  // SE2: robotSwing(); 0 otherwise
   Eigen::Vector3d lo_, hi_;
   int max_depth_, min_depth_, obstacle_depth_, samples_per_cell_, lattice_level_;
   long max_cells_;
