@@ -4,6 +4,7 @@ add_library(ariadne_common
   src/address.cpp
   src/cell.cpp
   src/collision.cpp
+  src/collision_boxes.cpp
   src/collision_parts.cpp
   src/triangle_tree.cpp
   src/histogram.cpp

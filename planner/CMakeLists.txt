@@ -6,6 +6,7 @@ add_library(ariadne_planner
   src/harmonic.cpp
   src/model.cpp
   src/planner.cpp
+  src/replan.cpp
   src/report.cpp
   src/roadmap.cpp
   src/sdk.cpp

@@ -4,7 +4,8 @@
     python3 scripts/gen_scenes.py [--out DIR]
 
 Writes corridor2d.xml, maze2d.xml, serpentine2d.xml, hole3d.xml (+ plate_with_hole.stl),
-blocked2d.xml, narrow2d.xml and doorway_se2.xml (a bar that turns: space SE2). Standard library only and deterministic: the same script always writes the same
+blocked2d.xml, narrow2d.xml, doorway_se2.xml (a bar that turns: space SE2) and peg_se3.xml (a peg
+that passes a hole only upright: space SE3). Standard library only and deterministic: the same script always writes the same
 bytes (the maze comes from a fixed-seed LCG, not from `random`).
 
 Every scene is checked before its summary line is printed: init and goal must be collision free,
@@ -119,7 +120,8 @@ class Scene:
         self.bodies = []       # (name, xml lines of the <obstacle> element)
         self.check_boxes = []  # world-frame boxes used by the checks
         self.extra_files = {}  # file name -> bytes written next to the scene
-        self.space = None      # "SE2": x, y and the heading; written in place of dim
+        self.space = None      # "SE2": x, y and the heading; "SE3": x, y, z and roll pitch yaw
+        self.rpy = None        # SE3: (init's, goal's) roll pitch yaw, written after x y z
 
     def add_box(self, name, box):
         """One <obstacle> made of one box, placed by the shape's xyz."""
@@ -155,7 +157,10 @@ class Scene:
         out.append("  </robot>")
         for lines in self.bodies:
             out += ["  " + line for line in lines]
-        out.append('  <query init="%s" goal="%s"/>' % (nums(self.init), nums(self.goal)))
+        init, goal = tuple(self.init), tuple(self.goal)
+        if self.rpy:
+            init, goal = init + tuple(self.rpy[0]), goal + tuple(self.rpy[1])
+        out.append('  <query init="%s" goal="%s"/>' % (nums(init), nums(goal)))
         attrs = " ".join('%s="%s"' % (k, v) for k, v in self.planner.items())
         out.append("  <planner %s/>" % attrs)
         out.append("</scene>")
@@ -814,7 +819,55 @@ def verify_doorway(s):
             (DOOR[1] - DOOR[0], BAR[0], len(window), HEADING_STEPS, len(path) - 1, math.degrees(worst)))
 
 
-SCENES = [corridor2d, maze2d, serpentine2d, hole3d, blocked2d, narrow2d, doorway_se2]
+# --------------------------------------------------------------------------------------------
+# 8. peg_se3: a peg through a hole that it passes only upright
+
+PEG = (0.3, 0.06, 0.06)             # length along the peg's x, then its square section
+PEG_HOLE = 0.1                      # the hole's side: wider than the section, narrower than the length
+PEG_PLATE = (0.46, 0.54)            # the plate's z extent
+UPRIGHT = (0.0, math.pi / 2, 0.0)   # pitch pi/2: the peg's x along -z
+
+
+def peg_se3():
+    s = Scene("peg_se3", 3, """
+peg_se3: a peg (0.3 x 0.06 x 0.06 m, its length along its own x) must pass a plate (z 0.46..0.54)
+through a square hole 0.1 m wide. Upright (roll pitch yaw 0 pi/2 0: its length along z) it
+passes with 0.04 m to spare; lying down (0 0 0) it cannot. The plate reaches past the bounds, so
+the hole is the only way. Space SE3: init and goal are x y z roll pitch yaw; the planner plans
+the slice of one orientation at a time (init's, or the one a client reports).
+""", (0, 0, 0), (1, 1, 1), Robot("box", size=PEG), (0.3, 0.35, 0.2), (0.65, 0.7, 0.8),
+              {"max-depth": 6}, robot_name="peg")
+    s.space = "SE3"
+    s.rpy = (UPRIGHT, UPRIGHT)
+    lo, hi = 0.5 - PEG_HOLE / 2, 0.5 + PEG_HOLE / 2
+    z0, z1 = PEG_PLATE
+    s.add_box("plate-west", Box((-0.2, -0.2, z0), (lo, 1.2, z1)))
+    s.add_box("plate-east", Box((hi, -0.2, z0), (1.2, 1.2, z1)))
+    s.add_box("plate-south", Box((lo, -0.2, z0), (hi, lo, z1)))
+    s.add_box("plate-north", Box((lo, hi, z0), (hi, 1.2, z1)))
+    return s, verify_peg
+
+
+def verify_peg(s):
+    # Upright the peg is an axis-aligned box of its section by its length; lying, of its length
+    # along x: the grid search of a translating box, once per orientation.
+    lying = s.robot
+    s.robot = Robot("box", size=(PEG[1], PEG[2], PEG[0]))
+    ci, cg = check_query(s, 0.05)
+    path, _ = Grid(s, 0.02).bfs(s.init, s.goal)
+    require(path is not None, "no BFS path upright")
+    inside = [p for p in path if PEG_PLATE[0] - PEG[0] / 2 < p[2] < PEG_PLATE[1] + PEG[0] / 2]
+    require(inside and all(abs(p[0] - 0.5) < PEG_HOLE / 2 and abs(p[1] - 0.5) < PEG_HOLE / 2 for p in inside),
+            "the upright path passes the plate outside the hole")
+    s.robot = lying
+    flat, reached = Grid(s, 0.02).bfs(s.init, s.goal)
+    require(flat is None, "the peg passes lying down")
+    return ("hole %.2f m for a %.2f x %.2f m section, %.2f m long; clearance init %.3f goal %.3f upright; BFS "
+            "path %d steps upright; lying down: no path (%d points reachable)" %
+            (PEG_HOLE, PEG[1], PEG[2], PEG[0], ci, cg, len(path) - 1, reached))
+
+
+SCENES = [corridor2d, maze2d, serpentine2d, hole3d, blocked2d, narrow2d, doorway_se2, peg_se3]
 
 
 def main():

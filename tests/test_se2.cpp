@@ -118,9 +118,9 @@ TEST(Se2Scene, RefusesWhatDoesNotFitTheSpace) {
   const struct {
     std::string xml, expect;
   } cases[] = {
-      {"<scene name='x' space='SE3'><bounds min='0 0' max='1 1'/>" + robot +
+      {"<scene name='x' space='SO3'><bounds min='0 0' max='1 1'/>" + robot +
            "<query init='.1 .1 0' goal='.9 .9 0'/></scene>",
-       "unknown space 'SE3'"},
+       "unknown space 'SO3'"},
       {"<scene name='x' space='SE2' dim='3'><bounds min='0 0' max='1 1'/>" + robot +
            "<query init='.1 .1 0' goal='.9 .9 0'/></scene>",
        "does not fit space"},

@@ -93,10 +93,7 @@ class Reader {
     }
     if (e->Attribute("rpy")) {
       auto r = vec(e, "rpy", 3);
-      T.linear() = (Eigen::AngleAxisd(r[2], Eigen::Vector3d::UnitZ()) *
-                    Eigen::AngleAxisd(r[1], Eigen::Vector3d::UnitY()) *
-                    Eigen::AngleAxisd(r[0], Eigen::Vector3d::UnitX()))
-                       .toRotationMatrix();
+      T.linear() = rpyRotation(Eigen::Vector3d(r[0], r[1], r[2]));
     }
     return T;
   }
@@ -164,7 +161,7 @@ class Reader {
   Space space(const XMLElement* root) const {
     const char* dimAttr = root->Attribute("dim");
     const char* spaceAttr = root->Attribute("space");
-    if (!dimAttr && !spaceAttr) fail(root, "<scene>: missing attribute 'dim' (2 or 3) or 'space' (R2, R3 or SE2)");
+    if (!dimAttr && !spaceAttr) fail(root, "<scene>: missing attribute 'dim' (2 or 3) or 'space' (R2, R3, SE2 or SE3)");
     const std::string dim = dimAttr ? dimAttr : "";
     if (dimAttr && dim != "2" && dim != "3")
       fail(root, "<scene> attribute 'dim': unknown dim '" + dim + "' (expected 2 or 3)");
@@ -174,13 +171,36 @@ class Reader {
       if (space == "R2") out = Space::R2;
       else if (space == "R3") out = Space::R3;
       else if (space == "SE2") out = Space::SE2;
-      else fail(root, "<scene> attribute 'space': unknown space '" + space + "' (expected R2, R3 or SE2)");
+      else if (space == "SE3") out = Space::SE3;
+      else fail(root, "<scene> attribute 'space': unknown space '" + space + "' (expected R2, R3, SE2 or SE3)");
       // dim names the workspace: the plane for R2 and SE2.
-      if (dimAttr && (dim == "3") != (out == Space::R3))
+      if (dimAttr && (dim == "3") != (out == Space::R3 || out == Space::SE3))
         fail(root, "<scene>: dim=\"" + dim + "\" does not fit space=\"" + space +
-                       "\" (R2 and SE2 are planar: dim 2; R3: dim 3)");
+                       "\" (R2 and SE2 are planar: dim 2; R3 and SE3: dim 3)");
     }
     return out;
+  }
+
+  // <query>: init and goal in the scene's space (after its bounds), wrapped, inside the bounds.
+  void query(const XMLElement* query, Scene& s) const {
+    allowOnly(query, {"init", "goal"});
+    s.query_line = query->GetLineNum();
+    const bool se3 = s.space == Space::SE3;
+    const size_t nq = se3 ? 6 : static_cast<size_t>(s.dim);  // SE2: x y θ; SE3: x y z roll pitch yaw
+    auto qi = vec(query, "init", nq), qg = vec(query, "goal", nq);
+    for (size_t a = 0; a < static_cast<size_t>(s.dim); ++a) {
+      s.init[a] = qi[a];
+      s.goal[a] = qg[a];
+    }
+    if (se3) {
+      s.init_rpy = Eigen::Vector3d(qi[3], qi[4], qi[5]);
+      s.goal_rpy = Eigen::Vector3d(qg[3], qg[4], qg[5]);
+    }
+    if (s.space == Space::R2) s.init.z() = s.goal.z() = s.height;
+    s.init = wrapped(s, s.init);
+    s.goal = wrapped(s, s.goal);
+    if (!s.inBounds(s.init)) fail(query, "<query> attribute 'init' lies outside <bounds>");
+    if (!s.inBounds(s.goal)) fail(query, "<query> attribute 'goal' lies outside <bounds>");
   }
 
   const std::vector<std::string>& warnings() const { return warnings_; }
@@ -201,6 +221,7 @@ const char* toString(Space s) noexcept {
     case Space::R2: return "R2";
     case Space::R3: return "R3";
     case Space::SE2: return "SE2";
+    case Space::SE3: return "SE3";
   }
   return "?";
 }
@@ -232,10 +253,19 @@ Eigen::Vector3d wrapped(const Scene& scene, Eigen::Vector3d q) noexcept {
   return q;
 }
 
+Eigen::Matrix3d rpyRotation(const Eigen::Vector3d& rpy) {
+  return (Eigen::AngleAxisd(rpy.z(), Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(rpy.x(), Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
 double robotSwing(const Scene& scene) {
-  if (scene.space != Space::SE2) return 0.0;
+  const Space space = scene.topology();
+  if (space != Space::SE2 && space != Space::SE3) return 0.0;
   double swing = 0;
-  auto reach = [&](const Eigen::Vector3d& p, double grow) { swing = std::max(swing, p.head<2>().norm() + grow); };
+  auto reach = [&](const Eigen::Vector3d& p, double grow) {
+    swing = std::max(swing, (space == Space::SE2 ? p.head<2>().norm() : p.norm()) + grow);
+  };
   for (const Shape& sh : scene.robot.shapes) {
     switch (sh.kind) {
       case Shape::Kind::Sphere: reach(sh.pose.translation(), sh.radius); break;
@@ -260,11 +290,13 @@ double robotSwing(const Scene& scene) {
 }
 
 void requireTranslation(const Scene& scene, const std::string& tool) {
-  if (scene.space != Space::SE2) return;
+  const Space space = scene.topology();
+  if (space != Space::SE2 && space != Space::SE3) return;
+  const std::string name = toString(space);
   throw InputError(scene.file, 0,
-                   "space SE2: " + tool +
-                       " guides translations only so far; ariadne-plan and bench_planner plan SE2 "
-                       "scenes (docs/scenes.md)");
+                   "space " + name + ": " + tool +
+                       " guides translations only so far; ariadne-plan and bench_planner plan " + name +
+                       " scenes (docs/scenes.md)");
 }
 
 int maxSupportedDepth(int dim) { return dim == 2 ? 12 : 8; }  // SE2: 3 axes  // 2^(d*depth) <= 2^24 leaves
@@ -324,19 +356,7 @@ Scene parseScene(const std::string& xml, const std::string& origin) {
 
   s.robot = r.body(robot, dir, true);
 
-  r.allowOnly(query, {"init", "goal"});
-  s.query_line = query->GetLineNum();
-  const size_t nq = static_cast<size_t>(s.dim);  // SE2: x y θ
-  auto qi = r.vec(query, "init", nq), qg = r.vec(query, "goal", nq);
-  for (size_t a = 0; a < nq; ++a) {
-    s.init[a] = qi[a];
-    s.goal[a] = qg[a];
-  }
-  if (s.space == Space::R2) s.init.z() = s.goal.z() = z;
-  s.init = wrapped(s, s.init);
-  s.goal = wrapped(s, s.goal);
-  if (!s.inBounds(s.init)) r.fail(query, "<query> attribute 'init' lies outside <bounds>");
-  if (!s.inBounds(s.goal)) r.fail(query, "<query> attribute 'goal' lies outside <bounds>");
+  r.query(query, s);
 
   if (planner) {
     r.allowOnly(planner, {"max-depth", "min-depth", "obstacle-depth", "samples-per-cell", "delta-obstacle",

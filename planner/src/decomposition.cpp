@@ -157,7 +157,7 @@ double Decomposition::transparency(std::int32_t leaf) const {
 PlanStatus Decomposition::build(std::span<CollisionChecker* const> checkers, const Termination& stop, int depth) {
   stats_ = {};
   root_cap_ = static_cast<std::uint8_t>(depth < 0 ? max_depth_ : std::clamp(depth, 0, max_depth_));
-  return grow(checkers, stop, nullptr, nullptr);
+  return grow(checkers, stop, nullptr, {});
 }
 
 PlanStatus Decomposition::refine(std::span<CollisionChecker* const> checkers, std::span<const std::int32_t> leaves,
@@ -180,7 +180,7 @@ PlanStatus Decomposition::refine(std::span<CollisionChecker* const> checkers, st
     n.certified = n.blocked = false;
     frontier.emplace_back(ni, kNone);
   }
-  const PlanStatus s = growFrontier(checkers, stop, std::move(frontier), nullptr, nullptr);
+  const PlanStatus s = growFrontier(checkers, stop, std::move(frontier), nullptr, {});
   if (s != PlanStatus::Solved) {
     nodes_.resize(size);
     for (const auto& [ni, n] : saved) nodes_[static_cast<std::size_t>(ni)] = n;
@@ -193,15 +193,15 @@ PlanStatus Decomposition::refine(std::span<CollisionChecker* const> checkers, st
   return s;
 }
 
-PlanStatus Decomposition::rebuild(std::span<CollisionChecker* const> checkers, const Eigen::AlignedBox3d& changed,
-                                  const Termination& stop) {
+PlanStatus Decomposition::rebuild(std::span<CollisionChecker* const> checkers,
+                                  std::span<const Eigen::AlignedBox3d> changed, const Termination& stop) {
   Decomposition previous = *this;
   stats_ = {};
-  return grow(checkers, stop, &previous, &changed);
+  return grow(checkers, stop, &previous, changed);
 }
 
 PlanStatus Decomposition::grow(std::span<CollisionChecker* const> checkers, const Termination& stop,
-                               const Decomposition* previous, const Eigen::AlignedBox3d* changed) {
+                               const Decomposition* previous, std::span<const Eigen::AlignedBox3d> changed) {
   nodes_.clear();
   nodes_.push_back(Node{});
   nodes_[0].cap = previous ? previous->nodes_[0].cap : root_cap_;
@@ -212,17 +212,20 @@ PlanStatus Decomposition::grow(std::span<CollisionChecker* const> checkers, cons
 
 PlanStatus Decomposition::growFrontier(std::span<CollisionChecker* const> checkers, const Termination& stop,
                                        std::vector<std::pair<std::int32_t, std::int32_t>> frontier,
-                                       const Decomposition* previous, const Eigen::AlignedBox3d* changed) {
+                                       const Decomposition* previous, std::span<const Eigen::AlignedBox3d> changed) {
   const int children = 1 << dim_;
   auto touches = [&](const Node& n) {
     const Eigen::Vector3d c = nodeCentre(n);
-    double d2 = 0;
-    for (int a = 0; a < dim_; ++a) {
-      const double e = std::max({changed->min()[a] - c[a], 0.0, c[a] - changed->max()[a]});
-      d2 += e * e;
-    }
     const double r = halfDiagonal(n.level);
-    return d2 <= r * r * (1 + 1e-12);
+    for (const Eigen::AlignedBox3d& box : changed) {
+      double d2 = 0;
+      for (int a = 0; a < dim_; ++a) {
+        const double e = std::max({box.min()[a] - c[a], 0.0, c[a] - box.max()[a]});
+        d2 += e * e;
+      }
+      if (d2 <= r * r * (1 + 1e-12)) return true;
+    }
+    return false;
   };
   // One level at a time: (new node, matching node of the previous tree or kNone). Nodes of a
   // level are classified independently, so they are shared among the checkers' threads; children
@@ -246,7 +249,7 @@ PlanStatus Decomposition::growFrontier(std::span<CollisionChecker* const> checke
       const Node* old = oi != kNone ? &previous->nodes_[oi] : nullptr;
       // A capped leaf whose cap was raised is classified again, from what it already knows.
       const bool uncapped = old && old->capped && old->cap > old->level;
-      if (old && (!changed || !touches(nodes_[ni])) && !uncapped) {
+      if (old && (changed.empty() || !touches(nodes_[ni])) && !uncapped) {
         Node& n = nodes_[ni];
         n.probed = old->probed;
         n.free = old->free;

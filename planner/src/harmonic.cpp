@@ -9,15 +9,12 @@
 #include <type_traits>
 #include <variant>
 
+#include "elapsed.h"
 #include "sparse_ldl.h"
 #include "xfloat.h"
 
 namespace ariadne::planner {
 namespace {
-
-double msSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 

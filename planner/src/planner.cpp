@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <sstream>
 
+#include "elapsed.h"
+
 namespace ariadne::planner {
 namespace {
 
@@ -19,10 +21,6 @@ namespace {
 constexpr double kUndecidedCost = 1.5;
 // Refinements on request may take the tree to this many times the cells a plan settled on.
 constexpr std::size_t kRequestGrowth = 4;
-
-double msSince(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
 
 std::string str(const Eigen::Vector3d& q, int dim) {
   std::ostringstream o;
@@ -45,7 +43,8 @@ KauthamPlanner::KauthamPlanner(const Scene& scene, unsigned threads)
       dec_(scene),
       hf_(optionsFor(scene)),
       init_(wrapped(scene, scene.init)),
-      goal_(wrapped(scene, scene.goal)) {
+      goal_(wrapped(scene, scene.goal)),
+      orientation_(scene.topology() == Space::SE3 ? scene.init_rpy : Eigen::Vector3d::Zero()) {
   if (threads == 0) threads = std::clamp(std::thread::hardware_concurrency(), 1u, 8u);
   checkers_.push_back(&checker_);
   for (unsigned t = 1; t < threads; ++t) {
@@ -362,47 +361,6 @@ PlanStatus KauthamPlanner::describe(double decompose_ms, double hf_ms) {
     message_.clear();
   }
   return status_;
-}
-
-PlanStatus KauthamPlanner::setGoal(const Eigen::Vector3d& goalIn, const Termination& stop) {
-  const Eigen::Vector3d goal = wrapped(scene(), goalIn);
-  if (!built_) {
-    goal_ = goal;
-    return solve(stop);
-  }
-  if (!checkQuery(goal, "goal")) return status_;
-  goal_ = goal;
-  return settle(stop, false, 0.0);
-}
-
-PlanStatus KauthamPlanner::setInit(const Eigen::Vector3d& initIn) {
-  const Eigen::Vector3d init = wrapped(scene(), initIn);
-  if (!checkQuery(init, "init")) return status_;
-  init_ = init;
-  if (!built_) return solve();
-  return settle(Termination::never(), false, 0.0);
-}
-
-PlanStatus KauthamPlanner::moveObstacle(std::size_t index, const Eigen::Isometry3d& pose, const Termination& stop) {
-  const auto t0 = std::chrono::steady_clock::now();
-  Eigen::AlignedBox3d changed = checker_.cObstacleBox(index);  // throws for a bad index
-  for (auto* c : checkers_) c->setObstaclePose(index, pose);
-  changed.extend(checker_.cObstacleBox(index));
-  if (!built_) return solve(stop);
-  if (checker_.inCollision(init_) || checker_.inCollision(goal_)) {
-    // Still rebuild: the model must match the world even when the query became invalid.
-    dec_.rebuild(checkers_, changed, stop);
-    status_ = PlanStatus::InvalidQuery;
-    message_ = "after the obstacle moved, init or goal is in collision";
-    return status_;
-  }
-  status_ = dec_.rebuild(checkers_, changed, stop);
-  if (status_ != PlanStatus::Solved) {
-    built_ = false;
-    message_ = "the decomposition could not be rebuilt: " + std::string(toString(status_));
-    return status_;
-  }
-  return settle(stop, true, msSince(t0));
 }
 
 Cell KauthamPlanner::cell(std::int32_t leaf) const {

@@ -98,6 +98,7 @@ nlohmann::json planJson(const KauthamPlanner& P) {
   j["scene"] = s.name;
   j["dim"] = s.dim;
   j["space"] = toString(s.topology());
+  if (s.topology() == Space::SE3) j["orientation"] = vec(P.orientation(), 3);  // the slice's roll pitch yaw
   j["status"] = toString(P.status());
   if (!P.message().empty()) j["message"] = P.message();
   j["cells"] = st.cells;

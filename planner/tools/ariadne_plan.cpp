@@ -4,6 +4,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <sstream>
 #include <fstream>
 #include <iostream>
 
@@ -20,8 +21,13 @@ namespace {
 constexpr int kExitNoChannel = 3;
 constexpr int kExitBadInput = 2;
 
-// "2-D", "3-D" or "SE2", for the summary line.
+// "2-D", "3-D", "SE2" or "SE3 slice at roll pitch yaw", for the summary line.
 std::string spaceLabel(const ariadne::Scene& s) {
+  if (s.topology() == ariadne::Space::SE3) {
+    std::ostringstream o;
+    o << "SE3 slice at " << s.init_rpy.x() << " " << s.init_rpy.y() << " " << s.init_rpy.z();
+    return o.str();
+  }
   return s.topology() == ariadne::Space::SE2 ? "SE2" : std::to_string(s.dim) + "-D";
 }
 
@@ -36,6 +42,9 @@ int main(int argc, char** argv) {
   app.add_option("scene", scenePath, "scene XML file, or a Kautham problem (<Problem>)")->required();
   app.add_option("--models", models, ariadne::kautham::kModelsHelp);
   app.add_option("--goal", goal, "goal configuration (2 numbers in 2-D, 3 in 3-D, x y θ in SE2)")->expected(2, 3);
+  std::vector<double> orientation;
+  app.add_option("--orientation", orientation, "SE3: plan the slice at this roll pitch yaw (radians) instead of init's")
+      ->expected(3);
   app.add_option("--json", jsonPath, "write the JSON summary to FILE, or - for standard output");
   app.add_option("--svg", svgPath, "write a picture of the cells and the channel");
   std::string refine;
@@ -73,6 +82,13 @@ int main(int argc, char** argv) {
       scene.planner.min_depth = std::min(scene.planner.min_depth, maxDepth);
       if (scene.planner.obstacle_depth > maxDepth) scene.planner.obstacle_depth = -1;
       if (scene.planner.coarse_depth > maxDepth) scene.planner.coarse_depth = -1;
+    }
+    if (!orientation.empty()) {
+      if (scene.topology() != ariadne::Space::SE3)
+        throw ariadne::InputError("--orientation", 0,
+                                  "only an SE3 scene is planned at an orientation (this one is " +
+                                      std::string(ariadne::toString(scene.topology())) + ")");
+      scene.init_rpy = Eigen::Vector3d(orientation[0], orientation[1], orientation[2]);
     }
     if (!goal.empty()) {
       if (static_cast<int>(goal.size()) != scene.dim)

@@ -51,6 +51,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   FUZZ_CHECK(!s.name.empty());
   for (int a = 0; a < s.dim; ++a) FUZZ_CHECK(std::isfinite(s.lo[a]) && std::isfinite(s.hi[a]) && s.lo[a] < s.hi[a]);
   if (s.dim == 2) FUZZ_CHECK(s.lo.z() == s.hi.z() && s.init.z() == s.lo.z() && s.goal.z() == s.lo.z());
+  if (s.topology() == Space::SE2) {  // the heading: the whole turn, init and goal wrapped into it
+    FUZZ_CHECK(s.dim == 3 && s.planar() && std::isfinite(s.height));
+    for (const double t : {s.init.z(), s.goal.z()}) FUZZ_CHECK(t >= s.lo.z() && t < s.hi.z());
+    FUZZ_CHECK(std::isfinite(robotSwing(s)) && robotSwing(s) >= 0);
+  }
+  if (s.topology() == Space::SE3)
+    FUZZ_CHECK(s.dim == 3 && !s.planar() && s.init_rpy.allFinite() && s.goal_rpy.allFinite());
   FUZZ_CHECK(s.inBounds(s.init) && s.inBounds(s.goal));
   checkBody(s.robot, true);
   for (const Body& b : s.obstacles) checkBody(b, false);

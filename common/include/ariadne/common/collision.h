@@ -48,7 +48,8 @@ class CollisionChecker {
   // contact tick asks dozens of questions about one neighbourhood.
   void focus(const Eigen::Vector3d& q, double reach) noexcept;
 
-  // World bounding box of obstacle i at its current pose, and of the robot at q = 0.
+  // World bounding box of obstacle i at its current pose, and of the robot at q = 0 (in SE3 at the
+  // slice's orientation, in SE2 at heading 0).
   Eigen::AlignedBox3d obstacleBox(size_t i) const;
   Eigen::AlignedBox3d robotBox() const;
   // Half the robot's smallest extent along the scene's dim axes, scene metres.
@@ -59,6 +60,10 @@ class CollisionChecker {
 
   // Moves obstacle i (index into scene().obstacles) to a new body pose.
   void setObstaclePose(size_t i, const Eigen::Isometry3d& pose);
+  // SE3: the orientation every query places the robot at (the slice; initially the query's
+  // init_rpy). Setup: throws std::invalid_argument in another space or for a matrix that is not
+  // a rotation.
+  void setOrientation(const Eigen::Matrix3d& R);
 
   const Scene& scene() const { return scene_; }
   std::uint64_t collisionQueries() const { return collision_queries_; }

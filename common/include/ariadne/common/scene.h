@@ -55,8 +55,9 @@ struct PlannerParams {
 };
 
 // The C-space's topology. R2: x,y at a fixed height; R3: x,y,z; SE2: x,y at a fixed height and
-// the heading θ about z, periodic on [-π, π).
-enum class Space : std::uint8_t { R2, R3, SE2 };
+// the heading θ about z, periodic on [-π, π); SE3: x,y,z planned for one orientation at a time
+// (a slice, as the second paper builds C-obstacles for the object's current orientation).
+enum class Space : std::uint8_t { R2, R3, SE2, SE3 };
 const char* toString(Space s) noexcept;
 
 struct Scene;
@@ -66,11 +67,14 @@ bool refinesAlongChannel(const Scene& scene) noexcept;
 struct Scene {
   std::string name;
   std::string file;                              // where it was loaded from ("" when built in code)
-  Space space = Space::R2;                       // SE2 to plan turns; R2 and R3 follow dim (see topology())
+  Space space = Space::R2;                       // SE2, SE3 when asked; R2 and R3 follow dim (see topology())
   int dim = 2;                                   // C-space axes: 2 (R2), 3 (R3: x,y,z; SE2: x,y,θ)
   Eigen::Vector3d lo = Eigen::Vector3d::Zero();  // C-space bounds (R2: z = height; SE2: θ from -π)
   Eigen::Vector3d hi = Eigen::Vector3d::Ones();  // (SE2: θ to π)
   double height = 0.0;                           // SE2: the robot's z (R2 keeps it in lo.z, see planeZ())
+  // SE3: the query's orientations, roll pitch yaw (radians, R = Rz(yaw)·Ry(pitch)·Rx(roll)).
+  Eigen::Vector3d init_rpy = Eigen::Vector3d::Zero();
+  Eigen::Vector3d goal_rpy = Eigen::Vector3d::Zero();
   Body robot;
   std::vector<Body> obstacles;
   Eigen::Vector3d init = Eigen::Vector3d::Zero();
@@ -81,9 +85,12 @@ struct Scene {
   // True when q lies inside the C-space bounds (closed box, axes < dim only; any θ in SE2).
   bool inBounds(const Eigen::Vector3d& q) const;
   // The C-space: SE2 when asked for, else R2 or R3 by dim (a scene built in code may set dim only).
-  Space topology() const noexcept { return space == Space::SE2 ? Space::SE2 : dim == 3 ? Space::R3 : Space::R2; }
+  Space topology() const noexcept {
+    if (space == Space::SE2 || space == Space::SE3) return space;
+    return dim == 3 ? Space::R3 : Space::R2;
+  }
   // The robot's workspace stays in a plane (R2, SE2).
-  bool planar() const noexcept { return topology() != Space::R3; }
+  bool planar() const noexcept { return topology() == Space::R2 || topology() == Space::SE2; }
   // The axes that translate the robot (SE2: x, y; else all dim).
   int translations() const noexcept { return topology() == Space::SE2 ? 2 : dim; }
   // The height a planar robot moves at.
@@ -102,8 +109,11 @@ struct Scene {
 double wrapAngle(double theta) noexcept;
 // q with its periodic coordinate wrapped (SE2); unchanged otherwise.
 Eigen::Vector3d wrapped(const Scene& scene, Eigen::Vector3d q) noexcept;
-// SE2: the largest distance of a robot point from the z axis through the robot's origin, about
-// which θ turns it: a turn by α moves no point farther than this times |α|. 0 otherwise.
+// The rotation of roll pitch yaw (radians): Rz(yaw)·Ry(pitch)·Rx(roll), as the shapes' rpy.
+Eigen::Matrix3d rpyRotation(const Eigen::Vector3d& rpy);
+// The largest distance of a robot point from what it turns about: in SE2 the z axis through the
+// robot's origin (a turn by α moves no point farther than this times |α|), in SE3 the origin.
+// 0 in R2 and R3.
 double robotSwing(const Scene& scene);
 // Refuses a scene whose space a tool cannot serve yet (InputError naming the file and the space).
 void requireTranslation(const Scene& scene, const std::string& tool);

@@ -66,9 +66,9 @@ class Decomposition {
   // stays as it was.
   PlanStatus refine(std::span<CollisionChecker* const> checkers, std::span<const std::int32_t> leaves,
                     const Termination& stop, int levels = 1);
-  // Rebuilds after a change confined to `changed` (a C-space box): cells whose circumscribed
-  // ball misses it are copied from the current tree without a query.
-  PlanStatus rebuild(std::span<CollisionChecker* const> checkers, const Eigen::AlignedBox3d& changed,
+  // Rebuilds after a change confined to the `changed` C-space boxes: cells whose circumscribed
+  // ball misses every one are copied from the current tree without a query.
+  PlanStatus rebuild(std::span<CollisionChecker* const> checkers, std::span<const Eigen::AlignedBox3d> changed,
                      const Termination& stop);
 
   int dim() const noexcept { return dim_; }
@@ -118,12 +118,12 @@ class Decomposition {
   // the half-diagonal, or in SE2 the x,y half-diagonal plus swing × half the θ side.
   double reach(int level) const;
   PlanStatus grow(std::span<CollisionChecker* const> checkers, const Termination& stop, const Decomposition* previous,
-                  const Eigen::AlignedBox3d* changed);
+                  std::span<const Eigen::AlignedBox3d> changed);
   // Classifies and splits level by level from `frontier` (node, matching node of `previous` or
   // kNone), appending children; the graph is left to the caller.
   PlanStatus growFrontier(std::span<CollisionChecker* const> checkers, const Termination& stop,
                           std::vector<std::pair<std::int32_t, std::int32_t>> frontier, const Decomposition* previous,
-                          const Eigen::AlignedBox3d* changed);
+                          std::span<const Eigen::AlignedBox3d> changed);
   // The deepest node that holds cell (level, idx), searched from `from`'s lowest ancestor that
   // also holds it: neighbours are found in the tree, not by scanning a grid.
   std::int32_t findNode(std::int32_t from, int level, const std::array<std::uint32_t, 3>& idx) const noexcept;

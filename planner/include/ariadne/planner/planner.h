@@ -47,6 +47,13 @@ class KauthamPlanner {
   PlanStatus setInit(const Eigen::Vector3d& init);
   PlanStatus moveObstacle(std::size_t index, const Eigen::Isometry3d& pose,
                           const Termination& stop = Termination::never());
+  // SE3: plans the slice of another orientation (roll pitch yaw), warm: only the cells that can
+  // meet an obstacle at the old orientation or the new one are classified again, so with the
+  // full build the tree is the one a cold plan at that orientation builds. Setup: throws
+  // std::invalid_argument in another space or for a non-finite orientation.
+  PlanStatus setOrientation(const Eigen::Vector3d& rpy, const Termination& stop = Termination::never());
+  // SE3: the slice's orientation (init_rpy until setOrientation); zero in other spaces.
+  const Eigen::Vector3d& orientation() const noexcept { return orientation_; }
   // Refined along the channel: refines the undecided cells on the way from q to the nearest cell
   // that leads on, for a user who left the refined corridor, and if any split (`changed`) solves
   // the harmonic function on the new cells with the others held. The query stays; a q outside the
@@ -94,6 +101,9 @@ class KauthamPlanner {
   bool checkQuery(const Eigen::Vector3d& q, const char* what);
   // Decided cells with transparency at least Δ_obstacle, the init and goal cells, and the
   // undecided ones if asked (the refinement rounds' optimistic graph).
+  // Rebuilds the cells that meet `changed` and settles the plan; `what` opens the message of a
+  // query the change put in collision.
+  PlanStatus rebuildFor(std::span<const Eigen::AlignedBox3d> changed, const char* what, const Termination& stop);
   std::vector<std::uint8_t> passableSet(bool undecided_passable = false) const;
   // Rounds from `source`: route with capped cells passable, refine its capped cells, until the
   // route holds none. Solved, or the status that cut them short; status_ is the caller's to set.
@@ -123,6 +133,7 @@ class KauthamPlanner {
   std::vector<std::uint8_t> factored_;
   std::uint64_t tree_ = 0, factored_tree_ = ~std::uint64_t{0};
   Eigen::Vector3d init_, goal_;
+  Eigen::Vector3d orientation_ = Eigen::Vector3d::Zero();
   std::vector<std::uint8_t> passable_;
   std::vector<double> potential_;
   std::vector<CellClass> cls_;
