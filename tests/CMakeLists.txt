@@ -31,7 +31,7 @@ add_dependencies(test_kautham ariadne-plan)
 target_link_libraries(test_contact PRIVATE ariadne::haptic)
 add_dependencies(test_plan_cli ariadne-plan ariadne-server)
 add_dependencies(test_se2 ariadne-plan ariadne-server ariadne-experiment)
-add_dependencies(test_se3 ariadne-plan ariadne-experiment)
+add_dependencies(test_se3 ariadne-plan ariadne-experiment ariadne-server)
 
 function(ariadne_haptic_test name)
   ariadne_test(${name} ${ARGN})

@@ -379,3 +379,22 @@ TEST(ExperimentCli, NoChannelIsExit3ButUnguidedStillRuns) {
   r = test::run(kBin + "/ariadne-experiment " + kScenes + "/blocked2d.xml --method none --trials 1 --time-limit 5");
   EXPECT_EQ(r.exit_code, 0) << r.out;
 }
+
+// peg_se3 (space SE3): the hand holds the peg upright, init's orientation, and the planner plans
+// that slice; 20 seeded trials of each guided method pass the hole without a collision, and the
+// unguided person, who sees the hole but feels nothing, grazes it. A failure names the trial.
+TEST(Experiment, ThePegIsGuidedThroughItsHoleUprightWithoutCollisionsAndUnguidedGrazesIt) {
+  Experiment e(loadScene(kScenes + "/peg_se3.xml"), ExperimentConfig{}, parseMethods("all"));
+  for (Method m : {Method::Path, Method::Balls, Method::Channels})
+    for (int k = 0; k < 20; ++k) {
+      const TrialResult r = e.run(m, k);
+      EXPECT_TRUE(r.completed) << toString(m) << " trial " << k;
+      EXPECT_EQ(r.collisions, 0) << toString(m) << " trial " << k;
+    }
+  int unguided = 0;
+  for (int k = 0; k < 20; ++k) {
+    const TrialResult r = e.run(Method::None, k);
+    unguided += r.collisions + (r.completed ? 0 : 1);
+  }
+  EXPECT_GT(unguided, 5);
+}

@@ -289,9 +289,9 @@ double robotSwing(const Scene& scene) {
   return swing;
 }
 
-void requireTranslation(const Scene& scene, const std::string& tool) {
+void requireTranslation(const Scene& scene, const std::string& tool, bool slices) {
   const Space space = scene.topology();
-  if (space != Space::SE2 && space != Space::SE3) return;
+  if (space != Space::SE2 && (space != Space::SE3 || slices)) return;
   const std::string name = toString(space);
   throw InputError(scene.file, 0,
                    "space " + name + ": " + tool +

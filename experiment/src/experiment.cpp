@@ -138,7 +138,7 @@ double exitDepth(CollisionChecker& checker, const Vec3& q, const std::vector<Vec
 
 Experiment::Experiment(const Scene& scene, const ExperimentConfig& cfg, const std::vector<Method>& methods)
     : scene_(scene), cfg_(cfg) {
-  requireTranslation(scene, "ariadne-experiment");
+  requireTranslation(scene, "ariadne-experiment", true);  // SE3: the slice of init's orientation
   if (!(cfg.time_limit_s >= 0) || !std::isfinite(cfg.time_limit_s))
     throw std::invalid_argument("time limit must be >= 0 s (0: automatic)");
   if (!(cfg.log_rate_hz > 0)) throw std::invalid_argument("log rate must be > 0 Hz");
@@ -343,6 +343,11 @@ nlohmann::json resultsJson(const Experiment& e, const std::vector<MethodSummary>
   nlohmann::json j;
   j["scene"] = e.scene().name;
   j["dim"] = e.scene().dim;
+  j["space"] = toString(e.scene().topology());
+  if (e.scene().topology() == Space::SE3) {  // the slice guided: init's orientation, held
+    const Eigen::Vector3d& o = e.scene().init_rpy;
+    j["orientation"] = {o.x(), o.y(), o.z()};
+  }
   j["goal_tolerance_m"] = e.goalTolerance();
   j["workspace_scale"] = e.mapping().scale;
   j["operator_route_found"] = e.op().routeFound();

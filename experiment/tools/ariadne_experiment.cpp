@@ -96,6 +96,14 @@ int main(int argc, char** argv) {
     }
     human << scene.name << ": " << trials << " trials per method, seed " << seed << ", device scale "
           << e->mapping().scale << " scene m per device m, goal within " << e->goalTolerance() << " m\n";
+    if (scene.topology() == ariadne::Space::SE3) {
+      const Eigen::Vector3d& o = scene.init_rpy;
+      human << "space SE3: the hand holds init's orientation (" << o.x() << " " << o.y() << " " << o.z()
+            << "), the slice the planner plans; translations are guided\n";
+      if (!scene.goal_rpy.isApprox(scene.init_rpy))
+        std::cerr << "warning: the goal's orientation differs from init's; the trials end at the goal's position, "
+                     "at init's orientation\n";
+    }
     if (!e->op().routeFound())
       human << "warning: the operator's view finds no route through " << scene.name
             << "; the simulated person follows the felt force, or aims straight at the goal when none is felt\n";

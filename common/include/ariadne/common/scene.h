@@ -115,8 +115,9 @@ Eigen::Matrix3d rpyRotation(const Eigen::Vector3d& rpy);
 // robot's origin (a turn by α moves no point farther than this times |α|), in SE3 the origin.
 // 0 in R2 and R3.
 double robotSwing(const Scene& scene);
-// Refuses a scene whose space a tool cannot serve yet (InputError naming the file and the space).
-void requireTranslation(const Scene& scene, const std::string& tool);
+// Refuses a scene whose space a tool cannot serve yet (InputError naming the file and the space):
+// SE2 always; SE3 unless the tool guides the translations of init's orientation's slice.
+void requireTranslation(const Scene& scene, const std::string& tool, bool slices = false);
 
 // Parses a scene file. Throws InputError naming the file, the line and the problem.
 Scene loadScene(const std::string& path);
