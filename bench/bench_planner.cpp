@@ -132,7 +132,8 @@ nlohmann::json measure(const Scene& scene, const std::string& label, const Optio
     stats = p.stats();
     double length = 0;
     for (std::size_t i = 1; i < p.channel().size(); ++i)
-      length += (p.decomposition().centre(p.channel()[i]) - p.decomposition().centre(p.channel()[i - 1])).norm();
+      length += p.decomposition().distance(p.decomposition().centre(p.channel()[i]),
+                                           p.decomposition().centre(p.channel()[i - 1]));  // SE2: the turn's arc
     row["channel_length"] = length;
     // Goal moved to the init configuration (always free), then back: a warm replan each.
     for (const Eigen::Vector3d& g : {scene.init, scene.goal}) {

@@ -325,6 +325,41 @@ TEST(Se2Planner, ALongCorridorHasNoStallAndASoundChannel) {
   }
 }
 
+// Refined along the channel (the default: three axes), the channel is as sound as the full
+// build's and no longer than 1.1 times it, measured by the farthest point's arc.
+TEST(Se2Planner, RefinedAlongTheChannelIsAsSoundAsTheFullBuild) {
+  const Walls door = doorway(), lanes = serpentine(4);
+  const struct {
+    Scene scene;
+    const Walls* walls;
+  } cases[] = {
+      {parseScene(door.xml("d6", {0.25, 0.5, kPi / 2}, {0.75, 0.5, kPi / 2}, "<planner max-depth='6'/>"), "d6.xml"),
+       &door},
+      {parseScene(lanes.xml("s6", {0.9, 0.1, 0}, {0.1, 0.9, kPi}, "<planner max-depth='6'/>"), "s6.xml"), &lanes},
+  };
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.scene.name);
+    double length[2] = {0, 0};
+    for (const Refinement r : {Refinement::Full, Refinement::Channel}) {
+      Scene t = c.scene;
+      t.planner.refine = r;
+      KauthamPlanner p(t);
+      ASSERT_EQ(p.solve(), PlanStatus::Solved) << p.message();
+      EXPECT_EQ(p.stats().stalled_cells, 0u);
+      for (std::size_t k = 0; k < p.channel().size(); ++k) {
+        const std::int32_t ch = p.channel()[k];
+        EXPECT_TRUE(p.passable(ch));
+        EXPECT_FALSE(p.undecided(ch));
+        EXPECT_FALSE(c.walls->hits(p.cell(ch).centre)) << p.cell(ch).centre.transpose();
+        if (k > 0)
+          length[r == Refinement::Channel] += p.decomposition().distance(p.cell(ch).centre,
+                                                                         p.cell(p.channel()[k - 1]).centre);
+      }
+    }
+    EXPECT_LE(length[1], 1.1 * length[0]) << "refined " << length[1] << " against the full build's " << length[0];
+  }
+}
+
 TEST(Se2Planner, AGoalOffByWholeTurnsIsTheSameGoal) {
   const Scene s = loadScene(kScenes + "/doorway_se2.xml");
   KauthamPlanner p(s);
