@@ -1,5 +1,5 @@
 # The Table 1 experiment: simulated operator and device under each guidance method.
-add_library(ariadne_experiment src/experiment.cpp)
+add_library(ariadne_experiment src/experiment.cpp src/report.cpp)
 add_library(ariadne::experiment ALIAS ariadne_experiment)
 target_include_directories(ariadne_experiment PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(ariadne_experiment PUBLIC ariadne::planner ariadne::haptic PRIVATE $<BUILD_INTERFACE:ariadne_warnings>)

@@ -144,6 +144,65 @@ TEST(Se3Collision, ASlicesOrientationMatchesTheSeparatingAxisTest) {
   EXPECT_THROW(r3.setOrientation(Eigen::Matrix3d::Identity()), std::invalid_argument);
 }
 
+// Turned, then back at the identity: the robot is not left turned (an obstacle that is not an
+// unrotated box, which a shortcut decides by boxes, shows it), against a checker that never turned.
+TEST(Se3Collision, BackAtTheIdentityTheRobotIsNotLeftTurned) {
+  Scene s = loadScene(kScenes + "/peg_se3.xml");
+  Body turned;
+  turned.name = "turned";
+  Shape box;
+  box.size = Eigen::Vector3d(0.1, 0.1, 0.1);
+  box.pose.linear() = rpyRotation({0, 0, 0.3});
+  box.pose.translation() = Eigen::Vector3d(0.5, 0.3, 0.25);
+  turned.shapes.push_back(box);
+  s.obstacles.push_back(turned);
+  CollisionChecker checker(s);  // upright, init's
+  checker.clearance({0.5, 0.3, 0.45});
+  checker.proximity({0.5, 0.3, 0.45}, 0.05);
+  checker.setOrientation(Eigen::Matrix3d::Identity());
+  s.init_rpy.setZero();
+  CollisionChecker fresh(s);
+  std::mt19937 rng(9);
+  std::uniform_real_distribution<double> x(0.2, 0.8), z(0.1, 0.4), r(0.0, 0.05);
+  int hits = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const Eigen::Vector3d q(x(rng), x(rng), z(rng));
+    const double radius = r(rng);
+    hits += fresh.inCollision(q);
+    ASSERT_EQ(checker.inCollision(q), fresh.inCollision(q)) << "case " << k << ": q = " << q.transpose();
+    ASSERT_EQ(checker.proximity(q, radius), fresh.proximity(q, radius)) << "case " << k << ": q = " << q.transpose();
+    ASSERT_NEAR(checker.clearance(q), fresh.clearance(q), 1e-9) << "case " << k << ": q = " << q.transpose();
+    ASSERT_NEAR(checker.penetrationBound(q), fresh.penetrationBound(q), 1e-9) << "case " << k;
+  }
+  EXPECT_GT(hits, 100);
+}
+
+// A rebuild cut short while the change put init in collision leaves no half-built tree behind:
+// the next query plans afresh (an obstacle move in R3 and a new orientation in SE3 alike).
+TEST(Se3Planner, ARebuildCutShortWhileInitCollidesPlansAfreshNextTime) {
+  Scene s = loadScene(kScenes + "/peg_se3.xml");
+  Body block;
+  block.name = "block";
+  Shape cube;
+  cube.size = Eigen::Vector3d::Constant(0.04);
+  cube.pose.translation() = Eigen::Vector3d(0.42, 0.35, 0.2);  // meets init's peg lying down
+  block.shapes.push_back(cube);
+  s.obstacles.push_back(block);
+  KauthamPlanner p(s);
+  ASSERT_EQ(p.solve(), PlanStatus::Solved);
+  EXPECT_EQ(p.setOrientation({0, 0, 0}, planner::Termination::afterAsked(1)), PlanStatus::InvalidQuery);
+  EXPECT_EQ(p.setGoal({0.6, 0.7, 0.8}), PlanStatus::InvalidQuery) << p.message();  // lying, init still collides
+  EXPECT_EQ(p.setOrientation(kUpright, planner::Termination::afterAsked(1)), PlanStatus::Timeout);
+  EXPECT_EQ(p.setGoal({0.65, 0.7, 0.8}), PlanStatus::Solved) << p.message();
+  KauthamPlanner r3(loadScene(kScenes + "/hole3d.xml"));
+  ASSERT_EQ(r3.solve(), PlanStatus::Solved);
+  Eigen::Isometry3d over = Eigen::Isometry3d::Identity();
+  over.translation() = Eigen::Vector3d(0.2, 0.2, 0.15) - Eigen::Vector3d(0.71, 0.4, 0.7);  // the shelf onto init
+  EXPECT_EQ(r3.moveObstacle(1, over, planner::Termination::afterAsked(1)), PlanStatus::InvalidQuery);
+  EXPECT_EQ(r3.moveObstacle(1, Eigen::Isometry3d::Identity()), PlanStatus::Solved) << r3.message();
+  EXPECT_EQ(r3.setGoal({0.8, 0.8, 0.85}), PlanStatus::Solved);
+}
+
 TEST(Se3Planner, ThePegPassesTheHoleUprightAndNotLyingDown) {
   const Scene s = loadScene(kScenes + "/peg_se3.xml");
   KauthamPlanner p(s);
@@ -174,12 +233,13 @@ TEST(Se3Planner, ThePegPassesTheHoleUprightAndNotLyingDown) {
 TEST(Se3Planner, AWarmSliceReplanEqualsAColdPlanCellForCell) {
   Scene s = loadScene(kScenes + "/peg_se3.xml");
   s.planner.refine = Refinement::Full;
-  // A small block below the plate: lying down, the peg reaches it from farther along x than
-  // upright, so cells that were clear of it upright are not any more.
+  // A small block below the plate, turned: lying down, the peg reaches it from farther along x
+  // than upright, so cells that were clear of it upright are not any more.
   Body block;
   block.name = "block";
   Shape cube;
   cube.size = Eigen::Vector3d::Constant(0.05);
+  cube.pose.linear() = rpyRotation({0, 0, 0.3});  // not an unrotated box: no shortcut by boxes
   cube.pose.translation() = Eigen::Vector3d(0.75, 0.25, 0.2);
   block.shapes.push_back(cube);
   s.obstacles.push_back(block);

@@ -58,6 +58,9 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
   }
   const Eigen::AlignedBox3d rb = robotBox();
   impl_->robot_z = {rb.min().z() + scene_.planeZ(), rb.max().z() + scene_.planeZ()};
+  for (const auto& p : impl_->robot)  // a box turned about z stays within its corners' circle
+    impl_->turned_reach = std::max(impl_->turned_reach,
+                                   p.box.center().head<2>().norm() + 0.5 * p.box.sizes().head<2>().norm());
   auto addPart = [&](const Shape& s, const Body& body) {
     Impl::Part p;
     p.object = std::make_unique<fcl::CollisionObjectd>(makeGeometry(s));

@@ -36,8 +36,10 @@ void CollisionChecker::setOrientation(const Eigen::Matrix3d& R) {
   if (!R.allFinite() || !(R * R.transpose()).isIdentity(1e-9) || !(R.determinant() > 0))
     throw std::invalid_argument("setOrientation: not a rotation");
   impl_->slice = R;
-  impl_->sliced = !R.isIdentity(0);  // the identity keeps the translation's shortcuts
-  impl_->focus_valid = false;        // its boxes were the robot's at the old orientation
+  const bool was = impl_->sliced;
+  impl_->sliced = !R.isIdentity(0);            // the identity keeps the translation's shortcuts,
+  if (was && !impl_->sliced) impl_->unturn();  // which move the parts without turning them back
+  impl_->focus_valid = false;                  // its boxes were the robot's at the old orientation
 }
 
 Eigen::AlignedBox3d CollisionChecker::cObstacleBox(size_t i) const {
@@ -75,8 +77,8 @@ void CollisionChecker::focus(const Eigen::Vector3d& q, double reach) noexcept {
   const Eigen::Vector3d at = placement.t;
   Eigen::AlignedBox3d b = robotBox();
   if (impl_->turns) {  // any heading: queries nearby may turn the robot
-    b.min().head<2>() = Eigen::Vector2d::Constant(-impl_->swing);
-    b.max().head<2>() = Eigen::Vector2d::Constant(impl_->swing);
+    b.min().head<2>() = Eigen::Vector2d::Constant(-impl_->turned_reach);
+    b.max().head<2>() = Eigen::Vector2d::Constant(impl_->turned_reach);
   }
   b = Eigen::AlignedBox3d(b.min() + at - Eigen::Vector3d::Constant(reach),
                           b.max() + at + Eigen::Vector3d::Constant(reach));

@@ -112,7 +112,21 @@ struct CollisionChecker::Impl {
   Eigen::Matrix3d slice = Eigen::Matrix3d::Identity();
   bool sliced = false;
   double plane_z = 0;
-  double swing = 0;                                   // SE2: robotSwing()
+  double swing = 0;         // SE2: robotSwing()
+  double turned_reach = 0;  // SE2: no robot part's box, turned, reaches farther in x,y than this
+  // Every robot part (and its inscribed sphere and grown copies) back at its own pose in the
+  // robot, unturned: what a translation's moveTo() keeps turning.
+  void unturn() {
+    auto reset = [](std::vector<Part>& parts) {
+      for (auto& p : parts) {
+        p.solid.setPose(p.local);
+        p.fcl_placed = false;
+      }
+    };
+    reset(robot);
+    reset(inner);
+    for (auto& g : grown) reset(g.second);
+  }
   static constexpr std::size_t kMaxMeshPieces = 256;  // more stay one part: the scan is linear in parts
   // Per radius asked for: each robot part grown to contain its sweep over every translation
   // shorter than the radius (null where no primitive does, e.g. meshes). A collision test of the

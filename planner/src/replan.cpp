@@ -54,8 +54,9 @@ PlanStatus KauthamPlanner::rebuildFor(std::span<const Eigen::AlignedBox3d> chang
   const auto t0 = std::chrono::steady_clock::now();
   if (!built_) return solve(stop);
   if (checker_.inCollision(init_) || checker_.inCollision(goal_)) {
-    // Still rebuild: the model must match the world even when the query became invalid.
-    dec_.rebuild(checkers_, changed, stop);
+    // Still rebuild: the model must match the world even when the query became invalid. Cut
+    // short, the tree is not whole: the next query plans afresh.
+    if (dec_.rebuild(checkers_, changed, stop) != PlanStatus::Solved) built_ = false;
     status_ = PlanStatus::InvalidQuery;
     message_ = std::string(what) + ", init or goal is in collision";
     return status_;

@@ -244,7 +244,7 @@ Scene grownRobot(Scene s, double m) {
   if (m <= 0) return s;
   for (auto& shape : s.robot.shapes) {
     const bool upright = shape.pose.linear().col(2).isApprox(Eigen::Vector3d::UnitZ());
-    const double mz = s.dim == 2 && upright ? 0.0 : m;
+    const double mz = s.planar() && upright ? 0.0 : m;
     switch (shape.kind) {
       case Shape::Kind::Box: shape.size += Eigen::Vector3d(2 * m, 2 * m, 2 * mz); break;
       case Shape::Kind::Sphere:
@@ -262,7 +262,7 @@ Scene grownRobot(Scene s, double m) {
         Eigen::AlignedBox3d box;
         for (const auto& v : shape.mesh.vertices) box.extend(shape.pose * v);
         if (box.isEmpty()) break;
-        const double bz = s.dim == 2 ? 0.0 : m;
+        const double bz = s.planar() ? 0.0 : m;
         shape.kind = Shape::Kind::Box;
         shape.size = box.sizes() + Eigen::Vector3d(2 * m, 2 * m, 2 * bz);
         shape.pose = Eigen::Translation3d(box.center()) * Eigen::Isometry3d::Identity();

@@ -31,6 +31,13 @@ std::string spaceLabel(const ariadne::Scene& s) {
   return s.topology() == ariadne::Space::SE2 ? "SE2" : std::to_string(s.dim) + "-D";
 }
 
+// What --goal's numbers are, for its error.
+std::string goalSpace(const ariadne::Scene& s) {
+  if (s.topology() == ariadne::Space::SE2) return "an SE2 scene (x y θ)";
+  if (s.topology() == ariadne::Space::SE3) return "an SE3 scene (x y z: the slice's translations)";
+  return "a " + std::to_string(s.dim) + "-D scene";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -89,14 +96,19 @@ int main(int argc, char** argv) {
                                   "only an SE3 scene is planned at an orientation (this one is " +
                                       std::string(ariadne::toString(scene.topology())) + ")");
       scene.init_rpy = Eigen::Vector3d(orientation[0], orientation[1], orientation[2]);
+      if (!scene.init_rpy.allFinite()) throw ariadne::InputError("--orientation", 0, "roll pitch yaw must be finite");
     }
     if (!goal.empty()) {
       if (static_cast<int>(goal.size()) != scene.dim)
         throw ariadne::InputError("--goal", 0,
-                                  "expected " + std::to_string(scene.dim) + " numbers for a " +
-                                      std::to_string(scene.dim) + "-D scene, got " + std::to_string(goal.size()));
+                                  "expected " + std::to_string(scene.dim) + " numbers for " + goalSpace(scene) +
+                                      ", got " + std::to_string(goal.size()));
       for (int a = 0; a < scene.dim; ++a) scene.goal[a] = goal[a];
+      if (!scene.goal.allFinite()) throw ariadne::InputError("--goal", 0, "the goal must be finite");
     }
+    if (scene.topology() == ariadne::Space::SE3 && !scene.goal_rpy.isApprox(scene.init_rpy))
+      std::cerr << "warning: " << scene.file << ": the goal's orientation differs from the slice's; the plan is "
+                << "the slice's translations (docs/scenes.md)\n";
     // A deep plan takes seconds (hole3d at max-depth 8: 7 s): say so before it starts.
     if (progress)
       std::cerr << "planning " << scene.name << " (" << spaceLabel(scene) << ", max-depth " << scene.planner.max_depth
