@@ -96,6 +96,16 @@ nlohmann::json harmonicMethods(const Scene& scene, std::size_t& factor_nnz) {
   return methods;
 }
 
+// SE3: the slice re-planned warm for init's orientation turned 0.05 rad about z, and back.
+void sliceReplans(KauthamPlanner& p, const Scene& scene, Sample& slice) {
+  if (scene.topology() != Space::SE3 || p.status() != PlanStatus::Solved) return;
+  for (const Eigen::Vector3d& rpy : {Eigen::Vector3d(scene.init_rpy + Eigen::Vector3d(0, 0, 0.05)), scene.init_rpy}) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto st = p.setOrientation(rpy);
+    (st == PlanStatus::Solved ? slice.ms.push_back(msSince(t0)) : void(++slice.failures));
+  }
+}
+
 struct Options {
   int runs = 5;
   double ompl_seconds = 10;
@@ -110,7 +120,7 @@ nlohmann::json measure(const Scene& scene, const std::string& label, const Optio
   row["label"] = label;
   row["max_depth"] = scene.planner.max_depth;
   row["refine"] = refinesAlongChannel(scene) ? "channel" : "full";
-  Sample cold, goalMove, obstacleMove, request, rrt, prm;
+  Sample cold, goalMove, obstacleMove, request, slice, rrt, prm;
   PlanStats stats;
   RoadmapPlanner rrtPeer(scene, RoadmapKind::RrtConnect), prmPeer(scene, RoadmapKind::Prm);
   for (int r = 0; r < o.runs; ++r) {
@@ -151,6 +161,7 @@ nlohmann::json measure(const Scene& scene, const std::string& label, const Optio
       row["obstacle_move_reused_cells"] = p.stats().cells_reused;
       row["obstacle_move_checks"] = p.stats().collision_checks;
     }
+    sliceReplans(p, scene, slice);
     // Refined along the channel: a user standing in undecided cells with a free centre (up to
     // five, spread over the leaves) asks for a refinement there, one after the other.
     if (refinesAlongChannel(scene) && p.status() == PlanStatus::Solved) {
@@ -180,6 +191,8 @@ nlohmann::json measure(const Scene& scene, const std::string& label, const Optio
   row["warm_obstacle"] = obstacleMove.json();
   row["refine_on_request"] = request.json();
   row["refine_on_request_over_cold"] = request.median() / cold.median();
+  row["slice_replan"] = slice.json();  // SE3: a new orientation, warm
+  row["slice_replan_over_cold"] = slice.median() / cold.median();
   if (o.hf_methods) {  // the harmonic function's methods on one decomposition
     std::size_t factorNnz = 0;
     row["hf_methods"] = harmonicMethods(scene, factorNnz);
@@ -202,6 +215,11 @@ nlohmann::json measure(const Scene& scene, const std::string& label, const Optio
   if (!request.ms.empty())
     std::printf("  refinement on request: %zu places, median %.2f ms, worst %.2f ms\n", request.ms.size(),
                 request.median(), request.worst());
+  if (!slice.ms.empty())
+    std::printf(
+        "  slice re-planned for a new orientation (0.05 rad about z, and back): median %.2f ms, worst %.2f "
+        "ms, %.3f of a cold plan\n",
+        slice.median(), slice.worst(), slice.median() / cold.median());
   if (o.hf_methods) {
     std::printf("  %-16s", "hf methods:");
     for (auto& [name, m] : row["hf_methods"].items())
