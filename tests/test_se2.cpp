@@ -133,15 +133,7 @@ TEST(Se2Scene, RefusesWhatDoesNotFitTheSpace) {
            "<query init='.1 .1' goal='.9 .9'/></scene>",
        "'init': expected 3 numbers"},
   };
-  for (const auto& c : cases) {
-    try {
-      parseScene(c.xml, "x.xml");
-      ADD_FAILURE() << "accepted: " << c.xml;
-    } catch (const InputError& e) {
-      EXPECT_NE(std::string(e.what()).find(c.expect), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("x.xml:1"), std::string::npos) << e.what();
-    }
-  }
+  for (const auto& c : cases) test::expectSceneRefused(c.xml, c.expect, "x.xml:1");
 }
 
 TEST(Se2Collision, TurnedPosesMatchTheSeparatingAxisTest) {

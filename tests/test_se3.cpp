@@ -109,14 +109,7 @@ TEST(Se3Scene, ReadsTheQuerysOrientationsAndRefusesWhatDoesNotFit) {
            "<query init='.1 .1 .1 0 0 0' goal='.9 .9 .9 0 nan 0'/></scene>",
        "not a finite number"},
   };
-  for (const auto& c : cases) {
-    try {
-      parseScene(c.xml, "x.xml");
-      ADD_FAILURE() << "accepted: " << c.xml;
-    } catch (const InputError& e) {
-      EXPECT_NE(std::string(e.what()).find(c.expect), std::string::npos) << e.what();
-    }
-  }
+  for (const auto& c : cases) test::expectSceneRefused(c.xml, c.expect, "x.xml:1");
 }
 
 TEST(Se3Collision, ASlicesOrientationMatchesTheSeparatingAxisTest) {

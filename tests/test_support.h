@@ -8,7 +8,23 @@
 #include <sstream>
 #include <string>
 
+#include <gtest/gtest.h>
+
+#include "ariadne/common/error.h"
+#include "ariadne/common/scene.h"
+
 namespace ariadne::test {
+
+// The scene text is refused with a message holding `expect` (and `where`, when given).
+inline void expectSceneRefused(const std::string& xml, const std::string& expect, const std::string& where = "") {
+  try {
+    parseScene(xml, "x.xml");
+    ADD_FAILURE() << "accepted: " << xml;
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << e.what();
+    if (!where.empty()) EXPECT_NE(std::string(e.what()).find(where), std::string::npos) << e.what();
+  }
+}
 
 inline std::filesystem::path tempDir() {
   static std::filesystem::path dir = [] {
