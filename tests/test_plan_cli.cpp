@@ -170,3 +170,58 @@ TEST(ServerCli, SettingsKeyAndSceneFilesAreStrict) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.out.find("not a regular file (a directory)"), std::string::npos) << r.out;
 }
+
+// The spaces that turn (docs/scenes.md): ariadne-plan names them and plans them, the tools that
+// guide refuse what they cannot serve yet, by name (here and not in test_se2/test_se3, whose
+// planner runs under ThreadSanitizer without these tools).
+namespace {
+const std::string kBin = ARIADNE_BIN_DIR;
+}  // namespace
+
+TEST(PlanCli, Se2PlanWritesTheSpaceAndTheGuidingToolsRefuseItByName) {
+  const std::string scene = kScenes + "/doorway_se2.xml";
+  const auto out = ariadne::test::tempDir() / "se2.json";
+  const auto plan = ariadne::test::run(kBin + "/ariadne-plan " + scene + " --json " + out.string());
+  ASSERT_EQ(plan.exit_code, 0) << plan.out;
+  EXPECT_NE(plan.out.find("(SE2, max-depth 7)"), std::string::npos) << plan.out;
+  std::ifstream in(out);
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["space"], "SE2");
+  EXPECT_EQ(j["dim"], 3);
+  EXPECT_EQ(j["init"].size(), 3u);
+  EXPECT_GT(j["channel"].size(), 10u);
+  const auto goal = ariadne::test::run(kBin + "/ariadne-plan " + scene + " --goal 0.75 0.5 0");
+  EXPECT_EQ(goal.exit_code, 0) << goal.out;
+  for (const std::string tool :
+       {"ariadne-experiment --trials 1", "ariadne-server --insecure --listen 127.0.0.1:0 --scene"}) {
+    const auto r = ariadne::test::run(kBin + "/" + tool + " " + scene);
+    EXPECT_EQ(r.exit_code, 2) << tool << ": " << r.out;
+    EXPECT_NE(r.out.find("space SE2"), std::string::npos) << tool << ": " << r.out;
+    EXPECT_NE(r.out.find("doorway_se2.xml"), std::string::npos) << tool << ": " << r.out;
+  }
+}
+
+TEST(PlanCli, Se3PlanTakesAnOrientationTheExperimentGuidesTheSliceAndTheServerRefusesIt) {
+  const std::string scene = kScenes + "/peg_se3.xml";
+  const auto out = ariadne::test::tempDir() / "se3.json";
+  const auto up = ariadne::test::run(kBin + "/ariadne-plan " + scene + " --json " + out.string());
+  ASSERT_EQ(up.exit_code, 0) << up.out;
+  EXPECT_NE(up.out.find("SE3 slice at 0 1.5708 0"), std::string::npos) << up.out;
+  std::ifstream in(out);
+  const auto j = nlohmann::json::parse(in);
+  EXPECT_EQ(j["space"], "SE3");
+  EXPECT_EQ(j["orientation"], nlohmann::json::array({0.0, 1.570796, 0.0}));
+  const auto lying = ariadne::test::run(kBin + "/ariadne-plan " + scene + " --orientation 0 0 0");
+  EXPECT_EQ(lying.exit_code, 3) << lying.out;
+  const auto r3 = ariadne::test::run(kBin + "/ariadne-plan " + kScenes + "/hole3d.xml --orientation 0 0 0");
+  EXPECT_EQ(r3.exit_code, 2) << r3.out;
+  EXPECT_NE(r3.out.find("only an SE3 scene"), std::string::npos) << r3.out;
+  // The experiment guides the slice of init's orientation; the server cannot carry an
+  // orientation on the wire yet.
+  const auto ex = ariadne::test::run(kBin + "/ariadne-experiment --trials 1 --method channels " + scene);
+  EXPECT_EQ(ex.exit_code, 0) << ex.out;
+  EXPECT_NE(ex.out.find("space SE3: the hand holds init's orientation"), std::string::npos) << ex.out;
+  const auto server = ariadne::test::run(kBin + "/ariadne-server --insecure --listen 127.0.0.1:0 --scene " + scene);
+  EXPECT_EQ(server.exit_code, 2) << server.out;
+  EXPECT_NE(server.out.find("space SE3"), std::string::npos) << server.out;
+}

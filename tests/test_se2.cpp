@@ -1,13 +1,12 @@
 // Planning in SE2 (space="SE2": x, y and the heading θ, periodic; docs/scenes.md): the scene
 // format, collision at turned poses against an independent separating-axis test, the cell reach
 // that counts the turn, neighbours across ±π against brute force, no stall on a long corridor,
-// the bar of doorway_se2 turning to pass, OMPL on SE2StateSpace with the same checker, and the
-// tools that plan SE2 or refuse it by name.
+// the bar of doorway_se2 turning to pass, and OMPL on SE2StateSpace with the same checker (the
+// command lines: test_plan_cli).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <iomanip>
-#include <nlohmann/json.hpp>
 #include <random>
 #include <set>
 
@@ -27,7 +26,6 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 const std::string kScenes = ARIADNE_SCENE_DIR;
-const std::string kBin = ARIADNE_BIN_DIR;
 
 // A rectangle in the plane: centre, half sides, heading.
 struct Rect {
@@ -372,28 +370,5 @@ TEST(Se2Roadmap, OmplPlansTheDoorwayOnSe2StateSpaceWithTheSameChecker) {
     ASSERT_GE(r.path.size(), 2u);
     EXPECT_NEAR(r.path.front().z(), s.init.z(), 1e-9);
     for (const auto& q : r.path) EXPECT_FALSE(w.hits(q)) << q.transpose();
-  }
-}
-
-TEST(Se2Tools, PlanWritesTheSpaceAndTheGuidingToolsRefuseItByName) {
-  const std::string scene = kScenes + "/doorway_se2.xml";
-  const auto out = test::tempDir() / "se2.json";
-  const auto plan = test::run(kBin + "/ariadne-plan " + scene + " --json " + out.string());
-  ASSERT_EQ(plan.exit_code, 0) << plan.out;
-  EXPECT_NE(plan.out.find("(SE2, max-depth 7)"), std::string::npos) << plan.out;
-  std::ifstream in(out);
-  const auto j = nlohmann::json::parse(in);
-  EXPECT_EQ(j["space"], "SE2");
-  EXPECT_EQ(j["dim"], 3);
-  EXPECT_EQ(j["init"].size(), 3u);
-  EXPECT_GT(j["channel"].size(), 10u);
-  const auto goal = test::run(kBin + "/ariadne-plan " + scene + " --goal 0.75 0.5 0");
-  EXPECT_EQ(goal.exit_code, 0) << goal.out;
-  for (const std::string tool :
-       {"ariadne-experiment --trials 1", "ariadne-server --insecure --listen 127.0.0.1:0 --scene"}) {
-    const auto r = test::run(kBin + "/" + tool + " " + scene);
-    EXPECT_EQ(r.exit_code, 2) << tool << ": " << r.out;
-    EXPECT_NE(r.out.find("space SE2"), std::string::npos) << tool << ": " << r.out;
-    EXPECT_NE(r.out.find("doorway_se2.xml"), std::string::npos) << tool << ": " << r.out;
   }
 }

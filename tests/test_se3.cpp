@@ -1,12 +1,10 @@
 // Planning SE3 objects by orientation slices (space="SE3"; docs/scenes.md, docs/planner.md): the
 // query's orientations, collision at a slice's orientation against an independent separating
 // axis test, peg_se3's peg passing its hole only upright, and a slice re-planned warm for another
-// orientation that equals the cold plan there cell for cell.
+// orientation that equals the cold plan there cell for cell (the command lines: test_plan_cli).
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <iomanip>
-#include <nlohmann/json.hpp>
 #include <random>
 #include <stdexcept>
 
@@ -22,7 +20,6 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 const std::string kScenes = ARIADNE_SCENE_DIR;
-const std::string kBin = ARIADNE_BIN_DIR;
 const Eigen::Vector3d kUpright(0, 1.570796, 0);  // peg_se3's init and goal
 
 // A box: centre, half sides, orientation.
@@ -263,29 +260,4 @@ TEST(Se3Planner, AWarmSliceReplanEqualsAColdPlanCellForCell) {
       EXPECT_FALSE(pegHits(refined.cell(c).centre, rpy)) << refined.cell(c).centre.transpose();
     }
   }
-}
-
-TEST(Se3Tools, PlanTakesAnOrientationTheExperimentGuidesTheSliceAndTheServerRefusesIt) {
-  const std::string scene = kScenes + "/peg_se3.xml";
-  const auto out = test::tempDir() / "se3.json";
-  const auto up = test::run(kBin + "/ariadne-plan " + scene + " --json " + out.string());
-  ASSERT_EQ(up.exit_code, 0) << up.out;
-  EXPECT_NE(up.out.find("SE3 slice at 0 1.5708 0"), std::string::npos) << up.out;
-  std::ifstream in(out);
-  const auto j = nlohmann::json::parse(in);
-  EXPECT_EQ(j["space"], "SE3");
-  EXPECT_EQ(j["orientation"], nlohmann::json::array({0.0, 1.570796, 0.0}));
-  const auto lying = test::run(kBin + "/ariadne-plan " + scene + " --orientation 0 0 0");
-  EXPECT_EQ(lying.exit_code, 3) << lying.out;
-  const auto r3 = test::run(kBin + "/ariadne-plan " + kScenes + "/hole3d.xml --orientation 0 0 0");
-  EXPECT_EQ(r3.exit_code, 2) << r3.out;
-  EXPECT_NE(r3.out.find("only an SE3 scene"), std::string::npos) << r3.out;
-  // The experiment guides the slice of init's orientation; the server cannot carry an
-  // orientation on the wire yet.
-  const auto ex = test::run(kBin + "/ariadne-experiment --trials 1 --method channels " + scene);
-  EXPECT_EQ(ex.exit_code, 0) << ex.out;
-  EXPECT_NE(ex.out.find("space SE3: the hand holds init's orientation"), std::string::npos) << ex.out;
-  const auto server = test::run(kBin + "/ariadne-server --insecure --listen 127.0.0.1:0 --scene " + scene);
-  EXPECT_EQ(server.exit_code, 2) << server.out;
-  EXPECT_NE(server.out.find("space SE3"), std::string::npos) << server.out;
 }
