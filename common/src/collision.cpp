@@ -31,8 +31,9 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
   impl_->robot_shapes = scene_.robot.shapes;
   impl_->planar = scene_.planar();
   impl_->turns = scene_.topology() == Space::SE2;
+  impl_->sliced = scene_.topology() == Space::SE3;
   impl_->plane_z = scene_.planeZ();
-  if (scene_.topology() == Space::SE3) setOrientation(rpyRotation(scene_.init_rpy));
+  if (impl_->sliced) setOrientation(rpyRotation(scene_.init_rpy));
   impl_->swing = robotSwing(scene_);
   auto unrotatedBox = [](const Shape& s, const Eigen::Isometry3d& pose) {
     return s.kind == Shape::Kind::Box && pose.linear().isIdentity(1e-12);

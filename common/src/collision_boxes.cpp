@@ -36,10 +36,7 @@ void CollisionChecker::setOrientation(const Eigen::Matrix3d& R) {
   if (!R.allFinite() || !(R * R.transpose()).isIdentity(1e-9) || !(R.determinant() > 0))
     throw std::invalid_argument("setOrientation: not a rotation");
   impl_->slice = R;
-  const bool was = impl_->sliced;
-  impl_->sliced = !R.isIdentity(0);            // the identity keeps the translation's shortcuts,
-  if (was && !impl_->sliced) impl_->unturn();  // which move the parts without turning them back
-  impl_->focus_valid = false;                  // its boxes were the robot's at the old orientation
+  impl_->focus_valid = false;  // its boxes were the robot's at the old orientation
 }
 
 Eigen::AlignedBox3d CollisionChecker::cObstacleBox(size_t i) const {

@@ -108,25 +108,13 @@ struct CollisionChecker::Impl {
   std::vector<Shape> robot_shapes;
   bool planar = false;  // R2, SE2: the robot keeps its height, plane_z
   bool turns = false;   // SE2: q.z() is the heading
-  // SE3: the slice's orientation, which turns every query (unless it is the identity).
+  // SE3: the slice's orientation, which turns every query, the identity included (a translation's
+  // moveTo() would keep the turn the parts were last given).
   Eigen::Matrix3d slice = Eigen::Matrix3d::Identity();
   bool sliced = false;
   double plane_z = 0;
   double swing = 0;         // SE2: robotSwing()
   double turned_reach = 0;  // SE2: no robot part's box, turned, reaches farther in x,y than this
-  // Every robot part (and its inscribed sphere and grown copies) back at its own pose in the
-  // robot, unturned: what a translation's moveTo() keeps turning.
-  void unturn() {
-    auto reset = [](std::vector<Part>& parts) {
-      for (auto& p : parts) {
-        p.solid.setPose(p.local);
-        p.fcl_placed = false;
-      }
-    };
-    reset(robot);
-    reset(inner);
-    for (auto& g : grown) reset(g.second);
-  }
   static constexpr std::size_t kMaxMeshPieces = 256;  // more stay one part: the scan is linear in parts
   // Per radius asked for: each robot part grown to contain its sweep over every translation
   // shorter than the radius (null where no primitive does, e.g. meshes). A collision test of the
@@ -140,15 +128,20 @@ struct CollisionChecker::Impl {
   // Moves the parts' closed forms to the placement (a translation unless turned); FCL's objects
   // follow when a query needs them (fcl()).
   static void place(std::vector<Part>& parts, const Placement& at) {
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    if (at.turned) {
-      T.linear() = at.R;
-      T.translation() = at.t;
+    if (!at.turned) {
+      for (auto& p : parts) {
+        if (!p.object) continue;
+        p.solid.moveTo(p.local.translation() + at.t);
+        p.fcl_placed = false;
+      }
+      return;
     }
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = at.R;
+    T.translation() = at.t;
     for (auto& p : parts) {
       if (!p.object) continue;
-      if (at.turned) p.solid.setPose(T * p.local);
-      else p.solid.moveTo(p.local.translation() + at.t);
+      p.solid.setPose(T * p.local);
       p.fcl_placed = false;
     }
   }

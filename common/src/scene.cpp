@@ -299,7 +299,7 @@ void requireTranslation(const Scene& scene, const std::string& tool, bool slices
                        " scenes (docs/scenes.md)");
 }
 
-int maxSupportedDepth(int dim) { return dim == 2 ? 12 : 8; }  // SE2: 3 axes  // 2^(d*depth) <= 2^24 leaves
+int maxSupportedDepth(int dim) { return dim == 2 ? 12 : 8; }  // 2^(d*depth) <= 2^24 leaves (SE2: d = 3)
 
 Scene parseScene(const std::string& xml, const std::string& origin) {
   tinyxml2::XMLDocument doc;

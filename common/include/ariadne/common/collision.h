@@ -1,6 +1,6 @@
 #pragma once
 // The one collision interface: the robot placed at configuration q (translated; in SE2 also
-// turned by q.z() about z) against every obstacle,
+// turned by q.z() about z, in SE3 by the slice's orientation) against every obstacle,
 // through FCL (primitives as FCL shapes, meshes as OBBRSS BVH models; a scan of bounding boxes
 // picks the pairs FCL has to look at). The planner, the guidance code and the experiment runner all use it.
 //
@@ -70,8 +70,8 @@ class CollisionChecker {
   std::uint64_t distanceQueries() const { return distance_queries_; }
 
  private:
-  // The robot's pose at q: planar robots at the scene's height, SE2 turned by θ. A translation
-  // costs no rotation: R is set only when `turned`.
+  // The robot's pose at q: planar robots at the scene's height, SE2 turned by θ, SE3 by the
+  // slice. A translation costs no rotation: R is set only when `turned`.
   struct Placement {
     Eigen::Vector3d t;
     Eigen::Matrix3d R;

@@ -1,7 +1,7 @@
 #pragma once
-// A scene: the C-space of a robot that translates (R2, R3) or also turns in its plane (SE2), its
-// bounds, the robot's shapes, the obstacles, the query and the planner parameters. Loaded from
-// the Kautham-like XML of docs/scenes.md.
+// A scene: the C-space of a robot that translates (R2, R3), also turns in its plane (SE2), or
+// translates at one orientation at a time (SE3 slices); its bounds, the robot's shapes, the obstacles, the query and
+// the planner parameters. Loaded from the Kautham-like XML of docs/scenes.md.
 #include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
