@@ -22,7 +22,9 @@ inline void expectSceneRefused(const std::string& xml, const std::string& expect
     ADD_FAILURE() << "accepted: " << xml;
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << e.what();
-    if (!where.empty()) EXPECT_NE(std::string(e.what()).find(where), std::string::npos) << e.what();
+    if (!where.empty()) {
+      EXPECT_NE(std::string(e.what()).find(where), std::string::npos) << e.what();
+    }
   }
 }
 

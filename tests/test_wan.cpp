@@ -54,13 +54,17 @@ void expectGuidedThrough(const Run& r, const std::string& what) {
   ASSERT_TRUE(r.ok) << what << ": " << r.why;
   const auto& j = r.report;
   const auto& w = j["watchdog"];
-  std::printf("| %s | %s | %.1f | %d | %d | %d | %d / %d | %d | %.0f / %.0f |\n", what.c_str(),
+  std::printf("| %s | %s | %.1f | %d | %d | %d | %d / %d | %d | %.0f / %.0f | %d |\n", what.c_str(),
               j["completed"].get<bool>() ? "yes" : "no", j["time_s"].get<double>(), j["collisions"].get<int>(),
               j["loop"]["out_of_window_ticks"].get<int>(), j["loop"]["window_end_ticks"].get<int>(),
               w["fades_out_of_cache"].get<int>(), w["fades"].get<int>(), j["channel_updates"].get<int>(),
-              j["link"]["rtt_p50_us"].get<double>() * 1e-3, j["link"]["rtt_p99_us"].get<double>() * 1e-3);
+              j["link"]["rtt_p50_us"].get<double>() * 1e-3, j["link"]["rtt_p99_us"].get<double>() * 1e-3,
+              j["link"]["dropped"].get<int>());
   EXPECT_TRUE(j["completed"].get<bool>()) << what << "\n" << j.dump(2);
   EXPECT_TRUE(w["static_world"].get<bool>()) << what;
+  // What the link delivers, out of order as jitter leaves it, is taken: a 64-wide replay window
+  // once dropped half of it at 1 s ± 200 ms. A few copies of the handshake's messages may be.
+  EXPECT_LE(j["link"]["dropped"].get<int>(), 10) << what << "\n" << j["link"].dump(2);
   // The same run unimpaired (the table's first row) has none, as every guided run on the maze.
   EXPECT_EQ(j["collisions"].get<int>(), 0) << what << "\n" << j.dump(2);
   EXPECT_EQ(j["loop"]["out_of_window_ticks"].get<int>(), 0) << what << "\n" << j.dump(2);

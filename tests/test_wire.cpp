@@ -97,11 +97,14 @@ TEST(Wire, ReplayWindowAcceptsEachSequenceOnceAgainstAReference) {
     std::set<std::uint64_t> seen;
     std::uint64_t highest = 0;
     bool any = false;
-    for (int k = 0; k < 500; ++k) {
-      // Mostly forward, sometimes late, sometimes a repeat.
+    constexpr std::uint64_t kSize = ReplayWindow::kSize;
+    for (int k = 0; k < 3000; ++k) {
+      // Mostly forward, sometimes late (within the window and just beyond it), sometimes a
+      // repeat, now and then a jump past the whole ring.
       std::uint64_t seq = highest + (rng() % 4);
-      if (rng() % 5 == 0 && highest > 70) seq = highest - (rng() % 80);
-      const bool fresh = !seen.count(seq) && (!any || seq > highest || highest - seq < 64);
+      if (rng() % 5 == 0 && highest > kSize + 100) seq = highest - (rng() % (kSize + 100));
+      if (rng() % 200 == 0) seq = highest + 64 * ReplayWindow::kWords + (rng() % 3000);
+      const bool fresh = !seen.count(seq) && (!any || seq > highest || highest - seq < kSize);
       SCOPED_TRACE("round " + std::to_string(round) + " seq " + std::to_string(seq) + " highest " +
                    std::to_string(highest));
       ASSERT_EQ(w.accept(seq), fresh);
@@ -112,6 +115,27 @@ TEST(Wire, ReplayWindowAcceptsEachSequenceOnceAgainstAReference) {
       }
     }
   }
+}
+
+// A long link with jitter delivers out of order: every datagram reordered within the window
+// is taken once, and each again is a replay.
+TEST(Wire, ReplayWindowTakesADeeplyReorderedStreamOnceEach) {
+  std::mt19937_64 rng(3);
+  std::vector<std::uint64_t> seqs(20000);
+  for (std::size_t k = 0; k < seqs.size(); ++k) seqs[k] = 1 + k;
+  // Shuffled within blocks a little narrower than the window: none is kSize behind the newest.
+  const std::size_t block = ReplayWindow::kSize / 2;
+  for (std::size_t b = 0; b < seqs.size(); b += block)
+    std::shuffle(seqs.begin() + std::ptrdiff_t(b), seqs.begin() + std::ptrdiff_t(std::min(b + block, seqs.size())),
+                 rng);
+  ReplayWindow w;
+  for (std::size_t k = 0; k < seqs.size(); ++k) {
+    ASSERT_TRUE(w.accept(seqs[k])) << "datagram " << k << " (sequence " << seqs[k] << ")";
+    if (k >= 10) {
+      ASSERT_FALSE(w.accept(seqs[k - 10])) << "replay of sequence " << seqs[k - 10];
+    }
+  }
+  EXPECT_FALSE(w.accept(seqs.size() - ReplayWindow::kSize)) << "below the window";
 }
 
 TEST(Wire, SessionKeyDependsOnBothNonces) {

@@ -168,20 +168,18 @@ bool ReplayWindow::accept(std::uint64_t seq) noexcept {
   if (!any_) {
     any_ = true;
     highest_ = seq;
-    bits_ = 1;
-    return true;
-  }
-  if (seq > highest_) {
-    const std::uint64_t shift = seq - highest_;
-    bits_ = shift >= 64 ? 1 : (bits_ << shift) | 1;
+  } else if (seq > highest_) {
+    // The words the window moves past are cleared; a jump of the whole ring clears them all.
+    const std::uint64_t from = highest_ >> 6, to = seq >> 6;
+    for (std::uint64_t w = from + 1; w <= to && w - from <= kWords; ++w) words_[w % kWords] = 0;
     highest_ = seq;
-    return true;
+  } else if (highest_ - seq >= kSize) {
+    return false;
   }
-  const std::uint64_t back = highest_ - seq;
-  if (back >= 64) return false;
-  const std::uint64_t bit = 1ull << back;
-  if (bits_ & bit) return false;
-  bits_ |= bit;
+  std::uint64_t& word = words_[(seq >> 6) % kWords];
+  const std::uint64_t bit = 1ull << (seq & 63);
+  if (word & bit) return false;
+  word |= bit;
   return true;
 }
 

@@ -53,16 +53,27 @@ FrameStatus open(std::span<const std::uint8_t> datagram, const std::optional<Key
                  std::span<const std::uint8_t>& payload);
 FrameStatus open(std::span<const std::uint8_t> datagram, const Hmac* mac, std::span<const std::uint8_t>& payload);
 
-// Accepts each sequence number once, within a window of the 64 below the highest seen
-// (IPsec-style). Older or repeated numbers are replays.
+// Accepts each sequence number once, within a window of the kSize below the highest seen: a
+// ring of bit words (RFC 6479), so that the window can be wide without shifting it bit by bit.
+// Older or repeated numbers are replays. Wide because a long link with jitter reorders: at 1 s
+// one way with 200 ms of jitter a datagram can arrive 200 behind the newest, and a 64-wide
+// window dropped half of what survived the loss.
 class ReplayWindow {
  public:
+  static constexpr std::uint64_t kWords = 32;
+  // One word of the ring is the one being filled, so the window is a word short of the ring.
+  static constexpr std::uint64_t kSize = 64 * (kWords - 1);
   bool accept(std::uint64_t seq) noexcept;
   std::uint64_t highest() const noexcept { return highest_; }
-  void reset() noexcept { highest_ = 0, bits_ = 0, any_ = false; }
+  void reset() noexcept {
+    highest_ = 0;
+    words_ = {};
+    any_ = false;
+  }
 
  private:
-  std::uint64_t highest_ = 0, bits_ = 0;
+  std::uint64_t highest_ = 0;
+  std::array<std::uint64_t, kWords> words_{};
   bool any_ = false;
 };
 
