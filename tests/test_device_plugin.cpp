@@ -93,20 +93,101 @@ TEST(DevicePlugin, EveryWayALibraryIsWrongIsRefusedWithItsReason) {
       {text, "", "not-a-library.so: cannot be loaded: "},
       {badPlugin("no_entry"), "", "has no ariadne_device_plugin symbol: not an Ariadne device plug-in"},
       {badPlugin("abi"), "", "it was built for device ABI version 99; this host speaks version 1"},
-      {badPlugin("size"), "", "its function table is 16 bytes, ABI version 1's is "},
+      {badPlugin("size"), "", "its function table is 16 bytes, ABI version 1's is at least "},
       {badPlugin("no_set_force"), "", "its table has no set_force function"},
       {badPlugin("refuses_host"), "", "its entry refused this host (device ABI version 1)"},
       {badPlugin("none"), "", "refused to start: no device on USB (is it plugged in and powered?)"},
       {badPlugin("caps"), "", "capabilities: workspace_lo[1] must be finite and below workspace_hi[1]"},
       {badPlugin("paced"), "", "capabilities: paces_loop is 1 but its table has no wait_tick function"},
+      {badPlugin("no_orientation"), "", "capabilities: orientation is 1 but its table has no orientation function"},
       {findDevicePlugin("sim"), "paced,mass=-1", "option 'mass=-1': mass must be a number of kg in (0, 10)"},
-      {findDevicePlugin("sim"), "turbo", "unknown option 'turbo' (sim knows: paced, mass=KG)"},
+      {findDevicePlugin("sim"), "turbo", "unknown option 'turbo' (sim knows: paced, mass=KG, gimbal)"},
   };
   for (const auto& k : cases) {
     const std::string said = refusal(k.path, k.options);
     EXPECT_NE(said.find(k.says), std::string::npos) << k.path << " [" << k.options << "]: " << said;
     EXPECT_EQ(said.rfind("device plug-in " + k.path + ": ", 0), 0u) << said;  // names the library first
   }
+}
+
+// A plug-in built against ABI 1's first header ends its table before the fields appended since
+// (orientation, sim_turn): it loads, and the host reads nothing beyond its table. This one says
+// it senses orientation (the flag is older than the call) and has a trap beyond its size.
+TEST(DevicePlugin, ATableOfAbiOnesFirstHeaderLoadsAndSensesNoOrientation) {
+  auto dev = PluginDevice::load(badPlugin("first_table"));
+  EXPECT_FALSE(dev->capabilities().orientation);
+  EXPECT_NE(dev->orientationNote().find("predates the orientation call"), std::string::npos);
+  Eigen::Quaterniond q(0, 1, 0, 0);
+  EXPECT_EQ(dev->orientation(q), DeviceStatus::Unavailable);
+  EXPECT_TRUE(q.isApprox(Eigen::Quaterniond::Identity()));
+}
+
+// The simulated device's optional rotational axis (--device-options gimbal): the hand turns the
+// stylus, the device senses it through the ABI; without the option it senses none.
+TEST(DevicePlugin, TheSimulatedGimbalSensesWhatTheHandTurnedItTo) {
+  const Eigen::Quaterniond turned(Eigen::AngleAxisd(0.5, Eigen::Vector3d(0, 0.6, 0.8)));
+  for (const bool gimbal : {true, false}) {
+    auto dev = PluginDevice::load(findDevicePlugin("sim"), gimbal ? "gimbal" : "");
+    EXPECT_EQ(dev->capabilities().orientation, gimbal);
+    ASSERT_EQ(dev->open(), DeviceStatus::Ok);
+    Eigen::Quaterniond q;
+    EXPECT_EQ(dev->orientation(q), gimbal ? DeviceStatus::Ok : DeviceStatus::Unavailable);
+    EXPECT_TRUE(q.isApprox(Eigen::Quaterniond::Identity())) << q.coeffs().transpose();
+    dev->stylus()->turn(turned);
+    dev->stylus()->turn(Eigen::Quaterniond(2, 0, 0, 0));  // no rotation: ignored
+    dev->stylus()->turn(Eigen::Quaterniond(std::nan(""), 0, 0, 1));
+    EXPECT_EQ(dev->orientation(q), gimbal ? DeviceStatus::Ok : DeviceStatus::Unavailable);
+    if (gimbal) {
+      EXPECT_LT(q.angularDistance(turned), 1e-12);
+    } else {
+      EXPECT_TRUE(q.isApprox(Eigen::Quaterniond::Identity()));
+    }
+  }
+}
+
+// --device-faults wraps the device: the orientation passes through, and is not read while the
+// device is faulted or unplugged.
+TEST(DevicePlugin, AFaultInjectingDevicePassesTheOrientationOn) {
+  SimDeviceParams params;
+  params.caps.orientation = true;
+  SimulatedDevice sim(params);
+  ASSERT_EQ(sim.open(), DeviceStatus::Ok);
+  const Eigen::Quaterniond turned(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()));
+  sim.turn(turned);
+  FaultInjectingDevice dev(sim, FaultPlan::parse("fault@3,return@4,disconnect@5"));
+  const DeviceStatus expect[] = {DeviceStatus::Ok, DeviceStatus::Ok, DeviceStatus::Fault, DeviceStatus::Ok,
+                                 DeviceStatus::Unavailable};
+  for (const DeviceStatus e : expect) {
+    Vec3 p;
+    (void)dev.position(p);  // the device's tick
+    Eigen::Quaterniond q;
+    EXPECT_EQ(dev.orientation(q), e);
+    if (e == DeviceStatus::Ok) {
+      EXPECT_LT(q.angularDistance(turned), 1e-12);
+    }
+  }
+}
+
+// The simulated person's turn (operator turn_* fields): none before turn_at_s, the whole turn
+// after turn_s more, evenly between.
+TEST(DevicePlugin, TheOperatorsTurnIsTimedAndEven) {
+  OperatorParams p;
+  EXPECT_FALSE(p.turns());
+  EXPECT_TRUE(p.turnAt(5).isApprox(Eigen::Quaterniond::Identity()));
+  p.turn_at_s = 1;
+  p.turn_s = 2;
+  p.turn_yaw_deg = 40;
+  ASSERT_TRUE(p.turns());
+  const auto deg = [&](double t) { return p.turnAt(t).angularDistance(Eigen::Quaterniond::Identity()) * 180 / M_PI; };
+  EXPECT_NEAR(deg(0.5), 0, 1e-9);
+  EXPECT_NEAR(deg(1.0), 0, 1e-9);
+  EXPECT_NEAR(deg(2.0), 20, 1e-9);
+  EXPECT_NEAR(deg(3.0), 40, 1e-9);
+  EXPECT_NEAR(deg(9.0), 40, 1e-9);
+  const Eigen::Vector3d axis = Eigen::AngleAxisd(p.turnAt(2)).axis();
+  EXPECT_TRUE(axis.isApprox(Eigen::Vector3d::UnitZ(), 1e-9)) << axis.transpose();
+  p.turn_pitch_deg = 400;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
 }
 
 TEST(DevicePlugin, NamesAreFoundOnTheSearchPathAndOthersRefusedNamingWhereItLooked) {

@@ -201,7 +201,7 @@ TEST(PlanCli, Se2PlanWritesTheSpaceAndTheGuidingToolsRefuseItByName) {
   }
 }
 
-TEST(PlanCli, Se3PlanTakesAnOrientationTheExperimentGuidesTheSliceAndTheServerRefusesIt) {
+TEST(PlanCli, Se3PlanTakesAnOrientationAndTheExperimentGuidesTheSlice) {
   const std::string scene = kScenes + "/peg_se3.xml";
   const auto out = ariadne::test::tempDir() / "se3.json";
   const auto up = ariadne::test::run(kBin + "/ariadne-plan " + scene + " --json " + out.string());
@@ -216,12 +216,9 @@ TEST(PlanCli, Se3PlanTakesAnOrientationTheExperimentGuidesTheSliceAndTheServerRe
   const auto r3 = ariadne::test::run(kBin + "/ariadne-plan " + kScenes + "/hole3d.xml --orientation 0 0 0");
   EXPECT_EQ(r3.exit_code, 2) << r3.out;
   EXPECT_NE(r3.out.find("only an SE3 scene"), std::string::npos) << r3.out;
-  // The experiment guides the slice of init's orientation; the server cannot carry an
-  // orientation on the wire yet.
+  // The experiment guides the slice of init's orientation (the server serves SE3 by slices:
+  // test_split's SplitSystem.APegTurnedOnTheWay...).
   const auto ex = ariadne::test::run(kBin + "/ariadne-experiment --trials 1 --method channels " + scene);
   EXPECT_EQ(ex.exit_code, 0) << ex.out;
   EXPECT_NE(ex.out.find("space SE3: the hand holds init's orientation"), std::string::npos) << ex.out;
-  const auto server = ariadne::test::run(kBin + "/ariadne-server --insecure --listen 127.0.0.1:0 --scene " + scene);
-  EXPECT_EQ(server.exit_code, 2) << server.out;
-  EXPECT_NE(server.out.find("space SE3"), std::string::npos) << server.out;
 }

@@ -147,7 +147,9 @@ TEST(Se2Collision, TurnedPosesMatchTheSeparatingAxisTest) {
     const bool expected = w.hits(q);
     hits += expected;
     ASSERT_EQ(checker.inCollision(q), expected) << "case " << k << ": q = " << q.transpose();
-    if (!expected) ASSERT_GT(checker.clearance(q), 0.0) << "case " << k << ": q = " << q.transpose();
+    if (!expected) {
+      ASSERT_GT(checker.clearance(q), 0.0) << "case " << k << ": q = " << q.transpose();
+    }
   }
   EXPECT_GT(hits, 400);
   EXPECT_LT(hits, 3600);
@@ -233,7 +235,9 @@ TEST(Se2Decomposition, NeighboursWrapAcrossTheTurnAsBruteForceSays) {
     // The heading has no border: only the x,y sides of the bounds count.
     const bool onXyBorder = std::fabs(ci.x() - 0.5 * si.x()) < 1e-12 || std::fabs(ci.x() + 0.5 * si.x() - 1) < 1e-12 ||
                             std::fabs(ci.y() - 0.5 * si.y()) < 1e-12 || std::fabs(ci.y() + 0.5 * si.y() - 1) < 1e-12;
-    if (!onXyBorder) EXPECT_EQ(d.borderConductance(i), 0.0) << "leaf " << i << " at " << ci.transpose();
+    if (!onXyBorder) {
+      EXPECT_EQ(d.borderConductance(i), 0.0) << "leaf " << i << " at " << ci.transpose();
+    }
     // A heading off by whole turns finds the same leaf.
     EXPECT_EQ(d.locate(ci + Eigen::Vector3d(0, 0, 2 * kPi)), i);
     EXPECT_EQ(d.locate(ci - Eigen::Vector3d(0, 0, 4 * kPi)), i);

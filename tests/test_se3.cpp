@@ -74,8 +74,9 @@ void expectSameCells(const KauthamPlanner& a, const KauthamPlanner& b) {
     ASSERT_EQ(ca.size, cb.size) << "leaf " << l;
     ASSERT_EQ(ca.cls, cb.cls) << "leaf " << l << " at " << ca.centre.transpose();
     ASSERT_EQ(ca.transparency, cb.transparency) << "leaf " << l;
-    if (std::isfinite(ca.potential) || std::isfinite(cb.potential))
+    if (std::isfinite(ca.potential) || std::isfinite(cb.potential)) {
       ASSERT_NEAR(ca.potential, cb.potential, 1e-9 * std::max(1.0, std::fabs(ca.potential))) << "leaf " << l;
+    }
   }
   EXPECT_EQ(a.channel(), b.channel());
 }
@@ -109,6 +110,32 @@ TEST(Se3Scene, ReadsTheQuerysOrientationsAndRefusesWhatDoesNotFit) {
   for (const auto& c : cases) test::expectSceneRefused(c.xml, c.expect, "x.xml:1");
 }
 
+// The server turns a pose's quaternion into the slice's rpy, the client a window's slice into its
+// contact world's: rpyOf must give back the rotation, also at pitch ±π/2 where roll and yaw turn
+// about one axis (the upright peg is there).
+TEST(Se3Scene, RpyOfGivesBackTheRotationAlsoAtGimbalLock) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> angle(-M_PI, M_PI);
+  for (int k = 0; k < 2000; ++k) {
+    Eigen::Vector3d rpy(angle(rng), angle(rng) / 2, angle(rng));
+    if (k % 4 == 1) rpy.y() = M_PI / 2;
+    if (k % 4 == 2) rpy.y() = -M_PI / 2;
+    const Eigen::Matrix3d R = rpyRotation(rpy);
+    const Eigen::Vector3d back = rpyOf(R);
+    ASSERT_TRUE(rpyRotation(back).isApprox(R, 1e-9))
+        << "rpy " << rpy.transpose() << " read back as " << back.transpose();
+    ASSERT_LE(std::abs(back.y()), M_PI / 2 + 1e-12);
+  }
+  EXPECT_TRUE(rpyOf(Eigen::Matrix3d::Identity()).isZero(1e-15));
+  // Just short of the lock, where a branch on the lock would lose digits.
+  for (const double off : {1e-6, 1e-9, 1e-10, 1e-12, 0.0})
+    for (const double sign : {1.0, -1.0}) {
+      const Eigen::Vector3d rpy(0.7, sign * (M_PI / 2 - off), -2.1);
+      const Eigen::Matrix3d R = rpyRotation(rpy);
+      ASSERT_TRUE(rpyRotation(rpyOf(R)).isApprox(R, 1e-12)) << "pitch " << rpy.y() << ": " << rpyOf(R).transpose();
+    }
+}
+
 TEST(Se3Collision, ASlicesOrientationMatchesTheSeparatingAxisTest) {
   const Scene s = loadScene(kScenes + "/peg_se3.xml");
   CollisionChecker checker(s);
@@ -124,7 +151,9 @@ TEST(Se3Collision, ASlicesOrientationMatchesTheSeparatingAxisTest) {
       (expected ? hits : misses)++;
       ASSERT_EQ(checker.inCollision(q), expected)
           << "case " << k << "." << m << ": q = " << q.transpose() << ", rpy = " << rpy.transpose();
-      if (!expected) ASSERT_GT(checker.clearance(q), 0.0) << "case " << k << "." << m;
+      if (!expected) {
+        ASSERT_GT(checker.clearance(q), 0.0) << "case " << k << "." << m;
+      }
     }
   }
   EXPECT_GT(hits, 400);
@@ -240,7 +269,9 @@ TEST(Se3Planner, AWarmSliceReplanEqualsAColdPlanCellForCell) {
   for (const Eigen::Vector3d& rpy : orientations) {
     SCOPED_TRACE(::testing::Message() << "rpy " << rpy.transpose());
     const PlanStatus ws = warm.setOrientation(rpy);
-    if (rpy.y() != 0) EXPECT_GT(warm.stats().cells_reused, 100u);
+    if (rpy.y() != 0) {
+      EXPECT_GT(warm.stats().cells_reused, 100u);
+    }
     Scene at = s;
     at.init_rpy = rpy;
     KauthamPlanner cold(at);

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -17,6 +18,7 @@
 #include "ariadne/planner/planner.h"
 #include "ariadne/wire/ariadne.pb.h"
 #include "ariadne/wire/channel_codec.h"
+#include "ariadne/wire/convert.h"
 #include "ariadne/wire/dds_transport.h"
 #include "ariadne/wire/link.h"
 #include "ariadne/wire/udp_transport.h"
@@ -165,6 +167,44 @@ TEST_P(SplitSystem, GoalChangesInThreeDimensionsNeverStallTheLink) {
   EXPECT_EQ(j["collisions"].get<int>(), 0) << j.dump(2);
 }
 
+// SE3 by orientation slices: the simulated hand turns the upright peg 8° about the vertical (its
+// long axis) on the way; the gimbal senses it, the poses carry it, the server re-plans the slice
+// warm in 2° steps and pushes a new epoch each time, the client's contact world follows the
+// window's slice, and the peg still goes through its hole without touching its rim. (At depth 6
+// peg_se3 has a path within about 9° of upright only: beyond, the C-free column in the hole is
+// narrower than any aligned cell; docs/results.md.)
+TEST_P(SplitSystem, APegTurnedOnTheWayHasItsSliceReplannedAndStillPassesItsHole) {
+  const std::string cfg = writeFile(testName() + "-server.yaml", "slice_step_deg: 2\n");
+  Server s(transport(), "turn", 0, "peg_se3.xml", false, {"--config", cfg});
+  ASSERT_TRUE(s.up) << s.proc->output();
+  const std::string report = reportPath("turn");
+  const std::string turning = writeFile(testName() + "-turning.yaml",
+                                        "steering_tau: 0.2\nwall_aversion: 1.0\n"
+                                        "turn_at_s: 0.5\nturn_s: 1.0\nturn_yaw_deg: 8\n");
+  auto argv = clientArgs(s, {"--device-options", "gimbal", "--until-goal", "--seconds", "60", "--json", report});
+  std::replace(argv.begin(), argv.end(), kConfigs + "/operators/careful.yaml", turning);
+  Process c(argv, (tempDir() / ("client-" + s.transport + "-turn.log")).string());
+  ASSERT_EQ(c.wait(90), 0) << c.output();
+  const auto j = readJson(report);
+  EXPECT_TRUE(j["completed"].get<bool>()) << j.dump(2);
+  EXPECT_EQ(j["collisions"].get<int>(), 0) << j.dump(2);
+  EXPECT_TRUE(j["orientation"]["sensed"].get<bool>()) << j.dump(2);
+  EXPECT_NEAR(j["orientation"]["max_turn_deg"].get<double>(), 8, 0.05) << j.dump(2);
+  // The init slice and the re-planned ones (8° in 2° steps: up to four, at least two).
+  EXPECT_GE(j["orientation"]["slices"].get<int>(), 3) << j.dump(2);
+  EXPECT_GE(j["model_epochs"].get<int>(), 3) << j.dump(2);
+  EXPECT_GE(j["world_updates"].get<int>(), 1) << j.dump(2);  // the contact world at the new slice
+  // The loop never waits: the link never goes quiet, and the hand is outside the cached cells
+  // for at most a few ticks where one slice's window replaces another's (4 in one of 20 runs
+  // with another test beside it, 0 in the rest).
+  EXPECT_LT(j["loop"]["out_of_window_ticks"].get<int>(), 50) << j.dump(2);
+  EXPECT_LT(j["link"]["longest_silence_s"].get<double>(), 0.25) << j.dump(2);
+  EXPECT_FALSE(s.proc->waitFor("slice re-planned warm at rpy", 5).empty()) << s.proc->output();
+  EXPECT_EQ(s.proc->output().find("re-planned cold"), std::string::npos) << s.proc->output();  // its own plan
+  EXPECT_EQ(s.proc->output().find("no path at this orientation"), std::string::npos) << s.proc->output();
+  EXPECT_NE(c.output().find("the contact world is rebuilt"), std::string::npos) << c.output();
+}
+
 TEST_P(SplitSystem, ObstacleMovedMidRunReachesTheClientsWorldAndItCompletes) {
   Server s(transport(), "obstacle-run", 0, "corridor2d.xml");
   ASSERT_TRUE(s.up) << s.proc->output();
@@ -274,12 +314,16 @@ TEST(SplitSystemTrace, TheTraceRecordsTheRunAtItsRate) {
 TEST_P(SplitSystem, VersionMismatchIsRefusedWithAClearError) {
   Server s(transport(), "version");
   ASSERT_TRUE(s.up) << s.proc->output();
-  auto c = client(s, "version", {"--protocol-version", "99"});
-  EXPECT_EQ(c.wait(20), 2) << c.output();
-  EXPECT_NE(
-      c.output().find("protocol version 99 is not this server's version " + std::to_string(wire::kProtocolVersion)),
-      std::string::npos)
-      << c.output();
+  // The version before this one (no orientation on the wire) and one from the future.
+  for (const std::uint32_t v : {wire::kProtocolVersion - 1, 99u}) {
+    const std::string said = std::to_string(v);
+    auto c = client(s, "version-" + said, {"--protocol-version", said});
+    EXPECT_EQ(c.wait(20), 2) << c.output();
+    EXPECT_NE(c.output().find("protocol version " + said + " is not this server's version " +
+                              std::to_string(wire::kProtocolVersion)),
+              std::string::npos)
+        << c.output();
+  }
   EXPECT_FALSE(s.proc->waitFor("refused", 5).empty()) << s.proc->output();
 }
 
@@ -504,6 +548,79 @@ TEST_P(SplitSystem, AUserOutOfTheRefinedCorridorGetsANewEpochAndAWindowThatLeads
   EXPECT_TRUE(std::isfinite(m.cells[std::size_t(at)].potential));
   EXPECT_GE(m.nextCell(at), 0) << "the window does not lead on from the user's cell";
   EXPECT_FALSE(s.proc->waitFor("refined from (", 5).empty()) << s.proc->output();
+}
+
+// SE3 slices as a scripted client sees them: the first windows name init's (upright) slice; an
+// orientation 8° on about the vertical gets a later epoch whose windows name it; a lying peg,
+// for which no path exists, is told so and gets no window; a quaternion that is no rotation
+// changes nothing.
+TEST_P(SplitSystem, APosesOrientationMovesTheSliceAndTheWindowsNameIt) {
+  Server s(transport(), "slices", 0, "peg_se3.xml", false, {"--log-level", "info"});
+  ASSERT_TRUE(s.up) << s.proc->output();
+  const Scene scene = loadScene(kScenes + "/peg_se3.xml");
+  const Eigen::Quaterniond upright(rpyRotation(scene.init_rpy));
+  const Eigen::Quaterniond yawed = Eigen::Quaterniond(Eigen::AngleAxisd(0.14, Eigen::Vector3d::UnitZ())) * upright;
+  const Eigen::Quaterniond lying = Eigen::Quaterniond::Identity();
+  Peer peer(s);
+  wire::SecureLink link;
+  ASSERT_TRUE(openSession(peer, wire::loadKeyFile(keyFile()), link));
+  std::int64_t k = 0;
+  std::uint64_t heard_epoch = 0;  // the newest epoch a heartbeat named
+  // Poses at init with `o` (as `raw` when given) for up to `seconds`, until a whole window of an
+  // epoch above `after` came (returned) or `stop` says so.
+  const auto run = [&](const Eigen::Quaterniond& o, std::uint64_t after, double seconds,
+                       const std::optional<std::array<double, 4>>& raw = std::nullopt,
+                       std::string* refused = nullptr) -> std::optional<wire::WindowAssembler> {
+    std::optional<wire::WindowAssembler> w;
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (std::chrono::steady_clock::now() < until && !(w && w->complete())) {
+      wire::Envelope e;
+      auto* p = e.mutable_pose();
+      p->set_device_time_ns(++k);
+      wire::toWire(p->mutable_position(), scene.init);
+      p->set_cell(-1);
+      wire::toWire(p->mutable_orientation(), o);
+      if (raw) {
+        p->mutable_orientation()->set_x((*raw)[0]), p->mutable_orientation()->set_y((*raw)[1]);
+        p->mutable_orientation()->set_z((*raw)[2]), p->mutable_orientation()->set_w((*raw)[3]);
+      }
+      peer.send(link.pack(e));
+      const auto slot = std::chrono::steady_clock::now() + std::chrono::milliseconds(10);
+      while (std::chrono::steady_clock::now() < slot) {
+        const auto d = peer.receive(2);
+        wire::Envelope in;
+        if (d.empty() || link.unpack(d, in) != wire::FrameStatus::Ok) continue;
+        if (in.has_refused() && refused) *refused = in.refused().reason();
+        if (in.has_heartbeat()) heard_epoch = std::max(heard_epoch, in.heartbeat().epoch());
+        if (in.has_channel() && in.channel().epoch() > after) {
+          if (!w) w.emplace(3, scene.lo, scene.hi);
+          w->add(in.channel());
+        }
+      }
+    }
+    return w && w->complete() ? w : std::nullopt;
+  };
+  const auto first = run(upright, 0, 10);
+  ASSERT_TRUE(first) << "no whole window of the first slice";
+  ASSERT_TRUE(first->slice().has_value());
+  EXPECT_LT(first->slice()->angularDistance(upright), 1e-9);
+  // 8° about the vertical: beyond the 5° step.
+  const auto turned = run(yawed, first->epoch(), 10);
+  ASSERT_TRUE(turned) << "no window of a later epoch after the turn\n" << s.proc->output();
+  EXPECT_LT(turned->slice()->angularDistance(yawed), 1e-9);
+  EXPECT_GT(turned->build().size(), 0u);
+  EXPECT_FALSE(s.proc->waitFor("slice re-planned warm at rpy", 5).empty()) << s.proc->output();
+  // Not a rotation (twice upright's quaternion, which normalised would be 8° from the slice and
+  // re-planned): ignored, the slice and its epoch stay.
+  const std::uint64_t before = heard_epoch;
+  const Eigen::Vector4d twice = 2 * upright.coeffs();  // x y z w
+  EXPECT_FALSE(run(yawed, turned->epoch(), 1.0, std::array<double, 4>{twice[0], twice[1], twice[2], twice[3]}));
+  EXPECT_EQ(heard_epoch, before);
+  EXPECT_FALSE(s.proc->waitFor("no unit quaternion: ignored", 5).empty()) << s.proc->output();
+  // Lying down: no path, said, and no window of it.
+  std::string refused;
+  EXPECT_FALSE(run(lying, turned->epoch(), 3.0, std::nullopt, &refused));
+  EXPECT_NE(refused.find("no path at this orientation"), std::string::npos) << refused;
 }
 
 TEST_P(SplitSystem, ForgedReplayedOversizedAndMalformedDatagramsAreCountedAndIgnored) {

@@ -17,6 +17,7 @@
 #include "ariadne/planner/model.h"
 #include "ariadne/planner/planner.h"
 #include "ariadne/wire/channel_codec.h"
+#include "ariadne/wire/convert.h"
 #include "ariadne/wire/frame.h"
 #include "test_support.h"
 
@@ -135,7 +136,12 @@ TEST(Wire, ReplayWindowTakesADeeplyReorderedStreamOnceEach) {
       ASSERT_FALSE(w.accept(seqs[k - 10])) << "replay of sequence " << seqs[k - 10];
     }
   }
-  EXPECT_FALSE(w.accept(seqs.size() - ReplayWindow::kSize)) << "below the window";
+  // The edge, with numbers never sent: kSize below the highest is out, one less is in.
+  ReplayWindow e;
+  ASSERT_TRUE(e.accept(100000));
+  EXPECT_FALSE(e.accept(100000 - ReplayWindow::kSize)) << "below the window";
+  EXPECT_TRUE(e.accept(100000 - ReplayWindow::kSize + 1)) << "the window's last";
+  EXPECT_FALSE(e.accept(100000 - ReplayWindow::kSize + 1)) << "again";
 }
 
 TEST(Wire, SessionKeyDependsOnBothNonces) {
@@ -240,7 +246,7 @@ TEST(WireWindow, ChunksFitADatagramAndReassembleInAnyOrder) {
     for (std::int32_t j : model.neighbours(c)) window.insert(j);
   }
   const std::vector<std::int32_t> ids(window.begin(), window.end());
-  const auto chunks = encodeWindow(model, ids, WindowInfo{9, 3, 1, P.channel().front()});
+  const auto chunks = encodeWindow(model, ids, WindowInfo{9, 3, 1, P.channel().front(), std::nullopt});
   ASSERT_GT(chunks.size(), 3u);
   std::vector<ChannelUpdate> wire;
   for (const auto& e : chunks) {
@@ -444,6 +450,9 @@ TEST(WireWindow, WindowWithAValueTheGuidanceCannotTakeIsRefusedNamingIt) {
       {[&](ChannelUpdate& u) { u.mutable_path(1)->set_x(inf); }, "chunk 0: a path point is not finite"},
       {[&](ChannelUpdate& u) { u.mutable_obstacles(0)->mutable_xyz()->set_z(nan); },
        "moved obstacle 0: position is not finite"},
+      {[&](ChannelUpdate& u) { u.mutable_slice()->set_w(2); }, "slice is not a unit quaternion"},
+      {[&](ChannelUpdate& u) { u.mutable_slice()->set_x(nan); }, "slice is not a unit quaternion"},
+      {[&](ChannelUpdate& u) { u.mutable_slice(); }, "slice is not a unit quaternion"},  // all zero
   };
   for (std::size_t k = 0; k < cases.size(); ++k) {
     ChannelUpdate u = window();
@@ -457,4 +466,52 @@ TEST(WireWindow, WindowWithAValueTheGuidanceCannotTakeIsRefusedNamingIt) {
       EXPECT_EQ(std::string(e.what()), cases[k].second) << "case " << k;
     }
   }
+}
+
+// SE3: a window names the orientation its cells were planned at, in its first chunk; the client
+// builds its contact world at it. A window without one is of a translation-only scene.
+TEST(WireWindow, AWindowCarriesItsSliceAndAPoseItsOrientation) {
+  const auto slice = Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized()));
+  guidance::CellModel model;
+  model.dim = 3;
+  model.lo = Eigen::Vector3d::Zero();
+  model.hi = Eigen::Vector3d::Ones();
+  for (int k = 0; k < 200; ++k) {  // enough cells for several chunks: the slice rides in the first
+    Cell c;
+    c.centre = Eigen::Vector3d(0.0025 + 0.005 * k, 0.5, 0.5);
+    c.size = Eigen::Vector3d(0.005, 0.005, 0.005);
+    c.potential = 1.0 - 0.004 * k;
+    model.cells.push_back(c);
+    if (k > 0) model.adj.push_back(k - 1);
+    model.adj_offset.push_back(std::int32_t(model.adj.size()));
+  }
+  model.goal_cell = 199;
+  model.goal = model.cells.back().centre;
+  std::vector<std::int32_t> ids(200);
+  for (int k = 0; k < 200; ++k) ids[std::size_t(k)] = k;
+  for (const bool sliced : {true, false}) {
+    WindowInfo info{5, 2, 0, 0, std::nullopt};
+    if (sliced) info.slice = slice;
+    const auto chunks = encodeWindow(model, ids, info);
+    ASSERT_GT(chunks.size(), 1u);
+    for (std::size_t k = 1; k < chunks.size(); ++k) EXPECT_FALSE(chunks[k].channel().has_slice()) << k;
+    WindowAssembler a(3, model.lo, model.hi);
+    for (auto it = chunks.rbegin(); it != chunks.rend(); ++it) (void)a.add(it->channel());
+    ASSERT_TRUE(a.complete());
+    (void)a.build();
+    ASSERT_EQ(a.slice().has_value(), sliced);
+    if (sliced) {
+      EXPECT_LT(a.slice()->angularDistance(slice), 1e-12);
+    }
+  }
+  // A pose's orientation: a unit quaternion reads as itself, anything else as none.
+  Pose p;
+  toWire(p.mutable_orientation(), slice);
+  ASSERT_TRUE(fromWire(p.orientation()).has_value());
+  EXPECT_LT(fromWire(p.orientation())->angularDistance(slice), 1e-12);
+  p.mutable_orientation()->set_w(p.orientation().w() * 1.01);
+  EXPECT_FALSE(fromWire(p.orientation()).has_value());
+  p.mutable_orientation()->set_w(std::numeric_limits<double>::infinity());
+  EXPECT_FALSE(fromWire(p.orientation()).has_value());
+  EXPECT_FALSE(fromWire(Quaternion{}).has_value());
 }

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <thread>
 
+#include "ariadne/common/error.h"
 #include "ariadne/haptic/device_loop.h"
 #include "ariadne/wire/convert.h"
 #include "client_link.h"
@@ -90,6 +91,7 @@ std::unique_ptr<haptic::PluginDevice> openDevice(const ClientConfig& c) {
                               ") cannot be opened: " + haptic::toString(s));
   spdlog::info("device {}: plug-in {} (device ABI {}){}", dev->name(), dev->path(), ARIADNE_DEVICE_ABI_VERSION,
                dev->pacesLoop() ? ", its servo clock paces the loop" : "");
+  if (!dev->orientationNote().empty()) spdlog::warn("device {}: {}", dev->name(), dev->orientationNote());
   return dev;
 }
 }  // namespace
@@ -117,6 +119,10 @@ nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
   const guidance::GuidanceGains gains = guidance::gainsInScene(felt, mapping);
   Handoff handoff;
   std::unique_ptr<SessionRecorder> recorder;
+  // A record keeps the worlds by goal and moved obstacles, not by slice: its replay of an SE3
+  // session would rebuild them at the wrong orientation.
+  if (!cfg_.record.empty() && scene.topology() == Space::SE3)
+    throw InputError(scene.file, 0, "--record: SE3 sessions are not recorded yet (docs/record.md)");
   if (!cfg_.record.empty()) {
     const DeviceCapabilities caps = device_ ? device_->capabilities() : DeviceCapabilities{};
     recorder = std::make_unique<SessionRecorder>(
@@ -185,6 +191,10 @@ nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
   nlohmann::json j = clientReport(
       {cfg_, scene.name, stats, result, lf, nf, handoff.watchdog, world.built(), device_.get()});
   if (view_) j["view"] = view_->report();
+  if (scene.topology() == Space::SE3)
+    j["orientation"] = {{"sensed", device_ && device_->capabilities().orientation},
+                        {"max_turn_deg", lf.max_turn_deg},
+                        {"slices", nf.slices_seen}};
   if (recorder) {
     recorder->stop();
     j["record"] = {{"file", cfg_.record},

@@ -76,7 +76,7 @@ bool ClientLink::takeWelcome(std::span<const std::uint8_t> d, std::int64_t now) 
     mapping_.height = sum.lo().z();
     const std::string file = cfg_.scene_file.empty() ? sum.file() : cfg_.scene_file;
     scene_ = kautham::loadAnyScene(file, cfg_.model_dirs);
-    requireTranslation(scene_, "ariadne-client");
+    requireTranslation(scene_, "ariadne-client", true);
     scene_sha_ = wire::sha256File(file);
     scene_file_ = file;
     if (scene_sha_ != sum.sha256())
@@ -210,6 +210,7 @@ void ClientLink::sendPoseIfDue(std::int64_t now) {
   p->set_epoch(have_epoch_);
   p->set_window(have_window_no_);
   p->set_has_window(have_window_);
+  if (ps.has_orientation) wire::toWire(p->mutable_orientation(), ps.orientation);
   // Before the first answer, the handshake's round trip: the first windows are sized by it.
   if (f_.answers > 0) p->set_link_rtt_ms(f_.last_rtt_ms);
   else if (attempt_.rttS() > 0) p->set_link_rtt_ms(attempt_.rttS() * 1e3);
@@ -304,6 +305,11 @@ void ClientLink::onChunk(const wire::ChannelUpdate& chunk) {
     return;
   }
   const Vec3 goal = b.goal;
+  const std::optional<Eigen::Quaterniond> slice = b.slice;
+  if (slice && (!last_slice_ || last_slice_->angularDistance(*slice) > 1e-9)) {
+    ++f_.slices_seen;
+    last_slice_ = slice;
+  }
   handoff_->bundles.publish();
   if (shown) view_->channel(std::move(*shown));
   ++f_.windows_complete;
@@ -315,7 +321,7 @@ void ClientLink::onChunk(const wire::ChannelUpdate& chunk) {
   have_epoch_ = a.epoch();
   have_window_no_ = a.window();
   try {
-    world_->follow(goal, a.movedObstacles());
+    world_->follow(goal, a.movedObstacles(), slice);
   } catch (const std::exception& ex) {  // only bad_alloc or a lock failing: the old world stays
     spdlog::error("could not ask for the operator's re-plan: {}", ex.what());
   }

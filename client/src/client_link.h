@@ -33,6 +33,7 @@ struct LinkFigures {
   PoseCoder coder;  // which poses went out, and why
   std::uint64_t poses_sent = 0, answers = 0, windows_complete = 0, reconnects = 0, session_changes = 0;
   std::uint64_t epochs_seen = 0;  // model epochs the client received windows of (over all sessions)
+  std::uint64_t slices_seen = 0;  // SE3: orientations the windows were planned at, each change counted
   double quality_min = 1.0, quality_now = 1.0, last_rtt_ms = 0;
   double longest_silence_s = 0;  // the longest gap between valid datagrams while the loop ran
   wire::LinkCounters counters;
@@ -111,6 +112,7 @@ class ClientLink {
   std::int64_t next_pose_ = 0, last_heard_ = 0;
   std::size_t next_goal_change_ = 0, next_obstacle_move_ = 0;
   bool link_down_ = false, have_window_ = false;
+  std::optional<Eigen::Quaterniond> last_slice_;  // the newest window's
   std::uint64_t have_epoch_ = 0, have_window_no_ = 0, last_epoch_ = 0;
   std::uint64_t windows_installed_ = 0;  // Bundle::serial of the last
   SessionRecorder* recorder_ = nullptr;

@@ -25,6 +25,11 @@ GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const gu
       mouse_q_(scene.init),
       mouse_p_(mapping.toDevice(scene.init)) {
   if (!mouse_ && !device_) throw std::invalid_argument("the guidance loop needs a device or the view's mouse");
+  if (scene.topology() == Space::SE3) {
+    init_q_ = Eigen::Quaterniond(rpyRotation(scene.init_rpy));
+    object_q_ = init_q_;
+    senses_orientation_ = device_ && caps_.orientation;
+  }
   if (device_ && !cfg.device_faults.empty()) faulty_.emplace(*device_, haptic::FaultPlan::parse(cfg.device_faults));
   dev_ = faulty_ ? static_cast<haptic::HapticDevice*>(&*faulty_) : device_;
   if (stylus_) {
@@ -98,6 +103,18 @@ haptic::TickResult GuidanceLoop::deviceFailing(std::uint64_t tick, double t, dou
   return haptic::TickResult::Continue;
 }
 
+// Real-time safe: the device's call and quaternion arithmetic. A failing read keeps the last
+// orientation (the position's reading decides whether the device is failing).
+void GuidanceLoop::readOrientation(double t) noexcept {
+  if (!senses_orientation_) return;
+  if (stylus_ && set_off_t_ >= 0) stylus_->turn(cfg_.op.turnAt(t - set_off_t_));
+  Eigen::Quaterniond d;
+  if (dev_->orientation(d) != haptic::DeviceStatus::Ok) return;
+  object_q_ = (d * init_q_).normalized();
+  constexpr double kDeg = 180 / 3.14159265358979323846;
+  f_.max_turn_deg = std::max(f_.max_turn_deg, object_q_.angularDistance(init_q_) * kDeg);
+}
+
 // Real-time safe: a triple-buffer slot, no allocation, no lock.
 void GuidanceLoop::publishPose(std::int64_t now_ns, const Vec3& q, const Vec3& vq) noexcept {
   PoseSample& ps = h_.poses.back();
@@ -106,6 +123,8 @@ void GuidanceLoop::publishPose(std::int64_t now_ns, const Vec3& q, const Vec3& v
   ps.v = vq;
   const bool channels = bundle_ && cfg_.method == wire::METHOD_CHANNELS;
   ps.cell = channels ? bundle_->idOf(bundle_->channels.currentCell()) : -1;
+  ps.orientation = object_q_;
+  ps.has_orientation = senses_orientation_;
   ps.valid = true;
   h_.poses.publish();
 }
@@ -223,6 +242,7 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt, c
     f_.out_of_window_ticks += stage_.lastTick().state == guidance::GuidanceState::OutOfModel;
     f_.window_end_ticks += stage_.lastTick().state == guidance::GuidanceState::AtWindowEnd;
   }
+  readOrientation(t);
   publishPose(clock_.now(), q, o.vq);
   if (!cfg_.trace.empty()) publishTrace(t, q, qd, f, fc, gain);
   // The simulated hand, and the collision check of the report.
@@ -232,6 +252,7 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt, c
   f_.collisions = contacts_.count();
   // The simulated person sets off once guidance is there to follow (a guided session's first
   // window can take a round trip or more to come): before, the hand rests on the stylus.
+  if (stylus_ && (!guides_ || bundle_) && set_off_t_ < 0) set_off_t_ = t;
   if (stylus_ && (!guides_ || bundle_))
     haptic::stepSimulatedHand(*stylus_, *op_, p, v, colliding, dt, mapping_.toDevice(q));
   if (view_ && (tick % 16 == 0)) publishView(tick, t, q, qd, f, gain);

@@ -30,6 +30,7 @@ struct LoopFigures {
   std::uint64_t out_of_window_ticks = 0, guided_ticks = 0;  // ticks the user was outside the cached cells
   std::uint64_t window_end_ticks = 0;  // ticks held at the window's last cell, the next window late
   std::uint64_t worlds_taken = 0;
+  double max_turn_deg = 0;                       // SE3: the most the object turned from the scene's init orientation
   Vec3 goal = Vec3::Zero(), end = Vec3::Zero();  // scene frame
   // The device failing (DeviceFaultPolicy): ticks it read badly, episodes of that, the first
   // problem and its tick, the largest force its motors held on such a tick, whether it ended the run.
@@ -78,6 +79,8 @@ class GuidanceLoop {
   void record(std::uint64_t tick, double t, double dt, const Vec3& p, const Vec3& v, double gain, double damping,
               double resume, std::uint8_t flags, const Vec3& f) noexcept;
   void publishPose(std::int64_t now_ns, const Vec3& q, const Vec3& vq) noexcept;
+  // SE3: the object's orientation from the device's gimbal (the simulated hand turns it first).
+  void readOrientation(double t) noexcept;
   void publishView(std::uint64_t tick, double t, const Vec3& q, const Vec3& qd, const Vec3& f, double gain) noexcept;
   void publishTrace(double t, const Vec3& q, const Vec3& qd, const Vec3& f, const Vec3& fc, double gain) noexcept;
 
@@ -111,6 +114,11 @@ class GuidanceLoop {
   // The view's mouse (DeviceKind::Mouse): the page sends at most 60 positions a second.
   Vec3 mouse_q_, mouse_p_, mouse_v_ = Vec3::Zero();
   std::uint64_t mouse_tick_ = 0;  // when the last position came
+  // SE3 with a device that senses orientation: the object is the scene's init orientation
+  // turned as the stylus is from its home.
+  bool senses_orientation_ = false;
+  Eigen::Quaterniond init_q_ = Eigen::Quaterniond::Identity(), object_q_ = Eigen::Quaterniond::Identity();
+  double set_off_t_ = -1;  // when the simulated person set off (the turn is timed from it)
   LoopFigures f_;
 };
 

@@ -6,7 +6,10 @@
 #include <atomic>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
+
+#include <Eigen/Geometry>
 
 #include "ariadne/client/watchdog.h"
 #include "ariadne/common/collision.h"
@@ -30,6 +33,7 @@ struct Bundle {
   guidance::CellModel model;
   std::vector<std::int32_t> ids;  // model id of each local cell
   Vec3 goal = Vec3::Zero();
+  std::optional<Eigen::Quaterniond> slice;  // SE3: the orientation the cells were planned at
   guidance::ChannelGuidance channels;
   guidance::BallGuidance balls;
   guidance::PathGuidance path;
@@ -46,6 +50,9 @@ struct PoseSample {
   std::int64_t t_ns = 0;
   Vec3 q = Vec3::Zero(), v = Vec3::Zero();
   std::int32_t cell = -1;  // model id
+  // SE3 with a device that senses orientation: the object's, scene frame.
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();
+  bool has_orientation = false;
   bool valid = false;
 };
 

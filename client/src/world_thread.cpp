@@ -9,20 +9,30 @@
 
 namespace ariadne::client {
 
-Scene WorldMaker::scene(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved) const {
+namespace {
+bool sameSlice(const std::optional<Eigen::Quaterniond>& a, const std::optional<Eigen::Quaterniond>& b) {
+  return a.has_value() == b.has_value() && (!a || a->angularDistance(*b) <= 1e-9);
+}
+}  // namespace
+
+Scene WorldMaker::scene(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved,
+                        const std::optional<Eigen::Quaterniond>& slice) const {
   Scene s = scene_;
   s.goal = goal;
+  if (slice && s.topology() == Space::SE3) s.init_rpy = rpyOf(slice->toRotationMatrix());
   for (const auto& m : moved)
     if (m.index < s.obstacles.size()) s.obstacles[m.index].pose = m.pose;
   return s;
 }
 
 std::shared_ptr<const guidance::ClearanceField> WorldMaker::field(CollisionChecker& checker,
-                                                                  const std::vector<wire::MovedObstacle>& moved) {
-  if (wall_reach_ > 0 && (!field_ || !wire::sameMoves(moved, field_moves_))) {
+                                                                  const std::vector<wire::MovedObstacle>& moved,
+                                                                  const std::optional<Eigen::Quaterniond>& slice) {
+  if (wall_reach_ > 0 && (!field_ || !wire::sameMoves(moved, field_moves_) || !sameSlice(slice, field_slice_))) {
     field_ = std::make_shared<const guidance::ClearanceField>(
         guidance::guidanceClearance(checker, wall_reach_, mapping_));
     field_moves_ = moved;
+    field_slice_ = slice;
   }
   return field_;
 }
@@ -36,6 +46,7 @@ WorldThread::WorldThread(const Scene& scene, const guidance::WorkspaceMapping& m
       contact_(contact),
       recorder_(recorder),
       asked_goal_(scene.goal),
+      init_rpy_(scene.init_rpy),
       maker_(scene, mapping, wall_reach, worlds.front().clearance) {}  // setup, before the loop runs
 
 void WorldThread::start() {
@@ -52,16 +63,26 @@ void WorldThread::stop() {
   thread_.join();
 }
 
-void WorldThread::follow(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved) {
+void WorldThread::follow(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved,
+                         const std::optional<Eigen::Quaterniond>& slice) {
   const bool newGoal = (goal - asked_goal_).norm() >= 1e-12, newMoves = !wire::sameMoves(moved, asked_moved_);
-  if (!newGoal && !newMoves) return;
+  // The first window's slice is the scene's init orientation, which the first world has.
+  const bool newSlice = slice &&
+                        (asked_slice_ ? !sameSlice(slice, asked_slice_)
+                                      : slice->angularDistance(Eigen::Quaterniond(rpyRotation(init_rpy_))) > 1e-9);
+  if (slice) asked_slice_ = slice;
+  if (!newGoal && !newMoves && !newSlice) return;
   if (newGoal) spdlog::info("goal now ({}, {}, {}): the operator re-plans", goal.x(), goal.y(), goal.z());
   if (newMoves) spdlog::info("{} obstacle(s) moved: the operator re-plans", moved.size());
+  if (newSlice) {
+    const Eigen::Vector3d r = rpyOf(slice->toRotationMatrix());
+    spdlog::info("slice now at rpy ({:.4f}, {:.4f}, {:.4f}): the contact world is rebuilt", r.x(), r.y(), r.z());
+  }
   asked_goal_ = goal;
   asked_moved_ = moved;
   {
     std::lock_guard<std::mutex> l(mutex_);
-    request_ = Request{goal, moved};
+    request_ = Request{goal, moved, asked_slice_};
   }
   cv_.notify_one();
 }
@@ -83,11 +104,11 @@ void WorldThread::body() {
       request_.reset();
     }
     try {
-      const Scene s = maker_.scene(r.goal, r.moved);
+      const Scene s = maker_.scene(r.goal, r.moved, r.slice);
       worlds_.back().op = std::make_unique<haptic::SimulatedOperator>(s, mapping_, op_);
       worlds_.back().checker = std::make_unique<CollisionChecker>(s);
       if (contact_) contact_->prepare(*worlds_.back().checker);
-      worlds_.back().clearance = maker_.field(*worlds_.back().checker, r.moved);
+      worlds_.back().clearance = maker_.field(*worlds_.back().checker, r.moved, r.slice);
       worlds_.back().serial = ++built_;
       if (recorder_) recorder_->world(built_, r.goal, r.moved);  // ahead of every tick that renders it
       worlds_.publish();

@@ -31,11 +31,14 @@ class WorldMaker {
   WorldMaker(const Scene& scene, const guidance::WorkspaceMapping& mapping, double wall_reach,
              std::shared_ptr<const guidance::ClearanceField> first = nullptr)
       : scene_(scene), mapping_(mapping), wall_reach_(wall_reach), field_(std::move(first)) {}
-  Scene scene(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved) const;
-  // The field for `checker`'s world, whose obstacles are moved as `moved` says (nullptr when
-  // guidance keeps no clearance).
+  // slice (SE3): the orientation the world is built at, as the scene's init orientation.
+  Scene scene(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved,
+              const std::optional<Eigen::Quaterniond>& slice = std::nullopt) const;
+  // The field for `checker`'s world, whose obstacles are moved as `moved` says and whose robot is
+  // at `slice` (nullptr when guidance keeps no clearance).
   std::shared_ptr<const guidance::ClearanceField> field(CollisionChecker& checker,
-                                                        const std::vector<wire::MovedObstacle>& moved);
+                                                        const std::vector<wire::MovedObstacle>& moved,
+                                                        const std::optional<Eigen::Quaterniond>& slice = std::nullopt);
 
  private:
   const Scene& scene_;
@@ -43,6 +46,7 @@ class WorldMaker {
   double wall_reach_;  // robot radii; 0: no clearance field
   std::shared_ptr<const guidance::ClearanceField> field_;
   std::vector<wire::MovedObstacle> field_moves_;
+  std::optional<Eigen::Quaterniond> field_slice_;
 };
 
 class WorldThread {
@@ -61,9 +65,10 @@ class WorldThread {
   // Stops and joins; a re-plan under way is finished first. Idempotent.
   void stop();
 
-  // Network thread: re-plan for this goal and these moved obstacles when they differ from the
-  // last asked for. Never waits for the re-plan. May throw std::bad_alloc.
-  void follow(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved);
+  // Network thread: re-plan for this goal, these moved obstacles and (SE3) this slice when they
+  // differ from the last asked for. Never waits for the re-plan. May throw std::bad_alloc.
+  void follow(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved,
+              const std::optional<Eigen::Quaterniond>& slice = std::nullopt);
 
   std::uint64_t built() const noexcept { return built_; }  // read after stop()
 
@@ -71,6 +76,7 @@ class WorldThread {
   struct Request {
     Vec3 goal;
     std::vector<wire::MovedObstacle> moved;
+    std::optional<Eigen::Quaterniond> slice;
   };
   void body();
 
@@ -81,7 +87,9 @@ class WorldThread {
   SessionRecorder* recorder_;  // --record: each world built (nullptr: none)
   // Network thread only: what was last asked for.
   Vec3 asked_goal_;
+  Eigen::Vector3d init_rpy_;  // the scene's, the first world's slice
   std::vector<wire::MovedObstacle> asked_moved_;
+  std::optional<Eigen::Quaterniond> asked_slice_;
   // Network thread ↔ world thread.
   std::mutex mutex_;
   std::condition_variable cv_;

@@ -259,6 +259,16 @@ Eigen::Matrix3d rpyRotation(const Eigen::Vector3d& rpy) {
       .toRotationMatrix();
 }
 
+Eigen::Vector3d rpyOf(const Eigen::Matrix3d& R) noexcept {
+  // atan2, not asin: asin near ±1 loses half the digits (1e-8 at the upright peg's pitch). Yaw
+  // from the rows turned back by the roll found: exact at any pitch, gimbal lock included (there
+  // atan2(0, 0) makes the roll 0 and the yaw carries the whole turn about the vertical).
+  const double roll = std::atan2(R(2, 1), R(2, 2));
+  const double pitch = std::atan2(-R(2, 0), std::hypot(R(2, 1), R(2, 2)));
+  const double s = std::sin(roll), c = std::cos(roll);
+  return {roll, pitch, std::atan2(s * R(0, 2) - c * R(0, 1), c * R(1, 1) - s * R(1, 2))};
+}
+
 double robotSwing(const Scene& scene) {
   const Space space = scene.topology();
   if (space != Space::SE2 && space != Space::SE3) return 0.0;

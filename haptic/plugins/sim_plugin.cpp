@@ -1,7 +1,8 @@
 // The simulated device (SimulatedDevice) as a device plug-in: what `--device sim` loads, through
 // the same C ABI (device_plugin.h) as a vendor's device, so that the system tests run that path.
 // Options (--device-options): "paced" (the device clocks the loop at 1 kHz, as OpenHaptics'
-// scheduler does) and "mass=KG" (the stylus's apparent mass), comma-separated.
+// scheduler does), "mass=KG" (the stylus's apparent mass) and "gimbal" (a rotational axis: the
+// device senses the orientation the simulated hand turns it to), comma-separated.
 #include <time.h>
 
 #include <algorithm>
@@ -45,6 +46,8 @@ bool parseOptions(const std::string& text, SimDeviceParams& p, bool& paced, char
     at = end + 1;
     if (item == "paced") {
       paced = true;
+    } else if (item == "gimbal") {
+      p.caps.orientation = true;
     } else if (item.rfind("mass=", 0) == 0) {
       char* stop = nullptr;
       const double kg = std::strtod(item.c_str() + 5, &stop);
@@ -54,7 +57,7 @@ bool parseOptions(const std::string& text, SimDeviceParams& p, bool& paced, char
       }
       p.mass = kg;
     } else {
-      std::snprintf(error, size, "unknown option '%s' (sim knows: paced, mass=KG)", item.c_str());
+      std::snprintf(error, size, "unknown option '%s' (sim knows: paced, mass=KG, gimbal)", item.c_str());
       return false;
     }
   }
@@ -106,6 +109,13 @@ std::int32_t velocity(const ariadne_device* d, double v[3]) {
 }
 std::int32_t buttons(const ariadne_device* d, std::uint32_t* mask) { return code(self(d)->device.buttons(*mask)); }
 std::int32_t setForce(ariadne_device* d, const double f[3]) { return code(self(d)->device.setForce(vec(f))); }
+std::int32_t orientation(const ariadne_device* d, double q[4]) {
+  Eigen::Quaterniond r;
+  const DeviceStatus s = self(d)->device.orientation(r);
+  q[0] = r.x(), q[1] = r.y(), q[2] = r.z(), q[3] = r.w();
+  return code(s);
+}
+void turn(ariadne_device* d, const double q[4]) { self(d)->device.turn(Eigen::Quaterniond(q[3], q[0], q[1], q[2])); }
 
 std::int64_t monotonicNs() {
   timespec ts{};
@@ -147,7 +157,9 @@ const ariadne_device_api kApi{ARIADNE_DEVICE_ABI_VERSION,
                               buttons,
                               setForce,
                               waitTick,
-                              &kSim};
+                              &kSim,
+                              orientation,
+                              turn};
 
 }  // namespace
 

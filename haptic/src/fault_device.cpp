@@ -118,6 +118,13 @@ DeviceStatus FaultInjectingDevice::buttons(std::uint32_t& mask) const noexcept {
   return inner_.buttons(mask);
 }
 
+DeviceStatus FaultInjectingDevice::orientation(Eigen::Quaterniond& q) const noexcept {
+  q.setIdentity();
+  if (now_ == DeviceFault::Fault) return DeviceStatus::Fault;
+  if (now_ == DeviceFault::Disconnect) return DeviceStatus::Unavailable;
+  return inner_.orientation(q);
+}
+
 DeviceStatus FaultInjectingDevice::setForce(const Vec3& f) noexcept {
   if (now_ == DeviceFault::Fault || now_ == DeviceFault::Disconnect || now_ == DeviceFault::Motor) {
     inner_.setForce(Vec3::Zero());

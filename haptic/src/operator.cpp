@@ -48,11 +48,26 @@ void check(const OperatorParams& p, bool relations) {
   nonNegative(p.noise_base, "noise_base");
   nonNegative(p.noise_per_speed, "noise_per_speed");
   positive(p.noise_tau, "noise_tau");
+  nonNegative(p.turn_at_s, "turn_at_s");
+  positive(p.turn_s, "turn_s");
+  for (const auto& [v, name] :
+       {std::pair{p.turn_roll_deg, "turn_roll_deg"}, std::pair{p.turn_pitch_deg, "turn_pitch_deg"},
+        std::pair{p.turn_yaw_deg, "turn_yaw_deg"}})
+    if (!(std::abs(v) <= 180))
+      throw std::invalid_argument(std::string("operator: ") + name + " must be in [-180, 180]");
 }
 
 }  // namespace
 
 void OperatorParams::validate() const { check(*this, true); }
+
+Eigen::Quaterniond OperatorParams::turnAt(double t) const noexcept {
+  constexpr double kDeg = 3.14159265358979323846 / 180;
+  if (!turns() || !(t > turn_at_s)) return Eigen::Quaterniond::Identity();
+  const double s = std::min(1.0, (t - turn_at_s) / turn_s);
+  const Eigen::Quaterniond whole(rpyRotation(Eigen::Vector3d(turn_roll_deg, turn_pitch_deg, turn_yaw_deg) * kDeg));
+  return Eigen::Quaterniond::Identity().slerp(s, whole);
+}
 
 OperatorParams OperatorParams::load(const std::string& path, OperatorParams p) {
   const std::pair<const char*, double*> reals[] = {{"margin", &p.margin},
@@ -73,7 +88,12 @@ OperatorParams OperatorParams::load(const std::string& path, OperatorParams p) {
                                                    {"damping", &p.damping},
                                                    {"noise_base", &p.noise_base},
                                                    {"noise_per_speed", &p.noise_per_speed},
-                                                   {"noise_tau", &p.noise_tau}};
+                                                   {"noise_tau", &p.noise_tau},
+                                                   {"turn_at_s", &p.turn_at_s},
+                                                   {"turn_s", &p.turn_s},
+                                                   {"turn_roll_deg", &p.turn_roll_deg},
+                                                   {"turn_pitch_deg", &p.turn_pitch_deg},
+                                                   {"turn_yaw_deg", &p.turn_yaw_deg}};
   int speedLine = 0;  // the later of the min_speed and max_speed lines
   forEachYamlNumber(path, "operator", [&](const std::string& field, int line, const YamlNumber& value) {
     if (field == "min_speed" || field == "max_speed") speedLine = std::max(speedLine, line);

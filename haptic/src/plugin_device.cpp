@@ -105,9 +105,9 @@ std::string tableProblem(const ariadne_device_api* api) {
   if (api->abi_version != ARIADNE_DEVICE_ABI_VERSION)
     return "it was built for device ABI version " + std::to_string(api->abi_version) + "; this host speaks version " +
            std::to_string(ARIADNE_DEVICE_ABI_VERSION) + " (rebuild it against this Ariadne's device_plugin.h)";
-  if (api->size < sizeof(ariadne_device_api))
+  if (api->size < ARIADNE_DEVICE_API_MIN_SIZE)
     return "its function table is " + std::to_string(api->size) + " bytes, ABI version " +
-           std::to_string(ARIADNE_DEVICE_ABI_VERSION) + "'s is " + std::to_string(sizeof(ariadne_device_api));
+           std::to_string(ARIADNE_DEVICE_ABI_VERSION) + "'s is at least " + std::to_string(ARIADNE_DEVICE_API_MIN_SIZE);
   bool named = api->name != nullptr;
   for (std::size_t i = 0; named && api->name[i]; ++i) named = i < 32 && api->name[i] > ' ' && api->name[i] < 127;
   if (!named || !api->name[0]) return "its name must be 1 to 32 printable characters";
@@ -167,7 +167,18 @@ std::unique_ptr<PluginDevice> PluginDevice::load(const std::string& path, const 
   if (c.paces_loop == 1 && !api->wait_tick)
     throw DevicePluginError(who + "capabilities: paces_loop is 1 but its table has no wait_tick function");
   dev->paced_ = c.paces_loop == 1;
+  // A table of ABI 1's first header ends before `orientation`: its device may say it senses the
+  // stylus's orientation (the flag is older than the call), but the host cannot read it.
+  const bool reaches = ARIADNE_DEVICE_API_HAS(api, orientation);
+  dev->orientation_ = reaches ? api->orientation : nullptr;
+  if (c.orientation == 1 && reaches && !dev->orientation_)
+    throw DevicePluginError(who + "capabilities: orientation is 1 but its table has no orientation function");
+  if (c.orientation == 1 && !reaches) {
+    dev->caps_.orientation = false;
+    dev->orientation_note_ = "its table predates the orientation call: the stylus's orientation is not read";
+  }
   dev->stylus_.sim = api->sim;
+  dev->stylus_.turn_fn = ARIADNE_DEVICE_API_HAS(api, sim_turn) ? api->sim_turn : nullptr;
   dev->stylus_.d = dev->d_;
   return dev;
 }
@@ -205,6 +216,18 @@ DeviceStatus PluginDevice::setForce(const Vec3& f) noexcept {
   }
   return deviceStatusOf(api_->set_force(d_, f.data()));
 }
+DeviceStatus PluginDevice::orientation(Eigen::Quaterniond& q) const noexcept {
+  q.setIdentity();
+  if (!orientation_ || !caps_.orientation) return DeviceStatus::Unavailable;
+  double x[4] = {0, 0, 0, 1};
+  const DeviceStatus s = deviceStatusOf(orientation_(d_, x));
+  if (s != DeviceStatus::Ok) return s;
+  const Eigen::Quaterniond r(x[3], x[0], x[1], x[2]);
+  const double n = r.coeffs().norm();
+  if (!r.coeffs().allFinite() || !(std::abs(n - 1) < 1e-3)) return DeviceStatus::BadValue;  // not a rotation
+  q.coeffs() = r.coeffs() / n;
+  return DeviceStatus::Ok;
+}
 DeviceStatus PluginDevice::waitTick(std::int64_t timeout_ns) noexcept {
   return paced_ ? deviceStatusOf(api_->wait_tick(d_, timeout_ns)) : DeviceStatus::Ok;
 }
@@ -221,6 +244,11 @@ void PluginDevice::Stylus::place(const Vec3& p, const Vec3& v) noexcept {
 }
 void PluginDevice::Stylus::step(double dt) noexcept {
   if (dt > 0 && std::isfinite(dt)) sim->step(d, dt);
+}
+void PluginDevice::Stylus::turn(const Eigen::Quaterniond& q) noexcept {
+  if (!turn_fn || !q.coeffs().allFinite()) return;
+  const double x[4] = {q.x(), q.y(), q.z(), q.w()};
+  turn_fn(d, x);
 }
 Vec3 PluginDevice::Stylus::motorForce() const noexcept {
   Vec3 f = Vec3::Zero();

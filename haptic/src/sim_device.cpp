@@ -40,6 +40,18 @@ DeviceStatus SimulatedDevice::buttons(std::uint32_t& mask) const noexcept {
   mask = buttons_;
   return DeviceStatus::Ok;
 }
+DeviceStatus SimulatedDevice::orientation(Eigen::Quaterniond& q) const noexcept {
+  q = turned_;
+  if (!p_.caps.orientation) {
+    q.setIdentity();
+    return DeviceStatus::Unavailable;
+  }
+  return open_ ? DeviceStatus::Ok : DeviceStatus::NotOpen;
+}
+void SimulatedDevice::turn(const Eigen::Quaterniond& q) noexcept {
+  const double n = q.coeffs().norm();
+  if (q.coeffs().allFinite() && std::abs(n - 1) < 1e-6) turned_.coeffs() = q.coeffs() / n;
+}
 DeviceStatus SimulatedDevice::setForce(const Vec3& f) noexcept {
   if (!open_) return DeviceStatus::NotOpen;
   if (!f.allFinite()) {

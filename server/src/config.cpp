@@ -28,6 +28,7 @@ ServerConfig ServerConfig::load(const std::string& path, ServerConfig c) {
     else if (field == "window_max_cells") c.window_max_cells = int(integer(1, 4096));
     else if (field == "static_world") c.static_world = n.flag();
     else if (field == "resend_ms") c.resend_ms = number(1, 60000);
+    else if (field == "slice_step_deg") c.slice_step_deg = number(0.1, 180);
     else if (field == "session_timeout_s") c.session_timeout_s = number(0.1, 86400);
     else if (field == "max_sessions") c.max_sessions = int(integer(1, 100000));
     else if (field == "max_sessions_per_source") c.max_sessions_per_source = int(integer(1, 100000));

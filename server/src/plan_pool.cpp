@@ -13,7 +13,15 @@
 
 namespace ariadne::server {
 
-PlanPool::PlanPool(const Scene& scene) : scene_(scene) {
+namespace {
+// The angle between two orientations given as rpy, radians.
+double turnBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return Eigen::Quaterniond(rpyRotation(a)).angularDistance(Eigen::Quaterniond(rpyRotation(b)));
+}
+}  // namespace
+
+PlanPool::PlanPool(const Scene& scene, double slice_step_deg)
+    : scene_(scene), slice_step_(slice_step_deg * 3.14159265358979323846 / 180) {
   for (const auto& o : scene.obstacles) original_poses_.push_back(o.pose);
 }
 
@@ -34,11 +42,12 @@ void PlanPool::stop() {
 void PlanPool::post(Job j) {
   {
     std::lock_guard<std::mutex> l(jobs_mutex_);
-    if (j.kind == Job::Refine) {
-      // One waiting refinement a session, at its newest place; none while the queue is half
-      // full, so that requests from poses can never fill it for the jobs people ask for.
+    if (j.kind == Job::Refine || j.kind == Job::Orient) {
+      // One waiting refinement (slice) a session, at its newest place (orientation); none while
+      // the queue is half full, so that requests from poses can never fill it for the jobs
+      // people ask for.
       for (Job& w : jobs_)
-        if (w.kind == Job::Refine && w.session == j.session) {
+        if (w.kind == j.kind && w.session == j.session) {
           w.v = j.v;
           return;
         }
@@ -77,6 +86,7 @@ void PlanPool::publish(Plan& pl, bool keep_path) {
   d->solved = P.status() == planner::PlanStatus::Solved;
   d->message = P.message();
   d->goal = P.goal();
+  if (scene_.topology() == Space::SE3) d->slice = Eigen::Quaterniond(rpyRotation(P.orientation()));
   for (std::size_t i = 0; i < scene_.obstacles.size(); ++i)
     if (!scene_.obstacles[i].pose.isApprox(original_poses_[i], 1e-12))
       d->moved.push_back({std::uint32_t(i), scene_.obstacles[i].pose});
@@ -115,9 +125,13 @@ void PlanPool::leave(std::uint64_t session) {
 
 // Moves `session` to the plan for (goal, with_path): an existing one, or a new one planned now.
 // With must_solve, a goal no plan reaches leaves the session where it was and returns false.
-bool PlanPool::join(std::uint64_t session, const Eigen::Vector3d& goal, bool with_path, bool must_solve) {
+bool PlanPool::join(std::uint64_t session, const Eigen::Vector3d& goal, bool with_path, bool must_solve,
+                    const std::optional<Eigen::Vector3d>& slice) {
+  const bool sliced = scene_.topology() == Space::SE3;
+  const Eigen::Vector3d at = slice.value_or(scene_.init_rpy);
   for (auto& [id, pl] : plans_) {
     if (pl.with_path != with_path || (pl.planner->goal() - goal).norm() > 1e-12) continue;
+    if (sliced && turnBetween(pl.planner->orientation(), at) > 1e-9) continue;
     if (must_solve && !(pl.data && pl.data->solved)) return false;
     if (plan_of_.count(session) && plan_of_.at(session) == id) return true;
     leave(session);
@@ -127,7 +141,9 @@ bool PlanPool::join(std::uint64_t session, const Eigen::Vector3d& goal, bool wit
     return true;
   }
   Plan pl;
-  pl.planner = std::make_unique<planner::KauthamPlanner>(scene_, 1);
+  Scene sc = scene_;
+  if (sliced) sc.init_rpy = at;
+  pl.planner = std::make_unique<planner::KauthamPlanner>(sc, 1);
   pl.planner->solve();
   if ((pl.planner->goal() - goal).norm() > 1e-12) pl.planner->setGoal(goal);
   if (must_solve && pl.planner->status() != planner::PlanStatus::Solved) return false;
@@ -199,10 +215,12 @@ void PlanPool::onGoal(const Job& j) {
   }
   const bool shared = pl->sessions.size() != 1 || std::any_of(plans_.begin(), plans_.end(), [&](const auto& kv) {
                         return kv.second.with_path == pl->with_path &&
-                               (kv.second.planner->goal() - j.v).norm() <= 1e-12;
+                               (kv.second.planner->goal() - j.v).norm() <= 1e-12 &&
+                               (scene_.topology() != Space::SE3 ||
+                                turnBetween(kv.second.planner->orientation(), pl->planner->orientation()) <= 1e-9);
                       });
   if (shared) {
-    if (!join(j.session, j.v, pl->with_path, true))
+    if (!join(j.session, j.v, pl->with_path, true, pl->planner->orientation()))
       notice(j.session, std::string("goal refused: no path reaches it") + at);
     return;
   }
@@ -220,7 +238,7 @@ void PlanPool::onMethod(const Job& j) {
   Plan* pl = planOf(j.session);
   if (!pl) return;
   const bool with_path = j.method == wire::METHOD_PATH;
-  if (with_path != pl->with_path) join(j.session, pl->planner->goal(), with_path);
+  if (with_path != pl->with_path) join(j.session, pl->planner->goal(), with_path, false, pl->planner->orientation());
   else republish(j.session, pl->data);  // the same plan: a new epoch, a fresh window for the method
 }
 
@@ -241,12 +259,45 @@ void PlanPool::onRefine(const Job& j) {
   publish(*pl, true);
 }
 
+// An SE3 session whose object turned beyond the step from its plan's slice: to a plan at the
+// new orientation. Another plan within the step serves it as it is; its own plan, shared with
+// nobody, is re-planned warm (only the cells whose class can change); else a new plan, cold.
+// A slice with no path is published unsolved: no windows until the object turns back or on.
+void PlanPool::onOrient(const Job& j) {
+  Plan* pl = planOf(j.session);
+  if (!pl || scene_.topology() != Space::SE3 || !j.v.allFinite()) return;
+  if (turnBetween(pl->planner->orientation(), j.v) <= slice_step_) return;  // a re-plan already followed it
+  for (auto& [id, other] : plans_)
+    if (&other != pl && other.with_path == pl->with_path &&
+        (other.planner->goal() - pl->planner->goal()).norm() <= 1e-12 &&
+        turnBetween(other.planner->orientation(), j.v) <= slice_step_ / 2) {
+      join(j.session, other.planner->goal(), other.with_path, false, other.planner->orientation());
+      return;
+    }
+  const auto t0 = std::chrono::steady_clock::now();
+  const bool warm = pl->sessions.size() == 1;
+  if (!warm) {
+    join(j.session, pl->planner->goal(), pl->with_path, false, j.v);
+  } else {
+    pl->planner->setOrientation(j.v);
+    publish(*pl);
+  }
+  const Plan* now = planOf(j.session);
+  const bool solved = now && now->data && now->data->solved;
+  spdlog::info("session {}: slice re-planned {} at rpy ({:.4f}, {:.4f}, {:.4f}) in {:.1f} ms{}", j.session,
+               warm ? "warm" : "cold", j.v.x(), j.v.y(), j.v.z(),
+               std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(),
+               solved ? "" : ": no path at this orientation");
+  if (!solved) notice(j.session, "no path at this orientation: turn the object back or on");
+}
+
 void PlanPool::runJob(const Job& j) {
   switch (j.kind) {
     case Job::Open: join(j.session, scene_.goal, j.method == wire::METHOD_PATH); break;
     case Job::Goal: onGoal(j); break;
     case Job::Method: onMethod(j); break;
     case Job::Refine: onRefine(j); break;
+    case Job::Orient: onOrient(j); break;
     case Job::Obstacle:  // one world: every plan changes
       scene_.obstacles.at(j.obstacle).pose = j.pose;
       for (auto& [id, pl] : plans_) {

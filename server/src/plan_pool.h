@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <string>
 #include <thread>
@@ -33,6 +34,8 @@ struct PlanData {
   Eigen::Vector3d goal = Eigen::Vector3d::Zero();
   bool solved = false;
   std::string message;
+  // SE3: the orientation the plan's C-obstacles were built for (its slice).
+  std::optional<Eigen::Quaterniond> slice;
   // Refined along the channel: per cell, whether it is undecided (empty with the full build).
   std::vector<std::uint8_t> undecided;
   // A user in cell c asks for a refinement there: c is undecided, or passable with no way on.
@@ -52,9 +55,9 @@ struct Snapshot {
 };
 
 struct Job {
-  enum Kind : std::uint8_t { Open, Goal, Obstacle, Method, Close, Refine } kind;
+  enum Kind : std::uint8_t { Open, Goal, Obstacle, Method, Close, Refine, Orient } kind;
   std::uint64_t session = 0;
-  Eigen::Vector3d v = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v = Eigen::Vector3d::Zero();  // goal, refinement point, or (Orient) the slice's rpy
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
   std::size_t obstacle = 0;
   wire::Method method = wire::METHOD_CHANNELS;
@@ -62,7 +65,10 @@ struct Job {
 
 class PlanPool {
  public:
-  explicit PlanPool(const Scene& scene);
+  // slice_step_deg: an SE3 session whose object turned this far from its plan's slice is moved
+  // to a plan at its orientation (its own plan re-planned warm, or a new one).
+  explicit PlanPool(const Scene& scene, double slice_step_deg = 5);
+  double sliceStepRad() const noexcept { return slice_step_; }
   ~PlanPool() { stop(); }
   PlanPool(const PlanPool&) = delete;
   PlanPool& operator=(const PlanPool&) = delete;
@@ -100,7 +106,9 @@ class PlanPool {
   // path stands.
   void publish(Plan& pl, bool keep_path = false);
   void leave(std::uint64_t session);
-  bool join(std::uint64_t session, const Eigen::Vector3d& goal, bool with_path, bool must_solve = false);
+  // slice: the SE3 orientation's rpy the plan is at (nullopt: the scene's init orientation).
+  bool join(std::uint64_t session, const Eigen::Vector3d& goal, bool with_path, bool must_solve = false,
+            const std::optional<Eigen::Vector3d>& slice = std::nullopt);
   std::string goalProblem(Plan& pl, const Eigen::Vector3d& goal);
   void notice(std::uint64_t session, std::string reason);
   void republish(std::uint64_t session, const std::shared_ptr<const PlanData>& data);  // takes snap_mutex_
@@ -108,8 +116,10 @@ class PlanPool {
   void onGoal(const Job& j);
   void onMethod(const Job& j);
   void onRefine(const Job& j);
+  void onOrient(const Job& j);
 
   Scene scene_;                                    // worker only once started
+  double slice_step_;                              // radians
   std::vector<Eigen::Isometry3d> original_poses_;  // as the scene file has them
   // Network thread ↔ worker.
   mutable std::mutex jobs_mutex_;

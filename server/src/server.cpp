@@ -14,7 +14,7 @@ namespace ariadne::server {
 namespace {
 // Refuses a space the wire cannot carry yet before anything is bound or planned.
 wire::TransportConfig transportFor(const Scene& scene, wire::TransportConfig t) {
-  requireTranslation(scene, "ariadne-server");
+  requireTranslation(scene, "ariadne-server", true);
   t.scene_name = scene.name;  // DDS: the scene's topics
   return t;
 }
@@ -22,7 +22,7 @@ wire::TransportConfig transportFor(const Scene& scene, wire::TransportConfig t) 
 
 PlanningServer::PlanningServer(const Scene& scene, const std::string& file, const ServerConfig& cfg)
     : transport_(netsim::makeServerTransport(transportFor(scene, cfg.transport), cfg.impairment)),
-      plans_(std::make_unique<PlanPool>(scene)),
+      plans_(std::make_unique<PlanPool>(scene, cfg.slice_step_deg)),
       sessions_(std::make_unique<Sessions>(scene, file, cfg, *transport_, *plans_)) {
   if (!cfg.view.empty()) overview_ = std::make_unique<Overview>(cfg, scene.name, *transport_, *sessions_, *plans_);
   planner::KauthamPlanner check(scene);

@@ -71,10 +71,10 @@ bool Sessions::windowDue(const Session& s, const Snapshot& snap, std::int32_t cu
 }
 
 void Sessions::sendWindow(Session& s, const Snapshot& snap, std::int32_t cur, std::int64_t echo) {
-  auto chunks = wire::encodeWindow(snap->model, s.ids, wire::WindowInfo{s.id, s.window_epoch, s.window_no, cur},
-                                   s.method == wire::METHOD_PATH ? std::span<const Eigen::Vector3d>(snap->path)
-                                                                 : std::span<const Eigen::Vector3d>(),
-                                   snap->moved);
+  auto chunks = wire::encodeWindow(
+      snap->model, s.ids, wire::WindowInfo{s.id, s.window_epoch, s.window_no, cur, snap->slice},
+      s.method == wire::METHOD_PATH ? std::span<const Eigen::Vector3d>(snap->path) : std::span<const Eigen::Vector3d>(),
+      snap->moved);
   for (auto& e : chunks) {
     e.mutable_channel()->set_echo_device_time_ns(echo);
     send(s, e, wire::Stream::Channel);

@@ -236,6 +236,7 @@ void Sessions::onPose(Session& s, const wire::Pose& p) {
   hb.mutable_heartbeat()->set_device_time_ns(p.device_time_ns());
   hb.mutable_heartbeat()->set_epoch(snap.epoch);
   send(s, hb, wire::Stream::Pose);  // the answer first: the round trip is timed from it
+  if (snap) followOrientation(s, snap, p);
   if (!snap || !snap->solved) return;
   const Eigen::Vector3d q = fromWire(p.position());
   const std::int32_t hint = p.cell() >= 0 && std::size_t(p.cell()) < snap->model.size() ? p.cell() : s.cell;
@@ -256,6 +257,29 @@ void Sessions::onPose(Session& s, const wire::Pose& p) {
   }
   if (!clientHas && Clock::now() - s.window_at > std::chrono::duration<double>(s.ahead.resendS()))
     sendWindow(s, snap, s.chain.empty() ? cur : s.chain.front(), p.device_time_ns());
+}
+
+// SE3: an object turned beyond the step from the plan's slice asks for a plan at its
+// orientation (the worker keeps one such request a session, the newest): once an epoch and at
+// most every kSliceInterval, so that a client turning back and forth at the pose rate cannot
+// keep the worker re-planning for it (a turn of 50°/s in 5° steps still gets every slice), and
+// again after half a second should a request have been dropped. A quaternion that is no
+// rotation is ignored, and counted.
+void Sessions::followOrientation(Session& s, const Snapshot& snap, const wire::Pose& p) {
+  if (!p.has_orientation() || !snap->slice) return;
+  const auto o = wire::fromWire(p.orientation());
+  if (!o) {
+    if (s.bad_orientations++ == 0)
+      spdlog::warn("session {}: a pose's orientation is no unit quaternion: ignored", s.id);
+    return;
+  }
+  if (o->angularDistance(*snap->slice) <= plans_.sliceStepRad()) return;
+  const auto now = Clock::now();
+  if (now - s.orient_at < kSliceInterval) return;
+  if (s.orient_epoch == snap.epoch && now - s.orient_at < std::chrono::milliseconds(500)) return;
+  s.orient_epoch = snap.epoch;
+  s.orient_at = now;
+  plans_.post(Job{Job::Orient, s.id, rpyOf(o->toRotationMatrix())});
 }
 
 void Sessions::onMoveObstacle(Session& s, const wire::MoveObstacle& m) {

@@ -25,6 +25,8 @@
 namespace ariadne::server {
 
 using Clock = std::chrono::steady_clock;
+// SE3: the least time between a session's requests for a slice.
+inline constexpr std::chrono::milliseconds kSliceInterval{100};
 
 struct Session {
   std::uint64_t id = 0;
@@ -54,6 +56,10 @@ struct Session {
   Clock::time_point opened_at;
   std::uint64_t poses = 0;
   std::optional<double> rtt_ms, link_quality;  // as the client reports them
+  // SE3: poses whose orientation was no rotation.
+  std::uint64_t bad_orientations = 0;
+  std::uint64_t orient_epoch = 0;  // the epoch of the last slice request, and when it was made
+  Clock::time_point orient_at;
 };
 
 // Counters any thread may read.
@@ -99,6 +105,7 @@ class Sessions {
   void closeSession(std::uint64_t id, const char* why, bool keep_source = false);
   void onSession(Session& s, const wire::Envelope& e);
   void onPose(Session& s, const wire::Pose& p);
+  void followOrientation(Session& s, const Snapshot& snap, const wire::Pose& p);
   void onMoveObstacle(Session& s, const wire::MoveObstacle& m);
   void onStats(Session& s);
   void makeWindow(Session& s, const Snapshot& snap, std::int32_t cur);

@@ -1,6 +1,7 @@
 /* Device plug-ins that are wrong in one way each, for the loader's refusals (test_device_plugin):
  * built once per BAD_* definition (tests/CMakeLists.txt). Without one it is a well-formed real
- * device that is not there: create refuses, naming why. */
+ * device that is not there: create refuses, naming why. BAD_FIRST_TABLE is not wrong: a device
+ * built against ABI 1's first header, whose table ends before the fields appended since. */
 #include <stdio.h>
 #include <string.h>
 
@@ -8,7 +9,7 @@
 
 static ariadne_device* create(const char* options, char* error, size_t size) {
   (void)options;
-#if defined(BAD_CAPS) || defined(BAD_PACED)
+#if defined(BAD_CAPS) || defined(BAD_PACED) || defined(BAD_FIRST_TABLE) || defined(BAD_NO_ORIENTATION)
   static int dummy;
   (void)error;
   (void)size;
@@ -36,6 +37,9 @@ static int32_t capabilities(const ariadne_device* d, ariadne_device_caps* c) {
 #ifdef BAD_PACED
   c->paces_loop = 1; /* and no wait_tick */
 #endif
+#if defined(BAD_NO_ORIENTATION) || defined(BAD_FIRST_TABLE)
+  c->orientation = 1; /* NO_ORIENTATION: and no orientation function; FIRST_TABLE: beyond its table */
+#endif
   c->max_force = 3;
   c->max_stiffness = 800;
   c->max_damping = 5;
@@ -60,8 +64,15 @@ static int32_t set_force(ariadne_device* d, const double f[3]) {
   return ARIADNE_DEVICE_OK;
 }
 
+#ifdef BAD_FIRST_TABLE
+static int32_t trap(const ariadne_device* d, double q[4]) { /* beyond the table: a host must not call it */
+  (void)d;
+  q[0] = q[1] = q[2] = q[3] = 0.5;
+  return ARIADNE_DEVICE_FAULT;
+}
+#endif
 static ariadne_device_api api = {ARIADNE_DEVICE_ABI_VERSION, sizeof(ariadne_device_api), "bad", create, destroy,
-                                 status, status, capabilities, vec, vec, buttons, set_force, NULL, NULL};
+                                 status, status, capabilities, vec, vec, buttons, set_force, NULL, NULL, NULL, NULL};
 
 #ifndef BAD_NO_ENTRY
 __attribute__((visibility("default"))) const ariadne_device_api* ariadne_device_plugin(uint32_t host) {
@@ -71,6 +82,10 @@ __attribute__((visibility("default"))) const ariadne_device_api* ariadne_device_
 #endif
 #ifdef BAD_SIZE
   api.size = 16;
+#endif
+#ifdef BAD_FIRST_TABLE
+  api.size = ARIADNE_DEVICE_API_MIN_SIZE;
+  api.orientation = trap;
 #endif
 #ifdef BAD_NO_SET_FORCE
   api.set_force = NULL;

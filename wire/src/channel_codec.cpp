@@ -53,6 +53,7 @@ std::vector<Envelope> encodeWindow(const guidance::CellModel& m, std::span<const
     const Eigen::Quaterniond q(o.pose.rotation());
     r->set_qx(q.x()), r->set_qy(q.y()), r->set_qz(q.z()), r->set_qw(q.w());
   }
+  if (info.slice) toWire(out.back().mutable_channel()->mutable_slice(), *info.slice);
   if (out.back().ByteSizeLong() > budget) throw std::invalid_argument("too many moved obstacles for one datagram");
   for (const auto& q : path) {
     toWire(out.back().mutable_channel()->add_path(), q);
@@ -168,6 +169,7 @@ void checkWindow(const std::vector<ChannelUpdate>& parts, int dim) {
   if (!finite(first.goal())) refuse("goal is not finite");
   for (const auto& o : first.obstacles())
     if (!finite(o.xyz())) refuse("moved obstacle " + std::to_string(o.index()) + ": position is not finite");
+  if (first.has_slice() && !fromWire(first.slice())) refuse("slice is not a unit quaternion");
   for (std::size_t k = 0; k < parts.size(); ++k) {
     for (const auto& q : parts[k].path())
       if (!finite(q)) refuse("chunk " + std::to_string(k) + ": a path point is not finite");
@@ -253,6 +255,11 @@ std::vector<MovedObstacle> WindowAssembler::movedObstacles() const {
     out.push_back(m);
   }
   return out;
+}
+
+std::optional<Eigen::Quaterniond> WindowAssembler::slice() const {
+  if (!complete() || !ready().parts.front().has_slice()) return std::nullopt;
+  return fromWire(ready().parts.front().slice());
 }
 
 std::int32_t WindowAssembler::currentCell() const noexcept {

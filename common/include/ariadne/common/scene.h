@@ -111,6 +111,10 @@ double wrapAngle(double theta) noexcept;
 Eigen::Vector3d wrapped(const Scene& scene, Eigen::Vector3d q) noexcept;
 // The rotation of roll pitch yaw (radians): Rz(yaw)·Ry(pitch)·Rx(roll), as the shapes' rpy.
 Eigen::Matrix3d rpyRotation(const Eigen::Vector3d& rpy);
+// The roll pitch yaw of a rotation, rpyRotation's inverse: pitch in [-π/2, π/2], roll and yaw in
+// [-π, π]; at pitch ±π/2 (gimbal lock) roll and yaw turn about one axis, and how the turn is
+// split between them is arbitrary (the rotation is exact). Real-time safe.
+Eigen::Vector3d rpyOf(const Eigen::Matrix3d& R) noexcept;
 // The largest distance of a robot point from what it turns about: in SE2 the z axis through the
 // robot's origin (a turn by α moves no point farther than this times |α|), in SE3 the origin.
 // 0 in R2 and R3.

@@ -3,6 +3,7 @@
 // position, velocity, buttons and a force command. Every call reports failure through DeviceStatus;
 // none throws, so the 1 kHz loop can call them directly.
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <stdexcept>
 
@@ -40,6 +41,12 @@ class HapticDevice {
   virtual DeviceStatus position(Vec3& p) const noexcept = 0;
   virtual DeviceStatus velocity(Vec3& v) const noexcept = 0;
   virtual DeviceStatus buttons(std::uint32_t& mask) const noexcept = 0;
+  // The stylus's orientation in the device frame (a gimbal's read-out), for a device whose
+  // capabilities say `orientation`; identity and Unavailable for one that senses none.
+  virtual DeviceStatus orientation(Eigen::Quaterniond& q) const noexcept {
+    q.setIdentity();
+    return DeviceStatus::Unavailable;
+  }
   // Newtons in the device frame. Devices clamp at their own limit; Ariadne's ForceFilter has
   // already clamped and rate-limited before this call.
   virtual DeviceStatus setForce(const Vec3& f) noexcept = 0;
@@ -61,6 +68,8 @@ class SimulatedStylus {
   virtual void place(const Vec3& p, const Vec3& v) noexcept = 0;
   virtual void step(double dt) noexcept = 0;
   virtual Vec3 motorForce() const noexcept = 0;  // what the motors hold now
+  // The hand turns the stylus to q (device frame); a device with no rotational axis ignores it.
+  virtual void turn(const Eigen::Quaterniond& /*q*/) noexcept {}
 };
 
 // What is wrong with a reading (nullptr: nothing): a status other than Ok (named as toString

@@ -7,10 +7,12 @@
  *     const ariadne_device_api* ariadne_device_plugin(uint32_t host_abi_version);
  * It returns its function table, or NULL when it cannot serve that host. The host refuses a
  * table whose abi_version is not its ARIADNE_DEVICE_ABI_VERSION, whose size is smaller than the
- * version's table, or that lacks a required function.
+ * version's first table (ARIADNE_DEVICE_API_MIN_SIZE: fields appended later are read only from
+ * tables that hold them), or that lacks a required function.
  *
  * Threads: create, open, capabilities, close and destroy run on the client's setup thread; the
- * per-tick calls (wait_tick, position, velocity, buttons, set_force and the simulation hooks)
+ * per-tick calls (wait_tick, position, velocity, buttons, set_force, orientation and the
+ * simulation hooks)
  * run on its 1 kHz loop thread only, once per tick each at most. The per-tick calls must not
  * allocate, take a lock another thread can hold for long, block (wait_tick excepted) or let an
  * exception or a longjmp cross the boundary. Units: metres, metres per second, newtons, in the
@@ -88,7 +90,19 @@ typedef struct ariadne_device_api {
   int32_t (*wait_tick)(ariadne_device* d, int64_t timeout_ns);
   /* Optional: NULL for a real device. */
   const ariadne_device_sim_api* sim;
+  /* Appended within ABI 1: the host reads these only from a table whose `size` covers them (a
+   * plug-in built against an older header ends its table before them). NULL: none. */
+  /* Needed when the capabilities say orientation: the stylus's orientation in the device frame
+   * as a unit quaternion x, y, z, w (a per-tick call). */
+  int32_t (*orientation)(const ariadne_device* d, double q[4]);
+  /* A simulated device with a rotational axis: the person's hand turns the stylus to q (x, y, z,
+   * w; per-tick rules; a non-unit q is ignored). */
+  void (*sim_turn)(ariadne_device* d, const double q[4]);
 } ariadne_device_api;
+/* The smallest table the host takes: ABI 1's as first published, up to sim. */
+#define ARIADNE_DEVICE_API_MIN_SIZE (offsetof(ariadne_device_api, sim) + sizeof(const ariadne_device_sim_api*))
+/* Whether a table of `size` bytes holds `field` (appended fields). */
+#define ARIADNE_DEVICE_API_HAS(api, field) ((api)->size >= offsetof(ariadne_device_api, field) + sizeof((api)->field))
 
 typedef const ariadne_device_api* (*ariadne_device_entry_fn)(uint32_t host_abi_version);
 

@@ -51,6 +51,8 @@ class FaultInjectingDevice final : public HapticDevice {
   DeviceStatus position(Vec3& p) const noexcept override;
   DeviceStatus velocity(Vec3& v) const noexcept override;
   DeviceStatus buttons(std::uint32_t& mask) const noexcept override;
+  // The wrapped device's; Fault or Unavailable while one of those is planned.
+  DeviceStatus orientation(Eigen::Quaterniond& q) const noexcept override;
   // A faulted or unplugged device takes no force: its motors are off (the wrapped one gets zero).
   DeviceStatus setForce(const Vec3& f) noexcept override;
   bool pacesLoop() const noexcept override { return inner_.pacesLoop(); }

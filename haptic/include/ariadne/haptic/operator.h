@@ -62,6 +62,18 @@ struct OperatorParams {
   double noise_base = 0.03;      // N, standard deviation at rest
   double noise_per_speed = 4.0;  // N per m/s of intended speed
   double noise_tau = 0.08;       // s, correlation time
+  // A turn of the stylus (SE3 scenes, a device with a rotational axis): turn_at_s after setting
+  // off the person turns it by roll, pitch and yaw (degrees in [-180, 180], about the device's
+  // axes, applied as the scenes' rpy are), evenly over turn_s, the short way round. All angles
+  // 0: no turn.
+  double turn_at_s = 1.0;
+  double turn_s = 1.0;
+  double turn_roll_deg = 0, turn_pitch_deg = 0, turn_yaw_deg = 0;
+
+  // The stylus's turn t seconds after setting off: identity before turn_at_s, the whole turn
+  // after turn_at_s + turn_s, slerped between. Real-time safe.
+  Eigen::Quaterniond turnAt(double t) const noexcept;
+  bool turns() const noexcept { return turn_roll_deg != 0 || turn_pitch_deg != 0 || turn_yaw_deg != 0; }
 
   // Throws std::invalid_argument naming the first bad field.
   void validate() const;

@@ -48,12 +48,17 @@ class PluginDevice final : public HapticDevice {
   DeviceStatus velocity(Vec3& v) const noexcept override;
   DeviceStatus buttons(std::uint32_t& mask) const noexcept override;
   DeviceStatus setForce(const Vec3& f) noexcept override;
+  // Unavailable unless the capabilities say orientation; BadValue for a reading that is no
+  // unit quaternion (to 1e-3), identity then.
+  DeviceStatus orientation(Eigen::Quaterniond& q) const noexcept override;
   bool pacesLoop() const noexcept override { return paced_; }
   DeviceStatus waitTick(std::int64_t timeout_ns) noexcept override;
 
   // The plug-in's simulation hooks, for the simulated person (nullptr: a real device).
   SimulatedStylus* stylus() noexcept { return api_->sim ? &stylus_ : nullptr; }
   const std::string& path() const noexcept { return path_; }
+  // Why a device that says it senses orientation is not read for it ("" when nothing to say).
+  const std::string& orientationNote() const noexcept { return orientation_note_; }
 
  private:
   class Stylus final : public SimulatedStylus {
@@ -63,7 +68,9 @@ class PluginDevice final : public HapticDevice {
     void place(const Vec3& p, const Vec3& v) noexcept override;
     void step(double dt) noexcept override;
     Vec3 motorForce() const noexcept override;
+    void turn(const Eigen::Quaterniond& q) noexcept override;  // ignored without the plug-in's sim_turn
     const ariadne_device_sim_api* sim = nullptr;
+    void (*turn_fn)(ariadne_device*, const double*) = nullptr;
     ariadne_device* d = nullptr;
   };
   PluginDevice(void* library, const ariadne_device_api* api, std::string path);
@@ -71,9 +78,10 @@ class PluginDevice final : public HapticDevice {
   void* library_;
   const ariadne_device_api* api_;
   ariadne_device* d_ = nullptr;
-  std::string path_, name_;
+  std::string path_, name_, orientation_note_;
   DeviceCapabilities caps_;
   bool paced_ = false;
+  std::int32_t (*orientation_)(const ariadne_device*, double*) = nullptr;  // nullptr: the table has none
   Stylus stylus_;
 };
 

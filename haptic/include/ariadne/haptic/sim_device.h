@@ -14,6 +14,8 @@ struct SimDeviceParams {
   double viscous = 0.05;         // N·s/m
   double wall_stiffness = 3000;  // N/m beyond the workspace box
   double wall_damping = 10;      // N·s/m beyond the workspace box
+  // caps.orientation: the stylus has a rotational axis (a gimbal the hand turns, turn(); no
+  // torque): orientation() reads it.
 };
 
 class SimulatedDevice final : public HapticDevice, public SimulatedStylus {
@@ -28,6 +30,8 @@ class SimulatedDevice final : public HapticDevice, public SimulatedStylus {
   DeviceStatus position(Vec3& p) const noexcept override;
   DeviceStatus velocity(Vec3& v) const noexcept override;
   DeviceStatus buttons(std::uint32_t& mask) const noexcept override;
+  // With caps.orientation the stylus's, as the hand turned it; else Unavailable.
+  DeviceStatus orientation(Eigen::Quaterniond& q) const noexcept override;
   // Clamped at caps.max_force; a non-finite force is refused (BadValue) and the motors go to zero.
   DeviceStatus setForce(const Vec3& f) noexcept override;
 
@@ -41,6 +45,7 @@ class SimulatedDevice final : public HapticDevice, public SimulatedStylus {
   // stylus within a tick but never reverses it), so it is stable at any dt.
   void step(double dt) noexcept override;
   Vec3 motorForce() const noexcept override { return motor_; }
+  void turn(const Eigen::Quaterniond& q) noexcept override;  // a non-unit or non-finite q is ignored
   double totalMass() const noexcept { return mass_; }
 
  private:
@@ -49,6 +54,7 @@ class SimulatedDevice final : public HapticDevice, public SimulatedStylus {
   bool open_ = false;
   Vec3 pos_ = Vec3::Zero(), vel_ = Vec3::Zero(), motor_ = Vec3::Zero(), hand_ = Vec3::Zero();
   std::uint32_t buttons_ = 0;
+  Eigen::Quaterniond turned_ = Eigen::Quaterniond::Identity();
 };
 
 }  // namespace ariadne::haptic

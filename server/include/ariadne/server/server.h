@@ -28,6 +28,7 @@ struct ServerConfig {
   int window_max_cells = 512;    // cells along the descent in a window, at most
   bool static_world = false;     // no obstacle moves: clients keep guiding from their cache over a silent link
   double resend_ms = 60;         // re-send a window the client has not completed by then
+  double slice_step_deg = 5;     // SE3: re-plan the slice once the object turned this far from it
   double session_timeout_s = 2;  // forget a session silent this long (a client sends 250 poses/s)
   int max_sessions = 64;
   int max_sessions_per_source = 16;       // from one address (UDP) or client key (DDS)

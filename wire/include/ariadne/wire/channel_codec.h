@@ -4,6 +4,7 @@
 // collects the chunks of a window (in any order, duplicates ignored) and builds the CellModel its
 // 1 kHz loop reads. Runs on the network threads, not on the loop.
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -26,6 +27,8 @@ struct WindowInfo {
   std::uint64_t epoch = 0;
   std::uint64_t window = 0;
   std::int32_t current_cell = -1;
+  // SE3: the orientation the window's cells were planned at (the plan's slice).
+  std::optional<Eigen::Quaterniond> slice;
 };
 
 // Envelopes (seq left 0 for the sender to set) whose serialized size plus a tag stays within
@@ -55,13 +58,16 @@ class WindowAssembler {
   // and the model id of each local cell. Only when complete(); throws std::logic_error otherwise,
   // and std::invalid_argument (naming the field) for a window the guidance and the collision
   // world cannot take: a goal, cell centre or size, path point or moved obstacle's position that
-  // is not finite, a cell of no extent, a potential that is NaN or -inf. Once build() succeeded,
+  // is not finite, a cell of no extent, a potential that is NaN or -inf, a slice that is not a
+  // unit quaternion (to 1e-6). Once build() succeeded,
   // path() and movedObstacles() hold finite values only.
   guidance::CellModel build(std::vector<std::int32_t>* ids = nullptr) const;
   // Method 1's path as the window carried it (all chunks, in order), scene frame.
   std::vector<Eigen::Vector3d> path() const;
   std::int32_t currentCell() const noexcept;          // model id the window was built around
   std::vector<MovedObstacle> movedObstacles() const;  // as the window carried them
+  // The slice the window was planned at (SE3), normalised; nullopt when it carries none.
+  std::optional<Eigen::Quaterniond> slice() const;
   // The completed window's chunks in order (a session record keeps them to rebuild the window).
   // Only when complete(); throws std::logic_error otherwise.
   const std::vector<ChannelUpdate>& chunks() const { return ready().parts; }

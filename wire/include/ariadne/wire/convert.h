@@ -1,7 +1,10 @@
 #pragma once
-// Eigen vectors to and from the wire's Vec3 (real-time safe: no allocation), and a method's name
-// on the command line to its wire value.
+// Eigen vectors and quaternions to and from the wire's Vec3 and Quaternion (real-time safe: no
+// allocation), and a method's name on the command line to its wire value.
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -15,6 +18,24 @@ inline void toWire(Vec3* out, const Eigen::Vector3d& v) {
   out->set_z(v.z());
 }
 inline Eigen::Vector3d fromWire(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+inline void toWire(Quaternion* out, const Eigen::Quaterniond& q) {
+  out->set_x(q.x());
+  out->set_y(q.y());
+  out->set_z(q.z());
+  out->set_w(q.w());
+}
+// The rotation a wire quaternion names, normalised; nullopt for one that names none (not finite,
+// or of a norm off 1 by more than `tolerance`: a peer that sends no unit quaternion is wrong, and
+// normalising a small one would make up an orientation). stableNorm: no overflow at 1e200.
+inline std::optional<Eigen::Quaterniond> fromWire(const Quaternion& w, double tolerance = 1e-6) {
+  Eigen::Quaterniond q(w.w(), w.x(), w.y(), w.z());
+  if (!q.coeffs().allFinite()) return std::nullopt;
+  const double n = q.coeffs().stableNorm();
+  if (!(std::abs(n - 1) <= tolerance)) return std::nullopt;
+  q.coeffs() /= n;
+  return q;
+}
 
 // "none", "path", "balls", "channels". Setup: throws std::invalid_argument for anything else.
 inline Method methodOf(const std::string& m) {

@@ -6,7 +6,8 @@
 namespace ariadne::wire {
 
 // Bump when a change to ariadne.proto would be misread by an older peer.
-inline constexpr std::uint32_t kProtocolVersion = 2;  // 2: stateless cookies, attempts with resent Hellos
+// 2: stateless cookies, attempts with resent Hellos. 3: orientation in poses, the slice in windows.
+inline constexpr std::uint32_t kProtocolVersion = 3;
 // Largest datagram either side sends or accepts: below every path MTU we expect, so no IP
 // fragmentation (docs/protocol.md).
 inline constexpr std::size_t kMaxDatagram = 1200;
