@@ -28,6 +28,14 @@ inline void expectSceneRefused(const std::string& xml, const std::string& expect
   }
 }
 
+// Built under AddressSanitizer or ThreadSanitizer (scripts/sanitize.sh): what runs is several
+// times slower, and a few timing bounds of the process tests are wider there.
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+inline constexpr bool kSanitized = true;
+#else
+inline constexpr bool kSanitized = false;
+#endif
+
 inline std::filesystem::path tempDir() {
   static std::filesystem::path dir = [] {
     std::random_device rd;

@@ -292,6 +292,8 @@ void ClientLink::onChunk(const wire::ChannelUpdate& chunk) {
   std::optional<ViewChannel> shown;
   try {
     installWindow(b, a, cfg_.method, gains_, scene_.dim, session_);
+    // A slice names an SE3 window only: one on any other would rebuild the world for nothing.
+    if (scene_.topology() != Space::SE3) b.slice.reset();
     b.serial = ++windows_installed_;
     if (recorder_) {  // before the loop can take it: every tick's window is in the file ahead of it
       std::vector<std::string> chunks;

@@ -20,7 +20,7 @@ void installWindow(Bundle& b, const wire::WindowAssembler& a, wire::Method metho
   b.epoch = a.epoch();
   b.window = a.window();
   b.goal = b.model.goal;
-  b.slice = dim == 3 ? a.slice() : std::nullopt;  // a slice only names SE3 windows (the caller checks the space)
+  b.slice = a.slice();
   b.method = nullptr;
   if (method == wire::METHOD_CHANNELS) {
     b.channels.install(&b.model, gains);
