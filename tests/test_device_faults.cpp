@@ -121,6 +121,27 @@ TEST(DeviceCheck, PrintsTheCapabilitiesAndTimingAndPushesNothingWithoutConsent) 
   EXPECT_NE(p.output().find("device sim: workspace"), std::string::npos) << p.output();
 }
 
+// A device that senses orientation (the simulated one with its gimbal) has it read each tick
+// with the position; one that does not gets no orientation key.
+TEST(DeviceCheck, ReadsTheOrientationEachTickOfADeviceThatSensesIt) {
+  for (const bool gimbal : {true, false}) {
+    const std::string out = (tempDir() / (gimbal ? "devicecheck-gimbal.json" : "devicecheck-nogimbal.json")).string();
+    std::vector<std::string> argv{kBin + "/ariadne-devicecheck", "--device", "sim", "--seconds", "0.2", "--json", out};
+    if (gimbal) argv.insert(argv.end(), {"--device-options", "gimbal"});
+    Process p(argv, (tempDir() / "devicecheck-gimbal.log").string());
+    ASSERT_EQ(p.wait(20), 0) << p.output();
+    const auto j = readJson(out);
+    EXPECT_EQ(j["capabilities"]["orientation"].get<bool>(), gimbal) << j.dump(2);
+    ASSERT_EQ(j.contains("orientation"), gimbal) << j.dump(2);
+    if (gimbal) {
+      EXPECT_EQ(j["orientation"]["reads"], 200) << j.dump(2);
+      EXPECT_EQ(j["orientation"]["failed"], 0) << j.dump(2);
+      EXPECT_EQ(j["orientation"]["last_xyzw"], nlohmann::json::array({0.0, 0.0, 0.0, 1.0})) << j.dump(2);
+      EXPECT_NE(p.output().find("orientation: 200 reads, 0 failed"), std::string::npos) << p.output();
+    }
+  }
+}
+
 TEST(DeviceCheck, TheForceTestWithConsentMovesTheFreeStylusAlongEachAxis) {
   const std::string out = (tempDir() / "devicecheck-force.json").string();
   Process p({kBin + "/ariadne-devicecheck", "--seconds", "0.1", "--force-test", "--json", out},

@@ -2,7 +2,8 @@
 //                     [--device-faults PLAN] [--seconds S] [--force-test] [--json FILE|-]
 // Opens a device plug-in, prints its capability record, reads it at 1 kHz (on its own servo
 // clock when it paces the loop, else on absolute deadlines) for S
-// seconds with zero force (the loop's lateness and how long a reading takes), and, only with the
+// seconds with zero force (the loop's lateness and how long a reading takes, the orientation read
+// with the position on a device that senses it), and, only with the
 // user's consent (--force-test), pushes gently along each axis: 0.5 N at most, ramped up and
 // down over 0.75 s, reporting how far the stylus went. Every reading is judged as the client
 // judges it (docs/devices.md). Exit 0 fine, 2 bad input, 5 the device failed.
@@ -63,13 +64,31 @@ nlohmann::json capsJson(const DeviceCapabilities& c) {
           {"orientation", c.orientation}};
 }
 
+// A device that senses orientation: its reads as the client's loop makes them, each tick (a
+// reading that fails is not a failing device: the client keeps the last orientation).
+struct GimbalReads {
+  std::uint64_t reads = 0, failed = 0;
+  DeviceStatus first_failure = DeviceStatus::Ok;
+  Eigen::Quaterniond last = Eigen::Quaterniond::Identity();
+};
+
 // One tick against the device: read, judge, command f (zero on a bad reading), step a simulated
 // device. Real-time safe.
 bool tickDevice(HapticDevice& dev, SimulatedStylus* sim, const Vec3& f, std::uint64_t tick, Failure& failed,
-                LatenessHistogram& reads, Vec3* at = nullptr) {
+                LatenessHistogram& reads, Vec3* at = nullptr, GimbalReads* gimbal = nullptr) {
   Vec3 p, v;
   const auto t0 = std::chrono::steady_clock::now();
   const DeviceStatus ps = dev.position(p), vs = dev.velocity(v);
+  if (gimbal && dev.capabilities().orientation) {
+    Eigen::Quaterniond q;
+    const DeviceStatus os = dev.orientation(q);
+    ++gimbal->reads;
+    if (os == DeviceStatus::Ok) {
+      gimbal->last = q;
+    } else if (gimbal->failed++ == 0) {
+      gimbal->first_failure = os;
+    }
+  }
   reads.record(std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() - t0).count());
   if (const char* problem = readingProblem(dev.capabilities(), ps, vs, p, v)) {
     dev.setForce(Vec3::Zero());
@@ -93,8 +112,8 @@ void nextTick(HapticDevice& dev, MonotonicClock& clock, std::int64_t& deadline) 
 }
 
 // Zero force for `seconds`, every tick read and judged.
-LoopStats timeDevice(HapticDevice& dev, SimulatedStylus* sim, double seconds, Failure& failed,
-                     LatenessHistogram& reads) {
+LoopStats timeDevice(HapticDevice& dev, SimulatedStylus* sim, double seconds, Failure& failed, LatenessHistogram& reads,
+                     GimbalReads& gimbal) {
   LoopStats stats;
   const auto ticks = std::uint64_t(seconds * 1000);
   if (dev.pacesLoop()) {
@@ -106,7 +125,8 @@ LoopStats timeDevice(HapticDevice& dev, SimulatedStylus* sim, double seconds, Fa
             failed = {"stalled", tick};
             return TickResult::Stop;
           }
-          return tickDevice(dev, sim, Vec3::Zero(), tick, failed, reads) ? TickResult::Continue : TickResult::Stop;
+          return tickDevice(dev, sim, Vec3::Zero(), tick, failed, reads, nullptr, &gimbal) ? TickResult::Continue
+                                                                                           : TickResult::Stop;
         },
         stats);
     return stats;
@@ -115,7 +135,8 @@ LoopStats timeDevice(HapticDevice& dev, SimulatedStylus* sim, double seconds, Fa
   runDeadlineLoop(
       clock, 1000000, ticks,
       [&](std::uint64_t tick, double, double) {
-        return tickDevice(dev, sim, Vec3::Zero(), tick, failed, reads) ? TickResult::Continue : TickResult::Stop;
+        return tickDevice(dev, sim, Vec3::Zero(), tick, failed, reads, nullptr, &gimbal) ? TickResult::Continue
+                                                                                         : TickResult::Stop;
       },
       stats);
   return stats;
@@ -208,7 +229,21 @@ int main(int argc, char** argv) {
   std::fprintf(g_human, "%s\n", tryRealtime(80).line.c_str());
   Failure failed;
   LatenessHistogram reads;
-  const LoopStats stats = timeDevice(*dev, devices.simulated(), seconds, failed, reads);
+  if (!devices.plugin->orientationNote().empty())
+    std::fprintf(g_human, "warning: %s\n", devices.plugin->orientationNote().c_str());
+  GimbalReads gimbal;
+  const LoopStats stats = timeDevice(*dev, devices.simulated(), seconds, failed, reads, gimbal);
+  if (caps.orientation) {
+    const Eigen::Quaterniond& q = gimbal.last;
+    j["orientation"] = {{"reads", gimbal.reads},
+                        {"failed", gimbal.failed},
+                        {"first_failure", toString(gimbal.first_failure)},
+                        {"last_xyzw", {q.x(), q.y(), q.z(), q.w()}}};
+    std::fprintf(g_human, "orientation: %llu reads, %llu failed%s%s, last (x y z w) %.4f %.4f %.4f %.4f\n",
+                 static_cast<unsigned long long>(gimbal.reads), static_cast<unsigned long long>(gimbal.failed),
+                 gimbal.failed ? ", first " : "", gimbal.failed ? toString(gimbal.first_failure) : "", q.x(), q.y(),
+                 q.z(), q.w());
+  }
   j["timing"] = {{"ticks", stats.ticks},
                  {"clock", dev->pacesLoop() ? "device" : "timer"},
                  {"overruns", stats.overruns},
