@@ -145,6 +145,7 @@ bool PlanPool::join(std::uint64_t session, const Eigen::Vector3d& goal, bool wit
   if (sliced) sc.init_rpy = at;
   pl.planner = std::make_unique<planner::KauthamPlanner>(sc, 1);
   pl.planner->solve();
+  cold_plans_.fetch_add(1, std::memory_order_relaxed);
   if ((pl.planner->goal() - goal).norm() > 1e-12) pl.planner->setGoal(goal);
   if (must_solve && pl.planner->status() != planner::PlanStatus::Solved) return false;
   leave(session);
@@ -280,6 +281,7 @@ void PlanPool::onOrient(const Job& j) {
     join(j.session, pl->planner->goal(), pl->with_path, false, j.v);
   } else {
     pl->planner->setOrientation(j.v);
+    warm_slices_.fetch_add(1, std::memory_order_relaxed);
     publish(*pl);
   }
   const Plan* now = planOf(j.session);

@@ -3,6 +3,7 @@
 // goal plan once and hold one model. The network thread posts jobs (open, goal, obstacle, method,
 // close) and reads each session's snapshot, an immutable plan and the session's own epoch.
 #include <Eigen/Geometry>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -91,6 +92,10 @@ class PlanPool {
     std::string reason;
   };
   std::vector<Notice> takeNotices();
+  // Any thread: plans made from scratch (a new goal, method or slice no plan had), and slices
+  // re-planned warm on a session's own plan.
+  std::uint64_t coldPlans() const noexcept { return cold_plans_.load(std::memory_order_relaxed); }
+  std::uint64_t warmSlices() const noexcept { return warm_slices_.load(std::memory_order_relaxed); }
 
  private:
   // A planner and the sessions that share it (worker only).
@@ -133,6 +138,7 @@ class PlanPool {
   std::map<std::uint64_t, Plan> plans_;
   std::map<std::uint64_t, std::uint64_t> plan_of_;  // session → plan
   std::uint64_t next_plan_ = 1;
+  std::atomic<std::uint64_t> cold_plans_{0}, warm_slices_{0};
   std::thread thread_;
 };
 
