@@ -41,7 +41,7 @@ TEST(PlanPoolSlices, SessionsMoveBetweenPlansAsTheirObjectsTurn) {
   const Eigen::Vector3d upright = scene.init_rpy;
   const Eigen::Vector3d yawed(upright.x(), upright.y(), 0.14);  // 8° about the vertical
   const Eigen::Vector3d near(upright.x(), upright.y(), 0.16);   // 1.1° on from it: within half the 5° step
-  const Eigen::Vector3d lying = Eigen::Vector3d::Zero();         // no path
+  const Eigen::Vector3d lying = Eigen::Vector3d::Zero();        // no path
   PlanPool pool(scene, 5);
   pool.start();
   pool.post(Job{Job::Open, 1});

@@ -11,6 +11,7 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 
+#include "ariadne/wire/convert.h"
 #include "browser.h"
 #include "split_support.h"
 
@@ -251,6 +252,23 @@ TEST(View, MouseDrivesTheUserWhereThePageDragsItAndTheForceIsShown) {
   EXPECT_EQ(s.proc->wait(10), 0);
 }
 
+namespace {
+// The server overview's /sessions.json, from the port its "overview on" line names.
+nlohmann::json sessionsJson(std::uint16_t port) {
+  namespace http = boost::beast::http;
+  boost::asio::io_context io;
+  boost::beast::tcp_stream st(io);
+  st.connect(boost::asio::ip::tcp::endpoint(boost::asio::ip::make_address("127.0.0.1"), port));
+  http::request<http::string_body> req{http::verb::get, "/sessions.json", 11};
+  req.set(http::field::host, "127.0.0.1");
+  http::write(st, req);
+  boost::beast::flat_buffer buf;
+  http::response<http::string_body> res;
+  http::read(st, buf, res);
+  return nlohmann::json::parse(res.body());
+}
+}  // namespace
+
 // A client may name itself with anything: a long name cut inside a character once made the
 // overview's JSON throw on the server's network thread and end the server.
 TEST(View, OverviewSurvivesAClientNameCutInsideACharacter) {
@@ -259,19 +277,7 @@ TEST(View, OverviewSurvivesAClientNameCutInsideACharacter) {
   const std::string url = urlFrom(*s.proc, "overview on");
   ASSERT_FALSE(url.empty()) << s.proc->output();
   const auto port = std::uint16_t(std::stoi(url.substr(url.rfind(':') + 1)));
-  auto get = [port] {
-    namespace http = boost::beast::http;
-    boost::asio::io_context io;
-    boost::beast::tcp_stream st(io);
-    st.connect(boost::asio::ip::tcp::endpoint(boost::asio::ip::make_address("127.0.0.1"), port));
-    http::request<http::string_body> req{http::verb::get, "/sessions.json", 11};
-    req.set(http::field::host, "127.0.0.1");
-    http::write(st, req);
-    boost::beast::flat_buffer buf;
-    http::response<http::string_body> res;
-    http::read(st, buf, res);
-    return nlohmann::json::parse(res.body());
-  };
+  auto get = [port] { return sessionsJson(port); };
   get();  // a page looks: the server keeps the overview current from now on
   auto peer = s.peer();
   wire::HelloParams p = scriptedHello();
@@ -286,6 +292,52 @@ TEST(View, OverviewSurvivesAClientNameCutInsideACharacter) {
   }
   ASSERT_EQ(j["sessions"].size(), 1u) << j;
   EXPECT_EQ(j["sessions"][0]["client"], std::string(63, 'a'));
+  EXPECT_TRUE(j["sessions"][0]["slice_rpy"].is_null()) << j;  // R2: no slice
+  s.proc->signal(SIGINT);
+  EXPECT_EQ(s.proc->wait(10), 0) << s.proc->output();
+}
+
+// An SE3 session's row names the slice its plan is at: init's, then where its object turned.
+TEST(View, TheOverviewNamesAnSe3SessionsSlice) {
+  Server s("udp", "slice", 0, "peg_se3.xml", true, {"--view", "127.0.0.1:0"});
+  ASSERT_TRUE(s.up) << s.proc->output();
+  const std::string url = urlFrom(*s.proc, "overview on");
+  ASSERT_FALSE(url.empty()) << s.proc->output();
+  const auto port = std::uint16_t(std::stoi(url.substr(url.rfind(':') + 1)));
+  sessionsJson(port);  // a page looks: the server keeps the overview current from now on
+  const Scene scene = loadScene(kScenes + "/peg_se3.xml");
+  const Eigen::Matrix3d upright = rpyRotation(scene.init_rpy);
+  const Eigen::Matrix3d yawed = Eigen::AngleAxisd(0.14, Eigen::Vector3d::UnitZ()).toRotationMatrix() * upright;
+  auto peer = s.peer();
+  wire::HelloAttempt attempt(scriptedHello(), std::nullopt);  // insecure: no key
+  const wire::Answer a = wire::runAttempt(*peer, attempt, 5);
+  ASSERT_EQ(a.kind, wire::Answer::Kind::Welcome);
+  wire::SecureLink link;
+  link.setSession(a.session);
+  // The row's slice as a rotation, once it is `want` (to 1e-6), within `seconds`.
+  const auto sliceBecomes = [&](const Eigen::Matrix3d& want, double seconds, std::int64_t& t) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    nlohmann::json j;
+    while (std::chrono::steady_clock::now() < until) {
+      wire::Envelope e;
+      e.mutable_pose()->set_device_time_ns(++t);
+      wire::toWire(e.mutable_pose()->mutable_position(), scene.init);
+      e.mutable_pose()->set_cell(-1);
+      wire::toWire(e.mutable_pose()->mutable_orientation(), Eigen::Quaterniond(want));
+      peer->send(wire::Stream::Pose, link.pack(e));
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      j = sessionsJson(port);
+      if (j["sessions"].size() != 1 || !j["sessions"][0]["slice_rpy"].is_array()) continue;
+      const auto& r = j["sessions"][0]["slice_rpy"];
+      const Eigen::Matrix3d at = rpyRotation({r[0].get<double>(), r[1].get<double>(), r[2].get<double>()});
+      if (at.isApprox(want, 1e-6)) return true;
+    }
+    ADD_FAILURE() << "the overview's slice never became the one asked for: " << j;
+    return false;
+  };
+  std::int64_t t = 0;
+  EXPECT_TRUE(sliceBecomes(upright, 10, t));
+  EXPECT_TRUE(sliceBecomes(yawed, 10, t));
   s.proc->signal(SIGINT);
   EXPECT_EQ(s.proc->wait(10), 0) << s.proc->output();
 }

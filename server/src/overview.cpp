@@ -54,6 +54,12 @@ void Overview::summarize() {
   const auto optional = [](const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(nullptr); };
   nlohmann::json list = nlohmann::json::array();
   for (const auto& [id, s] : sessions_.all()) {
+    const Snapshot snap = plans_.snapshot(id);
+    nlohmann::json slice = nullptr;  // SE3: the slice the session's plan is at, roll pitch yaw
+    if (snap && snap->slice) {
+      const Eigen::Vector3d r = rpyOf(snap->slice->toRotationMatrix());
+      slice = {r.x(), r.y(), r.z()};
+    }
     list.push_back({{"session", id},
                     {"client", s.client_name},
                     {"address", s.address},
@@ -63,7 +69,8 @@ void Overview::summarize() {
                     {"rtt_ms", optional(s.rtt_ms)},
                     {"poses", s.poses},
                     {"windows", s.windows},
-                    {"epoch", plans_.snapshot(id).epoch},
+                    {"epoch", snap.epoch},
+                    {"slice_rpy", std::move(slice)},
                     {"cell", s.cell},
                     {"last_heard_s", std::chrono::duration<double>(now - s.last_heard).count()},
                     {"open_s", std::chrono::duration<double>(now - s.opened_at).count()}});
