@@ -267,6 +267,12 @@ nlohmann::json sessionsJson(std::uint16_t port) {
   http::read(st, buf, res);
   return nlohmann::json::parse(res.body());
 }
+
+// The overview's port, from the server's "overview on" line (0: none said).
+std::uint16_t overviewPort(const Server& s) {
+  const std::string url = urlFrom(*s.proc, "overview on");
+  return url.empty() ? 0 : std::uint16_t(std::stoi(url.substr(url.rfind(':') + 1)));
+}
 }  // namespace
 
 // A client may name itself with anything: a long name cut inside a character once made the
@@ -274,9 +280,8 @@ nlohmann::json sessionsJson(std::uint16_t port) {
 TEST(View, OverviewSurvivesAClientNameCutInsideACharacter) {
   Server s("udp", "utf8", 0, "maze2d.xml", true, {"--view", "127.0.0.1:0"});
   ASSERT_TRUE(s.up) << s.proc->output();
-  const std::string url = urlFrom(*s.proc, "overview on");
-  ASSERT_FALSE(url.empty()) << s.proc->output();
-  const auto port = std::uint16_t(std::stoi(url.substr(url.rfind(':') + 1)));
+  const std::uint16_t port = overviewPort(s);
+  ASSERT_NE(port, 0) << s.proc->output();
   auto get = [port] { return sessionsJson(port); };
   get();  // a page looks: the server keeps the overview current from now on
   auto peer = s.peer();
@@ -301,9 +306,8 @@ TEST(View, OverviewSurvivesAClientNameCutInsideACharacter) {
 TEST(View, TheOverviewNamesAnSe3SessionsSlice) {
   Server s("udp", "slice", 0, "peg_se3.xml", true, {"--view", "127.0.0.1:0"});
   ASSERT_TRUE(s.up) << s.proc->output();
-  const std::string url = urlFrom(*s.proc, "overview on");
-  ASSERT_FALSE(url.empty()) << s.proc->output();
-  const auto port = std::uint16_t(std::stoi(url.substr(url.rfind(':') + 1)));
+  const std::uint16_t port = overviewPort(s);
+  ASSERT_NE(port, 0) << s.proc->output();
   sessionsJson(port);  // a page looks: the server keeps the overview current from now on
   const Scene scene = loadScene(kScenes + "/peg_se3.xml");
   const Eigen::Matrix3d upright = rpyRotation(scene.init_rpy);
