@@ -176,16 +176,28 @@ TEST(ServerCli, SettingsKeyAndSceneFilesAreStrict) {
 // planner runs under ThreadSanitizer without these tools).
 namespace {
 const std::string kBin = ARIADNE_BIN_DIR;
+
+// ariadne-plan SCENE --json FILE: its output, exit code and the JSON (null when it wrote none).
+struct PlanRun {
+  ariadne::test::RunResult run;
+  nlohmann::json json;
+};
+PlanRun planJson(const std::string& scene, const std::string& tag) {
+  const auto out = ariadne::test::tempDir() / (tag + ".json");
+  PlanRun r{ariadne::test::run(kBin + "/ariadne-plan " + scene + " --json " + out.string()), nullptr};
+  if (r.run.exit_code == 0) {
+    std::ifstream in(out);
+    r.json = nlohmann::json::parse(in);
+  }
+  return r;
+}
 }  // namespace
 
 TEST(PlanCli, Se2PlanWritesTheSpaceAndTheGuidingToolsRefuseItByName) {
   const std::string scene = kScenes + "/doorway_se2.xml";
-  const auto out = ariadne::test::tempDir() / "se2.json";
-  const auto plan = ariadne::test::run(kBin + "/ariadne-plan " + scene + " --json " + out.string());
+  const auto [plan, j] = planJson(scene, "se2");
   ASSERT_EQ(plan.exit_code, 0) << plan.out;
   EXPECT_NE(plan.out.find("(SE2, max-depth 7)"), std::string::npos) << plan.out;
-  std::ifstream in(out);
-  const auto j = nlohmann::json::parse(in);
   EXPECT_EQ(j["space"], "SE2");
   EXPECT_EQ(j["dim"], 3);
   EXPECT_EQ(j["init"].size(), 3u);
@@ -203,12 +215,9 @@ TEST(PlanCli, Se2PlanWritesTheSpaceAndTheGuidingToolsRefuseItByName) {
 
 TEST(PlanCli, Se3PlanTakesAnOrientationAndTheExperimentGuidesTheSlice) {
   const std::string scene = kScenes + "/peg_se3.xml";
-  const auto out = ariadne::test::tempDir() / "se3.json";
-  const auto up = ariadne::test::run(kBin + "/ariadne-plan " + scene + " --json " + out.string());
+  const auto [up, j] = planJson(scene, "se3");
   ASSERT_EQ(up.exit_code, 0) << up.out;
   EXPECT_NE(up.out.find("SE3 slice at 0 1.5708 0"), std::string::npos) << up.out;
-  std::ifstream in(out);
-  const auto j = nlohmann::json::parse(in);
   EXPECT_EQ(j["space"], "SE3");
   EXPECT_EQ(j["orientation"], nlohmann::json::array({0.0, 1.570796, 0.0}));
   const auto lying = ariadne::test::run(kBin + "/ariadne-plan " + scene + " --orientation 0 0 0");

@@ -24,7 +24,6 @@ using ariadne::planner::Termination;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 const std::string kScenes = ARIADNE_SCENE_DIR;
 
 // A rectangle in the plane: centre, half sides, heading.

@@ -18,7 +18,6 @@ using ariadne::planner::PlanStatus;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 const std::string kScenes = ARIADNE_SCENE_DIR;
 const Eigen::Vector3d kUpright(0, 1.570796, 0);  // peg_se3's init and goal
 

@@ -111,8 +111,7 @@ void GuidanceLoop::readOrientation(double t) noexcept {
   Eigen::Quaterniond d;
   if (dev_->orientation(d) != haptic::DeviceStatus::Ok) return;
   object_q_ = (d * init_q_).normalized();
-  constexpr double kDeg = 180 / 3.14159265358979323846;
-  f_.max_turn_deg = std::max(f_.max_turn_deg, object_q_.angularDistance(init_q_) * kDeg);
+  f_.max_turn_deg = std::max(f_.max_turn_deg, object_q_.angularDistance(init_q_) / kRadPerDeg);
 }
 
 // Real-time safe: a triple-buffer slot, no allocation, no lock.
@@ -252,9 +251,10 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt, c
   f_.collisions = contacts_.count();
   // The simulated person sets off once guidance is there to follow (a guided session's first
   // window can take a round trip or more to come): before, the hand rests on the stylus.
-  if (stylus_ && (!guides_ || bundle_) && set_off_t_ < 0) set_off_t_ = t;
-  if (stylus_ && (!guides_ || bundle_))
+  if (stylus_ && (!guides_ || bundle_)) {
+    if (set_off_t_ < 0) set_off_t_ = t;
     haptic::stepSimulatedHand(*stylus_, *op_, p, v, colliding, dt, mapping_.toDevice(q));
+  }
   if (view_ && (tick % 16 == 0)) publishView(tick, t, q, qd, f, gain);
   if (!f_.completed && guidance::sceneNorm(q - f_.goal, scene_.dim) <= tol_) {
     f_.completed = true;

@@ -15,6 +15,11 @@ bool sameSlice(const std::optional<Eigen::Quaterniond>& a, const std::optional<E
 }
 }  // namespace
 
+std::optional<Eigen::Quaterniond> firstSlice(const Scene& scene) {
+  if (scene.topology() != Space::SE3) return std::nullopt;
+  return Eigen::Quaterniond(rpyRotation(scene.init_rpy));
+}
+
 Scene WorldMaker::scene(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved,
                         const std::optional<Eigen::Quaterniond>& slice) const {
   Scene s = scene_;
@@ -46,7 +51,7 @@ WorldThread::WorldThread(const Scene& scene, const guidance::WorkspaceMapping& m
       contact_(contact),
       recorder_(recorder),
       asked_goal_(scene.goal),
-      init_rpy_(scene.init_rpy),
+      asked_slice_(firstSlice(scene)),
       maker_(scene, mapping, wall_reach, worlds.front().clearance) {}  // setup, before the loop runs
 
 void WorldThread::start() {
@@ -66,10 +71,7 @@ void WorldThread::stop() {
 void WorldThread::follow(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved,
                          const std::optional<Eigen::Quaterniond>& slice) {
   const bool newGoal = (goal - asked_goal_).norm() >= 1e-12, newMoves = !wire::sameMoves(moved, asked_moved_);
-  // The first window's slice is the scene's init orientation, which the first world has.
-  const bool newSlice = slice &&
-                        (asked_slice_ ? !sameSlice(slice, asked_slice_)
-                                      : slice->angularDistance(Eigen::Quaterniond(rpyRotation(init_rpy_))) > 1e-9);
+  const bool newSlice = slice && !sameSlice(slice, asked_slice_);
   if (slice) asked_slice_ = slice;
   if (!newGoal && !newMoves && !newSlice) return;
   if (newGoal) spdlog::info("goal now ({}, {}, {}): the operator re-plans", goal.x(), goal.y(), goal.z());

@@ -22,6 +22,9 @@
 
 namespace ariadne::client {
 
+// SE3: the slice the first world is built at, the scene's init orientation; nullopt elsewhere.
+std::optional<Eigen::Quaterniond> firstSlice(const Scene& scene);
+
 // How a world is made from the session's scene for a goal and moved obstacles, by the world
 // thread and by ariadne-replay alike: the scene with them, and the clearance field, kept while
 // the obstacles stay where the last field was built for (it depends on them alone). Setup work.
@@ -30,7 +33,11 @@ class WorldMaker {
   // first: the first world's field (built for no moves), nullptr to build it on the first ask.
   WorldMaker(const Scene& scene, const guidance::WorkspaceMapping& mapping, double wall_reach,
              std::shared_ptr<const guidance::ClearanceField> first = nullptr)
-      : scene_(scene), mapping_(mapping), wall_reach_(wall_reach), field_(std::move(first)) {}
+      : scene_(scene),
+        mapping_(mapping),
+        wall_reach_(wall_reach),
+        field_(std::move(first)),
+        field_slice_(firstSlice(scene)) {}
   // slice (SE3): the orientation the world is built at, as the scene's init orientation.
   Scene scene(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved,
               const std::optional<Eigen::Quaterniond>& slice = std::nullopt) const;
@@ -87,8 +94,8 @@ class WorldThread {
   SessionRecorder* recorder_;  // --record: each world built (nullptr: none)
   // Network thread only: what was last asked for.
   Vec3 asked_goal_;
-  Eigen::Vector3d init_rpy_;  // the scene's, the first world's slice
   std::vector<wire::MovedObstacle> asked_moved_;
+  // SE3: the first world is built at the scene's init orientation.
   std::optional<Eigen::Quaterniond> asked_slice_;
   // Network thread ↔ world thread.
   std::mutex mutex_;

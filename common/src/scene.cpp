@@ -17,7 +17,6 @@ namespace ariadne {
 namespace {
 
 using tinyxml2::XMLElement;
-constexpr double kPi = 3.14159265358979323846;
 
 class Reader {
  public:

@@ -62,10 +62,10 @@ void check(const OperatorParams& p, bool relations) {
 void OperatorParams::validate() const { check(*this, true); }
 
 Eigen::Quaterniond OperatorParams::turnAt(double t) const noexcept {
-  constexpr double kDeg = 3.14159265358979323846 / 180;
   if (!turns() || !(t > turn_at_s)) return Eigen::Quaterniond::Identity();
   const double s = std::min(1.0, (t - turn_at_s) / turn_s);
-  const Eigen::Quaterniond whole(rpyRotation(Eigen::Vector3d(turn_roll_deg, turn_pitch_deg, turn_yaw_deg) * kDeg));
+  const Eigen::Quaterniond whole(
+      rpyRotation(Eigen::Vector3d(turn_roll_deg, turn_pitch_deg, turn_yaw_deg) * kRadPerDeg));
   return Eigen::Quaterniond::Identity().slerp(s, whole);
 }
 

@@ -11,6 +11,8 @@
 #include <system_error>
 #include <utility>
 
+#include "ariadne/common/rotation.h"
+
 namespace ariadne::haptic {
 
 namespace fs = std::filesystem;
@@ -222,10 +224,9 @@ DeviceStatus PluginDevice::orientation(Eigen::Quaterniond& q) const noexcept {
   double x[4] = {0, 0, 0, 1};
   const DeviceStatus s = deviceStatusOf(orientation_(d_, x));
   if (s != DeviceStatus::Ok) return s;
-  const Eigen::Quaterniond r(x[3], x[0], x[1], x[2]);
-  const double n = r.coeffs().norm();
-  if (!r.coeffs().allFinite() || !(std::abs(n - 1) < 1e-3)) return DeviceStatus::BadValue;  // not a rotation
-  q.coeffs() = r.coeffs() / n;
+  const auto r = unitRotation(Eigen::Quaterniond(x[3], x[0], x[1], x[2]), 1e-3);
+  if (!r) return DeviceStatus::BadValue;  // not a rotation
+  q = *r;
   return DeviceStatus::Ok;
 }
 DeviceStatus PluginDevice::waitTick(std::int64_t timeout_ns) noexcept {

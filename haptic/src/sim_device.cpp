@@ -1,5 +1,7 @@
 #include "ariadne/haptic/sim_device.h"
 
+#include "ariadne/common/rotation.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -49,8 +51,7 @@ DeviceStatus SimulatedDevice::orientation(Eigen::Quaterniond& q) const noexcept 
   return open_ ? DeviceStatus::Ok : DeviceStatus::NotOpen;
 }
 void SimulatedDevice::turn(const Eigen::Quaterniond& q) noexcept {
-  const double n = q.coeffs().norm();
-  if (q.coeffs().allFinite() && std::abs(n - 1) < 1e-6) turned_.coeffs() = q.coeffs() / n;
+  if (const auto u = unitRotation(q, 1e-6)) turned_ = *u;
 }
 DeviceStatus SimulatedDevice::setForce(const Vec3& f) noexcept {
   if (!open_) return DeviceStatus::NotOpen;

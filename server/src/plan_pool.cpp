@@ -20,8 +20,15 @@ double turnBetween(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 }
 }  // namespace
 
+// Whether `pl` is the plan for (goal, with_path) at the slice `rpy` (SE3, to `tol` radians).
+bool PlanPool::serves(const Plan& pl, const Eigen::Vector3d& goal, bool with_path, const Eigen::Vector3d& rpy,
+                      double tol) const {
+  return pl.with_path == with_path && (pl.planner->goal() - goal).norm() <= 1e-12 &&
+         (scene_.topology() != Space::SE3 || turnBetween(pl.planner->orientation(), rpy) <= tol);
+}
+
 PlanPool::PlanPool(const Scene& scene, double slice_step_deg)
-    : scene_(scene), slice_step_(slice_step_deg * 3.14159265358979323846 / 180) {
+    : scene_(scene), slice_step_(slice_step_deg * kRadPerDeg) {
   for (const auto& o : scene.obstacles) original_poses_.push_back(o.pose);
 }
 
@@ -127,11 +134,9 @@ void PlanPool::leave(std::uint64_t session) {
 // With must_solve, a goal no plan reaches leaves the session where it was and returns false.
 bool PlanPool::join(std::uint64_t session, const Eigen::Vector3d& goal, bool with_path, bool must_solve,
                     const std::optional<Eigen::Vector3d>& slice) {
-  const bool sliced = scene_.topology() == Space::SE3;
   const Eigen::Vector3d at = slice.value_or(scene_.init_rpy);
   for (auto& [id, pl] : plans_) {
-    if (pl.with_path != with_path || (pl.planner->goal() - goal).norm() > 1e-12) continue;
-    if (sliced && turnBetween(pl.planner->orientation(), at) > 1e-9) continue;
+    if (!serves(pl, goal, with_path, at, 1e-9)) continue;
     if (must_solve && !(pl.data && pl.data->solved)) return false;
     if (plan_of_.count(session) && plan_of_.at(session) == id) return true;
     leave(session);
@@ -142,7 +147,7 @@ bool PlanPool::join(std::uint64_t session, const Eigen::Vector3d& goal, bool wit
   }
   Plan pl;
   Scene sc = scene_;
-  if (sliced) sc.init_rpy = at;
+  if (scene_.topology() == Space::SE3) sc.init_rpy = at;
   pl.planner = std::make_unique<planner::KauthamPlanner>(sc, 1);
   pl.planner->solve();
   cold_plans_.fetch_add(1, std::memory_order_relaxed);
@@ -215,10 +220,7 @@ void PlanPool::onGoal(const Job& j) {
     return;
   }
   const bool shared = pl->sessions.size() != 1 || std::any_of(plans_.begin(), plans_.end(), [&](const auto& kv) {
-                        return kv.second.with_path == pl->with_path &&
-                               (kv.second.planner->goal() - j.v).norm() <= 1e-12 &&
-                               (scene_.topology() != Space::SE3 ||
-                                turnBetween(kv.second.planner->orientation(), pl->planner->orientation()) <= 1e-9);
+                        return serves(kv.second, j.v, pl->with_path, pl->planner->orientation(), 1e-9);
                       });
   if (shared) {
     if (!join(j.session, j.v, pl->with_path, true, pl->planner->orientation()))
@@ -269,9 +271,7 @@ void PlanPool::onOrient(const Job& j) {
   if (!pl || scene_.topology() != Space::SE3 || !j.v.allFinite()) return;
   if (turnBetween(pl->planner->orientation(), j.v) <= slice_step_) return;  // a re-plan already followed it
   for (auto& [id, other] : plans_)
-    if (&other != pl && other.with_path == pl->with_path &&
-        (other.planner->goal() - pl->planner->goal()).norm() <= 1e-12 &&
-        turnBetween(other.planner->orientation(), j.v) <= slice_step_ / 2) {
+    if (&other != pl && serves(other, pl->planner->goal(), pl->with_path, j.v, slice_step_ / 2)) {
       join(j.session, other.planner->goal(), other.with_path, false, other.planner->orientation());
       return;
     }

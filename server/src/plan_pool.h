@@ -114,6 +114,8 @@ class PlanPool {
   // slice: the SE3 orientation's rpy the plan is at (nullopt: the scene's init orientation).
   bool join(std::uint64_t session, const Eigen::Vector3d& goal, bool with_path, bool must_solve = false,
             const std::optional<Eigen::Vector3d>& slice = std::nullopt);
+  bool serves(const Plan& pl, const Eigen::Vector3d& goal, bool with_path, const Eigen::Vector3d& rpy,
+              double tol) const;
   std::string goalProblem(Plan& pl, const Eigen::Vector3d& goal);
   void notice(std::uint64_t session, std::string reason);
   void republish(std::uint64_t session, const std::shared_ptr<const PlanData>& data);  // takes snap_mutex_

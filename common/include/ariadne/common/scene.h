@@ -105,6 +105,9 @@ struct Scene {
   std::vector<std::string> warnings;
 };
 
+inline constexpr double kPi = 3.14159265358979323846;
+inline constexpr double kRadPerDeg = kPi / 180;
+
 // θ brought into [-π, π).
 double wrapAngle(double theta) noexcept;
 // q with its periodic coordinate wrapped (SE2); unchanged otherwise.

@@ -3,10 +3,11 @@
 // allocation), and a method's name on the command line to its wire value.
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <cmath>
 #include <optional>
 #include <stdexcept>
 #include <string>
+
+#include "ariadne/common/rotation.h"
 
 #include "ariadne/wire/ariadne.pb.h"
 
@@ -25,16 +26,10 @@ inline void toWire(Quaternion* out, const Eigen::Quaterniond& q) {
   out->set_z(q.z());
   out->set_w(q.w());
 }
-// The rotation a wire quaternion names, normalised; nullopt for one that names none (not finite,
-// or of a norm off 1 by more than `tolerance`: a peer that sends no unit quaternion is wrong, and
-// normalising a small one would make up an orientation). stableNorm: no overflow at 1e200.
+// The rotation a wire quaternion names, normalised; nullopt for one that names none
+// (ariadne::unitRotation).
 inline std::optional<Eigen::Quaterniond> fromWire(const Quaternion& w, double tolerance = 1e-6) {
-  Eigen::Quaterniond q(w.w(), w.x(), w.y(), w.z());
-  if (!q.coeffs().allFinite()) return std::nullopt;
-  const double n = q.coeffs().stableNorm();
-  if (!(std::abs(n - 1) <= tolerance)) return std::nullopt;
-  q.coeffs() /= n;
-  return q;
+  return unitRotation(Eigen::Quaterniond(w.w(), w.x(), w.y(), w.z()), tolerance);
 }
 
 // "none", "path", "balls", "channels". Setup: throws std::invalid_argument for anything else.
