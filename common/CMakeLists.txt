@@ -11,6 +11,7 @@ add_library(ariadne_common
   src/input_file.cpp
   src/mesh_io.cpp
   src/scene.cpp
+  src/scene_heading.cpp
   src/yaml_numbers.cpp
 )
 add_library(ariadne::common ALIAS ariadne_common)

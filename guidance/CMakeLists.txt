@@ -4,6 +4,7 @@ add_library(ariadne_guidance
   src/cell_model.cpp
   src/channel_guidance.cpp
   src/clearance.cpp
+  src/heading.cpp
   src/local_path.cpp
   src/mapping.cpp
   src/options.cpp

@@ -10,6 +10,7 @@ add_library(ariadne_haptic
   src/loop.cpp
   src/operator.cpp
   src/operator_view.cpp
+  src/turning.cpp
 )
 add_library(ariadne::haptic ALIAS ariadne_haptic)
 target_include_directories(ariadne_haptic PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)

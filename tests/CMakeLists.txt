@@ -38,6 +38,7 @@ endfunction()
 ariadne_haptic_test(test_haptic test_haptic.cpp)
 ariadne_haptic_test(test_experiment test_experiment.cpp)
 ariadne_haptic_test(test_haptic_rt test_haptic_rt.cpp)
+ariadne_haptic_test(test_se2_guidance test_se2_guidance.cpp)
 add_dependencies(test_experiment ariadne-experiment)
 
 ariadne_test(test_wire test_wire.cpp)

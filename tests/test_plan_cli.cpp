@@ -193,7 +193,7 @@ PlanRun planJson(const std::string& scene, const std::string& tag) {
 }
 }  // namespace
 
-TEST(PlanCli, Se2PlanWritesTheSpaceAndTheGuidingToolsRefuseItByName) {
+TEST(PlanCli, Se2PlanWritesTheSpaceAndTheExperimentGuidesItAndTheServerRefusesItByName) {
   const std::string scene = kScenes + "/doorway_se2.xml";
   const auto [plan, j] = planJson(scene, "se2");
   ASSERT_EQ(plan.exit_code, 0) << plan.out;
@@ -204,8 +204,15 @@ TEST(PlanCli, Se2PlanWritesTheSpaceAndTheGuidingToolsRefuseItByName) {
   EXPECT_GT(j["channel"].size(), 10u);
   const auto goal = ariadne::test::run(kBin + "/ariadne-plan " + scene + " --goal 0.75 0.5 0");
   EXPECT_EQ(goal.exit_code, 0) << goal.out;
-  for (const std::string tool :
-       {"ariadne-experiment --trials 1", "ariadne-server --insecure --listen 127.0.0.1:0 --scene"}) {
+  const auto ex = ariadne::test::run(kBin + "/ariadne-experiment --trials 1 --method channels --json - " + scene);
+  ASSERT_EQ(ex.exit_code, 0) << ex.out;
+  const std::string json = ex.out.substr(ex.out.find('{'));
+  const auto ej = nlohmann::json::parse(json);
+  EXPECT_EQ(ej["space"], "SE2");
+  EXPECT_EQ(ej["torque"], true);
+  EXPECT_EQ(ej["results"][0]["success_rate"], 1.0);
+  EXPECT_NE(ex.out.find("space SE2: the stylus's yaw turns the robot"), std::string::npos) << ex.out;
+  for (const std::string tool : {"ariadne-server --insecure --listen 127.0.0.1:0 --scene"}) {
     const auto r = ariadne::test::run(kBin + "/" + tool + " " + scene);
     EXPECT_EQ(r.exit_code, 2) << tool << ": " << r.out;
     EXPECT_NE(r.out.find("space SE2"), std::string::npos) << tool << ": " << r.out;

@@ -31,6 +31,7 @@ CollisionChecker::CollisionChecker(const Scene& scene) : scene_(scene), impl_(st
   impl_->robot_shapes = scene_.robot.shapes;
   impl_->planar = scene_.planar();
   impl_->turns = scene_.topology() == Space::SE2;
+  impl_->heading_scale = scene_.heading_scale;
   impl_->sliced = scene_.topology() == Space::SE3;
   impl_->plane_z = scene_.planeZ();
   if (impl_->sliced) setOrientation(rpyRotation(scene_.init_rpy));
@@ -112,7 +113,7 @@ CollisionChecker::Placement CollisionChecker::placed(const Eigen::Vector3d& q) c
   Placement at;
   at.t = q;
   at.turned = impl_->turns || impl_->sliced;
-  if (impl_->turns) at.R = Eigen::AngleAxisd(q.z(), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  if (impl_->turns) at.R = Eigen::AngleAxisd(q.z() / impl_->heading_scale, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   else if (impl_->sliced) at.R = impl_->slice;
   if (impl_->planar) at.t.z() = impl_->plane_z;
   return at;

@@ -107,7 +107,8 @@ struct CollisionChecker::Impl {
 
   std::vector<Shape> robot_shapes;
   bool planar = false;  // R2, SE2: the robot keeps its height, plane_z
-  bool turns = false;   // SE2: q.z() is the heading
+  bool turns = false;   // SE2: q.z() / heading_scale is the heading
+  double heading_scale = 1;
   // SE3: the slice's orientation, which turns every query, the identity included (a translation's
   // moveTo() would keep the turn the parts were last given).
   Eigen::Matrix3d slice = Eigen::Matrix3d::Identity();

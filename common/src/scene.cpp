@@ -212,7 +212,9 @@ class Reader {
 }  // namespace
 
 bool refinesAlongChannel(const Scene& scene) noexcept {
-  return scene.planner.refine == Refinement::Channel || (scene.planner.refine == Refinement::Auto && scene.dim >= 3);
+  // Auto: along the channel in R3 and SE3 slices. In SE2 the channel's cells came one heading cell
+  // thick, their neighbours undecided: the guidance met C_O a degree off the channel.
+  return scene.planner.refine == Refinement::Channel || (scene.planner.refine == Refinement::Auto && !scene.planar());
 }
 
 const char* toString(Space s) noexcept {
@@ -245,11 +247,6 @@ double wrapAngle(double theta) noexcept {
   double t = std::remainder(theta, 2 * kPi);  // [-π, π]
   if (t >= kPi) t -= 2 * kPi;
   return t;
-}
-
-Eigen::Vector3d wrapped(const Scene& scene, Eigen::Vector3d q) noexcept {
-  if (const int a = scene.periodicAxis(); a >= 0) q[a] = wrapAngle(q[a]);
-  return q;
 }
 
 Eigen::Matrix3d rpyRotation(const Eigen::Vector3d& rpy) {

@@ -4,12 +4,15 @@
 #include <cmath>
 #include <iomanip>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
 #include "ariadne/haptic/contact.h"
 #include "ariadne/haptic/hand.h"
 #include "ariadne/haptic/loop.h"
+#include "ariadne/haptic/turning.h"
+#include "ariadne/guidance/heading.h"
 #include "ariadne/planner/model.h"
 #include "ariadne/planner/report.h"
 #include "ariadne/planner/roadmap.h"
@@ -137,8 +140,9 @@ double exitDepth(CollisionChecker& checker, const Vec3& q, const std::vector<Vec
 }
 
 Experiment::Experiment(const Scene& scene, const ExperimentConfig& cfg, const std::vector<Method>& methods)
-    : scene_(scene), cfg_(cfg) {
-  requireTranslation(scene, "ariadne-experiment", true);  // SE3: the slice of init's orientation
+    : scene_(scene), guided_(scene), cfg_(cfg) {
+  // SE3: the slice of init's orientation. SE2: the heading guided as an arc (guidance/heading.h).
+  if (scene.topology() != Space::SE2) requireTranslation(scene, "ariadne-experiment", true);
   if (!(cfg.time_limit_s >= 0) || !std::isfinite(cfg.time_limit_s))
     throw std::invalid_argument("time limit must be >= 0 s (0: automatic)");
   if (!(cfg.log_rate_hz > 0)) throw std::invalid_argument("log rate must be > 0 Hz");
@@ -147,24 +151,19 @@ Experiment::Experiment(const Scene& scene, const ExperimentConfig& cfg, const st
   if (!(cfg.wall_reach >= 0) || !std::isfinite(cfg.wall_reach))
     throw std::invalid_argument("wall reach must be >= 0 robot radii");
   cfg_.op.validate();
-  mapping_ = guidance::WorkspaceMapping::fit(scene.lo, scene.hi, scene.dim, cfg.device.caps);
+  turning_ = scene.topology() == Space::SE2;
+  // SE2: x, y fill the workspace; the heading's arc takes the same scale.
+  mapping_ = guidance::WorkspaceMapping::fit(scene.lo, scene.hi, turning_ ? 2 : scene.dim, cfg.device.caps);
   gains_ = guidance::gainsInScene(cfg.felt_gains, mapping_);
   guidance::checkGains(cfg.felt_gains, cfg.device.caps);
-  const double longest = (scene.hi - scene.lo).head(scene.dim).maxCoeff();
-  goal_tol_ = cfg.goal_tolerance > 0 ? cfg.goal_tolerance : 0.01 * longest;
 
   auto wants = [&](Method m) { return std::find(methods.begin(), methods.end(), m) != methods.end(); };
   planner_ = std::make_unique<planner::KauthamPlanner>(scene_);
   const bool solved = planner_->solve() == planner::PlanStatus::Solved;
-  if (solved) {
-    model_ = planner::makeCellModel(*planner_);
-    balls_.install(planner::channelCells(*planner_), scene_.goal, scene_.dim, gains_);
-    channels_.install(&model_, gains_);
-    have_channel_ = true;
-  } else if (wants(Method::Balls) || wants(Method::Channels)) {
+  if (!solved && (wants(Method::Balls) || wants(Method::Channels)))
     throw std::runtime_error("the planner found no solution channel in " + scene_.name + " (" + planner_->message() +
                              "): balls and channels have nothing to guide along");
-  }
+  if (solved) model_ = planner::makeCellModel(*planner_);
   if (wants(Method::Path)) {
     const double narrowest = solved ? planner::narrowestChannelCell(*planner_)
                                     : std::numeric_limits<double>::infinity();
@@ -176,15 +175,55 @@ Experiment::Experiment(const Scene& scene, const ExperimentConfig& cfg, const st
     if (prm_path_.empty())
       throw std::runtime_error("PRM found no solution path in " + scene_.name + " within " +
                                std::to_string(cfg.prm_time_s) + " s");
-    path_.install(prm_path_, gains_);
+  }
+  std::vector<Cell> channel = solved ? planner::channelCells(*planner_) : std::vector<Cell>{};
+  if (turning_) measureHeadingInArc(solved, channel);
+  if (solved) {
+    balls_.install(channel, guided_.goal, guided_.dim, gains_);
+    channels_.install(&model_, gains_);
+    have_channel_ = true;
+  }
+  if (!prm_path_.empty()) {
+    path_.install(turning_ ? guided_path_ : prm_path_, gains_);
     have_path_ = true;
   }
-  operator_ = std::make_unique<haptic::SimulatedOperator>(scene_, mapping_, cfg_.op);
+  const double longest = (guided_.hi - guided_.lo).head(guided_.dim).maxCoeff();
+  goal_tol_ = cfg.goal_tolerance > 0 ? cfg.goal_tolerance : 0.01 * longest;
+  operator_ = std::make_unique<haptic::SimulatedOperator>(guided_, mapping_, cfg_.op);
   // Automatic: a minute, or three times the person's own time along a longer route.
   if (cfg_.time_limit_s == 0) cfg_.time_limit_s = std::max(60.0, 3 * operator_->routeTime());
-  checker_ = std::make_unique<CollisionChecker>(scene_);
-  exit_dirs_ = exitDirections(scene_.dim);
+  checker_ = std::make_unique<CollisionChecker>(guided_);
+  exit_dirs_ = exitDirections(guided_.dim);
   if (cfg_.wall_reach > 0) clearance_ = guidance::guidanceClearance(*checker_, cfg_.wall_reach, mapping_);
+}
+
+// SE2: the heading measured as the arc of the robot's swing, unrolled where neither the channel
+// nor the path goes; the device's yaw turns that arc on a lever of the swing's length as the
+// hand feels it (the mapping's scale), so a degree of stylus is a degree of robot.
+void Experiment::measureHeadingInArc(bool solved, std::vector<Cell>& channel) {
+  radius_ = robotSwing(scene_);
+  const double ends[2] = {scene_.init.z(), scene_.goal.z()};
+  std::vector<double> path;
+  for (const Vec3& q : prm_path_) path.push_back(q.z());
+  if (solved) {
+    cut_ = guidance::unrollCut(model_, ends, path);
+  } else {  // no model to keep cells whole: any heading of the finest grid the path leaves alone
+    guidance::CellModel none;
+    none.dim = 3;
+    none.lo.z() = -kPi;
+    none.cells.push_back({});
+    none.cells.back().size.z() = 2 * kPi / 256;
+    cut_ = guidance::unrollCut(none, ends, path);
+  }
+  guided_ = headingInArc(scene_, radius_, cut_);
+  if (solved) model_ = guidance::headingInArc(model_, radius_, cut_);
+  for (Cell& c : channel) c = guidance::headingInArc(c, radius_, cut_);
+  guided_path_.clear();
+  for (const Vec3& q : prm_path_) guided_path_.push_back(guidance::headingInArc(q, radius_, cut_));
+  mapping_.dim = 3;
+  mapping_.offset.z() = guided_.init.z();  // the stylus's yaw at the start is init's heading
+  lever_ = radius_ / mapping_.scale;
+  cfg_.device = haptic::SimDeviceParams::turning(cfg_.device, lever_, cfg_.torque);
 }
 
 Experiment::~Experiment() = default;
@@ -217,6 +256,9 @@ struct TrialBody {
   haptic::SimulatedDevice& device;
   guidance::GuidanceRenderer& renderer;
   haptic::ContactRenderer* contact;  // nullptr: contact off, the paper's condition
+  haptic::TurningAxes* turning;      // SE2: the stylus's yaw is the third axis; nullptr: none
+  double radius;                     // SE2: the heading's arc radius, for the logs in radians
+  double shown_reach;                // SE2 without torque: the farthest a shown heading leads (device m)
   TrialResult& r;
   double goal_tol;
   std::vector<Vec3>& inside;  // colliding configurations (contact off), for the penetration depth
@@ -224,10 +266,16 @@ struct TrialBody {
   double next_log = 0;
   Vec3 prev = scene.init;
 
+  Vec3 logged(const Vec3& q) const noexcept { return turning ? guidance::headingInRadians(q, radius) : q; }
+
   haptic::TickResult tick(double t, double dt) noexcept {
     Vec3 p, v;
-    device.position(p);
-    device.velocity(v);
+    if (turning) {
+      turning->read(device, p, v);
+    } else {
+      device.position(p);
+      device.velocity(v);
+    }
     const Vec3 qd = mapping.toScene(p), vq = mapping.velocityToScene(v);
     Vec3 fc = Vec3::Zero();  // contact force, device frame
     if (contact) fc = contact->update(qd, v, dt);
@@ -242,27 +290,37 @@ struct TrialBody {
       // Depths are found after the loop: an exit search costs hundreds of collision checks.
       if (colliding && inside.size() < inside.capacity()) inside.push_back(q);
     }
-    if (contacts.update(colliding, dt) && r.collision_marks.size() < kMaxMarks) r.collision_marks.push_back(q);
+    if (contacts.update(colliding, dt) && r.collision_marks.size() < kMaxMarks) r.collision_marks.push_back(logged(q));
     r.collisions = contacts.count();
     const Vec3 f = mapping.forceToDevice(renderer.render(q, vq, dt, fc / mapping.force_scale));
-    device.setForce(f);
-    r.peak_force_n = std::max(r.peak_force_n, device.motorForce().norm());
-    haptic::stepSimulatedHand(device, person, p, v, colliding, dt, contact ? mapping.toDevice(q) : p);
+    const Vec3 seen = contact ? mapping.toDevice(q) : p;
+    if (turning) {
+      turning->write(device, f);
+      // No torque: the heading a channel spring would turn the robot to, shown to the person.
+      if (!cfg.torque && renderer.method())
+        person.showHeading(p.z() + std::clamp(f.z() / cfg.felt_gains.k_c, -shown_reach, shown_reach));
+      haptic::stepSimulatedTurningHand(device, person, *turning, p, v, colliding, dt, seen);
+    } else {
+      device.setForce(f);
+      haptic::stepSimulatedHand(device, person, p, v, colliding, dt, seen);
+    }
+    const Vec3 felt = turning ? turning->felt(device) : device.motorForce();
+    r.peak_force_n = std::max(r.peak_force_n, felt.norm());
 
     r.path_length_m += (q - prev).head(scene.dim).norm();
     prev = q;
     if (t >= next_log && r.trajectory.size() + 1 < r.trajectory.capacity()) {
-      r.trajectory.push_back(q);
-      r.forces.push_back(device.motorForce());
+      r.trajectory.push_back(logged(q));
+      r.forces.push_back(felt);
       r.states.push_back(renderer.lastTick().state);
-      r.devices.push_back(qd);
+      r.devices.push_back(logged(qd));
       r.parts.push_back(mapping.forceToDevice(renderer.lastTick().parts));
       next_log += 1.0 / cfg.log_rate_hz;
     }
     r.time_s = t;
     if ((q - scene.goal).head(scene.dim).norm() <= goal_tol) {
       r.completed = true;
-      r.trajectory.push_back(q);  // the reserve keeps room for this last sample
+      r.trajectory.push_back(logged(q));  // the reserve keeps room for this last sample
       return haptic::TickResult::Stop;
     }
     return haptic::TickResult::Continue;
@@ -280,7 +338,14 @@ TrialResult Experiment::run(Method m, int trial, Time time) {
   haptic::SimulatedDevice device(cfg_.device);
   device.addMass(cfg_.op.mass);
   device.open();
-  device.place(mapping_.toDevice(scene_.init));
+  std::optional<haptic::TurningAxes> turning;
+  if (turning_) {
+    device.addInertia(cfg_.op.mass * lever_ * lever_);  // the hand turns the stylus at the lever's end
+    device.place(mapping_.toDevice(guided_.init).cwiseProduct(Vec3(1, 1, 0)));
+    turning.emplace(lever_).reset(device);
+  } else {
+    device.place(mapping_.toDevice(scene_.init));
+  }
   guidance::GuidanceRenderer renderer;
   renderer.configure(cfg_.device.caps, gains_, cfg_.engage_ramp_s, mapping_);
   guidance::GuidanceMethod* gm = method(m);
@@ -302,14 +367,26 @@ TrialResult Experiment::run(Method m, int trial, Time time) {
   if (cfg_.contact) {
     contact.configure(cfg_.device.caps, mapping_, radius, cfg_.contact_params);
     contact.prepare(*checker_);
-    contact.reset(checker_.get(), scene_.init);
+    contact.reset(checker_.get(), guided_.init);
   }
 
   const auto maxTicks = std::uint64_t(std::ceil(cfg_.time_limit_s * 1e9 / double(cfg_.period_ns)));
   std::vector<Vec3> inside;
   if (!cfg_.contact) inside.reserve(std::min<std::size_t>(maxTicks, 1u << 16));
-  TrialBody b{cfg_, scene_,    mapping_, *checker_, *operator_, device, renderer, cfg_.contact ? &contact : nullptr,
-              r,    goal_tol_, inside};
+  TrialBody b{cfg_,
+              guided_,
+              mapping_,
+              *checker_,
+              *operator_,
+              device,
+              renderer,
+              cfg_.contact ? &contact : nullptr,
+              turning ? &*turning : nullptr,
+              radius_,
+              cfg_.device.caps.max_force / cfg_.felt_gains.k_c,
+              r,
+              goal_tol_,
+              inside};
   auto body = [&](std::uint64_t, double t, double dt) { return b.tick(t, dt); };
   if (time == Time::Simulated) {
     haptic::SimClock clock;

@@ -35,6 +35,10 @@ nlohmann::json resultsJson(const Experiment& e, const std::vector<MethodSummary>
   j["workspace_scale"] = e.mapping().scale;
   j["operator_route_found"] = e.op().routeFound();
   j["contact"] = e.config().contact;
+  if (e.scene().topology() == Space::SE2) {  // the turning axis: a torque, or a heading shown
+    j["torque"] = e.config().torque;
+    j["heading_cut"] = e.headingCut();
+  }
   auto arr = nlohmann::json::array();
   for (std::size_t m = 0; m < rows.size(); ++m) {
     const MethodSummary& s = rows[m];

@@ -58,6 +58,12 @@ int main(int argc, char** argv) {
                  "off (the papers' condition: obstacles are only counted)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
+  std::string torque = "on";
+  app.add_option("--torque", torque,
+                 "SE2: the device's turning axis renders the guidance's turn as a torque (on), or renders none "
+                 "and the simulated person is shown the heading to turn to (off)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
   app.add_option("--operator", operatorFile, "YAML file of simulated-operator parameters (docs/experiment.md)");
   app.add_option("--goal-tolerance", cfg.goal_tolerance,
                  "goal reached within this many scene metres (0: 1 % of the scene)")
@@ -80,6 +86,7 @@ int main(int argc, char** argv) {
   }
   cfg.seed = seed;
   cfg.contact = contact == "on";
+  cfg.torque = torque == "on";
   cfg.wall_reach = clearance.wall_reach;
   cfg.felt_gains.paper_local_paths = clearance.paperLocalPaths();
   try {
@@ -104,6 +111,11 @@ int main(int argc, char** argv) {
         std::cerr << "warning: the goal's orientation differs from init's; the trials end at the goal's position, "
                      "at init's orientation\n";
     }
+    if (scene.topology() == ariadne::Space::SE2)
+      human << "space SE2: the stylus's yaw turns the robot, "
+            << (cfg.torque ? "guided by a torque" : "to the heading shown (no torque)") << "; the heading measured as "
+            << "the arc at the robot's swing of " << ariadne::robotSwing(scene) << " m, unrolled from "
+            << e->headingCut() << " rad\n";
     if (!e->op().routeFound())
       human << "warning: the operator's view finds no route through " << scene.name
             << "; the simulated person follows the felt force, or aims straight at the goal when none is felt\n";

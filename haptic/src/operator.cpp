@@ -269,6 +269,7 @@ void SimulatedOperator::reset(std::uint64_t seed) noexcept {
   was_colliding_ = false;
   noise_.setZero();
   target_ = map_.toDevice(route_scene_.front());
+  shown_ = seen_heading_ = std::numeric_limits<double>::quiet_NaN();
 }
 
 Vec3 SimulatedOperator::handForce(double dt, const Vec3& p, const Vec3& v, const Vec3& felt, bool colliding) noexcept {
@@ -336,6 +337,13 @@ Vec3 SimulatedOperator::handForce(double dt, const Vec3& p, const Vec3& v, const
     targetVel = (target_ - before) / dt;
   }
   if (dim_ == 2) target_.z() = 0;
+  if (dim_ == 3 && std::isfinite(shown_)) {  // the heading shown, as seen after the reaction time
+    seen_heading_ = std::isfinite(seen_heading_)
+                        ? seen_heading_ + std::min(1.0, dt / p_.reaction_s) * (shown_ - seen_heading_)
+                        : p.z();
+    target_.z() = seen_heading_;
+    targetVel.z() = 0;
+  }
 
   // Ornstein–Uhlenbeck motor noise, its size growing with the intended speed.
   const double sigma = p_.noise_base + p_.noise_per_speed * speed;

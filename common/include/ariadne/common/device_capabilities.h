@@ -18,6 +18,7 @@ struct DeviceCapabilities {
   int dof_in = 3, dof_out = 3;    // sensed and actuated degrees of freedom
   int buttons = 2;
   bool orientation = false;  // the device senses the stylus's orientation
+  double max_torque = 0.0;   // N·m the motors turn the stylus about its z with (0: no torque output)
 };
 
 }  // namespace ariadne

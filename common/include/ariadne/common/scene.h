@@ -35,8 +35,9 @@ struct Body {
 // How the 2^d-tree is refined (docs/planner.md): everywhere the cells are not homogeneous, down
 // to max-depth (the full build); or, as the papers do, where the channel runs: a tree no deeper
 // than coarse-depth, then the undecided cells on the cheapest route and their neighbours split,
-// until the route holds none. Auto, the default: along the channel in 3-D, where the full tree
-// grows eightfold a level; the full build in 2-D, where its cells cost less than the rounds.
+// until the route holds none. Auto, the default: along the channel in R3 and SE3, where the full
+// tree grows eightfold a level; the full build in R2, where its cells cost less than the rounds,
+// and in SE2, whose guidance needs the free headings beside the channel decided.
 enum class Refinement : std::uint8_t { Full, Channel, Auto };
 
 // Every planner parameter, with the defaults documented in docs/planner.md.
@@ -72,6 +73,9 @@ struct Scene {
   Eigen::Vector3d lo = Eigen::Vector3d::Zero();  // C-space bounds (R2: z = height; SE2: θ from -π)
   Eigen::Vector3d hi = Eigen::Vector3d::Ones();  // (SE2: θ to π)
   double height = 0.0;                           // SE2: the robot's z (R2 keeps it in lo.z, see planeZ())
+  // SE2: C-space units per radian of heading. 1 (files, the planner): q.z is the heading in
+  // radians. The guidance measures it as the arc its farthest point sweeps (headingInArc).
+  double heading_scale = 1.0;
   // SE3: the query's orientations, roll pitch yaw (radians, R = Rz(yaw)·Ry(pitch)·Rx(roll)).
   Eigen::Vector3d init_rpy = Eigen::Vector3d::Zero();
   Eigen::Vector3d goal_rpy = Eigen::Vector3d::Zero();
@@ -110,8 +114,16 @@ inline constexpr double kRadPerDeg = kPi / 180;
 
 // θ brought into [-π, π).
 double wrapAngle(double theta) noexcept;
-// q with its periodic coordinate wrapped (SE2); unchanged otherwise.
+// q with its periodic coordinate wrapped (SE2: into [lo.z, lo.z + 2π·heading_scale), which is
+// [-π, π) as loaded); unchanged otherwise.
 Eigen::Vector3d wrapped(const Scene& scene, Eigen::Vector3d q) noexcept;
+// The SE2 scene as the guidance measures it: the heading axis in units of the arc a point at
+// `radius` from the turning axis sweeps (robotSwing(): a turn then moves no robot point farther
+// than its length, as a translation does), unrolled from the heading `cut` (radians) once round,
+// so that distances, stiffnesses and forces are metres and newtons on all three axes. init, goal
+// and bounds follow. Throws std::invalid_argument for a scene that is not SE2 or a radius that is
+// not positive.
+Scene headingInArc(const Scene& scene, double radius, double cut);
 // The rotation of roll pitch yaw (radians): Rz(yaw)·Ry(pitch)·Rx(roll), as the shapes' rpy.
 Eigen::Matrix3d rpyRotation(const Eigen::Vector3d& rpy);
 // The roll pitch yaw of a rotation, rpyRotation's inverse: pitch in [-π/2, π/2], roll and yaw in

@@ -51,6 +51,9 @@ struct ExperimentConfig {
   haptic::ContactParams contact_params;
   // Guidance keeps clearance: the wall penalty's reach, in robot radii (0: none).
   double wall_reach = 0.5;
+  // SE2: the device's turning axis renders the guidance's rotational part as a torque; false: it
+  // renders none, and the person is shown the heading the guidance would turn to.
+  bool torque = true;
 };
 
 struct TrialResult {
@@ -67,7 +70,7 @@ struct TrialResult {
   double peak_force_n = 0;  // largest force sent to the device, newtons
   std::uint64_t ticks = 0;
   haptic::LoopStats loop;                       // deadlines, overruns and lateness (all zero in simulated time)
-  std::vector<Vec3> trajectory;                 // the logged samples (scene)
+  std::vector<Vec3> trajectory;                 // the logged samples (scene; SE2: x, y, θ in radians)
   std::vector<Vec3> forces;                     // device force at each logged sample (N)
   std::vector<guidance::GuidanceState> states;  // tracker state at each logged sample
   std::vector<Vec3> devices;                    // the device's own scene position at each logged sample
@@ -114,6 +117,10 @@ class Experiment {
   void setTimeLimit(double seconds);
 
   const Scene& scene() const noexcept { return scene_; }
+  // The scene as the guidance measures it: scene() but in SE2, where the heading is an arc
+  // (common/scene.h's headingInArc at the robot's swing, unrolled from headingCut()).
+  const Scene& guidedScene() const noexcept { return guided_; }
+  double headingCut() const noexcept { return cut_; }
   const planner::KauthamPlanner& planner() const noexcept { return *planner_; }
   const haptic::SimulatedOperator& op() const noexcept { return *operator_; }
   const std::vector<Vec3>& prmPath() const noexcept { return prm_path_; }
@@ -124,14 +131,17 @@ class Experiment {
 
  private:
   guidance::GuidanceMethod* method(Method m) noexcept;
+  void measureHeadingInArc(bool solved, std::vector<Cell>& channel);
 
-  Scene scene_;
+  Scene scene_, guided_;
   ExperimentConfig cfg_;
   guidance::WorkspaceMapping mapping_;
   guidance::GuidanceGains gains_;
   std::unique_ptr<planner::KauthamPlanner> planner_;
   guidance::CellModel model_;
-  std::vector<Vec3> prm_path_;
+  std::vector<Vec3> prm_path_, guided_path_;  // the PRM path in the scene's and in the guidance's measure
+  bool turning_ = false;                      // SE2: the device's yaw is the robot's heading
+  double radius_ = 0, cut_ = 0, lever_ = 0;   // SE2: the arc's radius (scene m), cut (rad), lever (device m)
   guidance::PathGuidance path_;
   guidance::BallGuidance balls_;
   guidance::ChannelGuidance channels_;

@@ -47,9 +47,17 @@ class HapticDevice {
     q.setIdentity();
     return DeviceStatus::Unavailable;
   }
+  // The stylus's angular velocity (device frame, rad/s), for a device that senses it.
+  virtual DeviceStatus angularVelocity(Vec3& w) const noexcept {
+    w.setZero();
+    return DeviceStatus::Unavailable;
+  }
   // Newtons in the device frame. Devices clamp at their own limit; Ariadne's ForceFilter has
   // already clamped and rate-limited before this call.
   virtual DeviceStatus setForce(const Vec3& f) noexcept = 0;
+  // N·m on the stylus (device frame), for a device whose capabilities have a max_torque; one
+  // that turns the stylus about z only renders z. Unavailable on a device with no torque output.
+  virtual DeviceStatus setTorque(const Vec3& /*tau*/) noexcept { return DeviceStatus::Unavailable; }
   // A device that paces its own servo loop (OpenHaptics' scheduler, DHD's) says so, and then
   // clocks the client's loop: waitTick blocks until its next tick, at most timeout_ns, and says
   // Stalled when none came. Others keep these defaults and the client's timer clocks the loop.
@@ -70,6 +78,11 @@ class SimulatedStylus {
   virtual Vec3 motorForce() const noexcept = 0;  // what the motors hold now
   // The hand turns the stylus to q (device frame); a device with no rotational axis ignores it.
   virtual void turn(const Eigen::Quaterniond& /*q*/) noexcept {}
+  // A device whose motors turn the stylus (a turning axis): the hand's torque on it, its
+  // inertia riding on the axis, the motors' torque now. Others ignore them and hold none.
+  virtual void setHandTorque(const Vec3& /*tau*/) noexcept {}
+  virtual void addInertia(double /*kg_m2*/) noexcept {}
+  virtual Vec3 motorTorque() const noexcept { return Vec3::Zero(); }
 };
 
 // What is wrong with a reading (nullptr: nothing): a status other than Ok (named as toString

@@ -25,6 +25,7 @@
 //             external force displaces it by F/K as a compliant hand yields;
 //   noise     low-pass motor noise whose size grows with the intended speed (signal-dependent).
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <random>
 #include <string>
@@ -106,6 +107,12 @@ class SimulatedOperator {
   // contact forces the proxy is held on the free side of a wall the hand pushes into.
   Vec3 handForce(double dt, const Vec3& p, const Vec3& v, const Vec3& felt, bool colliding, const Vec3& seen) noexcept;
 
+  // A heading shown to the person where the device renders no torque (SE2: the target the
+  // guidance would turn the robot to), as a device value of the third axis (the arc,
+  // haptic/turning.h); NaN: none. The person turns the stylus to it in place of their own
+  // route's heading, as they see it: after a lag of reaction_s. Real-time safe.
+  void showHeading(double arc) noexcept { shown_ = arc; }
+
   // Seconds the person's route from init takes at the intended speed (no caution, no force).
   double routeTime() const noexcept;
   // The route the person would take from init (scene), for pictures.
@@ -172,6 +179,7 @@ class SimulatedOperator {
   double since_collision_ = 1e9, caution_left_ = 0, since_start_ = 0;
   bool was_colliding_ = false;
   Vec3 noise_ = Vec3::Zero(), target_ = Vec3::Zero();
+  double shown_ = std::numeric_limits<double>::quiet_NaN(), seen_heading_ = shown_;
 };
 
 }  // namespace ariadne::haptic

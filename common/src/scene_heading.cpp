@@ -1,0 +1,41 @@
+// The periodic heading of SE2 scenes: wrapping and the guidance's arc measure (scene.h).
+#include <cmath>
+#include <stdexcept>
+
+#include "ariadne/common/scene.h"
+
+namespace ariadne {
+
+Eigen::Vector3d wrapped(const Scene& scene, Eigen::Vector3d q) noexcept {
+  const int a = scene.periodicAxis();
+  if (a < 0) return q;
+  if (scene.heading_scale == 1.0 && scene.lo[a] == -kPi) {
+    q[a] = wrapAngle(q[a]);  // as loaded: exactly the planner's wrap
+    return q;
+  }
+  const double period = 2 * kPi * scene.heading_scale;
+  if (!std::isfinite(q[a])) return q;
+  double t = std::fmod(q[a] - scene.lo[a], period);
+  if (t < 0) t += period;
+  if (t >= period) t -= period;
+  q[a] = scene.lo[a] + t;
+  return q;
+}
+
+Scene headingInArc(const Scene& scene, double radius, double cut) {
+  if (scene.topology() != Space::SE2) throw std::invalid_argument("headingInArc: the scene is not SE2");
+  if (!(radius > 0) || !std::isfinite(radius) || !std::isfinite(cut))
+    throw std::invalid_argument("headingInArc: the radius must be > 0 and the cut finite");
+  Scene a = scene;
+  a.heading_scale = radius * scene.heading_scale;
+  const double c = wrapAngle(cut) * radius;
+  a.lo.z() = c;
+  a.hi.z() = c + 2 * kPi * radius;
+  a.init.z() = scene.init.z() * radius;
+  a.goal.z() = scene.goal.z() * radius;
+  a.init = wrapped(a, a.init);
+  a.goal = wrapped(a, a.goal);
+  return a;
+}
+
+}  // namespace ariadne

@@ -1,0 +1,36 @@
+#pragma once
+// SE2 guidance measures the heading as an arc: θ times the robot's swing radius, unrolled once
+// round from a cut the guidance never crosses. Then every method, gain and force works on three
+// axes of metres, and the rotational part of a force is a push on a lever of that radius (its
+// torque: the push times the radius). The scene's side is common/scene.h's headingInArc.
+#include <span>
+#include <vector>
+
+#include "ariadne/guidance/cell_model.h"
+
+namespace ariadne::guidance {
+
+using Vec3 = Eigen::Vector3d;
+
+// θ (radians) brought into [cut, cut + 2π). Real-time safe.
+double unrolledHeading(double theta, double cut) noexcept;
+
+// The heading (radians) to unroll an SE2 model's turn at: a boundary no cell straddles, as far
+// round as the model allows from every heading the guidance follows: the channel's cells, each
+// of `headings` and, joined the short way round one to the next, each of `path`'s. Throws
+// std::runtime_error naming the problem when those take every heading (a channel once round).
+// Setup only.
+double unrollCut(const CellModel& model, std::span<const double> headings, std::span<const double> path = {});
+
+// An SE2 model (heading in radians on its third axis) measured in arc units at `radius` and
+// unrolled from `cut`: a cell's heading is brought into [cut, cut + 2π), cells the cut separates
+// are no longer neighbours. Setup only; throws std::invalid_argument for a model that is not 3-D
+// or a radius that is not positive.
+CellModel headingInArc(const CellModel& model, double radius, double cut);
+// One cell, or one configuration (x, y, θ), measured the same way.
+Cell headingInArc(Cell cell, double radius, double cut) noexcept;
+Vec3 headingInArc(Vec3 q, double radius, double cut) noexcept;
+// Back: an arc-unit configuration as (x, y, θ) with θ in [-π, π). Real-time safe.
+Vec3 headingInRadians(Vec3 q, double radius) noexcept;
+
+}  // namespace ariadne::guidance
