@@ -162,7 +162,8 @@ endforeach()
 # The device plug-in ABI: the loader's refusals (a plug-in per way of being wrong, built from one
 # C file), the simulated device through it, the device-clocked loop; and, as processes, the
 # client on plug-ins and a plug-in built from docs/devices.md against the installed header.
-foreach(bad NONE NO_ENTRY ABI SIZE NO_SET_FORCE REFUSES_HOST CAPS PACED FIRST_TABLE NO_ORIENTATION)
+foreach(bad NONE NO_ENTRY ABI SIZE NO_SET_FORCE REFUSES_HOST CAPS PACED FIRST_TABLE NO_ORIENTATION NO_SET_TORQUE
+            TORQUE_LIMIT)
   string(TOLOWER ${bad} lower)
   add_library(ariadne_device_bad_${lower} MODULE plugins/bad_plugin.c)
   target_include_directories(ariadne_device_bad_${lower} PRIVATE ${PROJECT_SOURCE_DIR}/haptic/include)

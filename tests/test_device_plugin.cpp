@@ -100,8 +100,14 @@ TEST(DevicePlugin, EveryWayALibraryIsWrongIsRefusedWithItsReason) {
       {badPlugin("caps"), "", "capabilities: workspace_lo[1] must be finite and below workspace_hi[1]"},
       {badPlugin("paced"), "", "capabilities: paces_loop is 1 but its table has no wait_tick function"},
       {badPlugin("no_orientation"), "", "capabilities: orientation is 1 but its table has no orientation function"},
+      {badPlugin("no_set_torque"), "", "max_torque is above 0 but its table has no set_torque function"},
+      {badPlugin("torque_limit"), "", "max_torque: -0.2"},
       {findDevicePlugin("sim"), "paced,mass=-1", "option 'mass=-1': mass must be a number of kg in (0, 10)"},
-      {findDevicePlugin("sim"), "turbo", "unknown option 'turbo' (sim knows: paced, mass=KG, gimbal)"},
+      {findDevicePlugin("sim"), "turbo",
+       "unknown option 'turbo' (sim knows: paced, mass=KG, gimbal, turning[=LEVER_M])"},
+      {findDevicePlugin("sim"), "turning=2",
+       "option 'turning=2': the turning axis's lever must be a number of m in (0, 1)"},
+      {findDevicePlugin("sim"), "turning=x", "option 'turning=x': the turning axis's lever must be"},
   };
   for (const auto& k : cases) {
     const std::string said = refusal(k.path, k.options);
@@ -143,6 +149,62 @@ TEST(DevicePlugin, TheSimulatedGimbalSensesWhatTheHandTurnedItTo) {
       EXPECT_TRUE(q.isApprox(Eigen::Quaterniond::Identity()));
     }
   }
+}
+
+// The simulated device's turning axis through the ABI (--device-options turning): its torque
+// limit, the torque it renders and the turn the hand's torque makes are the built-in device's,
+// tick for tick; a fault injector passes it on and cuts its torque while faulted; an older
+// table (first_table) and the sim without the option have none.
+TEST(DevicePlugin, TheSimulatedTurningAxisThroughTheAbiTurnsAsTheBuiltInOneDoes) {
+  auto dev = PluginDevice::load(findDevicePlugin("sim"), "turning=0.03");
+  const SimDeviceParams p = SimDeviceParams::turning({}, 0.03);
+  EXPECT_DOUBLE_EQ(dev->capabilities().max_torque, p.caps.max_torque);
+  EXPECT_TRUE(dev->capabilities().orientation);
+  SimulatedDevice ref(p);
+  ASSERT_EQ(dev->open(), DeviceStatus::Ok);
+  ref.open();
+  for (SimulatedStylus* s : {static_cast<SimulatedStylus*>(dev->stylus()), static_cast<SimulatedStylus*>(&ref)})
+    s->addInertia(2e-4);
+  for (int k = 0; k < 500; ++k) {
+    const Vec3 tau(0, 0, 0.08 * std::sin(k * 0.02)), hand(0, 0, 0.03 * std::cos(k * 0.013));
+    ASSERT_EQ(dev->setTorque(tau), DeviceStatus::Ok);
+    ref.setTorque(tau);
+    dev->stylus()->setHandTorque(hand);
+    ref.setHandTorque(hand);
+    dev->stylus()->step(1e-3);
+    ref.step(1e-3);
+    Vec3 w, wr;
+    ASSERT_EQ(dev->angularVelocity(w), DeviceStatus::Ok);
+    ref.angularVelocity(wr);
+    ASSERT_EQ(w, wr) << "tick " << k;
+    ASSERT_EQ(dev->stylus()->motorTorque(), ref.motorTorque()) << "tick " << k;
+  }
+  Eigen::Quaterniond q, qr;
+  dev->orientation(q);
+  ref.orientation(qr);
+  EXPECT_LT(q.angularDistance(qr), 1e-12);
+  EXPECT_GT(q.angularDistance(Eigen::Quaterniond::Identity()), 0.01);  // it turned
+  EXPECT_EQ(dev->setTorque(Vec3(0, 0, NAN)), DeviceStatus::BadValue);
+  EXPECT_EQ(dev->stylus()->motorTorque().z(), 0.0);
+  FaultInjectingDevice faulty(*dev, FaultPlan::parse("fault@2,return@4"));
+  for (int k = 0; k < 2; ++k) {
+    Vec3 p;
+    (void)faulty.position(p);  // the device's tick
+  }
+  EXPECT_EQ(faulty.setTorque(Vec3(0, 0, 0.05)), DeviceStatus::Fault);
+  EXPECT_EQ(dev->stylus()->motorTorque().z(), 0.0);
+  Vec3 w;
+  EXPECT_EQ(faulty.angularVelocity(w), DeviceStatus::Fault);
+  for (const char* none : {"", "gimbal"}) {
+    auto plain = PluginDevice::load(findDevicePlugin("sim"), none);
+    plain->open();
+    EXPECT_EQ(plain->capabilities().max_torque, 0.0);
+    EXPECT_EQ(plain->setTorque(Vec3(0, 0, 0.01)), DeviceStatus::Unavailable);
+    EXPECT_EQ(plain->angularVelocity(w), DeviceStatus::Unavailable) << none;
+  }
+  auto old = PluginDevice::load(badPlugin("first_table"));
+  EXPECT_EQ(old->setTorque(Vec3(0, 0, 0.01)), DeviceStatus::Unavailable);
+  EXPECT_EQ(old->angularVelocity(w), DeviceStatus::Unavailable);
 }
 
 // --device-faults wraps the device: the orientation passes through, and is not read while the

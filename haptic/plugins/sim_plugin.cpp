@@ -1,8 +1,10 @@
 // The simulated device (SimulatedDevice) as a device plug-in: what `--device sim` loads, through
 // the same C ABI (device_plugin.h) as a vendor's device, so that the system tests run that path.
 // Options (--device-options): "paced" (the device clocks the loop at 1 kHz, as OpenHaptics'
-// scheduler does), "mass=KG" (the stylus's apparent mass) and "gimbal" (a rotational axis: the
-// device senses the orientation the simulated hand turns it to), comma-separated.
+// scheduler does), "mass=KG" (the stylus's apparent mass), "gimbal" (a rotational axis: the
+// device senses the orientation the simulated hand turns it to) and "turning[=LEVER_M]" (a
+// motor-driven turning axis about the stylus's z, the point mass's figures on a lever of 0.02 m
+// or LEVER_M), comma-separated.
 #include <time.h>
 
 #include <algorithm>
@@ -40,6 +42,7 @@ void out(const Vec3& v, double o[3]) {
 
 // "paced", "mass=KG", comma-separated; false with the reason in `error`.
 bool parseOptions(const std::string& text, SimDeviceParams& p, bool& paced, char* error, std::size_t size) {
+  double turning = 0;  // the turning axis's lever, m (0: none)
   for (std::size_t at = 0; at < text.size();) {
     const std::size_t end = std::min(text.find(',', at), text.size());
     const std::string item = text.substr(at, end - at);
@@ -48,6 +51,16 @@ bool parseOptions(const std::string& text, SimDeviceParams& p, bool& paced, char
       paced = true;
     } else if (item == "gimbal") {
       p.caps.orientation = true;
+    } else if (item == "turning") {
+      turning = 0.02;
+    } else if (item.rfind("turning=", 0) == 0) {
+      char* stop = nullptr;
+      turning = std::strtod(item.c_str() + 8, &stop);
+      if (stop == item.c_str() + 8 || *stop != '\0' || !(turning > 0 && turning < 1)) {
+        std::snprintf(error, size, "option '%s': the turning axis's lever must be a number of m in (0, 1)",
+                      item.c_str());
+        return false;
+      }
     } else if (item.rfind("mass=", 0) == 0) {
       char* stop = nullptr;
       const double kg = std::strtod(item.c_str() + 5, &stop);
@@ -57,10 +70,12 @@ bool parseOptions(const std::string& text, SimDeviceParams& p, bool& paced, char
       }
       p.mass = kg;
     } else {
-      std::snprintf(error, size, "unknown option '%s' (sim knows: paced, mass=KG, gimbal)", item.c_str());
+      std::snprintf(error, size, "unknown option '%s' (sim knows: paced, mass=KG, gimbal, turning[=LEVER_M])",
+                    item.c_str());
       return false;
     }
   }
+  if (turning > 0) p = SimDeviceParams::turning(p, turning);  // after mass=, whose figures it takes
   return true;
 }
 
@@ -115,6 +130,20 @@ std::int32_t orientation(const ariadne_device* d, double q[4]) {
   q[0] = r.x(), q[1] = r.y(), q[2] = r.z(), q[3] = r.w();
   return code(s);
 }
+std::int32_t maxTorque(const ariadne_device* d, double* nm) {
+  *nm = self(d)->device.capabilities().max_torque;
+  return ARIADNE_DEVICE_OK;
+}
+std::int32_t angularVelocity(const ariadne_device* d, double w[3]) {
+  Vec3 r;
+  const DeviceStatus s = self(d)->device.angularVelocity(r);
+  out(r, w);
+  return code(s);
+}
+std::int32_t setTorque(ariadne_device* d, const double t[3]) { return code(self(d)->device.setTorque(vec(t))); }
+void handTorque(ariadne_device* d, const double t[3]) { self(d)->device.setHandTorque(vec(t)); }
+void addInertia(ariadne_device* d, double kg_m2) { self(d)->device.addInertia(kg_m2); }
+void motorTorque(const ariadne_device* d, double t[3]) { out(self(d)->device.motorTorque(), t); }
 void turn(ariadne_device* d, const double q[4]) { self(d)->device.turn(Eigen::Quaterniond(q[3], q[0], q[1], q[2])); }
 
 std::int64_t monotonicNs() {
@@ -159,7 +188,13 @@ const ariadne_device_api kApi{ARIADNE_DEVICE_ABI_VERSION,
                               waitTick,
                               &kSim,
                               orientation,
-                              turn};
+                              turn,
+                              maxTorque,
+                              angularVelocity,
+                              setTorque,
+                              handTorque,
+                              addInertia,
+                              motorTorque};
 
 }  // namespace
 

@@ -125,6 +125,21 @@ DeviceStatus FaultInjectingDevice::orientation(Eigen::Quaterniond& q) const noex
   return inner_.orientation(q);
 }
 
+DeviceStatus FaultInjectingDevice::angularVelocity(Vec3& w) const noexcept {
+  w.setZero();
+  if (now_ == DeviceFault::Fault) return DeviceStatus::Fault;
+  if (now_ == DeviceFault::Disconnect) return DeviceStatus::Unavailable;
+  return inner_.angularVelocity(w);
+}
+
+DeviceStatus FaultInjectingDevice::setTorque(const Vec3& tau) noexcept {
+  if (now_ == DeviceFault::Fault || now_ == DeviceFault::Disconnect || now_ == DeviceFault::Motor) {
+    inner_.setTorque(Vec3::Zero());
+    return now_ == DeviceFault::Disconnect ? DeviceStatus::Unavailable : DeviceStatus::Fault;
+  }
+  return inner_.setTorque(tau);
+}
+
 DeviceStatus FaultInjectingDevice::setForce(const Vec3& f) noexcept {
   if (now_ == DeviceFault::Fault || now_ == DeviceFault::Disconnect || now_ == DeviceFault::Motor) {
     inner_.setForce(Vec3::Zero());

@@ -85,7 +85,8 @@ std::string checkedCaps(const ariadne_device_caps& c, DeviceCapabilities& out) {
     if (!(v > 0) || !std::isfinite(v)) return std::string(field) + " must be a finite number > 0";
   if (!(c.rate_hz >= 100 && c.rate_hz <= 20000)) return "rate_hz must be in [100, 20000]";
   if (c.dof_in != 3 && c.dof_in != 6) return "dof_in must be 3 or 6";
-  if (c.dof_out != 3 && c.dof_out != 6) return "dof_out must be 3 or 6 (the client renders a 3-D force)";
+  if (c.dof_out != 3 && c.dof_out != 4 && c.dof_out != 6)
+    return "dof_out must be 3, 4 (a force and a turning axis's torque) or 6";
   if (c.buttons > 32) return "buttons must be at most 32";
   if (c.orientation > 1) return "orientation must be 0 or 1";
   out.max_force = c.max_force;
@@ -179,6 +180,7 @@ std::unique_ptr<PluginDevice> PluginDevice::load(const std::string& path, const 
     dev->caps_.orientation = false;
     dev->orientation_note_ = "its table predates the orientation call: the stylus's orientation is not read";
   }
+  dev->readTurningAxis(who);
   dev->stylus_.sim = api->sim;
   dev->stylus_.turn_fn = ARIADNE_DEVICE_API_HAS(api, sim_turn) ? api->sim_turn : nullptr;
   dev->stylus_.d = dev->d_;
@@ -192,6 +194,28 @@ std::unique_ptr<PluginDevice> loadDevicePlugin(const std::string& name, const st
     throw std::invalid_argument("--device-faults stall@...: device " + std::string(dev->name()) +
                                 " does not pace the loop (the sim device does with --device-options paced)");
   return dev;
+}
+
+// The turning axis's calls, from a table that holds them: a torque limit that is finite and
+// >= 0, with set_torque for one above 0. Setup.
+void PluginDevice::readTurningAxis(const std::string& who) {
+  const ariadne_device_api* api = api_;
+  if (!ARIADNE_DEVICE_API_HAS(api, sim_motor_torque)) return;  // an older table: no turning axis
+  angular_velocity_ = api->angular_velocity;
+  double nm = 0;
+  if (api->max_torque) {
+    if (const std::int32_t s = api->max_torque(d_, &nm); s != ARIADNE_DEVICE_OK)
+      throw DevicePluginError(who + "cannot say its torque limit: " + toString(deviceStatusOf(s)));
+    if (!(nm >= 0) || !std::isfinite(nm))
+      throw DevicePluginError(who + "max_torque: " + std::to_string(nm) + " N·m is not a torque limit (>= 0)");
+    if (nm > 0 && !api->set_torque)
+      throw DevicePluginError(who + "max_torque is above 0 but its table has no set_torque function");
+  }
+  caps_.max_torque = nm;
+  set_torque_ = nm > 0 ? api->set_torque : nullptr;
+  stylus_.hand_torque_fn = api->sim_hand_torque;
+  stylus_.add_inertia_fn = api->sim_add_inertia;
+  stylus_.motor_torque_fn = api->sim_motor_torque;
 }
 
 PluginDevice::PluginDevice(void* library, const ariadne_device_api* api, std::string path)
@@ -229,6 +253,25 @@ DeviceStatus PluginDevice::orientation(Eigen::Quaterniond& q) const noexcept {
   q = *r;
   return DeviceStatus::Ok;
 }
+DeviceStatus PluginDevice::angularVelocity(Vec3& w) const noexcept {
+  w.setZero();
+  if (!angular_velocity_) return DeviceStatus::Unavailable;
+  Vec3 r = Vec3::Zero();
+  const DeviceStatus s = deviceStatusOf(angular_velocity_(d_, r.data()));
+  if (s != DeviceStatus::Ok) return s;
+  if (!r.allFinite()) return DeviceStatus::BadValue;
+  w = r;
+  return DeviceStatus::Ok;
+}
+DeviceStatus PluginDevice::setTorque(const Vec3& tau) noexcept {
+  if (!set_torque_) return DeviceStatus::Unavailable;
+  if (!tau.allFinite()) {
+    const double zero[3] = {0, 0, 0};
+    set_torque_(d_, zero);
+    return DeviceStatus::BadValue;
+  }
+  return deviceStatusOf(set_torque_(d_, tau.data()));
+}
 DeviceStatus PluginDevice::waitTick(std::int64_t timeout_ns) noexcept {
   return paced_ ? deviceStatusOf(api_->wait_tick(d_, timeout_ns)) : DeviceStatus::Ok;
 }
@@ -250,6 +293,19 @@ void PluginDevice::Stylus::turn(const Eigen::Quaterniond& q) noexcept {
   if (!turn_fn || !q.coeffs().allFinite()) return;
   const double x[4] = {q.x(), q.y(), q.z(), q.w()};
   turn_fn(d, x);
+}
+void PluginDevice::Stylus::setHandTorque(const Vec3& tau) noexcept {
+  if (!hand_torque_fn) return;
+  const Vec3 safe = tau.allFinite() ? tau : Vec3::Zero();
+  hand_torque_fn(d, safe.data());
+}
+void PluginDevice::Stylus::addInertia(double kg_m2) noexcept {
+  if (add_inertia_fn && kg_m2 > 0 && std::isfinite(kg_m2)) add_inertia_fn(d, kg_m2);
+}
+Vec3 PluginDevice::Stylus::motorTorque() const noexcept {
+  Vec3 t = Vec3::Zero();
+  if (motor_torque_fn) motor_torque_fn(d, t.data());
+  return t.allFinite() ? t : Vec3::Zero();
 }
 Vec3 PluginDevice::Stylus::motorForce() const noexcept {
   Vec3 f = Vec3::Zero();

@@ -30,7 +30,7 @@ SimDeviceParams SimDeviceParams::turning(SimDeviceParams p, double lever, bool t
   p.yaw_viscous = p.viscous * lever * lever;
   p.caps.max_torque = torque ? p.caps.max_force * lever : 0.0;
   p.caps.orientation = true;
-  p.caps.dof_in = std::max(p.caps.dof_in, 4);
+  p.caps.dof_in = 6;  // the stylus's position and orientation
   if (torque) p.caps.dof_out = std::max(p.caps.dof_out, 4);
   return p;
 }

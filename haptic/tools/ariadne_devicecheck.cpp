@@ -61,7 +61,8 @@ nlohmann::json capsJson(const DeviceCapabilities& c) {
           {"dof_in", c.dof_in},
           {"dof_out", c.dof_out},
           {"buttons", c.buttons},
-          {"orientation", c.orientation}};
+          {"orientation", c.orientation},
+          {"max_torque_nm", c.max_torque}};
 }
 
 // A device that senses orientation: its reads as the client's loop makes them, each tick (a

@@ -9,7 +9,8 @@
 
 static ariadne_device* create(const char* options, char* error, size_t size) {
   (void)options;
-#if defined(BAD_CAPS) || defined(BAD_PACED) || defined(BAD_FIRST_TABLE) || defined(BAD_NO_ORIENTATION)
+#if defined(BAD_CAPS) || defined(BAD_PACED) || defined(BAD_FIRST_TABLE) || defined(BAD_NO_ORIENTATION) || \
+    defined(BAD_NO_SET_TORQUE) || defined(BAD_TORQUE_LIMIT)
   static int dummy;
   (void)error;
   (void)size;
@@ -64,6 +65,22 @@ static int32_t set_force(ariadne_device* d, const double f[3]) {
   return ARIADNE_DEVICE_OK;
 }
 
+#if defined(BAD_NO_SET_TORQUE) || defined(BAD_TORQUE_LIMIT)
+static int32_t max_torque(const ariadne_device* d, double* nm) { /* a torque, and no set_torque; or not a limit */
+  (void)d;
+#ifdef BAD_TORQUE_LIMIT
+  *nm = -0.2;
+#else
+  *nm = 0.2;
+#endif
+  return ARIADNE_DEVICE_OK;
+}
+static void motor_torque(const ariadne_device* d, double t[3]) {
+  (void)d;
+  t[0] = t[1] = t[2] = 0;
+}
+#endif
+
 #ifdef BAD_FIRST_TABLE
 static int32_t trap(const ariadne_device* d, double q[4]) { /* beyond the table: a host must not call it */
   (void)d;
@@ -89,6 +106,10 @@ __attribute__((visibility("default"))) const ariadne_device_api* ariadne_device_
 #endif
 #ifdef BAD_NO_SET_FORCE
   api.set_force = NULL;
+#endif
+#if defined(BAD_NO_SET_TORQUE) || defined(BAD_TORQUE_LIMIT)
+  api.max_torque = max_torque;
+  api.sim_motor_torque = motor_torque; /* the table's last field: it reaches the turning axis */
 #endif
 #ifdef BAD_REFUSES_HOST
   return NULL;

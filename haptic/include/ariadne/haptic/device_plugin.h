@@ -11,8 +11,8 @@
  * tables that hold them), or that lacks a required function.
  *
  * Threads: create, open, capabilities, close and destroy run on the client's setup thread; the
- * per-tick calls (wait_tick, position, velocity, buttons, set_force, orientation and the
- * simulation hooks)
+ * per-tick calls (wait_tick, position, velocity, buttons, set_force, orientation,
+ * angular_velocity, set_torque and the simulation hooks)
  * run on its 1 kHz loop thread only, once per tick each at most. The per-tick calls must not
  * allocate, take a lock another thread can hold for long, block (wait_tick excepted) or let an
  * exception or a longjmp cross the boundary. Units: metres, metres per second, newtons, in the
@@ -49,7 +49,7 @@ typedef struct ariadne_device_caps {
   double max_damping;                      /* N·s/m */
   double max_force_rate;                   /* N/s the force may change by */
   double rate_hz;                          /* the servo rate the device is made for */
-  uint32_t dof_in, dof_out;                /* sensed and actuated degrees of freedom: 3 or 6 */
+  uint32_t dof_in, dof_out;                /* sensed: 3 or 6; actuated: 3, 4 (a turning axis) or 6 */
   uint32_t buttons;                        /* how many */
   uint32_t orientation;                    /* 1: the device senses the stylus's orientation */
   uint32_t paces_loop;                     /* 1: wait_tick clocks the client's loop */
@@ -98,6 +98,19 @@ typedef struct ariadne_device_api {
   /* A simulated device with a rotational axis: the person's hand turns the stylus to q (x, y, z,
    * w; per-tick rules; a non-unit q is ignored). */
   void (*sim_turn)(ariadne_device* d, const double q[4]);
+  /* A turning axis about the stylus's z (a motor on its roll, as 6-DOF devices have), appended
+   * next. max_torque (setup, after capabilities): the N·m the motors turn it with, 0 for none
+   * (then set_torque is never called; NULL: 0). angular_velocity: the stylus's, rad/s, device
+   * frame (per tick; needed for a turning axis). set_torque: N·m, the device clamps at its limit
+   * and renders what its axes can (per tick; needed when max_torque > 0). */
+  int32_t (*max_torque)(const ariadne_device* d, double* nm);
+  int32_t (*angular_velocity)(const ariadne_device* d, double w[3]);
+  int32_t (*set_torque)(ariadne_device* d, const double tau[3]);
+  /* Its simulation hooks: the person's torque on the stylus, the inertia their hand adds to the
+   * axis, the torque the motors hold now (per-tick rules; NULL: no simulated turning axis). */
+  void (*sim_hand_torque)(ariadne_device* d, const double tau[3]);
+  void (*sim_add_inertia)(ariadne_device* d, double kg_m2);
+  void (*sim_motor_torque)(const ariadne_device* d, double tau[3]);
 } ariadne_device_api;
 /* The smallest table the host takes: ABI 1's as first published, up to sim. */
 #define ARIADNE_DEVICE_API_MIN_SIZE (offsetof(ariadne_device_api, sim) + sizeof(const ariadne_device_sim_api*))

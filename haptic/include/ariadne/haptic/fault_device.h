@@ -53,8 +53,11 @@ class FaultInjectingDevice final : public HapticDevice {
   DeviceStatus buttons(std::uint32_t& mask) const noexcept override;
   // The wrapped device's; Fault or Unavailable while one of those is planned.
   DeviceStatus orientation(Eigen::Quaterniond& q) const noexcept override;
-  // A faulted or unplugged device takes no force: its motors are off (the wrapped one gets zero).
+  DeviceStatus angularVelocity(Vec3& w) const noexcept override;
+  // A faulted or unplugged device takes no force or torque: its motors are off (the wrapped one
+  // gets zero).
   DeviceStatus setForce(const Vec3& f) noexcept override;
+  DeviceStatus setTorque(const Vec3& tau) noexcept override;
   bool pacesLoop() const noexcept override { return inner_.pacesLoop(); }
   // Sleeps (the whole timeout) only in a planned stall, which is what it imitates.
   DeviceStatus waitTick(std::int64_t timeout_ns) noexcept override;

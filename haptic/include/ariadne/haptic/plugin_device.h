@@ -51,6 +51,11 @@ class PluginDevice final : public HapticDevice {
   // Unavailable unless the capabilities say orientation; BadValue for a reading that is no
   // unit quaternion (to 1e-3), identity then.
   DeviceStatus orientation(Eigen::Quaterniond& q) const noexcept override;
+  // Unavailable unless the table has angular_velocity; a non-finite reading: BadValue, zero.
+  DeviceStatus angularVelocity(Vec3& w) const noexcept override;
+  // Unavailable unless the capabilities have a max_torque; the plug-in never sees a non-finite
+  // torque (BadValue, zero sent).
+  DeviceStatus setTorque(const Vec3& tau) noexcept override;
   bool pacesLoop() const noexcept override { return paced_; }
   DeviceStatus waitTick(std::int64_t timeout_ns) noexcept override;
 
@@ -69,11 +74,19 @@ class PluginDevice final : public HapticDevice {
     void step(double dt) noexcept override;
     Vec3 motorForce() const noexcept override;
     void turn(const Eigen::Quaterniond& q) noexcept override;  // ignored without the plug-in's sim_turn
+    // Ignored (zero) without the plug-in's turning-axis hooks.
+    void setHandTorque(const Vec3& tau) noexcept override;
+    void addInertia(double kg_m2) noexcept override;
+    Vec3 motorTorque() const noexcept override;
     const ariadne_device_sim_api* sim = nullptr;
     void (*turn_fn)(ariadne_device*, const double*) = nullptr;
+    void (*hand_torque_fn)(ariadne_device*, const double*) = nullptr;
+    void (*add_inertia_fn)(ariadne_device*, double) = nullptr;
+    void (*motor_torque_fn)(const ariadne_device*, double*) = nullptr;
     ariadne_device* d = nullptr;
   };
   PluginDevice(void* library, const ariadne_device_api* api, std::string path);
+  void readTurningAxis(const std::string& who);
 
   void* library_;
   const ariadne_device_api* api_;
@@ -82,6 +95,8 @@ class PluginDevice final : public HapticDevice {
   DeviceCapabilities caps_;
   bool paced_ = false;
   std::int32_t (*orientation_)(const ariadne_device*, double*) = nullptr;  // nullptr: the table has none
+  std::int32_t (*angular_velocity_)(const ariadne_device*, double*) = nullptr;
+  std::int32_t (*set_torque_)(ariadne_device*, const double*) = nullptr;
   Stylus stylus_;
 };
 
