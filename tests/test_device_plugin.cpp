@@ -104,7 +104,8 @@ TEST(DevicePlugin, EveryWayALibraryIsWrongIsRefusedWithItsReason) {
       {badPlugin("torque_limit"), "", "max_torque: -0.2"},
       {findDevicePlugin("sim"), "paced,mass=-1", "option 'mass=-1': mass must be a number of kg in (0, 10)"},
       {findDevicePlugin("sim"), "turbo",
-       "unknown option 'turbo' (sim knows: paced, mass=KG, gimbal, turning[=LEVER_M])"},
+       "unknown option 'turbo' (sim knows: paced, mass=KG, gimbal, turning[=LEVER_M], no-torque)"},
+      {findDevicePlugin("sim"), "no-torque", "option 'no-torque': only with 'turning'"},
       {findDevicePlugin("sim"), "turning=2",
        "option 'turning=2': the turning axis's lever must be a number of m in (0, 1)"},
       {findDevicePlugin("sim"), "turning=x", "option 'turning=x': the turning axis's lever must be"},
@@ -195,6 +196,11 @@ TEST(DevicePlugin, TheSimulatedTurningAxisThroughTheAbiTurnsAsTheBuiltInOneDoes)
   EXPECT_EQ(dev->stylus()->motorTorque().z(), 0.0);
   Vec3 w;
   EXPECT_EQ(faulty.angularVelocity(w), DeviceStatus::Fault);
+  auto passive = PluginDevice::load(findDevicePlugin("sim"), "turning,no-torque");
+  passive->open();
+  EXPECT_EQ(passive->capabilities().max_torque, 0.0);
+  EXPECT_EQ(passive->setTorque(Vec3(0, 0, 0.01)), DeviceStatus::Unavailable);
+  EXPECT_EQ(passive->angularVelocity(w), DeviceStatus::Ok);  // sensed, turned by the hand
   for (const char* none : {"", "gimbal"}) {
     auto plain = PluginDevice::load(findDevicePlugin("sim"), none);
     plain->open();

@@ -193,7 +193,7 @@ PlanRun planJson(const std::string& scene, const std::string& tag) {
 }
 }  // namespace
 
-TEST(PlanCli, Se2PlanWritesTheSpaceAndTheExperimentGuidesItAndTheServerRefusesItByName) {
+TEST(PlanCli, Se2PlanWritesTheSpaceAndTheExperimentGuidesIt) {
   const std::string scene = kScenes + "/doorway_se2.xml";
   const auto [plan, j] = planJson(scene, "se2");
   ASSERT_EQ(plan.exit_code, 0) << plan.out;
@@ -212,12 +212,6 @@ TEST(PlanCli, Se2PlanWritesTheSpaceAndTheExperimentGuidesItAndTheServerRefusesIt
   EXPECT_EQ(ej["torque"], true);
   EXPECT_EQ(ej["results"][0]["success_rate"], 1.0);
   EXPECT_NE(ex.out.find("space SE2: the stylus's yaw turns the robot"), std::string::npos) << ex.out;
-  for (const std::string tool : {"ariadne-server --insecure --listen 127.0.0.1:0 --scene"}) {
-    const auto r = ariadne::test::run(kBin + "/" + tool + " " + scene);
-    EXPECT_EQ(r.exit_code, 2) << tool << ": " << r.out;
-    EXPECT_NE(r.out.find("space SE2"), std::string::npos) << tool << ": " << r.out;
-    EXPECT_NE(r.out.find("doorway_se2.xml"), std::string::npos) << tool << ": " << r.out;
-  }
 }
 
 TEST(PlanCli, Se3PlanTakesAnOrientationAndTheExperimentGuidesTheSlice) {

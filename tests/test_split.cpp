@@ -210,6 +210,47 @@ TEST_P(SplitSystem, APegTurnedOnTheWayHasItsSliceReplannedAndStillPassesItsHole)
   EXPECT_NE(c.output().find("the contact world is rebuilt"), std::string::npos) << c.output();
 }
 
+// SE2 over the link: the stylus's yaw turns the bar, the poses carry its heading, the windows
+// the plan's heading cut; the client's world is rebuilt at that cut, the torque turns the bar
+// through the doorway and back, and it passes without touching a jamb.
+TEST_P(SplitSystem, ABarTurnedByTheStylusIsGuidedThroughItsDoorway) {
+  Server s(transport(), "se2", 0, "doorway_se2.xml");
+  ASSERT_TRUE(s.up) << s.proc->output();
+  const std::string report = reportPath("se2");
+  auto c = client(s, "se2", {"--device-options", "turning", "--until-goal", "--seconds", "60", "--json", report});
+  ASSERT_EQ(c.wait(90), 0) << c.output();
+  const auto j = readJson(report);
+  EXPECT_TRUE(j["completed"].get<bool>()) << j.dump(2);
+  EXPECT_EQ(j["collisions"].get<int>(), 0) << j.dump(2);
+  EXPECT_TRUE(j["orientation"]["sensed"].get<bool>()) << j.dump(2);
+  EXPECT_TRUE(j["orientation"]["torque"].get<bool>()) << j.dump(2);
+  // From π/2 to within 40° of the wall's normal and back: at least 50° of stylus.
+  EXPECT_GT(j["orientation"]["max_turn_deg"].get<double>(), 50) << j.dump(2);
+  EXPECT_NEAR(j["end"][2].get<double>(), 1.570796, 0.2) << j.dump(2);  // the goal's heading, radians
+  EXPECT_LT(j["loop"]["out_of_window_ticks"].get<int>(), 50) << j.dump(2);
+  EXPECT_LT(j["link"]["longest_silence_s"].get<double>(), kSanitized ? 1.0 : 0.25) << j.dump(2);
+  EXPECT_NE(c.output().find("heading cut now at"), std::string::npos) << c.output();
+}
+
+// The same on a turning axis with no motor: the heading to turn to is shown (the view's
+// target_heading), and the simulated person turns the stylus to it. Above the transport: UDP only.
+TEST_P(SplitSystem, ABarOnADeviceWithoutTorqueIsShownTheHeadingAndPassesItsDoorway) {
+  if (transport() == "dds") GTEST_SKIP() << "the shown heading is the client's alone; the UDP run covers it";
+  Server s(transport(), "se2-shown", 0, "doorway_se2.xml");
+  ASSERT_TRUE(s.up) << s.proc->output();
+  const std::string report = reportPath("se2-shown");
+  auto c = client(s, "se2-shown",
+                  {"--device-options", "turning,no-torque", "--until-goal", "--seconds", "60", "--json", report});
+  ASSERT_EQ(c.wait(90), 0) << c.output();
+  const auto j = readJson(report);
+  EXPECT_TRUE(j["completed"].get<bool>()) << j.dump(2);
+  // A shown heading suggests the turn and a torque guides it: in the experiment without torque a
+  // path trial in 20 grazed a jamb, and here the careful person grazed one in some runs.
+  EXPECT_LE(j["collisions"].get<int>(), 1) << j.dump(2);
+  EXPECT_FALSE(j["orientation"]["torque"].get<bool>()) << j.dump(2);
+  EXPECT_GT(j["orientation"]["max_turn_deg"].get<double>(), 50) << j.dump(2);
+}
+
 TEST_P(SplitSystem, ObstacleMovedMidRunReachesTheClientsWorldAndItCompletes) {
   Server s(transport(), "obstacle-run", 0, "corridor2d.xml");
   ASSERT_TRUE(s.up) << s.proc->output();

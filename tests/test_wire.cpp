@@ -453,6 +453,8 @@ TEST(WireWindow, WindowWithAValueTheGuidanceCannotTakeIsRefusedNamingIt) {
       {[&](ChannelUpdate& u) { u.mutable_slice()->set_w(2); }, "slice is not a unit quaternion"},
       {[&](ChannelUpdate& u) { u.mutable_slice()->set_x(nan); }, "slice is not a unit quaternion"},
       {[&](ChannelUpdate& u) { u.mutable_slice(); }, "slice is not a unit quaternion"},  // all zero
+      {[&](ChannelUpdate& u) { u.set_heading_cut(3.2); }, "heading_cut is not a heading in [-pi, pi]"},
+      {[&](ChannelUpdate& u) { u.set_heading_cut(nan); }, "heading_cut is not a heading in [-pi, pi]"},
   };
   for (std::size_t k = 0; k < cases.size(); ++k) {
     ChannelUpdate u = window();
@@ -492,9 +494,11 @@ TEST(WireWindow, AWindowCarriesItsSliceAndAPoseItsOrientation) {
   for (const bool sliced : {true, false}) {
     WindowInfo info{5, 2, 0, 0, std::nullopt};
     if (sliced) info.slice = slice;
+    if (!sliced) info.heading_cut = -2.356;  // SE2's own: the heading cut, in the first chunk too
     const auto chunks = encodeWindow(model, ids, info);
     ASSERT_GT(chunks.size(), 1u);
     for (std::size_t k = 1; k < chunks.size(); ++k) EXPECT_FALSE(chunks[k].channel().has_slice()) << k;
+    for (std::size_t k = 1; k < chunks.size(); ++k) EXPECT_FALSE(chunks[k].channel().has_heading_cut()) << k;
     WindowAssembler a(3, model.lo, model.hi);
     for (auto it = chunks.rbegin(); it != chunks.rend(); ++it) (void)a.add(it->channel());
     ASSERT_TRUE(a.complete());
@@ -503,6 +507,8 @@ TEST(WireWindow, AWindowCarriesItsSliceAndAPoseItsOrientation) {
     if (sliced) {
       EXPECT_LT(a.slice()->angularDistance(slice), 1e-12);
     }
+    ASSERT_EQ(a.headingCut().has_value(), !sliced);
+    if (!sliced) EXPECT_EQ(*a.headingCut(), -2.356);
   }
   // A pose's orientation: a unit quaternion reads as itself, anything else as none.
   Pose p;

@@ -119,17 +119,22 @@ nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
   const guidance::GuidanceGains gains = guidance::gainsInScene(felt, mapping);
   Handoff handoff;
   std::unique_ptr<SessionRecorder> recorder;
-  // A record keeps the worlds by goal and moved obstacles, not by slice: its replay of an SE3
-  // session would rebuild them at the wrong orientation.
-  if (!cfg_.record.empty() && scene.topology() == Space::SE3)
-    throw InputError(scene.file, 0, "--record: SE3 sessions are not recorded yet (docs/record.md)");
+  // A record keeps the worlds by goal and moved obstacles, not by slice or heading cut: its replay
+  // of an SE3 or SE2 session would rebuild them at the wrong orientation or turn.
+  if (!cfg_.record.empty() && (scene.topology() == Space::SE3 || scene.topology() == Space::SE2))
+    throw InputError(scene.file, 0,
+                     std::string("--record: ") + toString(scene.topology()) +
+                         " sessions are not recorded yet (docs/record.md)");
+  // SE2: the loop's world measures the heading as an arc, unrolled at the first cut until a
+  // window names the plan's (the world thread rebuilds it then).
+  const Scene guided = WorldMaker(scene, mapping, 0).scene(scene.goal, {}, std::nullopt, firstCut(scene));
   if (!cfg_.record.empty()) {
     const DeviceCapabilities caps = device_ ? device_->capabilities() : DeviceCapabilities{};
     recorder = std::make_unique<SessionRecorder>(
         cfg_.record,
         recordHeader({cfg_, scene, link_->sceneFile(), link_->sceneSha(), mapping, caps, link_->session()}));
   }
-  GuidanceLoop loop(cfg_, scene, mapping, gains, handoff, view_.get(), device_.get(),
+  GuidanceLoop loop(cfg_, guided, mapping, gains, handoff, view_.get(), device_.get(),
                     device_ ? device_->stylus() : nullptr, recorder.get());
   if (view_)
     view_->start(scene, mapping, wire::methodName(cfg_.method), device_ ? device_->name() : "mouse", loop.maxForce(),
@@ -195,6 +200,10 @@ nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
     j["orientation"] = {{"sensed", device_ && device_->capabilities().orientation},
                         {"max_turn_deg", lf.max_turn_deg},
                         {"slices", nf.slices_seen}};
+  if (scene.topology() == Space::SE2)  // max_turn_deg: the stylus's yaw from its start, the robot's turn
+    j["orientation"] = {{"sensed", device_ && device_->capabilities().orientation},
+                        {"torque", device_ && device_->capabilities().max_torque > 0},
+                        {"max_turn_deg", lf.max_turn_deg}};
   if (recorder) {
     recorder->stop();
     j["record"] = {{"file", cfg_.record},

@@ -1,5 +1,7 @@
 #include "client_link.h"
 
+#include "ariadne/guidance/heading.h"
+
 #include "session_recorder.h"
 
 #include <pthread.h>
@@ -76,7 +78,8 @@ bool ClientLink::takeWelcome(std::span<const std::uint8_t> d, std::int64_t now) 
     mapping_.height = sum.lo().z();
     const std::string file = cfg_.scene_file.empty() ? sum.file() : cfg_.scene_file;
     scene_ = kautham::loadAnyScene(file, cfg_.model_dirs);
-    requireTranslation(scene_, "ariadne-client", true);
+    if (scene_.topology() != Space::SE2) requireTranslation(scene_, "ariadne-client", true);
+    heading_radius_ = scene_.topology() == Space::SE2 ? robotSwing(scene_) : 0.0;
     scene_sha_ = wire::sha256File(file);
     scene_file_ = file;
     if (scene_sha_ != sum.sha256())
@@ -291,7 +294,7 @@ void ClientLink::onChunk(const wire::ChannelUpdate& chunk) {
   Bundle& b = handoff_->bundles.back();
   std::optional<ViewChannel> shown;
   try {
-    installWindow(b, a, cfg_.method, gains_, scene_.dim, session_);
+    installWindow(b, a, cfg_.method, gains_, scene_.dim, session_, heading_radius_);
     // A slice names an SE3 window only: one on any other would rebuild the world for nothing.
     if (scene_.topology() != Space::SE3) b.slice.reset();
     b.serial = ++windows_installed_;
@@ -306,7 +309,9 @@ void ClientLink::onChunk(const wire::ChannelUpdate& chunk) {
     spdlog::error("window {} of epoch {} not usable, the last one stays: {}", a.window(), a.epoch(), ex.what());
     return;
   }
-  const Vec3 goal = b.goal;
+  // The world thread builds from the scene as loaded: an SE2 goal in radians, with the cut.
+  const Vec3 goal = b.cut ? guidance::headingInRadians(b.goal, heading_radius_) : b.goal;
+  const std::optional<double> cut = b.cut;
   const std::optional<Eigen::Quaterniond> slice = b.slice;
   if (slice && (!last_slice_ || last_slice_->angularDistance(*slice) > 1e-9)) {
     ++f_.slices_seen;
@@ -323,7 +328,7 @@ void ClientLink::onChunk(const wire::ChannelUpdate& chunk) {
   have_epoch_ = a.epoch();
   have_window_no_ = a.window();
   try {
-    world_->follow(goal, a.movedObstacles(), slice);
+    world_->follow(goal, a.movedObstacles(), slice, cut);
   } catch (const std::exception& ex) {  // only bad_alloc or a lock failing: the old world stays
     spdlog::error("could not ask for the operator's re-plan: {}", ex.what());
   }

@@ -97,6 +97,7 @@ class ClientLink {
   std::array<std::uint8_t, 65536> rx_{};
   // From the handshake.
   Scene scene_;
+  double heading_radius_ = 0;  // SE2: the robot's swing, the arc measure's radius (0: not SE2)
   std::string scene_sha_, scene_file_;
   guidance::WorkspaceMapping mapping_;
   std::uint64_t session_ = 0;

@@ -142,6 +142,8 @@ std::string ClientView::sceneJson() const {
   json j;
   j["name"] = scene_.name;
   j["dim"] = scene_.dim;
+  j["space"] = toString(scene_.topology());
+  if (scene_.topology() == Space::SE2) j["swing"] = robotSwing(scene_);  // the bar's reach from its origin
   j["lo"] = vec(scene_.lo);
   j["hi"] = vec(scene_.hi);
   j["init"] = vec(scene_.init);
@@ -224,6 +226,8 @@ std::string ClientView::frame(std::uint64_t& cursor) {
   j["t"] = s.t_s;
   j["valid"] = s.valid;
   j["q"] = vec(s.q);
+  // SE2 without torque: the heading shown to the user (radians), else null.
+  j["target_heading"] = std::isfinite(s.target_heading) ? json(s.target_heading) : json(nullptr);
   if (s.contact) j["d"] = vec(s.device);
   j["f"] = vec(s.force);
   j["gain"] = s.gain;

@@ -8,6 +8,7 @@
 // mode the page's mouse drives the user through another triple buffer, back to the loop.
 #include <Eigen/Geometry>
 #include <array>
+#include <limits>
 #include <atomic>
 #include <cstdint>
 #include <memory>
@@ -45,6 +46,8 @@ struct ViewSample {
   std::uint64_t epoch = 0, window = 0;  // the window the loop renders from
   int collisions = 0;
   bool completed = false;
+  // SE2 on a device that renders no torque: the heading shown (radians); NaN: none.
+  double target_heading = std::numeric_limits<double>::quiet_NaN();
   bool valid = false;
 };
 

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "ariadne/guidance/heading.h"
+
 namespace ariadne::client {
 
 void ForceStage::configure(const DeviceCapabilities& caps, const guidance::GuidanceGains& gains,
@@ -45,7 +47,8 @@ ForceStage::Out ForceStage::step(const Vec3& p, const Vec3& v, double dt, double
   o.fc = contact_on_ ? contact_.update(o.qd, v, dt) : Vec3::Zero();
   o.q = contact_on_ ? contact_.proxy() : o.qd;
   // Guidance (faded by the watchdog) and contact add before the one filter.
-  Vec3 f = m.forceToDevice(renderer_.render(o.q, o.vq, dt, o.fc / m.force_scale, gain)) - damping * v;
+  const Vec3 qm = guidance::headingInto(o.q, heading_lo_, heading_period_);
+  Vec3 f = m.forceToDevice(renderer_.render(qm, o.vq, dt, o.fc / m.force_scale, gain)) - damping * v;
   if (!f.allFinite()) f.setZero();
   const double n = f.norm();
   if (n > max_force_) f *= max_force_ / n;

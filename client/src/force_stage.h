@@ -36,6 +36,13 @@ class ForceStage {
 
   // Real-time safe: a new window's method (nullptr: nothing to guide along).
   void replace(guidance::GuidanceMethod* method) noexcept { renderer_.replace(method); }
+  // Real-time safe. SE2: the turn the window's cells are unrolled over, [lo, lo + period) on the
+  // third axis, which the robot's heading is brought into before the method sees it (period 0:
+  // none).
+  void setHeadingRange(double lo, double period) noexcept {
+    heading_lo_ = lo;
+    heading_period_ = period;
+  }
   // Real-time safe: a new world (its checker prepared for contact with prepareWorld()).
   void setWorld(CollisionChecker* checker, const guidance::ClearanceField* field) noexcept;
   // Real-time safe: the proxy starts again at q (scene), as after a failing device.
@@ -52,6 +59,7 @@ class ForceStage {
   haptic::ContactRenderer contact_;
   const guidance::WorkspaceMapping* mapping_ = nullptr;
   double max_force_ = 0;
+  double heading_lo_ = 0, heading_period_ = 0;
   bool contact_on_ = false;
 };
 

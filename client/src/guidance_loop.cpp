@@ -32,9 +32,23 @@ GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const gu
   }
   if (device_ && !cfg.device_faults.empty()) faulty_.emplace(*device_, haptic::FaultPlan::parse(cfg.device_faults));
   dev_ = faulty_ ? static_cast<haptic::HapticDevice*>(&*faulty_) : device_;
+  if (scene.topology() == Space::SE2) {  // the arc measure (scene: headingInArc's)
+    heading_radius_ = scene.heading_scale;
+    heading_period_ = 2 * kPi * scene.heading_scale;
+    if (device_ && caps_.orientation) {
+      turning_.emplace(heading_radius_ / mapping.scale);
+      turning_->reset(*dev_);
+    }
+    shown_reach_ = caps_.max_force / guidance::GuidanceGains{}.k_c;
+  }
   if (stylus_) {
     stylus_->addMass(cfg.op.mass);
-    stylus_->place(mapping.toDevice(scene.init), Vec3::Zero());
+    Vec3 at = mapping.toDevice(scene.init);
+    if (turning_) {
+      at.z() = 0;  // the stylus's z is not the heading's: its yaw is
+      stylus_->addInertia(cfg.op.mass * turning_->lever() * turning_->lever());
+    }
+    stylus_->place(at, Vec3::Zero());
   }
   h_.worlds.back().op = std::make_unique<haptic::SimulatedOperator>(scene, mapping, cfg.op);
   h_.worlds.back().checker = std::make_unique<CollisionChecker>(scene);
@@ -61,7 +75,9 @@ GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const gu
 const char* GuidanceLoop::readUser(std::uint64_t tick, double dt, Vec3& p, Vec3& v) noexcept {
   if (!mouse_) {
     const haptic::DeviceStatus ps = dev_->position(p), vs = dev_->velocity(v);
-    return haptic::readingProblem(dev_->capabilities(), ps, vs, p, v);
+    const char* problem = haptic::readingProblem(dev_->capabilities(), ps, vs, p, v);
+    if (!problem && heading_radius_ > 0) readTurn(p, v);
+    return problem;
   }
   if (view_->takeMouse(mouse_q_)) {
     const Vec3 np = mapping_.toDevice(mouse_q_);
@@ -114,11 +130,33 @@ void GuidanceLoop::readOrientation(double t) noexcept {
   f_.max_turn_deg = std::max(f_.max_turn_deg, object_q_.angularDistance(init_q_) / kRadPerDeg);
 }
 
+// Real-time safe: the device's orientation and rate calls and arithmetic. A failing read keeps
+// the last heading. Without a turning reading the heading stays init's.
+void GuidanceLoop::readTurn(Vec3& p, Vec3& v) noexcept {
+  if (!turning_) {
+    p.z() = v.z() = 0;
+    return;
+  }
+  turning_->readTurn(*dev_, p, v);
+  f_.max_turn_deg = std::max(f_.max_turn_deg, std::fabs(p.z() / turning_->lever()) / kRadPerDeg);
+}
+
+// Real-time safe: the device's force (and torque) calls. The force's status decides whether the
+// device is failing.
+haptic::DeviceStatus GuidanceLoop::command(const Vec3& f, const Vec3& p) noexcept {
+  if (!turning_) return dev_->setForce(heading_radius_ > 0 ? Vec3(f.x(), f.y(), 0) : f);
+  if (!(caps_.max_torque > 0) && guides_ && bundle_) {
+    shown_arc_ = p.z() + std::clamp(f.z() / guidance::GuidanceGains{}.k_c, -shown_reach_, shown_reach_);
+    op_->showHeading(shown_arc_);  // the simulated person sees what the view shows
+  }
+  return turning_->write(*dev_, f);
+}
+
 // Real-time safe: a triple-buffer slot, no allocation, no lock.
 void GuidanceLoop::publishPose(std::int64_t now_ns, const Vec3& q, const Vec3& vq) noexcept {
   PoseSample& ps = h_.poses.back();
   ps.t_ns = now_ns;
-  ps.q = q;
+  ps.q = sceneOf(q);
   ps.v = vq;
   const bool channels = bundle_ && cfg_.method == wire::METHOD_CHANNELS;
   ps.cell = channels ? bundle_->idOf(bundle_->channels.currentCell()) : -1;
@@ -134,8 +172,8 @@ void GuidanceLoop::publishTrace(double t, const Vec3& q, const Vec3& qd, const V
   TraceSample& ts = h_.trace.back();
   const guidance::GuidanceTick& gt = stage_.lastTick();
   ts.t_s = t;
-  ts.device = qd;
-  ts.q = q;
+  ts.q = sceneOf(q);
+  ts.device = sceneOf(qd);
   ts.force = f;
   ts.method = mapping_.forceToDevice(gt.force);
   ts.parts = mapping_.forceToDevice(gt.parts);
@@ -154,8 +192,8 @@ void GuidanceLoop::publishView(std::uint64_t tick, double t, const Vec3& q, cons
   const guidance::GuidanceTick& gt = stage_.lastTick();
   vs.tick = tick;
   vs.t_s = t;
-  vs.q = q;
-  vs.device = qd;
+  vs.q = sceneOf(q);
+  vs.device = sceneOf(qd);
   vs.contact = cfg_.contact;
   vs.force = f;
   vs.gain = gain;
@@ -175,6 +213,9 @@ void GuidanceLoop::publishView(std::uint64_t tick, double t, const Vec3& q, cons
   vs.epoch = bundle_ ? bundle_->epoch : 0;
   vs.window = bundle_ ? bundle_->window : 0;
   vs.collisions = f_.collisions;
+  vs.target_heading = std::isfinite(shown_arc_) && turning_
+                          ? wrapAngle(scene_.init.z() / heading_radius_ + shown_arc_ / turning_->lever())
+                          : std::numeric_limits<double>::quiet_NaN();
   vs.completed = f_.completed;
   vs.valid = true;
   view_->publish();
@@ -191,6 +232,7 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt, c
   if (h_.bundles.update()) {
     bundle_ = &h_.bundles.front();
     stage_.replace(guides_ ? bundle_->method : nullptr);
+    if (heading_period_ > 0) stage_.setHeadingRange(bundle_->model.lo.z(), heading_period_);
     f_.goal = bundle_->goal;
     bundle_serial_ = bundle_->serial;
     ++bundles_taken_;
@@ -229,7 +271,7 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt, c
   record(tick, t, dt, p, v, gain, damping, resume_, flags, f);
   // A device that refuses the force (an amplifier fault its encoders do not show) is failing too.
   if (!mouse_)
-    if (const haptic::DeviceStatus s = dev_->setForce(f); s != haptic::DeviceStatus::Ok)
+    if (const haptic::DeviceStatus s = command(f, p); s != haptic::DeviceStatus::Ok)
       return deviceFailing(tick, t, dt, p, v, haptic::toString(s));
   device_failing_ = false;
   f_.peak_force_n = std::max(f_.peak_force_n, stylus_ ? stylus_->motorForce().norm() : f.norm());
@@ -242,6 +284,7 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt, c
     f_.window_end_ticks += stage_.lastTick().state == guidance::GuidanceState::AtWindowEnd;
   }
   readOrientation(t);
+  last_q_ = q;
   publishPose(clock_.now(), q, o.vq);
   if (!cfg_.trace.empty()) publishTrace(t, q, qd, f, fc, gain);
   // The simulated hand, and the collision check of the report.
@@ -253,10 +296,13 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt, c
   // window can take a round trip or more to come): before, the hand rests on the stylus.
   if (stylus_ && (!guides_ || bundle_)) {
     if (set_off_t_ < 0) set_off_t_ = t;
-    haptic::stepSimulatedHand(*stylus_, *op_, p, v, colliding, dt, mapping_.toDevice(q));
+    if (turning_)
+      haptic::stepSimulatedTurningHand(*stylus_, *op_, *turning_, p, v, colliding, dt, mapping_.toDevice(q));
+    else haptic::stepSimulatedHand(*stylus_, *op_, p, v, colliding, dt, mapping_.toDevice(q));
   }
   if (view_ && (tick % 16 == 0)) publishView(tick, t, q, qd, f, gain);
-  if (!f_.completed && guidance::sceneNorm(q - f_.goal, scene_.dim) <= tol_) {
+  const Vec3 at = bundle_ ? guidance::headingInto(q, bundle_->model.lo.z(), heading_period_) : q;
+  if (!f_.completed && guidance::sceneNorm(at - f_.goal, scene_.dim) <= tol_) {
     f_.completed = true;
     f_.completed_at_s = t;
     if (cfg_.until_goal) return haptic::TickResult::Stop;
@@ -268,7 +314,8 @@ LoopFigures GuidanceLoop::figures() const {
   LoopFigures f = f_;
   Vec3 end = mapping_.toDevice(mouse_q_);
   if (device_) device_->position(end);
-  f.end = mapping_.toScene(end);
+  f.end = heading_radius_ > 0 ? sceneOf(last_q_) : mapping_.toScene(end);  // SE2: the stylus's z is no heading
+  f.goal = sceneOf(f.goal);
   return f;
 }
 

@@ -13,6 +13,8 @@
 #include "ariadne/haptic/contact.h"
 #include "ariadne/haptic/hand.h"
 #include "ariadne/haptic/loop.h"
+#include "ariadne/guidance/heading.h"
+#include "ariadne/haptic/turning.h"
 #include "client_view.h"
 #include "force_stage.h"
 #include "session_recorder.h"
@@ -30,7 +32,8 @@ struct LoopFigures {
   std::uint64_t out_of_window_ticks = 0, guided_ticks = 0;  // ticks the user was outside the cached cells
   std::uint64_t window_end_ticks = 0;  // ticks held at the window's last cell, the next window late
   std::uint64_t worlds_taken = 0;
-  double max_turn_deg = 0;                       // SE3: the most the object turned from the scene's init orientation
+  double max_turn_deg =
+      0;  // SE3: the most the object turned from the scene's init orientation; SE2: the robot's heading
   Vec3 goal = Vec3::Zero(), end = Vec3::Zero();  // scene frame
   // The device failing (DeviceFaultPolicy): ticks it read badly, episodes of that, the first
   // problem and its tick, the largest force its motors held on such a tick, whether it ended the run.
@@ -81,6 +84,15 @@ class GuidanceLoop {
   void publishPose(std::int64_t now_ns, const Vec3& q, const Vec3& vq) noexcept;
   // SE3: the object's orientation from the device's gimbal (the simulated hand turns it first).
   void readOrientation(double t) noexcept;
+  // SE2: the stylus's yaw as the third axis (TurningAxes), after position and velocity read Ok.
+  void readTurn(Vec3& p, Vec3& v) noexcept;
+  // SE2: the force's turn as a torque, or (no torque) the heading shown to the simulated person.
+  haptic::DeviceStatus command(const Vec3& f, const Vec3& p) noexcept;
+  // The robot the user sees as the scene holds it (SE2: the heading in radians), for the server
+  // and the outputs.
+  Vec3 sceneOf(const Vec3& q) const noexcept {
+    return heading_radius_ > 0 ? guidance::headingInRadians(q, heading_radius_) : q;
+  }
   void publishView(std::uint64_t tick, double t, const Vec3& q, const Vec3& qd, const Vec3& f, double gain) noexcept;
   void publishTrace(double t, const Vec3& q, const Vec3& qd, const Vec3& f, const Vec3& fc, double gain) noexcept;
 
@@ -119,6 +131,12 @@ class GuidanceLoop {
   bool senses_orientation_ = false;
   Eigen::Quaterniond init_q_ = Eigen::Quaterniond::Identity(), object_q_ = Eigen::Quaterniond::Identity();
   double set_off_t_ = -1;  // when the simulated person set off (the turn is timed from it)
+  // SE2 with a device that senses its stylus's orientation: the yaw turns the robot.
+  std::optional<haptic::TurningAxes> turning_;
+  double heading_radius_ = 0, heading_period_ = 0;               // SE2: the arc's radius and turn (scene m)
+  double shown_reach_ = 0;                                       // SE2 without torque: how far a shown heading leads
+  Vec3 last_q_ = Vec3::Zero();                                   // the robot the user saw last (the report's end)
+  double shown_arc_ = std::numeric_limits<double>::quiet_NaN();  // SE2 without torque: the heading shown (device arc)
   LoopFigures f_;
 };
 

@@ -34,6 +34,7 @@ struct Bundle {
   std::vector<std::int32_t> ids;  // model id of each local cell
   Vec3 goal = Vec3::Zero();
   std::optional<Eigen::Quaterniond> slice;  // SE3: the orientation the cells were planned at
+  std::optional<double> cut;                // SE2: the heading the cells are unrolled at (radians)
   guidance::ChannelGuidance channels;
   guidance::BallGuidance balls;
   guidance::PathGuidance path;

@@ -1,5 +1,7 @@
 #include "window_guidance.h"
 
+#include "ariadne/guidance/heading.h"
+
 namespace ariadne::client {
 
 std::vector<std::int32_t> descentChain(const Bundle& b, std::int32_t current_id) {
@@ -13,9 +15,18 @@ std::vector<std::int32_t> descentChain(const Bundle& b, std::int32_t current_id)
 }
 
 void installWindow(Bundle& b, const wire::WindowAssembler& a, wire::Method method, const guidance::GuidanceGains& gains,
-                   int dim, std::uint64_t session) {
+                   int dim, std::uint64_t session, double heading_radius) {
   b.ids.clear();
   b.model = a.build(&b.ids);
+  b.cut = a.headingCut();
+  std::vector<Eigen::Vector3d> path = method == wire::METHOD_PATH ? a.path() : std::vector<Eigen::Vector3d>{};
+  if (heading_radius > 0) {
+    if (!b.cut) throw std::invalid_argument("an SE2 window carries no heading_cut");
+    b.model = guidance::headingInArc(b.model, heading_radius, *b.cut);
+    for (auto& q : path) q = guidance::headingInArc(q, heading_radius, *b.cut);
+  } else {
+    b.cut.reset();  // names an SE2 window only
+  }
   b.session = session;
   b.epoch = a.epoch();
   b.window = a.window();
@@ -33,9 +44,8 @@ void installWindow(Bundle& b, const wire::WindowAssembler& a, wire::Method metho
       b.method = &b.balls;
     }
   } else if (method == wire::METHOD_PATH) {
-    const auto p = a.path();
-    if (p.size() >= 2) {
-      b.path.install(p, gains);
+    if (path.size() >= 2) {
+      b.path.install(path, gains);
       b.method = &b.path;
     }
   }

@@ -11,10 +11,12 @@
 namespace ariadne::client {
 
 // Fills `b` from the assembled window: model, ids, goal and the method's guidance over them
-// (method nullptr when the window holds nothing to guide along). Throws std::invalid_argument
-// for a window the guidance cannot take (WindowAssembler::build names the field).
+// (method nullptr when the window holds nothing to guide along). heading_radius > 0 (SE2): the
+// cells, goal and path measured in arc units at it, unrolled at the window's heading cut
+// (guidance/heading.h). Throws std::invalid_argument for a window the guidance cannot take
+// (WindowAssembler::build names the field; an SE2 window without a heading cut).
 void installWindow(Bundle& b, const wire::WindowAssembler& a, wire::Method method, const guidance::GuidanceGains& gains,
-                   int dim, std::uint64_t session);
+                   int dim, std::uint64_t session, double heading_radius = 0);
 
 // The window as the live view draws it.
 ViewChannel viewOf(const wire::WindowAssembler& a, const Bundle& b, wire::Method method, int dim);

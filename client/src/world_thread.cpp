@@ -20,24 +20,33 @@ std::optional<Eigen::Quaterniond> firstSlice(const Scene& scene) {
   return Eigen::Quaterniond(rpyRotation(scene.init_rpy));
 }
 
+std::optional<double> firstCut(const Scene& scene) {
+  if (scene.topology() != Space::SE2) return std::nullopt;
+  return wrapAngle(scene.init.z() + kPi);
+}
+
 Scene WorldMaker::scene(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved,
-                        const std::optional<Eigen::Quaterniond>& slice) const {
+                        const std::optional<Eigen::Quaterniond>& slice, const std::optional<double>& cut) const {
   Scene s = scene_;
   s.goal = goal;
   if (slice && s.topology() == Space::SE3) s.init_rpy = rpyOf(slice->toRotationMatrix());
   for (const auto& m : moved)
     if (m.index < s.obstacles.size()) s.obstacles[m.index].pose = m.pose;
+  if (cut && s.topology() == Space::SE2) s = headingInArc(s, robotSwing(scene_), *cut);
   return s;
 }
 
 std::shared_ptr<const guidance::ClearanceField> WorldMaker::field(CollisionChecker& checker,
                                                                   const std::vector<wire::MovedObstacle>& moved,
-                                                                  const std::optional<Eigen::Quaterniond>& slice) {
-  if (wall_reach_ > 0 && (!field_ || !wire::sameMoves(moved, field_moves_) || !sameSlice(slice, field_slice_))) {
+                                                                  const std::optional<Eigen::Quaterniond>& slice,
+                                                                  const std::optional<double>& cut) {
+  if (wall_reach_ > 0 &&
+      (!field_ || !wire::sameMoves(moved, field_moves_) || !sameSlice(slice, field_slice_) || cut != field_cut_)) {
     field_ = std::make_shared<const guidance::ClearanceField>(
         guidance::guidanceClearance(checker, wall_reach_, mapping_));
     field_moves_ = moved;
     field_slice_ = slice;
+    field_cut_ = cut;
   }
   return field_;
 }
@@ -52,6 +61,7 @@ WorldThread::WorldThread(const Scene& scene, const guidance::WorkspaceMapping& m
       recorder_(recorder),
       asked_goal_(scene.goal),
       asked_slice_(firstSlice(scene)),
+      asked_cut_(firstCut(scene)),
       maker_(scene, mapping, wall_reach, worlds.front().clearance) {}  // setup, before the loop runs
 
 void WorldThread::start() {
@@ -69,11 +79,14 @@ void WorldThread::stop() {
 }
 
 void WorldThread::follow(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved,
-                         const std::optional<Eigen::Quaterniond>& slice) {
+                         const std::optional<Eigen::Quaterniond>& slice, const std::optional<double>& cut) {
   const bool newGoal = (goal - asked_goal_).norm() >= 1e-12, newMoves = !wire::sameMoves(moved, asked_moved_);
   const bool newSlice = slice && !sameSlice(slice, asked_slice_);
+  const bool newCut = cut && cut != asked_cut_;
   if (slice) asked_slice_ = slice;
-  if (!newGoal && !newMoves && !newSlice) return;
+  if (cut) asked_cut_ = cut;
+  if (!newGoal && !newMoves && !newSlice && !newCut) return;
+  if (newCut) spdlog::info("heading cut now at {:.4f} rad: the contact world is rebuilt", *cut);
   if (newGoal) spdlog::info("goal now ({}, {}, {}): the operator re-plans", goal.x(), goal.y(), goal.z());
   if (newMoves) spdlog::info("{} obstacle(s) moved: the operator re-plans", moved.size());
   if (newSlice) {
@@ -84,7 +97,7 @@ void WorldThread::follow(const Vec3& goal, const std::vector<wire::MovedObstacle
   asked_moved_ = moved;
   {
     std::lock_guard<std::mutex> l(mutex_);
-    request_ = Request{goal, moved, asked_slice_};
+    request_ = Request{goal, moved, asked_slice_, asked_cut_};
   }
   cv_.notify_one();
 }
@@ -106,11 +119,11 @@ void WorldThread::body() {
       request_.reset();
     }
     try {
-      const Scene s = maker_.scene(r.goal, r.moved, r.slice);
+      const Scene s = maker_.scene(r.goal, r.moved, r.slice, r.cut);
       worlds_.back().op = std::make_unique<haptic::SimulatedOperator>(s, mapping_, op_);
       worlds_.back().checker = std::make_unique<CollisionChecker>(s);
       if (contact_) contact_->prepare(*worlds_.back().checker);
-      worlds_.back().clearance = maker_.field(*worlds_.back().checker, r.moved, r.slice);
+      worlds_.back().clearance = maker_.field(*worlds_.back().checker, r.moved, r.slice, r.cut);
       worlds_.back().serial = ++built_;
       if (recorder_) recorder_->world(built_, r.goal, r.moved);  // ahead of every tick that renders it
       worlds_.publish();

@@ -24,6 +24,9 @@ namespace ariadne::client {
 
 // SE3: the slice the first world is built at, the scene's init orientation; nullopt elsewhere.
 std::optional<Eigen::Quaterniond> firstSlice(const Scene& scene);
+// SE2: the heading cut the first world is unrolled at, before a window names the plan's:
+// opposite init's heading; nullopt elsewhere.
+std::optional<double> firstCut(const Scene& scene);
 
 // How a world is made from the session's scene for a goal and moved obstacles, by the world
 // thread and by ariadne-replay alike: the scene with them, and the clearance field, kept while
@@ -37,15 +40,20 @@ class WorldMaker {
         mapping_(mapping),
         wall_reach_(wall_reach),
         field_(std::move(first)),
-        field_slice_(firstSlice(scene)) {}
-  // slice (SE3): the orientation the world is built at, as the scene's init orientation.
+        field_slice_(firstSlice(scene)),
+        field_cut_(firstCut(scene)) {}
+  // slice (SE3): the orientation the world is built at, as the scene's init orientation. cut
+  // (SE2): the world as the guidance measures it, the heading an arc unrolled there
+  // (headingInArc); the goal is given in the scene's radians.
   Scene scene(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved,
-              const std::optional<Eigen::Quaterniond>& slice = std::nullopt) const;
+              const std::optional<Eigen::Quaterniond>& slice = std::nullopt,
+              const std::optional<double>& cut = std::nullopt) const;
   // The field for `checker`'s world, whose obstacles are moved as `moved` says and whose robot is
   // at `slice` (nullptr when guidance keeps no clearance).
   std::shared_ptr<const guidance::ClearanceField> field(CollisionChecker& checker,
                                                         const std::vector<wire::MovedObstacle>& moved,
-                                                        const std::optional<Eigen::Quaterniond>& slice = std::nullopt);
+                                                        const std::optional<Eigen::Quaterniond>& slice = std::nullopt,
+                                                        const std::optional<double>& cut = std::nullopt);
 
  private:
   const Scene& scene_;
@@ -54,6 +62,7 @@ class WorldMaker {
   std::shared_ptr<const guidance::ClearanceField> field_;
   std::vector<wire::MovedObstacle> field_moves_;
   std::optional<Eigen::Quaterniond> field_slice_;
+  std::optional<double> field_cut_;
 };
 
 class WorldThread {
@@ -72,10 +81,12 @@ class WorldThread {
   // Stops and joins; a re-plan under way is finished first. Idempotent.
   void stop();
 
-  // Network thread: re-plan for this goal, these moved obstacles and (SE3) this slice when they
-  // differ from the last asked for. Never waits for the re-plan. May throw std::bad_alloc.
+  // Network thread: re-plan for this goal, these moved obstacles and (SE3) this slice or (SE2)
+  // this heading cut when they differ from the last asked for. Never waits for the re-plan. May
+  // throw std::bad_alloc.
   void follow(const Vec3& goal, const std::vector<wire::MovedObstacle>& moved,
-              const std::optional<Eigen::Quaterniond>& slice = std::nullopt);
+              const std::optional<Eigen::Quaterniond>& slice = std::nullopt,
+              const std::optional<double>& cut = std::nullopt);
 
   std::uint64_t built() const noexcept { return built_; }  // read after stop()
 
@@ -84,6 +95,7 @@ class WorldThread {
     Vec3 goal;
     std::vector<wire::MovedObstacle> moved;
     std::optional<Eigen::Quaterniond> slice;
+    std::optional<double> cut;
   };
   void body();
 
@@ -97,6 +109,7 @@ class WorldThread {
   std::vector<wire::MovedObstacle> asked_moved_;
   // SE3: the first world is built at the scene's init orientation.
   std::optional<Eigen::Quaterniond> asked_slice_;
+  std::optional<double> asked_cut_;  // SE2: the first world's is firstCut()
   // Network thread ↔ world thread.
   std::mutex mutex_;
   std::condition_variable cv_;

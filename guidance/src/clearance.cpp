@@ -1,5 +1,7 @@
 #include "ariadne/guidance/clearance.h"
 
+#include "ariadne/guidance/heading.h"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -20,6 +22,7 @@ void ClearanceField::build(CollisionChecker& checker, double reach, double step,
   const Scene& s = checker.scene();
   dim_ = s.dim;
   lo_ = s.lo;
+  period_ = s.topology() == Space::SE2 ? 2 * kPi * s.heading_scale : 0.0;
   hi_ = s.hi;
   reach_ = reach;
   for (;;) {  // the finest step within the node budget
@@ -107,9 +110,10 @@ void ClearanceField::nearestDirection(CollisionChecker& checker, const Vec3& q, 
 }
 
 // Real-time safe.
-ClearanceField::Nearest ClearanceField::nearest(const Vec3& qIn) const noexcept {
+ClearanceField::Nearest ClearanceField::nearest(const Vec3& qAny) const noexcept {
   Nearest n;
-  if (values_.empty() || !qIn.allFinite()) return n;
+  if (values_.empty() || !qAny.allFinite()) return n;
+  const Vec3 qIn = headingInto(qAny, lo_.z(), period_);  // SE2: the turn as the field holds it
   int i[3] = {0, 0, 0};
   double t[3] = {0, 0, 0};
   for (int a = 0; a < dim_; ++a) {

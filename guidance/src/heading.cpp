@@ -81,6 +81,26 @@ Vec3 headingInArc(Vec3 q, double radius, double cut) noexcept {
   return q;
 }
 
+WorkspaceMapping turningMapping(const Scene& scene, const DeviceCapabilities& caps, double force_scale) {
+  WorkspaceMapping m = WorkspaceMapping::fit(scene.lo, scene.hi, 2, caps, force_scale);
+  m.dim = 3;
+  m.offset.z() = robotSwing(scene) * scene.init.z();
+  return m;
+}
+
+double turningLever(const Scene& scene, const WorkspaceMapping& mapping) noexcept {
+  return robotSwing(scene) / mapping.scale;
+}
+
+Vec3 headingInto(Vec3 q, double lo, double period) noexcept {
+  if (!(period > 0) || !std::isfinite(q.z())) return q;
+  double t = std::fmod(q.z() - lo, period);
+  if (t < 0) t += period;
+  if (t >= period) t -= period;
+  q.z() = lo + t;
+  return q;
+}
+
 Vec3 headingInRadians(Vec3 q, double radius) noexcept {
   q.z() = wrapAngle(q.z() / radius);
   return q;

@@ -4,7 +4,7 @@
 // scheduler does), "mass=KG" (the stylus's apparent mass), "gimbal" (a rotational axis: the
 // device senses the orientation the simulated hand turns it to) and "turning[=LEVER_M]" (a
 // motor-driven turning axis about the stylus's z, the point mass's figures on a lever of 0.02 m
-// or LEVER_M), comma-separated.
+// or LEVER_M; with "no-torque" the axis has no motor), comma-separated.
 #include <time.h>
 
 #include <algorithm>
@@ -43,6 +43,7 @@ void out(const Vec3& v, double o[3]) {
 // "paced", "mass=KG", comma-separated; false with the reason in `error`.
 bool parseOptions(const std::string& text, SimDeviceParams& p, bool& paced, char* error, std::size_t size) {
   double turning = 0;  // the turning axis's lever, m (0: none)
+  bool torque = true;  // whether motors drive it
   for (std::size_t at = 0; at < text.size();) {
     const std::size_t end = std::min(text.find(',', at), text.size());
     const std::string item = text.substr(at, end - at);
@@ -53,6 +54,8 @@ bool parseOptions(const std::string& text, SimDeviceParams& p, bool& paced, char
       p.caps.orientation = true;
     } else if (item == "turning") {
       turning = 0.02;
+    } else if (item == "no-torque") {
+      torque = false;
     } else if (item.rfind("turning=", 0) == 0) {
       char* stop = nullptr;
       turning = std::strtod(item.c_str() + 8, &stop);
@@ -70,12 +73,17 @@ bool parseOptions(const std::string& text, SimDeviceParams& p, bool& paced, char
       }
       p.mass = kg;
     } else {
-      std::snprintf(error, size, "unknown option '%s' (sim knows: paced, mass=KG, gimbal, turning[=LEVER_M])",
+      std::snprintf(error, size,
+                    "unknown option '%s' (sim knows: paced, mass=KG, gimbal, turning[=LEVER_M], no-torque)",
                     item.c_str());
       return false;
     }
   }
-  if (turning > 0) p = SimDeviceParams::turning(p, turning);  // after mass=, whose figures it takes
+  if (!torque && !(turning > 0)) {
+    std::snprintf(error, size, "option 'no-torque': only with 'turning' (a turning axis without a motor)");
+    return false;
+  }
+  if (turning > 0) p = SimDeviceParams::turning(p, turning, torque);  // after mass=, whose figures it takes
   return true;
 }
 

@@ -1,5 +1,7 @@
 #include "ariadne/haptic/operator.h"
 
+#include "ariadne/guidance/heading.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -125,7 +127,12 @@ OperatorParams OperatorParams::load(const std::string& path, OperatorParams p) {
 }
 
 SimulatedOperator::SimulatedOperator(const Scene& scene, const WorkspaceMapping& mapping, const OperatorParams& params)
-    : p_(params), map_(mapping), dim_(scene.dim), lo_(scene.lo), goal_(scene.goal) {
+    : p_(params),
+      map_(mapping),
+      dim_(scene.dim),
+      lo_(scene.lo),
+      goal_(scene.goal),
+      period_(scene.topology() == Space::SE2 ? 2 * kPi * scene.heading_scale : 0.0) {
   p_.validate();
   walls_ = std::make_unique<CollisionChecker>(scene);
   CollisionChecker& checker = *walls_;
@@ -157,7 +164,8 @@ double SimulatedOperator::routeTime() const noexcept {
   return t;
 }
 
-std::int32_t SimulatedOperator::node(const Vec3& q) const noexcept {
+std::int32_t SimulatedOperator::node(const Vec3& qAny) const noexcept {
+  const Vec3 q = guidance::headingInto(qAny, lo_.z(), period_);  // SE2: the turn as the map holds it
   std::int32_t idx = 0, stride = 1;
   for (int a = 0; a < dim_; ++a) {
     const int c = std::clamp(int(std::floor((q[a] - lo_[a]) / cell_size_[a])), 0, n_[a] - 1);

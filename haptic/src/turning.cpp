@@ -27,7 +27,12 @@ void TurningAxes::reset(const HapticDevice& device) noexcept {
 }
 
 DeviceStatus TurningAxes::read(const HapticDevice& device, Vec3& p, Vec3& v) noexcept {
-  DeviceStatus s = worse(device.position(p), device.velocity(v));
+  const DeviceStatus s = worse(device.position(p), device.velocity(v));
+  return worse(s, readTurn(device, p, v));
+}
+
+DeviceStatus TurningAxes::readTurn(const HapticDevice& device, Vec3& p, Vec3& v) noexcept {
+  DeviceStatus s = DeviceStatus::Ok;
   Eigen::Quaterniond q;
   Vec3 w = Vec3::Zero();
   const DeviceStatus so = device.orientation(q), sw = device.angularVelocity(w);

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "ariadne/guidance/clearance.h"
+#include "ariadne/guidance/heading.h"
 #include "ariadne/planner/model.h"
 #include "ariadne/planner/roadmap.h"
 
@@ -114,6 +115,17 @@ void PlanPool::publish(Plan& pl, bool keep_path) {
                                   guidance::WorkspaceMapping::fit(sc.lo, sc.hi, sc.dim, DeviceCapabilities{}));
       d->path = planner::clearSolutionPath(sc, P.init(), P.goal(), 0.5, 5.0, planner::narrowestChannelCell(P), 1,
                                            reach);
+    }
+  }
+  if (d->solved && scene_.topology() == Space::SE2) {
+    const double ends[2] = {P.init().z(), P.goal().z()};
+    std::vector<double> path;
+    for (const auto& q : d->path) path.push_back(q.z());
+    try {
+      d->heading_cut = guidance::unrollCut(d->model, ends, path);
+    } catch (const std::runtime_error& e) {  // a channel once round: nothing the guidance can unroll
+      d->solved = false;
+      d->message = e.what();
     }
   }
   pl.data = std::move(d);

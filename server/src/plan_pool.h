@@ -37,6 +37,8 @@ struct PlanData {
   std::string message;
   // SE3: the orientation the plan's C-obstacles were built for (its slice).
   std::optional<Eigen::Quaterniond> slice;
+  // SE2: the heading the guidance unrolls the turn at, which the channel and path never cross.
+  std::optional<double> heading_cut;
   // Refined along the channel: per cell, whether it is undecided (empty with the full build).
   std::vector<std::uint8_t> undecided;
   // A user in cell c asks for a refinement there: c is undecided, or passable with no way on.

@@ -12,9 +12,10 @@
 namespace ariadne::server {
 
 namespace {
-// Refuses a space the wire cannot carry yet before anything is bound or planned.
+// Refuses a space the wire cannot carry yet before anything is bound or planned (SE3 is served by
+// slices, SE2 with the heading cut its windows carry).
 wire::TransportConfig transportFor(const Scene& scene, wire::TransportConfig t) {
-  requireTranslation(scene, "ariadne-server", true);
+  if (scene.topology() != Space::SE2) requireTranslation(scene, "ariadne-server", true);
   t.scene_name = scene.name;  // DDS: the scene's topics
   return t;
 }

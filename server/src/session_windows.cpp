@@ -72,7 +72,7 @@ bool Sessions::windowDue(const Session& s, const Snapshot& snap, std::int32_t cu
 
 void Sessions::sendWindow(Session& s, const Snapshot& snap, std::int32_t cur, std::int64_t echo) {
   auto chunks = wire::encodeWindow(
-      snap->model, s.ids, wire::WindowInfo{s.id, s.window_epoch, s.window_no, cur, snap->slice},
+      snap->model, s.ids, wire::WindowInfo{s.id, s.window_epoch, s.window_no, cur, snap->slice, snap->heading_cut},
       s.method == wire::METHOD_PATH ? std::span<const Eigen::Vector3d>(snap->path) : std::span<const Eigen::Vector3d>(),
       snap->moved);
   for (auto& e : chunks) {

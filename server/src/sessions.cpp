@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "ariadne/guidance/heading.h"
 #include "ariadne/guidance/mapping.h"
 #include "ariadne/wire/convert.h"
 #include "ariadne/wire/handshake.h"
@@ -117,7 +118,9 @@ bool Sessions::fresh(const wire::Hello& h, wire::PeerId peer, std::int64_t now_n
 // the scene into this client's device.
 bool Sessions::admissible(const wire::Hello& h, wire::PeerId peer, guidance::WorkspaceMapping& mapping) {
   try {
-    mapping = guidance::WorkspaceMapping::fit(scene_.lo, scene_.hi, scene_.dim, wire::capsOf(h));
+    mapping = scene_.topology() == Space::SE2
+                  ? guidance::turningMapping(scene_, wire::capsOf(h))
+                  : guidance::WorkspaceMapping::fit(scene_.lo, scene_.hi, scene_.dim, wire::capsOf(h));
   } catch (const std::invalid_argument& ex) {
     refuse(peer, wire::REFUSAL_DEVICE, std::string("device capabilities: ") + ex.what());
     return false;

@@ -206,6 +206,11 @@
       // The user and the force (the arrow: 15 % of the scene at the device's largest force).
       this.circle(f.q, s.robot_radius, 'rgba(255,77,77,0.25)', '#ff4d4d', 1.5 * d);  // the robot's reach
       this.circle(f.q, 0, '#ff4d4d', '#ffffff', 1.5 * d);
+      // SE2: the robot's heading across its swing, and (a device without torque) the heading to turn to.
+      const axis = (t) => [[f.q[0] - s.swing * Math.cos(t), f.q[1] - s.swing * Math.sin(t)],
+        [f.q[0] + s.swing * Math.cos(t), f.q[1] + s.swing * Math.sin(t)]];
+      if (s.space === 'SE2') this.line(axis(f.q[2]), '#ff4d4d', 3 * d);
+      if (s.space === 'SE2' && f.target_heading !== null) this.line(axis(f.target_heading), '#fde725', 2 * d, [6 * d, 4 * d]);
       const fn = Math.hypot(f.f[0], f.f[1]);
       if (fn > 1e-3) {
         const L = (0.15 * Math.max(s.hi[0] - s.lo[0], s.hi[1] - s.lo[1]) * fn) / s.max_force_n;
@@ -497,7 +502,8 @@
     $('device').textContent = scene.device === 'mouse' ? 'mouse (no force felt)' : scene.device;
     document.title = `Ariadne: ${scene.name}`;
     const stage = $('stage');
-    view.draw = scene.dim === 2 ? new Flat(scene, stage) : new Orbit(scene, stage);
+    // SE2 is planar: its top view, the heading drawn on the robot.
+    view.draw = scene.dim === 2 || scene.space === 'SE2' ? new Flat(scene, stage) : new Orbit(scene, stage);
     if (scene.device === 'mouse') {
       let pending = null;
       view.draw.enableMouse((q) => { pending = q; });

@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <unordered_map>
 
+#include "ariadne/common/scene.h"
 #include "ariadne/wire/version.h"
 
 namespace ariadne::wire {
@@ -54,6 +55,7 @@ std::vector<Envelope> encodeWindow(const guidance::CellModel& m, std::span<const
     r->set_qx(q.x()), r->set_qy(q.y()), r->set_qz(q.z()), r->set_qw(q.w());
   }
   if (info.slice) toWire(out.back().mutable_channel()->mutable_slice(), *info.slice);
+  if (info.heading_cut) out.back().mutable_channel()->set_heading_cut(*info.heading_cut);
   if (out.back().ByteSizeLong() > budget) throw std::invalid_argument("too many moved obstacles for one datagram");
   for (const auto& q : path) {
     toWire(out.back().mutable_channel()->add_path(), q);
@@ -170,6 +172,8 @@ void checkWindow(const std::vector<ChannelUpdate>& parts, int dim) {
   for (const auto& o : first.obstacles())
     if (!finite(o.xyz())) refuse("moved obstacle " + std::to_string(o.index()) + ": position is not finite");
   if (first.has_slice() && !fromWire(first.slice())) refuse("slice is not a unit quaternion");
+  if (first.has_heading_cut() && !(std::fabs(first.heading_cut()) <= kPi + 1e-12))
+    refuse("heading_cut is not a heading in [-pi, pi]");
   for (std::size_t k = 0; k < parts.size(); ++k) {
     for (const auto& q : parts[k].path())
       if (!finite(q)) refuse("chunk " + std::to_string(k) + ": a path point is not finite");
@@ -255,6 +259,11 @@ std::vector<MovedObstacle> WindowAssembler::movedObstacles() const {
     out.push_back(m);
   }
   return out;
+}
+
+std::optional<double> WindowAssembler::headingCut() const {
+  if (!complete() || !ready().parts.front().has_heading_cut()) return std::nullopt;
+  return ready().parts.front().heading_cut();
 }
 
 std::optional<Eigen::Quaterniond> WindowAssembler::slice() const {

@@ -65,6 +65,7 @@ class ClearanceField {
   int dim_ = 2;
   double reach_ = 0, step_ = 0;
   Vec3 lo_ = Vec3::Zero(), hi_ = Vec3::Zero();
+  double period_ = 0;  // SE2: the heading axis's turn, whose queries wrap into the bounds (0: none)
   int n_[3] = {0, 0, 0};
   std::vector<float> values_;
   std::vector<float> dirs_;  // per sample, dim_ floats: away from its nearest obstacle (0: none or two)

@@ -6,7 +6,9 @@
 #include <span>
 #include <vector>
 
+#include "ariadne/common/scene.h"
 #include "ariadne/guidance/cell_model.h"
+#include "ariadne/guidance/mapping.h"
 
 namespace ariadne::guidance {
 
@@ -30,6 +32,15 @@ CellModel headingInArc(const CellModel& model, double radius, double cut);
 // One cell, or one configuration (x, y, θ), measured the same way.
 Cell headingInArc(Cell cell, double radius, double cut) noexcept;
 Vec3 headingInArc(Vec3 q, double radius, double cut) noexcept;
+// An SE2 scene's (radians) workspace mapping for the arc measure: x, y fit the workspace as a
+// planar scene's do; the third axis is the stylus's yaw as the arc at the lever robotSwing / scale
+// (device metres), 0 at init's heading, so a degree of stylus is a degree of robot. Throws
+// std::invalid_argument as WorkspaceMapping::fit does.
+WorkspaceMapping turningMapping(const Scene& scene, const DeviceCapabilities& caps, double force_scale = 1.0);
+// Its lever: the robot's swing as the hand feels it, device metres.
+double turningLever(const Scene& scene, const WorkspaceMapping& mapping) noexcept;
+// q with its third axis brought into [lo, lo + period) (period > 0; else q). Real-time safe.
+Vec3 headingInto(Vec3 q, double lo, double period) noexcept;
 // Back: an arc-unit configuration as (x, y, θ) with θ in [-π, π). Real-time safe.
 Vec3 headingInRadians(Vec3 q, double radius) noexcept;
 

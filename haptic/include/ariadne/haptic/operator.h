@@ -157,6 +157,7 @@ class SimulatedOperator {
   WorkspaceMapping map_;
   int dim_ = 2;
   Vec3 lo_ = Vec3::Zero(), cell_size_ = Vec3::Ones(), goal_ = Vec3::Zero();
+  double period_ = 0;  // SE2: the heading axis's turn, whose points wrap onto the map (0: none)
   int n_[3] = {1, 1, 1};
   std::vector<std::int32_t> next_;    // per node: the next node towards the goal (-1 at the goal or none)
   std::vector<float> width_;          // per node: free width around it (scene metres)

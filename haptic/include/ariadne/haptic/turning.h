@@ -19,6 +19,8 @@ class TurningAxes {
   // stylus may turn more than once round). The worst status of the reads; a device that senses
   // no orientation leaves the arc at 0. Real-time safe: no allocation, no lock, no throw.
   DeviceStatus read(const HapticDevice& device, Vec3& p, Vec3& v) noexcept;
+  // The same with p and v already read: sets their third axis only.
+  DeviceStatus readTurn(const HapticDevice& device, Vec3& p, Vec3& v) noexcept;
   // (f.x, f.y, 0) as the force, (0, 0, lever·f.z) as the torque. Non-finite: zero force and
   // torque. The force's status, or the torque's when that one failed. Real-time safe.
   DeviceStatus write(HapticDevice& device, const Vec3& f) noexcept;

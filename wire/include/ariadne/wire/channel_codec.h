@@ -29,6 +29,8 @@ struct WindowInfo {
   std::int32_t current_cell = -1;
   // SE3: the orientation the window's cells were planned at (the plan's slice).
   std::optional<Eigen::Quaterniond> slice;
+  // SE2: the heading the guidance unrolls the turn at (the plan's, radians in [-π, π)).
+  std::optional<double> heading_cut;
 };
 
 // Envelopes (seq left 0 for the sender to set) whose serialized size plus a tag stays within
@@ -59,7 +61,7 @@ class WindowAssembler {
   // and std::invalid_argument (naming the field) for a window the guidance and the collision
   // world cannot take: a goal, cell centre or size, path point or moved obstacle's position that
   // is not finite, a cell of no extent, a potential that is NaN or -inf, a slice that is not a
-  // unit quaternion (to 1e-6). Once build() succeeded,
+  // unit quaternion (to 1e-6), a heading cut outside [-π, π]. Once build() succeeded,
   // path() and movedObstacles() hold finite values only.
   guidance::CellModel build(std::vector<std::int32_t>* ids = nullptr) const;
   // Method 1's path as the window carried it (all chunks, in order), scene frame.
@@ -68,6 +70,8 @@ class WindowAssembler {
   std::vector<MovedObstacle> movedObstacles() const;  // as the window carried them
   // The slice the window was planned at (SE3), normalised; nullopt when it carries none.
   std::optional<Eigen::Quaterniond> slice() const;
+  // The heading the guidance unrolls the turn at (SE2); nullopt when it carries none.
+  std::optional<double> headingCut() const;
   // The completed window's chunks in order (a session record keeps them to rebuild the window).
   // Only when complete(); throws std::logic_error otherwise.
   const std::vector<ChannelUpdate>& chunks() const { return ready().parts; }
