@@ -115,6 +115,35 @@ TEST(View, TwoDimensionalSceneDrawsTheUserMovingAndTheCurrentCellChanging) {
   liveViewOf("maze2d.xml", "view-2d", 0.05);
 }
 
+// SE2 is drawn flat, the robot's heading on it and, on a device without torque, the heading to
+// turn to; the page's frames carry both as the bar turns through the doorway.
+TEST(View, AnSe2SceneIsDrawnFlatWithTheHeadingAndTheHeadingToTurnTo) {
+  Server s("udp", "view-se2", 0, "doorway_se2.xml");
+  ASSERT_TRUE(s.up) << s.proc->output();
+  auto c = client(s, "view-se2", {"--device-options", "turning,no-torque", "--view", "127.0.0.1:0", "--seconds", "9"});
+  const std::string url = urlFrom(c, "view on");
+  ASSERT_FALSE(url.empty()) << c.output();
+  Browser b("view-se2");
+  b.open(url);
+  double turned = 0;
+  int targets = 0;
+  std::string renderer;
+  for (int k = 0; k < 40 && (turned < 0.5 || targets < 3); ++k) {
+    const auto d = b.eval("({q: ariadneView.drawn.q, t: ariadneView.drawn.target_heading, r: ariadneView.renderer})");
+    if (d["q"].is_array()) {
+      turned = std::max(turned, std::fabs(d["q"][2].get<double>() - 1.570796));
+      targets += d["t"].is_number();
+      renderer = d["r"].get<std::string>();
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  saveShot(b, "view-se2.png");
+  EXPECT_EQ(renderer, "2d");
+  EXPECT_GT(turned, 0.5) << "the drawn heading never turned";
+  EXPECT_GE(targets, 3) << "no heading to turn to was drawn";
+  ASSERT_EQ(c.wait(30), 0) << c.output();
+}
+
 TEST(View, ThreeDimensionalSceneDrawsTheUserMovingAndTheCameraOrbits) {
   Server s("udp", "view-3d", 0, "hole3d.xml");
   ASSERT_TRUE(s.up) << s.proc->output();

@@ -9,7 +9,7 @@
   // What the page has drawn; tests and curious people read it from the console.
   const view = {
     frames: 0, received: 0, connected: false, scene: null, channel: null, last: null, renderer: '',
-    drawn: { q: null, cell: -1, next: -1 },
+    drawn: { q: null, cell: -1, next: -1, target_heading: null },
   };
   window.ariadneView = view;
   let ws = null;
@@ -485,7 +485,7 @@
     if (f && f.valid) {
       view.draw.draw(f);
       view.frames++;
-      view.drawn = { q: f.q, cell: f.cell, next: f.next };
+      view.drawn = { q: f.q, cell: f.cell, next: f.next, target_heading: f.target_heading };
       panel(f);
       if (view.frames % 10 === 0 && ws && ws.readyState === WebSocket.OPEN)
         ws.send(JSON.stringify({ rendered: view.frames, q: f.q, cell: f.cell }));
