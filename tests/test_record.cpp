@@ -4,6 +4,7 @@
 // with one force altered, cut short, or replayed against another scene is told apart.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -119,4 +120,46 @@ TEST(Record, ASessionReplaysWithEveryForceAsTheDeviceWasSentAndAnAlteredOneIsFou
   r = run(replay + kScenes + "/maze2d.xml");
   EXPECT_EQ(r.exit_code, 2) << r.out;
   EXPECT_NE(r.out.find("not a session record"), std::string::npos) << r.out;
+}
+
+// Sessions that turn: an SE2 bar guided through its doorway by a torque (its worlds at the plan's
+// heading cut) and an SE3 peg turned on the way (its worlds at each re-planned slice) replay with
+// every force as the device was sent: a world's record carries its cut or slice.
+TEST(Record, TurningSessionsReplayWithTheirWorldsAtTheirCutOrSlice) {
+  const std::string turning = writeFile("record-turn.yaml",
+                                        "steering_tau: 0.2\nwall_aversion: 1.0\n"
+                                        "turn_at_s: 0.5\nturn_s: 1.0\nturn_yaw_deg: 8\n");
+  const std::string steps = writeFile("record-turn-server.yaml", "slice_step_deg: 2\n");
+  const struct {
+    std::string scene, tag, device_options;
+    std::vector<std::string> server_args;
+    std::string operator_file;  // "": the tests' careful person
+    int min_worlds;
+  } cases[] = {
+      {"doorway_se2.xml", "record-se2", "turning", {}, "", 1},                   // the plan's heading cut
+      {"peg_se3.xml", "record-se3", "gimbal", {"--config", steps}, turning, 2},  // re-planned slices
+  };
+  for (const auto& k : cases) {
+    Server s("udp", k.tag, 0, k.scene, false, k.server_args);
+    ASSERT_TRUE(s.up) << s.proc->output();
+    const std::string rec = (tempDir() / (k.tag + ".rec")).string(), report = reportPath(k.tag);
+    std::vector<std::string> extra{
+        "--device-options", k.device_options, "--until-goal", "--seconds", "60", "--record", rec, "--json", report};
+    auto argv = clientArgs(s, extra);
+    if (!k.operator_file.empty())
+      std::replace(argv.begin(), argv.end(), kConfigs + "/operators/careful.yaml", k.operator_file);
+    Process c(argv, (tempDir() / ("client-udp-" + k.tag + ".log")).string());
+    ASSERT_EQ(c.wait(90), 0) << c.output();
+    const auto j = readJson(report);
+    ASSERT_TRUE(j["completed"].get<bool>()) << k.scene << j.dump(2);
+    EXPECT_EQ(j["record"]["dropped_ticks"], 0) << j.dump(2);
+    auto r = run(kBin + "/ariadne-replay " + rec + " --json - 2>/dev/null");
+    ASSERT_EQ(r.exit_code, 0) << k.scene << ": " << r.out;
+    const auto rj = nlohmann::json::parse(r.out);
+    EXPECT_TRUE(rj["complete"].get<bool>()) << rj.dump(2);
+    EXPECT_EQ(rj["mismatched"], 0) << k.scene << rj.dump(2);
+    EXPECT_EQ(rj["max_difference_n"].get<double>(), 0.0) << rj.dump(2);
+    EXPECT_GT(rj["compared"].get<int>(), 1000) << rj.dump(2);
+    EXPECT_GE(rj["worlds"].get<int>(), k.min_worlds) << k.scene << rj.dump(2);
+  }
 }

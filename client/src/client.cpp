@@ -119,12 +119,6 @@ nlohmann::json HapticClient::run(const std::atomic<bool>& stop) {
   const guidance::GuidanceGains gains = guidance::gainsInScene(felt, mapping);
   Handoff handoff;
   std::unique_ptr<SessionRecorder> recorder;
-  // A record keeps the worlds by goal and moved obstacles, not by slice or heading cut: its replay
-  // of an SE3 or SE2 session would rebuild them at the wrong orientation or turn.
-  if (!cfg_.record.empty() && (scene.topology() == Space::SE3 || scene.topology() == Space::SE2))
-    throw InputError(scene.file, 0,
-                     std::string("--record: ") + toString(scene.topology()) +
-                         " sessions are not recorded yet (docs/record.md)");
   // SE2: the loop's world measures the heading as an arc, unrolled at the first cut until a
   // window names the plan's (the world thread rebuilds it then).
   const Scene guided = WorldMaker(scene, mapping, 0).scene(scene.goal, {}, std::nullopt, firstCut(scene));

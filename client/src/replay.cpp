@@ -44,7 +44,9 @@ namespace {
 struct RecordedWorld {
   Eigen::Vector3d goal;
   std::vector<wire::MovedObstacle> moved;
-  std::size_t bytes = 0;  // of its record
+  std::optional<Eigen::Quaterniond> slice;  // SE3
+  std::optional<double> cut;                // SE2
+  std::size_t bytes = 0;                    // of its record
 };
 
 struct RecordedWindow {
@@ -131,10 +133,14 @@ class Replayer {
     felt.paper_local_paths = setup_.paper_local_paths;
     gains_ = guidance::gainsInScene(felt, setup_.mapping);
     maker_.emplace(scene_, setup_.mapping, setup_.wall_reach);
-    world_.checker = std::make_unique<CollisionChecker>(scene_);
-    world_.field = maker_->field(*world_.checker, {});
+    // The first world as the loop made it: the scene (SE3: at init's slice), SE2 unrolled at the
+    // first cut.
+    const Scene first = maker_->scene(scene_.goal, {}, std::nullopt, firstCut(scene_));
+    world_.checker = std::make_unique<CollisionChecker>(first);
+    world_.field = maker_->field(*world_.checker, {}, firstSlice(scene_), firstCut(scene_));
     stage_.configure(setup_.caps, gains_, setup_.mapping, setup_.contact, setup_.contact_params, *world_.checker,
-                     world_.field.get(), scene_.init, scene_.dim);
+                     world_.field.get(), first.init, first.dim);
+    if (scene_.topology() == Space::SE2) heading_radius_ = robotSwing(scene_);
   }
 
   void take(session::Type type, const std::string& payload) {
@@ -173,6 +179,7 @@ class Replayer {
                  " to a pose that is not a rotation and a finite translation");
           w.moved.push_back(m);
         }
+        if (in.left() > 0) readTurn(w, serial, in);
         held_ += payload.size();
         if (held_ > kMaxHeld) fail("more than 256 MiB of windows and worlds that no tick renders");
         w.bytes = payload.size();
@@ -199,6 +206,24 @@ class Replayer {
       case session::Type::Header: fail("a second header");
     }
     fail("an unknown record type " + std::to_string(int(type)));
+  }
+
+  // What a world's record appends: its slice (SE3) and heading cut (SE2), each checked.
+  void readTurn(RecordedWorld& w, std::uint64_t serial, session::Reader& in) {
+    const std::uint8_t what = in.u8("world's turn");
+    if (what > 3) fail("world " + std::to_string(serial) + " says " + std::to_string(what) + " follows it");
+    if (what & 1) {
+      double x[4];
+      for (double& c : x) c = in.f64("slice");
+      const Eigen::Quaterniond q(x[3], x[0], x[1], x[2]);
+      if (!q.coeffs().allFinite() || std::fabs(q.norm() - 1) > 1e-6)
+        fail("world " + std::to_string(serial) + "'s slice is not a unit quaternion");
+      w.slice = q;
+    }
+    if (what & 2) {
+      w.cut = in.f64("heading cut");
+      if (!(std::fabs(*w.cut) <= kPi + 1e-12)) fail("world " + std::to_string(serial) + "'s heading cut is no heading");
+    }
   }
 
   // The tick as the loop ran it: the window it took, the proxy started again after a failing
@@ -244,11 +269,12 @@ class Replayer {
     if (!a.complete()) fail("window " + std::to_string(t.bundle) + " is not complete");
     auto b = std::make_unique<Bundle>();
     try {
-      installWindow(*b, a, setup_.method, gains_, scene_.dim, setup_.session);
+      installWindow(*b, a, setup_.method, gains_, scene_.dim, setup_.session, heading_radius_);
     } catch (const std::exception& e) {
       fail("window " + std::to_string(t.bundle) + ": " + e.what());
     }
     stage_.replace(setup_.method != wire::METHOD_NONE ? b->method : nullptr);
+    if (heading_radius_ > 0) stage_.setHeadingRange(b->model.lo.z(), 2 * kPi * heading_radius_);
     bundle_ = std::move(b);  // the stage now points into the new one: the old one may go
     bundle_serial_ = t.bundle;
     // Serials only grow: this window and older ones are never rendered again.
@@ -262,9 +288,10 @@ class Replayer {
       fail("tick " + std::to_string(t.tick) + " renders world " + std::to_string(t.world) +
            ", which the record holds nowhere before it");
     ReplayWorld next;
-    next.checker = std::make_unique<CollisionChecker>(maker_->scene(w->second.goal, w->second.moved));
+    const RecordedWorld& rw = w->second;
+    next.checker = std::make_unique<CollisionChecker>(maker_->scene(rw.goal, rw.moved, rw.slice, rw.cut));
     stage_.prepareWorld(*next.checker);
-    next.field = maker_->field(*next.checker, w->second.moved);
+    next.field = maker_->field(*next.checker, rw.moved, rw.slice, rw.cut);
     stage_.setWorld(next.checker.get(), next.field.get());
     world_ = std::move(next);
     world_serial_ = t.world;
@@ -278,6 +305,7 @@ class Replayer {
   std::uint64_t record_at_ = 0;
   RecordedSetup setup_;
   Scene scene_;
+  double heading_radius_ = 0;  // SE2: the arc measure's radius
   guidance::GuidanceGains gains_;
   ForceStage stage_;
   std::optional<WorldMaker> maker_;  // once the scene is loaded

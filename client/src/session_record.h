@@ -15,9 +15,12 @@ inline constexpr std::string_view kMagic = "ARIADNE-RECORD 1\n";
 inline constexpr std::uint32_t kMaxRecord = 64u << 20;  // bytes: a reader refuses a longer record
 
 enum class Type : std::uint8_t {
-  Header = 'H',   // JSON: versions, scene, method, mapping, device, contact
-  Window = 'W',   // u64 serial, u32 chunks, each u32 length + a ChannelUpdate as received
-  World = 'O',    // u64 serial, goal (3 f64), u32 moved, each u32 index + rotation (9 f64) + translation (3 f64)
+  Header = 'H',  // JSON: versions, scene, method, mapping, device, contact
+  Window = 'W',  // u64 serial, u32 chunks, each u32 length + a ChannelUpdate as received
+  // u64 serial, goal (3 f64), u32 moved, each u32 index + rotation (9 f64) + translation (3 f64); then
+  // (appended: older records end before it) u8 what follows, bit 0 an SE3 slice (x, y, z, w: 4 f64),
+  // bit 1 an SE2 heading cut (f64).
+  World = 'O',
   Request = 'R',  // JSON: a goal change or obstacle move the client asked for
   Ticks = 'T',    // u32 count, then count ticks of kTickBytes
   End = 'E',      // u64 ticks recorded, u64 ticks dropped (the ring was full)

@@ -64,7 +64,8 @@ void SessionRecorder::window(std::uint64_t serial, std::vector<std::string> chun
 }
 
 void SessionRecorder::world(std::uint64_t serial, const Eigen::Vector3d& goal,
-                            const std::vector<wire::MovedObstacle>& moved) {
+                            const std::vector<wire::MovedObstacle>& moved,
+                            const std::optional<Eigen::Quaterniond>& slice, const std::optional<double>& cut) {
   std::string payload;
   session::Writer w(payload);
   w.u64(serial);
@@ -76,6 +77,10 @@ void SessionRecorder::world(std::uint64_t serial, const Eigen::Vector3d& goal,
       for (int c = 0; c < 3; ++c) w.f64(m.pose.linear()(r, c));
     w.vec(m.pose.translation());
   }
+  w.u8(std::uint8_t((slice ? 1 : 0) | (cut ? 2 : 0)));
+  if (slice)
+    for (const double x : {slice->x(), slice->y(), slice->z(), slice->w()}) w.f64(x);
+  if (cut) w.f64(*cut);
   std::lock_guard<std::mutex> l(side_mutex_);
   side_.emplace_back(session::Type::World, std::move(payload));
 }

@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
@@ -35,8 +36,10 @@ class SessionRecorder {
   void tick(const session::TickRecord& r) noexcept;
   // Network thread: a window as received (its chunks' wire bytes), before the loop can take it.
   void window(std::uint64_t serial, std::vector<std::string> chunks);
-  // World thread: a world as built, before the loop can take it.
-  void world(std::uint64_t serial, const Eigen::Vector3d& goal, const std::vector<wire::MovedObstacle>& moved);
+  // World thread: a world as built, before the loop can take it (SE3: at its slice; SE2: its cut).
+  void world(std::uint64_t serial, const Eigen::Vector3d& goal, const std::vector<wire::MovedObstacle>& moved,
+             const std::optional<Eigen::Quaterniond>& slice = std::nullopt,
+             const std::optional<double>& cut = std::nullopt);
   // Network thread: what the client asked the server (a goal change, an obstacle move).
   void request(const nlohmann::json& what);
 

@@ -125,7 +125,7 @@ void WorldThread::body() {
       if (contact_) contact_->prepare(*worlds_.back().checker);
       worlds_.back().clearance = maker_.field(*worlds_.back().checker, r.moved, r.slice, r.cut);
       worlds_.back().serial = ++built_;
-      if (recorder_) recorder_->world(built_, r.goal, r.moved);  // ahead of every tick that renders it
+      if (recorder_) recorder_->world(built_, r.goal, r.moved, r.slice, r.cut);  // ahead of every tick that renders it
       worlds_.publish();
     } catch (const std::exception& ex) {
       spdlog::error("the operator could not re-plan: {}", ex.what());
