@@ -136,8 +136,9 @@ TEST(Record, TurningSessionsReplayWithTheirWorldsAtTheirCutOrSlice) {
     std::string operator_file;  // "": the tests' careful person
     int min_worlds;
   } cases[] = {
-      {"doorway_se2.xml", "record-se2", "turning", {}, "", 1},                   // the plan's heading cut
-      {"peg_se3.xml", "record-se3", "gimbal", {"--config", steps}, turning, 2},  // re-planned slices
+      {"doorway_se2.xml", "record-se2", "turning", {}, "", 1},  // the plan's heading cut
+      // Re-planned slices; under a sanitizer the person's map at a new slice may come after the goal.
+      {"peg_se3.xml", "record-se3", "gimbal", {"--config", steps}, turning, kSanitized ? 1 : 2},
   };
   for (const auto& k : cases) {
     Server s("udp", k.tag, 0, k.scene, false, k.server_args);

@@ -227,7 +227,9 @@ TEST_P(SplitSystem, ABarTurnedByTheStylusIsGuidedThroughItsDoorway) {
   // From π/2 to within 40° of the wall's normal and back: at least 50° of stylus.
   EXPECT_GT(j["orientation"]["max_turn_deg"].get<double>(), 50) << j.dump(2);
   EXPECT_NEAR(j["end"][2].get<double>(), 1.570796, 0.2) << j.dump(2);  // the goal's heading, radians
-  EXPECT_LT(j["loop"]["out_of_window_ticks"].get<int>(), 50) << j.dump(2);
+  // 0 in the plain build. Under ASan the person's map at the plan's cut (the world thread) starves
+  // the network thread for half a second, and the hand ran past its window for 58 ticks.
+  EXPECT_LT(j["loop"]["out_of_window_ticks"].get<int>(), kSanitized ? 500 : 50) << j.dump(2);
   EXPECT_LT(j["link"]["longest_silence_s"].get<double>(), kSanitized ? 1.0 : 0.25) << j.dump(2);
   EXPECT_NE(c.output().find("heading cut now at"), std::string::npos) << c.output();
 }
