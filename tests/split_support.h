@@ -50,7 +50,10 @@ inline std::string keyFile() {
   return path;
 }
 
-inline std::string sceneName(const std::string& file) { return file.substr(0, file.rfind('.')); }
+inline std::string sceneName(const std::string& file) {
+  const std::string base = file.substr(file.rfind('/') + 1);  // npos + 1: the whole name
+  return base.substr(0, base.rfind('.'));
+}
 
 struct Server {
   std::string transport, scene;
@@ -61,8 +64,9 @@ struct Server {
          const std::string& sceneFile = "maze2d.xml", bool insecure = false, const std::vector<std::string>& extra = {})
       : transport(transport_), scene(sceneName(sceneFile)) {
     const std::string out = (tempDir() / ("server-" + transport + "-" + tag + ".log")).string();
-    std::vector<std::string> argv{kBin + "/ariadne-server", "--scene", kScenes + "/" + sceneFile, "--transport",
-                                  transport};
+    // A shipped scene by name, or any scene file by its absolute path.
+    const std::string path = !sceneFile.empty() && sceneFile[0] == '/' ? sceneFile : kScenes + "/" + sceneFile;
+    std::vector<std::string> argv{kBin + "/ariadne-server", "--scene", path, "--transport", transport};
     if (transport == "udp") argv.insert(argv.end(), {"--listen", "127.0.0.1:" + std::to_string(fixedPort)});
     else argv.insert(argv.end(), {"--dds-domain", std::to_string(kDomain)});
     if (insecure) argv.push_back("--insecure");

@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -212,9 +213,19 @@ TEST_P(SplitSystem, APegTurnedOnTheWayHasItsSliceReplannedAndStillPassesItsHole)
 
 // SE2 over the link: the stylus's yaw turns the bar, the poses carry its heading, the windows
 // the plan's heading cut; the client's world is rebuilt at that cut, the torque turns the bar
-// through the doorway and back, and it passes without touching a jamb.
+// through the doorway and back, and it passes without touching a jamb. The bar starts and ends at
+// −π/2 (doorway_se2 turned over), below the plan's cut: the person's map is unrolled a turn from
+// the mapping's zero, and the hand once spun the stylus 1,554° round there, never arriving.
 TEST_P(SplitSystem, ABarTurnedByTheStylusIsGuidedThroughItsDoorway) {
-  Server s(transport(), "se2", 0, "doorway_se2.xml");
+  std::ifstream in(kScenes + "/doorway_se2.xml");
+  std::string xml((std::istreambuf_iterator<char>(in)), {});
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"\"doorway_se2\"", "\"doorway_down_se2\""},
+                                 {"init=\"0.25 0.5 1.570796\" goal=\"0.75 0.5 1.570796\"",
+                                  "init=\"0.25 0.5 -1.570796\" goal=\"0.75 0.5 -1.570796\""}}) {
+    ASSERT_NE(xml.find(from), std::string::npos) << from;
+    xml.replace(xml.find(from), from.size(), to);
+  }
+  Server s(transport(), "se2", 0, writeFile("doorway_down_se2.xml", xml));
   ASSERT_TRUE(s.up) << s.proc->output();
   const std::string report = reportPath("se2");
   auto c = client(s, "se2", {"--device-options", "turning", "--until-goal", "--seconds", "60", "--json", report});
@@ -224,9 +235,10 @@ TEST_P(SplitSystem, ABarTurnedByTheStylusIsGuidedThroughItsDoorway) {
   EXPECT_EQ(j["collisions"].get<int>(), 0) << j.dump(2);
   EXPECT_TRUE(j["orientation"]["sensed"].get<bool>()) << j.dump(2);
   EXPECT_TRUE(j["orientation"]["torque"].get<bool>()) << j.dump(2);
-  // From π/2 to within 40° of the wall's normal and back: at least 50° of stylus.
+  // From −π/2 to within 40° of the wall's normal and back: at least 50° of stylus.
   EXPECT_GT(j["orientation"]["max_turn_deg"].get<double>(), 50) << j.dump(2);
-  EXPECT_NEAR(j["end"][2].get<double>(), 1.570796, 0.2) << j.dump(2);  // the goal's heading, radians
+  EXPECT_LT(j["orientation"]["max_turn_deg"].get<double>(), 120) << j.dump(2);  // never round
+  EXPECT_NEAR(j["end"][2].get<double>(), -1.570796, 0.2) << j.dump(2);          // the goal's heading, radians
   // 0 in the plain build. Under ASan the person's map at the plan's cut (the world thread) starves
   // the network thread for half a second, and the hand ran past its window for 58 ticks.
   EXPECT_LT(j["loop"]["out_of_window_ticks"].get<int>(), kSanitized ? 500 : 50) << j.dump(2);
@@ -251,6 +263,7 @@ TEST_P(SplitSystem, ABarOnADeviceWithoutTorqueIsShownTheHeadingAndPassesItsDoorw
   EXPECT_LE(j["collisions"].get<int>(), 1) << j.dump(2);
   EXPECT_FALSE(j["orientation"]["torque"].get<bool>()) << j.dump(2);
   EXPECT_GT(j["orientation"]["max_turn_deg"].get<double>(), 50) << j.dump(2);
+  EXPECT_NEAR(j["end"][2].get<double>(), 1.570796, 0.2) << j.dump(2);
 }
 
 TEST_P(SplitSystem, ObstacleMovedMidRunReachesTheClientsWorldAndItCompletes) {

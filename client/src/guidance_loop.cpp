@@ -141,13 +141,20 @@ void GuidanceLoop::readTurn(Vec3& p, Vec3& v) noexcept {
   f_.max_turn_deg = std::max(f_.max_turn_deg, std::fabs(p.z() / turning_->lever()) / kRadPerDeg);
 }
 
+// Real-time safe: arithmetic and the world's scene by reference.
+double GuidanceLoop::mapShift(const Vec3& p) const noexcept {
+  if (!turning_ || !checker_) return 0;
+  const Vec3 q = mapping_.toScene(p);
+  return (guidance::headingInto(q, checker_->scene().lo.z(), heading_period_).z() - q.z()) / mapping_.scale;
+}
+
 // Real-time safe: the device's force (and torque) calls. The force's status decides whether the
 // device is failing.
 haptic::DeviceStatus GuidanceLoop::command(const Vec3& f, const Vec3& p) noexcept {
   if (!turning_) return dev_->setForce(heading_radius_ > 0 ? Vec3(f.x(), f.y(), 0) : f);
   if (!(caps_.max_torque > 0) && guides_ && bundle_) {
     shown_arc_ = p.z() + std::clamp(f.z() / guidance::GuidanceGains{}.k_c, -shown_reach_, shown_reach_);
-    op_->showHeading(shown_arc_);  // the simulated person sees what the view shows
+    op_->showHeading(shown_arc_ + mapShift(p));  // the simulated person sees what the view shows
   }
   return turning_->write(*dev_, f);
 }
@@ -246,13 +253,13 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt, c
   if (device_failing_) {
     resume_ = 0;
     stage_.resetContact(checker_, mapping_.toScene(p));
-    op_->resume(p, cfg_.seed + bundles_taken_);
+    op_->resume(p + Vec3(0, 0, mapShift(p)), cfg_.seed + bundles_taken_);
     flags |= session::kReset;
   }
   if (h_.worlds.update()) {
     op_ = h_.worlds.front().op.get();
     checker_ = h_.worlds.front().checker.get();
-    op_->resume(p, cfg_.seed + bundles_taken_);
+    op_->resume(p + Vec3(0, 0, mapShift(p)), cfg_.seed + bundles_taken_);
     stage_.setWorld(checker_, h_.worlds.front().clearance.get());
     world_serial_ = h_.worlds.front().serial;
     ++f_.worlds_taken;
@@ -296,9 +303,10 @@ haptic::TickResult GuidanceLoop::tick(std::uint64_t tick, double t, double dt, c
   // window can take a round trip or more to come): before, the hand rests on the stylus.
   if (stylus_ && (!guides_ || bundle_)) {
     if (set_off_t_ < 0) set_off_t_ = t;
-    if (turning_)
-      haptic::stepSimulatedTurningHand(*stylus_, *op_, *turning_, p, v, colliding, dt, mapping_.toDevice(q));
-    else haptic::stepSimulatedHand(*stylus_, *op_, p, v, colliding, dt, mapping_.toDevice(q));
+    if (turning_) {  // on the person's map, a turn from the mapping's zero perhaps
+      const Vec3 s(0, 0, mapShift(p));
+      haptic::stepSimulatedTurningHand(*stylus_, *op_, *turning_, p + s, v, colliding, dt, mapping_.toDevice(q) + s);
+    } else haptic::stepSimulatedHand(*stylus_, *op_, p, v, colliding, dt, mapping_.toDevice(q));
   }
   if (view_ && (tick % 16 == 0)) publishView(tick, t, q, qd, f, gain);
   const Vec3 at = bundle_ ? guidance::headingInto(q, bundle_->model.lo.z(), heading_period_) : q;

@@ -86,6 +86,9 @@ class GuidanceLoop {
   void readOrientation(double t) noexcept;
   // SE2: the stylus's yaw as the third axis (TurningAxes), after position and velocity read Ok.
   void readTurn(Vec3& p, Vec3& v) noexcept;
+  // SE2: the device-frame turn that brings a reading p onto the person's map, which is unrolled at
+  // the world's cut while the mapping's arc is zero at init's heading: a whole turn or none.
+  double mapShift(const Vec3& p) const noexcept;
   // SE2: the force's turn as a torque, or (no torque) the heading shown to the simulated person.
   haptic::DeviceStatus command(const Vec3& f, const Vec3& p) noexcept;
   // The robot the user sees as the scene holds it (SE2: the heading in radians), for the server
