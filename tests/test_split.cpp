@@ -215,13 +215,15 @@ TEST_P(SplitSystem, APegTurnedOnTheWayHasItsSliceReplannedAndStillPassesItsHole)
 // the plan's heading cut; the client's world is rebuilt at that cut, the torque turns the bar
 // through the doorway and back, and it passes without touching a jamb. The bar starts and ends at
 // −π/2 (doorway_se2 turned over), below the plan's cut: the person's map is unrolled a turn from
-// the mapping's zero, and the hand once spun the stylus 1,554° round there, never arriving.
+// the mapping's zero, and the hand once spun the stylus 1,554° round there, never arriving. It
+// starts near the wall, where it cannot turn round: a contact proxy started a turn from the
+// device once held it 0.63 m (of arc) back, against the wall.
 TEST_P(SplitSystem, ABarTurnedByTheStylusIsGuidedThroughItsDoorway) {
   std::ifstream in(kScenes + "/doorway_se2.xml");
   std::string xml((std::istreambuf_iterator<char>(in)), {});
   for (const auto& [from, to] : {std::pair<std::string, std::string>{"\"doorway_se2\"", "\"doorway_down_se2\""},
                                  {"init=\"0.25 0.5 1.570796\" goal=\"0.75 0.5 1.570796\"",
-                                  "init=\"0.25 0.5 -1.570796\" goal=\"0.75 0.5 -1.570796\""}}) {
+                                  "init=\"0.36 0.5 -1.570796\" goal=\"0.75 0.5 -1.570796\""}}) {
     ASSERT_NE(xml.find(from), std::string::npos) << from;
     xml.replace(xml.find(from), from.size(), to);
   }
@@ -233,6 +235,7 @@ TEST_P(SplitSystem, ABarTurnedByTheStylusIsGuidedThroughItsDoorway) {
   const auto j = readJson(report);
   EXPECT_TRUE(j["completed"].get<bool>()) << j.dump(2);
   EXPECT_EQ(j["collisions"].get<int>(), 0) << j.dump(2);
+  EXPECT_LT(j["max_penetration_m"].get<double>(), 0.005) << j.dump(2);
   EXPECT_TRUE(j["orientation"]["sensed"].get<bool>()) << j.dump(2);
   EXPECT_TRUE(j["orientation"]["torque"].get<bool>()) << j.dump(2);
   // From −π/2 to within 40° of the wall's normal and back: at least 50° of stylus.

@@ -60,8 +60,12 @@ GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const gu
   op_ = h_.worlds.front().op.get();
   checker_ = h_.worlds.front().checker.get();
   op_->reset(cfg.seed);
+  // SE2: the proxy starts at the device's arc (the mapping's zero at init's heading), not at the
+  // world's unrolled init, which may lie a turn away.
+  Vec3 start = scene.init;
+  if (heading_radius_ > 0) start.z() = mapping.offset.z();
   stage_.configure(caps_, gains, mapping, cfg.contact, cfg.contact_params, *checker_, h_.worlds.front().clearance.get(),
-                   scene.init, scene.dim);
+                   start, scene.dim);
   h_.watchdog.configure(cfg.watchdog);
   const double longest = guidance::sceneExtent(scene.lo, scene.hi, scene.dim);
   tol_ = cfg.goal_tolerance > 0 ? cfg.goal_tolerance : 0.01 * longest;

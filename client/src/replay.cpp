@@ -138,9 +138,13 @@ class Replayer {
     const Scene first = maker_->scene(scene_.goal, {}, std::nullopt, firstCut(scene_));
     world_.checker = std::make_unique<CollisionChecker>(first);
     world_.field = maker_->field(*world_.checker, {}, firstSlice(scene_), firstCut(scene_));
+    Vec3 start = first.init;  // SE2: at the device's arc, as the loop starts its proxy
+    if (scene_.topology() == Space::SE2) {
+      heading_radius_ = robotSwing(scene_);
+      start.z() = setup_.mapping.offset.z();
+    }
     stage_.configure(setup_.caps, gains_, setup_.mapping, setup_.contact, setup_.contact_params, *world_.checker,
-                     world_.field.get(), first.init, first.dim);
-    if (scene_.topology() == Space::SE2) heading_radius_ = robotSwing(scene_);
+                     world_.field.get(), start, first.dim);
   }
 
   void take(session::Type type, const std::string& payload) {
