@@ -246,7 +246,7 @@ TEST(WireWindow, ChunksFitADatagramAndReassembleInAnyOrder) {
     for (std::int32_t j : model.neighbours(c)) window.insert(j);
   }
   const std::vector<std::int32_t> ids(window.begin(), window.end());
-  const auto chunks = encodeWindow(model, ids, WindowInfo{9, 3, 1, P.channel().front(), std::nullopt});
+  const auto chunks = encodeWindow(model, ids, WindowInfo{9, 3, 1, P.channel().front(), std::nullopt, std::nullopt});
   ASSERT_GT(chunks.size(), 3u);
   std::vector<ChannelUpdate> wire;
   for (const auto& e : chunks) {
@@ -492,7 +492,7 @@ TEST(WireWindow, AWindowCarriesItsSliceAndAPoseItsOrientation) {
   std::vector<std::int32_t> ids(200);
   for (int k = 0; k < 200; ++k) ids[std::size_t(k)] = k;
   for (const bool sliced : {true, false}) {
-    WindowInfo info{5, 2, 0, 0, std::nullopt};
+    WindowInfo info{5, 2, 0, 0, std::nullopt, std::nullopt};
     if (sliced) info.slice = slice;
     if (!sliced) info.heading_cut = -2.356;  // SE2's own: the heading cut, in the first chunk too
     const auto chunks = encodeWindow(model, ids, info);
@@ -508,7 +508,9 @@ TEST(WireWindow, AWindowCarriesItsSliceAndAPoseItsOrientation) {
       EXPECT_LT(a.slice()->angularDistance(slice), 1e-12);
     }
     ASSERT_EQ(a.headingCut().has_value(), !sliced);
-    if (!sliced) EXPECT_EQ(*a.headingCut(), -2.356);
+    if (!sliced) {
+      EXPECT_EQ(*a.headingCut(), -2.356);
+    }
   }
   // A pose's orientation: a unit quaternion reads as itself, anything else as none.
   Pose p;

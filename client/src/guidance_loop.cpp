@@ -36,10 +36,9 @@ GuidanceLoop::GuidanceLoop(const ClientConfig& cfg, const Scene& scene, const gu
     heading_radius_ = scene.heading_scale;
     heading_period_ = 2 * kPi * scene.heading_scale;
     if (device_ && caps_.orientation) {
-      turning_.emplace(heading_radius_ / mapping.scale);
+      turning_.emplace(guidance::turningLever(scene, mapping));
       turning_->reset(*dev_);
     }
-    shown_reach_ = caps_.max_force / guidance::GuidanceGains{}.k_c;
   }
   if (stylus_) {
     stylus_->addMass(cfg.op.mass);
@@ -157,7 +156,7 @@ double GuidanceLoop::mapShift(const Vec3& p) const noexcept {
 haptic::DeviceStatus GuidanceLoop::command(const Vec3& f, const Vec3& p) noexcept {
   if (!turning_) return dev_->setForce(heading_radius_ > 0 ? Vec3(f.x(), f.y(), 0) : f);
   if (!(caps_.max_torque > 0) && guides_ && bundle_) {
-    shown_arc_ = p.z() + std::clamp(f.z() / guidance::GuidanceGains{}.k_c, -shown_reach_, shown_reach_);
+    shown_arc_ = haptic::shownArc(p.z(), f.z(), guidance::GuidanceGains{}.k_c, caps_.max_force);
     op_->showHeading(shown_arc_ + mapShift(p));  // the simulated person sees what the view shows
   }
   return turning_->write(*dev_, f);

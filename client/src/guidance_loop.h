@@ -137,7 +137,6 @@ class GuidanceLoop {
   // SE2 with a device that senses its stylus's orientation: the yaw turns the robot.
   std::optional<haptic::TurningAxes> turning_;
   double heading_radius_ = 0, heading_period_ = 0;               // SE2: the arc's radius and turn (scene m)
-  double shown_reach_ = 0;                                       // SE2 without torque: how far a shown heading leads
   Vec3 last_q_ = Vec3::Zero();                                   // the robot the user saw last (the report's end)
   double shown_arc_ = std::numeric_limits<double>::quiet_NaN();  // SE2 without torque: the heading shown (device arc)
   LoopFigures f_;

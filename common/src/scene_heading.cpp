@@ -13,13 +13,16 @@ Eigen::Vector3d wrapped(const Scene& scene, Eigen::Vector3d q) noexcept {
     q[a] = wrapAngle(q[a]);  // as loaded: exactly the planner's wrap
     return q;
   }
-  const double period = 2 * kPi * scene.heading_scale;
-  if (!std::isfinite(q[a])) return q;
-  double t = std::fmod(q[a] - scene.lo[a], period);
+  q[a] = wrapInto(q[a], scene.lo[a], 2 * kPi * scene.heading_scale);
+  return q;
+}
+
+double wrapInto(double x, double lo, double period) noexcept {
+  if (!std::isfinite(x)) return x;
+  double t = std::fmod(x - lo, period);
   if (t < 0) t += period;
   if (t >= period) t -= period;
-  q[a] = scene.lo[a] + t;
-  return q;
+  return lo + t;
 }
 
 Scene headingInArc(const Scene& scene, double radius, double cut) {

@@ -152,8 +152,8 @@ Experiment::Experiment(const Scene& scene, const ExperimentConfig& cfg, const st
     throw std::invalid_argument("wall reach must be >= 0 robot radii");
   cfg_.op.validate();
   turning_ = scene.topology() == Space::SE2;
-  // SE2: x, y fill the workspace; the heading's arc takes the same scale.
-  mapping_ = guidance::WorkspaceMapping::fit(scene.lo, scene.hi, turning_ ? 2 : scene.dim, cfg.device.caps);
+  mapping_ = turning_ ? guidance::turningMapping(scene, cfg.device.caps)
+                      : guidance::WorkspaceMapping::fit(scene.lo, scene.hi, scene.dim, cfg.device.caps);
   gains_ = guidance::gainsInScene(cfg.felt_gains, mapping_);
   guidance::checkGains(cfg.felt_gains, cfg.device.caps);
 
@@ -220,9 +220,10 @@ void Experiment::measureHeadingInArc(bool solved, std::vector<Cell>& channel) {
   for (Cell& c : channel) c = guidance::headingInArc(c, radius_, cut_);
   guided_path_.clear();
   for (const Vec3& q : prm_path_) guided_path_.push_back(guidance::headingInArc(q, radius_, cut_));
-  mapping_.dim = 3;
-  mapping_.offset.z() = guided_.init.z();  // the stylus's yaw at the start is init's heading
-  lever_ = radius_ / mapping_.scale;
+  // The arc's zero at init's heading as the guidance unrolled it: one branch of the turn for the
+  // device, the person's map and the proxy.
+  mapping_.offset.z() = guided_.init.z();
+  lever_ = guidance::turningLever(scene_, mapping_);
   cfg_.device = haptic::SimDeviceParams::turning(cfg_.device, lever_, cfg_.torque);
 }
 
@@ -258,7 +259,6 @@ struct TrialBody {
   haptic::ContactRenderer* contact;  // nullptr: contact off, the paper's condition
   haptic::TurningAxes* turning;      // SE2: the stylus's yaw is the third axis; nullptr: none
   double radius;                     // SE2: the heading's arc radius, for the logs in radians
-  double shown_reach;                // SE2 without torque: the farthest a shown heading leads (device m)
   TrialResult& r;
   double goal_tol;
   std::vector<Vec3>& inside;  // colliding configurations (contact off), for the penetration depth
@@ -298,7 +298,7 @@ struct TrialBody {
       turning->write(device, f);
       // No torque: the heading a channel spring would turn the robot to, shown to the person.
       if (!cfg.torque && renderer.method())
-        person.showHeading(p.z() + std::clamp(f.z() / cfg.felt_gains.k_c, -shown_reach, shown_reach));
+        person.showHeading(haptic::shownArc(p.z(), f.z(), cfg.felt_gains.k_c, cfg.device.caps.max_force));
       haptic::stepSimulatedTurningHand(device, person, *turning, p, v, colliding, dt, seen);
     } else {
       device.setForce(f);
@@ -383,7 +383,6 @@ TrialResult Experiment::run(Method m, int trial, Time time) {
               cfg_.contact ? &contact : nullptr,
               turning ? &*turning : nullptr,
               radius_,
-              cfg_.device.caps.max_force / cfg_.felt_gains.k_c,
               r,
               goal_tol_,
               inside};

@@ -8,13 +8,7 @@
 
 namespace ariadne::guidance {
 
-double unrolledHeading(double theta, double cut) noexcept {
-  if (!std::isfinite(theta)) return theta;
-  double t = std::fmod(theta - cut, 2 * kPi);
-  if (t < 0) t += 2 * kPi;
-  if (t >= 2 * kPi) t -= 2 * kPi;
-  return cut + t;
-}
+double unrolledHeading(double theta, double cut) noexcept { return wrapInto(theta, cut, 2 * kPi); }
 
 double unrollCut(const CellModel& model, std::span<const double> headings, std::span<const double> path) {
   if (model.dim != 3 || model.cells.empty()) throw std::invalid_argument("unrollCut: an SE2 model has three axes");
@@ -93,11 +87,7 @@ double turningLever(const Scene& scene, const WorkspaceMapping& mapping) noexcep
 }
 
 Vec3 headingInto(Vec3 q, double lo, double period) noexcept {
-  if (!(period > 0) || !std::isfinite(q.z())) return q;
-  double t = std::fmod(q.z() - lo, period);
-  if (t < 0) t += period;
-  if (t >= period) t -= period;
-  q.z() = lo + t;
+  if (period > 0) q.z() = wrapInto(q.z(), lo, period);
   return q;
 }
 

@@ -1,5 +1,6 @@
 #include "ariadne/haptic/turning.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -61,6 +62,11 @@ DeviceStatus TurningAxes::write(HapticDevice& device, const Vec3& f) noexcept {
 Vec3 TurningAxes::felt(const SimulatedStylus& stylus) const noexcept {
   const Vec3 f = stylus.motorForce();
   return {f.x(), f.y(), stylus.motorTorque().z() / lever_};
+}
+
+double shownArc(double arc, double f_arc, double k, double max_force) noexcept {
+  const double reach = max_force / k;
+  return arc + std::clamp(f_arc / k, -reach, reach);
 }
 
 void stepSimulatedTurningHand(SimulatedStylus& device, SimulatedOperator& person, const TurningAxes& axes,

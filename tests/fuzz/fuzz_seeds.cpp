@@ -100,7 +100,7 @@ int main(int argc, char** argv) {
     const auto ids = windowIds(model, cur, ahead);
     std::vector<wire::MovedObstacle> mv;
     if (withMoved) mv.push_back(moved);
-    return wire::encodeWindow(model, ids, wire::WindowInfo{7, epoch, no, cur, std::nullopt},
+    return wire::encodeWindow(model, ids, wire::WindowInfo{7, epoch, no, cur, std::nullopt, std::nullopt},
                               withPath ? std::span<const Eigen::Vector3d>(path) : std::span<const Eigen::Vector3d>(),
                               mv);
   };

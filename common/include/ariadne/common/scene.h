@@ -114,6 +114,8 @@ inline constexpr double kRadPerDeg = kPi / 180;
 
 // θ brought into [-π, π).
 double wrapAngle(double theta) noexcept;
+// x brought into [lo, lo + period) (period > 0); a non-finite x as it is. Real-time safe.
+double wrapInto(double x, double lo, double period) noexcept;
 // q with its periodic coordinate wrapped (SE2: into [lo.z, lo.z + 2π·heading_scale), which is
 // [-π, π) as loaded); unchanged otherwise.
 Eigen::Vector3d wrapped(const Scene& scene, Eigen::Vector3d q) noexcept;

@@ -32,6 +32,11 @@ class TurningAxes {
   double zero_ = 0, last_ = 0, turned_ = 0;  // radians
 };
 
+// The heading shown where the device renders no torque, as an arc: where a spring of k (device
+// N/m, the channel's) would settle the turn under the force's third part f_arc, at most
+// max_force / k ahead of `arc`. Real-time safe.
+double shownArc(double arc, double f_arc, double k, double max_force) noexcept;
+
 // stepSimulatedHand on three such axes: the person's force on them (p, v, seen as read), then
 // the device's step. Real-time safe: no allocation, no lock, no throw.
 void stepSimulatedTurningHand(SimulatedStylus& device, SimulatedOperator& person, const TurningAxes& axes,
