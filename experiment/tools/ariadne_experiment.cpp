@@ -21,6 +21,44 @@ namespace {
 constexpr int kExitBadInput = 2;
 constexpr int kExitNothingToGuide = 3;
 
+// What the trials guide in the scene's space, and what the simulated person sees of it.
+void describeSpace(std::ostream& human, const ariadne::Scene& scene, const ariadne::experiment::ExperimentConfig& cfg,
+                   const ariadne::experiment::Experiment& e) {
+  if (scene.topology() == ariadne::Space::SE3) {
+    const Eigen::Vector3d& o = scene.init_rpy;
+    human << "space SE3: the hand holds init's orientation (" << o.x() << " " << o.y() << " " << o.z()
+          << "), the slice the planner plans; translations are guided\n";
+    if (!scene.goal_rpy.isApprox(scene.init_rpy))
+      std::cerr << "warning: the goal's orientation differs from init's; the trials end at the goal's position, "
+                   "at init's orientation\n";
+  }
+  if (scene.topology() == ariadne::Space::SE2)
+    human << "space SE2: the stylus's yaw turns the robot, "
+          << (cfg.torque ? "guided by a torque" : "to the heading shown (no torque)") << "; the heading measured as "
+          << "the arc at the robot's swing of " << ariadne::robotSwing(scene) << " m, unrolled from " << e.headingCut()
+          << " rad\n";
+  if (!e.op().routeFound())
+    human << "warning: the operator's view finds no route through " << scene.name
+          << "; the simulated person follows the felt force, or aims straight at the goal when none is felt\n";
+}
+
+// Every method's trials in turn, with a progress line when asked.
+void runTrials(ariadne::experiment::Experiment& e, const std::vector<ariadne::experiment::Method>& methods, int trials,
+               bool progress, std::vector<std::vector<ariadne::experiment::TrialResult>>& all,
+               std::vector<ariadne::experiment::MethodSummary>& rows) {
+  namespace ex = ariadne::experiment;
+  for (ex::Method m : methods) {
+    std::vector<ex::TrialResult> rs;
+    for (int k = 0; k < trials; ++k) {
+      if (progress) std::fprintf(stderr, "\r%s: trial %d of %d   ", ex::toString(m), k + 1, trials);
+      rs.push_back(e.run(m, k));
+    }
+    if (progress) std::fprintf(stderr, "\r%-40s\r", "");
+    rows.push_back(ex::summarize(m, rs));
+    all.push_back(std::move(rs));
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -103,34 +141,10 @@ int main(int argc, char** argv) {
     }
     human << scene.name << ": " << trials << " trials per method, seed " << seed << ", device scale "
           << e->mapping().scale << " scene m per device m, goal within " << e->goalTolerance() << " m\n";
-    if (scene.topology() == ariadne::Space::SE3) {
-      const Eigen::Vector3d& o = scene.init_rpy;
-      human << "space SE3: the hand holds init's orientation (" << o.x() << " " << o.y() << " " << o.z()
-            << "), the slice the planner plans; translations are guided\n";
-      if (!scene.goal_rpy.isApprox(scene.init_rpy))
-        std::cerr << "warning: the goal's orientation differs from init's; the trials end at the goal's position, "
-                     "at init's orientation\n";
-    }
-    if (scene.topology() == ariadne::Space::SE2)
-      human << "space SE2: the stylus's yaw turns the robot, "
-            << (cfg.torque ? "guided by a torque" : "to the heading shown (no torque)") << "; the heading measured as "
-            << "the arc at the robot's swing of " << ariadne::robotSwing(scene) << " m, unrolled from "
-            << e->headingCut() << " rad\n";
-    if (!e->op().routeFound())
-      human << "warning: the operator's view finds no route through " << scene.name
-            << "; the simulated person follows the felt force, or aims straight at the goal when none is felt\n";
+    describeSpace(human, scene, cfg, *e);
     std::vector<std::vector<ex::TrialResult>> all;
     std::vector<ex::MethodSummary> rows;
-    for (ex::Method m : methods) {
-      std::vector<ex::TrialResult> rs;
-      for (int k = 0; k < trials; ++k) {
-        if (progress) std::fprintf(stderr, "\r%s: trial %d of %d   ", ex::toString(m), k + 1, trials);
-        rs.push_back(e->run(m, k));
-      }
-      if (progress) std::fprintf(stderr, "\r%-40s\r", "");
-      rows.push_back(ex::summarize(m, rs));
-      all.push_back(std::move(rs));
-    }
+    runTrials(*e, methods, trials, progress, all, rows);
     human << "\n" << ex::resultsTable(rows);
     if (!jsonPath.empty() && !ariadne::writeReport(jsonPath, ex::resultsJson(*e, rows, all).dump(2) + "\n")) {
       std::cerr << "ariadne-experiment: cannot write " << jsonPath << "\n";
