@@ -2,8 +2,10 @@
 # The whole suite under a sanitizer, in its own build directory:
 #   scripts/sanitize.sh asan [ctest args...]   AddressSanitizer + UndefinedBehaviorSanitizer + LeakSanitizer
 #   scripts/sanitize.sh tsan [ctest args...]   ThreadSanitizer
-# Builds into build-asan/ or build-tsan/ (BUILD_DIR overrides) with gcc and the flags on the command
-# line (CMakeLists.txt is not touched), then runs ctest there: everything but the soak, fuzz-long,
+# Builds into build-asan/ or build-tsan/ (BUILD_DIR overrides) with clang-14 (SANITIZE_COMPILER=gcc
+# for gcc 12: the main build's compiler, twice the compile time under a sanitizer: 93 s against
+# 47 s for the view server's file under ASan + UBSan) and the flags on the command line
+# (CMakeLists.txt is not touched), then runs ctest there: everything but the soak, fuzz-long,
 # bench, guided, netns and wan labels, or what the ctest arguments select (e.g. `-L unit`, `-R udp -j1`;
 # without a -L/-LE of their own those labels stay excluded). "guided" is the long zero-collision
 # runs of every method through the split system, whose client and server paths the system tests
@@ -27,9 +29,9 @@ ROOT=$PWD
 kind=${1:-}
 case "$kind" in
   asan)
-    # gcc leaves float-cast-overflow (a double outside an integer's range, NaN included, converted
-    # to it) out of "undefined"; clang's fuzz builds have it. The whole suite is clean with it
-    # (2026-12-13); SANITIZE_FLOAT_CAST=0 leaves it out.
+    # float-cast-overflow (a double outside an integer's range, NaN included, converted to it) is
+    # not in gcc's "undefined" and is named for it; the whole suite is clean with it (2026-12-13).
+    # SANITIZE_FLOAT_CAST=0 leaves it out.
     if [ "${SANITIZE_FLOAT_CAST:-1}" != 0 ]; then
       FLAGS="-fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer -fno-sanitize-recover=undefined,float-cast-overflow"
     else
@@ -48,7 +50,22 @@ case "$kind" in
 esac
 shift
 
-bash scripts/setup.sh
+case "${SANITIZE_COMPILER:-clang}" in
+  clang)
+    bash scripts/setup.sh clang  # clang-14 and its sanitizer runtimes
+    CC_PATH=$(command -v clang-14)
+    CXX_PATH=$(command -v clang++-14)
+    ;;
+  gcc)
+    bash scripts/setup.sh
+    CC_PATH=$(command -v gcc)
+    CXX_PATH=$(command -v g++)
+    ;;
+  *)
+    echo "sanitize.sh: SANITIZE_COMPILER is '${SANITIZE_COMPILER}' (expected: clang or gcc)" >&2
+    exit 2
+    ;;
+esac
 
 SUPP="$ROOT/tests/sanitizers"
 # Runtime options, exported for the build too (gtest_discover_tests runs each test binary once).
@@ -60,14 +77,14 @@ export LSAN_OPTIONS="suppressions=$SUPP/lsan.supp:print_suppressions=0:exitcode=
 export TSAN_OPTIONS="suppressions=$SUPP/tsan.supp:print_suppressions=0:halt_on_error=1:exitcode=66:second_deadlock_stack=1:history_size=4"
 
 # TSan maps its shadow at fixed addresses; kernels with more ASLR entropy than gcc 12's TSan knows
-# (vm.mmap_rnd_bits > 28, e.g. Ubuntu 24.04's 32) make every instrumented program die with
+# (vm.mmap_rnd_bits > 28, e.g. Ubuntu 24.04's 32; gcc 12's and clang 14's alike) make every instrumented program die with
 # "FATAL: ThreadSanitizer: unexpected memory mapping". Probe once; if it happens, run this whole
 # script (build included: test discovery runs the binaries) without ASLR (`setarch -R`, inherited
 # by every child process).
 if [ "$kind" = tsan ] && [ -z "${ARIADNE_SANITIZE_NO_ASLR:-}" ]; then
   probe=$(mktemp -d)
   printf 'int main(){return 0;}\n' >"$probe/p.c"
-  gcc -fsanitize=thread "$probe/p.c" -o "$probe/p"
+  "$CC_PATH" -fsanitize=thread "$probe/p.c" -o "$probe/p"
   if ! "$probe/p" >"$probe/out" 2>&1; then
     if grep -q "unexpected memory mapping" "$probe/out" && command -v setarch >/dev/null; then
       rm -rf "$probe"
@@ -83,8 +100,6 @@ if [ "$kind" = tsan ] && [ -z "${ARIADNE_SANITIZE_NO_ASLR:-}" ]; then
 fi
 
 BUILD=${BUILD_DIR:-build-$kind}
-CC_PATH=$(command -v gcc)
-CXX_PATH=$(command -v g++)
 cached() { sed -n "s/^$1:[A-Z]*=//p" "$BUILD/CMakeCache.txt" 2>/dev/null; }
 # A cache made with another compiler or other flags is dropped first: CMake would otherwise wipe
 # it itself on the compiler change and silently forget the -D flags below (an unsanitized build).
@@ -117,12 +132,13 @@ if [ "$(cached CMAKE_CXX_FLAGS)" != "$FLAGS" ] || [ "$(cached CMAKE_C_FLAGS)" !=
   exit 1
 fi
 cmake --build "$BUILD" -j"$(nproc)"
-runtime=$([ "$kind" = asan ] && echo libasan || echo libtsan)
-# Not `ldd | grep -q`: grep leaving at the first match can kill ldd with SIGPIPE, which pipefail
-# turns into a failed check (it failed CI's ASan step so, before any test ran).
-libs=$(ldd "$BUILD/bin/ariadne-server")
-if ! grep -q "$runtime" <<<"$libs"; then
-  echo "sanitize.sh: $BUILD/bin/ariadne-server is not linked with $runtime" >&2
+# The runtime is in the binary (clang links it in) or a library it needs (gcc): either way the
+# program calls the sanitizer's init. Not `nm | grep -q`: grep leaving at the first match can kill
+# nm with SIGPIPE, which pipefail turns into a failed check (it failed CI's ASan step so once).
+init=$([ "$kind" = asan ] && echo __asan_init || echo __tsan_init)
+syms=$(nm "$BUILD/bin/ariadne-server" 2>/dev/null || true)
+if ! grep -q " $init\$" <<<"$syms"; then
+  echo "sanitize.sh: $BUILD/bin/ariadne-server is not built with $kind (no $init)" >&2
   exit 1
 fi
 t1=$(date +%s)

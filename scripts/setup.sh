@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages Ariadne builds and tests with. Idempotent; silent when all is there.
 # Run as root (or with sudo available). See docs/operations.md for why each package is used.
-# `setup.sh fuzz` also installs clang-14 and its libFuzzer/sanitizer runtimes (scripts/fuzz.sh).
+# `setup.sh fuzz` (or `setup.sh clang`) also installs clang-14 and its libFuzzer/sanitizer runtimes
+# (scripts/fuzz.sh, scripts/sanitize.sh).
 set -euo pipefail
 
 PACKAGES=(
@@ -33,8 +34,8 @@ PACKAGES=(
 )
 case "${1:-}" in
   "") ;;
-  fuzz) PACKAGES+=(clang-14 libclang-rt-14-dev) ;;  # libFuzzer, ASan and UBSan for tests/fuzz
-  *) echo "setup.sh: unknown extra '$1' (expected: fuzz)" >&2; exit 2 ;;
+  fuzz | clang) PACKAGES+=(clang-14 libclang-rt-14-dev) ;;  # libFuzzer; ASan, UBSan, TSan for tests/fuzz and the sanitizer builds
+  *) echo "setup.sh: unknown extra '$1' (expected: fuzz or clang)" >&2; exit 2 ;;
 esac
 
 missing=()

@@ -276,7 +276,8 @@ TEST(Decomposition, LocateFindsTheContainingLeaf) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(0, 1);
   for (int t = 0; t < 2000; ++t) {
-    Eigen::Vector3d q(u(rng), u(rng), u(rng));
+    const double z = u(rng), y = u(rng), x = u(rng);  // last coordinate first: test_support.h, kDrawOrder
+    Eigen::Vector3d q(x, y, z);
     const auto leaf = b.dec.locate(q);
     ASSERT_GE(leaf, 0);
     EXPECT_TRUE((ariadne::Cell{b.dec.centre(leaf), b.dec.size(leaf)}.contains(q, 3))) << q.transpose();

@@ -47,7 +47,8 @@ TEST(PoseCoder, RestingHandSendsOnlyKeepAlives) {
   int sent = 0;
   for (int k = 0; k < 2500; ++k) {  // 10 s
     const std::int64_t t = 1000000000 + k * kPeriod;
-    const Vec3 v(tremor(rng), tremor(rng), 0);
+    const double vy = tremor(rng), vx = tremor(rng);  // last coordinate first: test_support.h, kDrawOrder
+    const Vec3 v(vx, vy, 0);
     const Why w = c.offer(t, t, q + v * 1e-3, v, 3, false);
     if (w == Why::Held) continue;
     ++sent;
@@ -183,10 +184,16 @@ TEST(PoseCoder, RandomHandsKeepTheServerWithinTheDeadband) {
     for (int k = 0; k < 5000; ++k) {
       if (--left <= 0) {  // a new intention: rest, or a heading at up to 8 cm/s
         left = segment(rng);
-        intended = u(rng) < -0.5 ? Vec3(Vec3::Zero()) : Vec3(Vec3(u(rng), u(rng), 0) * 0.08);
+        if (u(rng) < -0.5) {
+          intended = Vec3::Zero();
+        } else {
+          const double iy = u(rng), ix = u(rng);  // last coordinate first: kDrawOrder
+          intended = Vec3(ix, iy, 0) * 0.08;
+        }
       }
-      if (u(rng) > 0.98) cell += u(rng) > -0.3 ? 1 : -1;            // on, and sometimes back
-      noiseV += (Vec3(noise(rng), noise(rng), 0) - noiseV) * 0.05;  // low-pass motor noise
+      if (u(rng) > 0.98) cell += u(rng) > -0.3 ? 1 : -1;  // on, and sometimes back
+      const double ny = noise(rng), nx = noise(rng);      // last coordinate first: kDrawOrder
+      noiseV += (Vec3(nx, ny, 0) - noiseV) * 0.05;        // low-pass motor noise
       v += (intended - v) * 0.1 + noiseV * 0.1;
       q += v * kDt;
       const std::int64_t t = 1000000000 + k * kPeriod;

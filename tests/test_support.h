@@ -29,12 +29,24 @@ inline void expectSceneRefused(const std::string& xml, const std::string& expect
 }
 
 // Built under AddressSanitizer or ThreadSanitizer (scripts/sanitize.sh): what runs is several
-// times slower, and a few timing bounds of the process tests are wider there.
-#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+// times slower, and a few timing bounds of the process tests are wider there. gcc names them by
+// macro, clang by __has_feature.
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer) || __has_feature(thread_sanitizer)
+#define ARIADNE_TEST_SANITIZED 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__) || defined(ARIADNE_TEST_SANITIZED)
 inline constexpr bool kSanitized = true;
 #else
 inline constexpr bool kSanitized = false;
 #endif
+
+// kDrawOrder: seeded cases draw a point's coordinates one statement at a time, the last one
+// first. The arguments of one call are evaluated in an order the compiler picks (gcc: last
+// first, clang: first first), so `Vec3(u(rng), u(rng), w(rng))` is another point under each, and
+// a failing case's printed seed and sample would not reproduce under the other compiler. Last
+// first is the order the cases were written and checked under.
 
 inline std::filesystem::path tempDir() {
   static std::filesystem::path dir = [] {
