@@ -124,9 +124,11 @@ void WorldThread::body() {
       worlds_.back().checker = std::make_unique<CollisionChecker>(s);
       if (contact_) contact_->prepare(*worlds_.back().checker);
       worlds_.back().clearance = maker_.field(*worlds_.back().checker, r.moved, r.slice, r.cut);
-      worlds_.back().serial = ++built_;
-      if (recorder_) recorder_->world(built_, r.goal, r.moved, r.slice, r.cut);  // ahead of every tick that renders it
+      const std::uint64_t serial = built_.load(std::memory_order_relaxed) + 1;
+      worlds_.back().serial = serial;
+      if (recorder_) recorder_->world(serial, r.goal, r.moved, r.slice, r.cut);  // ahead of every tick that renders it
       worlds_.publish();
+      built_.store(serial, std::memory_order_release);
     } catch (const std::exception& ex) {
       spdlog::error("the operator could not re-plan: {}", ex.what());
     }

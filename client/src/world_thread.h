@@ -4,6 +4,7 @@
 // collision model and hands them to the loop through the worlds triple buffer. On the network
 // thread it took 0.11 s on hole3d (seconds under TSan), and the watchdog faded the guidance at
 // every goal change.
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <memory>
@@ -88,7 +89,8 @@ class WorldThread {
               const std::optional<Eigen::Quaterniond>& slice = std::nullopt,
               const std::optional<double>& cut = std::nullopt);
 
-  std::uint64_t built() const noexcept { return built_; }  // read after stop()
+  // Worlds published so far. Any thread.
+  std::uint64_t built() const noexcept { return built_.load(std::memory_order_acquire); }
 
  private:
   struct Request {
@@ -115,8 +117,8 @@ class WorldThread {
   std::condition_variable cv_;
   std::optional<Request> request_;  // the newest not yet taken
   bool stop_ = false;
-  std::uint64_t built_ = 0;  // world thread
-  WorldMaker maker_;         // world thread (the first world's field to begin with)
+  std::atomic<std::uint64_t> built_{0};  // written by the world thread
+  WorldMaker maker_;                     // world thread (the first world's field to begin with)
   std::thread thread_;
 };
 
