@@ -76,9 +76,9 @@ export ASAN_OPTIONS="detect_leaks=1:halt_on_error=1:exitcode=66:abort_on_error=0
 export LSAN_OPTIONS="suppressions=$SUPP/lsan.supp:print_suppressions=0:exitcode=66"
 export TSAN_OPTIONS="suppressions=$SUPP/tsan.supp:print_suppressions=0:halt_on_error=1:exitcode=66:second_deadlock_stack=1:history_size=4"
 
-# TSan maps its shadow at fixed addresses; kernels with more ASLR entropy than gcc 12's TSan knows
-# (vm.mmap_rnd_bits > 28, e.g. Ubuntu 24.04's 32; gcc 12's and clang 14's alike) make every instrumented program die with
-# "FATAL: ThreadSanitizer: unexpected memory mapping". Probe once; if it happens, run this whole
+# TSan maps its shadow at fixed addresses; kernels with more ASLR entropy than gcc 12's and
+# clang 14's TSan know (vm.mmap_rnd_bits > 28, e.g. Ubuntu 24.04's 32) make every instrumented
+# program die with "FATAL: ThreadSanitizer: unexpected memory mapping". Probe once; if it happens, run this whole
 # script (build included: test discovery runs the binaries) without ASLR (`setarch -R`, inherited
 # by every child process).
 if [ "$kind" = tsan ] && [ -z "${ARIADNE_SANITIZE_NO_ASLR:-}" ]; then

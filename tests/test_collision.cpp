@@ -241,7 +241,7 @@ TEST(Collision, ClosedMeshInsideTestAgreesWithTheSolidsGeometry) {
   std::uniform_real_distribution<double> u(0.25, 0.75);
   int inside = 0;
   for (int n = 0; n < 3000; ++n) {
-    const double z = u(rng), y = u(rng), x = u(rng);  // last coordinate first: test_support.h, kDrawOrder
+    const double z = u(rng), y = u(rng), x = u(rng);  // last coordinate first: test_support.h, draw order
     const Eigen::Vector3d q(x, y, z);
     const Eigen::Vector3d local = pose.inverse() * q - c;
     const double depth = h - local.cwiseAbs().maxCoeff();  // > 0 inside, its distance to the surface
@@ -305,7 +305,7 @@ TEST(Collision, ProximityAgreesWithClearance) {
       std::mt19937 rng(11);
       std::uniform_real_distribution<double> u(0, 1), ur(0.001, 0.1);
       for (int i = 0; i < 3000; ++i) {
-        const double z = dim == 3 ? u(rng) * 0.2 - 0.1 : 0.0, y = u(rng), x = u(rng);  // last first: kDrawOrder
+        const double z = dim == 3 ? u(rng) * 0.2 - 0.1 : 0.0, y = u(rng), x = u(rng);  // last first: draw order
         const Eigen::Vector3d q(x, y, z);
         const double r = ur(rng);
         const double d = c.clearance(q);
@@ -353,7 +353,7 @@ TEST(Collision, ClosedFormOverlapAgreesWithFclDistance) {
         std::uniform_real_distribution<double> u(0.3, 0.7), w(-0.12, 0.12);
         int hits = 0;
         for (int k = 0; k < 3000; ++k) {
-          const double z = dim == 3 ? w(rng) : 0.0, y = u(rng), x = u(rng);  // last first: kDrawOrder
+          const double z = dim == 3 ? w(rng) : 0.0, y = u(rng), x = u(rng);  // last first: draw order
           const Eigen::Vector3d q(x, y, z);
           const double c = checker.clearance(q);
           if (c > 0 && c < 1e-7) continue;  // touching, within FCL's own tolerance
@@ -397,7 +397,7 @@ TEST(Collision, GjkOverlapAgreesWithFclDistanceForEveryOtherPair) {
           pose.linear() = Eigen::AngleAxisd(0.5, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
           checker.setObstaclePose(0, pose * s.obstacles[0].pose);
         }
-        const double z = w(rng), y = u(rng), x = u(rng);  // last coordinate first: kDrawOrder
+        const double z = w(rng), y = u(rng), x = u(rng);  // last coordinate first: draw order
         const Eigen::Vector3d q(x, y, z);
         const double c = checker.clearance(q);
         if (c > 0 && c < 1e-6) continue;  // touching, within FCL's own tolerance

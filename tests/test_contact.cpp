@@ -203,7 +203,7 @@ TEST(Contact, SeededRandomMotionsNeverPutTheProxyInAnObstacle) {
     Vec3 q = s.init;
     for (int k = 0; k < 3000; ++k) {
       const Vec3 prev = q;
-      const double sy = step(rng), sx = step(rng);  // last coordinate first: test_support.h, kDrawOrder
+      const double sy = step(rng), sx = step(rng);  // last coordinate first: test_support.h, draw order
       q += Vec3(sx, sy, 0);
       q = q.cwiseMax(s.lo).cwiseMin(s.hi);
       c.update(q, (q - prev) / 1e-3, 1e-3);

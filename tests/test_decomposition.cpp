@@ -276,7 +276,7 @@ TEST(Decomposition, LocateFindsTheContainingLeaf) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(0, 1);
   for (int t = 0; t < 2000; ++t) {
-    const double z = u(rng), y = u(rng), x = u(rng);  // last coordinate first: test_support.h, kDrawOrder
+    const double z = u(rng), y = u(rng), x = u(rng);  // last coordinate first: test_support.h, draw order
     Eigen::Vector3d q(x, y, z);
     const auto leaf = b.dec.locate(q);
     ASSERT_GE(leaf, 0);

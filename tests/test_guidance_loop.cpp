@@ -154,6 +154,7 @@ TEST_P(GuidanceLoopTick, AllocatesNothingWhileWindowsAndWorldsChangeAndTheHandRe
   const LoopFigures f = loop.figures();
   EXPECT_EQ(g_allocations.load(), 0) << lc.scene << ": the loop's thread allocated over " << k << " ticks";
   EXPECT_TRUE(f.completed) << lc.scene << ": the hand did not reach the goal in " << k << " ticks";
+  EXPECT_EQ(handoff.bundles.front().epoch, 2u) << "the loop never took the window of the new epoch";
   EXPECT_GE(f.worlds_taken, 1u) << "the world thread's world never reached the loop";
   EXPECT_GT(k, 400u) << "the run ended before the second window and the new world";
 }

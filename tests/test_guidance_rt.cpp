@@ -266,7 +266,7 @@ TEST(ClearanceField, InAPassageNarrowerThanAStepTheClearanceAndItsSideAreExact) 
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> ux(0.05, 0.15), uy(0.0991, 0.1009);
   for (int k = 0; k < 400; ++k) {
-    const double y = uy(rng), x = ux(rng);  // drawn last coordinate first: test_support.h, kDrawOrder
+    const double y = uy(rng), x = ux(rng);  // drawn last coordinate first: test_support.h, draw order
     const Eigen::Vector3d q(x, y, 0);
     if (std::fabs(q.y() - 0.1) < 5e-5) continue;  // the middle: either wall
     const double exact = checker.clearance(q);

@@ -47,7 +47,7 @@ TEST(PoseCoder, RestingHandSendsOnlyKeepAlives) {
   int sent = 0;
   for (int k = 0; k < 2500; ++k) {  // 10 s
     const std::int64_t t = 1000000000 + k * kPeriod;
-    const double vy = tremor(rng), vx = tremor(rng);  // last coordinate first: test_support.h, kDrawOrder
+    const double vy = tremor(rng), vx = tremor(rng);  // last coordinate first: test_support.h, draw order
     const Vec3 v(vx, vy, 0);
     const Why w = c.offer(t, t, q + v * 1e-3, v, 3, false);
     if (w == Why::Held) continue;
@@ -187,12 +187,12 @@ TEST(PoseCoder, RandomHandsKeepTheServerWithinTheDeadband) {
         if (u(rng) < -0.5) {
           intended = Vec3::Zero();
         } else {
-          const double iy = u(rng), ix = u(rng);  // last coordinate first: kDrawOrder
+          const double iy = u(rng), ix = u(rng);  // last coordinate first: draw order
           intended = Vec3(ix, iy, 0) * 0.08;
         }
       }
       if (u(rng) > 0.98) cell += u(rng) > -0.3 ? 1 : -1;  // on, and sometimes back
-      const double ny = noise(rng), nx = noise(rng);      // last coordinate first: kDrawOrder
+      const double ny = noise(rng), nx = noise(rng);      // last coordinate first: draw order
       noiseV += (Vec3(nx, ny, 0) - noiseV) * 0.05;        // low-pass motor noise
       v += (intended - v) * 0.1 + noiseV * 0.1;
       q += v * kDt;

@@ -142,7 +142,7 @@ TEST(Se2Collision, TurnedPosesMatchTheSeparatingAxisTest) {
   std::uniform_real_distribution<double> u(0.0, 1.0), t(-4.0, 4.0);
   int hits = 0;
   for (int k = 0; k < 4000; ++k) {
-    const double th = t(rng), y = u(rng), x = u(rng);  // last coordinate first: test_support.h, kDrawOrder
+    const double th = t(rng), y = u(rng), x = u(rng);  // last coordinate first: test_support.h, draw order
     const Eigen::Vector3d q(x, y, th);
     const bool expected = w.hits(q);
     hits += expected;
@@ -183,7 +183,7 @@ TEST(Se2Collision, AClearCertificateHoldsForEveryTurnWithinTheReach) {
   std::uniform_real_distribution<double> u(0.0, 1.0), t(-kPi, kPi), r(0.005, 0.1);
   int clear = 0;
   for (int k = 0; k < 1500; ++k) {
-    const double th = t(rng), y = u(rng), x = u(rng);  // last coordinate first: test_support.h, kDrawOrder
+    const double th = t(rng), y = u(rng), x = u(rng);  // last coordinate first: test_support.h, draw order
     const Eigen::Vector3d q(x, y, th);
     const double radius = r(rng);
     if (checker.proximity(q, radius) != CollisionChecker::Proximity::Clear) continue;

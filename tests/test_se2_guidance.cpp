@@ -66,7 +66,7 @@ TEST(Se2Heading, TheArcSceneChecksWhatTheSceneChecks) {
     CollisionChecker plain(s), arc(a);
     int hits = 0;
     for (int k = 0; k < 3000; ++k) {
-      const double qz = th(rng), qy = x(rng), qx = x(rng);  // last coordinate first: test_support.h, kDrawOrder
+      const double qz = th(rng), qy = x(rng), qx = x(rng);  // last coordinate first: test_support.h, draw order
       const Vec3 q(qx, qy, qz);
       const Vec3 g = guidance::headingInArc(q, r, c);
       ASSERT_GE(g.z(), a.lo.z() - 1e-12);

@@ -116,7 +116,7 @@ TEST(Se3Scene, RpyOfGivesBackTheRotationAlsoAtGimbalLock) {
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> angle(-M_PI, M_PI);
   for (int k = 0; k < 2000; ++k) {
-    const double yaw = angle(rng), pitch = angle(rng) / 2, roll = angle(rng);  // last first: kDrawOrder
+    const double yaw = angle(rng), pitch = angle(rng) / 2, roll = angle(rng);  // last first: draw order
     Eigen::Vector3d rpy(roll, pitch, yaw);
     if (k % 4 == 1) rpy.y() = M_PI / 2;
     if (k % 4 == 2) rpy.y() = -M_PI / 2;
@@ -143,11 +143,11 @@ TEST(Se3Collision, ASlicesOrientationMatchesTheSeparatingAxisTest) {
   std::uniform_real_distribution<double> u(0.0, 1.0), near(0.3, 0.7), angle(-kPi, kPi);
   int hits = 0, misses = 0;
   for (int k = 0; k < 200; ++k) {
-    const double yaw = angle(rng), pitch = angle(rng) / 2, roll = angle(rng);  // last first: kDrawOrder
+    const double yaw = angle(rng), pitch = angle(rng) / 2, roll = angle(rng);  // last first: draw order
     const Eigen::Vector3d rpy(roll, pitch, yaw);
     checker.setOrientation(rpyRotation(rpy));
     for (int m = 0; m < 20; ++m) {
-      const double qz = near(rng), qy = near(rng), qx = near(rng);  // last first: kDrawOrder
+      const double qz = near(rng), qy = near(rng), qx = near(rng);  // last first: draw order
       const Eigen::Vector3d q(qx, qy, qz);
       const bool expected = pegHits(q, rpy);
       (expected ? hits : misses)++;
@@ -187,7 +187,7 @@ TEST(Se3Collision, BackAtTheIdentityTheRobotIsNotLeftTurned) {
   std::uniform_real_distribution<double> x(0.2, 0.8), z(0.1, 0.4), r(0.0, 0.05);
   int hits = 0;
   for (int k = 0; k < 2000; ++k) {
-    const double qz = z(rng), qy = x(rng), qx = x(rng);  // last coordinate first: kDrawOrder
+    const double qz = z(rng), qy = x(rng), qx = x(rng);  // last coordinate first: draw order
     const Eigen::Vector3d q(qx, qy, qz);
     const double radius = r(rng);
     hits += fresh.inCollision(q);

@@ -42,7 +42,7 @@ inline constexpr bool kSanitized = true;
 inline constexpr bool kSanitized = false;
 #endif
 
-// kDrawOrder: seeded cases draw a point's coordinates one statement at a time, the last one
+// Draw order: seeded cases draw a point's coordinates one statement at a time, the last one
 // first. The arguments of one call are evaluated in an order the compiler picks (gcc: last
 // first, clang: first first), so `Vec3(u(rng), u(rng), w(rng))` is another point under each, and
 // a failing case's printed seed and sample would not reproduce under the other compiler. Last
