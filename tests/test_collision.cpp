@@ -8,7 +8,9 @@
 #include <array>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <random>
+#include <vector>
 
 using ariadne::CollisionChecker;
 
@@ -323,6 +325,76 @@ TEST(Collision, ProximityAgreesWithClearance) {
         }
       }
     }
+  }
+}
+
+// nearParts lists each (robot part, obstacle part) pair within the cap, nearest first, the first
+// one's distance the clearance, each direction the way its own distance grows (central
+// differences of a scene holding that obstacle alone), pairs that overlap (where q collides, the
+// others are still listed) and pairs beyond the cap left out, and at most `max` of them. Seeded; a failure prints the
+// robot and the point.
+TEST(Collision, NearPartsAreEachPairsDistanceAndTheWayItGrows) {
+  const char* robots[] = {"<box size='0.06 0.06 0.06'/>", "<sphere radius='0.03'/>",
+                          "<box size='0.06 0.04 0.06'/><sphere radius='0.02' xyz='0.05 0 0'/>"};
+  const char* obstacles[] = {"<box size='0.3 0.1 0.2' xyz='0.4 0.5 0.5'/>",
+                             "<box size='0.2 0.2 0.2' xyz='0.7 0.3 0.5' rpy='0 0 0.5'/>",
+                             "<sphere radius='0.1' xyz='0.3 0.25 0.5'/>"};
+  for (const char* robot : robots) {
+    auto sceneOf = [&](int only) {
+      std::string xml = std::string("<scene name='p' dim='3'><bounds min='0 0 0' max='1 1 1'/><robot>") + robot +
+                        "</robot>";
+      for (int k = 0; k < 3; ++k)
+        if (only < 0 || only == k) xml += std::string("<obstacle>") + obstacles[k] + "</obstacle>";
+      return ariadne::parseScene(xml + "<query init='.9 .9 .9' goal='.95 .95 .95'/></scene>", "p.xml");
+    };
+    CollisionChecker all(sceneOf(-1));
+    std::vector<std::unique_ptr<CollisionChecker>> alone;
+    for (int k = 0; k < 3; ++k) alone.push_back(std::make_unique<CollisionChecker>(sceneOf(k)));
+    const std::size_t robot_parts = std::string(robot).find("<sphere radius='0.02'") != std::string::npos ? 2 : 1;
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> u(0.1, 0.9), uz(0.3, 0.7);
+    const double cap = 0.08;
+    int listed = 0;
+    for (int i = 0; i < 400; ++i) {
+      const double z = uz(rng), y = u(rng), x = u(rng);  // last first: draw order
+      const Eigen::Vector3d q(x, y, z);
+      SCOPED_TRACE(::testing::Message() << "robot " << robot << " q " << q.transpose());
+      CollisionChecker::PartDistance near[8];
+      const std::size_t n = all.nearParts(q, cap, near, 8);
+      const double clearance = all.clearance(q);
+      if (clearance > 0 && clearance < cap) {
+        ASSERT_GT(n, 0u);
+        EXPECT_NEAR(near[0].distance, clearance, 1e-6);
+      }
+      if (clearance >= cap) EXPECT_EQ(n, 0u);
+      for (std::size_t j = 0; j < n; ++j) {
+        ++listed;
+        const auto& p = near[j];
+        if (j > 0) EXPECT_GE(p.distance, near[j - 1].distance);
+        EXPECT_GT(p.distance, 0.0);
+        EXPECT_LT(p.distance, cap);
+        EXPECT_TRUE(p.convex);
+        EXPECT_NEAR(p.away.norm(), 1.0, 1e-9);
+        const std::size_t obstacle = p.pair % 3;
+        ASSERT_LT(p.pair / 3, robot_parts);
+        if (robot_parts == 1) {  // then the pair's distance is its obstacle's clearance
+          CollisionChecker& c = *alone[obstacle];
+          EXPECT_NEAR(c.clearance(q), p.distance, 1e-6);
+          const double h = 1e-5;
+          Eigen::Vector3d g;
+          for (int a = 0; a < 3; ++a) {
+            const Eigen::Vector3d e = Eigen::Vector3d::Unit(a) * h;
+            g[a] = (c.clearance(q + e) - c.clearance(q - e)) / (2 * h);
+          }
+          EXPECT_GT(g.normalized().dot(p.away), 0.999)
+              << "numeric " << g.transpose() << " listed " << p.away.transpose();
+        }
+      }
+      CollisionChecker::PartDistance one[1];
+      EXPECT_EQ(all.nearParts(q, cap, one, 1), std::min<std::size_t>(n, 1));
+      if (n > 0) EXPECT_EQ(one[0].pair, near[0].pair);
+    }
+    EXPECT_GT(listed, 100) << robot;
   }
 }
 

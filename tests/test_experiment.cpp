@@ -382,10 +382,10 @@ TEST(ExperimentCli, NoChannelIsExit3ButUnguidedStillRuns) {
 
 // peg_se3 (space SE3): the hand holds the peg upright, init's orientation, and the planner plans
 // that slice; it then passes the hole's C-free 40 mm (2.8 mm at the device) rising. 50 seeded
-// trials a method: every guided trial completes and at most 3 of 50 graze the hole's rim (in 200
-// trials, local channels graze 3 and the others none; a sanitizer build's arithmetic made solution
-// path graze 1 of the first 20), while the unguided person, who feels nothing, grazes in most.
-// A failure names the trials that grazed and where.
+// trials a method: every guided trial completes and at most 1 of 50 grazes the hole's rim (none
+// of these 50 does; in 600, seeds 1-3, local channels graze 2, the others none: the clearance
+// field sees the rim, docs/guidance.md), while the unguided person, who feels nothing, grazes in
+// most. A failure names the trials that grazed and where.
 TEST(Experiment, ThePegIsGuidedThroughItsHoleUprightAndRarelyGrazesItsRimWhileUnguidedMostlyDoes) {
   Experiment e(loadScene(kScenes + "/peg_se3.xml"), ExperimentConfig{}, parseMethods("all"));
   for (Method m : {Method::Path, Method::Balls, Method::Channels}) {
@@ -398,7 +398,7 @@ TEST(Experiment, ThePegIsGuidedThroughItsHoleUprightAndRarelyGrazesItsRimWhileUn
       ++count;
       grazed << " trial " << k << " at " << r.collision_marks.front().transpose() << ";";
     }
-    EXPECT_LE(count, 3) << toString(m) << " grazed in" << grazed.str();
+    EXPECT_LE(count, 1) << toString(m) << " grazed in" << grazed.str();
   }
   int unguided = 0;
   for (int k = 0; k < 50; ++k) unguided += e.run(Method::None, k).collisions > 0;

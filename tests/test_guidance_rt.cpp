@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <random>
+#include <sstream>
 
 #include "ariadne/guidance/clearance.h"
 
@@ -278,6 +279,80 @@ TEST(ClearanceField, InAPassageNarrowerThanAStepTheClearanceAndItsSideAreExact) 
     const Eigen::Vector3d f = keepClearance(field, q, Eigen::Vector3d::Zero(), 600.0);
     EXPECT_GT(side * f.y(), 0) << "the wall penalty at " << q.transpose() << " is " << f.transpose();
   }
+}
+
+// A plate of four boxes round a square hole only a few steps of the field wider than the robot,
+// as generated scenes have them: between convex parts the field never reads more clearance than
+// there is, wherever the samples fall against the rim (the hole's place and width, the robot
+// and the step are drawn), and beside the rim it reads the truth to a few millimetres. Before
+// the parts' planes, a sample grid of 18 mm read 10 mm at the mouth of peg_se3's hole, where the
+// peg was 1 mm from the rim. Seeded; a failure prints the scene and the point.
+TEST(ClearanceField, BetweenConvexPartsTheClearanceNeverReadsHighWhereverTheSamplesFall) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  for (int scene_k = 0; scene_k < 6; ++scene_k) {
+    // draw order: test_support.h
+    const double step = 0.012 + 0.008 * unit(rng);
+    const double free_w = 0.015 + 0.02 * unit(rng);  // the hole's width less the robot's
+    const double cy = 0.45 + 0.1 * unit(rng);
+    const double cx = 0.45 + 0.1 * unit(rng);
+    const bool sphere = scene_k % 2 == 1;
+    const double robot = 0.06;  // the robot's width: a cube's edge or a sphere's diameter
+    const double w = robot + free_w;
+    std::ostringstream xml;
+    xml << "<scene name='plate' dim='3'><bounds min='0 0 0' max='1 1 1'/><robot>"
+        << (sphere ? "<sphere radius='0.03'/>" : "<box size='0.06 0.06 0.06'/>") << "</robot>";
+    auto box = [&](double x0, double x1, double y0, double y1) {
+      xml << "<obstacle><box size='" << x1 - x0 << ' ' << y1 - y0 << " 0.08' xyz='" << (x0 + x1) / 2 << ' '
+          << (y0 + y1) / 2 << " 0.5'/></obstacle>";
+    };
+    box(-0.2, cx - w / 2, -0.2, 1.2);
+    box(cx + w / 2, 1.2, -0.2, 1.2);
+    box(cx - w / 2, cx + w / 2, -0.2, cy - w / 2);
+    box(cx - w / 2, cx + w / 2, cy + w / 2, 1.2);
+    xml << "<query init='0.3 0.3 0.2' goal='0.7 0.7 0.8'/></scene>";
+    const Scene scene = parseScene(xml.str(), "plate.xml");
+    CollisionChecker checker(scene);
+    ClearanceField field;
+    const double reach = 0.015;
+    field.build(checker, reach, step);
+    std::uniform_real_distribution<double> around(-0.06, 0.06), height(0.38, 0.62);
+    int near_rim = 0;
+    for (int k = 0; k < 3000; ++k) {
+      const double z = height(rng), y = cy + around(rng), x = cx + around(rng);
+      const Eigen::Vector3d q(x, y, z);
+      const double exact = checker.clearance(q);
+      if (!(exact > 0) || exact > reach) continue;  // the penalty acts only within the reach
+      const double read = field.nearest(q).clearance;
+      ASSERT_LE(read, exact + 1e-4) << "scene " << scene_k << " (" << xml.str() << ") at " << q.transpose();
+      if (z > 0.5 - 0.04 - robot / 2 && z < 0.5 + 0.04 + robot / 2) {  // in the mouth or the hole
+        ++near_rim;
+        EXPECT_GT(read, exact - 0.5 * field.slack()) << "scene " << scene_k << " at " << q.transpose();
+      }
+    }
+    EXPECT_GT(near_rim, 50) << "scene " << scene_k;
+  }
+}
+
+// peg_se3 (the SE3 slice, upright), where the hand enters the hole's mouth 1 mm from its west
+// rim: the shipped field, and one at the 18 mm step the 3-D budget used to give, whose samples
+// beside the mouth are all nearer the north wall.
+TEST(ClearanceField, AtTheMouthOfThePegsHoleTheRimOneMillimetreAwayIsSeen) {
+  const Scene scene = loadScene(kScenes + "/peg_se3.xml");
+  CollisionChecker checker(scene);
+  const ClearanceField shipped = guidanceClearance(checker);
+  ClearanceField coarse;
+  coarse.build(checker, shipped.reach(), 0.0075 * std::pow(1.25, 4));  // 18.3 mm: what 2^18 samples gave
+  const ClearanceField* fields[] = {&shipped, &coarse};
+  for (const ClearanceField* field : fields)
+    for (const Eigen::Vector3d& q : {Eigen::Vector3d(0.481, 0.51, 0.357), Eigen::Vector3d(0.484, 0.51, 0.357)}) {
+      const double exact = checker.clearance(q);
+      const ClearanceField::Nearest n = field->nearest(q);
+      const std::string at = "step " + std::to_string(field->step()) + ", at " + std::to_string(q.x());
+      EXPECT_LE(n.clearance, exact + 1e-4) << at;
+      EXPECT_NEAR(n.clearance, exact, 1e-3) << at;
+      EXPECT_GT(n.away.x(), 0.9) << "away from the west rim, " << at << ": " << n.away.transpose();
+    }
 }
 
 // One wall (the y = 0.09 face of a box), reach 1 cm, samples 4 mm apart (exact to 2.1 cm): a

@@ -155,6 +155,43 @@ double CollisionChecker::clearance(const Eigen::Vector3d& qIn) {
   return best;
 }
 
+std::size_t CollisionChecker::nearParts(const Eigen::Vector3d& qIn, double cap, PartDistance* out, std::size_t max) {
+  ++distance_queries_;
+  if (max == 0) return 0;
+  const Placement at = placed(qIn);
+  Impl::placeFcl(impl_->robot, at);
+  const auto parts = static_cast<std::uint32_t>(impl_->obstacles.size());
+  std::size_t n = 0;
+  for (std::uint32_t i = 0; i < impl_->robot.size(); ++i) {
+    auto& r = impl_->robot[i];
+    const Eigen::AlignedBox3d rb = Impl::boxAt(r, at);
+    for (std::uint32_t k = 0; k < parts; ++k) {
+      auto& o = impl_->obstacles[k];
+      if (!impl_->reachable(o) || boxDistance(rb, o.box) >= cap) continue;
+      if (n == max && boxDistance(rb, o.box) >= out[n - 1].distance) continue;
+      PartDistance p;
+      p.pair = i * parts + k;
+      p.convex = r.solid.kind != primitive::Kind::None && o.solid.kind != primitive::Kind::None;
+      Eigen::Vector3d on_r, on_o;
+      if (!pairNearest(r.object.get(), o.object.get(), p.distance, on_r, on_o) || p.distance >= cap) continue;
+      p.away = on_r - on_o;
+      if (impl_->planar) p.away.z() = 0;
+      if (!(p.away.norm() > 1e-12) || !p.away.allFinite()) continue;
+      p.away.normalize();
+      // Insert by distance, dropping the farthest beyond max.
+      std::size_t j = std::min(n, max - 1);
+      if (n == max && out[j].distance <= p.distance) continue;
+      while (j > 0 && out[j - 1].distance > p.distance) {
+        out[j] = out[j - 1];
+        --j;
+      }
+      out[j] = p;
+      n = std::min(n + 1, max);
+    }
+  }
+  return n;
+}
+
 CollisionChecker::Proximity CollisionChecker::proximity(const Eigen::Vector3d& qIn, double radius) {
   ++distance_queries_;
   const Placement at = placed(qIn);

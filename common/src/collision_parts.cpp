@@ -191,6 +191,18 @@ double pairDistance(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b) {
   return res.min_distance;  // 0 or negative when they overlap, depending on the pair
 }
 
+bool pairNearest(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, double& distance, Eigen::Vector3d& on_a,
+                 Eigen::Vector3d& on_b) {
+  fcl::DistanceRequestd req;
+  req.enable_nearest_points = true;
+  fcl::DistanceResultd res;
+  fcl::distance(a, b, req, res);
+  distance = res.min_distance;
+  on_a = res.nearest_points[0];
+  on_b = res.nearest_points[1];
+  return distance > 0;
+}
+
 // Robot part a against obstacle part b: a closed form where the pair has one
 // (primitive_tests.h), GJK for any other pair of primitives and for a primitive against a mesh's
 // triangles (gjk.h), FCL's narrow phase only for a mesh robot. FCL allocates on every call; the

@@ -55,6 +55,9 @@ std::shared_ptr<fcl::CollisionGeometryd> makeGeometry(const Shape& s);
 double boxDistance(const Eigen::AlignedBox3d& a, const Eigen::AlignedBox3d& b);
 // FCL's distance between two placed objects: 0 or negative when they overlap.
 double pairDistance(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b);
+// The same with the nearest points, world frame (on a, on b); false when they overlap.
+bool pairNearest(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, double& distance, Eigen::Vector3d& on_a,
+                 Eigen::Vector3d& on_b);
 // FCL's boolean collision with its own GJK, into a result that keeps its contacts' capacity.
 bool pairCollides(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, fcl::CollisionResultd& res);
 // Whether robot part a meets obstacle part b. Allocation-free unless a is a mesh (FCL).

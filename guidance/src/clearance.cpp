@@ -59,13 +59,63 @@ void ClearanceField::build(CollisionChecker& checker, double reach, double step,
                      : near == CollisionChecker::Proximity::Colliding ? 0.f
                                                                       : float(checker.clearance(q));
       }
-  // Then each band sample's nearest-obstacle direction (the values of its neighbours first).
+  // Then each band sample's nearest-obstacle direction (the values of its neighbours first) and,
+  // in a 3-D translation space, its parts' planes (in index order: plane_first_ grows with i).
+  const bool parts = dim_ == 3 && period_ == 0;
+  plane_first_.clear();
+  planes_.clear();
+  if (parts) plane_first_.assign(values_.size() + 1, 0);
   for (int z = 0; z < n_[2]; ++z)
     for (int y = 0; y < n_[1]; ++y)
       for (int x = 0; x < n_[0]; ++x) {
         const std::size_t i = index(x, y, z);
-        if (values_[i] > 0 && values_[i] < float(cap)) nearestDirection(checker, point(x, y, z), x, y, z, float(cap));
+        if (parts) plane_first_[i] = std::uint32_t(planes_.size());
+        if (!(values_[i] > 0 && values_[i] < float(cap))) continue;
+        nearestDirection(checker, point(x, y, z), x, y, z, float(cap));
+        if (parts) partPlanes(checker, point(x, y, z), float(cap));
       }
+  if (parts) plane_first_.back() = std::uint32_t(planes_.size());
+}
+
+void ClearanceField::partPlanes(CollisionChecker& checker, const Vec3& q, float cap) {
+  CollisionChecker::PartDistance near[kPartsPerSample];
+  const std::size_t n = checker.nearParts(q, cap, near, kPartsPerSample);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!near[k].convex) continue;  // its planes may lie above its distance: the blend reads it
+    const Vec3& d = near[k].away;
+    planes_.push_back({near[k].pair, float(near[k].distance), {float(d.x()), float(d.y()), float(d.z())}});
+  }
+}
+
+// Real-time safe: fixed arrays, no allocation.
+double ClearanceField::partBound(const std::size_t* idx, const Vec3* corner, int corners, const Vec3& qIn, Vec3& away,
+                                 double& opposite) const noexcept {
+  struct Bound {
+    std::uint32_t pair;
+    double value;
+    Vec3 away;
+  };
+  Bound b[8 * kPartsPerSample];
+  int count = 0;
+  for (int k = 0; k < corners; ++k)
+    for (std::uint32_t j = plane_first_[idx[k]]; j < plane_first_[idx[k] + 1]; ++j) {
+      const PartPlane& p = planes_[j];
+      const Vec3 d(p.away[0], p.away[1], p.away[2]);
+      const double v = p.distance + d.dot(qIn - corner[k]);
+      int m = 0;
+      while (m < count && b[m].pair != p.pair) ++m;
+      if (m == count) b[count++] = {p.pair, v, d};
+      else if (v > b[m].value) b[m] = {p.pair, v, d};
+    }
+  int arg = -1;
+  for (int m = 0; m < count; ++m)
+    if (arg < 0 || b[m].value < b[arg].value) arg = m;
+  opposite = std::numeric_limits<double>::infinity();
+  if (arg < 0) return opposite;
+  away = b[arg].away;
+  for (int m = 0; m < count; ++m)
+    if (m != arg && b[m].away.dot(away) < -0.5) opposite = std::min(opposite, std::max(0.0, b[m].value));
+  return b[arg].value;
 }
 
 // The direction away from the obstacle nearest to sample (x, y, z) at q. From the neighbouring
@@ -129,8 +179,9 @@ ClearanceField::Nearest ClearanceField::nearest(const Vec3& qAny) const noexcept
   Vec3 g = Vec3::Zero();
   double best = std::numeric_limits<double>::infinity();
   int arg = -1;
-  Vec3 dir[8];
+  Vec3 dir[8], at[8];
   double pred[8];
+  std::size_t at_index[8];
   const int corners = dim_ == 3 ? 8 : 4;
   for (int k = 0; k < corners; ++k) {
     const int b[3] = {k & 1, (k >> 1) & 1, (k >> 2) & 1};
@@ -143,6 +194,9 @@ ClearanceField::Nearest ClearanceField::nearest(const Vec3& qAny) const noexcept
     }
     const std::size_t idx = index(i[0] + b[0], i[1] + b[1], dim_ == 3 ? i[2] + b[2] : 0);
     const double v = values_[idx];
+    at_index[k] = idx;
+    at[k] = lo_;
+    for (int a = 0; a < dim_; ++a) at[k][a] = lo_[a] + (i[a] + b[a]) * step_;
     c += w * v;
     for (int a = 0; a < dim_; ++a) g[a] += dw[a] * v / step_;
     // The corner's plane: c_k + n_k·(q − x_k), or +infinity where it has no direction.
@@ -150,9 +204,7 @@ ClearanceField::Nearest ClearanceField::nearest(const Vec3& qAny) const noexcept
     pred[k] = std::numeric_limits<double>::infinity();
     for (int a = 0; a < dim_; ++a) dir[k][a] = dirs_[idx * std::size_t(dim_) + std::size_t(a)];
     if (dir[k].isZero()) continue;
-    Vec3 x = lo_;
-    for (int a = 0; a < dim_; ++a) x[a] = lo_[a] + (i[a] + b[a]) * step_;
-    pred[k] = v + dir[k].dot(qIn - x);
+    pred[k] = v + dir[k].dot(qIn - at[k]);
   }
   // A corner's plane applies where it is not far below the blend: across a thin wall's end a
   // sample's nearest face is the wall's other side, and its plane reads 0 or less here.
@@ -171,11 +223,24 @@ ClearanceField::Nearest ClearanceField::nearest(const Vec3& qAny) const noexcept
   if (arg < 0 || n.slope > kOneSided) {
     n.clearance = c;
     if (n.slope > 1e-6) n.away = g / g.norm();
-    if (arg < 0) return n;
   } else {
     n.clearance = std::max(0.0, best);
     n.away = dir[arg];
   }
+  // The parts' bound is never above the truth beside convex parts: where it reads nearer, it is
+  // the clearance, its part the nearest and its other parts the opposite side.
+  if (!plane_first_.empty()) {
+    Vec3 away = Vec3::Zero();
+    double opposite = 0;
+    const double bound = partBound(at_index, at, corners, qIn, away, opposite);
+    if (bound < n.clearance) {
+      n.clearance = std::max(0.0, bound);
+      n.away = away;
+      n.opposite = opposite;
+      return n;
+    }
+  }
+  if (arg < 0) return n;
   // The nearest obstacle on the other side, as a passage narrower than the reach has: among the
   // corners, and the row of samples beyond them away from the nearest wall (between the wall and
   // a passage's first row of samples, the corners see only that wall).
@@ -215,14 +280,20 @@ ClearanceField guidanceClearance(CollisionChecker& checker, double reach_radii, 
   const double radius = checker.robotRadius(s.dim);
   // Half the planner's finest cell, and in 2-D no coarser (beyond the node budget if need be):
   // a passage the planner finds passable holds a free cell of that size, so two rows of samples
-  // lie inside it, one nearest to each of its walls. In 3-D the budget rules (eight times it
-  // is 16 MB more and seconds of queries on hole3d); a 3-D passage narrower than two steps is
-  // read by the blend.
+  // lie inside it, one nearest to each of its walls. In R3 and SE3 the budget rules: 2^21
+  // samples, a 7.8 mm step in a metre (about 20 MB and, on hole3d's mesh, a second of queries
+  // more than 2^18, whose 18 mm step left passages 15-20 mm wider than the robot without a
+  // sample inside: guided hands met their walls in a quarter of the trials or more); a passage
+  // narrower than two steps is read by the blend and the parts' planes. SE2 keeps 2^18: its
+  // world thread rebuilds the field for every cut of the heading as the bar turns.
+  const bool translation3 = s.dim == 3 && s.topology() != Space::SE2;
   const double finest = s.finestCell();
   const double reach = std::max(reach_radii * radius, min_reach);  // guidanceReach's, with min_reach
   ClearanceField f;
   f.build(checker, reach, 0.5 * std::min({radius, reach, finest}),
-          s.dim == 3 ? std::size_t(1) << 18 : std::size_t(1) << 20,
+          translation3 ? std::size_t(1) << 21
+          : s.dim == 3 ? std::size_t(1) << 18
+                       : std::size_t(1) << 20,
           s.dim == 3 ? std::numeric_limits<double>::infinity() : 0.5 * finest);
   return f;
 }

@@ -27,6 +27,18 @@ class CollisionChecker {
   // +infinity when the scene has no obstacle. Any motion that moves no robot point this far is
   // free (a translation shorter than this; in SE2 see robotSwing()).
   double clearance(const Eigen::Vector3d& q);
+  // Setup, not the loop (FCL's distance query allocates): the pairs of a robot part and an
+  // obstacle part nearer than `cap` at q, nearest first, at most `max` of them; each with its
+  // distance and the unit direction of the robot's translation that increases it fastest, from
+  // the nearest points (x, y only in a planar space; not a heading). Pairs that overlap at q are
+  // left out. Returns how many were written to `out`.
+  struct PartDistance {
+    std::uint32_t pair = 0;  // robot part × obstacle parts + obstacle part
+    double distance = 0;
+    Eigen::Vector3d away = Eigen::Vector3d::Zero();
+    bool convex = false;  // both are boxes, spheres or cylinders (a mesh piece may not be convex)
+  };
+  std::size_t nearParts(const Eigen::Vector3d& q, double cap, PartDistance* out, std::size_t max);
   // Whether every motion of q that moves no robot point as far as `radius` is free (Clear), q is free but an obstacle
   // is nearer than that (Near), or q itself collides (Colliding). Cheaper than clearance(): it
   // stops as soon as the answer is known and skips obstacles whose boxes are out of reach.

@@ -23,8 +23,10 @@ class ClearanceField {
   // A sample's nearest-obstacle direction is found from its neighbours, or where they show more
   // than one obstacle by central differences of the exact clearance,
   // so the field is exact beside flat walls in any passage that holds a row of samples: a step
-  // below its free width. The node budget coarsens the step, but not beyond `max_step`
-  // unless that needs more than eight budgets.
+  // below its free width. In R3 and SE3 each band sample also keeps the planes of its nearest
+  // convex part pairs (below), so that between convex parts the clearance never reads high.
+  // The node budget coarsens the step, but not beyond `max_step` unless that needs more than
+  // eight budgets.
   void build(CollisionChecker& checker, double reach, double step, std::size_t max_nodes = std::size_t(1) << 20,
              double max_step = std::numeric_limits<double>::infinity());
 
@@ -46,7 +48,8 @@ class ClearanceField {
   // and the clearance to the nearest on the opposite side (a passage's other wall; +infinity
   // when none is near), each from the samples' own nearest-obstacle directions, so exact beside
   // flat walls however narrow the passage; `slope` is the multilinear blend's (below 1 near a
-  // medial line).
+  // medial line). In R3 and SE3, where the parts' bound reads nearer, it gives all three: with a
+  // convex robot among convex obstacles the clearance is then never above the truth.
   // Real-time safe; a non-finite q gives +infinity.
   struct Nearest {
     double clearance = std::numeric_limits<double>::infinity();
@@ -69,6 +72,25 @@ class ClearanceField {
   int n_[3] = {0, 0, 0};
   std::vector<float> values_;
   std::vector<float> dirs_;  // per sample, dim_ floats: away from its nearest obstacle (0: none or two)
+  // In R3 and SE3, each band sample's nearest pairs of a convex robot part and a convex obstacle
+  // part, each with its own plane (its distance and direction): the distance between two convex
+  // parts is convex in a translation, so each plane lies below it everywhere, the highest of
+  // the corners' planes for a pair bounds that pair's distance from below, and the least over
+  // the pairs bounds the clearance. A wall that is not the nearest at any corner (a rim beside
+  // the mouth of a passage narrower than two steps) is seen all the same.
+  struct PartPlane {
+    std::uint32_t pair;
+    float distance;
+    float away[3];
+  };
+  static constexpr std::size_t kPartsPerSample = 4;
+  std::vector<std::uint32_t> plane_first_;  // per sample, its first plane; one more at the end; empty: none
+  std::vector<PartPlane> planes_;
+  void partPlanes(CollisionChecker& checker, const Vec3& q, float cap);
+  // The part bound at qIn from corners `idx` at `corner` (positions): the least part's bound and
+  // its direction, and the least bound of a part facing the other way from it (`opposite`).
+  double partBound(const std::size_t* idx, const Vec3* corner, int corners, const Vec3& qIn, Vec3& away,
+                   double& opposite) const noexcept;
 };
 
 // The field guidance keeps: reach = `reach_radii` robot radii (0.5 by default: a robot radius
