@@ -98,7 +98,8 @@ int main(int argc, char** argv) {
         const Eigen::Vector3d v = (q - prev) * 1000.0;
         const auto t0 = Clock::now();
         const auto t = s.channels.tick(q, v);
-        const Eigen::Vector3d f = filter.apply(keepClearance(field, q, t.force, s.gains.k_w, t.aim), 1e-3);
+        const Eigen::Vector3d f = filter.apply(
+            keepClearance(field, q, t.force, s.gains.k_w, t.aim, Eigen::Vector3d::Zero(), 0.0, t.aim_on_line), 1e-3);
         const auto t1 = Clock::now();
         sink += f.x();
         ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());

@@ -214,7 +214,8 @@ TEST_P(GuidedShippedScene, ProbeNearTheWallsNeverFeelsAPushIntoThem) {
           const GuidanceTick gt = probe->tick(p, v);
           // Where the method must bring the hand nearer the wall than it is (a ball's centre).
           if (gt.aim.allFinite() && checker.clearance(gt.aim) < cl) continue;
-          const Eigen::Vector3d f = keepClearance(field, p, gt.force, s.gains.k_w, gt.aim);
+          const Eigen::Vector3d f = keepClearance(field, p, gt.force, s.gains.k_w, gt.aim, Eigen::Vector3d::Zero(), 0.0,
+                                                  gt.aim_on_line);
           const double n = f.norm();
           if (n < 1e-9) continue;
           ++judged;

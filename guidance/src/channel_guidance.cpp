@@ -130,6 +130,8 @@ GuidanceTick ChannelGuidance::tick(const Vec3& q, const Vec3& v) noexcept {
   const Vec3 Fc = dOff > band ? Vec3(g_.k_c * ((dOff - band) / dOff) * off) : Vec3::Zero();
   if (at == cur_ || (at == prev_ && pr.L_first >= 0)) {
     t.state = GuidanceState::Tracking;  // on the local path through c_o into c_c
+    t.aim = pr.closest;
+    t.aim_on_line = true;
   } else if (pr.L_first < 0 && pr.piece == 0) {
     // Behind the start of the local path (eq. 26): pushed forward along it.
     t.state = GuidanceState::OutOfBounds;

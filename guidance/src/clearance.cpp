@@ -10,7 +10,8 @@
 
 namespace ariadne::guidance {
 namespace {
-constexpr double kOneSided = 0.9;  // clearance slope above which one obstacle is nearest
+constexpr double kOneSided = 0.9;    // clearance slope above which one obstacle is nearest
+constexpr double kLineMargin = 0.1;  // reaches off a line beyond which the hand is let come to it
 }  // namespace
 
 void ClearanceField::build(CollisionChecker& checker, double reach, double step, std::size_t max_nodes,
@@ -318,7 +319,7 @@ Vec3 restPoint(const ClearanceField& field, const Vec3& p, double cap) noexcept 
 
 // Real-time safe.
 Vec3 keepClearance(const ClearanceField& field, const Vec3& q, const Vec3& f, double k_w, const Vec3& aim,
-                   const Vec3& v, double tau) noexcept {
+                   const Vec3& v, double tau, bool aim_on_line) noexcept {
   if (field.empty()) return f;
   const ClearanceField::Nearest n = field.nearest(q);
   const double r = field.reach();
@@ -332,7 +333,10 @@ Vec3 keepClearance(const ClearanceField& field, const Vec3& q, const Vec3& f, do
   // clearance of a point the method must bring the hand to (a ball's centre): that point is
   // free, and to hold the hand off it would stall the guidance.
   const double aimed = aim.allFinite() ? field.at(aim) : std::numeric_limits<double>::infinity();
-  if (!(c < std::min(r + field.slack(), aimed)) || n.away.isZero()) return f;
+  // A line's nearest point: the hand must come nearer the walls to reach the line only where it
+  // is off the line, and farther off the walls than that point.
+  const bool let_be = aim_on_line ? c > aimed && (q - aim).norm() > kLineMargin * r : !(c < aimed);
+  if (!(c < r + field.slack()) || let_be || n.away.isZero()) return f;
   Vec3 out = f;
   // Beside one obstacle the force may not push into it. Between two (the middle of a passage
   // narrower than the reach, its mouth: the blend's slope falls) no direction is "into" the

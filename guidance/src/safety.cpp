@@ -117,7 +117,7 @@ Eigen::Vector3d GuidanceRenderer::render(const Eigen::Vector3d& q, const Eigen::
   tick_ = method_ ? method_->tick(q, v) : GuidanceTick{};
   // At the goal the snap leads to a free configuration the user chose, however near a wall.
   if (method_ && clearance_ && tick_.state != GuidanceState::AtGoal) {
-    const Vec3 kept = keepClearance(*clearance_, q, tick_.force, k_w_, tick_.aim, v, tau_w_);
+    const Vec3 kept = keepClearance(*clearance_, q, tick_.force, k_w_, tick_.aim, v, tau_w_, tick_.aim_on_line);
     tick_.parts.wall = kept - tick_.force;
     tick_.force = kept;
   }

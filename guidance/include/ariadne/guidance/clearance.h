@@ -121,9 +121,13 @@ Vec3 restPoint(const ClearanceField& field, const Vec3& p, double cap) noexcept;
 // k_w·(reach − c) pushes away from it. With the hand's velocity v and tau > 0, c is read tau
 // ahead at the speed it approaches the wall (c − tau·v_in): a fast approach meets the removal
 // and the penalty before the reach, and within it the penalty gains a one-sided damper k_w·tau.
+// With `aim_on_line` the aim is the nearest point of the line the method holds the hand on:
+// nothing is removed or added while the hand is more than a tenth of the reach off the line and
+// farther off the walls than that point (it must come nearer them to reach the line); within a
+// tenth of the reach of the line, or on it, the wall is kept as without an aim.
 // Real-time safe.
 Vec3 keepClearance(const ClearanceField& field, const Vec3& q, const Vec3& f, double k_w,
                    const Vec3& aim = Vec3::Constant(std::numeric_limits<double>::quiet_NaN()),
-                   const Vec3& v = Vec3::Zero(), double tau = 0.0) noexcept;
+                   const Vec3& v = Vec3::Zero(), double tau = 0.0, bool aim_on_line = false) noexcept;
 
 }  // namespace ariadne::guidance

@@ -43,8 +43,12 @@ struct GuidanceTick {
   std::int32_t cell = -1;  // current cell, or current segment/ball index for methods 1 and 2
   std::int32_t next = -1;
   // A point the method must bring the user to before it leads on (the next ball's centre: its
-  // home ball is entered there); NaN for a method that holds the user on a path instead.
+  // home ball is entered there), or, `aim_on_line`, the point nearest the user of the line the
+  // method holds them on (a local path): the wall is then not kept while the user is farther off
+  // it than that point (at a hole's mouth narrower than twice the penalty's reach, both rims
+  // would push the hand back from the line it must follow in). NaN: none.
   Vec3 aim = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+  bool aim_on_line = false;
   // Real-time safe. Sets the parts and the force to their sum (in the paper's order).
   void setForce(const Vec3& goal, const Vec3& channel, const Vec3& repulsion, const Vec3& damping) noexcept {
     parts.goal = goal;
