@@ -40,6 +40,7 @@ ariadne_haptic_test(test_experiment test_experiment.cpp)
 ariadne_haptic_test(test_haptic_rt test_haptic_rt.cpp)
 ariadne_haptic_test(test_se2_guidance test_se2_guidance.cpp)
 add_dependencies(test_experiment ariadne-experiment)
+target_compile_definitions(test_experiment PRIVATE ARIADNE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 ariadne_test(test_wire test_wire.cpp)
 target_link_libraries(test_wire PRIVATE ariadne::wire OpenSSL::Crypto)

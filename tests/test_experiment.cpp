@@ -381,22 +381,16 @@ TEST(ExperimentCli, NoChannelIsExit3ButUnguidedStillRuns) {
   EXPECT_EQ(r.exit_code, 0) << r.out;
 }
 
-// A plate a new user might write: a 6 cm cube (R3) through a square hole of 8 cm, 2 cm to spare
-// (1.4 mm at the device), off the grid's middle. Local channels lead the hand up into the hole:
-// every one of 20 seeded trials completes, at most one grazes a rim (trial 9 does, entering; 1 of
-// 100 with seed 1, 0 of 100 with seed 2), and the median time is within a quarter of balls'. Before local channels gave
-// the wall penalty their local path's nearest point as the aim, both rims pushed the hand back from the mouth (a column
-// narrower than twice the reach) and channels took about nine times as long; before the field kept its parts' planes, a
-// third of the trials collided.
-TEST(Experiment, OnAPlateAFewMillimetresWiderThanTheCubeLocalChannelsLeadInWithoutCollision) {
-  const Scene scene = parseScene(R"(<scene name="cube_r3" space="R3"><bounds min="0 0 0" max="1 1 1"/>
-    <robot><box size="0.06 0.06 0.06"/></robot>
-    <obstacle><box size="0.67 1.4 0.08" xyz="0.135 0.5 0.5"/></obstacle>
-    <obstacle><box size="0.65 1.4 0.08" xyz="0.875 0.5 0.5"/></obstacle>
-    <obstacle><box size="0.08 0.65 0.08" xyz="0.51 0.125 0.5"/></obstacle>
-    <obstacle><box size="0.08 0.67 0.08" xyz="0.51 0.865 0.5"/></obstacle>
-    <query init="0.3 0.35 0.2" goal="0.65 0.7 0.8"/><planner max-depth="6"/></scene>)",
-                                 "cube_r3.xml");
+// A plate a new user might write (tests/data/plates/cube_r3.xml): a 6 cm cube (R3) through a
+// square hole of 8 cm, 2 cm to spare (1.4 mm at the device), off the grid's middle. Local
+// channels lead the hand up into the hole: every one of 20 seeded trials completes, at most one
+// grazes a rim (trial 9 does, entering; 1 of 100 with seed 1, 0 of 100 with seed 2), and the
+// median time is within a quarter of balls'. Before local channels gave the wall penalty their
+// local path's nearest point as the aim, both rims pushed the hand back from the mouth (a column
+// narrower than twice the reach) and channels took about nine times as long; before the field
+// kept its parts' planes, a third of the trials collided.
+TEST(Experiment, OnAPlateAFewMillimetresWiderThanTheCubeLocalChannelsLeadInAboutAsFastAsBalls) {
+  const Scene scene = loadScene(ARIADNE_SOURCE_DIR "/tests/data/plates/cube_r3.xml");
   Experiment e(scene, ExperimentConfig{}, parseMethods("channels"));
   Experiment b(scene, ExperimentConfig{}, parseMethods("balls"));
   std::vector<double> channels, balls;
