@@ -285,9 +285,9 @@ TEST(ClearanceField, InAPassageNarrowerThanAStepTheClearanceAndItsSideAreExact) 
 // A plate of four boxes round a square hole only a few steps of the field wider than the robot,
 // as generated scenes have them: between convex parts the field never reads more clearance than
 // there is, wherever the samples fall against the rim (the hole's place and width, the robot
-// and the step are drawn), and beside the rim it reads the truth to a few millimetres. Before
-// the parts' planes, a sample grid of 18 mm read 10 mm at the mouth of peg_se3's hole, where the
-// peg was 1 mm from the rim. Seeded; a failure prints the scene and the point.
+// and the step are drawn), and in the hole and its mouth it reads no lower than the truth less
+// half a grid diagonal. Before the parts' planes it read 5.4 mm here where the robot was 2.0 mm
+// from the rim. Seeded; a failure prints the scene and the point.
 TEST(ClearanceField, BetweenConvexPartsTheClearanceNeverReadsHighWhereverTheSamplesFall) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> unit(0.0, 1.0);

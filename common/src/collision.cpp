@@ -167,8 +167,9 @@ std::size_t CollisionChecker::nearParts(const Eigen::Vector3d& qIn, double cap, 
     const Eigen::AlignedBox3d rb = Impl::boxAt(r, at);
     for (std::uint32_t k = 0; k < parts; ++k) {
       auto& o = impl_->obstacles[k];
-      if (!impl_->reachable(o) || boxDistance(rb, o.box) >= cap) continue;
-      if (n == max && boxDistance(rb, o.box) >= out[n - 1].distance) continue;
+      if (!impl_->reachable(o)) continue;
+      const double box = boxDistance(rb, o.box);  // no nearer than this: skip the pairs that cannot count
+      if (box >= cap || (n == max && box >= out[n - 1].distance)) continue;
       PartDistance p;
       p.pair = i * parts + k;
       p.convex = r.solid.kind != primitive::Kind::None && o.solid.kind != primitive::Kind::None;
